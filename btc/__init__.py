@@ -1,0 +1,73 @@
+"""btc: a language and toolkit for behavior trees.
+
+    import btc
+    module = btc.parse(text, filename="x.bt")     # -> btc.ast.Module; raises btc.BTSyntaxError
+    text = btc.format(module)                      # canonical source
+    tree = btc.compile(text, vocabularies=[vocab]) # checked, compiled to Python
+    status = tree.tick(ctx)                        # btc.Status.SUCCESS / FAILURE / RUNNING
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from btc import ast
+from btc.errors import (
+    BTCheckError,
+    BTError,
+    BTImportError,
+    BTRuntimeError,
+    BTSyntaxError,
+    Diagnostic,
+)
+from btc.status import FAILURE, RUNNING, SUCCESS, Status
+from btc.vocabulary import Vocabulary, register
+
+__version__ = "0.1.0"
+
+# The rest of the API is loaded on first use, so `import btc` stays cheap.
+_LAZY = {
+    "parse": "btc.parser",
+    "parse_file": "btc.parser",
+    "format": "btc.formatter",
+    "check": "btc.checker",
+    "compile": "btc.compiler",
+    "Tree": "btc.compiler",
+    "interpret": "btc.interpreter",
+    "Interpreter": "btc.interpreter",
+    "render": "btc.render",
+    "to_dot": "btc.render",
+    "to_networkx": "btc.graph",
+}
+
+__all__ = [
+    "ast",
+    "BTError",
+    "BTSyntaxError",
+    "BTCheckError",
+    "BTImportError",
+    "BTRuntimeError",
+    "Diagnostic",
+    "Status",
+    "SUCCESS",
+    "FAILURE",
+    "RUNNING",
+    "Vocabulary",
+    "register",
+    "__version__",
+    *_LAZY,
+]
+
+
+def __getattr__(name: str) -> Any:
+    module_name = _LAZY.get(name)
+    if module_name is None:
+        raise AttributeError(f"module 'btc' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module_name), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -1,0 +1,543 @@
+"""The abstract syntax tree of ``.bt`` source.
+
+One small class per node kind, in the manner of CPython's ``ast`` module: each class names its
+structural fields in ``_fields``; source positions are kept beside the fields in ``span`` and take
+no part in equality.  Nodes are immutable and hashable, and equality is structural, so two trees
+that print the same compare equal (the learner's fitness cache relies on it).  Hashes are computed
+once, bottom-up, at construction; equality and the walkers are iterative, so trees 10,000 levels
+deep need no recursion.
+
+Subtrees are addressed by paths: a tuple of child indices from a root (``()`` is the root itself).
+:func:`breadth_first` enumerates ``(address, node)`` pairs, :func:`get` fetches the subtree at an
+address and :func:`replace` returns a new tree with one subtree swapped (path copying: everything
+off the path is shared).  The GP operators are built on these three.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any, ClassVar, NamedTuple, Union
+
+__all__ = [
+    "Span",
+    "Comment",
+    "Node",
+    "Module",
+    "Import",
+    "TreeDef",
+    "Control",
+    "Sequence",
+    "Fallback",
+    "Parallel",
+    "Decorator",
+    "Leaf",
+    "Value",
+    "DECORATOR_ALIASES",
+    "BUILTIN_DECORATORS",
+    "walk",
+    "breadth_first",
+    "get",
+    "replace",
+    "size",
+    "depth",
+    "NodeVisitor",
+    "NodeTransformer",
+]
+
+#: A literal argument: int, float, str or bool.
+Value = Union[int, float, str, bool]
+
+#: Spellings that mean the same decorator; the AST stores the canonical name.
+DECORATOR_ALIASES: dict[str, str] = {"invert": "not"}
+
+#: Decorators every file has, with their parameter types.
+BUILTIN_DECORATORS: dict[str, tuple[type, ...]] = {
+    "not": (),
+    "force_success": (),
+    "force_failure": (),
+    "repeat": (int,),
+    "retry": (int,),
+}
+
+
+class Span(NamedTuple):
+    """Where a node stands in its file: 1-based lines and columns; ``end_column`` is exclusive."""
+
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+
+class Comment(NamedTuple):
+    """A ``# ...`` comment: its position and its text (including the ``#``)."""
+
+    line: int
+    column: int
+    text: str
+
+
+def _value_key(value: Value) -> tuple[str, Any]:
+    # 1 == 1.0 == True in Python, and 0.0 == -0.0, but they print differently: the key keeps
+    # the type and, for floats, the exact repr.
+    if isinstance(value, float):
+        return ("float", repr(value))
+    return (type(value).__name__, value)
+
+
+def _check_value(value: Any) -> Value:
+    if isinstance(value, bool | int | str):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"argument {value!r} is not a finite number")
+        return value
+    raise TypeError(f"argument {value!r} is not an int, float, str or bool literal")
+
+
+class Node:
+    """Base of all nodes.
+
+    Subclasses define ``_fields`` (the structural fields, in order) and build themselves through
+    :meth:`_init`.  ``children`` is the tuple of child nodes used by the walkers and addresses.
+    """
+
+    __slots__ = ("span", "_hash", "_key")
+    _fields: ClassVar[tuple[str, ...]] = ()
+
+    span: Span | None
+    _hash: int
+    _key: tuple
+
+    def _init(self, key: tuple, span: Span | None, **fields: Any) -> None:
+        setattr_ = object.__setattr__
+        for name, value in fields.items():
+            setattr_(self, name, value)
+        setattr_(self, "span", span)
+        setattr_(self, "_key", key)
+        setattr_(self, "_hash", hash((type(self).__name__, key, tuple(c._hash for c in self.children))))
+
+    @property
+    def children(self) -> tuple[Node, ...]:
+        return ()
+
+    def with_children(self, children: Iterable[Node]) -> Node:
+        """A copy of this node with other children (same kind, same scalar fields)."""
+        raise TypeError(f"{type(self).__name__} has no children")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"{type(self).__name__} nodes are immutable; use btc.ast.replace")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"{type(self).__name__} nodes are immutable")
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __eq__(self, other: object) -> bool:
+        if self is other:
+            return True
+        if not isinstance(other, Node):
+            return NotImplemented
+        stack = [(self, other)]
+        while stack:
+            a, b = stack.pop()
+            if a is b:
+                continue
+            if type(a) is not type(b) or a._hash != b._hash or a._key != b._key:
+                return False
+            ca, cb = a.children, b.children
+            if len(ca) != len(cb):
+                return False
+            stack.extend(zip(ca, cb))
+        return True
+
+    def __ne__(self, other: object) -> bool:
+        result = self.__eq__(other)
+        return result if result is NotImplemented else not result
+
+    def __reduce__(self):
+        return (_rebuild, (type(self), tuple(getattr(self, f) for f in self._fields), self.span))
+
+    def __repr__(self) -> str:
+        if size(self) > 200:
+            return f"<{type(self).__name__} of {size(self)} nodes>"
+        args = ", ".join(f"{f}={getattr(self, f)!r}" for f in self._fields)
+        return f"{type(self).__name__}({args})"
+
+    def _repr_svg_(self) -> str | None:  # Jupyter
+        try:
+            from btc.render import to_svg
+        except ImportError:  # pragma: no cover - render not installed
+            return None
+        try:
+            return to_svg(self)
+        except Exception:  # no dot binary: let Jupyter fall back to repr
+            return None
+
+
+def _rebuild(cls: type[Node], values: tuple, span: Span | None) -> Node:
+    node = cls(*values)
+    object.__setattr__(node, "span", span)
+    return node
+
+
+class Leaf(Node):
+    """An action, a condition, or a reference to another tree, with literal arguments.
+
+    Which of these a name is depends on the vocabularies and trees in scope, so the parser cannot
+    tell; the checker resolves it.
+    """
+
+    __slots__ = ("name", "args")
+    _fields = ("name", "args")
+    name: str
+    args: tuple[Value, ...]
+
+    def __init__(self, name: str, args: Iterable[Value] = (), *, span: Span | None = None) -> None:
+        args = tuple(_check_value(a) for a in args)
+        self._init((name, tuple(_value_key(a) for a in args)), span, name=name, args=args)
+
+
+class Decorator(Node):
+    """A node with one child whose status it transforms (``not``, ``repeat(3)``, ...)."""
+
+    __slots__ = ("name", "args", "child")
+    _fields = ("name", "args", "child")
+    name: str
+    args: tuple[Value, ...]
+    child: Node
+
+    def __init__(
+        self, name: str, args: Iterable[Value], child: Node, *, span: Span | None = None
+    ) -> None:
+        if not isinstance(child, Node):
+            raise TypeError("a decorator's child must be a node")
+        name = DECORATOR_ALIASES.get(name, name)
+        args = tuple(_check_value(a) for a in args)
+        self._init(
+            (name, tuple(_value_key(a) for a in args)), span, name=name, args=args, child=child
+        )
+
+    @property
+    def children(self) -> tuple[Node, ...]:
+        return (self.child,)
+
+    def with_children(self, children: Iterable[Node]) -> Decorator:
+        (child,) = children
+        return Decorator(self.name, self.args, child, span=self.span)
+
+
+class Control(Node):
+    """Base of the composite nodes (sequence, fallback, parallel)."""
+
+    __slots__ = ("_children",)
+    #: The keyword that introduces this kind in source.
+    keyword: ClassVar[str] = ""
+
+    @property
+    def children(self) -> tuple[Node, ...]:
+        return self._children
+
+
+def _check_children(children: Iterable[Node]) -> tuple[Node, ...]:
+    children = tuple(children)
+    for c in children:
+        if not isinstance(c, Node):
+            raise TypeError(f"a child must be a node, not {type(c).__name__}")
+    return children
+
+
+class Sequence(Control):
+    """Ticks children left to right; returns the first FAILURE or RUNNING, else SUCCESS.
+
+    Reactive (every tick starts again from the first child) unless ``memory`` is true, in which
+    case a RUNNING child is resumed on the next tick (BehaviorTree.CPP's ``Sequence``).
+    """
+
+    __slots__ = ("memory",)
+    _fields = ("children", "memory")
+    keyword = "sequence"
+    memory: bool
+
+    def __init__(
+        self, children: Iterable[Node], memory: bool = False, *, span: Span | None = None
+    ) -> None:
+        self._init((bool(memory),), span, _children=_check_children(children), memory=bool(memory))
+
+    def with_children(self, children: Iterable[Node]) -> Sequence:
+        return Sequence(children, self.memory, span=self.span)
+
+
+class Fallback(Control):
+    """Ticks children left to right; returns the first SUCCESS or RUNNING, else FAILURE."""
+
+    __slots__ = ("memory",)
+    _fields = ("children", "memory")
+    keyword = "fallback"
+    memory: bool
+
+    def __init__(
+        self, children: Iterable[Node], memory: bool = False, *, span: Span | None = None
+    ) -> None:
+        self._init((bool(memory),), span, _children=_check_children(children), memory=bool(memory))
+
+    def with_children(self, children: Iterable[Node]) -> Fallback:
+        return Fallback(children, self.memory, span=self.span)
+
+
+class Parallel(Control):
+    """Ticks all N children; SUCCESS if at least ``threshold`` succeed, FAILURE if more than
+    N - ``threshold`` fail, else RUNNING."""
+
+    __slots__ = ("threshold",)
+    _fields = ("threshold", "children")
+    keyword = "parallel"
+    threshold: int
+
+    def __init__(
+        self, threshold: int, children: Iterable[Node], *, span: Span | None = None
+    ) -> None:
+        if isinstance(threshold, bool) or not isinstance(threshold, int):
+            raise TypeError("parallel's threshold must be an int")
+        self._init((threshold,), span, _children=_check_children(children), threshold=threshold)
+
+    def with_children(self, children: Iterable[Node]) -> Parallel:
+        return Parallel(self.threshold, children, span=self.span)
+
+
+class TreeDef(Node):
+    """``tree NAME: BODY``."""
+
+    __slots__ = ("name", "body")
+    _fields = ("name", "body")
+    name: str
+    body: Node
+
+    def __init__(self, name: str, body: Node, *, span: Span | None = None) -> None:
+        if not isinstance(body, Node):
+            raise TypeError("a tree's body must be a node")
+        self._init((name,), span, name=name, body=body)
+
+    @property
+    def children(self) -> tuple[Node, ...]:
+        return (self.body,)
+
+    def with_children(self, children: Iterable[Node]) -> TreeDef:
+        (body,) = children
+        return TreeDef(self.name, body, span=self.span)
+
+
+class Import(Node):
+    """``import NAME`` (a registered vocabulary) or ``import "PATH"`` (another ``.bt`` file)."""
+
+    __slots__ = ("target", "is_file")
+    _fields = ("target", "is_file")
+    target: str
+    is_file: bool
+
+    def __init__(self, target: str, is_file: bool = False, *, span: Span | None = None) -> None:
+        self._init((target, bool(is_file)), span, target=target, is_file=bool(is_file))
+
+
+class Module(Node):
+    """A whole file: its imports and its trees.  The first tree (or the one named ``main``) is
+    the root.  ``filename`` and ``comments`` are kept beside the fields, like spans."""
+
+    __slots__ = ("imports", "trees", "filename", "comments", "source")
+    _fields = ("imports", "trees")
+    imports: tuple[Import, ...]
+    trees: tuple[TreeDef, ...]
+    filename: str | None
+    comments: tuple[Comment, ...]
+    source: str | None
+
+    def __init__(
+        self,
+        imports: Iterable[Import] = (),
+        trees: Iterable[TreeDef] = (),
+        *,
+        filename: str | None = None,
+        comments: Iterable[Comment] = (),
+        source: str | None = None,
+        span: Span | None = None,
+    ) -> None:
+        imports = tuple(imports)
+        trees = tuple(trees)
+        if not all(isinstance(i, Import) for i in imports):
+            raise TypeError("imports must be Import nodes")
+        if not all(isinstance(t, TreeDef) for t in trees):
+            raise TypeError("trees must be TreeDef nodes")
+        self._init(
+            (),
+            span,
+            imports=imports,
+            trees=trees,
+            filename=filename,
+            comments=tuple(comments),
+            source=source,
+        )
+
+    @property
+    def children(self) -> tuple[Node, ...]:
+        return self.imports + self.trees
+
+    def with_children(self, children: Iterable[Node]) -> Module:
+        children = tuple(children)
+        imports = tuple(c for c in children if isinstance(c, Import))
+        trees = tuple(c for c in children if isinstance(c, TreeDef))
+        return Module(
+            imports,
+            trees,
+            filename=self.filename,
+            comments=self.comments,
+            source=self.source,
+            span=self.span,
+        )
+
+    def tree(self, name: str | None = None) -> TreeDef:
+        """The tree called ``name``; by default the root tree (``main``, else the first)."""
+        if name is None:
+            for t in self.trees:
+                if t.name == "main":
+                    return t
+            if not self.trees:
+                raise KeyError("the module has no trees")
+            return self.trees[0]
+        for t in self.trees:
+            if t.name == name:
+                return t
+        raise KeyError(name)
+
+    @property
+    def root(self) -> TreeDef:
+        return self.tree()
+
+
+# ---------------------------------------------------------------------------------------------
+# Walking and addressing
+
+
+def walk(node: Node) -> Iterator[Node]:
+    """Every node below ``node`` (itself included), breadth-first, like :func:`ast.walk`."""
+    todo = deque([node])
+    while todo:
+        n = todo.popleft()
+        yield n
+        todo.extend(n.children)
+
+
+def breadth_first(node: Node) -> Iterator[tuple[tuple[int, ...], Node]]:
+    """``(address, subtree)`` for every subtree, breadth-first, left to right; the root is ``()``."""
+    todo: deque[tuple[tuple[int, ...], Node]] = deque([((), node)])
+    while todo:
+        address, n = todo.popleft()
+        yield address, n
+        for i, child in enumerate(n.children):
+            todo.append((address + (i,), child))
+
+
+def get(node: Node, address: Iterable[int]) -> Node:
+    """The subtree at ``address`` (a path of child indices) below ``node``."""
+    for i in address:
+        children = node.children
+        if not 0 <= i < len(children):
+            raise IndexError(f"no child {i} in {type(node).__name__}")
+        node = children[i]
+    return node
+
+
+def replace(node: Node, address: Iterable[int], new: Node | None) -> Node | None:
+    """A copy of ``node`` with the subtree at ``address`` replaced by ``new``.
+
+    With ``new=None`` the subtree is removed from its parent's children (a control node may end
+    up with none; a decorator or tree cannot lose its only child, which raises ``ValueError``).
+    Replacing the root returns ``new``.  Nodes off the path are shared, not copied.
+    """
+    address = tuple(address)
+    if not address:
+        return new
+    path = [node]
+    for i in address[:-1]:
+        path.append(get(path[-1], (i,)))
+    parent = path[-1]
+    last = address[-1]
+    children = list(parent.children)
+    if not 0 <= last < len(children):
+        raise IndexError(f"no child {last} in {type(parent).__name__}")
+    if new is None:
+        if not isinstance(parent, Control | Module):
+            raise ValueError(f"cannot remove the only child of a {type(parent).__name__}")
+        del children[last]
+    else:
+        children[last] = new
+    rebuilt: Node = parent.with_children(children)
+    for depth_ in range(len(address) - 2, -1, -1):
+        up = path[depth_]
+        siblings = list(up.children)
+        siblings[address[depth_]] = rebuilt
+        rebuilt = up.with_children(siblings)
+    return rebuilt
+
+
+def size(node: Node) -> int:
+    """Number of nodes in the subtree (imports and tree definitions count as nodes too)."""
+    count = 0
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        count += 1
+        stack.extend(n.children)
+    return count
+
+
+def depth(node: Node) -> int:
+    """Height of the subtree: 1 for a leaf."""
+    best = 0
+    stack = [(node, 1)]
+    while stack:
+        n, d = stack.pop()
+        best = max(best, d)
+        stack.extend((c, d + 1) for c in n.children)
+    return best
+
+
+# ---------------------------------------------------------------------------------------------
+# Visitors, in the manner of ast.NodeVisitor / ast.NodeTransformer.  They recurse; for very deep
+# trees run them inside btc.recursion.deep_stack().
+
+
+class NodeVisitor:
+    """Calls ``visit_<ClassName>`` for each node; :meth:`generic_visit` visits the children."""
+
+    def visit(self, node: Node) -> Any:
+        method: Callable[[Node], Any] = getattr(
+            self, "visit_" + type(node).__name__, self.generic_visit
+        )
+        return method(node)
+
+    def generic_visit(self, node: Node) -> Any:
+        for child in node.children:
+            self.visit(child)
+        return None
+
+
+class NodeTransformer(NodeVisitor):
+    """A visitor whose methods return a replacement node (or ``None`` to drop a child of a
+    control node).  :meth:`generic_visit` rebuilds a node whose children changed."""
+
+    def generic_visit(self, node: Node) -> Node:
+        old = node.children
+        if not old:
+            return node
+        new = []
+        changed = False
+        for child in old:
+            result = self.visit(child)
+            if result is not child:
+                changed = True
+            if result is not None:
+                new.append(result)
+        return node.with_children(new) if changed else node

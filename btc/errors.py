@@ -1,0 +1,117 @@
+"""Errors a user can cause.
+
+Every error a user can cause is a :class:`BTError`: it carries the file, the 1-based line and
+column, and a message, and :meth:`BTError.render` prints it the way compilers do::
+
+    examples/bad.bt:3:9: error: unknown action 'jupm' (did you mean 'jump'?)
+        jupm
+        ^
+
+The CLI prints that and never a traceback.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "BTError",
+    "BTSyntaxError",
+    "BTCheckError",
+    "BTImportError",
+    "BTRuntimeError",
+    "Diagnostic",
+]
+
+
+class BTError(Exception):
+    """Base of every error a user can cause (bad source, bad level, bad file).
+
+    ``line`` and ``column`` are 1-based.  ``key`` names a key of a structured file (a YAML or
+    JSON path such as ``mario.mode``) when there is no better position.  ``source`` is the text
+    of the file, used to show the offending line with a caret.
+    """
+
+    severity = "error"
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        filename: str | None = None,
+        line: int | None = None,
+        column: int | None = None,
+        key: str | None = None,
+        source: str | None = None,
+        end_column: int | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.message = message
+        self.filename = filename
+        self.line = line
+        self.column = column
+        self.end_column = end_column
+        self.key = key
+        self.source = source
+
+    def location(self) -> str:
+        """``FILE:LINE:COL`` (as much of it as is known)."""
+        parts = [self.filename or "<input>"]
+        if self.line is not None:
+            parts.append(str(self.line))
+            if self.column is not None:
+                parts.append(str(self.column))
+        return ":".join(parts)
+
+    def render(self) -> str:
+        """The message as the CLI prints it: location, severity, message, source line, caret."""
+        head = f"{self.location()}: {self.severity}: "
+        if self.key is not None and self.line is None:
+            head += f"key '{self.key}': "
+        text = head + self.message
+        snippet = self._snippet()
+        return text + ("\n" + snippet if snippet else "")
+
+    def _snippet(self) -> str:
+        if self.source is None or self.line is None:
+            return ""
+        lines = self.source.splitlines()
+        if not 1 <= self.line <= len(lines):
+            return ""
+        raw = lines[self.line - 1]
+        col = max(1, self.column or 1)
+        # Show at most 120 characters around the column, so a 1 MB line stays readable.
+        start = max(0, col - 60)
+        shown = raw[start : start + 120]
+        shown = "".join(ch if ch.isprintable() else "?" for ch in shown)
+        caret_at = col - 1 - start
+        width = 1
+        if self.end_column is not None and self.end_column > col:
+            width = min(self.end_column - col, len(shown) - caret_at)
+        prefix = "..." if start else ""
+        return f"    {prefix}{shown}\n    {' ' * (len(prefix) + caret_at)}{'^' * max(1, width)}"
+
+    def __str__(self) -> str:
+        return f"{self.location()}: {self.message}"
+
+
+class BTSyntaxError(BTError):
+    """The text is not valid ``.bt`` source."""
+
+
+class BTCheckError(BTError):
+    """The source parses but does not check: unknown names, arities, types, references."""
+
+
+class BTImportError(BTError):
+    """An ``import`` names no registered vocabulary or readable ``.bt`` file."""
+
+
+class BTRuntimeError(BTError):
+    """A tree misbehaved while ticking (a leaf returned something that is not a status)."""
+
+
+class Diagnostic(BTError):
+    """A problem found by the checker; ``severity`` is ``"error"`` or ``"warning"``."""
+
+    def __init__(self, message: str, *, severity: str = "error", **kwargs) -> None:
+        super().__init__(message, **kwargs)
+        self.severity = severity

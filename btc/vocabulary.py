@@ -1,0 +1,314 @@
+"""Vocabularies: the actions, conditions and decorators a ``.bt`` file can use.
+
+A vocabulary is a named set of Python functions::
+
+    vocab = btc.Vocabulary("mine")
+
+    @vocab.condition
+    def enemy(ctx, dx: int, dy: int) -> bool: ...
+
+    @vocab.action
+    def jump(ctx) -> btc.Status: ...
+
+    @vocab.decorator
+    def cooldown(ctx, child, state, ticks: int) -> btc.Status: ...
+
+Signatures come from the functions: every parameter after ``ctx`` (after ``ctx, child, state``
+for a decorator) is a literal argument whose type is its annotation (``int``, ``float``, ``str``
+or ``bool``) or the type of its default.  A condition returns a truth value (SUCCESS or FAILURE,
+never RUNNING); an action returns a :class:`~btc.Status`; a decorator calls ``child()`` to tick
+its child and returns a status, keeping what it must remember in ``state`` (a dict of its own,
+cleared by ``Tree.reset``).
+
+``domains`` lists the values a parameter may take when trees are generated (the GP operators and
+the learner enumerate them); ``inline`` is an optional Python expression template the compiler may
+paste instead of a call, e.g. ``"{ctx}.grid[{dy}][{dx}]"``; the placeholders are the context
+variable and the parameters, substituted with ``repr`` of checked literals only.
+
+Files name vocabularies with ``import NAME``.  A name resolves, in order, to a vocabulary passed
+to :func:`btc.compile`, one registered with :func:`register`, a standard-library vocabulary, or
+one installed under the ``btc.vocabularies`` entry-point group.  Nothing else is imported: a
+``.bt`` file cannot load an arbitrary Python module.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import itertools
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any, NamedTuple
+
+from btc.ast import BUILTIN_DECORATORS, DECORATOR_ALIASES, Leaf
+
+__all__ = [
+    "Param",
+    "Entry",
+    "Vocabulary",
+    "register",
+    "resolve",
+    "available",
+    "KINDS",
+    "LITERAL_TYPES",
+    "RESERVED",
+]
+
+KINDS = ("action", "condition", "decorator")
+LITERAL_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool}
+#: Names no vocabulary may define: keywords and the built-in decorators.
+RESERVED = frozenset(
+    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
+    | set(BUILTIN_DECORATORS)
+    | set(DECORATOR_ALIASES)
+)
+
+_EMPTY = inspect.Parameter.empty
+
+
+class Param(NamedTuple):
+    """One literal parameter of a leaf or decorator."""
+
+    name: str
+    type: type
+    default: Any = _EMPTY
+    domain: tuple | None = None
+
+    @property
+    def required(self) -> bool:
+        return self.default is _EMPTY
+
+    def accepts(self, value: Any) -> bool:
+        """Whether a literal may be passed here (an int is accepted where a float is wanted)."""
+        if self.type is float:
+            return isinstance(value, int | float) and not isinstance(value, bool)
+        if self.type is int:
+            return isinstance(value, int) and not isinstance(value, bool)
+        return isinstance(value, self.type)
+
+
+class Entry(NamedTuple):
+    """A named action, condition or decorator of a vocabulary."""
+
+    kind: str
+    name: str
+    function: Callable[..., Any]
+    params: tuple[Param, ...]
+    inline: str | None
+    vocabulary: str
+    doc: str
+
+    @property
+    def arity(self) -> tuple[int, int]:
+        """(fewest, most) arguments."""
+        return (sum(p.required for p in self.params), len(self.params))
+
+    def signature(self) -> str:
+        parts = []
+        for p in self.params:
+            text = f"{p.name}: {p.type.__name__}"
+            if not p.required:
+                text += f" = {p.default!r}"
+            parts.append(text)
+        return f"{self.name}({', '.join(parts)})" if parts else self.name
+
+    def instances(self) -> Iterator[Leaf]:
+        """Every leaf this entry can form from its parameters' domains (required parameters
+        without a domain make it un-enumerable: nothing is yielded)."""
+        choices = []
+        for p in self.params:
+            if p.domain is not None:
+                choices.append(p.domain)
+            elif p.required:
+                return
+            else:
+                break
+        for args in itertools.product(*choices):
+            yield Leaf(self.name, args)
+
+
+class Vocabulary:
+    """A named collection of actions, conditions and decorators."""
+
+    def __init__(self, name: str, doc: str = "") -> None:
+        if not name.isidentifier():
+            raise ValueError(f"vocabulary name {name!r} is not an identifier")
+        self.name = name
+        self.doc = doc
+        self._entries: dict[str, Entry] = {}
+
+    # -- registration --------------------------------------------------------------------------
+
+    def action(self, fn: Callable | None = None, **options: Any):
+        """Register an action: ``fn(ctx, *params) -> Status``."""
+        return self._register("action", fn, options)
+
+    def condition(self, fn: Callable | None = None, **options: Any):
+        """Register a condition: ``fn(ctx, *params) -> bool``."""
+        return self._register("condition", fn, options)
+
+    def decorator(self, fn: Callable | None = None, **options: Any):
+        """Register a decorator: ``fn(ctx, child, state, *params) -> Status``."""
+        return self._register("decorator", fn, options)
+
+    def _register(self, kind: str, fn: Callable | None, options: Mapping[str, Any]):
+        allowed = {"name", "domains", "inline", "doc"}
+        unknown = set(options) - allowed
+        if unknown:
+            raise TypeError(f"unknown option(s) {sorted(unknown)}; expected {sorted(allowed)}")
+
+        def add(function: Callable) -> Callable:
+            self.add(kind, function, **options)
+            return function
+
+        return add(fn) if fn is not None else add
+
+    def add(
+        self,
+        kind: str,
+        function: Callable,
+        *,
+        name: str | None = None,
+        domains: Mapping[str, Iterable] | None = None,
+        inline: str | None = None,
+        doc: str | None = None,
+    ) -> Entry:
+        """Register ``function`` as a leaf or decorator of ``kind`` and return its entry."""
+        if kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}")
+        name = name or function.__name__
+        if not name.isidentifier() or name.startswith("__"):
+            raise ValueError(f"{name!r} is not a valid leaf name")
+        if name in RESERVED:
+            raise ValueError(f"{name!r} is reserved by the language")
+        if name in self._entries:
+            raise ValueError(f"{self.name} already defines {name!r}")
+        params = _params_of(function, kind, dict(domains or {}))
+        entry = Entry(
+            kind,
+            name,
+            function,
+            params,
+            inline,
+            self.name,
+            doc if doc is not None else inspect.getdoc(function) or "",
+        )
+        self._entries[name] = entry
+        return entry
+
+    # -- lookup --------------------------------------------------------------------------------
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._entries
+
+    def __getitem__(self, name: str) -> Entry:
+        return self._entries[name]
+
+    def get(self, name: str) -> Entry | None:
+        return self._entries.get(name)
+
+    def __iter__(self) -> Iterator[Entry]:
+        return iter(self._entries.values())
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def names(self, kind: str | None = None) -> list[str]:
+        return [e.name for e in self._entries.values() if kind is None or e.kind == kind]
+
+    def entries(self, kind: str | None = None) -> list[Entry]:
+        return [e for e in self._entries.values() if kind is None or e.kind == kind]
+
+    def instances(self, kind: str) -> list[Leaf]:
+        """All enumerable leaves of one kind (``"action"`` or ``"condition"``), in order."""
+        return [leaf for e in self.entries(kind) for leaf in e.instances()]
+
+    def __repr__(self) -> str:
+        counts = ", ".join(f"{len(self.entries(k))} {k}s" for k in KINDS)
+        return f"<Vocabulary {self.name!r}: {counts}>"
+
+
+def _params_of(function: Callable, kind: str, domains: dict[str, Iterable]) -> tuple[Param, ...]:
+    sig = inspect.signature(function)
+    skip = 3 if kind == "decorator" else 1
+    positional = list(sig.parameters.values())
+    if len(positional) < skip:
+        expected = "(ctx, child, state, ...)" if kind == "decorator" else "(ctx, ...)"
+        raise TypeError(f"{function.__name__}: a {kind} takes {expected}")
+    try:
+        hints = inspect.get_annotations(function, eval_str=True)
+    except Exception:
+        hints = dict(getattr(function, "__annotations__", {}))
+    params = []
+    for p in positional[skip:]:
+        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD, p.KEYWORD_ONLY):
+            raise TypeError(f"{function.__name__}: parameter {p.name!r} must be positional")
+        annotation = hints.get(p.name, _EMPTY)
+        if isinstance(annotation, str):
+            annotation = LITERAL_TYPES.get(annotation, annotation)
+        if annotation is _EMPTY and p.default is not _EMPTY:
+            annotation = type(p.default)
+        if annotation not in (int, float, str, bool):
+            raise TypeError(
+                f"{function.__name__}: parameter {p.name!r} needs an int, float, str or bool "
+                "annotation (or a default of one of those types)"
+            )
+        domain = domains.pop(p.name, None)
+        params.append(
+            Param(p.name, annotation, p.default, tuple(domain) if domain is not None else None)
+        )
+    if domains:
+        raise TypeError(f"{function.__name__}: domains for unknown parameters {sorted(domains)}")
+    return tuple(params)
+
+
+# ---------------------------------------------------------------------------------------------
+# The registry that ``import NAME`` resolves against.
+
+_REGISTRY: dict[str, Vocabulary] = {}
+
+#: Standard-library vocabularies: name -> module that defines ``vocabulary``.  Loaded on demand.
+_STDLIB: dict[str, str] = {
+    "platformer": "btc.stdlib.platformer.vocabulary",
+}
+
+
+def register(vocabulary: Vocabulary) -> Vocabulary:
+    """Make ``vocabulary`` importable from ``.bt`` files as ``import <name>``."""
+    _REGISTRY[vocabulary.name] = vocabulary
+    return vocabulary
+
+
+def resolve(name: str) -> Vocabulary | None:
+    """The vocabulary an ``import NAME`` statement means, or ``None``."""
+    if name in _REGISTRY:
+        return _REGISTRY[name]
+    module_name = _STDLIB.get(name)
+    if module_name is not None:
+        module = importlib.import_module(module_name)
+        vocab = module.vocabulary
+        _REGISTRY[name] = vocab
+        return vocab
+    try:
+        from importlib.metadata import entry_points
+
+        for ep in entry_points(group="btc.vocabularies"):
+            if ep.name == name:
+                vocab = ep.load()
+                if isinstance(vocab, Vocabulary):
+                    _REGISTRY[name] = vocab
+                    return vocab
+    except Exception:  # a broken third-party package must not break resolution of others
+        return None
+    return None
+
+
+def available() -> list[str]:
+    """Names ``import`` can resolve (registered, standard library, installed)."""
+    names = set(_REGISTRY) | set(_STDLIB)
+    try:
+        from importlib.metadata import entry_points
+
+        names |= {ep.name for ep in entry_points(group="btc.vocabularies")}
+    except Exception:
+        pass
+    return sorted(names)
