@@ -1,0 +1,790 @@
+"""The platformer engine: a headless, deterministic port of the Mario AI Framework's world.
+
+Source A (``amidos2006/Mario-AI-Framework`` @ b0f01f22): ``engine/core/MarioWorld.java``
+(:meth:`World._update`, bumps, spawning, the camera), ``engine/sprites/Mario.java``
+(:class:`Mario`) and ``engine/core/MarioForwardModel.java`` (the kill counters).  The order of
+operations is the framework's; numbers are float64 (the reference traces in
+``platformer/traces/`` are reproduced within 0.01 px, every discrete field exactly).
+
+Units: px and ticks, 16 px tiles, y grows downward, positions are the bottom centre of a box.
+
+    >>> world = World(["----", "M--F", "XXXX"], timer_ms=0)
+    >>> world.step(RIGHT)
+    >>> world.status
+    'RUNNING'
+"""
+
+from __future__ import annotations
+
+import math
+
+from .sprites import BulletBill, Fireball, FireFlower, LifeMushroom, Mushroom, spawn_enemy
+from .tiles import (
+    BLOCK_ALL,
+    BLOCK_LOWER,
+    BLOCKS_FALLING,
+    BLOCKS_LEVEL,
+    BLOCKS_RISING,
+    BREAKABLE,
+    BUMPABLE,
+    FEATURES,
+    IS_PICKABLE,
+    LIFE,
+    PICKABLE,
+    SPECIAL,
+    Level,
+)
+
+__all__ = ["World", "Mario", "LEFT", "RIGHT", "DOWN", "SPEED", "JUMP", "keys_to_action"]
+
+# Buttons as bits (the framework's boolean[5] is LEFT 0, RIGHT 1, DOWN 2, SPEED 3, JUMP 4).
+LEFT = 1
+RIGHT = 2
+DOWN = 4
+SPEED = 8
+JUMP = 16
+
+SCREEN_WIDTH = 256  # MarioGame.width
+SCREEN_HEIGHT = 256  # MarioGame.height
+_POWERUP_PAUSE = 9  # 3 * POWERUP_TIME
+_INERTIA = 0.89  # GROUND_INERTIA == AIR_INERTIA
+_OBS_BRICK = 22  # MarioForwardModel.OBS_BRICK, the param of a brick's BUMP event
+_OBS_QUESTION_BLOCK = 24  # MarioForwardModel.OBS_QUESTION_BLOCK
+
+_KILL_CAUSES = {
+    "STOMP_KILL": "stomp",
+    "FIRE_KILL": "fire",
+    "SHELL_KILL": "shell",
+    "FALL_KILL": "fall",
+}
+
+
+def keys_to_action(keys: int) -> str:
+    """A key bitmask in the traces' canonical ``LRDSJ`` order, ``-`` for none."""
+    text = "".join(
+        c
+        for bit, c in ((LEFT, "L"), (RIGHT, "R"), (DOWN, "D"), (SPEED, "S"), (JUMP, "J"))
+        if keys & bit
+    )
+    return text or "-"
+
+
+class Mario:
+    """Mario (Mario.java): physics, jumps, power modes, hurts and stomps.
+
+    Per tick (MECHANICS.md section 2): invulnerability counts down, ducking is re-evaluated on
+    the ground, the jump logic sets ``ya`` (``jump_time`` 7 -> ``ya = -1.9 * jump_time``), L/R
+    add 0.6 (1.2 with SPEED) to ``xa``, a fireball may be shot, |xa| < 0.5 snaps to 0, he moves
+    in <= 8 px steps with tile collision, then ``ya *= 0.85``, ``xa *= 0.89`` and ``ya += 3`` in
+    the air.
+    """
+
+    __slots__ = (
+        "world",
+        "x",
+        "y",
+        "xa",
+        "ya",
+        "width",
+        "height",
+        "facing",
+        "alive",
+        "is_large",
+        "is_fire",
+        "on_ground",
+        "was_on_ground",
+        "ducking",
+        "can_shoot",
+        "may_jump",
+        "jump_time",
+        "x_jump_speed",
+        "y_jump_speed",
+        "invulnerable",
+        "x_jump_start",
+        "keys",
+        "type",
+        "type_value",
+        "is_enemy",
+        "initial_code",
+    )
+
+    def __init__(self, world: World, x: float, y: float) -> None:
+        self.world = world
+        self.x = x + 8.0
+        self.y = y + 15.0
+        self.xa = 0.0
+        self.ya = 0.0
+        self.width = 4
+        self.height = 24
+        self.facing = 1
+        self.alive = True
+        self.is_large = False
+        self.is_fire = False
+        self.on_ground = False
+        self.was_on_ground = False
+        self.ducking = False
+        self.can_shoot = False
+        self.may_jump = False
+        self.jump_time = 0
+        self.x_jump_speed = 0.0
+        self.y_jump_speed = 0.0
+        self.invulnerable = 0
+        self.x_jump_start = -100.0
+        self.keys = 0
+        self.type = "MARIO"
+        self.type_value = -31
+        self.is_enemy = False
+        self.initial_code = -1
+
+    @property
+    def mode(self) -> int:
+        """0 small, 1 large, 2 fire (getMarioMode)."""
+        return 2 if self.is_fire else 1 if self.is_large else 0
+
+    # Mario takes part in the world's sprite loops; these do nothing for him.
+    def collide_check(self) -> None:
+        pass
+
+    def bump_check(self, tx: int, ty: int) -> None:
+        pass
+
+    def shell_collide_check(self, shell) -> bool:
+        return False
+
+    def fireball_collide_check(self, fireball) -> bool:
+        return False
+
+    def update(self) -> None:
+        if not self.alive:
+            return
+        keys = self.keys
+        world = self.world
+        if self.invulnerable > 0:
+            self.invulnerable -= 1
+        on_ground = self.on_ground
+        self.was_on_ground = on_ground
+        sideways = 1.2 if keys & SPEED else 0.6
+        if on_ground:
+            self.ducking = bool(keys & DOWN) and self.is_large
+        if self.is_large:
+            self.height = 12 if self.ducking else 24
+        else:
+            self.height = 12
+
+        xa = self.xa
+        if xa > 2:
+            self.facing = 1
+        if xa < -2:
+            self.facing = -1
+
+        jump_time = self.jump_time
+        if keys & JUMP or (jump_time < 0 and not on_ground):
+            if jump_time < 0:
+                self.xa = self.x_jump_speed
+                self.ya = -jump_time * self.y_jump_speed
+                self.jump_time = jump_time + 1
+            elif on_ground and self.may_jump:
+                self.x_jump_speed = 0.0
+                self.y_jump_speed = -1.9
+                self.jump_time = 7
+                self.ya = 7 * -1.9
+                self.on_ground = False
+                x = self.x
+                top = self.y - 4 - self.height
+                w = self.width
+                # The JUMP event is only reported when the head has room (the probes may bump).
+                if not (
+                    self._blocking(x, top, 0, -4)
+                    or self._blocking(x - w, top, 0, -4)
+                    or self._blocking(x + w, top, 0, -4)
+                ):
+                    self.x_jump_start = self.x
+                    world.add_event("JUMP", 0)
+            elif jump_time > 0:
+                self.xa += self.x_jump_speed
+                self.ya = jump_time * self.y_jump_speed
+                self.jump_time = jump_time - 1
+        else:
+            self.jump_time = 0
+
+        ducking = self.ducking
+        if keys & LEFT and not ducking:
+            self.xa -= sideways
+            if self.jump_time >= 0:
+                self.facing = -1
+        if keys & RIGHT and not ducking:
+            self.xa += sideways
+            if self.jump_time >= 0:
+                self.facing = 1
+
+        if keys & SPEED and self.can_shoot and self.is_fire and world.fireballs_on_screen < 2:
+            world.add_sprite(Fireball(self.x + self.facing * 6, self.y - 20, self.facing))
+        self.can_shoot = not keys & SPEED
+        self.may_jump = self.on_ground and not keys & JUMP
+
+        if -0.5 < self.xa < 0.5:
+            self.xa = 0.0
+
+        self.on_ground = False
+        self._move(self.xa, 0)
+        self._move(0, self.ya)
+        if not self.was_on_ground and self.on_ground and self.x_jump_start >= 0:
+            world.add_event("LAND", 0)
+            self.x_jump_start = -100.0
+
+        if self.x < 0:
+            self.x = 0.0
+            self.xa = 0.0
+        exit_x = world.exit_x
+        if self.x > exit_x:
+            self.x = float(exit_x)
+            self.xa = 0.0
+            world._win()
+
+        self.ya *= 0.85
+        self.xa *= _INERTIA
+        if not self.on_ground:
+            self.ya += 3
+
+    def _move(self, xa: float, ya: float) -> bool:
+        """Mario.move: like the sprites' move, but his probes collect coins and bump blocks."""
+        while xa > 8:
+            if not self._move(8, 0):
+                return False
+            xa -= 8
+        while xa < -8:
+            if not self._move(-8, 0):
+                return False
+            xa += 8
+        while ya > 8:
+            if not self._move(0, 8):
+                return False
+            ya -= 8
+        while ya < -8:
+            if not self._move(0, -8):
+                return False
+            ya += 8
+
+        x = self.x
+        y = self.y
+        w = self.width
+        h = self.height
+        blocking = self._blocking
+        collide = False
+        if ya > 0:
+            if (
+                blocking(x + xa - w, y + ya, xa, 0)
+                or blocking(x + xa + w, y + ya, xa, 0)
+                or blocking(x + xa - w, y + ya + 1, xa, ya)
+                or blocking(x + xa + w, y + ya + 1, xa, ya)
+            ):
+                collide = True
+        elif ya < 0:
+            if (
+                blocking(x + xa, y + ya - h, xa, ya)
+                or blocking(x + xa - w, y + ya - h, xa, ya)
+                or blocking(x + xa + w, y + ya - h, xa, ya)
+            ):
+                collide = True
+        if xa > 0:
+            if blocking(x + xa + w, y + ya - h, xa, ya):
+                collide = True
+            if blocking(x + xa + w, y + ya - h // 2, xa, ya):
+                collide = True
+            if blocking(x + xa + w, y + ya, xa, ya):
+                collide = True
+        elif xa < 0:
+            if blocking(x + xa - w, y + ya - h, xa, ya):
+                collide = True
+            if blocking(x + xa - w, y + ya - h // 2, xa, ya):
+                collide = True
+            if blocking(x + xa - w, y + ya, xa, ya):
+                collide = True
+
+        if collide:
+            if xa < 0:
+                self.x = float(int((x - w) * 0.0625) * 16 + w)
+                self.xa = 0.0
+            elif xa > 0:
+                self.x = float(int((x + w) * 0.0625 + 1) * 16 - w - 1)
+                self.xa = 0.0
+            if ya < 0:
+                self.y = float(int((y - h) * 0.0625) * 16 + h)
+                self.jump_time = 0
+                self.ya = 0.0
+            elif ya > 0:
+                self.y = float(int((y - 1) * 0.0625 + 1) * 16 - 1)
+                self.on_ground = True
+            return False
+        self.x = x + xa
+        self.y = y + ya
+        return True
+
+    def _blocking(self, px: float, py: float, xa: float, ya: float) -> bool:
+        """Mario.isBlocking: is the tile under (px, py) solid for this motion?  Touching a coin
+        collects it; a solid tile hit while rising is bumped."""
+        xt = int(px * 0.0625)
+        yt = int(py * 0.0625)
+        if xt == int(self.x * 0.0625) and yt == int(self.y * 0.0625):
+            return False
+        level = self.world.level
+        h = level.tile_height
+        if yt < 0 or yt >= h:
+            return False
+        cx = xt
+        if cx < 0:
+            cx = 0
+        elif cx >= level.tile_width:
+            cx = level.tile_width - 1
+        t = level.tiles[cx * h + yt]
+        if ya < 0:
+            blocking = BLOCKS_RISING[t] == 1
+        elif ya > 0:
+            blocking = BLOCKS_FALLING[t] == 1
+        else:
+            blocking = BLOCKS_LEVEL[t] == 1
+        if IS_PICKABLE[t]:
+            world = self.world
+            world.add_event("COLLECT", t)
+            self.collect_coin()
+            level.set_block(xt, yt, 0)
+        if blocking and ya < 0:
+            self.world.bump(xt, yt, self.is_large)
+        return blocking
+
+    def stomp(self, target) -> None:
+        """Bounce off a stomped enemy, shell or bullet bill: feet to its middle, ``ya = -15.2``,
+        ``jump_time = 8``, invulnerable for 1 tick."""
+        if not self.alive:
+            return
+        target_y = target.y - target.height // 2
+        self._move(0, target_y - self.y)
+        self.x_jump_speed = 0.0
+        self.y_jump_speed = -1.9
+        self.jump_time = 8
+        self.ya = 8 * -1.9
+        self.on_ground = False
+        self.invulnerable = 1
+
+    def get_hurt(self) -> None:
+        """Fire -> large -> small -> dead; a hit freezes the world 9 ticks and gives 32 ticks
+        of invulnerability."""
+        if self.invulnerable > 0 or not self.alive:
+            return
+        world = self.world
+        world.hits += 1
+        if self.is_large:
+            world.pause_timer = _POWERUP_PAUSE
+            if self.is_fire:
+                self.is_fire = False
+            else:
+                self.is_large = False
+            self.invulnerable = 32
+        else:
+            world._lose()
+
+    def get_flower(self) -> None:
+        if not self.alive:
+            return
+        if not self.is_fire:
+            self.world.pause_timer = _POWERUP_PAUSE
+            self.is_fire = True
+            self.is_large = True
+        else:
+            self.collect_coin()
+
+    def get_mushroom(self) -> None:
+        if not self.alive:
+            return
+        if not self.is_large:
+            self.world.pause_timer = _POWERUP_PAUSE
+            self.is_large = True
+        else:
+            self.collect_coin()
+
+    def kick(self, shell) -> None:
+        if not self.alive:
+            return
+        self.invulnerable = 1
+
+    def collect_1up(self) -> None:
+        if not self.alive:
+            return
+        self.world.lives += 1
+
+    def collect_coin(self) -> None:
+        if not self.alive:
+            return
+        world = self.world
+        world.coins += 1
+        if world.coins % 100 == 0:
+            self.collect_1up()
+
+
+class World:
+    """One game: the tile map, Mario and the sprites, advanced one tick per :meth:`step`.
+
+    ``rows`` is the ASCII level exactly as the framework's ``initializeLevel`` reads it,
+    ``mode`` Mario's starting mode (0 small, 1 large, 2 fire) and ``timer_ms`` the time limit
+    (30 ms per tick; <= 0 means none).  The constructor performs the framework's first update
+    with no button held, so the state afterwards is the traces' tick 0.
+    """
+
+    def __init__(
+        self,
+        rows: list[str],
+        mode: int = 0,
+        timer_ms: int = 20000,
+        *,
+        filename: str | None = None,
+    ) -> None:
+        level = Level(list(rows), filename=filename)
+        self.level = level
+        self.width = level.tile_width
+        self.height = level.tile_height
+        self.exit_x = level.exit_tile[0] * 16
+        self.status = "RUNNING"
+        self.pause_timer = 0
+        self.fireballs_on_screen = 0
+        self.time_left_ms = int(timer_ms)
+        self.camera_x = 0.0
+        self.camera_y = 0.0
+        self.world_tick = 0
+        self.tick = 0
+        self.coins = 0
+        self.lives = 0
+        self.kills_by = {"stomp": 0, "fire": 0, "shell": 0, "fall": 0}
+        self.hurts = 0
+        self.hits = 0
+        self.events: list[tuple[str, int]] = []
+        self.keys = 0
+        mx, my = level.mario_tile
+        mario = Mario(self, mx * 16.0, my * 16.0)
+        mario.is_large = mode > 0
+        mario.is_fire = mode > 1
+        self.mario = mario
+        self.start_x = mario.x
+        self.sprites: list = [mario]
+        self._added: list = []
+        self._removed: list = []
+        self._shells: list = []
+        self._fireballs: list = []
+        self._cells: frozenset[tuple[int, int]] | None = None
+        self._update(0)
+
+    # -- public interface -----------------------------------------------------------------
+
+    def step(self, keys: int) -> None:
+        """Advance one tick with ``keys`` (LEFT|RIGHT|DOWN|SPEED|JUMP) held.
+
+        Counts the tick's events the way ``MarioForwardModel.advance`` does (so an event that
+        starts a pause is counted again on each of the 9 pause ticks).  Once the game is over
+        this does nothing.
+        """
+        if self.status != "RUNNING":
+            return
+        self._cells = None
+        self.keys = keys
+        self._update(keys)
+        self.tick += 1
+        if self.events:
+            kills_by = self.kills_by
+            for kind, _ in self.events:
+                if kind == "HURT":
+                    self.hurts += 1
+                else:
+                    cause = _KILL_CAUSES.get(kind)
+                    if cause is not None:
+                        kills_by[cause] += 1
+
+    @property
+    def kills(self) -> int:
+        """All kills (stomp + fire + shell + fall), counted as the traces count them."""
+        k = self.kills_by
+        return k["stomp"] + k["fire"] + k["shell"] + k["fall"]
+
+    @property
+    def enemies(self) -> list:
+        """Enemies, piranhas and bullet bills, in the engine's order (newest first)."""
+        return [s for s in self.sprites if s.is_enemy and s is not self.mario]
+
+    @property
+    def others(self) -> list:
+        """Shells, fireballs and items, in the engine's order."""
+        mario = self.mario
+        return [s for s in self.sprites if not s.is_enemy and s is not mario]
+
+    def state(self) -> dict:
+        """The trace's tick object: the same field names, values and sprite objects."""
+        m = self.mario
+        ex = self.exit_x
+        return {
+            "tick": self.tick,
+            "world_tick": self.world_tick,
+            "action": keys_to_action(self.keys),
+            "x": m.x,
+            "y": m.y,
+            "xa": m.xa,
+            "ya": m.ya,
+            "on_ground": m.on_ground,
+            "may_jump": m.may_jump,
+            "jump_time": m.jump_time,
+            "facing": m.facing,
+            "ducking": m.ducking,
+            "height": m.height,
+            "invulnerable": m.invulnerable,
+            "mode": m.mode,
+            "status": self.status,
+            "completion": m.x / ex if ex else 1.0,
+            "kills": self.kills,
+            "hurts": self.hurts,
+            "coins": self.coins,
+            "pause_timer": self.pause_timer,
+            "time_left_ms": self.time_left_ms,
+            "events": [{"type": t, "param": p} for t, p in self.events],
+            "enemies": [s.to_dict() for s in self.enemies],
+            "others": [s.to_dict() for s in self.others],
+        }
+
+    def tile_blocks(self, tx: int, ty: int) -> bool:
+        """Is tile (tx, ty) an obstacle for Mario: solid or a jump-through platform?
+
+        Below or above the map: no.  Left or right of the map: yes (walls).
+        """
+        level = self.level
+        if ty < 0 or ty >= level.tile_height:
+            return False
+        if tx < 0 or tx >= level.tile_width:
+            return True
+        return bool(FEATURES[level.tiles[tx * level.tile_height + ty]] & (BLOCK_ALL | BLOCK_LOWER))
+
+    def enemy_cells(self) -> frozenset[tuple[int, int]]:
+        """The tiles overlapped by a live enemy's box (enemies, piranhas, bullet bills and
+        shells; not fireballs or items).  The box [x - w, x + w) x [y - height, y) is
+        half-open, so a box touching a tile edge does not enter that tile.  Computed once per
+        tick."""
+        cells = self._cells
+        if cells is None:
+            found = set()
+            mario = self.mario
+            for s in self.sprites:
+                if not s.alive or s is mario or not (s.is_enemy or s.type_value == 14):
+                    continue
+                x0 = math.floor((s.x - s.width) / 16)
+                x1 = math.ceil((s.x + s.width) / 16) - 1
+                y0 = math.floor((s.y - s.height) / 16)
+                y1 = math.ceil(s.y / 16) - 1
+                for tx in range(x0, x1 + 1):
+                    for ty in range(y0, y1 + 1):
+                        found.add((tx, ty))
+            cells = self._cells = frozenset(found)
+        return cells
+
+    # -- called by the sprites ---------------------------------------------------------------
+
+    def add_event(self, kind: str, param: int) -> None:
+        self.events.append((kind, param))
+
+    def add_sprite(self, sprite) -> None:
+        """MarioWorld.addSprite: queue it for the front of the list and update it once now."""
+        self._added.append(sprite)
+        sprite.alive = True
+        sprite.world = self
+        sprite.update()
+
+    def remove_sprite(self, sprite) -> None:
+        self._removed.append(sprite)
+        sprite.alive = False
+
+    def check_shell_collide(self, shell) -> None:
+        self._shells.append(shell)
+
+    def check_fireball_collide(self, fireball) -> None:
+        self._fireballs.append(fireball)
+
+    def bump(self, tx: int, ty: int, can_break_bricks: bool) -> None:
+        """Something hit tile (tx, ty) from below (or a shell hit it sideways)."""
+        level = self.level
+        block = level.get_block(tx, ty)
+        features = FEATURES[block]
+        if features & BUMPABLE:
+            self.bump_into(tx, ty - 1)
+            self.add_event("BUMP", _OBS_QUESTION_BLOCK)
+            level.set_block(tx, ty, 14)
+            if features & SPECIAL:
+                if not self.mario.is_large:
+                    self.add_sprite(Mushroom(tx * 16 + 9.0, ty * 16 + 8.0))
+                else:
+                    self.add_sprite(FireFlower(tx * 16 + 9.0, ty * 16 + 8.0))
+            elif features & LIFE:
+                self.add_sprite(LifeMushroom(tx * 16 + 9.0, ty * 16 + 8.0))
+            else:
+                self.mario.collect_coin()
+        if features & BREAKABLE:
+            self.bump_into(tx, ty - 1)
+            if can_break_bricks:
+                self.add_event("BUMP", _OBS_BRICK)
+                level.set_block(tx, ty, 0)
+
+    def bump_into(self, tx: int, ty: int) -> None:
+        """The tile above a bumped one: a coin there is collected, sprites on it are hit."""
+        level = self.level
+        block = level.get_block(tx, ty)
+        if FEATURES[block] & PICKABLE:
+            self.add_event("COLLECT", block)
+            self.mario.collect_coin()
+            level.set_block(tx, ty, 0)
+        for sprite in self.sprites:
+            sprite.bump_check(tx, ty)
+
+    # -- the update ------------------------------------------------------------------------
+
+    def _win(self) -> None:
+        self.add_event("WIN", 0)
+        self.status = "WIN"
+
+    def _lose(self) -> None:
+        self.add_event("LOSE", 0)
+        self.status = "LOSE"
+        self.mario.alive = False
+
+    def _timeout(self) -> None:
+        self.status = "TIME_OUT"
+        self.mario.alive = False
+
+    def _update(self, keys: int) -> None:
+        """MarioWorld.update, step by step."""
+        if self.status != "RUNNING":
+            return
+        if self.pause_timer > 0:
+            # Frozen: nothing moves and lastFrameEvents is not cleared.
+            self.pause_timer -= 1
+            return
+        if self.time_left_ms > 0:
+            self.time_left_ms -= 30
+            if self.time_left_ms <= 0:
+                self.time_left_ms = 0
+                self._timeout()
+                return
+        self.world_tick += 1
+        tick = self.world_tick
+        level = self.level
+        mario = self.mario
+
+        cam_x = mario.x - SCREEN_WIDTH / 2
+        if cam_x + SCREEN_WIDTH > level.width:
+            cam_x = level.width - SCREEN_WIDTH
+        if cam_x < 0:
+            cam_x = 0
+        cam_y = mario.y - SCREEN_HEIGHT / 2
+        if cam_y + SCREEN_HEIGHT > level.height:
+            cam_y = level.height - SCREEN_HEIGHT
+        if cam_y < 0:
+            cam_y = 0
+        self.camera_x = cam_x
+        self.camera_y = cam_y
+
+        self.events.clear()
+
+        # Sprites far outside the camera are removed; Mario removed means LOSE.
+        sprites = self.sprites
+        lo = cam_x - 64
+        hi = cam_x + SCREEN_WIDTH + 64
+        bottom = level.height + 32
+        fireballs = 0
+        for s in sprites:
+            if s.x < lo or s.x > hi or s.y > bottom:
+                if s is mario:
+                    self._lose()
+                self.remove_sprite(s)
+                if s.is_enemy and s.y > SCREEN_HEIGHT + 32:
+                    self.add_event("FALL_KILL", s.type_value)
+                continue
+            if s.type_value == 16:
+                fireballs += 1
+        self.fireballs_on_screen = fireballs
+
+        # Spawn the enemies of the cells in the camera window +- 1 tile, and fire cannons.
+        x_first = int(cam_x) // 16 - 1
+        x_last = int(cam_x + SCREEN_WIDTH) // 16 + 1
+        y_first = int(cam_y) // 16 - 1
+        y_last = int(cam_y + SCREEN_HEIGHT) // 16 + 1
+        w = level.tile_width
+        spawns = level.spawns
+        cannons = level.cannons
+        fire = tick % 100 == 0
+        codes = None
+        mx = mario.x
+        for x in range(x_first, x_last + 1):
+            cells = spawns[x] if 0 <= x < w else ()
+            heads = ()
+            if fire:
+                heads = cannons[0 if x < 0 else w - 1 if x >= w else x]
+            if not cells and not heads:
+                continue
+            direction = 0
+            if x * 16 + 8 > mx + 16:
+                direction = -1
+            if x * 16 + 8 < mx - 16:
+                direction = 1
+            if heads and direction != 0:
+                order = sorted(
+                    [(c.y, 0, c) for c in cells] + [(y, 1, None) for y in heads],
+                    key=lambda e: (e[0], e[1]),
+                )
+            else:
+                order = [(c.y, 0, c) for c in cells]
+            for y, kind, cell in order:
+                if y < y_first or y > y_last:
+                    continue
+                if kind == 0:
+                    if codes is None:
+                        codes = {s.initial_code for s in sprites}
+                    if cell.code not in codes and cell.last_seen != tick - 1:
+                        sprite = spawn_enemy(cell.sprite, x, y, direction)
+                        sprite.initial_code = cell.code
+                        self.add_sprite(sprite)
+                    cell.last_seen = tick
+                else:
+                    self.add_sprite(
+                        BulletBill(x * 16 + 8.0 + direction * 8, y * 16 + 15.0, direction)
+                    )
+
+        mario.keys = keys
+        for s in sprites:
+            if s.alive:
+                s.update()
+        for s in sprites:
+            if s.alive:
+                s.collide_check()
+
+        shells = self._shells
+        if shells:
+            for shell in shells:
+                for s in sprites:
+                    if s is not shell and shell.alive and s.alive:
+                        if s.shell_collide_check(shell):
+                            self.remove_sprite(s)
+            shells.clear()
+        fbs = self._fireballs
+        if fbs:
+            for fb in fbs:
+                for s in sprites:
+                    if s is not fb and fb.alive and s.alive:
+                        if s.fireball_collide_check(fb):
+                            self.remove_sprite(fb)
+            fbs.clear()
+
+        added = self._added
+        removed = self._removed
+        if added or removed:
+            if removed:
+                gone = {id(s) for s in removed}
+                kept = [s for s in sprites if id(s) not in gone]
+                if added:
+                    kept = [s for s in added if id(s) not in gone] + kept
+            else:
+                kept = added + sprites
+            self.sprites = kept
+            self._added = []
+            removed.clear()

@@ -1,0 +1,682 @@
+"""Every sprite of the platformer except Mario: enemies, shells, fireballs, items, bullet bills.
+
+A line-by-line port of the Mario AI Framework's sprites (source A, package ``engine.sprites``:
+``Enemy.java``, ``FlowerEnemy.java``, ``Shell.java``, ``Fireball.java``, ``BulletBill.java``,
+``Mushroom.java``, ``FireFlower.java``, ``LifeMushroom.java``; the base ``MarioSprite.java``),
+keeping the order of operations, in float64 (MECHANICS.md sections 4 and 5 list the numbers).
+
+Positions are the bottom centre of the box, in px, y down.  A sprite talks to its world only
+through ``world.level`` (the tile map), ``world.mario``, ``world.add_sprite``,
+``world.remove_sprite``, ``world.add_event``, ``world.bump`` and the two collision queues.
+"""
+
+from __future__ import annotations
+
+from .tiles import BLOCKS_FALLING, BLOCKS_LEVEL, BLOCKS_RISING, SPRITE_VALUES
+
+__all__ = [
+    "Sprite",
+    "Enemy",
+    "FlowerEnemy",
+    "Shell",
+    "Fireball",
+    "BulletBill",
+    "Mushroom",
+    "FireFlower",
+    "LifeMushroom",
+    "spawn_enemy",
+]
+
+_INERTIA = 0.89  # GROUND_INERTIA == AIR_INERTIA in every sprite class
+
+
+class Sprite:
+    """Common state of every sprite (MarioSprite.java)."""
+
+    __slots__ = (
+        "type",
+        "type_value",
+        "is_enemy",
+        "x",
+        "y",
+        "xa",
+        "ya",
+        "width",
+        "height",
+        "facing",
+        "alive",
+        "world",
+        "initial_code",
+        "on_ground",
+    )
+
+    #: reported in the trace's ``enemies`` list (Enemy, FlowerEnemy, BulletBill)
+    IS_ENEMY = False
+
+    def __init__(self, x: float, y: float, type_: str) -> None:
+        self.type = type_
+        self.type_value = SPRITE_VALUES[type_]
+        self.is_enemy = self.IS_ENEMY
+        self.x = x
+        self.y = y
+        self.xa = 0.0
+        self.ya = 0.0
+        self.width = 16
+        self.height = 16
+        self.facing = 1
+        self.alive = True
+        self.world = None
+        self.initial_code = -1
+        self.on_ground = False
+
+    def update(self) -> None:
+        pass
+
+    def collide_check(self) -> None:
+        pass
+
+    def bump_check(self, tx: int, ty: int) -> None:
+        pass
+
+    def shell_collide_check(self, shell: Shell) -> bool:
+        return False
+
+    def fireball_collide_check(self, fireball: Fireball) -> bool:
+        return False
+
+    def to_dict(self) -> dict:
+        """The trace's sprite object (type, x, y, xa, ya, facing)."""
+        return {
+            "type": self.type,
+            "x": self.x,
+            "y": self.y,
+            "xa": self.xa,
+            "ya": self.ya,
+            "facing": self.facing,
+        }
+
+    def __repr__(self) -> str:
+        return f"<{self.type} x={self.x:.2f} y={self.y:.2f} xa={self.xa:.3f} ya={self.ya:.3f}>"
+
+    # -- movement shared by the walking sprites (identical move() in Enemy, Shell, Fireball,
+    # Mushroom, LifeMushroom) ---------------------------------------------------------------
+
+    def _blocking(self, px: float, py: float, xa: float, ya: float) -> bool:
+        """isBlocking of the walking sprites: the tile under (px, py), never their own tile."""
+        xt = int(px * 0.0625)
+        yt = int(py * 0.0625)
+        if xt == int(self.x * 0.0625) and yt == int(self.y * 0.0625):
+            return False
+        level = self.world.level
+        h = level.tile_height
+        if yt < 0 or yt >= h:
+            return False
+        if xt < 0:
+            xt = 0
+        elif xt >= level.tile_width:
+            xt = level.tile_width - 1
+        t = level.tiles[xt * h + yt]
+        if ya < 0:
+            return BLOCKS_RISING[t] == 1
+        if ya > 0:
+            return BLOCKS_FALLING[t] == 1
+        return BLOCKS_LEVEL[t] == 1
+
+    def _move(self, xa: float, ya: float, avoid_cliffs: bool = False) -> bool:
+        """Move by (xa, ya) in steps of at most 8 px; on a collision snap to the tile edge,
+        zero the blocked speed and return False (Enemy.move and its copies)."""
+        while xa > 8:
+            if not self._move(8, 0, avoid_cliffs):
+                return False
+            xa -= 8
+        while xa < -8:
+            if not self._move(-8, 0, avoid_cliffs):
+                return False
+            xa += 8
+        while ya > 8:
+            if not self._move(0, 8, avoid_cliffs):
+                return False
+            ya -= 8
+        while ya < -8:
+            if not self._move(0, -8, avoid_cliffs):
+                return False
+            ya += 8
+
+        x = self.x
+        y = self.y
+        w = self.width
+        h = self.height
+        blocking = self._blocking
+        collide = False
+        if ya > 0:
+            if (
+                blocking(x + xa - w, y + ya, xa, 0)
+                or blocking(x + xa + w, y + ya, xa, 0)
+                or blocking(x + xa - w, y + ya + 1, xa, ya)
+                or blocking(x + xa + w, y + ya + 1, xa, ya)
+            ):
+                collide = True
+        elif ya < 0:
+            if (
+                blocking(x + xa, y + ya - h, xa, ya)
+                or blocking(x + xa - w, y + ya - h, xa, ya)
+                or blocking(x + xa + w, y + ya - h, xa, ya)
+            ):
+                collide = True
+        if xa > 0:
+            if blocking(x + xa + w, y + ya - h, xa, ya):
+                collide = True
+            if blocking(x + xa + w, y + ya - h // 2, xa, ya):
+                collide = True
+            if blocking(x + xa + w, y + ya, xa, ya):
+                collide = True
+            # Red koopas turn at ledges: the cell below the leading edge must block.
+            if (
+                avoid_cliffs
+                and self.on_ground
+                and not self.world.level.is_blocking(
+                    int((x + xa + w) * 0.0625), int(y * 0.0625 + 1), xa, 1
+                )
+            ):
+                collide = True
+        elif xa < 0:
+            if blocking(x + xa - w, y + ya - h, xa, ya):
+                collide = True
+            if blocking(x + xa - w, y + ya - h // 2, xa, ya):
+                collide = True
+            if blocking(x + xa - w, y + ya, xa, ya):
+                collide = True
+            if (
+                avoid_cliffs
+                and self.on_ground
+                and not self.world.level.is_blocking(
+                    int((x + xa - w) * 0.0625), int(y * 0.0625 + 1), xa, 1
+                )
+            ):
+                collide = True
+
+        if collide:
+            if xa < 0:
+                self.x = float(int((x - w) * 0.0625) * 16 + w)
+                self.xa = 0.0
+            elif xa > 0:
+                self.x = float(int((x + w) * 0.0625 + 1) * 16 - w - 1)
+                self.xa = 0.0
+            if ya < 0:
+                self.y = float(int((y - h) * 0.0625) * 16 + h)
+                self.ya = 0.0
+            elif ya > 0:
+                self.y = float(int(y * 0.0625 + 1) * 16 - 1)
+                self.on_ground = True
+            return False
+        self.x = x + xa
+        self.y = y + ya
+        return True
+
+
+class Enemy(Sprite):
+    """Goombas, koopas and spikies, winged or not (Enemy.java).
+
+    Walks at 1.75 px/tick and turns at walls; gravity ``ya = 0.85 ya + 2``; winged ones fall
+    with ``ya = 0.95 ya + 0.6`` and hop with ``ya = -10`` on landing.  Red koopas turn at ledges.
+    """
+
+    __slots__ = ("winged", "avoid_cliffs", "no_fireball_death")
+    IS_ENEMY = True
+
+    def __init__(self, x: float, y: float, facing: int, type_: str) -> None:
+        super().__init__(x, y, type_)
+        self.width = 4
+        self.height = 24 if "KOOPA" in type_ else 12
+        self.winged = self.type_value % 2 == 1
+        self.avoid_cliffs = type_ in ("RED_KOOPA", "RED_KOOPA_WINGED")
+        self.no_fireball_death = type_ in ("SPIKY", "SPIKY_WINGED")
+        self.facing = facing if facing != 0 else 1
+
+    def to_dict(self) -> dict:
+        d = super().to_dict()
+        d["winged"] = self.winged
+        return d
+
+    def update(self) -> None:
+        if not self.alive:
+            return
+        if self.xa > 2:
+            self.facing = 1
+        if self.xa < -2:
+            self.facing = -1
+        self.xa = self.facing * 1.75
+        if not self._move(self.xa, 0, self.avoid_cliffs):
+            self.facing = -self.facing
+        self.on_ground = False
+        self._move(0, self.ya, self.avoid_cliffs)
+        winged = self.winged
+        self.ya *= 0.95 if winged else 0.85
+        self.xa *= _INERTIA
+        if not self.on_ground:
+            self.ya += 0.6 if winged else 2
+        elif winged:
+            self.ya = -10.0
+
+    def collide_check(self) -> None:
+        if not self.alive:
+            return
+        world = self.world
+        mario = world.mario
+        dx = mario.x - self.x
+        dy = mario.y - self.y
+        reach = self.width * 2 + 4
+        if -reach < dx < reach and -self.height < dy < mario.height:
+            if (
+                self.type_value not in (8, 9, 11)  # spikies and piranhas cannot be stomped
+                and mario.ya > 0
+                and dy <= 0
+                and (not mario.on_ground or not mario.was_on_ground)
+            ):
+                mario.stomp(self)
+                if self.winged:
+                    self.winged = False
+                    self.ya = 0.0
+                else:
+                    t = self.type_value
+                    if t == 6 or t == 7:
+                        world.add_sprite(Shell(self.x, self.y, 1, self.initial_code))
+                    elif t == 4 or t == 5:
+                        world.add_sprite(Shell(self.x, self.y, 0, self.initial_code))
+                    world.add_event("STOMP_KILL", t)
+                    world.remove_sprite(self)
+            else:
+                world.add_event("HURT", self.type_value)
+                mario.get_hurt()
+
+    def shell_collide_check(self, shell: Shell) -> bool:
+        if not self.alive:
+            return False
+        dx = shell.x - self.x
+        dy = shell.y - self.y
+        if -16 < dx < 16 and -self.height < dy < shell.height:
+            self.xa = shell.facing * 2.0
+            self.ya = -5.0
+            self.world.add_event("SHELL_KILL", self.type_value)
+            self.world.remove_sprite(self)
+            return True
+        return False
+
+    def fireball_collide_check(self, fireball: Fireball) -> bool:
+        if not self.alive:
+            return False
+        dx = fireball.x - self.x
+        dy = fireball.y - self.y
+        if -16 < dx < 16 and -self.height < dy < fireball.height:
+            if self.no_fireball_death:
+                return True  # spikies absorb the fireball
+            self.xa = fireball.facing * 2.0
+            self.ya = -5.0
+            self.world.add_event("FIRE_KILL", self.type_value)
+            self.world.remove_sprite(self)
+            return True
+        return False
+
+    def bump_check(self, tx: int, ty: int) -> None:
+        # An enemy standing on a bumped tile dies, with no kill event.
+        if not self.alive:
+            return
+        if (
+            self.x + self.width > tx * 16
+            and self.x - self.width < tx * 16 + 16
+            and ty == int((self.y - 1) * 0.0625)
+        ):
+            self.xa = -self.world.mario.facing * 2.0
+            self.ya = -5.0
+            self.world.remove_sprite(self)
+
+
+class FlowerEnemy(Enemy):
+    """The piranha plant of a ``T`` pipe (FlowerEnemy.java @ b0f01f22).
+
+    It rises 1 px/tick to 20 px above its start, waits 40 ticks, sinks, waits 40 ticks and
+    rises again only when Mario is more than 24 px away horizontally.
+    """
+
+    __slots__ = ("y_start", "wait_time")
+
+    def __init__(self, x: float, y: float) -> None:
+        super().__init__(x, y, 0, "ENEMY_FLOWER")
+        self.winged = False
+        self.no_fireball_death = False
+        self.width = 2
+        self.y_start = self.y
+        self.ya = -1.0
+        self.wait_time = 0
+
+    def to_dict(self) -> dict:
+        return Sprite.to_dict(self)
+
+    def update(self) -> None:
+        if not self.alive:
+            return
+        if self.ya > 0:
+            if self.y >= self.y_start:
+                self.y = self.y_start
+                xd = int(abs(self.world.mario.x - self.x))
+                self.wait_time += 1
+                if self.wait_time > 40 and xd > 24:
+                    self.wait_time = 0
+                    self.ya = -1.0
+        elif self.ya < 0:
+            if self.y_start - self.y > 20:
+                self.y = self.y_start - 20
+                self.wait_time += 1
+                if self.wait_time > 40:
+                    self.wait_time = 0
+                    self.ya = 1.0
+        self.y += self.ya
+
+
+def spawn_enemy(sprite: str, tx: int, ty: int, facing: int) -> Enemy:
+    """SpriteType.spawnSprite: the enemy of a spawn cell, placed in that cell."""
+    if sprite == "ENEMY_FLOWER":
+        return FlowerEnemy(tx * 16 + 17.0, ty * 16 + 18.0)
+    return Enemy(tx * 16 + 8.0, ty * 16 + 15.0, facing, sprite)
+
+
+class Shell(Sprite):
+    """A koopa's shell (Shell.java): still (facing 0) or sliding at 11 px/tick.
+
+    A sliding shell kills what it touches, bounces off walls and bumps the blocks it hits
+    sideways.  It keeps its koopa's spawn code, so the koopa does not respawn while it exists.
+    """
+
+    __slots__ = ("shell_type",)
+
+    def __init__(self, x: float, y: float, shell_type: int, code: int) -> None:
+        super().__init__(x, y, "SHELL")
+        self.width = 4
+        self.height = 12
+        self.facing = 0
+        self.ya = -5.0
+        self.shell_type = shell_type
+        self.initial_code = code
+
+    def update(self) -> None:
+        if not self.alive:
+            return
+        if self.xa > 2:
+            self.facing = 1
+        if self.xa < -2:
+            self.facing = -1
+        self.xa = self.facing * 11.0
+        if self.facing != 0:
+            self.world.check_shell_collide(self)
+        if not self._move(self.xa, 0):
+            self.facing = -self.facing
+        self.on_ground = False
+        self._move(0, self.ya)
+        self.ya *= 0.85
+        self.xa *= _INERTIA
+        if not self.on_ground:
+            self.ya += 2
+
+    def _blocking(self, px: float, py: float, xa: float, ya: float) -> bool:
+        xt = int(px * 0.0625)
+        yt = int(py * 0.0625)
+        if xt == int(self.x * 0.0625) and yt == int(self.y * 0.0625):
+            return False
+        world = self.world
+        blocking = world.level.is_blocking(xt, yt, xa, ya)
+        if blocking and ya == 0 and xa != 0:
+            world.bump(xt, yt, True)
+        return blocking
+
+    def fireball_collide_check(self, fireball: Fireball) -> bool:
+        if not self.alive:
+            return False
+        dx = fireball.x - self.x
+        dy = fireball.y - self.y
+        if -16 < dx < 16 and -self.height < dy < fireball.height:
+            if self.facing != 0:
+                return True  # a moving shell absorbs it
+            self.xa = fireball.facing * 2.0
+            self.ya = -5.0
+            self.world.remove_sprite(self)
+            return True
+        return False
+
+    def collide_check(self) -> None:
+        if not self.alive:
+            return
+        world = self.world
+        mario = world.mario
+        dx = mario.x - self.x
+        dy = mario.y - self.y
+        if -16 < dx < 16 and -self.height < dy < mario.height:
+            if mario.ya > 0 and dy <= 0 and (not mario.on_ground or not mario.was_on_ground):
+                mario.stomp(self)
+                if self.facing != 0:
+                    self.xa = 0.0
+                    self.facing = 0
+                else:
+                    self.facing = mario.facing
+            elif self.facing != 0:
+                world.add_event("HURT", self.type_value)
+                mario.get_hurt()
+            else:
+                world.add_event("KICK", self.type_value)
+                mario.kick(self)
+                self.facing = mario.facing
+
+    def bump_check(self, tx: int, ty: int) -> None:
+        if not self.alive:
+            return
+        if (
+            self.x + self.width > tx * 16
+            and self.x - self.width < tx * 16 + 16
+            and ty == int((self.y - 1) * 0.0625)
+        ):
+            self.facing = -self.world.mario.facing
+            self.ya = -10.0
+
+    def shell_collide_check(self, shell: Shell) -> bool:
+        if not self.alive:
+            return False
+        dx = shell.x - self.x
+        dy = shell.y - self.y
+        if -16 < dx < 16 and -self.height < dy < shell.height:
+            world = self.world
+            world.add_event("SHELL_KILL", self.type_value)
+            if self is not shell:
+                world.remove_sprite(shell)
+            world.remove_sprite(self)
+            return True
+        return False
+
+
+class Fireball(Sprite):
+    """Mario's fireball (Fireball.java): 8 px/tick, ``ya = 0.95 ya + 1.5``, bounces with
+    ``ya = -10``, vanishes when it hits a wall."""
+
+    __slots__ = ()
+
+    def __init__(self, x: float, y: float, facing: int) -> None:
+        super().__init__(x, y, "FIREBALL")
+        self.facing = facing
+        self.ya = 4.0
+        self.width = 4
+        self.height = 8
+
+    def update(self) -> None:
+        if not self.alive:
+            return
+        if self.xa > 2:
+            self.facing = 1
+        if self.xa < -2:
+            self.facing = -1
+        self.xa = self.facing * 8.0
+        world = self.world
+        world.check_fireball_collide(self)
+        if not self._move(self.xa, 0):
+            world.remove_sprite(self)
+            return
+        self.on_ground = False
+        self._move(0, self.ya)
+        if self.on_ground:
+            self.ya = -10.0
+        self.ya *= 0.95
+        self.xa *= _INERTIA
+        if not self.on_ground:
+            self.ya += 1.5
+
+
+class BulletBill(Sprite):
+    """A cannon's bullet (BulletBill.java): flies straight at 4 px/tick, no gravity."""
+
+    __slots__ = ()
+    IS_ENEMY = True
+
+    def __init__(self, x: float, y: float, facing: int) -> None:
+        super().__init__(x, y, "BULLET_BILL")
+        self.width = 4
+        self.height = 12
+        self.ya = -5.0
+        self.facing = facing
+
+    def update(self) -> None:
+        if not self.alive:
+            return
+        self.xa = self.facing * 4.0
+        self.x += self.xa
+
+    def collide_check(self) -> None:
+        if not self.alive:
+            return
+        world = self.world
+        mario = world.mario
+        dx = mario.x - self.x
+        dy = mario.y - self.y
+        if -16 < dx < 16 and -self.height < dy < mario.height:
+            if mario.ya > 0 and dy <= 0 and (not mario.on_ground or not mario.was_on_ground):
+                mario.stomp(self)
+                world.remove_sprite(self)  # no kill event in framework A
+            else:
+                world.add_event("HURT", self.type_value)
+                mario.get_hurt()
+
+    def fireball_collide_check(self, fireball: Fireball) -> bool:
+        if not self.alive:
+            return False
+        dx = fireball.x - self.x
+        dy = fireball.y - self.y
+        return -16 < dx < 16 and -self.height < dy < fireball.height
+
+    def shell_collide_check(self, shell: Shell) -> bool:
+        if not self.alive:
+            return False
+        dx = shell.x - self.x
+        dy = shell.y - self.y
+        if -16 < dx < 16 and -self.height < dy < shell.height:
+            self.world.add_event("SHELL_KILL", self.type_value)
+            self.world.remove_sprite(self)
+            return True
+        return False
+
+
+class Mushroom(Sprite):
+    """The mushroom of a special block (Mushroom.java): rises 9 px, then walks at 1.75 px/tick.
+    Small Mario becomes large; a large one gets a coin."""
+
+    __slots__ = ("life",)
+
+    def __init__(self, x: float, y: float, type_: str = "MUSHROOM") -> None:
+        super().__init__(x, y, type_)
+        self.width = 4
+        self.height = 12
+        self.facing = 1
+        self.life = 0
+
+    def update(self) -> None:
+        if not self.alive:
+            return
+        if self.life < 9:
+            self.y -= 1
+            self.life += 1
+            return
+        if self.xa > 2:
+            self.facing = 1
+        if self.xa < -2:
+            self.facing = -1
+        self.xa = self.facing * 1.75
+        if not self._move(self.xa, 0):
+            self.facing = -self.facing
+        self.on_ground = False
+        self._move(0, self.ya)
+        self.ya *= 0.85
+        self.xa *= _INERTIA
+        if not self.on_ground:
+            self.ya += 2
+
+    def _collect(self) -> None:
+        self.world.mario.get_mushroom()
+
+    def collide_check(self) -> None:
+        if not self.alive:
+            return
+        world = self.world
+        mario = world.mario
+        dx = mario.x - self.x
+        dy = mario.y - self.y
+        if -16 < dx < 16 and -self.height < dy < mario.height:
+            world.add_event("COLLECT", self.type_value)
+            self._collect()
+            world.remove_sprite(self)
+
+    def bump_check(self, tx: int, ty: int) -> None:
+        if not self.alive:
+            return
+        if (
+            self.x + self.width > tx * 16
+            and self.x - self.width < tx * 16 + 16
+            and ty == int((self.y - 1) * 0.0625)
+        ):
+            self.facing = -self.world.mario.facing
+            self.ya = -10.0
+
+
+class LifeMushroom(Mushroom):
+    """The 1-up mushroom (LifeMushroom.java): moves like a mushroom, gives a life."""
+
+    __slots__ = ()
+
+    def __init__(self, x: float, y: float) -> None:
+        super().__init__(x, y, "LIFE_MUSHROOM")
+
+    def _collect(self) -> None:
+        self.world.mario.collect_1up()
+
+
+class FireFlower(Sprite):
+    """The fire flower of a special block (FireFlower.java): rises 8 px and stays.  Large
+    Mario gets fire; a fire Mario gets a coin."""
+
+    __slots__ = ("life",)
+
+    def __init__(self, x: float, y: float) -> None:
+        super().__init__(x, y, "FIRE_FLOWER")
+        self.width = 4
+        self.height = 12
+        self.facing = 1
+        self.life = 0
+
+    def update(self) -> None:
+        self.life += 1
+        if self.life < 9:
+            self.y -= 1
+
+    def collide_check(self) -> None:
+        world = self.world
+        mario = world.mario
+        dx = mario.x - self.x
+        dy = mario.y - self.y
+        if -16 < dx < 16 and -self.height < dy < mario.height:
+            world.add_event("COLLECT", self.type_value)
+            mario.get_flower()
+            world.remove_sprite(self)

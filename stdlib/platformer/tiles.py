@@ -1,0 +1,429 @@
+"""Tiles of the platformer: the ASCII legend, tile ids, tile features and the tile map.
+
+Everything here follows the Mario AI Framework (source A, ``amidos2006/Mario-AI-Framework`` @
+b0f01f22): ``engine/core/MarioLevel.java`` (how an ASCII level becomes tile ids and enemy spawn
+cells, including the auto-tiling of pipes, platforms and cannons and the flag pole written into
+the exit column) and ``engine/helper/TileFeature.java`` (what each tile id does).  MECHANICS.md
+section 6 lists the same legend.
+
+The tile map is column-major (``tiles[x * height + y]``), like the framework's
+``int[x][y]``, in a ``bytearray`` (every tile id is below 64).
+"""
+
+from __future__ import annotations
+
+import re
+from typing import NamedTuple
+
+from btc.errors import BTError
+
+__all__ = [
+    "BLOCK_UPPER",
+    "BLOCK_ALL",
+    "BLOCK_LOWER",
+    "SPECIAL",
+    "LIFE",
+    "BUMPABLE",
+    "BREAKABLE",
+    "PICKABLE",
+    "ANIMATED",
+    "SPAWNER",
+    "FEATURE_NAMES",
+    "FEATURES",
+    "LEGEND",
+    "LegendEntry",
+    "ENEMY_CHARS",
+    "SPRITE_VALUES",
+    "TILE_SIZE",
+    "Level",
+    "SpawnCell",
+    "tile_features",
+    "split_level_text",
+]
+
+TILE_SIZE = 16
+
+# Tile feature bits (TileFeature.java, same order).
+BLOCK_UPPER = 1  # solid only to something moving up into it (invisible blocks)
+BLOCK_ALL = 2  # solid
+BLOCK_LOWER = 4  # solid only to something moving down onto it (jump-through platforms)
+SPECIAL = 8  # holds a mushroom (small Mario) or a fire flower (large Mario)
+LIFE = 16  # holds a 1-up mushroom
+BUMPABLE = 32  # bumping it from below gives its content and turns it into a used block (14)
+BREAKABLE = 64  # a normal brick: a large Mario breaks it
+PICKABLE = 128  # a coin: collected on touch
+ANIMATED = 256
+SPAWNER = 512  # a cannon head: fires bullet bills
+
+FEATURE_NAMES = {
+    BLOCK_UPPER: "BLOCK_UPPER",
+    BLOCK_ALL: "BLOCK_ALL",
+    BLOCK_LOWER: "BLOCK_LOWER",
+    SPECIAL: "SPECIAL",
+    LIFE: "LIFE",
+    BUMPABLE: "BUMPABLE",
+    BREAKABLE: "BREAKABLE",
+    PICKABLE: "PICKABLE",
+    ANIMATED: "ANIMATED",
+    SPAWNER: "SPAWNER",
+}
+
+
+def _feature_table() -> tuple[int, ...]:
+    table = [0] * 256
+    for tile in (1, 2, 14, 18, 19, 20, 21, 4, 5, 52, 53):
+        table[tile] = BLOCK_ALL
+    for tile in (43, 44, 45, 46):
+        table[tile] = BLOCK_LOWER
+    table[48] = BLOCK_UPPER | LIFE | BUMPABLE
+    table[49] = BUMPABLE | BLOCK_UPPER
+    table[3] = BLOCK_ALL | SPAWNER
+    table[8] = BLOCK_ALL | SPECIAL | BUMPABLE | ANIMATED
+    table[11] = BLOCK_ALL | BUMPABLE | ANIMATED
+    table[6] = BLOCK_ALL | BREAKABLE
+    table[7] = BLOCK_ALL | BUMPABLE
+    table[15] = PICKABLE | ANIMATED
+    table[50] = BLOCK_ALL | SPECIAL | BUMPABLE
+    table[51] = BLOCK_ALL | LIFE | BUMPABLE
+    return tuple(table)
+
+
+#: Feature bits of every tile id (index = tile id), as ``TileFeature.getTileType``.
+FEATURES: tuple[int, ...] = _feature_table()
+
+# Blocking tables by the sign of the vertical speed (MarioLevel.isBlocking): ya < 0 also meets
+# BLOCK_UPPER tiles, ya > 0 also BLOCK_LOWER tiles.  bytes for fast indexing.
+BLOCKS_LEVEL = bytes(1 if f & BLOCK_ALL else 0 for f in FEATURES)
+BLOCKS_RISING = bytes(1 if f & (BLOCK_ALL | BLOCK_UPPER) else 0 for f in FEATURES)
+BLOCKS_FALLING = bytes(1 if f & (BLOCK_ALL | BLOCK_LOWER) else 0 for f in FEATURES)
+IS_PICKABLE = bytes(1 if f & PICKABLE else 0 for f in FEATURES)
+
+
+def tile_features(tile: int) -> frozenset[str]:
+    """The feature names of a tile id, e.g. ``tile_features(8)`` -> BLOCK_ALL, SPECIAL, ..."""
+    bits = FEATURES[tile] if 0 <= tile < len(FEATURES) else 0
+    return frozenset(name for bit, name in FEATURE_NAMES.items() if bits & bit)
+
+
+# Sprite type values (engine/helper/SpriteType.java).
+SPRITE_VALUES: dict[str, int] = {
+    "MARIO": -31,
+    "GOOMBA": 2,
+    "GOOMBA_WINGED": 3,
+    "RED_KOOPA": 4,
+    "RED_KOOPA_WINGED": 5,
+    "GREEN_KOOPA": 6,
+    "GREEN_KOOPA_WINGED": 7,
+    "SPIKY": 8,
+    "SPIKY_WINGED": 9,
+    "BULLET_BILL": 10,
+    "ENEMY_FLOWER": 11,
+    "MUSHROOM": 12,
+    "FIRE_FLOWER": 13,
+    "SHELL": 14,
+    "LIFE_MUSHROOM": 15,
+    "FIREBALL": 16,
+}
+
+
+class LegendEntry(NamedTuple):
+    """One character of the ASCII format.
+
+    ``tile`` is the tile id the character writes (the base id for auto-tiled pieces: pipes
+    18-21 or 52/53, platforms 43-46, cannons 3-5), ``None`` when it writes none.  ``sprite`` is
+    the enemy spawned from that cell (a SpriteType name) or ``None``.
+    """
+
+    char: str
+    tile: int | None
+    sprite: str | None
+    meaning: str
+
+
+def _legend() -> dict[str, LegendEntry]:
+    rows = [
+        ("-", 0, None, "empty"),
+        ("M", None, None, "Mario start"),
+        ("F", None, None, "finish column (flag pole)"),
+        ("X", 1, None, "ground"),
+        ("#", 2, None, "pyramid block"),
+        ("S", 6, None, "normal brick (breakable when large)"),
+        ("C", 7, None, "coin brick"),
+        ("U", 50, None, "mushroom brick"),
+        ("L", 51, None, "1-up brick"),
+        ("?", 8, None, "special ?-block (mushroom or flower)"),
+        ("@", 8, None, "special ?-block (mushroom or flower)"),
+        ("Q", 11, None, "coin ?-block"),
+        ("!", 11, None, "coin ?-block"),
+        ("1", 48, None, "invisible 1-up block"),
+        ("2", 49, None, "invisible coin block"),
+        ("D", 14, None, "used block"),
+        ("o", 15, None, "coin"),
+        ("t", 18, None, "pipe (auto-tiled)"),
+        ("T", 18, "ENEMY_FLOWER", "pipe with a piranha plant (auto-tiled)"),
+        ("<", 18, None, "pipe top left"),
+        (">", 19, None, "pipe top right"),
+        ("[", 20, None, "pipe body left"),
+        ("]", 21, None, "pipe body right"),
+        ("*", 3, None, "bullet bill cannon column (auto-tiled; the top is the head)"),
+        ("B", 3, None, "bullet bill cannon head"),
+        ("b", 4, None, "bullet bill cannon neck/body"),
+        ("%", 43, None, "jump-through platform (auto-tiled)"),
+        ("|", 47, None, "background under a platform"),
+        ("g", None, "GOOMBA", "goomba"),
+        ("E", None, "GOOMBA", "goomba"),
+        ("G", None, "GOOMBA_WINGED", "winged goomba"),
+        ("k", None, "GREEN_KOOPA", "green koopa"),
+        ("K", None, "GREEN_KOOPA_WINGED", "winged green koopa"),
+        ("r", None, "RED_KOOPA", "red koopa"),
+        ("R", None, "RED_KOOPA_WINGED", "winged red koopa"),
+        ("y", None, "SPIKY", "spiky"),
+        ("Y", None, "SPIKY_WINGED", "winged spiky"),
+    ]
+    return {c: LegendEntry(c, t, s, m) for c, t, s, m in rows}
+
+
+#: Every character the framework's ``MarioLevel`` gives a meaning.  Any other character is
+#: read as empty by the framework.
+LEGEND: dict[str, LegendEntry] = _legend()
+
+#: Enemy spawn characters -> SpriteType name (the piranha comes from ``T``).
+ENEMY_CHARS: dict[str, str] = {
+    c: e.sprite for c, e in LEGEND.items() if e.sprite is not None and c != "T"
+}
+
+# Characters that count as ground when the start or exit has to be found without M / F
+# (MarioLevel.isSolid).
+_SOLID_CHARS = frozenset("X#@!BCQ<>[]?SUD%tT")
+
+_LINE_BREAK = re.compile(r"\r?\n")
+
+
+def split_level_text(text: str) -> list[str]:
+    """Split a level file's text into rows as Java's ``split("\\r?\\n")`` does (trailing empty
+    rows dropped)."""
+    rows = _LINE_BREAK.split(text)
+    while rows and rows[-1] == "":
+        rows.pop()
+    return rows
+
+
+class SpawnCell:
+    """An enemy spawn cell: where, what, its sprite code and the last tick it was in view."""
+
+    __slots__ = ("x", "y", "sprite", "code", "last_seen")
+
+    def __init__(self, x: int, y: int, sprite: str, code: int) -> None:
+        self.x = x
+        self.y = y
+        self.sprite = sprite
+        self.code = code
+        self.last_seen = -40  # MarioLevel.lastSpawnTime starts at -40
+
+
+class Level:
+    """The tile map of one world, parsed from ASCII rows exactly as ``MarioLevel`` does.
+
+    ``tiles`` is mutable (bricks break, blocks get used, coins vanish).  ``spawns[x]`` lists the
+    enemy spawn cells of column x, top to bottom; ``cannons[x]`` the rows of its cannon heads.
+    """
+
+    __slots__ = (
+        "tile_width",
+        "tile_height",
+        "width",
+        "height",
+        "tiles",
+        "mario_tile",
+        "exit_tile",
+        "spawns",
+        "cannons",
+        "total_coins",
+    )
+
+    def __init__(self, rows: list[str], filename: str | None = None) -> None:
+        rows = [r[:-1] if r.endswith("\r") else r for r in rows]
+        if not rows or not "".join(rows).strip():
+            raise BTError("the level is empty", filename=filename)
+        w = len(rows[0])
+        h = len(rows)
+        for y, row in enumerate(rows):
+            if len(row) > w:
+                raise BTError(
+                    f"row {y + 1} is {len(row)} characters long, longer than the first row ({w})",
+                    filename=filename,
+                    line=y + 1,
+                    column=w + 1,
+                )
+        self.tile_width = w
+        self.tile_height = h
+        self.width = w * TILE_SIZE
+        self.height = h * TILE_SIZE
+        tiles = bytearray(w * h)
+        self.tiles = tiles
+        sprites: dict[tuple[int, int], str] = {}
+        mario = exit_ = None
+        coins = 0
+
+        def char(x: int, y: int) -> str:
+            row = rows[y]
+            return row[x] if 0 <= x < len(row) else ""
+
+        for y, row in enumerate(rows):
+            for x, c in enumerate(row):
+                i = x * h + y
+                if c == "M":
+                    mario = (x, y)
+                elif c == "F":
+                    exit_ = (x, y)
+                elif c in ENEMY_CHARS:
+                    sprites[x, y] = ENEMY_CHARS[c]
+                elif c == "X":
+                    tiles[i] = 1
+                elif c == "#":
+                    tiles[i] = 2
+                elif c == "%":
+                    index = 0
+                    if x > 0 and char(x - 1, y) == "%":
+                        index += 2
+                    if x < w - 1 and char(x + 1, y) == "%":
+                        index += 1
+                    tiles[i] = 43 + index
+                elif c == "|":
+                    tiles[i] = 47
+                elif c == "*":
+                    index = 0
+                    if y > 0 and char(x, y - 1) == "*":
+                        index += 1
+                    if y > 1 and char(x, y - 2) == "*":
+                        index += 1
+                    tiles[i] = 3 + index
+                elif c == "B":
+                    tiles[i] = 3
+                elif c == "b":
+                    tiles[i] = 5 if y > 1 and char(x, y - 2) == "B" else 4
+                elif c in "?@":
+                    tiles[i] = 8
+                elif c in "Q!":
+                    coins += 1
+                    tiles[i] = 11
+                elif c == "1":
+                    tiles[i] = 48
+                elif c == "2":
+                    coins += 1
+                    tiles[i] = 49
+                elif c == "D":
+                    tiles[i] = 14
+                elif c == "S":
+                    tiles[i] = 6
+                elif c == "C":
+                    coins += 1
+                    tiles[i] = 7
+                elif c == "U":
+                    tiles[i] = 50
+                elif c == "L":
+                    tiles[i] = 51
+                elif c == "o":
+                    coins += 1
+                    tiles[i] = 15
+                elif c in "tT":
+                    # Pipes are auto-tiled from their neighbours; a pipe with no pipe left or
+                    # right of it is a 1-wide pipe (52/53).  The piranha of 'T' lives in the
+                    # top-left cell of a 2-wide pipe only.
+                    index = 0
+                    single = (
+                        x < len(row) - 1
+                        and char(x + 1, y).lower() != "t"
+                        and x > 0
+                        and char(x - 1, y).lower() != "t"
+                    )
+                    if x > 0 and tiles[i - h] in (18, 20):
+                        index += 1
+                    if y > 0 and char(x, y - 1).lower() == "t":
+                        index += 1 if single else 2
+                    if single:
+                        tiles[i] = 52 + index
+                    else:
+                        if c == "T" and index == 0:
+                            sprites[x, y] = "ENEMY_FLOWER"
+                        tiles[i] = 18 + index
+                elif c == "<":
+                    tiles[i] = 18
+                elif c == ">":
+                    tiles[i] = 19
+                elif c == "[":
+                    tiles[i] = 20
+                elif c == "]":
+                    tiles[i] = 21
+
+        if mario is None:
+            mario = (0, self._first_floor(rows, 0))
+        if exit_ is None:
+            exit_ = (w - 1, self._first_floor(rows, w - 1))
+        ex, ey = exit_
+        top = max(1, ey - 11)
+        if h > top:
+            for y in range(ey, top, -1):
+                tiles[ex * h + y] = 40  # flag pole: passable
+            tiles[ex * h + top] = 39
+        self.mario_tile = mario
+        self.exit_tile = exit_
+        self.total_coins = coins
+
+        self.spawns: list[list[SpawnCell]] = [[] for _ in range(w)]
+        for (x, y), sprite in sorted(sprites.items()):
+            code = (x * h + y) * 32 + SPRITE_VALUES[sprite]
+            self.spawns[x].append(SpawnCell(x, y, sprite, code))
+        self.cannons: list[list[int]] = [
+            [y for y in range(h) if FEATURES[tiles[x * h + y]] & SPAWNER] for x in range(w)
+        ]
+
+    @staticmethod
+    def _first_floor(rows: list[str], x: int) -> int:
+        """MarioLevel.findFirstFloor: the first non-solid row above the lowest solid run."""
+        skip = True
+        for i in range(len(rows) - 1, -1, -1):
+            row = rows[i]
+            c = row[x] if x < len(row) else ""
+            if c and c in _SOLID_CHARS:
+                skip = False
+                continue
+            if not skip:
+                return i
+        return -1
+
+    def get_block(self, x: int, y: int) -> int:
+        """The tile id at (x, y); x is clamped to the map, rows outside it are empty."""
+        h = self.tile_height
+        if y < 0 or y >= h:
+            return 0
+        if x < 0:
+            x = 0
+        elif x >= self.tile_width:
+            x = self.tile_width - 1
+        return self.tiles[x * h + y]
+
+    def set_block(self, x: int, y: int, tile: int) -> None:
+        """Write a tile id; writes outside the map are ignored (as in the framework)."""
+        if 0 <= x < self.tile_width and 0 <= y < self.tile_height:
+            self.tiles[x * self.tile_height + y] = tile
+
+    def is_blocking(self, x: int, y: int, xa: float, ya: float) -> bool:
+        """MarioLevel.isBlocking: solid, or blocks-up when rising, or blocks-down when falling."""
+        h = self.tile_height
+        if y < 0 or y >= h:
+            return False
+        if x < 0:
+            x = 0
+        elif x >= self.tile_width:
+            x = self.tile_width - 1
+        t = self.tiles[x * h + y]
+        if ya < 0:
+            return BLOCKS_RISING[t] == 1
+        if ya > 0:
+            return BLOCKS_FALLING[t] == 1
+        return BLOCKS_LEVEL[t] == 1
+
+    def features(self, x: int, y: int) -> int:
+        """Feature bits of the tile at (x, y) (clamped like :meth:`get_block`)."""
+        return FEATURES[self.get_block(x, y)]
