@@ -1,0 +1,239 @@
+"""Episodes: play a level with a tree and score it.
+
+One tick = one game frame = one BT tick (DESIGN.md section 6)::
+
+    keys = 0;  tree.tick(ctx);  world.step(keys)
+
+until the game leaves RUNNING, ``max_ticks`` ticks have been played, or (``stall_ticks``) Mario's
+best x has not improved for that many ticks: a hopeless episode ends early as a time-out with
+``stalled=True``.
+
+**Fitness** (the paper's gamma in [0, 1], 1 exactly when the level is completed)::
+
+    gamma = 1                                             on a win
+    gamma = clamp(progress - hurt_penalty * hurts
+                  - death_penalty * dead
+                  + kill_bonus * kills, 0, 1) * (1 - epsilon)    otherwise
+
+with ``progress = distance / length``: ``distance`` = best x - start x (px), ``length`` = the
+finish line's x - start x; ``hurts`` counts real hits (not the ones absorbed by invulnerability),
+``dead`` is 1 when Mario died.  The weights come from the level's ``fitness:`` key
+(:class:`~btc.stdlib.platformer.levels.FitnessWeights`); ``epsilon > 0`` keeps every non-win
+below 1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from btc.stdlib.platformer.levels import MODE_NAMES, FitnessWeights, Level
+from btc.stdlib.platformer.vocabulary import PlatformerContext, observe
+
+__all__ = ["run_episode", "EpisodeResult", "Trace", "fitness", "KEY_LETTERS", "key_letters"]
+
+#: The trace script's key letters (LEFT, RIGHT, DOWN, SPEED, JUMP = bits 1, 2, 4, 8, 16).
+KEY_LETTERS = "LRDSJ"
+
+_STATUS = {"WIN": "win", "LOSE": "dead", "TIME_OUT": "timeout", "RUNNING": "timeout"}
+
+
+def key_letters(keys: int) -> str:
+    """``"RJ"`` for RIGHT|JUMP, ``"-"`` for no key (the traces' script syntax)."""
+    return "".join(ch for i, ch in enumerate(KEY_LETTERS) if keys >> i & 1) or "-"
+
+
+@dataclass(frozen=True)
+class Trace:
+    """Per-tick record of an episode; entry i describes tick i (0-based).
+
+    ``conditions[i]`` is the bitmask of ``names`` observed **before** tick i (what the tree saw),
+    ``keys[i]`` the keys the tree pressed, ``xs[i]``, ``ys[i]`` Mario's position and
+    ``fitness[i]`` the fitness so far **after** the world stepped.
+    """
+
+    names: tuple  # tuple[Leaf, ...]: the level's receptive field, bit i = names[i]
+    conditions: tuple[int, ...]
+    keys: bytes
+    xs: tuple[float, ...]
+    ys: tuple[float, ...]
+    fitness: tuple[float, ...]
+
+    def __len__(self) -> int:
+        return len(self.keys)
+
+    def values(self, tick: int) -> dict[str, bool]:
+        """The conditions of one tick by their source text (``"enemy(1, 0)"``)."""
+        mask = self.conditions[tick]
+        return {_leaf_text(leaf): bool(mask >> i & 1) for i, leaf in enumerate(self.names)}
+
+
+def _leaf_text(leaf) -> str:
+    return f"{leaf.name}({', '.join(map(repr, leaf.args))})" if leaf.args else leaf.name
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """The outcome of one episode (MECHANICS.md section 8's measures, and gamma)."""
+
+    status: str  # "win" | "dead" | "timeout"
+    fitness: float
+    distance: float  # px: best x - start x
+    ticks: int
+    kills: int
+    kills_by: dict[str, int]
+    hurts: int
+    mode: str  # "small" | "large" | "fire", at the end
+    time_left: int  # ticks left on the clock
+    stalled: bool = False
+    coins: int = 0
+    trace: Trace | None = field(default=None, compare=False, repr=False)
+
+    def to_json(self) -> dict[str, Any]:
+        """The result as JSON-ready data: status, fitness, distance, ticks, kills, hurts, mode,
+        time_left, then kills_by, stalled and coins."""
+        return {
+            "status": self.status,
+            "fitness": self.fitness,
+            "distance": self.distance,
+            "ticks": self.ticks,
+            "kills": self.kills,
+            "hurts": self.hurts,
+            "mode": self.mode,
+            "time_left": self.time_left,
+            "kills_by": dict(self.kills_by),
+            "stalled": self.stalled,
+            "coins": self.coins,
+        }
+
+
+def fitness(
+    weights: FitnessWeights,
+    *,
+    won: bool,
+    dead: bool,
+    distance: float,
+    length: float,
+    hurts: int,
+    kills: int,
+) -> float:
+    """The paper's gamma, with the formula of this module's docstring."""
+    if won:
+        return 1.0
+    progress = min(1.0, max(0.0, distance / length)) if length > 0 else 0.0
+    raw = (
+        progress
+        - weights.hurt_penalty * hurts
+        - weights.death_penalty * dead
+        + weights.kill_bonus * kills
+    )
+    return min(1.0, max(0.0, raw)) * (1.0 - weights.epsilon)
+
+
+def run_episode(
+    tree: Any,
+    level: Level,
+    *,
+    trace: bool = False,
+    stall_ticks: int | None = None,
+    max_ticks: int | None = None,
+    on_tick: Callable[[Any, PlatformerContext], None] | None = None,
+) -> EpisodeResult:
+    """Play ``level`` with ``tree`` from the start and return the result.
+
+    ``tree`` has ``.tick(ctx)`` and ``.reset()`` (a compiled :class:`btc.Tree` or an
+    interpreter), or is a plain callable ``f(ctx)``.  ``on_tick(world, ctx)`` is called after
+    every step (drawing frames, recording node statuses).
+    """
+    if hasattr(tree, "tick"):
+        if hasattr(tree, "reset"):
+            tree.reset()
+        tick = tree.tick
+    elif callable(tree):
+        tick = tree
+    else:
+        raise TypeError("run_episode needs a tree with .tick(ctx) or a callable f(ctx)")
+
+    world = level.world()
+    ctx = PlatformerContext(world)
+    weights = level.fitness
+    mario = world.mario
+    start_x = mario.x
+    best_x = start_x
+    length = world.exit_x - start_x
+    best_tick = 0
+    stalled = False
+    limit = max_ticks if max_ticks is not None else -1
+    step = world.step
+
+    radius = level.radius
+    masks: list[int] = []
+    keys_seen = bytearray()
+    xs: list[float] = []
+    ys: list[float] = []
+    gammas: list[float] = []
+
+    while world.status == "RUNNING" and world.tick != limit:
+        ctx.keys = 0
+        if trace:
+            masks.append(observe(ctx, radius))
+        tick(ctx)
+        step(ctx.keys)
+        mario = world.mario
+        x = mario.x
+        if x > best_x:
+            best_x = x
+            best_tick = world.tick
+        if trace:
+            keys_seen.append(ctx.keys)
+            xs.append(x)
+            ys.append(mario.y)
+            gammas.append(
+                fitness(
+                    weights,
+                    won=world.status == "WIN",
+                    dead=world.status == "LOSE",
+                    distance=best_x - start_x,
+                    length=length,
+                    hurts=world.hits,
+                    kills=world.kills,
+                )
+            )
+        if on_tick is not None:
+            on_tick(world, ctx)
+        if stall_ticks is not None and world.tick - best_tick >= stall_ticks:
+            if world.status == "RUNNING":
+                stalled = True
+                break
+
+    status = _STATUS[world.status]
+    distance = best_x - start_x
+    gamma = fitness(
+        weights,
+        won=status == "win",
+        dead=status == "dead",
+        distance=distance,
+        length=length,
+        hurts=world.hits,
+        kills=world.kills,
+    )
+    recorded = None
+    if trace:
+        recorded = Trace(
+            level.conditions, tuple(masks), bytes(keys_seen), tuple(xs), tuple(ys), tuple(gammas)
+        )
+    return EpisodeResult(
+        status=status,
+        fitness=gamma,
+        distance=distance,
+        ticks=world.tick,
+        kills=world.kills,
+        kills_by=dict(world.kills_by),
+        hurts=world.hits,
+        mode=MODE_NAMES[world.mario.mode],
+        time_left=max(0, world.time_left_ms) // 30,
+        stalled=stalled,
+        coins=world.coins,
+        trace=recorded,
+    )

@@ -1,0 +1,505 @@
+"""Levels: the Mario AI Framework's ASCII maps and ``level.yaml`` files.
+
+A framework ``.txt`` map (MECHANICS.md section 6: one character per tile, one line per row, the
+top line is row 0) loads directly, with the defaults of :data:`DEFAULTS`.  A ``level.yaml`` adds
+settings::
+
+    name: testbed-2
+    map: maps/t2.txt        # a framework map, relative to this yaml; or
+    map_text: |             # the same format inline; or
+    generate: {seed: 3, length: 150, difficulty: 1, enemies: walking, gaps: false}
+    mario: {mode: fire}     # small | large | fire
+    time_limit: 3000        # ticks
+    observation: {radius: 2}
+    fitness: {hurt_penalty: 0.02, death_penalty: 0.05, kill_bonus: 0.0, epsilon: 0.01}
+
+Every problem is a :class:`LevelError` naming the file and the key (``mario.mode``) or the
+line and column of the bad character.  Nothing is silently dropped: unknown keys, duplicate keys,
+unknown map characters (the framework reads them as empty; only ``-`` is empty here), ragged rows
+and maps without any ground are refused.
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from btc.ast import Leaf
+from btc.errors import BTError
+from btc.files import read_text
+
+__all__ = [
+    "Level",
+    "FitnessWeights",
+    "LevelError",
+    "load_level",
+    "level_from_text",
+    "MODES",
+    "DEFAULTS",
+]
+
+#: Mario's modes by name (MECHANICS.md section 3: 0 small, 1 large, 2 fire).
+MODES = {"small": 0, "large": 1, "fire": 2}
+MODE_NAMES = {v: k for k, v in MODES.items()}
+
+#: Settings of a level given without them (a bare ``.txt`` map).  Fire mode and 3000 ticks are
+#: the 2010-12 benchmark's defaults (MECHANICS.md section 1 and 11: ``-mm 2``, ``-tl 200`` = 3000
+#: ticks), the generation the paper used; radius 2 is the paper's 5x5 receptive field.
+DEFAULTS = {"mode": 2, "time_limit": 3000, "radius": 2}
+
+#: Largest receptive-field radius (the framework's grids are 16x16 / 19x19 around Mario).
+MAX_RADIUS = 8
+
+
+class LevelError(BTError):
+    """A level file (``.txt`` map or ``level.yaml``) is malformed."""
+
+
+@dataclass(frozen=True)
+class FitnessWeights:
+    """Weights of the fitness formula (docs/platformer.md, "Fitness").
+
+    ``gamma = 1`` on a win; otherwise
+    ``clamp(progress - hurt_penalty*hurts - death_penalty*dead + kill_bonus*kills, 0, 1)
+    * (1 - epsilon)``, with ``progress`` = distance / length of the level.
+    """
+
+    hurt_penalty: float = 0.02
+    death_penalty: float = 0.05
+    kill_bonus: float = 0.0
+    epsilon: float = 0.01
+
+
+@dataclass(frozen=True)
+class Level:
+    """A playable level: its map and its settings.  ``level.world()`` builds a fresh world."""
+
+    name: str
+    rows: tuple[str, ...]
+    mode: int = DEFAULTS["mode"]
+    time_limit: int = DEFAULTS["time_limit"]
+    radius: int = DEFAULTS["radius"]
+    fitness: FitnessWeights = field(default_factory=FitnessWeights)
+    source: str | None = None
+
+    @property
+    def width(self) -> int:
+        """Columns (tiles)."""
+        return len(self.rows[0])
+
+    @property
+    def height(self) -> int:
+        """Rows (tiles)."""
+        return len(self.rows)
+
+    @property
+    def mode_name(self) -> str:
+        return MODE_NAMES[self.mode]
+
+    def world(self, *, mode: int | None = None, time_limit: int | None = None):
+        """A new :class:`~btc.stdlib.platformer.engine.World` at tick 0.
+
+        The engine's clock runs 30 ms per tick (MECHANICS.md section 1) and its constructor
+        already plays tick 0, so the timer is ``30 * (time_limit + 1)`` ms: the clock shows
+        ``time_limit`` ticks at tick 0 and the game times out on tick ``time_limit``.
+        """
+        from btc.stdlib.platformer.engine import World
+
+        ticks = self.time_limit if time_limit is None else time_limit
+        return World(
+            list(self.rows), mode=self.mode if mode is None else mode, timer_ms=30 * (ticks + 1)
+        )
+
+    @functools.cached_property
+    def conditions(self) -> tuple[Leaf, ...]:
+        """The condition leaves of this level's receptive field, in trace-bit order."""
+        from btc.stdlib.platformer.vocabulary import receptive_field
+
+        return receptive_field(self.radius)
+
+    def replace(self, **changes: Any) -> Level:
+        """A copy with some fields changed (``level.replace(mode=0)``)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update(changes)
+        return Level(**values)
+
+
+# ---------------------------------------------------------------------------------------------
+# Maps
+
+#: Position of a map character: (row, column), both 0-based -> (line, column) 1-based in the file.
+Locator = Callable[[int, int], tuple[int, int]]
+
+
+@functools.cache
+def _legend() -> tuple[frozenset[str], frozenset[str]]:
+    """(every legal character, the characters Mario can stand on: solid or jump-through)."""
+    from btc.stdlib.platformer.tiles import BLOCK_ALL, BLOCK_LOWER, FEATURES, LEGEND
+
+    standable = {
+        c
+        for c, e in LEGEND.items()
+        if e.tile is not None and FEATURES[e.tile] & (BLOCK_ALL | BLOCK_LOWER)
+    }
+    return frozenset(LEGEND), frozenset(standable)
+
+
+def check_rows(
+    lines: list[str], *, filename: str, source: str | None, locate: Locator
+) -> tuple[str, ...]:
+    """Validate the rows of a map and return them.
+
+    The width is the length of the first row (the framework's rule); a row of another length, an
+    unknown character, an empty map and a map with nothing to stand on are errors.
+    """
+    while lines and lines[-1] == "":
+        lines = lines[:-1]  # the final newline(s) of the file
+    if not lines:
+        raise LevelError(
+            "the map has no rows", filename=filename, source=source, **_at(locate, 0, 0)
+        )
+    legal, standable = _legend()
+    width = len(lines[0])
+    if width == 0:
+        raise LevelError(
+            "the first row of the map is empty",
+            filename=filename,
+            source=source,
+            **_at(locate, 0, 0),
+        )
+    ground = False
+    for r, row in enumerate(lines):
+        for c, ch in enumerate(row):
+            if ch not in legal:
+                shown = "space" if ch == " " else "tab" if ch == "\t" else repr(ch)
+                raise LevelError(
+                    f"unknown map character {shown} (use '-' for an empty tile)",
+                    filename=filename,
+                    source=source,
+                    **_at(locate, r, c),
+                )
+            if ch in standable:
+                ground = True
+        if len(row) != width:
+            raise LevelError(
+                f"row {r + 1} has {len(row)} tiles but the first row has {width}",
+                filename=filename,
+                source=source,
+                **_at(locate, r, min(len(row), width)),
+            )
+    for marker, what in (("M", "Mario start"), ("F", "finish")):
+        seen = [(r, c) for r, row in enumerate(lines) for c, ch in enumerate(row) if ch == marker]
+        if len(seen) > 1:
+            raise LevelError(
+                f"more than one {what} '{marker}' in the map (also at row {seen[0][0] + 1}, "
+                f"column {seen[0][1] + 1})",
+                filename=filename,
+                source=source,
+                **_at(locate, *seen[1]),
+            )
+    if not ground:
+        raise LevelError(
+            "the map has no ground: no tile Mario can stand on",
+            filename=filename,
+            source=source,
+            **_at(locate, 0, 0),
+        )
+    return tuple(lines)
+
+
+def _at(locate: Locator, row: int, col: int) -> dict[str, int]:
+    line, column = locate(row, col)
+    return {"line": line, "column": column}
+
+
+def _file_locator(row: int, col: int) -> tuple[int, int]:
+    return row + 1, col + 1
+
+
+def level_from_text(text: str, *, name: str = "level", filename: str = "<map>") -> Level:
+    """A level with default settings from the text of a framework ASCII map."""
+    rows = check_rows(text.splitlines(), filename=filename, source=text, locate=_file_locator)
+    return Level(name=name, rows=rows, source=filename)
+
+
+# ---------------------------------------------------------------------------------------------
+# level.yaml
+
+
+def load_level(path: str | os.PathLike) -> Level:
+    """Load a framework ASCII map (``.txt``) or a ``level.yaml`` (``.yaml`` / ``.yml``)."""
+    name = os.fspath(path)
+    text = read_text(path)
+    if Path(name).suffix.lower() in (".yaml", ".yml"):
+        return _YamlLevel(name, text).load()
+    return level_from_text(text, name=Path(name).stem, filename=name)
+
+
+_TOP_KEYS = (
+    "name",
+    "description",
+    "map",
+    "map_text",
+    "generate",
+    "mario",
+    "time_limit",
+    "observation",
+    "fitness",
+)
+_GENERATE_KEYS = ("seed", "length", "difficulty", "enemies", "gaps", "pipes", "blocks", "coins")
+
+
+class _YamlLevel:
+    """One ``level.yaml``: walks PyYAML's composed nodes so that errors carry line and column."""
+
+    def __init__(self, filename: str, text: str) -> None:
+        self.filename = filename
+        self.text = text
+        self.loader = yaml.SafeLoader(text)
+
+    # -- errors --------------------------------------------------------------------------------
+
+    def error(self, message: str, node: yaml.Node | None = None, key: str | None = None):
+        where: dict[str, Any] = {}
+        if node is not None:
+            where = {"line": node.start_mark.line + 1, "column": node.start_mark.column + 1}
+        return LevelError(message, filename=self.filename, source=self.text, key=key, **where)
+
+    # -- walking -------------------------------------------------------------------------------
+
+    def load(self) -> Level:
+        try:
+            root = self.loader.get_single_node()
+        except yaml.MarkedYAMLError as e:
+            mark = e.problem_mark or e.context_mark
+            where = {"line": mark.line + 1, "column": mark.column + 1} if mark else {}
+            problem = e.problem or e.context or "malformed YAML"
+            raise LevelError(
+                f"malformed YAML: {problem}", filename=self.filename, source=self.text, **where
+            ) from None
+        except yaml.YAMLError as e:
+            raise LevelError(f"malformed YAML: {e}", filename=self.filename) from None
+        finally:
+            self.loader.dispose()
+        if root is None:
+            raise LevelError("the level file is empty", filename=self.filename)
+        top = self.mapping(root, "", _TOP_KEYS)
+
+        sources = sorted(
+            (k for k in ("map", "map_text", "generate") if k in top),
+            key=lambda k: top[k][0].start_mark.index,
+        )
+        if not sources:
+            raise self.error("a level needs one of 'map', 'map_text' or 'generate'", root)
+        if len(sources) > 1:
+            key_node = top[sources[1]][0]
+            raise self.error(
+                f"'{sources[1]}' and '{sources[0]}' both give the map; keep one",
+                key_node,
+                key=sources[1],
+            )
+        rows = getattr(self, "rows_from_" + sources[0])(*top[sources[0]])
+
+        name = Path(self.filename).stem
+        if "name" in top:
+            name = self.string(top["name"][1], "name")
+        if "description" in top:
+            self.string(top["description"][1], "description")
+        mode = DEFAULTS["mode"]
+        if "mario" in top:
+            mario = self.mapping(top["mario"][1], "mario", ("mode",))
+            if "mode" in mario:
+                mode = self.mode(mario["mode"][1])
+        time_limit = DEFAULTS["time_limit"]
+        if "time_limit" in top:
+            time_limit = self.integer(top["time_limit"][1], "time_limit", low=1)
+        radius = DEFAULTS["radius"]
+        if "observation" in top:
+            obs = self.mapping(top["observation"][1], "observation", ("radius",))
+            if "radius" in obs:
+                radius = self.integer(obs["radius"][1], "observation.radius", 0, MAX_RADIUS)
+        weights = FitnessWeights()
+        if "fitness" in top:
+            weights = self.fitness(top["fitness"][1])
+        return Level(
+            name=name,
+            rows=rows,
+            mode=mode,
+            time_limit=time_limit,
+            radius=radius,
+            fitness=weights,
+            source=self.filename,
+        )
+
+    def mapping(self, node: yaml.Node, path: str, allowed: tuple[str, ...]):
+        """key -> (key node, value node) of a mapping node, refusing unknown and repeated keys."""
+        what = f"'{path}'" if path else "the level file"
+        if not isinstance(node, yaml.MappingNode):
+            raise self.error(f"{what} must be a mapping of keys to values", node, key=path or None)
+        out: dict[str, tuple[yaml.Node, yaml.Node]] = {}
+        for key_node, value_node in node.value:
+            key = key_node.value if isinstance(key_node, yaml.ScalarNode) else None
+            full = f"{path}.{key}" if path else str(key)
+            if not isinstance(key, str) or key not in allowed:
+                hint = difflib.get_close_matches(str(key), allowed, n=1)
+                suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
+                raise self.error(
+                    f"unknown key '{full}'{suggestion}; expected one of: {', '.join(allowed)}",
+                    key_node,
+                    key=full,
+                )
+            if key in out:
+                raise self.error(f"key '{full}' is given twice", key_node, key=full)
+            out[key] = (key_node, value_node)
+        return out
+
+    def value(self, node: yaml.Node) -> Any:
+        return self.loader.construct_object(node, deep=True)
+
+    def string(self, node: yaml.Node, path: str) -> str:
+        value = self.value(node)
+        if not isinstance(value, str):
+            raise self.error(f"'{path}' must be a string, not {_kind(value)}", node, key=path)
+        return value
+
+    def integer(
+        self, node: yaml.Node, path: str, low: int | None = None, high: int | None = None
+    ) -> int:
+        value = self.value(node)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(f"'{path}' must be an integer, not {_kind(value)}", node, key=path)
+        if (low is not None and value < low) or (high is not None and value > high):
+            bounds = f"at least {low}" if high is None else f"between {low} and {high}"
+            raise self.error(f"'{path}' must be {bounds}, not {value}", node, key=path)
+        return value
+
+    def number(self, node: yaml.Node, path: str, low: float, high: float) -> float:
+        value = self.value(node)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.error(f"'{path}' must be a number, not {_kind(value)}", node, key=path)
+        if not low <= value <= high:
+            raise self.error(
+                f"'{path}' must be between {low} and {high}, not {value}", node, key=path
+            )
+        return float(value)
+
+    def boolean(self, node: yaml.Node, path: str) -> bool:
+        value = self.value(node)
+        if not isinstance(value, bool):
+            raise self.error(f"'{path}' must be true or false, not {_kind(value)}", node, key=path)
+        return value
+
+    def choice(self, node: yaml.Node, path: str, choices: tuple[str, ...]) -> str:
+        value = self.value(node)
+        if not isinstance(value, str) or value not in choices:
+            raise self.error(
+                f"'{path}' must be one of {', '.join(choices)}, not {value!r}", node, key=path
+            )
+        return value
+
+    def mode(self, node: yaml.Node) -> int:
+        value = self.value(node)
+        if isinstance(value, str) and value in MODES:
+            return MODES[value]
+        if isinstance(value, int) and not isinstance(value, bool) and value in MODE_NAMES:
+            return value
+        raise self.error(
+            f"'mario.mode' must be small, large or fire (or 0, 1, 2), not {value!r}",
+            node,
+            key="mario.mode",
+        )
+
+    def fitness(self, node: yaml.Node) -> FitnessWeights:
+        names = tuple(f.name for f in fields(FitnessWeights))
+        given = self.mapping(node, "fitness", names)
+        values = {}
+        for key, (_, value_node) in given.items():
+            high = 1.0 if key == "epsilon" else 10.0
+            low = 1e-9 if key == "epsilon" else 0.0  # epsilon 0 would let a non-win reach 1
+            values[key] = self.number(value_node, f"fitness.{key}", low, high)
+        if "epsilon" in values and values["epsilon"] >= 1.0:
+            raise self.error(
+                "'fitness.epsilon' must be below 1", given["epsilon"][1], key="fitness.epsilon"
+            )
+        return FitnessWeights(**values)
+
+    # -- the three map sources -----------------------------------------------------------------
+
+    def rows_from_map(self, key_node: yaml.Node, node: yaml.Node) -> tuple[str, ...]:
+        relative = self.string(node, "map")
+        path = Path(self.filename).parent / relative
+        try:
+            text = read_text(path)
+        except BTError as e:
+            raise self.error(
+                f"cannot read map file '{relative}' ({path}): {e.message}", node, key="map"
+            ) from None
+        return check_rows(
+            text.splitlines(), filename=os.fspath(path), source=text, locate=_file_locator
+        )
+
+    def rows_from_map_text(self, key_node: yaml.Node, node: yaml.Node) -> tuple[str, ...]:
+        text = self.string(node, "map_text")
+        lines = text.splitlines()
+        return check_rows(
+            lines, filename=self.filename, source=self.text, locate=self._block_locator(node)
+        )
+
+    def _block_locator(self, node: yaml.Node) -> Locator:
+        """Where row r, column c of a ``map_text`` block sits in the yaml file.
+
+        For a literal block (``map_text: |``) row r is on the r-th line after the indicator,
+        indented like its first non-empty line.  Other styles fold or escape the text, so rows
+        cannot be mapped back; errors then point at the value and give the row in the message.
+        """
+        if node.style == "|":
+            first = node.start_mark.line + 1  # 0-based line of row 0
+            source_lines = self.text.splitlines()
+            indent = 0
+            for raw in source_lines[first:]:
+                if raw.strip():
+                    indent = len(raw) - len(raw.lstrip(" "))
+                    break
+            return lambda r, c: (first + r + 1, indent + c + 1)
+        return lambda r, c: (node.start_mark.line + 1, node.start_mark.column + 1)
+
+    def rows_from_generate(self, key_node: yaml.Node, node: yaml.Node) -> tuple[str, ...]:
+        from btc.stdlib.platformer import generator
+
+        given = self.mapping(node, "generate", _GENERATE_KEYS)
+        options: dict[str, Any] = {}
+        for key, (_, value_node) in given.items():
+            path = f"generate.{key}"
+            if key == "seed":
+                options[key] = self.integer(value_node, path)
+            elif key == "length":
+                options[key] = self.integer(
+                    value_node, path, generator.MIN_LENGTH, generator.MAX_LENGTH
+                )
+            elif key == "difficulty":
+                options[key] = self.integer(value_node, path, 0, generator.MAX_DIFFICULTY)
+            elif key == "enemies":
+                options[key] = self.choice(value_node, path, generator.ENEMY_SETS)
+            else:
+                options[key] = self.boolean(value_node, path)
+        return tuple(generator.generate(**options))
+
+
+def _kind(value: Any) -> str:
+    if value is None:
+        return "nothing (null)"
+    return {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        str: "a string",
+        list: "a list",
+        dict: "a mapping",
+    }.get(type(value), type(value).__name__)
