@@ -47,7 +47,7 @@ __all__ = [
 ]
 
 #: A literal argument: int, float, str or bool.
-Value = Union[int, float, str, bool]
+Value = Union[int, float, str, bool]  # noqa: UP007 (a runtime alias)
 
 #: Spellings that mean the same decorator; the AST stores the canonical name.
 DECORATOR_ALIASES: dict[str, str] = {"invert": "not"}
@@ -117,7 +117,9 @@ class Node:
             setattr_(self, name, value)
         setattr_(self, "span", span)
         setattr_(self, "_key", key)
-        setattr_(self, "_hash", hash((type(self).__name__, key, tuple(c._hash for c in self.children))))
+        setattr_(
+            self, "_hash", hash((type(self).__name__, key, tuple(c._hash for c in self.children)))
+        )
 
     @property
     def children(self) -> tuple[Node, ...]:
@@ -151,7 +153,7 @@ class Node:
             ca, cb = a.children, b.children
             if len(ca) != len(cb):
                 return False
-            stack.extend(zip(ca, cb))
+            stack.extend(zip(ca, cb, strict=True))
         return True
 
     def __ne__(self, other: object) -> bool:
@@ -430,7 +432,7 @@ def walk(node: Node) -> Iterator[Node]:
 
 
 def breadth_first(node: Node) -> Iterator[tuple[tuple[int, ...], Node]]:
-    """``(address, subtree)`` for every subtree, breadth-first, left to right; the root is ``()``."""
+    """``(address, subtree)`` for every subtree, breadth-first, left to right (root: ``()``)."""
     todo: deque[tuple[tuple[int, ...], Node]] = deque([((), node)])
     while todo:
         address, n = todo.popleft()

@@ -1,0 +1,450 @@
+"""The checker: names, arities, types and tree references, against vocabularies.
+
+:func:`check` returns a :class:`Report` holding every problem found (errors and warnings, in
+source order) and, when there are no errors, the :class:`Program` the compiler and the
+interpreter run: the root tree, every tree in scope (this file's and imported files'), and the
+vocabulary entry each leaf and decorator name stands for.
+
+What is checked:
+
+- ``import NAME`` names a vocabulary (passed in, registered, standard library, or installed);
+  ``import "file.bt"`` names a readable ``.bt`` file, relative to the importing file.
+- Every leaf name is an action, a condition or a tree in scope ("did you mean ...?" otherwise),
+  with the right number and types of literal arguments; tree references take no arguments.
+- Every decorator name is a built-in decorator (``not``, ``force_success``, ``force_failure``,
+  ``repeat(n)``, ``retry(n)``) or a vocabulary decorator, with valid arguments.
+- ``parallel(m)`` over N children has 1 <= m <= N.
+- Tree names are unique, do not shadow vocabulary names, and references are not recursive.
+- Warnings: trees the root never uses, empty sequences and fallbacks.
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from btc import ast
+from btc.errors import BTError, Diagnostic
+from btc.vocabulary import Entry, Vocabulary, available, resolve
+
+__all__ = ["check", "Report", "Program", "BUILTIN_DECORATORS"]
+
+BUILTIN_DECORATORS = ast.BUILTIN_DECORATORS
+
+
+@dataclass
+class Program:
+    """A checked set of trees, ready to compile or interpret."""
+
+    root: ast.TreeDef
+    trees: dict[str, ast.TreeDef]
+    entries: dict[str, Entry]
+    module: ast.Module
+    vocabularies: list[Vocabulary] = field(default_factory=list)
+
+    def kind(self, name: str) -> str | None:
+        if name in self.trees:
+            return "tree"
+        entry = self.entries.get(name)
+        return entry.kind if entry is not None else None
+
+
+@dataclass
+class Report:
+    """What :func:`check` found."""
+
+    diagnostics: list[Diagnostic]
+    program: Program | None
+    kinds: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def errors(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.severity == "error"]
+
+    @property
+    def warnings(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.severity == "warning"]
+
+    @property
+    def ok(self) -> bool:
+        return not self.errors
+
+    def kind(self, name: str) -> str | None:
+        """What ``name`` means in the checked file: action, condition, decorator, tree."""
+        return self.kinds.get(name)
+
+    def raise_for_errors(self) -> Program:
+        """The program, or the first error raised as a :class:`btc.BTCheckError`."""
+        if self.errors or self.program is None:
+            from btc.errors import BTCheckError
+
+            first = self.errors[0] if self.errors else Diagnostic("nothing to check")
+            error = BTCheckError(
+                first.message,
+                filename=first.filename,
+                line=first.line,
+                column=first.column,
+                source=first.source,
+                end_column=first.end_column,
+            )
+            error.diagnostics = self.diagnostics  # type: ignore[attr-defined]
+            raise error
+        return self.program
+
+
+class _Checker:
+    def __init__(
+        self, module: ast.Module, vocabularies: Sequence[Vocabulary], base_path: str | None
+    ) -> None:
+        self.module = module
+        self.given = list(vocabularies)
+        self.base = base_path
+        self.diagnostics: list[Diagnostic] = []
+        self.vocabs: list[Vocabulary] = []
+        self.entries: dict[str, Entry] = {}
+        self.ambiguous: dict[str, list[str]] = {}
+        self.trees: dict[str, ast.TreeDef] = {}
+        self.tree_module: dict[str, ast.Module] = {}
+        self.modules: list[ast.Module] = []
+        self.kinds: dict[str, str] = {}
+
+    # -- reporting -----------------------------------------------------------------------------
+
+    def report(
+        self, message: str, node: ast.Node | None, module: ast.Module, severity: str = "error"
+    ) -> None:
+        span = node.span if node is not None else None
+        self.diagnostics.append(
+            Diagnostic(
+                message,
+                severity=severity,
+                filename=module.filename,
+                line=span.line if span else None,
+                column=span.column if span else None,
+                end_column=span.end_column if span and span.end_line == span.line else None,
+                source=module.source,
+            )
+        )
+
+    # -- scope ---------------------------------------------------------------------------------
+
+    def add_vocabulary(self, vocab: Vocabulary) -> None:
+        if any(v is vocab for v in self.vocabs):
+            return
+        self.vocabs.append(vocab)
+        for entry in vocab:
+            other = self.entries.get(entry.name)
+            if other is not None and other is not entry:
+                self.ambiguous.setdefault(entry.name, [other.vocabulary]).append(vocab.name)
+            else:
+                self.entries[entry.name] = entry
+
+    def load_imports(self, module: ast.Module, seen: set[str]) -> None:
+        self.modules.append(module)
+        for imp in module.imports:
+            if not imp.is_file:
+                vocab = next((v for v in self.given if v.name == imp.target), None)
+                if vocab is None:
+                    try:
+                        vocab = resolve(imp.target)
+                    except Exception as e:  # a broken vocabulary module
+                        self.report(f"vocabulary '{imp.target}' failed to load: {e}", imp, module)
+                        continue
+                if vocab is None:
+                    names = available() + [v.name for v in self.given]
+                    self.report(
+                        f"unknown vocabulary '{imp.target}'{_suggest(imp.target, names)}",
+                        imp,
+                        module,
+                    )
+                    continue
+                self.add_vocabulary(vocab)
+                continue
+            self.load_file(imp, module, seen)
+        for tree in module.trees:
+            if tree.name in self.trees:
+                first = self.tree_module[tree.name]
+                where = "" if first is module else f" (first defined in {first.filename})"
+                self.report(f"tree '{tree.name}' is defined twice{where}", tree, module)
+                continue
+            self.trees[tree.name] = tree
+            self.tree_module[tree.name] = module
+
+    def load_file(self, imp: ast.Import, module: ast.Module, seen: set[str]) -> None:
+        from btc.parser import parse_file
+
+        if not imp.target.endswith(".bt"):
+            self.report(
+                f'import "{imp.target}": only .bt files can be imported by path', imp, module
+            )
+            return
+        base = self.base
+        if module.filename and module.filename not in ("<string>", "<stdin>"):
+            base = os.path.dirname(module.filename)
+        path = Path(base or ".") / imp.target
+        key = os.path.realpath(path)
+        if key in seen:
+            return  # already loaded (diamond or cycle of imports): trees are not doubled
+        seen.add(key)
+        if not path.is_file():
+            self.report(f'import "{imp.target}": no such file ({path})', imp, module)
+            return
+        try:
+            imported = parse_file(path)
+        except BTError as e:
+            self.diagnostics.append(
+                Diagnostic(
+                    e.message,
+                    filename=e.filename,
+                    line=e.line,
+                    column=e.column,
+                    source=e.source,
+                )
+            )
+            return
+        self.load_imports(imported, seen)
+
+    # -- checking ------------------------------------------------------------------------------
+
+    def run(self, tree_name: str | None) -> Report:
+        for vocab in self.given:
+            self.add_vocabulary(vocab)
+        seen: set[str] = set()
+        if self.module.filename:
+            seen.add(os.path.realpath(self.module.filename))
+        self.load_imports(self.module, seen)
+        if not self.module.trees:
+            self.report("the file defines no tree", None, self.module)
+            return Report(self.diagnostics, None, self.kinds)
+
+        for name, entry in self.entries.items():
+            self.kinds[name] = entry.kind
+        for name in self.trees:
+            self.kinds[name] = "tree"
+            entry = self.entries.get(name)
+            if entry is not None:
+                self.report(
+                    f"tree '{name}' has the name of the {entry.kind} '{name}' of vocabulary "
+                    f"'{entry.vocabulary}'; rename the tree",
+                    self.trees[name],
+                    self.tree_module[name],
+                )
+
+        references: dict[str, list[tuple[str, ast.Leaf]]] = {}
+        for name, tree in self.trees.items():
+            references[name] = self.check_tree(tree, self.tree_module[name])
+
+        try:
+            root = self.module.tree(tree_name)
+        except KeyError:
+            self.report(
+                f"no tree named '{tree_name}'{_suggest(tree_name or '', list(self.trees))}",
+                None,
+                self.module,
+            )
+            return Report(self.diagnostics, None, self.kinds)
+
+        self.check_recursion(references)
+        reachable = self.reachable(root.name, references)
+        if tree_name is None:
+            for tree in self.module.trees:
+                if tree.name not in reachable:
+                    self.report(
+                        f"tree '{tree.name}' is never used by the root tree '{root.name}'",
+                        tree,
+                        self.module,
+                        "warning",
+                    )
+        self.diagnostics.sort(key=_position)
+        program = None
+        if not any(d.severity == "error" for d in self.diagnostics):
+            program = Program(root, dict(self.trees), dict(self.entries), self.module, self.vocabs)
+        return Report(self.diagnostics, program, self.kinds)
+
+    def check_tree(self, tree: ast.TreeDef, module: ast.Module) -> list[tuple[str, ast.Leaf]]:
+        refs: list[tuple[str, ast.Leaf]] = []
+        for node in ast.walk(tree.body):
+            if isinstance(node, ast.Leaf):
+                ref = self.check_leaf(node, module)
+                if ref:
+                    refs.append((node.name, node))
+            elif isinstance(node, ast.Decorator):
+                self.check_decorator(node, module)
+            elif isinstance(node, ast.Parallel):
+                n = len(node.children)
+                if not 1 <= node.threshold <= max(n, 1) or n == 0:
+                    self.report(
+                        f"parallel({node.threshold}) over {n} children: the threshold must be "
+                        f"between 1 and {n}"
+                        if n
+                        else "parallel has no children",
+                        node,
+                        module,
+                    )
+            elif isinstance(node, ast.Sequence | ast.Fallback) and not node.children:
+                kind = "sequence" if isinstance(node, ast.Sequence) else "fallback"
+                result = "succeeds" if kind == "sequence" else "fails"
+                self.report(f"empty {kind} always {result}", node, module, "warning")
+        return refs
+
+    def check_leaf(self, leaf: ast.Leaf, module: ast.Module) -> bool:
+        """Checks one leaf; returns True when it is a tree reference."""
+        name = leaf.name
+        if name in self.ambiguous:
+            self.report(
+                f"'{name}' is defined by several vocabularies ({', '.join(self.ambiguous[name])})",
+                leaf,
+                module,
+            )
+            return False
+        if name in self.trees:
+            if leaf.args:
+                self.report(f"tree '{name}' takes no arguments", leaf, module)
+            return True
+        entry = self.entries.get(name)
+        if entry is None:
+            if name in BUILTIN_DECORATORS:
+                self.report(f"'{name}' is a decorator and needs a child", leaf, module)
+                return False
+            candidates = list(self.trees) + [
+                e.name for e in self.entries.values() if e.kind != "decorator"
+            ]
+            hint = _suggest(name, candidates)
+            if not self.vocabs and not hint:
+                hint = " (no vocabulary is imported; add e.g. 'import platformer')"
+            self.report(f"unknown action or condition '{name}'{hint}", leaf, module)
+            return False
+        if entry.kind == "decorator":
+            self.report(f"'{name}' is a decorator and needs a child", leaf, module)
+            return False
+        self.check_args(entry.name, entry.kind, entry.params, leaf.args, leaf, module)
+        return False
+
+    def check_decorator(self, node: ast.Decorator, module: ast.Module) -> None:
+        name = node.name
+        if name in BUILTIN_DECORATORS:
+            types = BUILTIN_DECORATORS[name]
+            if len(node.args) != len(types):
+                want = f"{len(types)} argument" + ("s" if len(types) != 1 else "")
+                self.report(f"decorator '{name}' takes {want}, got {len(node.args)}", node, module)
+                return
+            for value in node.args:
+                if isinstance(value, bool) or not isinstance(value, int):
+                    self.report(f"'{name}' takes an int, got {_describe(value)}", node, module)
+                elif value < 1:
+                    self.report(f"'{name}({value})': the count must be at least 1", node, module)
+            return
+        entry = self.entries.get(name)
+        if entry is None or entry.kind != "decorator":
+            if entry is not None:
+                self.report(f"'{name}' is an {entry.kind}, not a decorator", node, module)
+                return
+            names = list(BUILTIN_DECORATORS) + [
+                e.name for e in self.entries.values() if e.kind == "decorator"
+            ]
+            self.report(f"unknown decorator '{name}'{_suggest(name, names)}", node, module)
+            return
+        self.check_args(name, "decorator", entry.params, node.args, node, module)
+
+    def check_args(self, name, kind, params, args, node, module) -> None:
+        fewest = sum(p.required for p in params)
+        if not fewest <= len(args) <= len(params):
+            if fewest == len(params):
+                want = f"{fewest}"
+            else:
+                want = f"{fewest} to {len(params)}"
+            plural = "s" if len(params) != 1 else ""
+            self.report(
+                f"{kind} '{name}' takes {want} argument{plural}, got {len(args)}", node, module
+            )
+            return
+        for param, value in zip(params, args, strict=False):
+            if not param.accepts(value):
+                self.report(
+                    f"argument '{param.name}' of '{name}' must be {param.type.__name__}, "
+                    f"got {_describe(value)}",
+                    node,
+                    module,
+                )
+
+    def check_recursion(self, references: dict[str, list[tuple[str, ast.Leaf]]]) -> None:
+        # Depth-first search with colours over the reference graph (iterative).
+        WHITE, GREY, BLACK = 0, 1, 2
+        colour = dict.fromkeys(references, WHITE)
+        reported: set[str] = set()
+        for start in references:
+            if colour[start] != WHITE:
+                continue
+            stack = [(start, iter(references[start]))]
+            path = [start]
+            colour[start] = GREY
+            while stack:
+                name, it = stack[-1]
+                step = next(it, None)
+                if step is None:
+                    colour[name] = BLACK
+                    stack.pop()
+                    path.pop()
+                    continue
+                target, leaf = step
+                if target not in colour:
+                    continue
+                if colour[target] == GREY:
+                    cycle = path[path.index(target) :] + [target]
+                    if target not in reported:
+                        reported.add(target)
+                        self.report(
+                            "recursive tree reference: " + " -> ".join(cycle),
+                            leaf,
+                            self.tree_module[name],
+                        )
+                elif colour[target] == WHITE:
+                    colour[target] = GREY
+                    stack.append((target, iter(references[target])))
+                    path.append(target)
+
+    @staticmethod
+    def reachable(root: str, references: dict[str, list[tuple[str, ast.Leaf]]]) -> set[str]:
+        seen = {root}
+        todo = [root]
+        while todo:
+            for target, _ in references.get(todo.pop(), ()):
+                if target not in seen:
+                    seen.add(target)
+                    todo.append(target)
+        return seen
+
+
+def _position(d: Diagnostic) -> tuple:
+    return (d.filename or "", d.line or 0, d.column or 0)
+
+
+def _describe(value: object) -> str:
+    kind = {bool: "bool", int: "int", float: "float", str: "str"}.get(type(value), "?")
+    text = repr(value) if not isinstance(value, bool) else ("true" if value else "false")
+    return f"{kind} {text}"
+
+
+def _suggest(name: str, candidates: Iterable[str]) -> str:
+    close = difflib.get_close_matches(name, sorted(set(candidates)), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def check(
+    module: ast.Module,
+    vocabularies: Iterable[Vocabulary] = (),
+    *,
+    base_path: str | None = None,
+    tree: str | None = None,
+) -> Report:
+    """Check ``module`` against ``vocabularies`` (always in scope) and its own imports.
+
+    ``base_path`` is the folder file imports are relative to when the module has no filename.
+    ``tree`` picks the root tree (default: ``main``, else the first).
+    """
+    if not isinstance(module, ast.Module):
+        raise TypeError("check() takes a btc.ast.Module; wrap a node in Module/TreeDef first")
+    return _Checker(module, list(vocabularies), base_path).run(tree)

@@ -1,0 +1,100 @@
+"""Random behaviour trees over a scripted vocabulary, for compiler/interpreter/py_trees tests.
+
+The vocabulary ``scripted`` has conditions ``c(i)`` and actions ``a(i)`` whose outcomes on each
+tick come from a table in the context, and which log every call, so two implementations can be
+compared on statuses *and* on which leaves they ticked, in which order.
+"""
+
+from __future__ import annotations
+
+import random
+
+from hypothesis import strategies as st
+
+from btc import ast
+from btc.status import FAILURE, RUNNING, SUCCESS, Status
+from btc.vocabulary import Vocabulary
+
+N_COND = 4
+N_ACT = 4
+
+vocab = Vocabulary("scripted")
+
+
+@vocab.condition
+def c(ctx, i: int) -> bool:
+    ctx.log.append(("c", i))
+    return ctx.conditions[i]
+
+
+@vocab.action
+def a(ctx, i: int) -> Status:
+    ctx.log.append(("a", i))
+    return ctx.actions[i]
+
+
+@vocab.decorator
+def gate(ctx, child, state, every: int) -> Status:
+    """Ticks its child on every ``every``-th tick it is ticked; FAILURE otherwise."""
+    state["n"] = state.get("n", 0) + 1
+    if state["n"] % every:
+        return FAILURE
+    return child()
+
+
+class Ctx:
+    def __init__(self, conditions, actions):
+        self.conditions = conditions
+        self.actions = actions
+        self.log: list = []
+
+
+def contexts(seed: int, ticks: int, running: bool = True) -> list[Ctx]:
+    rng = random.Random(seed)
+    outcomes = [SUCCESS, FAILURE, RUNNING] if running else [SUCCESS, FAILURE]
+    return [
+        Ctx(
+            [rng.random() < 0.5 for _ in range(N_COND)],
+            [rng.choice(outcomes) for _ in range(N_ACT)],
+        )
+        for _ in range(ticks)
+    ]
+
+
+leaves = st.one_of(
+    st.integers(0, N_COND - 1).map(lambda i: ast.Leaf("c", (i,))),
+    st.integers(0, N_ACT - 1).map(lambda i: ast.Leaf("a", (i,))),
+)
+
+
+def nodes(memory: bool = True, parallel: bool = True, stateful: bool = True, max_leaves=14):
+    def extend(children):
+        kids = st.lists(children, min_size=1, max_size=4)
+        options = [
+            kids.map(ast.Sequence),
+            kids.map(ast.Fallback),
+            children.map(lambda n: ast.Decorator("not", (), n)),
+            children.map(lambda n: ast.Decorator("force_success", (), n)),
+            children.map(lambda n: ast.Decorator("force_failure", (), n)),
+        ]
+        if memory:
+            options += [
+                kids.map(lambda k: ast.Sequence(k, memory=True)),
+                kids.map(lambda k: ast.Fallback(k, memory=True)),
+            ]
+        if parallel:
+            options.append(
+                kids.flatmap(lambda k: st.integers(1, len(k)).map(lambda m: ast.Parallel(m, k)))
+            )
+        if stateful:
+            options += [
+                st.tuples(st.sampled_from(["repeat", "retry"]), st.integers(1, 3), children).map(
+                    lambda t: ast.Decorator(t[0], (t[1],), t[2])
+                ),
+                st.tuples(st.integers(1, 3), children).map(
+                    lambda t: ast.Decorator("gate", (t[0],), t[1])
+                ),
+            ]
+        return st.one_of(options)
+
+    return st.recursive(leaves, extend, max_leaves=max_leaves)
