@@ -1,0 +1,376 @@
+"""Canonical ``.bt`` source for any AST node: one visitor that writes text, like ``ast.unparse``.
+
+Layout, decided here and nowhere else (docs/language.md, "Canonical format"):
+
+* 4-space indentation; imports first, then a blank line, then the trees separated by one blank
+  line; a file ends with one newline.
+* A node is printed in compact form (``fallback(sequence(a, b), c)``) when that text fits in the
+  remaining width and holds no comments; otherwise in block form, its children one per line.
+  A leaf, or a decorator chain ending in a leaf or an empty control, has no block form and is
+  always one line.  Past ``width`` columns of indentation nothing fits, so deeper nodes stay
+  compact (this keeps the output of a 10,000-deep tree linear in its size).
+* Decorator prefixes stay on the line of the node they decorate (``not sequence:``).
+* Canonical spellings: ``fallback`` (never ``selector``), ``not`` (never ``invert``),
+  ``sequence*`` / ``fallback*``, ``true``/``false``, ints in decimal, floats by ``repr`` (which
+  round-trips exactly), strings in double quotes with ``\\" \\\\ \\n \\t \\r`` and ``\\uXXXX``
+  for other unprintable characters.
+
+Comments of a parsed :class:`~btc.ast.Module` survive: an own-line comment stays before the
+statement that follows it (at that statement's indentation), a comment at the end of a line stays
+at the end of that line, and a comment after the last statement of a block, indented deeper than
+the block's header, stays at the end of that block.  Nodes are matched to comments by their
+source spans, so comments are kept only for nodes that have spans.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from btc.ast import (
+    Comment,
+    Control,
+    Decorator,
+    Fallback,
+    Import,
+    Leaf,
+    Module,
+    Node,
+    Parallel,
+    Sequence,
+    TreeDef,
+    Value,
+)
+from btc.recursion import deep_call
+
+__all__ = ["format", "format_value", "INDENT", "WIDTH"]
+
+#: Spaces per indentation level.
+INDENT = 4
+#: Default line width (black's default).
+WIDTH = 88
+
+_KEYWORDS = frozenset(
+    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
+)
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_SHORT_ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r"}
+_INFINITY = (1 << 62, 0)  # a position after every comment
+
+
+def format(node: Node, *, width: int = WIDTH) -> str:
+    """Canonical source of ``node``.
+
+    A :class:`Module` gives the whole file (with a trailing newline and its comments); a
+    :class:`TreeDef` its definition; any other node its compact form if it fits in ``width``,
+    else its block form at indentation 0.  Only a module ends with a newline.
+    """
+    if not isinstance(node, Node):
+        raise TypeError(f"format() needs a btc.ast node, not {type(node).__name__}")
+    writer = _Writer(width, node.comments if isinstance(node, Module) else ())
+    depth = writer.measure(node)
+    return deep_call(writer.write, node, depth=depth)
+
+
+def format_value(value: Value) -> str:
+    """The canonical literal for an argument value (``true``, ``-2``, ``1e-05``, ``"a\\n"``)."""
+    if value is True:
+        return "true"
+    if value is False:
+        return "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"{value!r} has no literal form (arguments are finite numbers)")
+        return repr(value)
+    if isinstance(value, str):
+        return _quote(value)
+    raise TypeError(f"{value!r} is not an int, float, str or bool literal")
+
+
+def _quote(text: str) -> str:
+    if text.isprintable() and '"' not in text and "\\" not in text:
+        return '"' + text + '"'
+    out = []
+    for ch in text:
+        short = _SHORT_ESCAPES.get(ch)
+        if short is not None:
+            out.append(short)
+        elif ch.isprintable() or ord(ch) > 0xFFFF:
+            # Characters beyond the BMP have no \u escape; the parser accepts them as they are.
+            out.append(ch)
+        else:
+            out.append(f"\\u{ord(ch):04x}")
+    return '"' + "".join(out) + '"'
+
+
+def _keyword(node: Control) -> str:
+    if isinstance(node, Parallel):
+        return "parallel"
+    base = "sequence" if isinstance(node, Sequence) else "fallback"
+    return base + "*" if node.memory else base
+
+
+def _core(node: Node) -> Node:
+    """The node under a chain of decorator prefixes."""
+    while isinstance(node, Decorator):
+        node = node.child
+    return node
+
+
+def _breakable(node: Node) -> bool:
+    """Whether ``node`` has a block form (a control with children, maybe under prefixes)."""
+    core = _core(node)
+    return isinstance(core, Control) and bool(core.children)
+
+
+def _start(node: Node) -> tuple[int, int] | None:
+    span = node.span
+    return None if span is None else (span.line, span.column)
+
+
+def _end(node: Node) -> tuple[int, int] | None:
+    span = node.span
+    return None if span is None else (span.end_line, span.end_column)
+
+
+class _Writer:
+    """Writes one node; holds the output lines and the comments not yet placed."""
+
+    def __init__(self, width: int, comments: tuple[Comment, ...]) -> None:
+        self.width = width
+        self.lines: list[str] = []
+        self.comments = sorted(comments)
+        self.next_comment = 0  # index of the first comment not yet written
+        self.lengths: dict[int, int] = {}  # id(node) -> length of its compact form
+        self.names: set[str] = set()  # names already checked
+
+    # measuring --------------------------------------------------------------------------
+
+    def measure(self, root: Node) -> int:
+        """Compute the compact length of every node (iteratively); return the tree's depth."""
+        lengths = self.lengths
+        deepest = 0
+        stack: list[tuple[Node, int, bool]] = [(root, 1, False)]
+        while stack:
+            node, level, done = stack.pop()
+            if id(node) in lengths:
+                continue
+            children = node.children
+            if not done and children:
+                stack.append((node, level, True))
+                stack.extend((c, level + 1, False) for c in children)
+                deepest = max(deepest, level + 1)
+                continue
+            lengths[id(node)] = self._length(node)
+        return max(deepest, 1)
+
+    def _length(self, node: Node) -> int:
+        lengths = self.lengths
+        if isinstance(node, Leaf):
+            return len(self._call(node.name, node.args))
+        if isinstance(node, Decorator):
+            return len(self._call(node.name, node.args)) + 1 + lengths[id(node.child)]
+        if isinstance(node, Control):
+            children = node.children
+            total = len(_keyword(node)) + 2 + sum(lengths[id(c)] for c in children)
+            total += 2 * max(0, len(children) - 1)
+            if isinstance(node, Parallel):
+                total += len(str(node.threshold)) + (2 if children else 0)
+            return total
+        return 0  # modules, trees and imports are never printed compact
+
+    # text pieces ------------------------------------------------------------------------
+
+    def _name(self, name: str) -> str:
+        if name not in self.names:
+            if not isinstance(name, str) or not _NAME.fullmatch(name) or name in _KEYWORDS:
+                raise ValueError(f"{name!r} is not a valid .bt name")
+            self.names.add(name)
+        return name
+
+    def _call(self, name: str, args: tuple[Value, ...]) -> str:
+        name = self._name(name)
+        if not args:
+            return name
+        return name + "(" + ", ".join(format_value(a) for a in args) + ")"
+
+    def compact(self, node: Node) -> str:
+        """The one-line form of ``node``, built without recursion."""
+        out: list[str] = []
+        stack: list[Node | str] = [node]
+        while stack:
+            item = stack.pop()
+            if isinstance(item, str):
+                out.append(item)
+            elif isinstance(item, Leaf):
+                out.append(self._call(item.name, item.args))
+            elif isinstance(item, Decorator):
+                out.append(self._call(item.name, item.args) + " ")
+                stack.append(item.child)
+            elif isinstance(item, Control):
+                out.append(_keyword(item) + "(")
+                children = item.children
+                if isinstance(item, Parallel):
+                    out.append(str(item.threshold) + (", " if children else ""))
+                stack.append(")")
+                for i in range(len(children) - 1, -1, -1):
+                    stack.append(children[i])
+                    if i:
+                        stack.append(", ")
+            else:
+                raise TypeError(f"{type(item).__name__} has no compact form")
+        return "".join(out)
+
+    def header(self, node: Node) -> str:
+        """``not repeat(2) sequence*:`` -- the prefixes and keyword of a block-form node."""
+        prefix = []
+        while isinstance(node, Decorator):
+            prefix.append(self._call(node.name, node.args) + " ")
+            node = node.child
+        if isinstance(node, Parallel):
+            return "".join(prefix) + f"parallel({node.threshold}):"
+        return "".join(prefix) + _keyword(node) + ":"
+
+    # comments ---------------------------------------------------------------------------
+
+    def _peek(self) -> Comment | None:
+        if self.next_comment < len(self.comments):
+            return self.comments[self.next_comment]
+        return None
+
+    def _take(self) -> Comment:
+        comment = self.comments[self.next_comment]
+        self.next_comment += 1
+        return comment
+
+    def _emit_comments_before(self, position: tuple[int, int] | None, indent: int) -> None:
+        """Write, on their own lines, the pending comments that come before ``position``."""
+        if position is None:
+            return
+        while (c := self._peek()) is not None and (c.line, c.column) < position:
+            self.lines.append(" " * indent + self._take().text)
+
+    def _trailing(self, line: int | None) -> str:
+        """The pending comment on source line ``line``, formatted to end an output line."""
+        c = self._peek()
+        if line is not None and c is not None and c.line == line:
+            return "  " + self._take().text
+        return ""
+
+    def _holds_comments(self, node: Node, stop: tuple[int, int]) -> bool:
+        """Whether a pending comment lies inside ``node``, or on a later line before ``stop``
+        and indented deeper than ``node`` (so that it belongs at the end of its block).  A
+        comment at the end of ``node``'s last line is its trailing comment, not held."""
+        end = _end(node)
+        if end is None:
+            return False
+        index = self.next_comment
+        comments = self.comments
+        if index < len(comments) and (comments[index].line, comments[index].column) < end:
+            return True
+        if index < len(comments) and comments[index].line == end[0]:
+            index += 1  # the trailing comment
+        if index >= len(comments):
+            return False
+        c = comments[index]
+        breakable = isinstance(node, TreeDef) or _breakable(node)
+        return breakable and (c.line, c.column) < stop and c.column > node.span.column
+
+    def _emit_block_end(self, owner: Node, indent: int, stop: tuple[int, int]) -> None:
+        """Write the comments that close ``owner``'s block (see :meth:`_holds_comments`)."""
+        if owner.span is None:
+            return
+        column = owner.span.column
+        while (c := self._peek()) is not None and (c.line, c.column) < stop and c.column > column:
+            self.lines.append(" " * indent + self._take().text)
+
+    # writing ----------------------------------------------------------------------------
+
+    def write(self, node: Node) -> str:
+        if isinstance(node, Module):
+            self.module(node)
+            return "\n".join(self.lines) + "\n"
+        if isinstance(node, TreeDef):
+            self.tree(node, _INFINITY)
+        elif isinstance(node, Import):
+            self.import_(node)
+        else:
+            self.statement(node, 0, _INFINITY)
+        return "\n".join(self.lines)
+
+    def module(self, module: Module) -> None:
+        for imp in module.imports:
+            self._emit_comments_before(_start(imp), 0)
+            self.import_(imp)
+        trees = module.trees
+        for i, tree in enumerate(trees):
+            if self.lines:
+                self.lines.append("")
+            self._emit_comments_before(_start(tree), 0)
+            stop = (_start(trees[i + 1]) if i + 1 < len(trees) else None) or _INFINITY
+            self.tree(tree, stop)
+        while self._peek() is not None:  # comments at the end of the file
+            self.lines.append(self._take().text)
+
+    def import_(self, imp: Import) -> None:
+        target = _quote(imp.target) if imp.is_file else self._name(imp.target)
+        line = imp.span.line if imp.span is not None else None
+        self.lines.append("import " + target + self._trailing(line))
+
+    def tree(self, tree: TreeDef, stop: tuple[int, int]) -> None:
+        head = "tree " + self._name(tree.name) + ":"
+        body = tree.body
+        holds = self._holds_comments(tree, stop)
+        if not holds and len(head) + 1 + self.lengths[id(body)] <= self.width:
+            end_line = tree.span.end_line if tree.span is not None else None
+            self.lines.append(head + " " + self.compact(body) + self._trailing(end_line))
+            return
+        c = self._peek()
+        body_start = _start(body)
+        if (
+            tree.span is not None
+            and c is not None
+            and c.line == tree.span.line
+            and body_start is not None
+            and (c.line, c.column) < body_start
+        ):
+            head += self._trailing(c.line)
+        self.lines.append(head)
+        self.statement(body, INDENT, stop)
+        self._emit_block_end(tree, INDENT, stop)
+
+    def statement(self, node: Node, indent: int, stop: tuple[int, int]) -> None:
+        """Write ``node`` as a statement of a block at ``indent`` (followed in the source by
+        whatever starts at ``stop``)."""
+        self._emit_comments_before(_start(node), indent)
+        pad = " " * indent
+        holds = self._holds_comments(node, stop)
+        fits = indent + self.lengths[id(node)] <= self.width
+        if not _breakable(node) or (not holds and (fits or indent >= self.width)):
+            if holds:  # comments inside a node without a block form go before it
+                self._emit_comments_before(_end(node), indent)
+            end_line = node.span.end_line if node.span is not None else None
+            self.lines.append(pad + self.compact(node) + self._trailing(end_line))
+            return
+        core = _core(node)
+        children = core.children
+        head = pad + self.header(node)
+        c = self._peek()
+        first = _start(children[0])
+        if (
+            node.span is not None
+            and c is not None
+            and c.line == node.span.line
+            and (first is None or (c.line, c.column) < first)
+        ):
+            head += self._trailing(c.line)
+        self.lines.append(head)
+        inner = indent + INDENT
+        for i, child in enumerate(children):
+            child_stop = stop
+            if i + 1 < len(children):
+                child_stop = _start(children[i + 1]) or stop
+            self.statement(child, inner, child_stop)
+        self._emit_block_end(node, inner, stop)

@@ -1,0 +1,678 @@
+"""``.bt`` source text to :mod:`btc.ast` nodes.
+
+The grammar is ``grammar/bt.lark`` (installed as ``btc.grammar``), parsed by lark's LALR(1)
+parser.  Two design points keep parsing linear and recursion-free, so that files of 100,000
+nodes and trees 10,000 levels deep parse:
+
+* the transformer (:class:`_Builder`, one method per grammar rule, named after the rule's alias)
+  is handed to the ``Lark`` constructor, so each AST node is built when its rule is reduced --
+  there is no parse tree to walk afterwards;
+* :class:`BTIndenter` (lark's ``Indenter`` post-lexer, with its state kept per call) turns
+  indentation into ``_INDENT``/``_DEDENT`` tokens and ignores newlines inside parentheses.
+
+Every malformed input raises :class:`btc.errors.BTSyntaxError` with a 1-based line and column.
+Messages are chosen the way lark's docs suggest: :data:`_EXAMPLES` maps a message to examples of
+bad input, and ``UnexpectedInput.match_examples`` picks the message whose examples fail in the
+same parser state as the user's text.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib.resources
+import os
+import re
+import threading
+from collections.abc import Iterator
+
+from lark import Lark, Token, Transformer
+from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
+from lark.indenter import Indenter
+
+from btc.ast import (
+    Comment,
+    Decorator,
+    Fallback,
+    Import,
+    Leaf,
+    Module,
+    Node,
+    Parallel,
+    Sequence,
+    Span,
+    TreeDef,
+    Value,
+)
+from btc.errors import BTSyntaxError
+from btc.files import read_text
+
+__all__ = ["parse", "parse_file", "parse_expr", "KEYWORDS", "CONTROL_KEYWORDS"]
+
+#: Words that cannot be names.
+KEYWORDS = frozenset(
+    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
+)
+#: The keywords that introduce control nodes (for "did you mean" hints).
+CONTROL_KEYWORDS = ("sequence", "fallback", "selector", "parallel")
+
+
+class _Error(Exception):
+    """A syntax error found while lexing or building; ``parse`` adds the file name and text."""
+
+    def __init__(self, message: str, line: int, column: int, end_column: int | None = None):
+        super().__init__(message)
+        self.message = message
+        self.line = line
+        self.column = column
+        self.end_column = end_column
+
+
+# ---------------------------------------------------------------------------------------------
+# Indentation
+
+
+class BTIndenter(Indenter):
+    """lark's ``Indenter`` with btc's rules: tabs in indentation are errors, dedents must return
+    to an enclosing level, parentheses must balance.  Comment lines and blank lines produce
+    several ``_NL`` tokens in a row; they are merged so the grammar sees one."""
+
+    NL_type = "_NL"
+    OPEN_PAREN_types = ["LPAR"]
+    CLOSE_PAREN_types = ["RPAR"]
+    INDENT_type = "_INDENT"
+    DEDENT_type = "_DEDENT"
+    tab_len = 8
+
+    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
+        # The base class keeps its state on self; a generator with local state lets one cached
+        # parser serve every call.
+        return self._indent(stream)
+
+    def _indent(self, stream: Iterator[Token]) -> Iterator[Token]:
+        levels = [0]
+        open_parens: list[Token] = []
+        pending: Token | None = None  # the last of a run of _NL tokens
+        last: Token | None = None
+        for token in stream:
+            kind = token.type
+            if kind == "_NL":
+                if not open_parens:
+                    pending = token
+                continue
+            if pending is not None:
+                yield from self._newline(pending, token, levels)
+                pending = None
+            if kind == "LPAR":
+                open_parens.append(token)
+            elif kind == "RPAR":
+                if not open_parens:
+                    raise _Error("unmatched ')'", token.line, token.column)
+                open_parens.pop()
+            last = token
+            yield token
+        if open_parens:
+            paren = open_parens[-1]
+            raise _Error("'(' was never closed", paren.line, paren.column)
+        if pending is not None:
+            yield pending
+            last = pending
+        while len(levels) > 1:
+            levels.pop()
+            yield _at(self.DEDENT_type, "", last)
+
+    def _newline(self, nl: Token, following: Token, levels: list[int]) -> Iterator[Token]:
+        yield nl
+        indent = nl.value.rsplit("\n", 1)[1]
+        line, column = following.line, following.column
+        if "\t" in indent:
+            raise _Error("tabs are not allowed in indentation", line, indent.index("\t") + 1)
+        width = len(indent)
+        if width > levels[-1]:
+            levels.append(width)
+            yield Token(self.INDENT_type, indent, line=line, column=column)
+            return
+        while width < levels[-1]:
+            levels.pop()
+            yield Token(self.DEDENT_type, indent, line=line, column=column)
+        if width != levels[-1]:
+            raise _Error("unindent does not match any outer indentation level", line, column)
+
+
+def _at(kind: str, value: str, where: Token | None) -> Token:
+    if where is None:
+        return Token(kind, value, line=1, column=1)
+    return Token(kind, value, line=where.end_line or where.line, column=where.end_column or 1)
+
+
+# ---------------------------------------------------------------------------------------------
+# Literals
+
+_ESCAPE = re.compile(r"\\(u[0-9A-Fa-f]{4}|.)")
+_SIMPLE_ESCAPES = {'"': '"', "\\": "\\", "n": "\n", "t": "\t", "r": "\r"}
+
+
+def _string(token: Token) -> str:
+    """Decode a STRING token (the grammar guarantees a backslash is followed by a character)."""
+    body = token.value[1:-1]
+    if "\\" not in body:
+        return body
+
+    def decode(m: re.Match) -> str:
+        code = m.group(1)
+        simple = _SIMPLE_ESCAPES.get(code)
+        if simple is not None:
+            return simple
+        if len(code) == 5:
+            return chr(int(code[1:], 16))
+        column = token.column + 1 + m.start()
+        if code == "u":
+            raise _Error(r"\u needs four hex digits (\uXXXX)", token.line, column, column + 2)
+        raise _Error(
+            f"unknown escape '\\{code}' (use \\\" \\\\ \\n \\t \\r or \\uXXXX)",
+            token.line,
+            column,
+            column + 2,
+        )
+
+    return _ESCAPE.sub(decode, body)
+
+
+def _int(token: Token) -> int:
+    try:
+        return int(token.value)
+    except ValueError:  # beyond Python's int-string limit (4300 digits)
+        raise _Error("integer literal too long", token.line, token.column) from None
+
+
+def _float(token: Token) -> float:
+    value = float(token.value)
+    if value in (float("inf"), float("-inf")):
+        raise _Error("number too large for a float", token.line, token.column)
+    return value
+
+
+def _span(first: Token | Node | tuple, last: Token | Node | tuple) -> Span:
+    return Span(_start(first)[0], _start(first)[1], *_end(last))
+
+
+def _start(item) -> tuple[int, int]:
+    if isinstance(item, Token):
+        return item.line, item.column
+    if isinstance(item, _Call):
+        return item.span.line, item.span.column
+    return item.span.line, item.span.column
+
+
+def _end(item) -> tuple[int, int]:
+    if isinstance(item, Token):
+        return item.end_line, item.end_column
+    return item.span.end_line, item.span.end_column
+
+
+class _Call:
+    """``NAME`` or ``NAME(literals)`` before we know whether it is a leaf or a decorator."""
+
+    __slots__ = ("name", "args", "span")
+
+    def __init__(self, name: str, args: tuple[Value, ...], span: Span) -> None:
+        self.name = name
+        self.args = args
+        self.span = span
+
+
+# ---------------------------------------------------------------------------------------------
+# The transformer: one method per rule alias of grammar/bt.lark, called as each rule reduces.
+
+
+class _Builder(Transformer):
+    def start(self, children: list) -> tuple[list[Import], list[TreeDef]]:
+        imports = [c for c in children if isinstance(c, Import)]
+        trees = [c for c in children if isinstance(c, TreeDef)]
+        seen: dict[str, TreeDef] = {}
+        for tree in trees:
+            if tree.name in seen:
+                first = seen[tree.name].span
+                raise _Error(
+                    f"tree '{tree.name}' is already defined at line {first.line}",
+                    tree.span.line,
+                    tree.span.column,
+                )
+            seen[tree.name] = tree
+        return imports, trees
+
+    def expr_input(self, children: list) -> Node:
+        return children[0]
+
+    def import_name(self, children: list) -> Import:
+        keyword, name = children
+        return Import(name.value, False, span=_span(keyword, name))
+
+    def import_file(self, children: list) -> Import:
+        keyword, path = children
+        return Import(_string(path), True, span=_span(keyword, path))
+
+    def tree_compact(self, children: list) -> TreeDef:
+        keyword, name, body = children
+        return TreeDef(name.value, body, span=_span(keyword, body))
+
+    def tree_block(self, children: list) -> TreeDef:
+        keyword, name, body = children
+        if len(body) > 1:
+            second = body[1].span
+            raise _Error(
+                "a tree has one root node; put these in a sequence or fallback",
+                second.line,
+                second.column,
+            )
+        return TreeDef(name.value, body[0], span=_span(keyword, body[0]))
+
+    def block(self, children: list) -> list[Node]:
+        return children
+
+    # statements --------------------------------------------------------------------------
+
+    def prefix_stmt(self, children: list) -> Decorator:
+        call, child = children
+        return Decorator(call.name, call.args, child, span=_span(call, child))
+
+    prefix_expr = prefix_stmt
+
+    def leaf_stmt(self, children: list) -> Leaf:
+        call = children[0]
+        return Leaf(call.name, call.args, span=call.span)
+
+    leaf_expr = leaf_stmt
+
+    def decorator_block(self, children: list) -> Decorator:
+        call, body = children
+        if len(body) != 1:
+            hint = ""
+            close = difflib.get_close_matches(call.name, CONTROL_KEYWORDS, n=1, cutoff=0.7)
+            if close:
+                hint = f" (did you mean '{close[0]}'?)"
+            second = body[1].span
+            raise _Error(
+                f"'{call.name}' is a decorator, which has one child{hint}; "
+                "put these in a sequence or fallback",
+                second.line,
+                second.column,
+            )
+        return Decorator(call.name, call.args, body[0], span=_span(call, body[0]))
+
+    def control_stmt(self, children: list) -> Node:
+        return children[0]
+
+    def expr(self, children: list) -> Node:
+        return children[0]
+
+    def control_block(self, children: list) -> Node:
+        kind, body = children
+        return _control(kind, body, _span(kind, body[-1]))
+
+    def parallel_block(self, children: list) -> Parallel:
+        keyword, _lpar, threshold, _rpar, body = children
+        return Parallel(_int(threshold), body, span=_span(keyword, body[-1]))
+
+    # compact forms -----------------------------------------------------------------------
+
+    def control_compact(self, children: list) -> Node:
+        kind, rpar = children[0], children[-1]
+        return _control(kind, children[2:-1], _span(kind, rpar))
+
+    def parallel_compact(self, children: list) -> Parallel:
+        keyword, threshold, rpar = children[0], children[2], children[-1]
+        return Parallel(_int(threshold), children[3:-1], span=_span(keyword, rpar))
+
+    def kind(self, children: list) -> Token:
+        return children[0]
+
+    def call(self, children: list) -> _Call:
+        name = children[0]
+        if len(children) == 1:
+            return _Call(name.value, (), _span(name, name))
+        return _Call(name.value, tuple(children[2:-1]), _span(name, children[-1]))
+
+    def literal(self, children: list) -> Value:
+        token = children[0]
+        kind = token.type
+        if kind == "INT":
+            return _int(token)
+        if kind == "FLOAT":
+            return _float(token)
+        if kind == "STRING":
+            return _string(token)
+        return kind == "TRUE"
+
+
+_KINDS = {
+    "SEQUENCE": (Sequence, False),
+    "SEQUENCE_MEM": (Sequence, True),
+    "FALLBACK": (Fallback, False),
+    "FALLBACK_MEM": (Fallback, True),
+    "SELECTOR": (Fallback, False),
+    "SELECTOR_MEM": (Fallback, True),
+}
+
+
+def _control(kind: Token, children: list[Node], span: Span) -> Node:
+    cls, memory = _KINDS[kind.type]
+    return cls(children, memory, span=span)
+
+
+# ---------------------------------------------------------------------------------------------
+# The cached parser
+
+_lock = threading.RLock()
+_comments: list[Comment] = []  # filled by the lexer callback during one parse (under _lock)
+_parser: Lark | None = None
+
+
+def _collect_comment(token: Token) -> Token:
+    _comments.append(Comment(token.line, token.column, token.value.rstrip()))
+    return token
+
+
+def _lark() -> Lark:
+    global _parser
+    if _parser is None:
+        grammar = (importlib.resources.files("btc.grammar") / "bt.lark").read_text("utf-8")
+        # expr_input serves parse_expr: one compact node, blank lines around it allowed.
+        grammar += "\nexpr_input: _NL? (expr | _INDENT expr _NL? _DEDENT) _NL?\n"
+        _parser = Lark(
+            grammar,
+            parser="lalr",
+            lexer="basic",  # the contextual lexer would read keywords as names where a name fits
+            postlex=BTIndenter(),
+            transformer=_Builder(),
+            start=["start", "expr_input"],
+            lexer_callbacks={"COMMENT": _collect_comment},
+            maybe_placeholders=False,
+        )
+    return _parser
+
+
+# ---------------------------------------------------------------------------------------------
+# Public API
+
+
+def parse(text: str, filename: str = "<string>") -> Module:
+    """Parse a whole ``.bt`` file.  Raises :class:`BTSyntaxError` for any malformed text."""
+    if not isinstance(text, str):
+        raise TypeError(f"parse() needs a str, not {type(text).__name__}")
+    with _lock:
+        _comments.clear()
+        try:
+            _precheck(text, module=True)
+            imports, trees = _run(text + "\n", "start")
+        except _Error as e:
+            raise _syntax_error(e, filename, text) from None
+        comments = tuple(_comments)
+        _comments.clear()
+    lines = text.split("\n")
+    return Module(
+        imports,
+        trees,
+        filename=filename,
+        comments=comments,
+        source=text,
+        span=Span(1, 1, len(lines), len(lines[-1]) + 1),
+    )
+
+
+def parse_file(path: str | os.PathLike) -> Module:
+    """Read (:func:`btc.files.read_text`) and parse a ``.bt`` file."""
+    return parse(read_text(path), filename=os.fspath(path))
+
+
+def parse_expr(text: str, filename: str = "<string>") -> Node:
+    """Parse one node in compact form, e.g. ``"fallback(sequence(enemy(1, 0), shoot), right)"``."""
+    if not isinstance(text, str):
+        raise TypeError(f"parse_expr() needs a str, not {type(text).__name__}")
+    with _lock:
+        _comments.clear()
+        try:
+            _precheck(text, module=False)
+            return _run(text, "expr_input")
+        except _Error as e:
+            raise _syntax_error(e, filename, text) from None
+        finally:
+            _comments.clear()
+
+
+def _syntax_error(e: _Error, filename: str, text: str) -> BTSyntaxError:
+    return BTSyntaxError(
+        e.message,
+        filename=filename,
+        line=e.line,
+        column=e.column,
+        end_column=e.end_column,
+        source=text,
+    )
+
+
+# Control characters (other than tab, newline and CR before LF), and lone surrogates, never
+# belong in source; reject them up front with their position (binary files, pasted garbage).
+_FORBIDDEN = re.compile(r"[\x00-\x08\x0b-\x0c\x0e-\x1f\x7f-\x9f\ud800-\udfff\ufeff]|\r(?!\n)")
+_LEADING_INDENT = re.compile(r"(?:[ \t]*(?:#[^\n]*)?\r?\n)*([ \t]+)(?=[^\s#])")
+
+
+def _precheck(text: str, *, module: bool) -> None:
+    bad = _FORBIDDEN.search(text)
+    if bad is not None:
+        char = bad.group()
+        line, column = _position(text, bad.start())
+        if char == "\ufeff":
+            message = "byte order mark (U+FEFF) is not allowed here"
+        elif char == "\x00":
+            message = "NUL byte in source (is this a binary file?)"
+        elif char == "\r":
+            message = "carriage return (U+000D) without a line feed"
+        else:
+            message = f"control character U+{ord(char):04X} is not allowed in source"
+        raise _Error(message, line, column)
+    if module:
+        m = _LEADING_INDENT.match(text)
+        if m is not None:
+            line, _ = _position(text, m.start(1))
+            indent = m.group(1)
+            if "\t" in indent:
+                raise _Error("tabs are not allowed in indentation", line, indent.index("\t") + 1)
+            raise _Error("unexpected indentation", line, len(indent) + 1)
+
+
+def _position(text: str, offset: int) -> tuple[int, int]:
+    line = text.count("\n", 0, offset) + 1
+    return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
+
+
+def _run(text: str, start: str):
+    parser = _lark()
+    try:
+        return parser.parse(text, start=start)
+    except UnexpectedCharacters as e:
+        raise _Error(_bad_character(text, e), e.line, e.column) from None
+    except UnexpectedToken as e:
+        raise _unexpected_token(e, text, start) from None
+    except UnexpectedInput as e:  # pragma: no cover - other lark input errors
+        raise _Error(str(e).split("\n", 1)[0], getattr(e, "line", 1), getattr(e, "column", 1))
+    except LarkError as e:  # pragma: no cover - lark internals; still the user's input
+        raise _Error(f"cannot parse: {e}", 1, 1) from None
+
+
+def _bad_character(text: str, e: UnexpectedCharacters) -> str:
+    char = e.char
+    if char == '"':
+        return "unterminated string (strings end on the same line with '\"')"
+    if char == "\t":
+        return "tabs are not allowed in indentation"
+    if char == ".":
+        return "a float needs digits on both sides of '.' (write 2.0 or 0.5)"
+    if char == "'":
+        return "strings are written in double quotes"
+    if char.isprintable():
+        return f"unexpected character '{char}'"
+    return f"unexpected character U+{ord(char):04X}"
+
+
+# Messages for parse errors, chosen by lark's match_examples: each message lists bad inputs that
+# fail in the same parser state as the text it describes.  Order matters: the first match wins.
+_EXAMPLES: dict[str, list[str]] = {
+    "expected a tree (tree NAME: ...)": ["", "# only a comment\n", "import a\n"],
+    "imports come before the trees": ["tree a: b\nimport c\n"],
+    "expected 'tree' or 'import' at the start of the line": [
+        "a\n",
+        "tree a: b\nc\n",
+        "import a\nb\n",
+    ],
+    "expected the name of a vocabulary or a \"file.bt\" after 'import'": [
+        "import\n",
+        "import (\n",
+        "import sequence\n",
+        "import 3\n",
+    ],
+    "expected the end of the line after the import": ["import a b\n", "import a(1)\n"],
+    "expected the tree's name after 'tree' (names cannot be keywords)": [
+        "tree\n",
+        "tree :\n",
+        "tree sequence: a\n",
+        "tree 3: a\n",
+        "tree (a): b\n",
+    ],
+    "expected ':' after the tree's name": ["tree a\n", "tree a b\n", "tree a(1): b\n"],
+    "expected the tree's body after ':' (on the same line, or an indented block)": [
+        "tree a:\n",
+        "tree a: :\n",
+        "tree a: )\n",
+        "tree a: 3\n",
+        "tree a:\ntree b: c\n",
+    ],
+    "expected an indented block": [
+        "tree a:\n    sequence:\n",
+        "tree a:\n    sequence:\n    b\n",
+        "tree a:\n    not:\n",
+        "tree a:\n    parallel(1):\n",
+        "tree a:\nb\n",
+    ],
+    "unexpected indentation": ["tree a:\n    b\n        c\n", "import a\n    import b\n"],
+    "expected ':' or '(' after the control keyword": [
+        "tree a:\n    sequence\n        b\n",
+        "tree a: sequence\n",
+        "tree a:\n    fallback b\n",
+        "tree a: sequence b\n",
+    ],
+    "'parallel' needs its threshold in parentheses: parallel(M)": [
+        "tree a:\n    parallel:\n        b\n",
+        "tree a: parallel\n",
+        "tree a: parallel()\n",
+        "tree a: parallel(b)\n",
+        "tree a: parallel(1.5, b)\n",
+    ],
+    'arguments must be literals (numbers, "strings", true, false)': [
+        "tree a: b(c)\n",
+        "tree a: b(1, c)\n",
+        "tree a: b(-)\n",
+        "tree a: b(sequence)\n",
+    ],
+    "expected ',' or ')'": ["tree a: b(1 2)\n", "tree a: sequence(b 1)\n"],
+    "expected a node": [
+        "tree a: sequence(,)\n",
+        "tree a: sequence(b,,)\n",
+        "tree a: sequence(1)\n",
+        "tree a: parallel(1, 2)\n",
+        "tree a:\n    not ,\n",
+    ],
+    "expected the end of the line": [
+        "tree a: b c(1) :\n",
+        "tree a:\n    sequence(b) c\n",
+        "tree a: sequence(b) c\n",
+        "tree a: b(1) )\n",
+    ],
+    "a tree's body on the same line is one compact node; use an indented block": [
+        "tree a: sequence:\n",
+        "tree a: not b:\n",
+    ],
+}
+
+
+def _unexpected_token(e: UnexpectedToken, text: str, start: str) -> _Error:
+    parser = _lark()
+    token = e.token
+
+    def parse_example(example: str):
+        try:
+            return parser.parse(example, start=start)
+        except _Error:  # an example that fails in the indenter or builder matches nothing
+            return None
+
+    accepts = e.accepts or e.expected
+    message = None
+    if accepts == {"_INDENT"}:
+        message = "expected an indented block"
+    elif token.type == "_INDENT":
+        message = "unexpected indentation"
+    elif start == "start":
+        message = e.match_examples(parse_example, _EXAMPLES, use_accepts=True)
+    if message is None:
+        message = f"unexpected {_describe(token)}; expected {_expected(accepts)}"
+    if token.type == "NAME" and message.startswith("expected 'tree'"):
+        close = difflib.get_close_matches(token.value, ("tree", "import"), n=1, cutoff=0.6)
+        if close:
+            message += f" (did you mean '{close[0]}'?)"
+    end = _end_of_text(text)
+    line, column = token.line, token.column
+    if token.type == "$END" or (line, column) > end:
+        line, column = end
+    return _Error(message, line, column)
+
+
+def _end_of_text(text: str) -> tuple[int, int]:
+    stripped = text.rstrip()
+    if not stripped:
+        return 1, 1
+    return _position(stripped, len(stripped) - 1)[0], len(stripped.rsplit("\n", 1)[-1]) + 1
+
+
+_TOKEN_WORDS = {
+    "$END": "end of file",
+    "_NL": "end of line",
+    "_INDENT": "indentation",
+    "_DEDENT": "end of block",
+    "NAME": "name",
+    "INT": "integer",
+    "FLOAT": "float",
+    "STRING": "string",
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "COMMA": "','",
+    "COLON": "':'",
+}
+
+
+_EXPECTED_WORDS = {
+    **_TOKEN_WORDS,
+    "NAME": "a name",
+    "INT": "an integer",
+    "FLOAT": "a float",
+    "STRING": "a string",
+}
+
+
+def _describe(token: Token) -> str:
+    kind = token.type
+    if kind in ("NAME", "INT", "FLOAT", "STRING"):
+        value = token.value if len(token.value) <= 30 else token.value[:27] + "..."
+        return f"{_TOKEN_WORDS[kind]} {value!r}" if kind != "STRING" else f"string {value}"
+    if kind in _TOKEN_WORDS:
+        return _TOKEN_WORDS[kind]
+    return f"'{token.value}'"
+
+
+def _expected(kinds) -> str:
+    words = sorted(
+        {_EXPECTED_WORDS.get(k, "'" + k.lower().replace("_mem", "*") + "'") for k in kinds}
+    )
+    if not words:
+        return "nothing more"
+    if len(words) == 1:
+        return words[0]
+    return ", ".join(words[:-1]) + " or " + words[-1]
