@@ -101,6 +101,9 @@ class _Generator:
         self.memo_bool: dict[int, str | None] = {}
         self.memo_state: dict[int, bool] = {}
         self.keep: list[ast.Node] = []  # keeps memoised nodes alive (ids stay unique)
+        self.negations: dict[
+            str, str
+        ] = {}  # "(not x)" -> "x", to write `if x:` not `if not (not x):`
 
     # -- names ---------------------------------------------------------------------------------
 
@@ -201,10 +204,14 @@ class _Generator:
         if isinstance(node, ast.Decorator):
             if node.name not in ("not", "force_success", "force_failure"):
                 return None
+            if node.name == "not" and isinstance(node.child, ast.Decorator):
+                if node.child.name == "not":  # not not x is x for nodes that never run
+                    return self._bool_expr(node.child.child, depth + 1, leaves)
             inner = self._bool_expr(node.child, depth + 1, leaves)
             if inner is None:
                 return None
             if node.name == "not":
+                self.negations[f"(not {inner})"] = inner
                 return f"(not {inner})"
             return f"({inner} or True)" if node.name == "force_success" else f"({inner} and False)"
         if isinstance(node, ast.Sequence | ast.Fallback):
@@ -301,7 +308,9 @@ class _Generator:
         if cs:
             return [f"if {expr}:"] + _body(cs)
         if cf:
-            return [f"if not {expr}:"] + _body(cf)
+            positive = self.negations.get(expr)
+            test = positive if positive is not None else f"not {expr}"
+            return [f"if {test}:"] + _body(cf)
         return [expr]
 
     # -- nodes ---------------------------------------------------------------------------------
