@@ -1,0 +1,513 @@
+"""Pictures of trees: DOT text, and SVG/PNG/PDF through graphviz's ``dot``.
+
+The glyphs are the paper's (Colledanchise, Parasuraman and Ögren, "Learning of Behavior Trees for
+Autonomous Agents", section II, figure 1): a fallback is a box labelled ``?``, a sequence ``→``,
+a parallel ``⇉`` with its threshold m, a decorator a rhombus labelled with its policy, an action a
+box, a condition an ellipse, and the root ``∅`` on top.  Memory (non-reactive) variants carry a
+``*`` (``→*``), as in the source language.  A reference to another tree of the file is a dashed
+box linked to that tree's cluster, or, with ``expand=True``, the referenced body drawn in place.
+
+Node ids are ``TREE:ADDRESS`` (the address is the child indices joined by ``.``, empty for the
+tree's body), the ids ``btc run --json --trace`` uses, so a trace colours a picture directly and
+the DOT text is the same on every run (the golden tests rely on it).
+
+    btc render mario.bt -o mario.svg --highlight run.json --tick 120
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from btc.ast import Control, Decorator, Leaf, Module, Node, Parallel, Sequence, TreeDef
+from btc.errors import BTError
+from btc.files import read_text, write_atomic
+from btc.formatter import format_value
+from btc.kinds import leaf_kinds
+from btc.status import Status
+from btc.vocabulary import Vocabulary
+
+__all__ = [
+    "to_dot",
+    "to_svg",
+    "render",
+    "run_dot",
+    "load_statuses",
+    "leaf_label",
+    "control_label",
+    "node_id",
+    "FORMATS",
+    "STATUS_COLOURS",
+    "configure",
+    "execute",
+]
+
+#: Output formats by file extension; ``dot`` is written by btc itself, the others by graphviz.
+FORMATS = ("dot", "svg", "png", "pdf")
+
+#: Fill colours of ``--highlight``: the status a node returned on the chosen tick.
+STATUS_COLOURS: dict[str, str] = {
+    "success": "#9be29b",
+    "failure": "#f28b82",
+    "running": "#fdc35e",
+}
+#: Nodes that were not ticked on the chosen tick.
+NOT_TICKED = "#e6e6e6"
+
+INSTALL_HINT = (
+    "graphviz's 'dot' program is needed for this format; install graphviz "
+    "(Debian/Ubuntu: apt-get install graphviz; macOS: brew install graphviz; "
+    "conda: conda install graphviz), or write a .dot file instead"
+)
+
+_FONT = "Helvetica,Arial,sans-serif"
+# Compact nodes and tight spacing keep a 200-node tree on a screen; dot's defaults
+# (nodesep 0.25 in, ranksep 0.5 in, 0.75 x 0.5 in nodes) are twice as wide.
+_HEADER = (
+    "digraph btc {\n"
+    "  graph [ordering=out, rankdir=TB, nodesep=0.12, ranksep=0.3, compound=true,"
+    f' fontname="{_FONT}", fontsize=10];\n'
+    f'  node [fontname="{_FONT}", fontsize=10, height=0.3, width=0.3, margin="0.06,0.03"];\n'
+    "  edge [arrowhead=none, penwidth=0.8];"
+)
+
+
+# ---------------------------------------------------------------------------------------------
+# Labels
+
+
+def leaf_label(name: str, args: Iterable[Any]) -> str:
+    """``enemy(1, 0)``; a leaf without arguments is its bare name."""
+    args = tuple(args)
+    if not args:
+        return name
+    return f"{name}({', '.join(format_value(a) for a in args)})"
+
+
+def control_label(node: Control) -> str:
+    """The paper's glyph of a control node: ``?``, ``→``, ``⇉ m``; ``*`` marks memory."""
+    if isinstance(node, Parallel):
+        return f"⇉ {node.threshold}"
+    glyph = "→" if isinstance(node, Sequence) else "?"
+    return glyph + ("*" if node.memory else "")
+
+
+def _quote(text: str) -> str:
+    # A DOT quoted string: only '"' needs escaping for the parser, but graphviz then reads
+    # backslash escapes (\n, \l, \N, ...) in labels, so a literal backslash is doubled.
+    text = text.replace("\\", "\\\\").replace('"', '\\"')
+    return '"' + text.replace("\n", "\\n").replace("\r", "\\r") + '"'
+
+
+def node_id(tree: str, address: Iterable[int]) -> str:
+    """The id of a node: ``main:`` for the body of ``main``, ``main:0.1`` below it."""
+    return f"{tree}:{'.'.join(str(i) for i in address)}"
+
+
+# ---------------------------------------------------------------------------------------------
+# Statuses (--highlight)
+
+
+def _status_name(value: Any) -> str | None:
+    if isinstance(value, Status):
+        return value.name.lower()
+    if isinstance(value, str) and value.lower() in STATUS_COLOURS:
+        return value.lower()
+    return None
+
+
+def load_statuses(
+    data: Mapping[str, Any] | str, tick: int | None = None, *, filename: str | None = None
+) -> dict[str, str]:
+    """Node id -> status name on tick ``tick`` (default: the last tick) of a ``btc run --json
+    --trace`` result ``{"trace": [{"tick": k, "nodes": {"main:": "success", ...}}, ...]}``.
+
+    ``data`` is the parsed object or its JSON text.
+    """
+    if isinstance(data, str):
+        try:
+            data = json.loads(data)
+        except json.JSONDecodeError as e:
+            raise BTError(
+                f"not JSON: {e.msg}", filename=filename, line=e.lineno, column=e.colno
+            ) from None
+    if not isinstance(data, Mapping) or not isinstance(data.get("trace"), list):
+        raise BTError(
+            "expected the output of 'btc run --json --trace' (an object with a \"trace\" list)",
+            filename=filename,
+            key="trace",
+        )
+    trace = data["trace"]
+    if not trace:
+        raise BTError("the trace has no ticks", filename=filename, key="trace")
+    entries: dict[int, Mapping] = {}
+    for i, entry in enumerate(trace):
+        if not isinstance(entry, Mapping) or not isinstance(entry.get("nodes"), Mapping):
+            raise BTError(
+                'each tick must be an object with a "nodes" object',
+                filename=filename,
+                key=f"trace[{i}]",
+            )
+        k = entry.get("tick", i)
+        if isinstance(k, bool) or not isinstance(k, int):
+            raise BTError(
+                "a tick number must be an integer", filename=filename, key=f"trace[{i}].tick"
+            )
+        entries[k] = entry
+    if tick is None:
+        chosen = trace[-1]
+    elif tick in entries:
+        chosen = entries[tick]
+    else:
+        raise BTError(
+            f"no tick {tick} in the trace (it has ticks {min(entries)}..{max(entries)})",
+            filename=filename,
+            key="trace",
+        )
+    statuses: dict[str, str] = {}
+    for node, value in chosen["nodes"].items():
+        name = _status_name(value)
+        if name is None:
+            raise BTError(
+                f"status {value!r} of node {node!r} is not success, failure or running",
+                filename=filename,
+                key="trace",
+            )
+        statuses[str(node)] = name
+    return statuses
+
+
+# ---------------------------------------------------------------------------------------------
+# DOT
+
+
+def _module_of(obj: Any) -> tuple[Module | None, Node | None]:
+    """(module, bare node): a module to draw tree by tree, or a lone node."""
+    if isinstance(obj, Module):
+        return obj, None
+    if isinstance(obj, TreeDef):
+        return Module((), (obj,)), None
+    if isinstance(obj, Node):
+        return None, obj
+    module = getattr(obj, "module", None)
+    if isinstance(module, Module):
+        return module, None
+    raise TypeError(f"cannot draw a {type(obj).__name__}: expected a btc node, module or tree")
+
+
+def _references(body: Node, kind: Callable[[str], str | None]) -> list[str]:
+    names = []
+    stack = [body]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, Leaf) and kind(n.name) == "tree":
+            names.append(n.name)
+        stack.extend(reversed(n.children))
+    return names
+
+
+def _reachable(module: Module, start: str, kind: Callable[[str], str | None]) -> list[str]:
+    """Trees reachable from ``start`` by references, ``start`` first, in discovery order."""
+    trees = {t.name: t for t in module.trees}
+    seen = [start]
+    i = 0
+    while i < len(seen):
+        for name in _references(trees[seen[i]].body, kind):
+            if name in trees and name not in seen:
+                seen.append(name)
+        i += 1
+    return seen
+
+
+class _DotWriter:
+    """Writes the node and edge statements of one drawing."""
+
+    def __init__(
+        self,
+        kind: Callable[[str], str | None],
+        trees: Mapping[str, TreeDef],
+        statuses: Mapping[str, str] | None,
+        expand: bool,
+        clustered: set[str],
+    ) -> None:
+        self.kind = kind
+        self.trees = trees
+        self.statuses = statuses
+        self.expand = expand
+        self.clustered = clustered  # trees drawn as clusters (reference targets)
+        self.links: list[str] = []  # cross-cluster edges, written after all clusters
+
+    def _style(self, base: str, *ids: str) -> str:
+        """Style attributes: ``base`` is the node's own style (``""``, ``"rounded,dashed"``);
+        with statuses, ``filled`` is added and the colour is the first of ``ids`` found."""
+        if self.statuses is None:
+            return f', style="{base}"' if base else ""
+        style = "filled" + ("," + base if base else "")
+        for i in ids:
+            status = self.statuses.get(i)
+            if status is not None:
+                return f', style="{style}", fillcolor="{STATUS_COLOURS[status]}"'
+        return f', style="{style}", fillcolor="{NOT_TICKED}", fontcolor="#7a7a7a"'
+
+    def tree(self, tree_name: str, body: Node, lines: list[str], indent: str) -> str:
+        """Draw ``body`` of tree ``tree_name``; return the id of its top node."""
+        top = node_id(tree_name, ())
+        # Each entry: node, DOT id, status ids (the tree-local id first), address in its own
+        # tree, parent's DOT id, expansion chain ((tree, top DOT id), ...), its own tree.
+        stack: list[tuple[Node, str, tuple[str, ...], tuple[int, ...], str | None, tuple, str]]
+        stack = [(body, top, (top,), (), None, ((tree_name, top),), tree_name)]
+        while stack:
+            node, nid, sids, address, parent, chain, local_tree = stack.pop()
+            if (
+                self.expand
+                and isinstance(node, Leaf)
+                and self.kind(node.name) == "tree"
+                and node.name in self.trees
+                and node.name not in {name for name, _ in chain}
+            ):
+                # Draw the referenced body in place; its nodes take the referenced tree's
+                # local ids for statuses, and a prefix keeps their DOT ids unique.
+                inner = node.name
+                inner_top = f"{nid}>{node_id(inner, ())}"
+                stack.append(
+                    (
+                        self.trees[inner].body,
+                        inner_top,
+                        # the trace may time the body or only the reference leaf
+                        (node_id(inner, ()), *sids),
+                        (),
+                        parent,
+                        chain + ((inner, inner_top),),
+                        inner,
+                    )
+                )
+                continue
+            lines.append(indent + self._node_statement(node, nid, sids, chain))
+            if parent is not None:
+                lines.append(f"{indent}{_quote(parent)} -> {_quote(nid)};")
+            prefix = nid[: len(nid) - len(sids[0])]
+            children = node.children
+            for i in range(len(children) - 1, -1, -1):
+                child_address = address + (i,)
+                child_sid = node_id(local_tree, child_address)
+                stack.append(
+                    (
+                        children[i],
+                        prefix + child_sid,
+                        (child_sid,),
+                        child_address,
+                        nid,
+                        chain,
+                        local_tree,
+                    )
+                )
+        return top
+
+    def _node_statement(self, node: Node, nid: str, sids: tuple[str, ...], chain: tuple) -> str:
+        q = _quote
+        if isinstance(node, Control):
+            label = control_label(node)
+            return f"{q(nid)} [label={q(label)}, shape=box{self._style('', *sids)}];"
+        if isinstance(node, Decorator):
+            label = leaf_label(node.name, node.args)
+            return (
+                f'{q(nid)} [label={q(label)}, shape=diamond, margin="0.02,0.02"'
+                f"{self._style('', *sids)}];"
+            )
+        if isinstance(node, Leaf):
+            kind = self.kind(node.name)
+            label = leaf_label(node.name, node.args)
+            if kind == "tree":
+                self._link(node.name, nid, chain)
+                target_top = node_id(node.name, ())
+                return (
+                    f"{q(nid)} [label={q(label)}, shape=box, tooltip={q('tree ' + node.name)}"
+                    f"{self._style('rounded,dashed', *sids, target_top)}];"
+                )
+            shape = "ellipse" if kind == "condition" else "box"
+            return f"{q(nid)} [label={q(label)}, shape={shape}{self._style('', *sids)}];"
+        raise TypeError(f"cannot draw a {type(node).__name__} inside a tree")
+
+    def _link(self, name: str, nid: str, chain: tuple) -> None:
+        for tree_name, top in chain:
+            if tree_name == name:  # a recursive reference met while expanding: point back
+                self.links.append(
+                    f"  {_quote(nid)} -> {_quote(top)} [style=dashed, arrowhead=vee,"
+                    " constraint=false];"
+                )
+                return
+        if name in self.clustered:
+            self.links.append(
+                f"  {_quote(nid)} -> {_quote(node_id(name, ()))} [style=dashed, arrowhead=vee,"
+                f" constraint=false, lhead={_quote('cluster_' + name)}];"
+            )
+
+
+def to_dot(
+    obj: Any,
+    *,
+    tree: str | None = None,
+    expand: bool = False,
+    statuses: Mapping[str, Any] | None = None,
+    vocabularies: Iterable[Vocabulary] = (),
+    base_path: str | os.PathLike | None = None,
+    kinds: Callable[[str], str | None] | None = None,
+) -> str:
+    """The DOT text of a node, a module, a tree definition or a compiled tree (``.module``).
+
+    ``tree`` picks one tree of a module (and the trees it references, so the links have
+    targets); ``expand`` draws referenced trees in place instead; ``statuses`` maps node ids
+    (``main:0.1``) to ``"success"``/``"failure"``/``"running"`` (see :func:`load_statuses`) and
+    colours the nodes, grey for nodes not in it.  ``kinds`` overrides how leaf names are
+    resolved (default: :func:`btc.kinds.leaf_kinds` with ``vocabularies``).
+    """
+    module, bare = _module_of(obj)
+    norm_statuses = None
+    if statuses is not None:
+        norm_statuses = {}
+        for key, value in statuses.items():
+            name = _status_name(value)
+            if name is None:
+                raise ValueError(f"status {value!r} of {key!r} is not a Status")
+            norm_statuses[str(key)] = name
+    lines = [_HEADER]
+    if bare is not None:
+        kind = kinds or leaf_kinds(Module(), vocabularies)
+        writer = _DotWriter(kind, {}, norm_statuses, expand, set())
+        lines.append('  "root" [label="∅", shape=box];')
+        top = writer.tree("", bare, lines, "  ")
+        lines.append(f'  "root" -> {_quote(top)};')
+        lines.append("}\n")
+        return "\n".join(lines)
+
+    assert module is not None
+    kind = kinds or leaf_kinds(module, vocabularies, base_path)
+    trees = {t.name: t for t in module.trees}
+    if not trees:
+        raise BTError("there is no tree to draw", filename=module.filename)
+    if tree is not None and tree not in trees:
+        raise BTError(
+            f"no tree named {tree!r} (the trees are {', '.join(trees)})", filename=module.filename
+        )
+    first = tree if tree is not None else module.root.name
+    if expand:
+        drawn = [first]
+        if tree is None:  # trees the root never reaches are drawn on their own
+            reached = set(_reachable(module, first, kind))
+            drawn += [t.name for t in module.trees if t.name not in reached]
+    elif tree is not None:
+        drawn = _reachable(module, first, kind)
+    else:
+        drawn = [first] + [t.name for t in module.trees if t.name != first]
+    clustered = set() if expand else set(drawn)
+    writer = _DotWriter(kind, trees, norm_statuses, expand, clustered)
+    for name in drawn:
+        lines.append(f"  subgraph {_quote('cluster_' + name)} {{")
+        lines.append(
+            f'    label={_quote("tree " + name)}; labeljust=l; style="rounded,dashed";'
+            ' color="#9a9a9a"; fontcolor="#5a5a5a";'
+        )
+        if name == first:
+            root = f"{name}:root"
+            lines.append(f'    {_quote(root)} [label="∅", shape=box];')
+            top = writer.tree(name, trees[name].body, lines, "    ")
+            lines.append(f"    {_quote(root)} -> {_quote(top)};")
+        else:
+            writer.tree(name, trees[name].body, lines, "    ")
+        lines.append("  }")
+    lines.extend(writer.links)
+    lines.append("}\n")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# graphviz
+
+
+def run_dot(dot_text: str, fmt: str) -> bytes:
+    """Lay out ``dot_text`` with graphviz's ``dot -T<fmt>`` and return the output bytes."""
+    exe = shutil.which("dot")
+    if exe is None:
+        raise BTError(INSTALL_HINT)
+    try:
+        done = subprocess.run(
+            [exe, f"-T{fmt}"], input=dot_text.encode("utf-8"), capture_output=True, check=False
+        )
+    except OSError as e:
+        raise BTError(f"cannot run graphviz's dot: {e.strerror or e}") from None
+    if done.returncode != 0:
+        message = done.stderr.decode("utf-8", "replace").strip() or f"exit code {done.returncode}"
+        raise BTError(f"graphviz's dot failed: {message}")
+    return done.stdout
+
+
+def to_svg(obj: Any, **options: Any) -> str:
+    """The SVG picture of ``obj`` (see :func:`to_dot` for the options); needs graphviz."""
+    return run_dot(to_dot(obj, **options), "svg").decode("utf-8")
+
+
+def render(obj: Any, path: str | os.PathLike, **options: Any) -> None:
+    """Write the picture of ``obj`` to ``path``; the extension picks the format (FORMATS)."""
+    fmt = Path(path).suffix.lower().lstrip(".")
+    if fmt not in FORMATS:
+        raise BTError(
+            f"unknown picture format {('.' + fmt) if fmt else '(no extension)'};"
+            f" use one of {', '.join('.' + f for f in FORMATS)}",
+            filename=os.fspath(path),
+        )
+    text = to_dot(obj, **options)
+    if fmt == "dot":
+        write_atomic(path, text)
+    else:
+        write_atomic(path, run_dot(text, fmt))
+
+
+# ---------------------------------------------------------------------------------------------
+# btc render
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", help="a .bt file (or BehaviorTree.CPP .xml, btc .json)")
+    parser.add_argument(
+        "-o", "--output", required=True, help="the picture: OUT.dot, OUT.svg, OUT.png or OUT.pdf"
+    )
+    parser.add_argument("--tree", metavar="NAME", help="draw this tree (and the trees it uses)")
+    parser.add_argument(
+        "--expand", action="store_true", help="draw referenced trees in place instead of linking"
+    )
+    parser.add_argument(
+        "--highlight",
+        metavar="RUN.json",
+        help="colour nodes by the status they returned (output of 'btc run --json --trace')",
+    )
+    parser.add_argument(
+        "--tick", type=int, metavar="K", help="the tick to show with --highlight (default: last)"
+    )
+
+
+def execute(args: argparse.Namespace) -> int:
+    from btc.convert import load
+
+    if args.tick is not None and args.highlight is None:
+        raise BTError("--tick needs --highlight RUN.json")
+    module = load(args.file)
+    statuses = None
+    if args.highlight is not None:
+        statuses = load_statuses(
+            read_text(args.highlight), args.tick, filename=os.fspath(args.highlight)
+        )
+    render(
+        module,
+        args.output,
+        tree=args.tree,
+        expand=args.expand,
+        statuses=statuses,
+        base_path=Path(args.file).parent,
+    )
+    return 0

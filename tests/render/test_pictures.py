@@ -1,0 +1,91 @@
+"""Golden DOT text for the examples and fixtures; SVG, PNG and PDF through graphviz."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+import btc
+from btc.errors import BTError
+from btc.render import INSTALL_HINT, render, to_dot, to_svg
+
+HERE = Path(__file__).parent
+ROOT = HERE.parent.parent
+GOLDEN = HERE / "golden"
+SOURCES = sorted(
+    [*ROOT.glob("examples/*.bt"), *ROOT.glob("examples/features/*.bt"), *HERE.glob("fixtures/*.bt")]
+)
+needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="graphviz is not installed")
+
+
+def golden_name(source: Path) -> str:
+    return "__".join(source.relative_to(ROOT).with_suffix(".dot").parts)
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_dot_text_matches_the_golden_file(source):
+    dot = to_dot(btc.parse_file(source))
+    golden = GOLDEN / golden_name(source)
+    if os.environ.get("BTC_UPDATE_GOLDEN"):
+        golden.write_text(dot, encoding="utf-8")
+    if not golden.exists():
+        pytest.skip(f"no golden file yet; run with BTC_UPDATE_GOLDEN=1 to write {golden.name}")
+    assert dot == golden.read_text(encoding="utf-8")
+
+
+def test_own_fixtures_have_golden_files():
+    for source in HERE.glob("fixtures/*.bt"):
+        assert (GOLDEN / golden_name(source)).exists(), source
+
+
+@needs_dot
+def test_svg_has_one_group_per_node():
+    module = btc.parse_file(HERE / "fixtures" / "features.bt")
+    svg = to_svg(module)
+    assert svg.lstrip().startswith("<?xml") and "<svg" in svg
+    assert svg.count('class="node"') == to_dot(module).count("label=") - 2  # minus 2 clusters
+
+
+@needs_dot
+def test_svg_escapes_markup_in_labels():
+    svg = to_svg(btc.parse('tree main: say("<b>&")'))
+    assert "&lt;b&gt;&amp;" in svg
+
+
+@needs_dot
+@pytest.mark.parametrize(
+    ("ext", "magic"), [("png", b"\x89PNG"), ("pdf", b"%PDF"), ("svg", b"<?xml")]
+)
+def test_render_writes_the_format_its_extension_names(tmp_path, ext, magic):
+    out = tmp_path / f"tree.{ext}"
+    render(btc.parse_file(HERE / "fixtures" / "features.bt"), out)
+    assert out.read_bytes().startswith(magic)
+
+
+@needs_dot
+def test_ast_nodes_show_as_svg_in_jupyter():
+    node = btc.parse("tree main: sequence(a, b)").trees[0].body
+    assert "<svg" in node._repr_svg_()
+
+
+def test_dot_output_works_without_graphviz(tmp_path, monkeypatch):
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    out = tmp_path / "tree.dot"
+    render(btc.parse("tree main: a"), out)
+    assert out.read_text(encoding="utf-8").startswith("digraph btc {")
+
+
+def test_other_formats_without_graphviz_say_how_to_install_it(tmp_path, monkeypatch):
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.raises(BTError, match="apt-get install graphviz.*brew install graphviz"):
+        render(btc.parse("tree main: a"), tmp_path / "tree.svg")
+    assert not (tmp_path / "tree.svg").exists()
+    assert "apt-get install graphviz" in INSTALL_HINT
+
+
+def test_an_unknown_picture_extension_is_an_error(tmp_path):
+    with pytest.raises(BTError, match="unknown picture format .gif"):
+        render(btc.parse("tree main: a"), tmp_path / "tree.gif")
