@@ -28,6 +28,7 @@ conditions of any radius in the order of the trace bits (see :func:`observe`).
 from __future__ import annotations
 
 from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED
+from btc.stdlib.platformer.tiles import BLOCK_ALL, BLOCK_LOWER, FEATURES
 
 from btc.ast import Leaf
 from btc.status import SUCCESS, Status
@@ -195,18 +196,18 @@ def _cells(radius: int) -> list[tuple[int, int]]:
     return [(dx, dy) for dy in range(radius, -radius - 1, -1) for dx in range(-radius, radius + 1)]
 
 
-_CELL_CACHE: dict[int, list[tuple[int, int]]] = {}
+# 1 for the tile ids World.tile_blocks calls obstacles (solid or jump-through), for observe().
+_OBSTACLE = bytes(1 if f & (BLOCK_ALL | BLOCK_LOWER) else 0 for f in FEATURES)
 
 
 def observe(ctx: PlatformerContext, radius: int = DEFAULT_RADIUS) -> int:
     """The values of ``receptive_field(radius)`` now, as one int (bit i = condition i).
 
-    Enemy bits come from the (few) enemy cells rather than from testing every cell; obstacle
-    bits ask the world about each cell once.
+    This is the learner's per-tick trace, so it is written for speed: enemy bits come from the
+    (few) enemy cells rather than from testing every cell, and obstacle bits read the tile map
+    directly with the same rule as ``World.tile_blocks`` (outside the map: left and right are
+    walls, above and below are open).  A test checks it against every condition.
     """
-    cells = _CELL_CACHE.get(radius)
-    if cells is None:
-        cells = _CELL_CACHE[radius] = _cells(radius)
     fx, fy = ctx.feet
     side = 2 * radius + 1
     area = side * side
@@ -216,12 +217,22 @@ def observe(ctx: PlatformerContext, radius: int = DEFAULT_RADIUS) -> int:
         dy = fy - ey
         if -radius <= dx <= radius and -radius <= dy <= radius:
             bits |= 1 << ((radius - dy) * side + dx + radius)
-    blocks = ctx.world.tile_blocks
-    bit = 1 << area
-    for dx, dy in cells:
-        if blocks(fx + dx, fy - dy):
-            bits |= bit
-        bit <<= 1
+    level = ctx.world.level
+    tiles = level.tiles
+    height = level.tile_height
+    width = level.tile_width
+    obstacle = _OBSTACLE
+    x0 = fx - radius
+    for row in range(side):  # row 0 is dy = radius, the top of the field
+        ty = fy - radius + row
+        if ty < 0 or ty >= height:
+            continue
+        bit = 1 << (area + row * side)
+        for tx in range(x0, x0 + side):
+            if tx < 0 or tx >= width or obstacle[tiles[tx * height + ty]]:
+                bits |= bit
+            bit <<= 1
+    bit = 1 << (2 * area)
     if ctx.can_jump():
         bits |= bit
     if ctx.can_shoot():
