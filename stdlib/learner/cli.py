@@ -1,0 +1,468 @@
+"""``btc learn``: learn a tree from play and write it as readable source.
+
+    btc learn examples/testbed1.yaml -o mario.bt --seed 3
+    btc learn a.yaml b.yaml c.yaml -o all.bt --budget 20000 --budget 10m
+    btc learn --resume run.ckpt -o mario.bt
+
+Progress goes to stderr (one line, rewritten in place on a terminal).  The output starts with a
+comment block (command, seed, levels, fitness per level, episodes, wall time, tree size before
+and after anti-bloat) and is written atomically.  Ctrl-C writes the best tree so far and exits
+130.  docs/learning.md is the user documentation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import sys
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, TextIO
+
+from btc import ast
+from btc.ast import Node
+from btc.errors import BTError
+from btc.files import write_atomic
+
+from . import checkpoint
+from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
+from .gp_search import SELECTIONS, GPSettings
+from .learner import Learner, Result, Settings
+
+__all__ = ["configure", "execute", "parse_budget", "default_level"]
+
+#: Episodes allowed when no --budget is given.
+DEFAULT_BUDGET_EPISODES = 20_000
+#: Seconds between checkpoints (--checkpoint-every).
+DEFAULT_CHECKPOINT_EVERY = 30.0
+
+
+class LearnError(BTError):
+    """Bad options of ``btc learn``."""
+
+
+def default_level() -> str:
+    """``examples/testbed1.yaml`` of the checkout (the level learned when none is given)."""
+    here = Path(__file__).resolve()
+    for folder in (Path.cwd(), *here.parents):
+        candidate = folder / "examples" / "testbed1.yaml"
+        if candidate.is_file():
+            return os.path.relpath(candidate) if folder == Path.cwd() else str(candidate)
+    return "examples/testbed1.yaml"
+
+
+def parse_budget(values: list[str] | None) -> Budget:
+    """``--budget`` values: ``N`` or ``Ne`` episodes, ``Ns`` / ``Nm`` / ``Nh`` seconds."""
+    budget = Budget(episodes=None, seconds=None)
+    for value in values or []:
+        for part in value.split(","):
+            text = part.strip().lower()
+            unit = 1.0
+            kind = "episodes"
+            if text.endswith(("s", "m", "h")):
+                unit = {"s": 1.0, "m": 60.0, "h": 3600.0}[text[-1]]
+                kind, text = "seconds", text[:-1]
+            elif text.endswith("e"):
+                text = text[:-1]
+            try:
+                number = float(text)
+            except ValueError:
+                raise LearnError(
+                    f"bad --budget {part!r}: expected episodes (5000) or time (90s, 10m, 1h)",
+                    key="--budget",
+                ) from None
+            if number <= 0:
+                raise LearnError(f"--budget {part!r} must be positive", key="--budget")
+            if kind == "episodes":
+                if number != int(number):
+                    raise LearnError(f"--budget {part!r}: episodes are whole", key="--budget")
+                budget.episodes = int(number)
+            else:
+                budget.seconds = number * unit
+    if budget.episodes is None and budget.seconds is None:
+        budget.episodes = DEFAULT_BUDGET_EPISODES
+    return budget
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {value}")
+    return value
+
+
+def _probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0 < value <= 1:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {value}")
+    return value
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "levels",
+        nargs="*",
+        metavar="LEVEL",
+        help="level files (.yaml or framework .txt); one tree is learned for all of them "
+        "(default: examples/testbed1.yaml)",
+    )
+    parser.add_argument("-o", "--output", required=True, metavar="OUT.bt", help="the tree file")
+    parser.add_argument(
+        "--method",
+        choices=("greedy", "gp"),
+        default="greedy",
+        help="the paper's greedy + GP learner (default) or the pure-GP baseline",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument(
+        "--budget",
+        action="append",
+        metavar="N|Ts",
+        help="stop after N episodes and/or T seconds (90s, 10m); may be repeated "
+        f"(default {DEFAULT_BUDGET_EPISODES} episodes)",
+    )
+    parser.add_argument(
+        "--tau", type=_positive_int, default=10, help="the τ window in ticks (default 10)"
+    )
+    parser.add_argument("--population", type=_positive_int, default=None, help="GP population size")
+    parser.add_argument(
+        "--generations", type=_positive_int, default=None, help="GP generations per search"
+    )
+    parser.add_argument(
+        "--selection", choices=SELECTIONS, default="rank", help="GP selection (default rank)"
+    )
+    parser.add_argument(
+        "--p-c", type=_probability, default=0.5, help="P_c of rank selection (default 0.5)"
+    )
+    parser.add_argument(
+        "--stall-ticks",
+        type=_positive_int,
+        default=DEFAULT_STALL_TICKS,
+        help=f"end an episode after this many ticks without progress (default "
+        f"{DEFAULT_STALL_TICKS})",
+    )
+    parser.add_argument(
+        "--max-rules", type=_positive_int, default=40, help="most rules to add (default 40)"
+    )
+    parser.add_argument("--no-antibloat", action="store_true", help="skip the anti-bloat pass")
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="parallel evaluation processes (default: all cores); never changes the result",
+    )
+    parser.add_argument("--log", metavar="RUN.jsonl", help="one JSON object per evaluation batch")
+    parser.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint every so often")
+    parser.add_argument(
+        "--checkpoint-every",
+        type=float,
+        default=DEFAULT_CHECKPOINT_EVERY,
+        metavar="SECONDS",
+        help=f"seconds between checkpoints (default {DEFAULT_CHECKPOINT_EVERY:g})",
+    )
+    parser.add_argument(
+        "--resume",
+        metavar="FILE",
+        help="continue the run saved in this checkpoint (its levels and settings are used)",
+    )
+    parser.add_argument(
+        "--no-timing",
+        action="store_true",
+        help="leave the wall time out of the output header (byte-reproducible files)",
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress line")
+
+
+# -- settings <-> checkpoint ------------------------------------------------------------------
+
+_SETTING_KEYS = (
+    "method",
+    "seed",
+    "tau",
+    "population",
+    "generations",
+    "selection",
+    "p_c",
+    "stall_ticks",
+    "max_rules",
+    "no_antibloat",
+)
+
+
+def _settings_of(options: dict[str, Any]) -> Settings:
+    base = Settings()
+    slot, full = base.slot_gp, base.full_gp
+    changes: dict[str, Any] = {"selection": options["selection"], "p_c": options["p_c"]}
+    slot_changes = dict(changes)
+    full_changes = dict(changes)
+    if options["population"] is not None:
+        if options["population"] < 2:
+            raise LearnError("--population must be at least 2", key="--population")
+        slot_changes["population"] = full_changes["population"] = options["population"]
+    if options["generations"] is not None:
+        slot_changes["generations"] = full_changes["generations"] = options["generations"]
+    slot = GPSettings(**{**asdict(slot), **slot_changes})
+    full = GPSettings(**{**asdict(full), **full_changes})
+    return Settings(
+        method=options["method"],
+        seed=options["seed"],
+        tau=options["tau"],
+        max_rules=options["max_rules"],
+        antibloat=not options["no_antibloat"],
+        slot_gp=slot,
+        full_gp=full,
+    )
+
+
+def _command(options: dict[str, Any], levels: list[str], output: str) -> str:
+    """The command that reproduces this result (options that cannot change it left out)."""
+    words = ["btc", "learn", *levels, "-o", output]
+    defaults = {
+        "method": "greedy",
+        "tau": 10,
+        "population": None,
+        "generations": None,
+        "selection": "rank",
+        "p_c": 0.5,
+        "stall_ticks": DEFAULT_STALL_TICKS,
+        "max_rules": 40,
+        "no_antibloat": False,
+    }
+    words += ["--seed", str(options["seed"])]
+    for key, default in defaults.items():
+        value = options[key]
+        if value == default:
+            continue
+        flag = "--" + key.replace("_", "-")
+        words += [flag] if isinstance(value, bool) else [flag, str(value)]
+    for part in options.get("budget") or []:
+        words += ["--budget", part]
+    return shlex.join(words)
+
+
+# -- progress and log -------------------------------------------------------------------------
+
+
+class Progress:
+    """The live progress line on stderr, and the --log file."""
+
+    def __init__(self, stream: TextIO | None, log: TextIO | None) -> None:
+        self.stream = stream
+        self.log = log
+        self.tty = bool(stream is not None and getattr(stream, "isatty", lambda: False)())
+        self._last = -1e9
+        self._width = 0
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        if self.log is not None:
+            self.log.write(json.dumps(event, sort_keys=True) + "\n")
+        if self.stream is None:
+            return
+        now = event["elapsed"]
+        if now - self._last < (0.1 if self.tty else 2.0):
+            return
+        self._last = now
+        self.show(event)
+
+    def show(self, event: dict[str, Any]) -> None:
+        if self.stream is None:
+            return
+        line = (
+            f"{event['phase']:<16} gen {event['generation']:>3}  best {event['best']:.4f}  "
+            f"episodes {event['episodes']}  hits {event['cache_hits']}  "
+            f"{event['elapsed']:.1f}s"
+        )
+        if self.tty:
+            self.stream.write("\r" + line.ljust(self._width))
+            self._width = len(line)
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.stream is not None and self.tty and self._width:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+# -- output ------------------------------------------------------------------------------------
+
+
+def render_output(
+    tree: Node,
+    result: Result | None,
+    *,
+    command: str,
+    seed: int,
+    levels: list[str],
+    per_level: list[float],
+    won: list[bool],
+    evaluator: Evaluator,
+    size_before: int,
+    size_after: int,
+    timing: bool,
+    note: str = "",
+) -> str:
+    """The .bt file: the header comment block, then the formatted module."""
+    from btc.stdlib.learner.fitness import as_module
+
+    import btc
+
+    lines = ["# Learned by `btc learn` (greedy + GP learner, docs/learning.md)."]
+    if note:
+        lines.append(f"# NOTE: {note}")
+    lines.append(f"# command: {command}")
+    lines.append(f"# seed: {seed}")
+    lines.append(f"# levels: {' '.join(levels)}")
+    for path, fitness, w in zip(levels, per_level, won, strict=True):
+        lines.append(f"# fitness: {fitness:.6f} on {path}{' (completed)' if w else ''}")
+    lines.append(
+        f"# episodes: {evaluator.episodes} (cache hits {evaluator.cache_hits}, "
+        f"ticks simulated {evaluator.ticks})"
+    )
+    if timing:
+        lines.append(f"# wall time: {evaluator.elapsed:.1f} s")
+    lines.append(f"# tree size: {size_before} nodes before anti-bloat, {size_after} after")
+    if result is not None:
+        lines.append(f"# rules added: {result.rules}; stopped: {result.stopped_by}")
+    return "\n".join(lines) + "\n\n" + btc.format(as_module(tree))
+
+
+def execute(args: argparse.Namespace) -> int:
+    options = {key: getattr(args, key) for key in _SETTING_KEYS}
+    options["budget"] = args.budget
+    levels = list(args.levels)
+    entries: list = []
+    elapsed_offset = 0.0
+    if args.resume:
+        saved, entries, elapsed_offset = checkpoint.load(args.resume)
+        try:
+            levels = list(saved["levels"])
+            options = {key: saved["options"][key] for key in (*_SETTING_KEYS, "budget")}
+        except (KeyError, TypeError):
+            raise checkpoint.CheckpointError(
+                "damaged checkpoint: no settings", filename=args.resume
+            ) from None
+    if not levels:
+        levels = [default_level()]
+    budget = parse_budget(options["budget"])
+    try:
+        settings = _settings_of(options)
+    except ValueError as e:
+        raise LearnError(str(e)) from None
+    task = PlatformerTask(levels, stall_ticks=options["stall_ticks"])
+    _ = task.levels  # load (and validate) every level before anything starts
+    workers = args.workers or os.cpu_count() or 1
+    command = _command(options, levels, args.output)
+    out_folder = Path(args.output).parent
+    if str(out_folder) and not out_folder.is_dir():
+        raise LearnError("the output folder does not exist", filename=args.output)
+
+    log = open(args.log, "w", encoding="utf-8") if args.log else None  # noqa: SIM115
+    progress = Progress(None if args.quiet else sys.stderr, log)
+    evaluator = Evaluator(task, workers=workers, budget=budget, elapsed_offset=elapsed_offset)
+    evaluator.preload(entries)
+    learner = Learner(evaluator, settings, observer=progress)
+    last_checkpoint = [evaluator.elapsed]
+
+    def save_checkpoint() -> None:
+        if args.checkpoint:
+            checkpoint.save(
+                args.checkpoint,
+                settings={"levels": levels, "options": options},
+                entries=[(n, lv, o) for (n, lv), o in evaluator.cache.items()],
+                elapsed=evaluator.elapsed,
+            )
+            last_checkpoint[0] = evaluator.elapsed
+
+    def observe(event: dict[str, Any]) -> None:
+        progress(event)
+        if args.checkpoint and event["elapsed"] - last_checkpoint[0] >= args.checkpoint_every:
+            save_checkpoint()
+
+    learner.observer = observe
+    try:
+        with evaluator:
+            try:
+                result = learner.run()
+            except KeyboardInterrupt:
+                progress.done()
+                _write_best(args, learner, evaluator, command, options, levels)
+                save_checkpoint()
+                print(
+                    "btc learn: interrupted; best tree so far written to",
+                    args.output,
+                    file=sys.stderr,
+                )
+                return 130
+            save_checkpoint()
+            progress.show(learner_event(learner))
+            progress.done()
+            outcomes = evaluator.outcomes([result.tree], enforce_budget=False)[0]
+            text = render_output(
+                result.tree if result.tree is not None else task.actions()[0],
+                result,
+                command=command,
+                seed=options["seed"],
+                levels=levels,
+                per_level=[o.fitness for o in outcomes],
+                won=[o.won for o in outcomes],
+                evaluator=evaluator,
+                size_before=result.size_before,
+                size_after=result.size_after,
+                timing=not args.no_timing,
+            )
+            write_atomic(args.output, text)
+    finally:
+        if log is not None:
+            log.close()
+    summary = ", ".join(f"{f:.4f}" for f in result.per_level)
+    if not args.quiet:
+        print(
+            f"btc learn: fitness {result.fitness:.4f} ({summary}); {evaluator.episodes} "
+            f"episodes; {result.size_after} nodes; wrote {args.output}",
+            file=sys.stderr,
+        )
+    return 0 if result.fitness >= 1.0 else 1
+
+
+def learner_event(learner: Learner) -> dict[str, Any]:
+    ev = learner.evaluator
+    return {
+        "phase": "done",
+        "rule": learner.rule,
+        "generation": 0,
+        "best": learner.best_fitness,
+        "episodes": ev.episodes,
+        "cache_hits": ev.cache_hits,
+        "elapsed": ev.elapsed,
+    }
+
+
+def _write_best(args, learner: Learner, evaluator: Evaluator, command, options, levels) -> None:
+    tree = learner.best if learner.best is not None else evaluator.task.actions()[0]
+    outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
+    size = ast.size(tree)
+    text = render_output(
+        tree,
+        None,
+        command=command,
+        seed=options["seed"],
+        levels=levels,
+        per_level=[o.fitness for o in outcomes],
+        won=[o.won for o in outcomes],
+        evaluator=evaluator,
+        size_before=size,
+        size_after=size,
+        timing=not args.no_timing,
+        note="interrupted: the best tree so far, before anti-bloat",
+    )
+    write_atomic(args.output, text)

@@ -1,0 +1,335 @@
+"""The paper's learner, exactly as DESIGN.md §7 fixes it, and the pure-GP baseline.
+
+Colledanchise, Parasuraman, Ögren, "Learning of Behavior Trees for Autonomous Agents" (IEEE
+T-CIAIG 2018), section IV (the algorithm) — in btc's terms:
+
+1. **T0**: each action alone is played from the start; the best one whose fitness beats the
+   empty tree's is kept.  If none does, GP over small random trees (:mod:`gp_search`).
+2. T is replayed with a trace on the first level it does not win; the **stall tick** (death, or
+   τ ticks without progress) and the conditions that changed in the **τ window** before it give
+   ``T_cond`` (:mod:`conditions`).
+3. **T_acts**: every single action ``a`` is tried as ``fallback(sequence(T_cond, a), T)``; the best
+   strict improvement is kept; if none, GP over small action subtrees for that slot.  If that
+   fails and T_cond has several conditions, *condition relaxation* (btc's addition): each single
+   condition of T_cond with each action, then GP behind the best one.  If everything fails, step
+   2 is redone with the window moved one τ earlier (at most ``retries`` times) before learning
+   stops.
+4. ``T ← fallback(sequence(T_cond, T_acts), T)``: the newest rule first; the top-level fallback is
+   kept flat (the new rule is prepended to T's children) instead of nesting fallbacks.
+5. Until γ = 1 or the budget is spent; then the **anti-bloat** pass (:mod:`antibloat`), which is
+   not limited by the budget (its cost is bounded by the square of the tree size).
+
+Ties always go to the first candidate in a fixed order (actions in vocabulary order, GP
+individuals in population order), and every random choice comes from one ``random.Random(seed)``
+consumed in program order, so a seed determines the result whatever the number of workers.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from btc import gp
+from btc.ast import Fallback, Leaf, Node
+from btc.ast import Sequence as Seq
+
+from .antibloat import anti_bloat
+from .conditions import rule_conditions
+from .fitness import BudgetSpent, Evaluator, aggregate, tree_size
+from .gp_search import GPSettings, evolve
+
+__all__ = ["Settings", "Result", "Learner", "compose"]
+
+METHODS = ("greedy", "gp")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What a learning run does (everything that changes the result; workers do not)."""
+
+    method: str = "greedy"
+    seed: int = 0
+    tau: int = 10
+    retries: int = 3
+    max_rules: int = 40
+    antibloat: bool = True
+    #: GP for T0 and for a rule's action slot (small trees of actions).
+    slot_gp: GPSettings = field(default_factory=GPSettings)
+    #: GP for the pure-GP baseline (whole trees of actions, conditions and ``not``).
+    full_gp: GPSettings = field(
+        default_factory=lambda: GPSettings(
+            population=40, generations=10_000, max_depth=6, max_size=30, init_depth=4
+        )
+    )
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}")
+        if self.tau < 1:
+            raise ValueError("tau must be at least 1")
+
+
+@dataclass
+class Result:
+    tree: Node | None
+    fitness: float
+    per_level: list[float]
+    size_before: int
+    size_after: int
+    rules: int
+    complete: bool  # False when stopped by the budget or an interruption
+    stopped_by: str = ""
+
+
+def compose(conditions: Sequence[Node], acts: Node, tree: Node | None) -> Node:
+    """``fallback(sequence(T_cond, T_acts), T)``, flat: the rule's sequence absorbs a reactive
+    ``acts`` sequence, and a reactive top-level fallback T absorbs the rule as its first child
+    (both behaviour-preserving, DESIGN.md §3 semantics)."""
+    if isinstance(acts, Seq) and not acts.memory:
+        items = list(conditions) + list(acts.children)
+    else:
+        items = list(conditions) + [acts]
+    rule = items[0] if len(items) == 1 else Seq(items)
+    if tree is None:
+        return rule
+    if isinstance(tree, Fallback) and not tree.memory:
+        return Fallback([rule, *tree.children])
+    return Fallback([rule, tree])
+
+
+Observer = Callable[[dict[str, Any]], None]
+
+
+class Learner:
+    """One learning run over an :class:`~.fitness.Evaluator`.
+
+    ``observer`` receives one dict per evaluation batch (phase, rule, generation, best, mean,
+    episodes, cache hits, ticks, elapsed) — the progress line and the ``--log`` file are built
+    from it.  ``best`` / ``best_fitness`` always hold the best whole tree evaluated so far, so an
+    interrupted run can still write something useful.
+    """
+
+    def __init__(
+        self, evaluator: Evaluator, settings: Settings, *, observer: Observer | None = None
+    ) -> None:
+        self.evaluator = evaluator
+        self.settings = settings
+        self.observer = observer
+        self.rng = random.Random(settings.seed)
+        self.best: Node | None = None
+        self.best_fitness = float("-inf")
+        self.size_before = 0
+        self.phase = "start"
+        self.rule = 0
+        self.generation = 0
+        self.actions: list[Leaf] = list(evaluator.task.actions())
+        self.action_prims = gp.primitives(self.actions)
+
+    # -- evaluation with bookkeeping ------------------------------------------------------------
+
+    def evaluate(self, trees: Sequence[Node | None], *, enforce_budget: bool = True) -> list[float]:
+        scores = self.evaluator.fitness(trees, enforce_budget=enforce_budget)
+        for tree, score in zip(trees, scores, strict=True):
+            if score > self.best_fitness:
+                self.best, self.best_fitness = tree, score
+        self._emit(scores)
+        return scores
+
+    def _emit(self, scores: Sequence[float]) -> None:
+        if self.observer is None:
+            return
+        ev = self.evaluator
+        self.observer(
+            {
+                "phase": self.phase,
+                "rule": self.rule,
+                "generation": self.generation,
+                "batch": len(scores),
+                "best": self.best_fitness,
+                "mean": sum(scores) / len(scores) if scores else 0.0,
+                "episodes": ev.episodes,
+                "cache_hits": ev.cache_hits,
+                "ticks": ev.ticks,
+                "elapsed": ev.elapsed,
+            }
+        )
+
+    def _gp(
+        self,
+        prims: gp.Primitives,
+        settings: GPSettings,
+        wrap: Callable[[Node], Node],
+        threshold: float,
+    ):
+        def fitness_of(individuals: Sequence[Node]) -> list[float]:
+            return self.evaluate([wrap(x) for x in individuals])
+
+        def on_generation(g: int, best: float, mean: float) -> None:
+            self.generation = g + 1
+
+        self.generation = 0
+        result = evolve(
+            prims,
+            fitness_of,
+            self.rng,
+            settings,
+            stop=lambda f: f > threshold,
+            on_generation=on_generation,
+        )
+        self.generation = 0
+        return result
+
+    # -- the algorithm ---------------------------------------------------------------------------
+
+    def run(self) -> Result:
+        """Learn; stop at γ = 1, the budget, or ``max_rules``; prune; return the result."""
+        stopped_by = "solved"
+        tree: Node | None = None
+        fitness = float("-inf")
+        try:
+            if self.settings.method == "gp":
+                tree, fitness = self._pure_gp()
+            else:
+                tree, fitness, stopped_by = self._greedy()
+            if fitness < 1.0 and stopped_by == "solved":
+                stopped_by = "stuck"
+        except BudgetSpent:
+            stopped_by = "budget"
+        # The best whole tree seen (T itself unless the budget cut a search short).
+        if self.best_fitness > fitness or tree is None:
+            tree, fitness = self.best, self.best_fitness
+        return self.finish(tree, fitness, stopped_by)
+
+    def finish(self, tree: Node | None, fitness: float, stopped_by: str) -> Result:
+        self.size_before = tree_size(tree)
+        if tree is not None and self.settings.antibloat:
+            self.phase = "anti-bloat"
+            tree, fitness = anti_bloat(
+                tree,
+                lambda trees: self.evaluate(trees, enforce_budget=False),
+                fitness=fitness,
+            )
+        outcomes = self.evaluator.outcomes([tree], enforce_budget=False)[0]
+        return Result(
+            tree=tree,
+            fitness=aggregate(outcomes),
+            per_level=[o.fitness for o in outcomes],
+            size_before=self.size_before,
+            size_after=tree_size(tree),
+            rules=self.rule,
+            complete=stopped_by == "solved",
+            stopped_by=stopped_by,
+        )
+
+    def _initial(self) -> tuple[Node | None, float]:
+        self.phase = "T0"
+        (empty,) = self.evaluate([None])
+        scores = self.evaluate(self.actions)
+        i = max(range(len(scores)), key=lambda j: (scores[j], -j))
+        if scores[i] > empty:
+            return self.actions[i], scores[i]
+        self.phase = "T0 gp"
+        prims = gp.primitives(self.actions + self._conditions())
+        result = self._gp(prims, self.settings.slot_gp, lambda x: x, empty)
+        if result.fitness > empty:
+            return result.best, result.fitness
+        return None, empty
+
+    def _conditions(self) -> list[Leaf]:
+        conditions = getattr(self.evaluator.task, "conditions", None)
+        return list(conditions()) if conditions is not None else []
+
+    def _first_unsolved(self, tree: Node | None) -> int:
+        outcomes = self.evaluator.outcomes([tree])[0]
+        for level, outcome in enumerate(outcomes):
+            if not outcome.won:
+                return level
+        return 0
+
+    def _greedy(self) -> tuple[Node | None, float, str]:
+        tree, fitness = self._initial()
+        if tree is None:
+            return tree, fitness, "stuck"
+        tau = self.settings.tau
+        failures = 0
+        while fitness < 1.0:
+            if self.rule >= self.settings.max_rules:
+                return tree, fitness, "max_rules"
+            self.evaluator.check_budget()
+            level = self._first_unsolved(tree)
+            self.phase = "trace"
+            trace = self.evaluator.trace(tree, level)
+            conds, _ = rule_conditions(
+                trace.xs, trace.masks, trace.died, trace.conditions, tau, shift=failures * tau
+            )
+            found = self._new_rule(conds, tree, fitness)
+            if found is not None:
+                tree, fitness = found
+                self.rule += 1
+                failures = 0
+                continue
+            failures += 1
+            if failures > self.settings.retries:
+                return tree, fitness, "stuck"
+            # Retry with the window moved one τ earlier (see conditions.rule_conditions).
+        return tree, fitness, "solved"
+
+    def _new_rule(
+        self, conds: Sequence[Node], tree: Node, fitness: float
+    ) -> tuple[Node, float] | None:
+        """A strict improvement ``fallback(sequence(conds', acts), T)``, or None.
+
+        The paper's step 3 first (greedy single actions, then GP for the slot, with all of
+        ``conds``).  When that fails and ``conds`` has several conditions, *condition
+        relaxation* (btc's addition, docs/learning.md): each single condition of ``conds`` with
+        each single action, then GP for the slot behind the best single condition.  A rule
+        whose trigger needs every condition of the window often stops firing after one tick
+        (Mario moves and the window's cells shift), which releases the jump key too early.
+        """
+        attempts = [("", list(conds))]
+        if len(conds) > 1:
+            attempts.append(("relaxed ", None))
+        for label, condition_sets in attempts:
+            number = self.rule + 1
+            self.phase = f"rule {number} {label}greedy"
+            if condition_sets is None:
+                pairs = [([c], a) for c in conds for a in self.actions]
+            else:
+                pairs = [(condition_sets, a) for a in self.actions]
+            candidates = [compose(c, a, tree) for c, a in pairs]
+            scores = self.evaluate(candidates)
+            i = max(range(len(scores)), key=lambda j: (scores[j], -j))
+            if scores[i] > fitness:
+                return candidates[i], scores[i]
+            chosen = pairs[i][0]
+            self.phase = f"rule {number} {label}gp"
+            result = self._gp(
+                self.action_prims,
+                self.settings.slot_gp,
+                lambda acts, c=chosen: compose(c, acts, tree),
+                fitness,
+            )
+            if result.fitness > fitness:
+                return compose(chosen, result.best, tree), result.fitness
+        return None
+
+    def _pure_gp(self) -> tuple[Node | None, float]:
+        self.phase = "gp"
+        prims = gp.primitives(
+            self.actions + self._conditions(),
+            controls=("sequence", "fallback"),
+            decorators=("not",),
+        )
+        # Leaves are grouped: actions and conditions drawn equally often (see gp.Primitives).
+        prims = gp.Primitives(
+            {"action": tuple(self.actions), "condition": tuple(self._conditions())}
+            if self._conditions()
+            else {"action": tuple(self.actions)},
+            prims.controls,
+            prims.decorators,
+            prims.max_children,
+        )
+        result = self._gp(prims, self.settings.full_gp, lambda x: x, 1.0 - 1e-12)
+        return result.best, result.fitness

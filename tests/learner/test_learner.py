@@ -1,0 +1,88 @@
+"""The learner (DESIGN.md §7) on the toy corridor game."""
+
+from __future__ import annotations
+
+import pytest
+from btc.stdlib.learner.fitness import Budget, Evaluator
+from btc.stdlib.learner.gp_search import GPSettings
+from btc.stdlib.learner.learner import Learner, Settings, compose
+from toy import ToyTask
+
+from btc import ast
+from btc.ast import Fallback, Leaf, Sequence
+
+MAPS = ["...#.....E....#..E....#.", "..E...#...#..E...E..."]
+
+
+def learn(maps=MAPS, **kw):
+    evaluator = Evaluator(ToyTask(maps), budget=kw.pop("budget", None))
+    events = []
+    result = Learner(evaluator, Settings(**kw), observer=events.append).run()
+    return result, evaluator, events
+
+
+def test_compose_puts_the_new_rule_first_in_a_flat_fallback():
+    t = Fallback([Sequence([Leaf("c"), Leaf("x")]), Leaf("right")])
+    new = compose([Leaf("d")], Sequence([Leaf("jump"), Leaf("right")]), t)
+    assert new == Fallback(
+        [
+            Sequence([Leaf("d"), Leaf("jump"), Leaf("right")]),
+            Sequence([Leaf("c"), Leaf("x")]),
+            Leaf("right"),
+        ]
+    )
+    assert compose([Leaf("d")], Leaf("jump"), Leaf("right")) == Fallback(
+        [Sequence([Leaf("d"), Leaf("jump")]), Leaf("right")]
+    )
+
+
+def test_the_learner_solves_the_toy_levels():
+    result, evaluator, _ = learn(tau=3)
+    assert result.fitness == 1.0
+    assert result.per_level == [1.0, 1.0]
+    assert result.complete
+    assert evaluator.fitness([result.tree]) == [1.0]
+
+
+def test_the_same_seed_gives_the_same_tree_and_counts():
+    a, ev_a, _ = learn(seed=5, tau=3)
+    b, ev_b, _ = learn(seed=5, tau=3)
+    assert a.tree == b.tree
+    assert (ev_a.episodes, ev_a.cache_hits) == (ev_b.episodes, ev_b.cache_hits)
+
+
+def test_anti_bloat_does_not_grow_the_tree_or_lower_fitness():
+    bloated, _, _ = learn(tau=3, antibloat=False)
+    pruned, _, _ = learn(tau=3)
+    assert pruned.size_after <= bloated.size_after
+    assert pruned.fitness >= bloated.fitness
+    assert pruned.size_before == bloated.size_after
+
+
+def test_a_spent_budget_returns_the_best_tree_so_far():
+    result, evaluator, _ = learn(tau=3, budget=Budget(episodes=8))
+    assert result.stopped_by == "budget"
+    assert not result.complete
+    assert result.tree is not None
+    assert evaluator.fitness([result.tree], enforce_budget=False)[0] == result.fitness
+
+
+def test_every_batch_is_reported_with_the_counters():
+    _, evaluator, events = learn(tau=3)
+    assert events
+    assert {"phase", "rule", "generation", "best", "mean", "episodes", "cache_hits"} <= set(
+        events[0]
+    )
+    assert [e["episodes"] for e in events] == sorted(e["episodes"] for e in events)
+    bests = [e["best"] for e in events]
+    assert bests == sorted(bests)
+
+
+@pytest.mark.parametrize("selection", ["naive", "rank", "diversity"])
+def test_pure_gp_improves_on_the_empty_tree(selection):
+    gp_settings = GPSettings(population=12, generations=6, selection=selection, max_size=12)
+    result, evaluator, _ = learn(
+        ["..#...E..", "...E..#.."], method="gp", full_gp=gp_settings, budget=Budget(400)
+    )
+    assert result.fitness > evaluator.fitness([None])[0]
+    assert ast.size(result.tree) <= 12

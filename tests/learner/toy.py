@@ -1,0 +1,102 @@
+"""A tiny deterministic corridor game with the learner's Task interface, for fast tests.
+
+Cells 0..length; Mario starts at 0 and wins on reaching ``length``.  ``#`` cells are walls:
+walking into one stalls, ``jump`` + ``right`` hops over it (two cells).  ``E`` cells hold an
+enemy: walking into it kills, ``shoot`` removes the enemy in the next cell.  Conditions:
+``wall(d)`` and ``enemy(d)`` for d = 1, 2 cells ahead.  Trees are run by a small interpreter
+for the reactive subset (sequence, fallback, not, leaves), so these tests need no compiler.
+"""
+
+from __future__ import annotations
+
+from btc.stdlib.learner.fitness import Outcome, Trace
+
+from btc.ast import Decorator, Fallback, Leaf, Node, Sequence
+
+ACTIONS = [Leaf("right"), Leaf("left"), Leaf("jump"), Leaf("shoot")]
+CONDITIONS = [Leaf("wall", (1,)), Leaf("enemy", (1,)), Leaf("wall", (2,)), Leaf("enemy", (2,))]
+
+
+def tick(node: Node, state: dict, keys: set) -> bool:
+    """Tick a node; True is SUCCESS (every action succeeds; there is no RUNNING here)."""
+    if isinstance(node, Leaf):
+        if node.name in ("wall", "enemy"):
+            cell = state["x"] + node.args[0]
+            char = state["map"][cell] if cell < len(state["map"]) else "."
+            return char == ("#" if node.name == "wall" else "E")
+        keys.add(node.name)
+        return True
+    if isinstance(node, Decorator):
+        return not tick(node.child, state, keys)
+    if isinstance(node, Sequence):
+        return all(tick(c, state, keys) for c in node.children)
+    if isinstance(node, Fallback):
+        return any(tick(c, state, keys) for c in node.children)
+    raise TypeError(node)
+
+
+class ToyTask:
+    def __init__(self, maps: list[str], stall_ticks: int = 5, max_ticks: int = 200) -> None:
+        self.maps = maps
+        self.stall_ticks = stall_ticks
+        self.max_ticks = max_ticks
+        self.runs = 0
+
+    @property
+    def n_levels(self) -> int:
+        return len(self.maps)
+
+    def actions(self) -> list[Leaf]:
+        return list(ACTIONS)
+
+    def conditions(self) -> list[Leaf]:
+        return list(CONDITIONS)
+
+    def _mask(self, state: dict) -> int:
+        return sum(1 << i for i, c in enumerate(CONDITIONS) if tick(c, state, set()))
+
+    def _play(self, node: Node | None, level: int):
+        self.runs += 1
+        state = {"x": 0, "map": list(self.maps[level])}
+        goal = len(state["map"]) - 1
+        xs, masks = [], []
+        best, since, died = 0, 0, False
+        for _ in range(self.max_ticks):
+            xs.append(state["x"])
+            masks.append(self._mask(state))
+            keys: set = set()
+            if node is not None:
+                tick(node, state, keys)
+            x, m = state["x"], state["map"]
+            if "shoot" in keys and m[x + 1] == "E":
+                m[x + 1] = "."
+            if "right" in keys:
+                step = 2 if "jump" in keys and m[x + 1] == "#" else 1
+                target = min(goal, x + step)
+                if m[target] == "E":
+                    died = True
+                    break
+                if m[target] != "#":
+                    state["x"] = target
+            elif "left" in keys and x > 0 and m[x - 1] not in "#E":
+                state["x"] = x - 1
+            if state["x"] >= goal:
+                break
+            if state["x"] > best:
+                best, since = state["x"], 0
+            else:
+                since += 1
+                if since >= self.stall_ticks:
+                    break
+        won = state["x"] >= goal
+        fitness = 1.0 if won else 0.99 * max(state["x"], best) / goal
+        status = "win" if won else ("dead" if died else "timeout")
+        outcome = Outcome(fitness, won, len(xs), status, float(max(best, state["x"])))
+        return outcome, xs, masks, died
+
+    def run(self, node: Node | None, level: int) -> Outcome:
+        return self._play(node, level)[0]
+
+    def trace(self, node: Node | None, level: int) -> Trace:
+        outcome, xs, masks, died = self._play(node, level)
+        return Trace(tuple(xs), tuple(masks), tuple(CONDITIONS), died, outcome)
