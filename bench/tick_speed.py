@@ -178,7 +178,7 @@ def define(source: str, name: str):
     return ns[name]
 
 
-# -- py_trees ---------------------------------------------------------------------------------------
+# -- py_trees ----------------------------------------------------------------------------
 def py_trees_tree(node: ast.Node, box: list):
     import py_trees
 
@@ -256,7 +256,8 @@ def main() -> int:
         ),
     ]
     print(
-        f"{n_ticks} ticks per measurement, best of interleaved rounds (ratios: >1 means btc is faster)\n"
+        f"{n_ticks} ticks per measurement, best of interleaved rounds "
+        "(ratios: >1 means btc is faster)\n"
     )
     header = (
         f"{'tree':<18} {'btc µs':>8} {'hand µs':>8} {'inl µs':>8} {'btc-inl':>8} "
