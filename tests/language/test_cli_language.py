@@ -117,7 +117,10 @@ def test_python_dash_m_runs_the_cli_without_traceback(tmp_path):
     path = tmp_path / "bad.bt"
     path.write_bytes(b"\x00\xff\xfe garbage")
     proc = subprocess.run(
-        [sys.executable, "-m", "btc", "check", str(path)], capture_output=True, text=True
+        [sys.executable, "-m", "btc", "check", str(path)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,  # not the checkout, whose btc/ would shadow the installed package
     )
     assert proc.returncode in (1, 2)
     assert "Traceback" not in proc.stderr and "error:" in proc.stderr
