@@ -1,0 +1,156 @@
+"""`btc learn` and `btc plot` end to end on a small testbed-1 level."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from btc.stdlib.learner import cli as learn_cli
+from btc.stdlib.platformer import load_level, run_episode, vocabulary
+
+import btc
+from btc.cli import main
+
+SMALL_TESTBED_1 = """\
+name: small-testbed-1
+generate: {seed: 1, length: 60, difficulty: 1, enemies: none, gaps: false}
+mario: {mode: fire}
+time_limit: 1500
+"""
+
+
+@pytest.fixture
+def level(tmp_path):
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL_TESTBED_1)
+    return str(path)
+
+
+def learn(*args: str) -> int:
+    return main(["learn", "-q", *args])
+
+
+def claimed_fitness(text: str) -> float:
+    return float(re.search(r"^# fitness: ([0-9.]+)", text, re.M).group(1))
+
+
+def test_learn_solves_a_small_testbed_1_level_and_the_output_replays(level, tmp_path):
+    out = tmp_path / "mario.bt"
+    assert learn(level, "-o", str(out), "--workers", "1", "--budget", "600") == 0
+    text = out.read_text()
+    assert text.startswith("# Learned by `btc learn`")
+    for field in (
+        "command:",
+        "seed:",
+        "levels:",
+        "fitness:",
+        "episodes:",
+        "wall time:",
+        "tree size:",
+    ):
+        assert f"# {field}" in text
+    module = btc.parse(text, filename=str(out))
+    assert btc.check(module, [vocabulary]).ok
+    result = run_episode(btc.compile(module, vocabularies=[vocabulary]), load_level(level))
+    assert result.status == "win"
+    assert claimed_fitness(text) == pytest.approx(result.fitness, abs=1e-6)
+
+
+def test_the_same_seed_gives_byte_identical_output_with_one_or_two_workers(level, tmp_path):
+    out = tmp_path / "t.bt"
+    assert learn(level, "-o", str(out), "--seed", "4", "--workers", "1", "--no-timing") == 0
+    one = out.read_bytes()
+    assert learn(level, "-o", str(out), "--seed", "4", "--workers", "2", "--no-timing") == 0
+    assert out.read_bytes() == one
+
+
+def _interrupt_after(n: int):
+    """A Progress.__call__ that presses Ctrl-C at the n+1-th evaluation batch."""
+    left = [n]
+
+    def call(progress, event):
+        left[0] -= 1
+        if left[0] < 0:
+            raise KeyboardInterrupt
+
+    return call
+
+
+def test_ctrl_c_writes_the_best_tree_so_far_and_exits_130(level, tmp_path, monkeypatch):
+    out = tmp_path / "t.bt"
+    monkeypatch.setattr(learn_cli.Progress, "__call__", _interrupt_after(5))
+    assert learn(level, "-o", str(out), "--workers", "1") == 130
+    text = out.read_text()
+    assert "interrupted" in text
+    module = btc.parse(text)
+    assert btc.check(module, [vocabulary]).ok
+    result = run_episode(btc.compile(module, vocabularies=[vocabulary]), load_level(level))
+    assert claimed_fitness(text) == pytest.approx(result.fitness, abs=1e-6)
+
+
+def test_resume_after_an_interruption_gives_the_uninterrupted_output(level, tmp_path, monkeypatch):
+    out, ckpt = tmp_path / "t.bt", tmp_path / "run.ckpt"
+    common = ["-o", str(out), "--workers", "1", "--no-timing", "--seed", "2"]
+    assert learn(level, *common) == 0
+    uninterrupted = out.read_bytes()
+    with monkeypatch.context() as m:
+        m.setattr(learn_cli.Progress, "__call__", _interrupt_after(8))
+        assert learn(level, *common, "--checkpoint", str(ckpt)) == 130
+    assert ckpt.exists()
+    assert learn("--resume", str(ckpt), *common) == 0
+    assert out.read_bytes() == uninterrupted
+
+
+def test_the_log_has_one_object_per_batch_and_plots(level, tmp_path):
+    out, log, png = tmp_path / "t.bt", tmp_path / "run.jsonl", tmp_path / "curve.png"
+    assert learn(level, "-o", str(out), "--workers", "1", "--log", str(log)) == 0
+    lines = log.read_text().splitlines()
+    assert len(lines) > 3
+    assert main(["plot", str(log), "-o", str(png)]) == 0
+    from PIL import Image
+
+    with Image.open(png) as image:
+        assert image.format == "PNG"
+        assert image.size == (800, 500)
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--budget", "lots"],
+        ["--budget", "-5"],
+        ["--selection", "best"],
+        ["--tau", "0"],
+        ["--population", "x"],
+        ["--method", "magic"],
+    ],
+)
+def test_bad_flags_are_usage_errors(level, tmp_path, flags, capsys):
+    with pytest.raises(SystemExit) as info:
+        code = learn(level, "-o", str(tmp_path / "t.bt"), *flags)
+        raise SystemExit(code)
+    assert info.value.code == 2
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_an_unreadable_level_is_a_clear_error(tmp_path, capsys):
+    missing = tmp_path / "nope.yaml"
+    assert learn(str(missing), "-o", str(tmp_path / "t.bt")) == 2
+    err = capsys.readouterr().err
+    assert str(missing) in err
+    assert "Traceback" not in err
+
+
+def test_a_bad_log_is_a_clear_plot_error(tmp_path, capsys):
+    log = tmp_path / "run.jsonl"
+    log.write_text('{"episodes": 1, "best": 0.5, "mean": 0.2}\nnot json\n')
+    assert main(["plot", str(log), "-o", str(tmp_path / "c.png")]) == 2
+    assert f"{log}:2" in capsys.readouterr().err
+
+
+def test_budget_parsing():
+    assert learn_cli.parse_budget(["500"]).episodes == 500
+    both = learn_cli.parse_budget(["2000", "90s"])
+    assert (both.episodes, both.seconds) == (2000, 90.0)
+    assert learn_cli.parse_budget(["2m"]).seconds == 120.0
+    assert learn_cli.parse_budget(None).episodes == learn_cli.DEFAULT_BUDGET_EPISODES
