@@ -17,6 +17,7 @@ Units: px and ticks, 16 px tiles, y grows downward, positions are the bottom cen
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 
 from .sprites import BulletBill, Fireball, FireFlower, LifeMushroom, Mushroom, spawn_enemy
 from .tiles import (
@@ -226,8 +227,8 @@ class Mario:
             self.xa = 0.0
 
         self.on_ground = False
-        self._move(self.xa, 0)
-        self._move(0, self.ya)
+        self._move_x(self.xa)
+        self._move_y(self.ya)
         if not self.was_on_ground and self.on_ground and self.x_jump_start >= 0:
             world.add_event("LAND", 0)
             self.x_jump_start = -100.0
@@ -246,79 +247,132 @@ class Mario:
         if not self.on_ground:
             self.ya += 3
 
-    def _move(self, xa: float, ya: float) -> bool:
-        """Mario.move: like the sprites' move, but his probes collect coins and bump blocks."""
+    # Mario.move is only ever called as move(xa, 0) or move(0, ya): split in two, probes
+    # inlined.  Every probe that is evaluated may collect a coin; a blocking probe while rising
+    # bumps its tile.  Probe order and short-circuits are the framework's.
+
+    def _move_x(self, xa: float) -> bool:
+        """move(xa, 0): False (snapped to the wall, xa zeroed) when blocked."""
         while xa > 8:
-            if not self._move(8, 0):
+            if not self._move_x(8.0):
                 return False
             xa -= 8
         while xa < -8:
-            if not self._move(-8, 0):
+            if not self._move_x(-8.0):
                 return False
             xa += 8
-        while ya > 8:
-            if not self._move(0, 8):
-                return False
-            ya -= 8
-        while ya < -8:
-            if not self._move(0, -8):
-                return False
-            ya += 8
-
+        if xa == 0:
+            return True
         x = self.x
         y = self.y
         w = self.width
         h = self.height
-        blocking = self._blocking
+        level = self.world.level
+        rows = level.tile_height
+        cols = level.tile_width
+        tiles = level.tiles
+        xt = int((x + xa + w if xa > 0 else x + xa - w) * 0.0625)
+        base = ((xt if xt < cols else cols - 1) if xt >= 0 else 0) * rows
+        own = xt == int(x * 0.0625)
+        own_y = int(y * 0.0625)
         collide = False
-        if ya > 0:
-            if (
-                blocking(x + xa - w, y + ya, xa, 0)
-                or blocking(x + xa + w, y + ya, xa, 0)
-                or blocking(x + xa - w, y + ya + 1, xa, ya)
-                or blocking(x + xa + w, y + ya + 1, xa, ya)
-            ):
-                collide = True
-        elif ya < 0:
-            if (
-                blocking(x + xa, y + ya - h, xa, ya)
-                or blocking(x + xa - w, y + ya - h, xa, ya)
-                or blocking(x + xa + w, y + ya - h, xa, ya)
-            ):
-                collide = True
-        if xa > 0:
-            if blocking(x + xa + w, y + ya - h, xa, ya):
-                collide = True
-            if blocking(x + xa + w, y + ya - h // 2, xa, ya):
-                collide = True
-            if blocking(x + xa + w, y + ya, xa, ya):
-                collide = True
-        elif xa < 0:
-            if blocking(x + xa - w, y + ya - h, xa, ya):
-                collide = True
-            if blocking(x + xa - w, y + ya - h // 2, xa, ya):
-                collide = True
-            if blocking(x + xa - w, y + ya, xa, ya):
-                collide = True
-
+        for py in (y - h, y - h // 2, y):  # all three probes are evaluated
+            yt = int(py * 0.0625)
+            if 0 <= yt < rows and not (own and yt == own_y):
+                t = tiles[base + yt]
+                if t:
+                    if IS_PICKABLE[t]:
+                        self._collect_tile(xt, yt, t)
+                    if BLOCKS_LEVEL[t]:
+                        collide = True
         if collide:
             if xa < 0:
                 self.x = float(int((x - w) * 0.0625) * 16 + w)
-                self.xa = 0.0
-            elif xa > 0:
+            else:
                 self.x = float(int((x + w) * 0.0625 + 1) * 16 - w - 1)
-                self.xa = 0.0
-            if ya < 0:
+            self.xa = 0.0
+            return False
+        self.x = x + xa
+        return True
+
+    def _move_y(self, ya: float) -> bool:
+        """move(0, ya): False when blocked (snapped; landing sets on_ground, a head bump
+        zeroes ya and jump_time)."""
+        while ya > 8:
+            if not self._move_y(8.0):
+                return False
+            ya -= 8
+        while ya < -8:
+            if not self._move_y(-8.0):
+                return False
+            ya += 8
+        if ya == 0:
+            return True
+        x = self.x
+        y = self.y
+        w = self.width
+        level = self.world.level
+        rows = level.tile_height
+        cols = level.tile_width
+        tiles = level.tiles
+        own_x = int(x * 0.0625)
+        own_y = int(y * 0.0625)
+        xl = int((x - w) * 0.0625)
+        xr = int((x + w) * 0.0625)
+        bl = ((xl if xl < cols else cols - 1) if xl >= 0 else 0) * rows
+        br = ((xr if xr < cols else cols - 1) if xr >= 0 else 0) * rows
+        collide = False
+        if ya > 0:
+            # feet: at y + ya only solid tiles block, at y + ya + 1 platforms too
+            y0 = int((y + ya) * 0.0625)
+            y1 = int((y + ya + 1) * 0.0625)
+            for xt, base, yt, table in (
+                (xl, bl, y0, BLOCKS_LEVEL),
+                (xr, br, y0, BLOCKS_LEVEL),
+                (xl, bl, y1, BLOCKS_FALLING),
+                (xr, br, y1, BLOCKS_FALLING),
+            ):
+                if 0 <= yt < rows and not (xt == own_x and yt == own_y):
+                    t = tiles[base + yt]
+                    if t:
+                        if IS_PICKABLE[t]:
+                            self._collect_tile(xt, yt, t)
+                        if table[t]:
+                            collide = True
+                            break
+            if collide:
+                self.y = float(int((y - 1) * 0.0625 + 1) * 16 - 1)
+                self.on_ground = True
+                return False
+        else:
+            h = self.height
+            yt = int((y + ya - h) * 0.0625)
+            if 0 <= yt < rows:
+                bm = ((own_x if own_x < cols else cols - 1) if own_x >= 0 else 0) * rows
+                for xt, base in ((own_x, bm), (xl, bl), (xr, br)):
+                    if not (xt == own_x and yt == own_y):
+                        t = tiles[base + yt]
+                        if t:
+                            if IS_PICKABLE[t]:
+                                self._collect_tile(xt, yt, t)
+                            if BLOCKS_RISING[t]:
+                                collide = True
+                                if FEATURES[t] & (BUMPABLE | BREAKABLE):
+                                    self.world.bump(xt, yt, self.is_large)
+                                break
+            if collide:
                 self.y = float(int((y - h) * 0.0625) * 16 + h)
                 self.jump_time = 0
                 self.ya = 0.0
-            elif ya > 0:
-                self.y = float(int((y - 1) * 0.0625 + 1) * 16 - 1)
-                self.on_ground = True
-            return False
-        self.x = x + xa
+                return False
         self.y = y + ya
         return True
+
+    def _collect_tile(self, xt: int, yt: int, tile: int) -> None:
+        world = self.world
+        world.add_event("COLLECT", tile)
+        self.collect_coin()
+        world.level.set_block(xt, yt, 0)
 
     def _blocking(self, px: float, py: float, xa: float, ya: float) -> bool:
         """Mario.isBlocking: is the tile under (px, py) solid for this motion?  Touching a coin
@@ -358,7 +412,7 @@ class Mario:
         if not self.alive:
             return
         target_y = target.y - target.height // 2
-        self._move(0, target_y - self.y)
+        self._move_y(target_y - self.y)
         self.x_jump_speed = 0.0
         self.y_jump_speed = -1.9
         self.jump_time = 8
@@ -438,7 +492,7 @@ class World:
         *,
         filename: str | None = None,
     ) -> None:
-        level = Level(list(rows), filename=filename)
+        level = Level.cached(rows, filename=filename)
         self.level = level
         self.width = level.tile_width
         self.height = level.tile_height
@@ -652,6 +706,48 @@ class World:
         self.status = "TIME_OUT"
         self.mario.alive = False
 
+    def _spawn_and_fire(
+        self, tick: int, x_first: int, x_last: int, y_first: int, y_last: int
+    ) -> None:
+        """The spawn scan of a tick on which cannons fire (tick % 100 == 0): every column of
+        the window in order, enemies and cannon heads interleaved top to bottom.  Columns
+        outside the map read the cannons of the edge column, as ``getBlock`` clamps x."""
+        level = self.level
+        w = level.tile_width
+        spawns = level.spawns
+        cannons = level.cannons
+        mx = self.mario.x
+        codes = None
+        for x in range(x_first, x_last + 1):
+            cells = spawns[x] if 0 <= x < w else ()
+            heads = cannons[0 if x < 0 else w - 1 if x >= w else x]
+            if not cells and not heads:
+                continue
+            direction = 0
+            if x * 16 + 8 > mx + 16:
+                direction = -1
+            if x * 16 + 8 < mx - 16:
+                direction = 1
+            order = [(c.y, 0, c) for c in cells]
+            if heads and direction != 0:
+                order += [(y, 1, None) for y in heads]
+                order.sort(key=lambda e: (e[0], e[1]))
+            for y, kind, cell in order:
+                if y < y_first or y > y_last:
+                    continue
+                if kind == 0:
+                    if codes is None:
+                        codes = {s.initial_code for s in self.sprites}
+                    if cell.code not in codes and cell.last_seen != tick - 1:
+                        sprite = spawn_enemy(cell.sprite, x, y, direction)
+                        sprite.initial_code = cell.code
+                        self.add_sprite(sprite)
+                    cell.last_seen = tick
+                else:
+                    self.add_sprite(
+                        BulletBill(x * 16 + 8.0 + direction * 8, y * 16 + 15.0, direction)
+                    )
+
     def _update(self, keys: int) -> None:
         """MarioWorld.update, step by step."""
         if self.status != "RUNNING":
@@ -709,46 +805,35 @@ class World:
         x_last = int(cam_x + SCREEN_WIDTH) // 16 + 1
         y_first = int(cam_y) // 16 - 1
         y_last = int(cam_y + SCREEN_HEIGHT) // 16 + 1
-        w = level.tile_width
-        spawns = level.spawns
-        cannons = level.cannons
-        fire = tick % 100 == 0
-        codes = None
-        mx = mario.x
-        for x in range(x_first, x_last + 1):
-            cells = spawns[x] if 0 <= x < w else ()
-            heads = ()
-            if fire:
-                heads = cannons[0 if x < 0 else w - 1 if x >= w else x]
-            if not cells and not heads:
-                continue
-            direction = 0
-            if x * 16 + 8 > mx + 16:
-                direction = -1
-            if x * 16 + 8 < mx - 16:
-                direction = 1
-            if heads and direction != 0:
-                order = sorted(
-                    [(c.y, 0, c) for c in cells] + [(y, 1, None) for y in heads],
-                    key=lambda e: (e[0], e[1]),
-                )
-            else:
-                order = [(c.y, 0, c) for c in cells]
-            for y, kind, cell in order:
-                if y < y_first or y > y_last:
-                    continue
-                if kind == 0:
-                    if codes is None:
-                        codes = {s.initial_code for s in sprites}
-                    if cell.code not in codes and cell.last_seen != tick - 1:
-                        sprite = spawn_enemy(cell.sprite, x, y, direction)
-                        sprite.initial_code = cell.code
-                        self.add_sprite(sprite)
-                    cell.last_seen = tick
-                else:
-                    self.add_sprite(
-                        BulletBill(x * 16 + 8.0 + direction * 8, y * 16 + 15.0, direction)
-                    )
+        if tick % 100 == 0:
+            self._spawn_and_fire(tick, x_first, x_last, y_first, y_last)
+        else:
+            columns = level.spawn_columns
+            i = bisect_left(columns, x_first)
+            n = len(columns)
+            if i < n and columns[i] <= x_last:
+                spawns = level.spawns
+                codes = {s.initial_code for s in sprites}
+                mx = mario.x
+                while i < n:
+                    x = columns[i]
+                    if x > x_last:
+                        break
+                    i += 1
+                    direction = 0
+                    if x * 16 + 8 > mx + 16:
+                        direction = -1
+                    if x * 16 + 8 < mx - 16:
+                        direction = 1
+                    for cell in spawns[x]:
+                        y = cell.y
+                        if y < y_first or y > y_last:
+                            continue
+                        if cell.code not in codes and cell.last_seen != tick - 1:
+                            sprite = spawn_enemy(cell.sprite, x, y, direction)
+                            sprite.initial_code = cell.code
+                            self.add_sprite(sprite)
+                        cell.last_seen = tick
 
         mario.keys = keys
         for s in sprites:

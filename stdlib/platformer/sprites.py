@@ -48,6 +48,7 @@ class Sprite:
         "world",
         "initial_code",
         "on_ground",
+        "avoid_cliffs",
     )
 
     #: reported in the trace's ``enemies`` list (Enemy, FlowerEnemy, BulletBill)
@@ -68,6 +69,7 @@ class Sprite:
         self.world = None
         self.initial_code = -1
         self.on_ground = False
+        self.avoid_cliffs = False
 
     def update(self) -> None:
         pass
@@ -98,118 +100,115 @@ class Sprite:
     def __repr__(self) -> str:
         return f"<{self.type} x={self.x:.2f} y={self.y:.2f} xa={self.xa:.3f} ya={self.ya:.3f}>"
 
-    # -- movement shared by the walking sprites (identical move() in Enemy, Shell, Fireball,
-    # Mushroom, LifeMushroom) ---------------------------------------------------------------
+    # -- movement shared by the walking sprites -------------------------------------------------
+    # Enemy.move (and its copies in Shell, Fireball, Mushroom, LifeMushroom) is only ever called
+    # as move(xa, 0) or move(0, ya), so it is split into _move_x and _move_y with the tile
+    # probes inlined.  A probe reads the tile under a point (column clamped to the map, rows
+    # outside it empty) and never the sprite's own tile.  The probes and their order are the
+    # framework's.
 
-    def _blocking(self, px: float, py: float, xa: float, ya: float) -> bool:
-        """isBlocking of the walking sprites: the tile under (px, py), never their own tile."""
-        xt = int(px * 0.0625)
-        yt = int(py * 0.0625)
-        if xt == int(self.x * 0.0625) and yt == int(self.y * 0.0625):
-            return False
-        level = self.world.level
-        h = level.tile_height
-        if yt < 0 or yt >= h:
-            return False
-        if xt < 0:
-            xt = 0
-        elif xt >= level.tile_width:
-            xt = level.tile_width - 1
-        t = level.tiles[xt * h + yt]
-        if ya < 0:
-            return BLOCKS_RISING[t] == 1
-        if ya > 0:
-            return BLOCKS_FALLING[t] == 1
-        return BLOCKS_LEVEL[t] == 1
-
-    def _move(self, xa: float, ya: float, avoid_cliffs: bool = False) -> bool:
-        """Move by (xa, ya) in steps of at most 8 px; on a collision snap to the tile edge,
-        zero the blocked speed and return False (Enemy.move and its copies)."""
+    def _move_x(self, xa: float) -> bool:
+        """move(xa, 0): False (and snapped to the wall, xa zeroed) when blocked."""
         while xa > 8:
-            if not self._move(8, 0, avoid_cliffs):
+            if not self._move_x(8.0):
                 return False
             xa -= 8
         while xa < -8:
-            if not self._move(-8, 0, avoid_cliffs):
+            if not self._move_x(-8.0):
                 return False
             xa += 8
-        while ya > 8:
-            if not self._move(0, 8, avoid_cliffs):
-                return False
-            ya -= 8
-        while ya < -8:
-            if not self._move(0, -8, avoid_cliffs):
-                return False
-            ya += 8
-
+        if xa == 0:
+            return True
         x = self.x
         y = self.y
         w = self.width
         h = self.height
-        blocking = self._blocking
+        level = self.world.level
+        rows = level.tile_height
+        cols = level.tile_width
+        tiles = level.tiles
+        xt = int((x + xa + w if xa > 0 else x + xa - w) * 0.0625)
+        col = (xt if xt < cols else cols - 1) if xt >= 0 else 0
+        base = col * rows
+        own = xt == int(x * 0.0625)
+        own_y = int(y * 0.0625)
         collide = False
-        if ya > 0:
-            if (
-                blocking(x + xa - w, y + ya, xa, 0)
-                or blocking(x + xa + w, y + ya, xa, 0)
-                or blocking(x + xa - w, y + ya + 1, xa, ya)
-                or blocking(x + xa + w, y + ya + 1, xa, ya)
-            ):
+        for py in (y - h, y - h // 2, y):
+            yt = int(py * 0.0625)
+            if 0 <= yt < rows and not (own and yt == own_y) and BLOCKS_LEVEL[tiles[base + yt]]:
                 collide = True
-        elif ya < 0:
-            if (
-                blocking(x + xa, y + ya - h, xa, ya)
-                or blocking(x + xa - w, y + ya - h, xa, ya)
-                or blocking(x + xa + w, y + ya - h, xa, ya)
-            ):
-                collide = True
-        if xa > 0:
-            if blocking(x + xa + w, y + ya - h, xa, ya):
-                collide = True
-            if blocking(x + xa + w, y + ya - h // 2, xa, ya):
-                collide = True
-            if blocking(x + xa + w, y + ya, xa, ya):
-                collide = True
+                break
+        if not collide and self.avoid_cliffs and self.on_ground:
             # Red koopas turn at ledges: the cell below the leading edge must block.
-            if (
-                avoid_cliffs
-                and self.on_ground
-                and not self.world.level.is_blocking(
-                    int((x + xa + w) * 0.0625), int(y * 0.0625 + 1), xa, 1
-                )
-            ):
+            yt = int(y * 0.0625 + 1)
+            if not (0 <= yt < rows and BLOCKS_FALLING[tiles[base + yt]]):
                 collide = True
-        elif xa < 0:
-            if blocking(x + xa - w, y + ya - h, xa, ya):
-                collide = True
-            if blocking(x + xa - w, y + ya - h // 2, xa, ya):
-                collide = True
-            if blocking(x + xa - w, y + ya, xa, ya):
-                collide = True
-            if (
-                avoid_cliffs
-                and self.on_ground
-                and not self.world.level.is_blocking(
-                    int((x + xa - w) * 0.0625), int(y * 0.0625 + 1), xa, 1
-                )
-            ):
-                collide = True
-
         if collide:
             if xa < 0:
                 self.x = float(int((x - w) * 0.0625) * 16 + w)
-                self.xa = 0.0
-            elif xa > 0:
+            else:
                 self.x = float(int((x + w) * 0.0625 + 1) * 16 - w - 1)
-                self.xa = 0.0
-            if ya < 0:
-                self.y = float(int((y - h) * 0.0625) * 16 + h)
-                self.ya = 0.0
-            elif ya > 0:
-                self.y = float(int(y * 0.0625 + 1) * 16 - 1)
-                self.on_ground = True
+            self.xa = 0.0
             return False
         self.x = x + xa
+        return True
+
+    def _move_y(self, ya: float) -> bool:
+        """move(0, ya): False (and snapped, on_ground set when falling) when blocked."""
+        while ya > 8:
+            if not self._move_y(8.0):
+                return False
+            ya -= 8
+        while ya < -8:
+            if not self._move_y(-8.0):
+                return False
+            ya += 8
+        if ya == 0:
+            return True
+        x = self.x
+        y = self.y
+        w = self.width
+        level = self.world.level
+        rows = level.tile_height
+        cols = level.tile_width
+        tiles = level.tiles
+        own_x = int(x * 0.0625)
+        own_y = int(y * 0.0625)
+        xl = int((x - w) * 0.0625)
+        xr = int((x + w) * 0.0625)
+        bl = ((xl if xl < cols else cols - 1) if xl >= 0 else 0) * rows
+        br = ((xr if xr < cols else cols - 1) if xr >= 0 else 0) * rows
+        if ya > 0:
+            # feet probes at y + ya (solid only), then at y + ya + 1 (solid or platform)
+            yt = int((y + ya) * 0.0625)
+            collide = 0 <= yt < rows and (
+                (not (xl == own_x and yt == own_y) and BLOCKS_LEVEL[tiles[bl + yt]])
+                or (not (xr == own_x and yt == own_y) and BLOCKS_LEVEL[tiles[br + yt]])
+            )
+            if not collide:
+                yt = int((y + ya + 1) * 0.0625)
+                collide = 0 <= yt < rows and (
+                    (not (xl == own_x and yt == own_y) and BLOCKS_FALLING[tiles[bl + yt]])
+                    or (not (xr == own_x and yt == own_y) and BLOCKS_FALLING[tiles[br + yt]])
+                )
+            if collide:
+                self.y = float(int(y * 0.0625 + 1) * 16 - 1)
+                self.on_ground = True
+                return False
+        else:
+            h = self.height
+            yt = int((y + ya - h) * 0.0625)
+            if 0 <= yt < rows:
+                xm = own_x
+                bm = ((xm if xm < cols else cols - 1) if xm >= 0 else 0) * rows
+                if (
+                    (yt != own_y and BLOCKS_RISING[tiles[bm + yt]])
+                    or (not (xl == own_x and yt == own_y) and BLOCKS_RISING[tiles[bl + yt]])
+                    or (not (xr == own_x and yt == own_y) and BLOCKS_RISING[tiles[br + yt]])
+                ):
+                    self.y = float(int((y - h) * 0.0625) * 16 + h)
+                    self.ya = 0.0
+                    return False
         self.y = y + ya
         return True
 
@@ -221,7 +220,7 @@ class Enemy(Sprite):
     with ``ya = 0.95 ya + 0.6`` and hop with ``ya = -10`` on landing.  Red koopas turn at ledges.
     """
 
-    __slots__ = ("winged", "avoid_cliffs", "no_fireball_death")
+    __slots__ = ("winged", "no_fireball_death")
     IS_ENEMY = True
 
     def __init__(self, x: float, y: float, facing: int, type_: str) -> None:
@@ -246,10 +245,10 @@ class Enemy(Sprite):
         if self.xa < -2:
             self.facing = -1
         self.xa = self.facing * 1.75
-        if not self._move(self.xa, 0, self.avoid_cliffs):
+        if not self._move_x(self.xa):
             self.facing = -self.facing
         self.on_ground = False
-        self._move(0, self.ya, self.avoid_cliffs)
+        self._move_y(self.ya)
         winged = self.winged
         self.ya *= 0.95 if winged else 0.85
         self.xa *= _INERTIA
@@ -408,25 +407,54 @@ class Shell(Sprite):
         self.xa = self.facing * 11.0
         if self.facing != 0:
             self.world.check_shell_collide(self)
-        if not self._move(self.xa, 0):
+        if not self._move_x(self.xa):
             self.facing = -self.facing
         self.on_ground = False
-        self._move(0, self.ya)
+        self._move_y(self.ya)
         self.ya *= 0.85
         self.xa *= _INERTIA
         if not self.on_ground:
             self.ya += 2
 
-    def _blocking(self, px: float, py: float, xa: float, ya: float) -> bool:
-        xt = int(px * 0.0625)
-        yt = int(py * 0.0625)
-        if xt == int(self.x * 0.0625) and yt == int(self.y * 0.0625):
-            return False
+    def _move_x(self, xa: float) -> bool:
+        """A sliding shell's move(xa, 0): every blocking probe also bumps that tile (so a
+        shell breaks bricks and empties ?-blocks it runs into)."""
+        while xa > 8:
+            if not self._move_x(8.0):
+                return False
+            xa -= 8
+        while xa < -8:
+            if not self._move_x(-8.0):
+                return False
+            xa += 8
+        if xa == 0:
+            return True
+        x = self.x
+        y = self.y
+        w = self.width
+        h = self.height
         world = self.world
-        blocking = world.level.is_blocking(xt, yt, xa, ya)
-        if blocking and ya == 0 and xa != 0:
-            world.bump(xt, yt, True)
-        return blocking
+        level = world.level
+        xt = int((x + xa + w if xa > 0 else x + xa - w) * 0.0625)
+        own = xt == int(x * 0.0625)
+        own_y = int(y * 0.0625)
+        collide = False
+        for py in (y - h, y - h // 2, y):  # all three probes, each may bump
+            yt = int(py * 0.0625)
+            if own and yt == own_y:
+                continue
+            if level.is_blocking(xt, yt, xa, 0):
+                collide = True
+                world.bump(xt, yt, True)
+        if collide:
+            if xa < 0:
+                self.x = float(int((x - w) * 0.0625) * 16 + w)
+            else:
+                self.x = float(int((x + w) * 0.0625 + 1) * 16 - w - 1)
+            self.xa = 0.0
+            return False
+        self.x = x + xa
+        return True
 
     def fireball_collide_check(self, fireball: Fireball) -> bool:
         if not self.alive:
@@ -514,11 +542,11 @@ class Fireball(Sprite):
         self.xa = self.facing * 8.0
         world = self.world
         world.check_fireball_collide(self)
-        if not self._move(self.xa, 0):
+        if not self._move_x(self.xa):
             world.remove_sprite(self)
             return
         self.on_ground = False
-        self._move(0, self.ya)
+        self._move_y(self.ya)
         if self.on_ground:
             self.ya = -10.0
         self.ya *= 0.95
@@ -605,10 +633,10 @@ class Mushroom(Sprite):
         if self.xa < -2:
             self.facing = -1
         self.xa = self.facing * 1.75
-        if not self._move(self.xa, 0):
+        if not self._move_x(self.xa):
             self.facing = -self.facing
         self.on_ground = False
-        self._move(0, self.ya)
+        self._move_y(self.ya)
         self.ya *= 0.85
         self.xa *= _INERTIA
         if not self.on_ground:

@@ -237,6 +237,7 @@ class Level:
         "mario_tile",
         "exit_tile",
         "spawns",
+        "spawn_columns",
         "cannons",
         "total_coins",
     )
@@ -374,9 +375,34 @@ class Level:
         for (x, y), sprite in sorted(sprites.items()):
             code = (x * h + y) * 32 + SPRITE_VALUES[sprite]
             self.spawns[x].append(SpawnCell(x, y, sprite, code))
+        self.spawn_columns = [x for x in range(w) if self.spawns[x]]
         self.cannons: list[list[int]] = [
             [y for y in range(h) if FEATURES[tiles[x * h + y]] & SPAWNER] for x in range(w)
         ]
+
+    _cache: dict[tuple[str, ...], Level] = {}
+
+    @classmethod
+    def cached(cls, rows: list[str], filename: str | None = None) -> Level:
+        """A fresh copy of the level parsed from ``rows``; the parse is cached, since
+        learners replay the same level many times."""
+        key = tuple(rows)
+        template = cls._cache.get(key)
+        if template is None:
+            template = cls(list(rows), filename=filename)
+            if len(cls._cache) >= 64:
+                cls._cache.clear()
+            cls._cache[key] = template
+        return template.copy()
+
+    def copy(self) -> Level:
+        """A copy with its own tiles and spawn cells (the rest never changes)."""
+        other = object.__new__(Level)
+        for name in Level.__slots__:
+            setattr(other, name, getattr(self, name))
+        other.tiles = bytearray(self.tiles)
+        other.spawns = [[SpawnCell(c.x, c.y, c.sprite, c.code) for c in col] for col in self.spawns]
+        return other
 
     @staticmethod
     def _first_floor(rows: list[str], x: int) -> int:
