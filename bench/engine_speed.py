@@ -4,9 +4,9 @@ Runs a forward-jump policy (hold RIGHT + SPEED, press JUMP whenever Mario may ju
 held while the jump can go higher) on every sample level of the Mario AI Framework found in
 ``../shared/platformer/levels/mario-ai-framework/`` and on the traces' levels, restarting the
 level whenever an episode ends (20 s game timer, as the framework's PlayLevel).  Only
-``World.step`` is timed, best of ``--repeat`` runs (the machine is shared).  The ratio is to
-53k ticks/s, the low end of the Java framework's headless rate (update plus one forward-model
-clone per tick, MECHANICS.md section 10).
+``World.step`` is timed, in CPU time (so the figure is per core), best of ``--repeat`` runs.
+The ratio is to 53k ticks/s, the low end of the Java framework's headless rate (update plus
+one forward-model clone per tick, MECHANICS.md section 10).
 
 It also measures, with tracemalloc, the peak memory of a 1,000-column level holding 100
 enemies while it is played.
@@ -48,7 +48,7 @@ def ticks_per_second(rows: list[str], ticks: int) -> tuple[float, int]:
     elapsed = 0.0
     done = 0
     episodes = 0
-    clock = time.perf_counter
+    clock = time.process_time  # CPU time of this process: ticks per second per core
     while done < ticks:
         world = World(rows, mode=0, timer_ms=20000)
         episodes += 1
