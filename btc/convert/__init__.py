@@ -1,0 +1,128 @@
+"""Converting trees between ``.bt`` source, BehaviorTree.CPP ``.xml`` and btc's ``.json``.
+
+The format is picked by the file extension (DESIGN.md section 5)::
+
+    btc convert nav.xml -o nav.bt        # BehaviorTree.CPP 3/4 XML -> .bt (through btc.format)
+    btc convert mario.bt -o mario.xml    # -> BehaviorTree.CPP 4 XML (Groot2 opens it)
+    btc convert mario.bt -o mario.json   # -> the JSON form of docs/formats.md
+
+:func:`load` reads any of the three into a :class:`btc.ast.Module`; :func:`dump` writes one;
+:func:`convert` does both.  XML node types btc has no word for travel through ``.bt`` files as
+``# xml NAME: KIND(PORTS)`` directive comments (see :mod:`btc.convert.xml`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+from btc.ast import Module
+from btc.errors import BTError
+from btc.files import read_text, write_atomic
+from btc.kinds import vocabulary_entries
+from btc.vocabulary import Vocabulary
+
+__all__ = ["FORMATS", "load", "dump", "dumps", "convert", "configure", "execute"]
+
+#: Extensions btc converts between.
+FORMATS = ("bt", "xml", "json")
+
+
+def _format_of(path: str | os.PathLike, role: str) -> str:
+    ext = Path(path).suffix.lower().lstrip(".")
+    if ext not in FORMATS:
+        shown = f".{ext}" if ext else "no extension"
+        raise BTError(
+            f"cannot tell the {role} format from {shown}; use .bt, .xml or .json",
+            filename=os.fspath(path),
+        )
+    return ext
+
+
+def load(path: str | os.PathLike) -> Module:
+    """The module in a ``.bt``, ``.xml`` or ``.json`` file."""
+    fmt = _format_of(path, "input")
+    if fmt == "bt":
+        from btc.parser import parse_file
+
+        return parse_file(path)
+    if fmt == "xml":
+        from btc.convert.xml import load_xml
+
+        return load_xml(path)
+    from btc.convert.json import from_json
+
+    return from_json(read_text(path), os.fspath(path))
+
+
+def dumps(
+    module: Module,
+    fmt: str,
+    vocabularies: Iterable[Vocabulary] = (),
+    base_path: str | os.PathLike | None = None,
+) -> str:
+    """The text of ``module`` in format ``fmt`` (``"bt"``, ``"xml"`` or ``"json"``)."""
+    if fmt == "bt":
+        from btc.convert.xml import directive_lines, parse_directives
+        from btc.formatter import format as format_source
+
+        directives = parse_directives(module.comments)
+        # Node types a vocabulary of the file already describes need no directive.
+        entries = vocabulary_entries(module, vocabularies)
+        directives = {
+            name: model
+            for name, model in directives.items()
+            if not _explained(model, entries.get(name))
+        }
+        if not directives:
+            return format_source(module)
+        # Node models from XML lead the file; the formatter sees the trees without them.
+        bare = Module(module.imports, module.trees, filename=module.filename)
+        return "\n".join(directive_lines(directives)) + "\n\n" + format_source(bare)
+    if fmt == "xml":
+        from btc.convert.xml import to_xml
+
+        return to_xml(module, vocabularies, base_path=base_path)
+    if fmt == "json":
+        from btc.convert.json import to_json
+
+        return to_json(module)
+    raise ValueError(f"unknown format {fmt!r}; expected one of {FORMATS}")
+
+
+def _explained(model, entry) -> bool:
+    if entry is None or entry.kind != model.kind:
+        return False
+    return [p.name for p in model.ports] == [p.name for p in entry.params]
+
+
+def dump(module: Module, path: str | os.PathLike, vocabularies: Iterable[Vocabulary] = ()) -> None:
+    """Write ``module`` to ``path`` in the format its extension names (atomically)."""
+    fmt = _format_of(path, "output")
+    write_atomic(path, dumps(module, fmt, vocabularies, base_path=Path(path).parent))
+
+
+def convert(
+    source: str | os.PathLike, target: str | os.PathLike, vocabularies: Iterable[Vocabulary] = ()
+) -> Module:
+    """Convert the file ``source`` to ``target``, formats by extension; returns the module."""
+    _format_of(target, "output")  # before reading: a bad target is reported first
+    module = load(source)
+    fmt = _format_of(target, "output")
+    text = dumps(module, fmt, vocabularies, base_path=Path(source).parent)
+    write_atomic(target, text)
+    return module
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("input", help="the file to read: IN.bt, IN.xml or IN.json")
+    parser.add_argument(
+        "-o", "--output", required=True, help="the file to write: OUT.bt, OUT.xml or OUT.json"
+    )
+
+
+def execute(args: argparse.Namespace) -> int:
+    convert(args.input, args.output)
+    return 0

@@ -1,0 +1,1073 @@
+"""BehaviorTree.CPP XML: export (format 4) and import (formats 3 and 4).
+
+The mapping (DESIGN.md section 8; docs/formats.md has the full table):
+
+==========================  ===========================================================
+btc                         BehaviorTree.CPP
+==========================  ===========================================================
+``sequence`` / ``fallback``  ``ReactiveSequence`` / ``ReactiveFallback`` (memoryless)
+``sequence*``/``fallback*``  ``Sequence`` / ``Fallback`` (v3 ``SequenceStar`` and v4
+                            ``SequenceWithMemory`` import as ``sequence*``)
+``parallel(m)`` over N      ``Parallel success_count="m" failure_count="N-m+1"`` (DESIGN.md
+                            section 3: FAILURE once more than N-m children fail); v3
+                            ``Parallel threshold="m"``
+``not``, ``force_success``  ``Inverter``, ``ForceSuccess``, ``ForceFailure``
+``repeat(n)``, ``retry(n)`` ``Repeat num_cycles``, ``RetryUntilSuccessful num_attempts`` (and
+                            the v3 spelling ``RetryUntilSuccesful``)
+tree reference              ``SubTree ID`` (v3 ``SubTreePlus``)
+leaf ``enemy(1, 0)``         ``<enemy dx="1" dy="0"/>``, ports named after the vocabulary's
+                            parameters, else ``arg0``, ``arg1``, ...
+==========================  ===========================================================
+
+Arguments are port values in port order.  A port's text becomes an int, float or bool when the
+``TreeNodesModel`` declares that type (or, undeclared, when the text is exactly how btc writes
+that literal: ``1``, ``1.5``, ``true``), and a string otherwise, so the text survives
+``xml -> bt -> xml`` unchanged.  Node types btc has no word for keep their name and ports: a leaf
+stays a leaf, a decorator a decorator, and a control ``X`` with children becomes the decorator
+``X`` over a ``sequence`` of them.  What btc would otherwise forget about them -- the kind, the
+port names, directions and types -- is written as directive comments at the top of the ``.bt``
+file (``# xml ComputePathToPose: action(goal: geometry_msgs::msg::PoseStamped, out path)``) and
+read back on export.
+
+The reader uses :mod:`xml.parsers.expat` directly, so every element knows its line and column;
+document type declarations with entities are refused, and external entities are never loaded.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.parsers import expat
+from xml.sax.saxutils import escape
+
+from btc.ast import (
+    Comment,
+    Decorator,
+    Fallback,
+    Import,
+    Leaf,
+    Module,
+    Node,
+    Parallel,
+    Sequence,
+    TreeDef,
+    Value,
+    depth,
+)
+from btc.errors import BTError
+from btc.files import read_text
+from btc.kinds import leaf_kinds, vocabulary_entries
+from btc.recursion import deep_call
+from btc.vocabulary import Vocabulary
+
+__all__ = [
+    "BTXMLError",
+    "Port",
+    "NodeModel",
+    "to_xml",
+    "from_xml",
+    "load_xml",
+    "parse_directives",
+    "directive_lines",
+]
+
+
+class BTXMLError(BTError):
+    """An XML file that is malformed or not a BehaviorTree.CPP tree btc can read."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Node models: what BehaviorTree.CPP's TreeNodesModel says about a node type
+
+
+@dataclass(frozen=True)
+class Port:
+    name: str
+    direction: str = "input"  # input | output | inout
+    type: str | None = None  # the C++ type name as written, e.g. "int", "std::string"
+    default: str | None = None
+
+
+@dataclass
+class NodeModel:
+    kind: str  # action | condition | control | decorator | subtree
+    ports: list[Port] = field(default_factory=list)
+
+    def port_names(self) -> list[str]:
+        return [p.name for p in self.ports]
+
+
+_MODEL_TAGS = {
+    "Action": "action",
+    "Condition": "condition",
+    "Control": "control",
+    "Decorator": "decorator",
+    "SubTree": "subtree",
+}
+_PORT_TAGS = {"input_port": "input", "output_port": "output", "inout_port": "inout"}
+_DIRECTION_WORDS = {"input": "", "output": "out ", "inout": "inout "}
+
+# BehaviorTree.CPP's own node types btc has no word for: their kinds, so they import as the
+# right kind of node without a TreeNodesModel (BehaviorTree.CPP 4.x, src/bt_factory.cpp).
+_BUILTIN_KINDS: dict[str, str] = {
+    **dict.fromkeys(
+        ["ParallelAll", "IfThenElse", "WhileDoElse", "ManualSelector", "FallbackStar"], "control"
+    ),
+    **{f"Switch{i}": "control" for i in range(2, 7)},
+    **dict.fromkeys(
+        [
+            "KeepRunningUntilFailure",
+            "Delay",
+            "Timeout",
+            "RunOnce",
+            "Precondition",
+            "SkipUnlessUpdated",
+            "WaitValueUpdate",
+            "LoopInt",
+            "LoopDouble",
+            "LoopString",
+            "LoopBool",
+            "BlackboardCheckInt",
+            "BlackboardCheckDouble",
+            "BlackboardCheckString",
+            "BlackboardCheckBool",
+        ],
+        "decorator",
+    ),
+    **dict.fromkeys(["ScriptCondition", "WasEntryUpdated"], "condition"),
+    **dict.fromkeys(
+        ["AlwaysSuccess", "AlwaysFailure", "Script", "SetBlackboard", "UnsetBlackboard", "Sleep"],
+        "action",
+    ),
+}
+# Tags btc maps to its own nodes; a leaf with such a name is written in the explicit form.
+_NATIVE = {
+    "Sequence",
+    "ReactiveSequence",
+    "SequenceStar",
+    "SequenceWithMemory",
+    "Fallback",
+    "ReactiveFallback",
+    "Parallel",
+    "Inverter",
+    "ForceSuccess",
+    "ForceFailure",
+    "Repeat",
+    "RetryUntilSuccessful",
+    "RetryUntilSuccesful",
+    "SubTree",
+    "SubTreePlus",
+    "BehaviorTree",
+    "TreeNodesModel",
+    "include",
+    "root",
+    *_MODEL_TAGS,
+}
+#: Attributes that are not ports: the instance name is dropped (btc nodes have none).
+_NOT_PORTS = {"name", "ID"}
+
+_CPP_INT = {"int", "unsigned", "unsigned int", "long", "int64_t", "uint64_t", "int32_t", "size_t"}
+_CPP_FLOAT = {"double", "float"}
+_CPP_BOOL = {"bool"}
+_CPP_STR = {"std::string", "string", "std::basic_string<char>", "BT::StringView"}
+
+_INT_TEXT = re.compile(r"-?(0|[1-9][0-9]*)\Z")
+
+
+def _cpp_type(value: Value) -> str:
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, int):
+        return "int"
+    if isinstance(value, float):
+        return "double"
+    return "std::string"
+
+
+def port_text(value: Value) -> str:
+    """How a literal is written as a port value (floats as ``repr``, so they read back)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    text = str(value)
+    bad = _NOT_XML.search(text)
+    if bad is not None:
+        raise BTXMLError(
+            f"the string {text!r} holds the character U+{ord(bad.group()):04X}, which XML 1.0"
+            " cannot carry"
+        )
+    return text
+
+
+# Characters XML 1.0 cannot hold, even as character references (XML 1.0 section 2.2).
+_NOT_XML = re.compile("[^\t\n\r\u0020-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+def _attr(text: str) -> str:
+    """An attribute value in double quotes; line breaks and tabs as character references, so
+    attribute-value normalisation (XML 1.0 section 3.3.3) does not turn them into spaces."""
+    return '"' + escape(text, {'"': "&quot;", "\n": "&#10;", "\r": "&#13;", "\t": "&#9;"}) + '"'
+
+
+def _json_string(text: str) -> str:
+    return json.dumps(text, ensure_ascii=False)
+
+
+def _comment_safe(text: str) -> str:
+    # "--" cannot appear inside an XML comment.
+    if "--" in text or _NOT_XML.search(text):
+        raise BTXMLError(f"the import {text} cannot be written in an XML comment")
+    return text
+
+
+def _as_int(text: str) -> int | None:
+    # Only the text btc itself writes ("-0" and "007" stay strings).
+    return int(text) if _INT_TEXT.match(text) and text != "-0" else None
+
+
+def _as_float(text: str) -> float | None:
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    # Only the text btc itself writes, so other spellings ("1.50", "nan") stay strings.
+    return value if repr(value) == text else None
+
+
+def _as_bool(text: str) -> bool | None:
+    return {"true": True, "false": False}.get(text)
+
+
+def port_value(text: str, cpp_type: str | None) -> Value:
+    """A port's text as a literal: by the declared type, else by its spelling."""
+    if cpp_type is not None:
+        t = cpp_type.strip()
+        if t in _CPP_STR:
+            return text
+        for names, reader in ((_CPP_INT, _as_int), (_CPP_FLOAT, _as_float), (_CPP_BOOL, _as_bool)):
+            if t in names:
+                value = reader(text)
+                if value is not None:
+                    return value
+    for reader in (_as_int, _as_float, _as_bool):
+        value = reader(text)
+        if value is not None:
+            return value
+    return text
+
+
+# ---------------------------------------------------------------------------------------------
+# Directive comments: the node models a .bt file keeps for the way back to XML
+
+# btc's imports ride along in XML comments, which BehaviorTree.CPP ignores.
+_IMPORT_COMMENT = re.compile(r'btc import (?:([A-Za-z_][A-Za-z0-9_]*)|"((?:[^"\\]|\\.)*)")\Z')
+
+# Trees of imported .bt files are exported too (BehaviorTree.CPP needs them), marked so.
+_FROM_COMMENT = re.compile(r'btc from "((?:[^"\\]|\\.)*)"\Z')
+
+_DIRECTIVE = re.compile(
+    r"#\s*xml\s+([A-Za-z_][A-Za-z0-9_]*)\s*:\s*"
+    r"(action|condition|control|decorator|subtree)\s*\((.*)\)\s*\Z"
+)
+_PORT_SPEC = re.compile(r"(?:(in|out|inout)\s+)?([^\s:]+)\s*(?::\s*(.+))?\Z")
+
+
+def _split_top(text: str) -> list[str]:
+    """Split at commas outside ``<...>`` (C++ types such as ``std::map<int, int>``)."""
+    parts, level, start = [], 0, 0
+    for i, ch in enumerate(text):
+        if ch == "<":
+            level += 1
+        elif ch == ">":
+            level = max(0, level - 1)
+        elif ch == "," and level == 0:
+            parts.append(text[start:i])
+            start = i + 1
+    parts.append(text[start:])
+    return [p.strip() for p in parts if p.strip()]
+
+
+def parse_directives(comments: Iterable[Comment | str]) -> dict[str, NodeModel]:
+    """The node models in ``# xml NAME: KIND(PORTS)`` comments (other comments are ignored)."""
+    models: dict[str, NodeModel] = {}
+    for c in comments:
+        text = c.text if isinstance(c, Comment) else c
+        m = _DIRECTIVE.match(text.strip())
+        if m is None:
+            continue
+        name, kind, spec = m.groups()
+        ports = []
+        for part in _split_top(spec):
+            pm = _PORT_SPEC.match(part)
+            if pm is None:
+                continue
+            word, port, cpp_type = pm.groups()
+            direction = {"out": "output", "inout": "inout"}.get(word or "", "input")
+            ports.append(Port(port, direction, cpp_type.strip() if cpp_type else None))
+        models[name] = NodeModel(kind, ports)
+    return models
+
+
+def directive_lines(models: Mapping[str, NodeModel]) -> list[str]:
+    """``# xml ...`` comment lines for ``models`` (the inverse of :func:`parse_directives`)."""
+    lines = []
+    for name, model in models.items():
+        ports = []
+        for p in model.ports:
+            text = _DIRECTION_WORDS.get(p.direction, "") + p.name
+            if p.type:
+                text += f": {p.type}"
+            ports.append(text)
+        lines.append(f"# xml {name}: {model.kind}({', '.join(ports)})")
+    return lines
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading XML with positions
+
+
+@dataclass
+class _Element:
+    tag: str
+    attrs: dict[str, str]
+    line: int
+    column: int
+    children: list[_Element] = field(default_factory=list)
+
+
+class _Source:
+    """One XML file: its name, text and the errors that point into it."""
+
+    def __init__(self, text: str, filename: str | None) -> None:
+        self.text = text
+        self.filename = filename
+
+    def error(self, message: str, element: _Element | None = None) -> BTXMLError:
+        return BTXMLError(
+            message,
+            filename=self.filename,
+            line=element.line if element else None,
+            column=element.column if element else None,
+            source=self.text,
+        )
+
+    def parse(self) -> tuple[_Element, int, list[tuple[int, str]]]:
+        """The root element, the depth of the element tree, and the comments inside <root>."""
+        # The text is already decoded (btc.files.read_text): tell expat it is UTF-8, whatever
+        # the XML declaration says.
+        parser = expat.ParserCreate("UTF-8")
+        # Never load anything from outside the file, and refuse entity declarations (the
+        # "billion laughs" expansion): BehaviorTree.CPP files have no DTD.
+        parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+        stack: list[_Element] = []
+        roots: list[_Element] = []
+        deepest = [0]
+        comments: list[tuple[int, str]] = []
+
+        def entity(*_args) -> None:
+            raise self.error_here(parser, "entity declarations are not allowed")
+
+        def start(tag: str, attrs: dict[str, str]) -> None:
+            element = _Element(
+                tag, dict(attrs), parser.CurrentLineNumber, parser.CurrentColumnNumber + 1
+            )
+            (stack[-1].children if stack else roots).append(element)
+            stack.append(element)
+            deepest[0] = max(deepest[0], len(stack))
+
+        def end(_tag: str) -> None:
+            stack.pop()
+
+        def comment(text: str) -> None:
+            if len(stack) == 1:  # inside <root>: remember which child it precedes
+                comments.append((len(stack[0].children), text.strip()))
+
+        parser.EntityDeclHandler = entity
+        parser.StartElementHandler = start
+        parser.EndElementHandler = end
+        parser.CommentHandler = comment
+        try:
+            parser.Parse(self.text, True)
+        except expat.ExpatError as e:
+            message = expat.errors.messages.get(e.code, str(e)) if e.code else str(e)
+            raise BTXMLError(
+                f"malformed XML: {message}",
+                filename=self.filename,
+                line=e.lineno,
+                column=e.offset + 1,
+                source=self.text,
+            ) from None
+        if not roots:
+            raise self.error("no XML element found")
+        return roots[0], deepest[0], comments
+
+    def error_here(self, parser, message: str) -> BTXMLError:
+        return BTXMLError(
+            message,
+            filename=self.filename,
+            line=parser.CurrentLineNumber,
+            column=parser.CurrentColumnNumber + 1,
+            source=self.text,
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# Import
+
+
+@dataclass
+class _TreeSource:
+    element: _Element
+    source: _Source
+
+
+class _Importer:
+    def __init__(self) -> None:
+        self.trees: dict[str, _TreeSource] = {}
+        self.models: dict[str, NodeModel] = {}
+        self.main: str | None = None
+        self.loading: list[str] = []
+        self.usage: dict[str, list[_Element]] = {}  # tag -> instances, for kinds and ports
+        self.max_depth = 0
+        self.imports: list[Import] = []
+        self.hidden: set[str] = set()  # trees btc exported from an imported .bt file
+        self.foreign_names: set[str] = set()  # node types imported as btc has no word for them
+
+    # -- files ---------------------------------------------------------------------------------
+
+    def load_text(self, text: str, filename: str | None, folder: Path | None, top: bool) -> None:
+        source = _Source(text, filename)
+        root, tree_depth, comments = source.parse()
+        self.max_depth = max(self.max_depth, tree_depth)
+        if root.tag != "root":
+            raise source.error(f"expected a <root> element, found <{root.tag}>", root)
+        version = root.attrs.get("BTCPP_format", "3")
+        if version not in ("3", "4"):
+            raise source.error(f'BTCPP_format="{version}" is not supported (3 or 4)', root)
+        if top:
+            self.main = root.attrs.get("main_tree_to_execute") or None
+            for _, text in comments:
+                m = _IMPORT_COMMENT.match(text)
+                if m is not None:
+                    name, path = m.groups()
+                    if path is not None:
+                        self.imports.append(Import(json.loads(f'"{path}"'), True))
+                    else:
+                        self.imports.append(Import(name))
+        unnamed = [e for e in root.children if e.tag == "BehaviorTree" and "ID" not in e.attrs]
+        from_import = {i for i, text in comments if _FROM_COMMENT.match(text)}
+        for index, element in enumerate(root.children):
+            if element.tag == "BehaviorTree" and index in from_import and top:
+                self.hidden.add(element.attrs.get("ID", ""))
+            if element.tag == "include":
+                self.include(element, source, folder)
+            elif element.tag == "BehaviorTree":
+                self.add_tree(element, source, single=len(unnamed) == 1 and len(root.children) == 1)
+            elif element.tag == "TreeNodesModel":
+                self.read_model(element, source)
+            else:
+                raise source.error(
+                    f"unexpected <{element.tag}> in <root> (expected <BehaviorTree>, <include> or"
+                    " <TreeNodesModel>)",
+                    element,
+                )
+
+    def include(self, element: _Element, source: _Source, folder: Path | None) -> None:
+        if "ros_pkg" in element.attrs:
+            raise source.error("<include ros_pkg=...> needs ROS; give a plain path", element)
+        path = element.attrs.get("path")
+        if not path:
+            raise source.error('<include> needs a path="..." attribute', element)
+        full = (folder or Path(".")) / path
+        key = os.path.abspath(full)
+        if key in self.loading:
+            raise source.error(
+                f"{path} includes itself (through {' -> '.join(self.loading)})", element
+            )
+        try:
+            text = read_text(full)
+        except BTError as e:
+            raise source.error(f"cannot include {path}: {e.message}", element) from None
+        self.loading.append(key)
+        try:
+            self.load_text(text, os.fspath(full), full.parent, top=False)
+        finally:
+            self.loading.pop()
+
+    def add_tree(self, element: _Element, source: _Source, single: bool) -> None:
+        name = element.attrs.get("ID")
+        if name is None:
+            if not single:
+                raise source.error('<BehaviorTree> needs an ID="..." attribute', element)
+            name = "main"
+        if name in self.trees:
+            raise source.error(f'a second <BehaviorTree ID="{name}">', element)
+        if len(element.children) != 1:
+            raise source.error(
+                f'<BehaviorTree ID="{name}"> must have exactly one child node, it has'
+                f" {len(element.children)}",
+                element,
+            )
+        self.trees[name] = _TreeSource(element, source)
+        self.collect_usage(element.children[0])
+
+    def read_model(self, element: _Element, source: _Source) -> None:
+        for node in element.children:
+            kind = _MODEL_TAGS.get(node.tag)
+            if kind is None:
+                raise source.error(f"unexpected <{node.tag}> in <TreeNodesModel>", node)
+            node_id = node.attrs.get("ID")
+            if not node_id:
+                raise source.error(f'<{node.tag}> needs an ID="..." attribute', node)
+            ports = []
+            for p in node.children:
+                direction = _PORT_TAGS.get(p.tag)
+                if direction is None:
+                    continue  # <description>, <metadata>: not ports
+                if "name" not in p.attrs:
+                    raise source.error(f'<{p.tag}> needs a name="..." attribute', p)
+                ports.append(
+                    Port(p.attrs["name"], direction, p.attrs.get("type"), p.attrs.get("default"))
+                )
+            self.models[node_id] = NodeModel(kind, ports)
+
+    def collect_usage(self, element: _Element) -> None:
+        stack = [element]
+        while stack:
+            e = stack.pop()
+            self.usage.setdefault(self.type_of(e), []).append(e)
+            stack.extend(e.children)
+
+    @staticmethod
+    def type_of(e: _Element) -> str:
+        if e.tag in ("Action", "Condition", "Control", "Decorator") and "ID" in e.attrs:
+            return e.attrs["ID"]
+        return e.tag
+
+    # -- kinds and ports of the node types btc has no word for --------------------------------
+
+    def kind_of(self, name: str, explicit: str | None) -> str:
+        if name in self.models:
+            return self.models[name].kind
+        if explicit in ("Action", "Condition", "Control", "Decorator"):
+            return explicit.lower()
+        if name == "Parallel":
+            return "control"
+        if name in _DECORATOR_MAP:
+            return "decorator"
+        if name in _BUILTIN_KINDS:
+            return _BUILTIN_KINDS[name]
+        counts = {len(e.children) for e in self.usage.get(name, ())}
+        if any(c >= 2 for c in counts):
+            return "control"
+        if 1 in counts:
+            return "decorator"
+        return "action"
+
+    def ports_of(self, name: str) -> list[Port]:
+        """The ports of a node type: the model's, then any others its instances use."""
+        ports = list(self.models[name].ports) if name in self.models else []
+        known = {p.name for p in ports}
+        for e in self.usage.get(name, ()):
+            for attr in e.attrs:
+                if attr not in _NOT_PORTS and attr not in known:
+                    ports.append(Port(attr))
+                    known.add(attr)
+        return ports
+
+    def used_models(self) -> dict[str, NodeModel]:
+        """The models worth keeping as directives: every node type whose kind or port names
+        btc could not otherwise recover."""
+        out: dict[str, NodeModel] = {}
+        for name, instances in self.usage.items():
+            if name in ("SubTree", "SubTreePlus"):
+                continue
+            explicit = instances[0].tag if instances[0].tag != name else None
+            kind = self.kind_of(name, explicit)
+            ports = self.ports_of(name)
+            if kind == "action" and not ports:
+                continue
+            out[name] = NodeModel(kind, ports)
+        for name, instances in self.usage.items():
+            if name not in ("SubTree", "SubTreePlus"):
+                continue
+            for e in instances:
+                tree = e.attrs.get("ID", "")
+                declared = self.models.get(tree)
+                if declared is not None and declared.kind == "subtree":
+                    out.setdefault(tree, NodeModel("subtree", list(declared.ports)))
+                ports = [Port(a) for a in e.attrs if a not in _NOT_PORTS]
+                if ports and tree not in out:
+                    out[tree] = NodeModel("subtree", ports)
+                elif ports:
+                    known = {p.name for p in out[tree].ports}
+                    out[tree].ports.extend(p for p in ports if p.name not in known)
+        return dict(sorted(out.items()))
+
+    # -- elements to nodes ---------------------------------------------------------------------
+
+    def build(self) -> Module:
+        if not self.trees:
+            raise BTXMLError("the file has no <BehaviorTree>")
+        self.models_for_args = self.used_models()
+        self.check_references()
+        names = [n for n in self.trees if n not in self.hidden]
+        main = self.main
+        if main is not None:
+            if main not in self.trees:
+                first = next(iter(self.trees.values()))
+                raise first.source.error(
+                    f'main_tree_to_execute="{main}" names no <BehaviorTree>', None
+                )
+            # btc's root is the tree called main, else the first: move the main tree to the
+            # front only when that rule would not already pick it.
+            if main != "main" and names[0] != main:
+                names.remove(main)
+                names.insert(0, main)
+        trees = []
+        for name in names:
+            ts = self.trees[name]
+            body = self.node(ts.element.children[0], ts.source)
+            trees.append(TreeDef(name, body))
+        kept = {
+            name: model
+            for name, model in self.models_for_args.items()
+            if _builtin_kind(name) is None or name in self.foreign_names
+        }
+        lines = directive_lines(kept)
+        comments = [Comment(i + 1, 1, line) for i, line in enumerate(lines)]
+        return Module(self.imports, trees, comments=comments)
+
+    def check_references(self) -> None:
+        """Every SubTree names a tree, and no tree reaches itself (BehaviorTree.CPP would
+        expand it forever)."""
+        refs: dict[str, list[tuple[str, _Element, _Source]]] = {}
+        for name, ts in self.trees.items():
+            stack = [ts.element]
+            while stack:
+                e = stack.pop()
+                if e.tag in ("SubTree", "SubTreePlus"):
+                    target = e.attrs.get("ID")
+                    if not target:
+                        raise ts.source.error(f'<{e.tag}> needs an ID="..." attribute', e)
+                    if target not in self.trees:
+                        known = ", ".join(self.trees)
+                        raise ts.source.error(
+                            f'no <BehaviorTree ID="{target}"> for this <{e.tag}> (trees: {known})',
+                            e,
+                        )
+                    refs.setdefault(name, []).append((target, e, ts.source))
+                stack.extend(reversed(e.children))
+        state: dict[str, int] = {}  # 1 on the path, 2 done
+
+        for start in self.trees:
+            if state.get(start):
+                continue
+            path: list[str] = [start]
+            iters = [iter(refs.get(start, ()))]
+            state[start] = 1
+            while iters:
+                step = next(iters[-1], None)
+                if step is None:
+                    state[path.pop()] = 2
+                    iters.pop()
+                    continue
+                target, e, source = step
+                if state.get(target) == 1:
+                    cycle = path[path.index(target) :] + [target]
+                    raise source.error(f"recursive subtrees: {' -> '.join(cycle)}", e)
+                if not state.get(target):
+                    state[target] = 1
+                    path.append(target)
+                    iters.append(iter(refs.get(target, ())))
+
+    def args_of(self, e: _Element, name: str, source: _Source) -> tuple[Value, ...]:
+        model = self.models_for_args.get(name)
+        ports = (
+            model.ports if model is not None else [Port(a) for a in e.attrs if a not in _NOT_PORTS]
+        )
+        present = [i for i, p in enumerate(ports) if p.name in e.attrs]
+        if not present:
+            return ()
+        args: list[Value] = []
+        for p in ports[: present[-1] + 1]:
+            if p.name in e.attrs:
+                args.append(port_value(e.attrs[p.name], p.type))
+            else:  # positional arguments cannot skip a port: fill in its default
+                args.append(port_value(p.default, p.type) if p.default is not None else "")
+        return tuple(args)
+
+    def node(self, e: _Element, source: _Source) -> Node:
+        tag = e.tag
+        if tag in ("Action", "Condition", "Control", "Decorator"):
+            if "ID" not in e.attrs:
+                raise source.error(f'<{tag}> needs an ID="..." attribute', e)
+            name = e.attrs["ID"]
+            builtin_kind = "Decorator" if name in _DECORATOR_MAP else "Control"
+            if name in (_NATIVE_MAPPED | {"Parallel"}) and tag == builtin_kind:
+                tag = name  # <Control ID="Sequence">: the explicit form of a built-in
+            else:
+                return self.foreign(e, name, source)
+        children = [self.node(c, source) for c in e.children]
+        if tag in ("SubTree", "SubTreePlus"):
+            if children:
+                raise source.error(f"<{tag}> cannot have child nodes", e)
+            name = e.attrs["ID"]
+            return Leaf(name, self.args_of(e, name, source))
+        if tag in ("Sequence", "SequenceStar", "SequenceWithMemory", "ReactiveSequence"):
+            return Sequence(children, memory=tag != "ReactiveSequence")
+        if tag in ("Fallback", "ReactiveFallback"):
+            return Fallback(children, memory=tag == "Fallback")
+        if tag == "Parallel":
+            parallel = self.parallel(e, children, source)
+            if parallel is not None:
+                return parallel
+            return self.foreign(e, tag, source)
+        if tag in _DECORATOR_MAP:
+            btc_name, count_port = _DECORATOR_MAP[tag]
+            if len(children) != 1:
+                raise source.error(
+                    f"the decorator <{tag}> must have exactly one child, it has {len(children)}",
+                    e,
+                )
+            if count_port is None:
+                return Decorator(btc_name, (), children[0])
+            count = _as_int(e.attrs.get(count_port, ""))
+            if count is None:
+                return self.foreign(e, tag, source)  # e.g. num_cycles="{n}": keep the port
+            return Decorator(btc_name, (count,), children[0])
+        return self.foreign(e, tag, source)
+
+    def parallel(self, e: _Element, children: list[Node], source: _Source) -> Parallel | None:
+        n = len(children)
+        if "threshold" in e.attrs:  # BehaviorTree.CPP 3
+            m = _as_int(e.attrs["threshold"])
+            return (
+                Parallel(m, children)
+                if m is not None and set(e.attrs) <= {"threshold", "name"}
+                else None
+            )
+        success = _as_int(e.attrs.get("success_count", "-1"))
+        failure = _as_int(e.attrs.get("failure_count", "1"))
+        if success is None or failure is None:
+            return None
+        # Negative counts count from the end: -1 means all N children (ParallelNode, v4).
+        m = success if success >= 0 else n + success + 1
+        f = failure if failure >= 0 else n + failure + 1
+        if f != n - m + 1:
+            return None
+        return Parallel(m, children)
+
+    def foreign(self, e: _Element, name: str, source: _Source) -> Node:
+        """A node type btc has no word for, kept with its name and ports."""
+        explicit = e.tag if e.tag != name else None
+        kind = self.kind_of(name, explicit)
+        args = self.args_of(e, name, source)
+        self.foreign_names.add(name)
+        if kind == "control":
+            return Decorator(name, args, Sequence([self.node(c, source) for c in e.children]))
+        if kind == "decorator":
+            if len(e.children) != 1:
+                raise source.error(
+                    f"the decorator <{name}> must have exactly one child, it has {len(e.children)}",
+                    e,
+                )
+            return Decorator(name, args, self.node(e.children[0], source))
+        if e.children:
+            raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
+        return Leaf(name, args)
+
+
+_DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
+    "Inverter": ("not", None),
+    "ForceSuccess": ("force_success", None),
+    "ForceFailure": ("force_failure", None),
+    "Repeat": ("repeat", "num_cycles"),
+    "RetryUntilSuccessful": ("retry", "num_attempts"),
+    "RetryUntilSuccesful": ("retry", "num_attempts"),  # BehaviorTree.CPP 3's spelling
+}
+_NATIVE_MAPPED = {
+    "Sequence",
+    "ReactiveSequence",
+    "SequenceStar",
+    "SequenceWithMemory",
+    "Fallback",
+    "ReactiveFallback",
+    *_DECORATOR_MAP,
+}
+
+
+def _builtin_kind(name: str) -> str | None:
+    """The kind BehaviorTree.CPP gives its own node type ``name`` ("special" for the
+    structural tags), or None when ``name`` is not one of its node types."""
+    if name in _NATIVE_MAPPED and name not in _DECORATOR_MAP or name == "Parallel":
+        return "control"
+    if name in _DECORATOR_MAP:
+        return "decorator"
+    if name in _BUILTIN_KINDS:
+        return _BUILTIN_KINDS[name]
+    return "special" if name in _NATIVE else None
+
+
+def _needs_explicit(name: str, kind: str) -> bool:
+    """Whether a node of ours called ``name`` must be written ``<Kind ID="name">`` so that it
+    is not read back as BehaviorTree.CPP's node type of the same name."""
+    builtin = _builtin_kind(name)
+    return builtin is not None and builtin != kind
+
+
+def _a(kind: str) -> str:
+    return ("an " if kind[0] in "aeiou" else "a ") + kind
+
+
+def from_xml(
+    text: str, filename: str | None = None, *, base_path: str | os.PathLike | None = None
+) -> Module:
+    """The module of a BehaviorTree.CPP XML text; ``<include path>`` is relative to
+    ``base_path`` (default: the folder of ``filename``)."""
+    folder = (
+        Path(base_path) if base_path is not None else (Path(filename).parent if filename else None)
+    )
+    importer = _Importer()
+    if filename:
+        importer.loading.append(os.path.abspath(filename))
+    importer.load_text(text, filename, folder, top=True)
+    module = deep_call(importer.build, depth=importer.max_depth)
+    return Module(module.imports, module.trees, comments=module.comments, filename=filename)
+
+
+def load_xml(path: str | os.PathLike) -> Module:
+    """The module of a BehaviorTree.CPP XML file."""
+    return from_xml(read_text(path), os.fspath(path))
+
+
+# ---------------------------------------------------------------------------------------------
+# Export
+
+
+class _Exporter:
+    def __init__(
+        self, module: Module, vocabularies: Iterable[Vocabulary], base_path: str | None
+    ) -> None:
+        self.module = module
+        self.trees = {t.name for t in module.trees}
+        self.kind = leaf_kinds(module, vocabularies, base_path)
+        self.entries = vocabulary_entries(module, vocabularies)
+        self.directives = parse_directives(module.comments)
+        if module.filename:
+            self.folder = os.path.dirname(module.filename) or "."
+        else:
+            self.folder = base_path or "."
+        # name -> (kind, argument values by position) gathered while writing, for the model
+        self.used: dict[str, tuple[str, list[list[Value]]]] = {}
+
+    def port_names(self, name: str, count: int) -> list[str]:
+        names: list[str] = []
+        if name in self.directives:
+            names = self.directives[name].port_names()
+        elif name in self.entries:
+            names = [p.name for p in self.entries[name].params]
+        return names[:count] + [f"arg{i}" for i in range(len(names), count)]
+
+    def ports(self, name: str, args: tuple[Value, ...]) -> str:
+        return "".join(
+            f" {p}={_attr(port_text(v))}"
+            for p, v in zip(self.port_names(name, len(args)), args, strict=True)
+        )
+
+    def note(self, name: str, kind: str, args: tuple[Value, ...]) -> None:
+        first_kind, uses = self.used.setdefault(name, (kind, []))
+        if first_kind != kind:
+            # One XML node type has one kind: TreeNodesModel could not declare both.
+            raise BTXMLError(
+                f"{name!r} is used both as {_a(first_kind)} and as {_a(kind)};"
+                " BehaviorTree.CPP XML gives a node type one kind",
+                filename=self.module.filename,
+            )
+        for i, a in enumerate(args):
+            while len(uses) <= i:
+                uses.append([])
+            uses[i].append(a)
+
+    def write(self, node: Node, out: list[str], indent: str) -> None:
+        pad = indent
+        if isinstance(node, Sequence | Fallback):
+            tag = "Sequence" if isinstance(node, Sequence) else "Fallback"
+            tag = tag if node.memory else "Reactive" + tag
+            self.block(tag, "", node.children, out, pad)
+        elif isinstance(node, Parallel):
+            n = len(node.children)
+            attrs = f' success_count="{node.threshold}" failure_count="{n - node.threshold + 1}"'
+            self.block("Parallel", attrs, node.children, out, pad)
+        elif isinstance(node, Decorator):
+            self.decorator(node, out, pad)
+        elif isinstance(node, Leaf):
+            self.leaf(node, out, pad)
+        else:
+            raise TypeError(f"a {type(node).__name__} cannot stand inside a tree")
+
+    def block(self, tag: str, attrs: str, children, out: list[str], pad: str) -> None:
+        if not children:
+            out.append(f"{pad}<{tag}{attrs}/>")
+            return
+        out.append(f"{pad}<{tag}{attrs}>")
+        for c in children:
+            self.write(c, out, pad + "  ")
+        out.append(f"{pad}</{tag}>")
+
+    def decorator(self, node: Decorator, out: list[str], pad: str) -> None:
+        builtin = {
+            "not": ("Inverter", None),
+            "force_success": ("ForceSuccess", None),
+            "force_failure": ("ForceFailure", None),
+            "repeat": ("Repeat", "num_cycles"),
+            "retry": ("RetryUntilSuccessful", "num_attempts"),
+        }.get(node.name)
+        if builtin is not None and len(node.args) == (0 if builtin[1] is None else 1):
+            tag, port = builtin
+            attrs = f" {port}={_attr(port_text(node.args[0]))}" if port else ""
+            self.block(tag, attrs, (node.child,), out, pad)
+            return
+        model = self.directives.get(node.name)
+        kind = "control" if model is not None and model.kind == "control" else "decorator"
+        attrs = self.ports(node.name, node.args)
+        self.note(node.name, kind, node.args)
+        if kind == "control" and isinstance(node.child, Sequence) and not node.child.memory:
+            children = node.child.children  # the sequence that holds a foreign control's children
+        else:
+            children = (node.child,)
+        if _needs_explicit(node.name, kind):
+            # A decorator named like a built-in node type: the explicit form keeps it ours.
+            tag = kind.capitalize()
+            self.block(tag, f" ID={_attr(node.name)}{attrs}", children, out, pad)
+        else:
+            self.block(node.name, attrs, children, out, pad)
+
+    def leaf(self, node: Leaf, out: list[str], pad: str) -> None:
+        kind = self.kind(node.name)
+        model = self.directives.get(node.name)
+        if kind == "tree" or (model is not None and model.kind == "subtree"):
+            attrs = self.ports(node.name, node.args)
+            if node.args:
+                self.note(node.name, "subtree", node.args)
+            out.append(f"{pad}<SubTree ID={_attr(node.name)}{attrs}/>")
+            return
+        if model is not None and model.kind in ("action", "condition"):
+            kind = model.kind
+        kind = kind if kind in ("action", "condition") else "action"
+        self.note(node.name, kind, node.args)
+        attrs = self.ports(node.name, node.args)
+        if _needs_explicit(node.name, kind):
+            # A leaf named like a built-in node type: the explicit form keeps it a leaf.
+            out.append(f"{pad}<{kind.capitalize()} ID={_attr(node.name)}{attrs}/>")
+        else:
+            out.append(f"{pad}<{node.name}{attrs}/>")
+
+    def imported_trees(self) -> list[tuple[str, TreeDef]]:
+        """The trees of ``import "file.bt"`` files (transitively), which SubTrees may name.
+        Files that cannot be read are left out: the checker reports them."""
+        from btc.parser import parse_file
+
+        found: list[tuple[str, TreeDef]] = []
+        names = set(self.trees)
+        seen: set[str] = set()
+        todo = [(self.module, self.folder)]
+        while todo:
+            module, folder = todo.pop(0)
+            for imp in module.imports:
+                if not imp.is_file:
+                    continue
+                path = Path(folder) / imp.target
+                key = os.path.abspath(path)
+                if key in seen:
+                    continue
+                seen.add(key)
+                try:
+                    imported = parse_file(path)
+                except BTError:
+                    continue
+                for t in imported.trees:
+                    if t.name not in names:
+                        names.add(t.name)
+                        found.append((imp.target, t))
+                todo.append((imported, path.parent))
+        return found
+
+    def model_xml(self) -> list[str]:
+        lines = []
+        for name in sorted(self.used):
+            kind, uses = self.used[name]
+            if _builtin_kind(name) == kind:
+                continue  # BehaviorTree.CPP knows its own node types
+            tag = {"subtree": "SubTree"}.get(kind, kind.capitalize())
+            model = self.directives.get(name)
+            # every port the model declares, used or not (an output port often is not)
+            count = max(len(uses), len(model.ports) if model is not None else 0)
+            uses = uses + [[] for _ in range(count - len(uses))]
+            names = self.port_names(name, count)
+            declared = {p.name: p for p in model.ports} if model is not None else {}
+            entry = self.entries.get(name)
+            params = {p.name: p for p in entry.params} if entry is not None else {}
+            ports = []
+            for port, values in zip(names, uses, strict=True):
+                direction, cpp_type = "input", None
+                if port in declared:
+                    direction, cpp_type = declared[port].direction, declared[port].type
+                elif port in params:
+                    cpp_type = _cpp_type(params[port].type())
+                else:
+                    types = {_cpp_type(v) for v in values}
+                    if types <= {"int", "double"} and "double" in types:
+                        types = {"double"}
+                    cpp_type = types.pop() if len(types) == 1 else None
+                attr = f" name={_attr(port)}" + (f" type={_attr(cpp_type)}" if cpp_type else "")
+                ports.append(f"      <{direction}_port{attr}/>")
+            if ports:
+                lines.append(f"    <{tag} ID={_attr(name)}>")
+                lines.extend(ports)
+                lines.append(f"    </{tag}>")
+            else:
+                lines.append(f"    <{tag} ID={_attr(name)}/>")
+        return lines
+
+    def document(self) -> str:
+        out = [
+            '<?xml version="1.0" encoding="UTF-8"?>',
+            f'<root BTCPP_format="4" main_tree_to_execute={_attr(self.module.root.name)}>',
+        ]
+        for imp in self.module.imports:
+            target = _json_string(imp.target) if imp.is_file else imp.target
+            out.append(f"  <!-- btc import {_comment_safe(target)} -->")
+        for t in self.module.trees:
+            out.append(f"  <BehaviorTree ID={_attr(t.name)}>")
+            deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
+            out.append("  </BehaviorTree>")
+        for path, t in self.imported_trees():
+            out.append(f"  <!-- btc from {_comment_safe(_json_string(path))} -->")
+            out.append(f"  <BehaviorTree ID={_attr(t.name)}>")
+            deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
+            out.append("  </BehaviorTree>")
+        out.append("  <TreeNodesModel>")
+        out.extend(self.model_xml())
+        out.append("  </TreeNodesModel>")
+        out.append("</root>")
+        return "\n".join(out) + "\n"
+
+
+def to_xml(
+    module: Module,
+    vocabularies: Iterable[Vocabulary] = (),
+    *,
+    base_path: str | os.PathLike | None = None,
+) -> str:
+    """BehaviorTree.CPP v4 XML for ``module`` (Groot2 opens it)."""
+    if not isinstance(module, Module):
+        raise TypeError("to_xml() takes a btc.ast.Module")
+    if not module.trees:
+        raise BTXMLError("there is no tree to export", filename=module.filename)
+    return _Exporter(module, vocabularies, os.fspath(base_path) if base_path else None).document()
