@@ -31,7 +31,6 @@ from btc.ast import (
     Comment,
     Control,
     Decorator,
-    Fallback,
     Import,
     Leaf,
     Module,
@@ -133,6 +132,18 @@ def _start(node: Node) -> tuple[int, int] | None:
 def _end(node: Node) -> tuple[int, int] | None:
     span = node.span
     return None if span is None else (span.end_line, span.end_column)
+
+
+def _content_end(node: Node) -> tuple[int, int] | None:
+    """Where the last leaf (or childless node) of ``node`` ends: what follows it up to the end
+    of ``node`` is closing parentheses only."""
+    while node.children:
+        node = node.children[-1]
+    return _end(node)
+
+
+def _pos(comment: Comment) -> tuple[int, int]:
+    return (comment.line, comment.column)
 
 
 class _Writer:
@@ -252,6 +263,17 @@ class _Writer:
         while (c := self._peek()) is not None and (c.line, c.column) < position:
             self.lines.append(" " * indent + self._take().text)
 
+    def _header_comment(self, node: Node, first: Node) -> str:
+        """The pending comment on ``node``'s first line, before ``first`` (its first child),
+        formatted to end ``node``'s block header."""
+        c = self._peek()
+        start = _start(first)
+        if node.span is None or c is None or c.line != node.span.line:
+            return ""
+        if start is not None and _pos(c) >= start:
+            return ""
+        return "  " + self._take().text
+
     def _trailing(self, line: int | None) -> str:
         """The pending comment on source line ``line``, formatted to end an output line."""
         c = self._peek()
@@ -260,23 +282,54 @@ class _Writer:
         return ""
 
     def _holds_comments(self, node: Node, stop: tuple[int, int]) -> bool:
-        """Whether a pending comment lies inside ``node``, or on a later line before ``stop``
-        and indented deeper than ``node`` (so that it belongs at the end of its block).  A
-        comment at the end of ``node``'s last line is its trailing comment, not held."""
-        end = _end(node)
-        if end is None:
+        """Whether ``node`` must be printed in block form to keep its comments in place.
+
+        It must if a pending comment lies inside its content (before the end of its last
+        leaf), or, past its trailing comments (:meth:`_one_line`), on a later line before
+        ``stop`` and indented deeper than ``node`` -- a comment at the end of its block.
+        """
+        span = node.span
+        content_end = _content_end(node)
+        if span is None or content_end is None:
             return False
-        index = self.next_comment
         comments = self.comments
-        if index < len(comments) and (comments[index].line, comments[index].column) < end:
+        index = self.next_comment
+        if index < len(comments) and _pos(comments[index]) < content_end:
             return True
-        if index < len(comments) and comments[index].line == end[0]:
-            index += 1  # the trailing comment
+        limit = min((span.end_line + 1, 0), stop)
+        while index < len(comments) and _pos(comments[index]) < limit:
+            index += 1  # trailing comments
         if index >= len(comments):
             return False
         c = comments[index]
         breakable = isinstance(node, TreeDef) or _breakable(node)
-        return breakable and (c.line, c.column) < stop and c.column > node.span.column
+        return breakable and _pos(c) < stop and c.column > span.column
+
+    def _take_before(self, position: tuple[int, int] | None) -> list[Comment]:
+        """Take the pending comments that come before ``position``."""
+        taken = []
+        while position is not None and (c := self._peek()) is not None and _pos(c) < position:
+            taken.append(self._take())
+        return taken
+
+    def _one_line(self, node: Node, text: str, indent: int, stop: tuple[int, int]) -> None:
+        """Write ``text``, the one-line form of ``node``, with its comments.
+
+        Comments inside the content of a node that has no block form go before the line,
+        except the last, which ends the line when nothing else does; the comments after its
+        last leaf, up to the end of its last source line, end the line (the first) or follow
+        it at the same indentation (the others).
+        """
+        pad = " " * indent
+        inside = self._take_before(_content_end(node))
+        after: list[Comment] = []
+        if node.span is not None:
+            after = self._take_before(min((node.span.end_line + 1, 0), stop))
+        if not after and inside:
+            after.append(inside.pop())
+        self.lines.extend(pad + c.text for c in inside)
+        self.lines.append(pad + text + ("  " + after[0].text if after else ""))
+        self.lines.extend(pad + c.text for c in after[1:])
 
     def _emit_block_end(self, owner: Node, indent: int, stop: tuple[int, int]) -> None:
         """Write the comments that close ``owner``'s block (see :meth:`_holds_comments`)."""
@@ -311,7 +364,9 @@ class _Writer:
             self._emit_comments_before(_start(tree), 0)
             stop = (_start(trees[i + 1]) if i + 1 < len(trees) else None) or _INFINITY
             self.tree(tree, stop)
-        while self._peek() is not None:  # comments at the end of the file
+        if self._peek() is not None and self.lines:
+            self.lines.append("")  # comments at the end of the file, after a blank line
+        while self._peek() is not None:
             self.lines.append(self._take().text)
 
     def import_(self, imp: Import) -> None:
@@ -324,20 +379,9 @@ class _Writer:
         body = tree.body
         holds = self._holds_comments(tree, stop)
         if not holds and len(head) + 1 + self.lengths[id(body)] <= self.width:
-            end_line = tree.span.end_line if tree.span is not None else None
-            self.lines.append(head + " " + self.compact(body) + self._trailing(end_line))
+            self._one_line(tree, head + " " + self.compact(body), 0, stop)
             return
-        c = self._peek()
-        body_start = _start(body)
-        if (
-            tree.span is not None
-            and c is not None
-            and c.line == tree.span.line
-            and body_start is not None
-            and (c.line, c.column) < body_start
-        ):
-            head += self._trailing(c.line)
-        self.lines.append(head)
+        self.lines.append(head + self._header_comment(tree, body))
         self.statement(body, INDENT, stop)
         self._emit_block_end(tree, INDENT, stop)
 
@@ -345,28 +389,15 @@ class _Writer:
         """Write ``node`` as a statement of a block at ``indent`` (followed in the source by
         whatever starts at ``stop``)."""
         self._emit_comments_before(_start(node), indent)
-        pad = " " * indent
         holds = self._holds_comments(node, stop)
         fits = indent + self.lengths[id(node)] <= self.width
         if not _breakable(node) or (not holds and (fits or indent >= self.width)):
-            if holds:  # comments inside a node without a block form go before it
-                self._emit_comments_before(_end(node), indent)
-            end_line = node.span.end_line if node.span is not None else None
-            self.lines.append(pad + self.compact(node) + self._trailing(end_line))
+            self._one_line(node, self.compact(node), indent, stop)
             return
-        core = _core(node)
-        children = core.children
-        head = pad + self.header(node)
-        c = self._peek()
-        first = _start(children[0])
-        if (
-            node.span is not None
-            and c is not None
-            and c.line == node.span.line
-            and (first is None or (c.line, c.column) < first)
-        ):
-            head += self._trailing(c.line)
-        self.lines.append(head)
+        children = _core(node).children
+        self.lines.append(
+            " " * indent + self.header(node) + self._header_comment(node, children[0])
+        )
         inner = indent + INDENT
         for i, child in enumerate(children):
             child_stop = stop

@@ -76,6 +76,8 @@ class BTIndenter(Indenter):
     to an enclosing level, parentheses must balance.  Comment lines and blank lines produce
     several ``_NL`` tokens in a row; they are merged so the grammar sees one."""
 
+    open_parens: list[Token] = []
+
     NL_type = "_NL"
     OPEN_PAREN_types = ["LPAR"]
     CLOSE_PAREN_types = ["RPAR"]
@@ -91,6 +93,8 @@ class BTIndenter(Indenter):
     def _indent(self, stream: Iterator[Token]) -> Iterator[Token]:
         levels = [0]
         open_parens: list[Token] = []
+        # Kept for error messages: parses run one at a time (under parser._lock).
+        self.open_parens = open_parens
         pending: Token | None = None  # the last of a run of _NL tokens
         last: Token | None = None
         for token in stream:
@@ -365,6 +369,7 @@ def _control(kind: Token, children: list[Node], span: Span) -> Node:
 _lock = threading.RLock()
 _comments: list[Comment] = []  # filled by the lexer callback during one parse (under _lock)
 _parser: Lark | None = None
+_indenter = BTIndenter()
 
 
 def _collect_comment(token: Token) -> Token:
@@ -382,7 +387,7 @@ def _lark() -> Lark:
             grammar,
             parser="lalr",
             lexer="basic",  # the contextual lexer would read keywords as names where a name fits
-            postlex=BTIndenter(),
+            postlex=_indenter,
             transformer=_Builder(),
             start=["start", "expr_input"],
             lexer_callbacks={"COMMENT": _collect_comment},
@@ -531,12 +536,14 @@ _EXAMPLES: dict[str, list[str]] = {
         "import 3\n",
     ],
     "expected the end of the line after the import": ["import a b\n", "import a(1)\n"],
-    "expected the tree's name after 'tree' (names cannot be keywords)": [
+    "expected the tree's name after 'tree'": [
         "tree\n",
         "tree :\n",
         "tree sequence: a\n",
         "tree 3: a\n",
         "tree (a): b\n",
+        "import a\ntree\n",
+        "tree a: b\ntree\n",
     ],
     "expected ':' after the tree's name": ["tree a\n", "tree a b\n", "tree a(1): b\n"],
     "expected the tree's body after ':' (on the same line, or an indented block)": [
@@ -605,15 +612,24 @@ def _unexpected_token(e: UnexpectedToken, text: str, start: str) -> _Error:
             return None
 
     accepts = e.accepts or e.expected
+    open_parens = list(_indenter.open_parens)  # read before match_examples parses again
     message = None
+    if open_parens and token.type in ("TREE", "IMPORT", "$END"):
+        paren = open_parens[-1]
+        if token.type == "$END" or paren.line < token.line:
+            return _Error("'(' was never closed", paren.line, paren.column)
     if accepts == {"_INDENT"}:
         message = "expected an indented block"
     elif token.type == "_INDENT":
         message = "unexpected indentation"
     elif start == "start":
-        message = e.match_examples(parse_example, _EXAMPLES, use_accepts=True)
+        message = e.match_examples(
+            parse_example, _EXAMPLES, token_type_match_fallback=True, use_accepts=True
+        )
     if message is None:
         message = f"unexpected {_describe(token)}; expected {_expected(accepts)}"
+    if token.type in _KEYWORD_TOKENS and "NAME" in accepts:
+        message = f"'{token.value}' is a keyword, not a name; {message}"
     if token.type == "NAME" and message.startswith("expected 'tree'"):
         close = difflib.get_close_matches(token.value, ("tree", "import"), n=1, cutoff=0.6)
         if close:
@@ -631,6 +647,18 @@ def _end_of_text(text: str) -> tuple[int, int]:
         return 1, 1
     return _position(stripped, len(stripped) - 1)[0], len(stripped.rsplit("\n", 1)[-1]) + 1
 
+
+_KEYWORD_TOKENS = {
+    "TREE",
+    "IMPORT",
+    "SEQUENCE",
+    "FALLBACK",
+    "SELECTOR",
+    "PARALLEL",
+    "TRUE",
+    "FALSE",
+}
+_KEYWORD_TOKENS |= {"SEQUENCE_MEM", "FALLBACK_MEM", "SELECTOR_MEM"}
 
 _TOKEN_WORDS = {
     "$END": "end of file",

@@ -217,6 +217,7 @@ tree multi:
     fallback:
         a  # first
         b
+
 # end of file
 """
     )
@@ -227,14 +228,43 @@ def test_a_node_holding_a_comment_is_printed_in_block_form():
     assert text == "tree t:\n    sequence:\n        a  # why\n        b\n"
 
 
-def test_comments_inside_a_leaf_move_before_it():
-    text = format(parse("tree t:\n    sequence:\n        f(1,  # one\n          2)\n        g\n"))
-    assert text == "tree t:\n    sequence:\n        # one\n        f(1, 2)\n        g\n"
+def test_comments_inside_a_leaf_go_before_it_and_the_last_ends_its_line():
+    source = "tree t:\n    sequence:\n        f(1,  # one\n          2,  # two\n 3)\n        g\n"
+    expected = "tree t:\n    sequence:\n        # one\n        f(1, 2, 3)  # two\n        g\n"
+    assert format(parse(source)) == expected
 
 
 def test_comment_text_is_kept_verbatim():
     text = format(parse("tree t: a  #   spaced   \ttabs\n"))
     assert text == "tree t: a  #   spaced   \ttabs\n"
+
+
+@st.composite
+def commented_sources(draw):
+    """Canonical text of a random module with comments inserted at line ends and on their own
+    lines (at random indentation, which comments may have anywhere)."""
+    module = draw(modules(max_trees=2))
+    width = draw(st.integers(min_value=20, max_value=88))
+    lines = format(module, width=width).split("\n")
+    out = []
+    for number, line in enumerate(lines):
+        if draw(st.integers(0, 3)) == 0:
+            out.append(" " * draw(st.integers(0, 12)) + f"# own {number}")
+        if line.strip() and draw(st.integers(0, 2)) == 0:
+            line += f"  # end {number}"
+        out.append(line)
+    return "\n".join(out), width
+
+
+@given(commented_sources())
+def test_comments_survive_and_formatting_stays_idempotent(case):
+    source, width = case
+    module = parse(source)
+    once = format(module, width=width)
+    again = parse(once)
+    assert again == module
+    assert [c.text for c in again.comments] == [c.text for c in module.comments]
+    assert format(again, width=width) == once
 
 
 # --- deep and wide trees -----------------------------------------------------------------
