@@ -119,16 +119,25 @@ def fitness(
     kills: int,
 ) -> float:
     """The paper's gamma, with the formula of this module's docstring."""
-    if won:
-        return 1.0
-    progress = min(1.0, max(0.0, distance / length)) if length > 0 else 0.0
-    raw = (
-        progress
-        - weights.hurt_penalty * hurts
-        - weights.death_penalty * dead
-        + weights.kill_bonus * kills
-    )
-    return min(1.0, max(0.0, raw)) * (1.0 - weights.epsilon)
+    return _scorer(weights, length)(distance, hurts, kills, won, dead)
+
+
+def _scorer(weights: FitnessWeights, length: float) -> Callable[..., float]:
+    """``score(distance, hurts, kills, won, dead)``: :func:`fitness` for one level, with its
+    constants bound (the trace scores every tick)."""
+    inverse = 1.0 / length if length > 0 else 0.0
+    hurt, death, kill = weights.hurt_penalty, weights.death_penalty, weights.kill_bonus
+    scale = 1.0 - weights.epsilon
+
+    def score(distance: float, hurts: int, kills: int, won: bool, dead: bool) -> float:
+        if won:
+            return 1.0
+        progress = distance * inverse
+        progress = 0.0 if progress < 0.0 else 1.0 if progress > 1.0 else progress
+        raw = progress - hurt * hurts - death * dead + kill * kills
+        return (0.0 if raw < 0.0 else 1.0 if raw > 1.0 else raw) * scale
+
+    return score
 
 
 def run_episode(
@@ -157,11 +166,10 @@ def run_episode(
 
     world = level.world()
     ctx = PlatformerContext(world)
-    weights = level.fitness
     mario = world.mario
     start_x = mario.x
     best_x = start_x
-    length = world.exit_x - start_x
+    score = _scorer(level.fitness, world.exit_x - start_x)
     best_tick = 0
     stalled = False
     limit = max_ticks if max_ticks is not None else -1
@@ -189,16 +197,9 @@ def run_episode(
             keys_seen.append(ctx.keys)
             xs.append(x)
             ys.append(mario.y)
+            status = world.status
             gammas.append(
-                fitness(
-                    weights,
-                    won=world.status == "WIN",
-                    dead=world.status == "LOSE",
-                    distance=best_x - start_x,
-                    length=length,
-                    hurts=world.hits,
-                    kills=world.kills,
-                )
+                score(best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE")
             )
         if on_tick is not None:
             on_tick(world, ctx)
@@ -209,15 +210,7 @@ def run_episode(
 
     status = _STATUS[world.status]
     distance = best_x - start_x
-    gamma = fitness(
-        weights,
-        won=status == "win",
-        dead=status == "dead",
-        distance=distance,
-        length=length,
-        hurts=world.hits,
-        kills=world.kills,
-    )
+    gamma = score(distance, world.hits, world.kills, status == "win", status == "dead")
     recorded = None
     if trace:
         recorded = Trace(

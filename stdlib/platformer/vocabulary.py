@@ -200,13 +200,36 @@ def _cells(radius: int) -> list[tuple[int, int]]:
 _OBSTACLE = bytes(1 if f & (BLOCK_ALL | BLOCK_LOWER) else 0 for f in FEATURES)
 
 
+#: Obstacle bits of a window of the map, by (radius, feet row, the window's columns' tiles).
+_WINDOWS: dict[tuple[int, int, bytes], int] = {}
+_WINDOWS_MAX = 200_000  # entries (a few per tile of the levels played); cleared when full
+
+
+def _obstacle_bits(tiles, height: int, width: int, x0: int, fy: int, radius: int) -> int:
+    """The obstacle cells of the field whose left column is x0, in place (shifted past the
+    enemy bits), by ``World.tile_blocks``'s rule: outside the map, left and right are walls,
+    above and below are open."""
+    side = 2 * radius + 1
+    bit = 1 << (side * side)
+    bits = 0
+    for ty in range(fy - radius, fy + radius + 1):  # rows from the top of the field
+        if 0 <= ty < height:
+            for tx in range(x0, x0 + side):
+                if tx < 0 or tx >= width or _OBSTACLE[tiles[tx * height + ty]]:
+                    bits |= bit
+                bit <<= 1
+        else:
+            bit <<= side
+    return bits
+
+
 def observe(ctx: PlatformerContext, radius: int = DEFAULT_RADIUS) -> int:
     """The values of ``receptive_field(radius)`` now, as one int (bit i = condition i).
 
     This is the learner's per-tick trace, so it is written for speed: enemy bits come from the
-    (few) enemy cells rather than from testing every cell, and obstacle bits read the tile map
-    directly with the same rule as ``World.tile_blocks`` (outside the map: left and right are
-    walls, above and below are open).  A test checks it against every condition.
+    (few) enemy cells rather than from testing every cell, and obstacle bits are looked up by
+    the tiles of the columns around Mario (they only change when a block breaks or is used), and
+    computed from the tile map on a miss.  A test checks it against every condition.
     """
     fx, fy = ctx.feet
     side = 2 * radius + 1
@@ -221,17 +244,17 @@ def observe(ctx: PlatformerContext, radius: int = DEFAULT_RADIUS) -> int:
     tiles = level.tiles
     height = level.tile_height
     width = level.tile_width
-    obstacle = _OBSTACLE
     x0 = fx - radius
-    for row in range(side):  # row 0 is dy = radius, the top of the field
-        ty = fy - radius + row
-        if ty < 0 or ty >= height:
-            continue
-        bit = 1 << (area + row * side)
-        for tx in range(x0, x0 + side):
-            if tx < 0 or tx >= width or obstacle[tiles[tx * height + ty]]:
-                bits |= bit
-            bit <<= 1
+    if x0 >= 0 and x0 + side <= width:
+        key = (radius, fy, bytes(tiles[x0 * height : (x0 + side) * height]))
+        obstacles = _WINDOWS.get(key)
+        if obstacles is None:
+            if len(_WINDOWS) >= _WINDOWS_MAX:
+                _WINDOWS.clear()
+            obstacles = _WINDOWS[key] = _obstacle_bits(tiles, height, width, x0, fy, radius)
+        bits |= obstacles
+    else:
+        bits |= _obstacle_bits(tiles, height, width, x0, fy, radius)
     bit = 1 << (2 * area)
     if ctx.can_jump():
         bits |= bit

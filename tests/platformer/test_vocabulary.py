@@ -207,3 +207,14 @@ def test_inline_and_called_conditions_give_the_same_episode():
     called = run_episode(btc.compile(source, inline=False), level, trace=True)
     assert inlined == called
     assert inlined.trace == called.trace
+
+
+def test_observe_sees_a_tile_that_changed_since_the_last_tick():
+    world = settle(world_of("------------", "----S-------", "--M------F--", FLOOR))
+    ctx = PlatformerContext(world)
+    brick = receptive_field(2).index(Leaf("obstacle", (2, 1)))
+    assert observe(ctx) >> brick & 1
+    world.level.set_block(4, 1, 0)  # the brick breaks
+    world.step(0)
+    assert not observe(ctx) >> brick & 1
+    _check_observe_matches_conditions(world, 2)
