@@ -69,8 +69,8 @@ def recursive(module: Module) -> bool:
 
 @given(modules())
 def test_bt_to_xml_to_bt_gives_an_equal_ast(module):
-    if recursive(module):
-        with pytest.raises(BTXMLError, match="recursive subtrees"):
+    if recursive(module):  # refused on import (or earlier, for a string XML cannot carry)
+        with pytest.raises(BTXMLError, match="recursive subtrees|cannot carry"):
             from_xml(to_xml(module))
         return
     if not xml_can_carry(module):
