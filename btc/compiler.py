@@ -101,9 +101,8 @@ class _Generator:
         self.memo_bool: dict[int, str | None] = {}
         self.memo_state: dict[int, bool] = {}
         self.keep: list[ast.Node] = []  # keeps memoised nodes alive (ids stay unique)
-        self.negations: dict[
-            str, str
-        ] = {}  # "(not x)" -> "x", to write `if x:` not `if not (not x):`
+        # "(not x)" -> "x", so that a failure test reads `if x:`, not `if not (not x):`
+        self.negations: dict[str, str] = {}
 
     # -- names ---------------------------------------------------------------------------------
 
