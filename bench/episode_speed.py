@@ -78,12 +78,13 @@ def big_level(columns: int = 1000, enemies: int = 100) -> Level:
     return Level("big", tuple("".join(r) for r in rows))
 
 
-def peak_memory_mb(tree, level: Level) -> float:
+def peak_memory_mb(tree, level: Level) -> tuple[float, int]:
+    """Peak traced memory (MB) of a traced episode, and the ticks it lasted."""
     tracemalloc.start()
-    run_episode(tree, level, trace=True)
+    result = run_episode(tree, level, trace=True)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return peak / 1e6
+    return peak / 1e6, result.ticks
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -123,9 +124,9 @@ def main(argv: list[str] | None = None) -> int:
 
     big = big_level()
     enemies = sum(ch in "gkr" for row in big.rows for ch in row)
-    mb = peak_memory_mb(tree, big)
-    print(f"peak memory of a traced episode, {big.width} tiles, {enemies} enemies: {mb:.1f} MB "
-          "(limit 50 MB)")  # fmt: skip
+    mb, ticks = peak_memory_mb(tree, big)
+    print(f"peak memory of a traced episode ({ticks} ticks), {big.width} tiles, {enemies} enemies:"
+          f" {mb:.1f} MB (limit 50 MB)")  # fmt: skip
     return 0
 
 
