@@ -14,7 +14,7 @@ construction included), in game ticks per second on one core, with the ratio to 
 the Java framework's headless rate (MECHANICS.md section 10).  Finally the peak memory
 (tracemalloc) of a traced episode on a 1,000-tile level holding 100 enemies.
 
-    python bench/episode_speed.py [--seconds S]
+    python bench/episode_speed.py [--seconds S] [--quick]
 """
 
 from __future__ import annotations
@@ -90,7 +90,12 @@ def peak_memory_mb(tree, level: Level) -> tuple[float, int]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=1.0, help="play time per measure")
+    parser.add_argument(
+        "--quick", action="store_true", help="a smoke run: 0.1 s per measure, three levels"
+    )
     args = parser.parse_args(argv)
+    if args.quick:
+        args.seconds = 0.1
 
     source = (ROOT / "examples" / "mario.bt").read_text(encoding="utf-8")
     tree = btc.compile(source)
@@ -99,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'level':14s} {'ticks':>5s} {'outcome':>7s} | {'raw':>14s} | {'tree':>14s} | "
           f"{'tree+trace':>14s} | tree/raw")  # fmt: skip
     totals = {"raw": [], "tree": [], "trace": []}
-    for name, level in levels():
+    for name, level in levels()[: 3 if args.quick else None]:
         result = run_episode(tree, level, trace=True)
         keys = result.trace.keys
         measured = {
