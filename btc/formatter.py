@@ -315,21 +315,20 @@ class _Writer:
     def _one_line(self, node: Node, text: str, indent: int, stop: tuple[int, int]) -> None:
         """Write ``text``, the one-line form of ``node``, with its comments.
 
-        Comments inside the content of a node that has no block form go before the line,
-        except the last, which ends the line when nothing else does; the comments after its
-        last leaf, up to the end of its last source line, end the line (the first) or follow
-        it at the same indentation (the others).
+        Comments inside the content of a node that has no block form go before the line.
+        The first comment after its last leaf, up to the end of its last source line, ends the
+        line; any others stay pending and follow as own-line comments.  (Moving an inner
+        comment to the end of the line instead would let it escape its node on the next run.)
         """
         pad = " " * indent
         inside = self._take_before(_content_end(node))
-        after: list[Comment] = []
-        if node.span is not None:
-            after = self._take_before(min((node.span.end_line + 1, 0), stop))
-        if not after and inside:
-            after.append(inside.pop())
+        trailing = None
+        c = self._peek()
+        if node.span is not None and c is not None:
+            if _pos(c) < min((node.span.end_line + 1, 0), stop):
+                trailing = self._take()
         self.lines.extend(pad + c.text for c in inside)
-        self.lines.append(pad + text + ("  " + after[0].text if after else ""))
-        self.lines.extend(pad + c.text for c in after[1:])
+        self.lines.append(pad + text + ("  " + trailing.text if trailing else ""))
 
     def _emit_block_end(self, owner: Node, indent: int, stop: tuple[int, int]) -> None:
         """Write the comments that close ``owner``'s block (see :meth:`_holds_comments`)."""

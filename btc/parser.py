@@ -12,8 +12,8 @@ nodes and trees 10,000 levels deep parse:
 
 Every malformed input raises :class:`btc.errors.BTSyntaxError` with a 1-based line and column.
 Messages are chosen the way lark's docs suggest: :data:`_EXAMPLES` maps a message to examples of
-bad input, and ``UnexpectedInput.match_examples`` picks the message whose examples fail in the
-same parser state as the user's text.
+bad input, and the message whose examples fail in the same parser state as the user's text wins
+(``UnexpectedInput.match_examples``' rule, with the examples parsed once and cached).
 """
 
 from __future__ import annotations
@@ -499,7 +499,10 @@ def _run(text: str, start: str):
     except UnexpectedToken as e:
         raise _unexpected_token(e, text, start) from None
     except UnexpectedInput as e:  # pragma: no cover - other lark input errors
-        raise _Error(str(e).split("\n", 1)[0], getattr(e, "line", 1), getattr(e, "column", 1))
+        line, column = getattr(e, "line", 1), getattr(e, "column", 1)
+        if not isinstance(line, int) or not isinstance(column, int):
+            line, column = 1, 1
+        raise _Error(str(e).split("\n", 1)[0], line, column) from None
     except LarkError as e:  # pragma: no cover - lark internals; still the user's input
         raise _Error(f"cannot parse: {e}", 1, 1) from None
 
@@ -602,15 +605,7 @@ _EXAMPLES: dict[str, list[str]] = {
 
 
 def _unexpected_token(e: UnexpectedToken, text: str, start: str) -> _Error:
-    parser = _lark()
     token = e.token
-
-    def parse_example(example: str):
-        try:
-            return parser.parse(example, start=start)
-        except _Error:  # an example that fails in the indenter or builder matches nothing
-            return None
-
     accepts = e.accepts or e.expected
     open_parens = list(_indenter.open_parens)  # read before match_examples parses again
     message = None
@@ -623,9 +618,7 @@ def _unexpected_token(e: UnexpectedToken, text: str, start: str) -> _Error:
     elif token.type == "_INDENT":
         message = "unexpected indentation"
     elif start == "start":
-        message = e.match_examples(
-            parse_example, _EXAMPLES, token_type_match_fallback=True, use_accepts=True
-        )
+        message = _match_example(e.state, accepts, token)
     if message is None:
         message = f"unexpected {_describe(token)}; expected {_expected(accepts)}"
     if token.type in _KEYWORD_TOKENS and "NAME" in accepts:
@@ -639,6 +632,47 @@ def _unexpected_token(e: UnexpectedToken, text: str, start: str) -> _Error:
     if token.type == "$END" or (line, column) > end:
         line, column = end
     return _Error(message, line, column)
+
+
+_example_table: list[tuple[str, object, frozenset, str, str]] | None = None
+
+
+def _match_example(state: object, accepts: set[str], token: Token) -> str | None:
+    """The message of :data:`_EXAMPLES` for an error in ``state`` at ``token``.
+
+    The same rule as lark's ``UnexpectedInput.match_examples(..., use_accepts=True,
+    token_type_match_fallback=True)`` -- same state and accepted tokens; an exact token match
+    wins, then a token-type match, then the first example in that state -- but the examples
+    are parsed once, not at every error (the fuzz tests make thousands of errors).
+    """
+    global _example_table
+    if _example_table is None:
+        table = []
+        parser = _lark()
+        for label, examples in _EXAMPLES.items():
+            for example in examples:
+                try:
+                    parser.parse(example, start="start")
+                except UnexpectedToken as ut:
+                    accepted = frozenset(ut.accepts or ut.expected)
+                    table.append((label, ut.state, accepted, ut.token.type, str(ut.token)))
+                except (UnexpectedInput, _Error):  # fails in the lexer, indenter or builder
+                    continue
+        _example_table = table
+    accepts = frozenset(accepts)
+    candidate: str | None = None
+    typed = False
+    for label, ex_state, ex_accepts, ex_type, ex_value in _example_table:
+        if ex_state != state or ex_accepts != accepts:
+            continue
+        if ex_type == token.type:
+            if ex_value == str(token):
+                return label
+            if not typed:
+                candidate, typed = label, True
+        if candidate is None:
+            candidate = label
+    return candidate
 
 
 def _end_of_text(text: str) -> tuple[int, int]:

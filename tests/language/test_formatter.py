@@ -228,9 +228,11 @@ def test_a_node_holding_a_comment_is_printed_in_block_form():
     assert text == "tree t:\n    sequence:\n        a  # why\n        b\n"
 
 
-def test_comments_inside_a_leaf_go_before_it_and_the_last_ends_its_line():
+def test_comments_inside_a_leaf_go_before_it():
     source = "tree t:\n    sequence:\n        f(1,  # one\n          2,  # two\n 3)\n        g\n"
-    expected = "tree t:\n    sequence:\n        # one\n        f(1, 2, 3)  # two\n        g\n"
+    expected = (
+        "tree t:\n    sequence:\n        # one\n        # two\n        f(1, 2, 3)\n        g\n"
+    )
     assert format(parse(source)) == expected
 
 

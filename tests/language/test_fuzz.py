@@ -1,0 +1,102 @@
+"""Fuzzing the parser and formatter: for ANY text, ``parse`` returns a module or raises
+BTSyntaxError (never another exception), and whatever parses formats to text that parses back
+to the same module, with the same comments, and formats to itself."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from btc import BTSyntaxError
+from btc.ast import TreeDef
+from btc.formatter import format
+from btc.parser import parse, parse_expr
+
+ROOT = Path(__file__).parents[2]
+SEEDS = [p.read_text(encoding="utf-8") for p in sorted((ROOT / "examples").rglob("*.bt"))]
+SEEDS.append(
+    'import "lib/x.bt"\ntree t: parallel(2, not a, repeat(3) b, f(1.5, -2, "s\\n", true))\n'
+)
+
+# Characters the grammar cares about, plus some it rejects.
+PIECES = list("()*:,#\"\\ \t\n\r-.e0123456789abxyz_'$\x00\x07\u00e9\u200b")
+PIECES += ["tree", "import", "sequence", "fallback*", "selector", "parallel", "not", "true"]
+PIECES += ["    ", "\n    ", "\n\t", "# c\n", '"', "\\u00", "1e999", "9" * 5000]
+
+
+@st.composite
+def mutated_examples(draw) -> str:
+    """An example file with 1..6 random insertions, deletions and replacements."""
+    text = draw(st.sampled_from(SEEDS))
+    for _ in range(draw(st.integers(1, 6))):
+        where = draw(st.integers(0, max(0, len(text) - 1)))
+        action = draw(st.sampled_from(["insert", "delete", "replace", "drop_line"]))
+        if action == "insert":
+            text = text[:where] + draw(st.sampled_from(PIECES)) + text[where:]
+        elif action == "delete":
+            text = text[:where] + text[where + draw(st.integers(1, 8)) :]
+        elif action == "replace":
+            text = text[:where] + draw(st.sampled_from(PIECES)) + text[where + 1 :]
+        else:
+            lines = text.split("\n")
+            del lines[draw(st.integers(0, len(lines) - 1))]
+            text = "\n".join(lines)
+    return text
+
+
+def parse_or_syntax_error(text: str):
+    try:
+        return parse(text, filename="fuzz.bt")
+    except BTSyntaxError as e:
+        assert isinstance(e.line, int) and e.line >= 1, e.render()
+        assert isinstance(e.column, int) and e.column >= 1, e.render()
+        assert e.filename == "fuzz.bt"
+        e.render()  # rendering never fails either
+        return None
+
+
+def assert_formats_faithfully(module) -> None:
+    text = format(module)
+    again = parse(text)
+    assert again == module
+    assert [c.text for c in again.comments] == [c.text for c in module.comments]
+    assert format(again) == text
+
+
+@given(mutated_examples())
+def test_mutated_examples_parse_or_raise_a_syntax_error(text):
+    module = parse_or_syntax_error(text)
+    if module is not None:
+        assert_formats_faithfully(module)
+
+
+def soup(max_pieces: int) -> st.SearchStrategy[str]:
+    return st.lists(st.sampled_from(PIECES), max_size=max_pieces).map("".join)
+
+
+@given(soup(60))
+def test_grammar_soup_parses_or_raises_a_syntax_error(text):
+    module = parse_or_syntax_error(text)
+    if module is not None:
+        assert_formats_faithfully(module)
+
+
+@given(st.text(max_size=200))
+def test_arbitrary_text_parses_or_raises_a_syntax_error(text):
+    parse_or_syntax_error(text)
+
+
+@given(soup(40))
+def test_parse_expr_of_anything_returns_a_node_or_raises_a_syntax_error(text):
+    try:
+        node = parse_expr(text)
+    except BTSyntaxError:
+        return
+    assert parse(format(TreeDef("t", node))).trees[0].body == node
+
+
+@given(st.binary(max_size=100))
+def test_decoded_binary_garbage_is_a_syntax_error_or_a_module(data):
+    parse_or_syntax_error(data.decode("latin-1"))
