@@ -289,8 +289,10 @@ class _Writer:
         ``stop`` and indented deeper than ``node`` -- a comment at the end of its block.
         """
         span = node.span
+        if span is None or self.next_comment >= len(self.comments):
+            return False
         content_end = _content_end(node)
-        if span is None or content_end is None:
+        if content_end is None:
             return False
         comments = self.comments
         index = self.next_comment
@@ -321,6 +323,9 @@ class _Writer:
         comment to the end of the line instead would let it escape its node on the next run.)
         """
         pad = " " * indent
+        if self.next_comment >= len(self.comments):  # the common case: nothing to place
+            self.lines.append(pad + text)
+            return
         inside = self._take_before(_content_end(node))
         trailing = None
         c = self._peek()

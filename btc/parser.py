@@ -19,7 +19,9 @@ bad input, and the message whose examples fail in the same parser state as the u
 from __future__ import annotations
 
 import difflib
+import gc
 import importlib.resources
+import math
 import os
 import re
 import threading
@@ -190,27 +192,21 @@ def _int(token: Token) -> int:
 
 def _float(token: Token) -> float:
     value = float(token.value)
-    if value in (float("inf"), float("-inf")):
+    if math.isinf(value):
         raise _Error("number too large for a float", token.line, token.column)
     return value
 
 
-def _span(first: Token | Node | tuple, last: Token | Node | tuple) -> Span:
-    return Span(_start(first)[0], _start(first)[1], *_end(last))
-
-
-def _start(item) -> tuple[int, int]:
-    if isinstance(item, Token):
-        return item.line, item.column
-    if isinstance(item, _Call):
-        return item.span.line, item.span.column
-    return item.span.line, item.span.column
-
-
-def _end(item) -> tuple[int, int]:
-    if isinstance(item, Token):
-        return item.end_line, item.end_column
-    return item.span.end_line, item.span.end_column
+def _span(first: Token | Node | _Call, last: Token | Node) -> Span:
+    """From the start of ``first`` to the end of ``last`` (tokens, nodes or calls)."""
+    if isinstance(first, Token):
+        line, column = first.line, first.column
+    else:
+        line, column = first.span.line, first.span.column
+    if isinstance(last, Token):
+        return Span(line, column, last.end_line, last.end_column)
+    end = last.span
+    return Span(line, column, end.end_line, end.end_column)
 
 
 class _Call:
@@ -492,6 +488,10 @@ def _position(text: str, offset: int) -> tuple[int, int]:
 
 def _run(text: str, start: str):
     parser = _lark()
+    # The parse allocates millions of small acyclic objects; the cyclic collector would rescan
+    # the growing heap again and again (superlinear on 100,000-node files), so pause it.
+    collecting = gc.isenabled()
+    gc.disable()
     try:
         return parser.parse(text, start=start)
     except UnexpectedCharacters as e:
@@ -505,6 +505,9 @@ def _run(text: str, start: str):
         raise _Error(str(e).split("\n", 1)[0], line, column) from None
     except LarkError as e:  # pragma: no cover - lark internals; still the user's input
         raise _Error(f"cannot parse: {e}", 1, 1) from None
+    finally:
+        if collecting:
+            gc.enable()
 
 
 def _bad_character(text: str, e: UnexpectedCharacters) -> str:

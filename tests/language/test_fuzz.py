@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from btc import BTSyntaxError
-from btc.ast import TreeDef
+from btc.ast import Leaf, Sequence, TreeDef, breadth_first, replace
 from btc.formatter import format
 from btc.parser import parse, parse_expr
 
@@ -100,3 +100,25 @@ def test_parse_expr_of_anything_returns_a_node_or_raises_a_syntax_error(text):
 @given(st.binary(max_size=100))
 def test_decoded_binary_garbage_is_a_syntax_error_or_a_module(data):
     parse_or_syntax_error(data.decode("latin-1"))
+
+
+@given(st.data())
+def test_edited_parsed_modules_format_with_every_comment(data):
+    """A parsed module edited like the GP operators do (subtrees swapped, spans from elsewhere
+    or none) still formats to text that parses back to it, losing no comment."""
+    module = parse(data.draw(st.sampled_from(SEEDS)))
+    subtrees = [(address, node) for address, node in breadth_first(module) if address[1:]]
+    if not subtrees:
+        return
+    for _ in range(data.draw(st.integers(1, 3))):
+        address, _old = data.draw(st.sampled_from(subtrees))
+        _, donor = data.draw(st.sampled_from(subtrees))
+        new = data.draw(st.sampled_from([donor, Leaf("fresh"), Sequence([donor, Leaf("x")])]))
+        try:
+            module = replace(module, address, new)
+        except IndexError:  # an earlier edit removed that address
+            continue
+    text = format(module)
+    again = parse(text)
+    assert again == module
+    assert sorted(c.text for c in again.comments) == sorted(c.text for c in module.comments)
