@@ -6,11 +6,14 @@ import random
 from collections import Counter
 
 import pytest
+from btc.stdlib.learner.fitness import as_module
+from btc.stdlib.platformer import vocabulary as platformer
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from btc import ast, gp
 from btc.ast import Decorator, Fallback, Leaf, Parallel, Sequence
+from btc.checker import check
 from btc.status import SUCCESS
 from btc.vocabulary import Vocabulary
 
@@ -298,3 +301,24 @@ def test_depth_limit_guards_depth():
 
     leaf = Leaf("jump")
     assert deepen(leaf) is leaf
+
+
+# -- against the real checker and the platformer vocabulary ------------------------------------
+
+
+PLATFORMER = gp.primitives(
+    platformer, controls=("sequence", "fallback", "fallback*", "parallel"), decorators=("not",)
+)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seeds, seeds)
+def test_generated_crossed_and_mutated_trees_pass_the_checker(tree_seed, seed):
+    rng = random.Random(tree_seed)
+    a = gp.generate(PLATFORMER, rng, "grow", max_depth=4, max_size=20)
+    b = gp.generate(PLATFORMER, rng, "full", max_depth=3, max_size=20)
+    c, d = gp.crossover(a, b, random.Random(seed))
+    m = gp.mutate(c, random.Random(seed), 3, PLATFORMER)
+    for tree in (a, b, c, d, m):
+        report = check(as_module(tree), [platformer])
+        assert report.ok, [x.render() for x in report.diagnostics]
