@@ -79,9 +79,10 @@ def level_file(folder: Path, testbed: int, seed: int) -> Path:
 
 
 def generalisation(testbed: int, workers: int, budget: int, folder: Path):
-    import btc
     from btc.stdlib.learner.fitness import as_module
     from btc.stdlib.platformer import load_level, run_episode, vocabulary
+
+    import btc
 
     train = [level_file(folder, testbed, s) for s in range(100, 105)]
     run = learn(train, "greedy", 0, workers, budget)
@@ -125,8 +126,10 @@ def main(argv=None) -> int:
                 )
             rows.append((tb, label, summarise(runs)))
 
-    print("| testbed | method | success | median episodes | max episodes | median ticks "
-          "| median wall (s) | size before → after (median; max after) |")
+    print(
+        "| testbed | method | success | median episodes | max episodes | median ticks "
+        "| median wall (s) | size before → after (median; max after) |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for tb, label, s in rows:
         print(
@@ -140,8 +143,10 @@ def main(argv=None) -> int:
     for tb, methods in by_testbed.items():
         if "pure GP" in methods:
             ratio = methods["pure GP"]["median_episodes"] / methods["greedy+GP"]["median_episodes"]
-            print(f"\ntestbed {tb}: pure GP uses {ratio:.1f}x the episodes of greedy+GP "
-                  f"(median; GP failures counted at their budget)")
+            print(
+                f"\ntestbed {tb}: pure GP uses {ratio:.1f}x the episodes of greedy+GP "
+                f"(median; GP failures counted at their budget)"
+            )
 
     if not args.no_generalisation:
         print("\n| testbed | trained on | training episodes | wall (s) | size | unseen seeds won |")
