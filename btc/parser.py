@@ -400,6 +400,10 @@ def parse(text: str, filename: str = "<string>") -> Module:
     """Parse a whole ``.bt`` file.  Raises :class:`BTSyntaxError` for any malformed text."""
     if not isinstance(text, str):
         raise TypeError(f"parse() needs a str, not {type(text).__name__}")
+    if text.startswith("\ufeff"):
+        # Some editors start UTF-8 files with a byte-order mark; it is invisible to the user,
+        # so positions are counted without it.
+        text = text[1:]
     with _lock:
         _comments.clear()
         try:
@@ -463,7 +467,7 @@ def _precheck(text: str, *, module: bool) -> None:
         char = bad.group()
         line, column = _position(text, bad.start())
         if char == "\ufeff":
-            message = "byte order mark (U+FEFF) is not allowed here"
+            message = "byte order mark (U+FEFF) is only allowed at the start of a file"
         elif char == "\x00":
             message = "NUL byte in source (is this a binary file?)"
         elif char == "\r":

@@ -180,6 +180,12 @@ def test_crlf_line_endings_are_accepted():
     assert parse(text).comments == (Comment(3, 11, "# c"),)
 
 
+def test_a_leading_byte_order_mark_is_ignored():
+    module = parse("\ufefftree t: a  # c\n")
+    assert module.trees[0].body == leaf("a")
+    assert module.trees[0].span.column == 1 and module.comments[0].column == 12
+
+
 def test_file_without_final_newline_parses():
     assert body("tree t:\n    sequence:\n        a") == Sequence([leaf("a")])
 

@@ -81,7 +81,7 @@ CORPUS = [
     ("control character", "tree t:\n    a\x07b\n", 2, 6, "U+0007"),
     ("escape character in a comment", "# \x1b[31m\ntree t: a\n", 1, 3, "U+001B"),
     ("lone carriage return", "tree t: a\rtree u: b\n", 1, 10, "carriage return"),
-    ("byte order mark", "\ufefftree t: a\n", 1, 1, "byte order mark"),
+    ("byte order mark inside", "tree t: a\ufeff\n", 1, 10, "byte order mark"),
     ("C1 control", "tree t: a\x85\n", 1, 10, "U+0085"),
     ("zero-width space", "tree t: a\u200b\n", 1, 10, "U+200B"),
     ("binary junk", "tree t: \xff\xfe\x00\x01", 1, 11, "NUL"),
