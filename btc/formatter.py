@@ -18,8 +18,10 @@ Layout, decided here and nowhere else (docs/language.md, "Canonical format"):
 Comments of a parsed :class:`~btc.ast.Module` survive: an own-line comment stays before the
 statement that follows it (at that statement's indentation), a comment at the end of a line stays
 at the end of that line, and a comment after the last statement of a block, indented deeper than
-the block's header, stays at the end of that block.  Nodes are matched to comments by their
-source spans, so comments are kept only for nodes that have spans.
+the block's header, stays at the end of that block; a node holding a comment is printed in block
+form, and comments inside a leaf's parentheses move before its line.  Comments are matched to
+nodes by source spans; none is ever dropped (in an edited AST whose nodes lost their spans, a
+comment is written at the next place that has one, or at the end of the file).
 """
 
 from __future__ import annotations
