@@ -9,6 +9,8 @@ offspring of selected parents: one-point crossover with probability ``crossover_
 mutation with probability ``mutation_rate`` of ``annealed_mutations(g, G, mutations_max)`` nodes
 (many in the first generation, one in the last: the paper's simulated-annealing schedule); both
 guarded by the size and depth limits (an offspring over a limit is replaced by its parent).
+An offspring identical to one already in the new population is replaced by a fresh random tree
+(an "immigrant"), which keeps the population from collapsing onto one tree.
 """
 
 from __future__ import annotations
@@ -86,6 +88,30 @@ def initial_population(
     return population
 
 
+def _immigrants(
+    offspring: list[Node],
+    seen: set[Node],
+    prims: gp.Primitives,
+    rng: random.Random,
+    settings: GPSettings,
+) -> list[Node]:
+    """Offspring with duplicates replaced by fresh random trees.
+
+    Without this a population can collapse onto copies of one tree: once every individual is
+    the single leaf ``right`` (a common local optimum, the only thing that moves at all), node
+    mutation and crossover of single nodes can produce nothing else.  Duplicates cost no
+    episodes (the cache) but waste the population's slots."""
+    out = []
+    for i, child in enumerate(offspring):
+        if child in seen:
+            depth = 2 + i % max(1, settings.init_depth)
+            method = "grow" if i % 2 else "full"
+            child = gp.generate(prims, rng, method, max_depth=depth, max_size=settings.max_size)
+        seen.add(child)
+        out.append(child)
+    return out
+
+
 def evolve(
     prims: gp.Primitives,
     fitness_of: Callable[[Sequence[Node]], list[float]],
@@ -127,7 +153,7 @@ def evolve(
             if rng.random() < settings.mutation_rate:
                 b = mutate(b, rng, n_mut, prims)
             offspring.extend((a, b))
-        population = elites + offspring[:k]
+        population = elites + _immigrants(offspring[:k], set(elites), prims, rng, settings)
         fitnesses = fitness_of(population)
         generation += 1
         for i, f in enumerate(fitnesses):
