@@ -30,6 +30,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "parse": "btc.parser",
     "parse_file": "btc.parser",
+    "parse_expr": "btc.parser",
     "format": "btc.formatter",
     "check": "btc.checker",
     "compile": "btc.compiler",
