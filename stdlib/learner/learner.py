@@ -9,11 +9,11 @@ T-CIAIG 2018), section IV (the algorithm) — in btc's terms:
    τ ticks without progress) and the conditions that changed in the **τ window** before it give
    ``T_cond`` (:mod:`conditions`).
 3. **T_acts**: every single action ``a`` is tried as ``fallback(sequence(T_cond, a), T)``; the best
-   strict improvement is kept; if none, GP over small action subtrees for that slot.  If that
-   fails and T_cond has several conditions, *condition relaxation* (btc's addition): each single
-   condition of T_cond with each action, then GP behind the best one.  If everything fails, step
-   2 is redone with the window moved one τ earlier (at most ``retries`` times) before learning
-   stops.
+   strict improvement is kept; if none, GP over small action subtrees for that slot.  btc adds
+   two fall-backs for when that fails (docs/learning.md): *condition relaxation* (each single
+   condition of T_cond with each action) and *earlier windows* (T_cond read with the window
+   moved one τ earlier, up to ``retries`` times).  Per window the cheap greedy searches come
+   before the GP searches; if nothing improves in any window, learning stops.
 4. ``T ← fallback(sequence(T_cond, T_acts), T)``: the newest rule first; the top-level fallback is
    kept flat (the new rule is prepended to T's children) instead of nesting fallbacks.
 5. Until γ = 1 or the budget is spent; then the **anti-bloat** pass (:mod:`antibloat`), which is
@@ -253,7 +253,6 @@ class Learner:
         if tree is None:
             return tree, fitness, "stuck"
         tau = self.settings.tau
-        failures = 0
         while fitness < 1.0:
             if self.rule >= self.settings.max_rules:
                 return tree, fitness, "max_rules"
@@ -261,58 +260,60 @@ class Learner:
             level = self._first_unsolved(tree)
             self.phase = "trace"
             trace = self.evaluator.trace(tree, level)
-            conds, _ = rule_conditions(
-                trace.xs, trace.masks, trace.died, trace.conditions, tau, shift=failures * tau
-            )
-            found = self._new_rule(conds, tree, fitness)
-            if found is not None:
-                tree, fitness = found
-                self.rule += 1
-                failures = 0
-                continue
-            failures += 1
-            if failures > self.settings.retries:
+            # The paper's window first, then windows moved one τ earlier each (the retries).
+            windows: list[tuple[Node, ...]] = []
+            for attempt in range(self.settings.retries + 1):
+                conds, _ = rule_conditions(
+                    trace.xs, trace.masks, trace.died, trace.conditions, tau, shift=attempt * tau
+                )
+                if conds not in windows:
+                    windows.append(conds)
+            found = self._new_rule(windows, tree, fitness)
+            if found is None:
                 return tree, fitness, "stuck"
-            # Retry with the window moved one τ earlier (see conditions.rule_conditions).
+            tree, fitness = found
+            self.rule += 1
         return tree, fitness, "solved"
 
     def _new_rule(
-        self, conds: Sequence[Node], tree: Node, fitness: float
+        self, windows: Sequence[Sequence[Node]], tree: Node, fitness: float
     ) -> tuple[Node, float] | None:
-        """A strict improvement ``fallback(sequence(conds', acts), T)``, or None.
+        """A strict improvement ``fallback(sequence(conds, acts), T)``, or None.
 
-        The paper's step 3 first (greedy single actions, then GP for the slot, with all of
-        ``conds``).  When that fails and ``conds`` has several conditions, *condition
-        relaxation* (btc's addition, docs/learning.md): each single condition of ``conds`` with
-        each single action, then GP for the slot behind the best single condition.  A rule
-        whose trigger needs every condition of the window often stops firing after one tick
-        (Mario moves and the window's cells shift), which releases the jump key too early.
+        ``windows`` are the candidate T_cond, the paper's window first.  For each, the paper's
+        step 3: every single action behind all its conditions.  *Condition relaxation* (btc's
+        addition, docs/learning.md) when it has several conditions: each single condition with
+        each single action — a rule whose trigger needs every condition of the window often
+        stops firing one tick later (Mario moved, the window's cells shifted), which releases
+        the jump key too early.  Per window: greedy (all conditions), greedy (relaxed), GP for
+        the slot behind all conditions, GP behind the best single condition; then the next
+        window.
         """
-        attempts = [("", list(conds))]
-        if len(conds) > 1:
-            attempts.append(("relaxed ", None))
-        for label, condition_sets in attempts:
-            number = self.rule + 1
-            self.phase = f"rule {number} {label}greedy"
-            if condition_sets is None:
-                pairs = [([c], a) for c in conds for a in self.actions]
-            else:
-                pairs = [(condition_sets, a) for a in self.actions]
-            candidates = [compose(c, a, tree) for c, a in pairs]
-            scores = self.evaluate(candidates)
-            i = max(range(len(scores)), key=lambda j: (scores[j], -j))
-            if scores[i] > fitness:
-                return candidates[i], scores[i]
-            chosen = pairs[i][0]
-            self.phase = f"rule {number} {label}gp"
-            result = self._gp(
-                self.action_prims,
-                self.settings.slot_gp,
-                lambda acts, c=chosen: compose(c, acts, tree),
-                fitness,
-            )
-            if result.fitness > fitness:
-                return compose(chosen, result.best, tree), result.fitness
+        number = self.rule + 1
+        for w, conds in enumerate(windows):
+            where = f" (window {w + 1})" if w else ""
+            searches = [("", [(list(conds), a) for a in self.actions])]
+            if len(conds) > 1:
+                searches.append(("relaxed ", [([c], a) for c in conds for a in self.actions]))
+            slots: list[tuple[str, list[Node]]] = []
+            for label, pairs in searches:
+                self.phase = f"rule {number} {label}greedy{where}"
+                candidates = [compose(c, a, tree) for c, a in pairs]
+                scores = self.evaluate(candidates)
+                i = max(range(len(scores)), key=lambda j: (scores[j], -j))
+                if scores[i] > fitness:
+                    return candidates[i], scores[i]
+                slots.append((f"{label}gp{where}", pairs[i][0]))
+            for label, chosen in slots:
+                self.phase = f"rule {number} {label}"
+                result = self._gp(
+                    self.action_prims,
+                    self.settings.slot_gp,
+                    lambda acts, c=chosen: compose(c, acts, tree),
+                    fitness,
+                )
+                if result.fitness > fitness:
+                    return compose(chosen, result.best, tree), result.fitness
         return None
 
     def _pure_gp(self) -> tuple[Node | None, float]:

@@ -89,12 +89,14 @@ def test_ctrl_c_writes_the_best_tree_so_far_and_exits_130(level, tmp_path, monke
 
 
 def test_resume_after_an_interruption_gives_the_uninterrupted_output(level, tmp_path, monkeypatch):
-    out, ckpt = tmp_path / "t.bt", tmp_path / "run.ckpt"
+    out, ckpt, log = tmp_path / "t.bt", tmp_path / "run.ckpt", tmp_path / "run.jsonl"
     common = ["-o", str(out), "--workers", "1", "--no-timing", "--seed", "2"]
-    assert learn(level, *common) == 0
+    assert learn(level, *common, "--log", str(log)) == 0
     uninterrupted = out.read_bytes()
+    batches = len(log.read_text().splitlines())
+    assert batches >= 4
     with monkeypatch.context() as m:
-        m.setattr(learn_cli.Progress, "__call__", _interrupt_after(8))
+        m.setattr(learn_cli.Progress, "__call__", _interrupt_after(batches // 2))
         assert learn(level, *common, "--checkpoint", str(ckpt)) == 130
     assert ckpt.exists()
     assert learn("--resume", str(ckpt), *common) == 0
