@@ -46,6 +46,7 @@ def learn(paths, method, seed, workers, budget):
             "won": result.fitness >= 1.0,
             "fitness": result.fitness,
             "episodes": evaluator.episodes,
+            "learning": result.episodes_learning,
             "ticks": evaluator.ticks,
             "wall": wall,
             "size_before": result.size_before,
@@ -56,7 +57,10 @@ def learn(paths, method, seed, workers, budget):
 
 def summarise(runs):
     episodes = [r["episodes"] for r in runs]
+    learning = [r["learning"] for r in runs]
     return {
+        "median_learning": statistics.median(learning),
+        "max_learning": max(learning),
         "success": f"{sum(r['won'] for r in runs)}/{len(runs)}",
         "median_episodes": statistics.median(episodes),
         "max_episodes": max(episodes),
@@ -127,13 +131,15 @@ def main(argv=None) -> int:
             rows.append((tb, label, summarise(runs)))
 
     print(
-        "| testbed | method | success | median episodes | max episodes | median ticks "
-        "| median wall (s) | size before → after (median; max after) |"
+        "| testbed | method | success | episodes to learn: median / max | episodes with "
+        "anti-bloat: median / max | median ticks | median wall (s) | size before → after "
+        "(median; max after) |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for tb, label, s in rows:
         print(
-            f"| {tb} | {label} | {s['success']} | {s['median_episodes']:.0f} | "
+            f"| {tb} | {label} | {s['success']} | {s['median_learning']:.0f} / "
+            f"{s['max_learning']} | {s['median_episodes']:.0f} / "
             f"{s['max_episodes']} | {s['ticks']:.0f} | {s['wall']:.1f} | "
             f"{s['size_before']:.0f} → {s['size_after']:.0f}; {s['max_size_after']} |"
         )
@@ -142,10 +148,11 @@ def main(argv=None) -> int:
         by_testbed.setdefault(tb, {})[label] = s
     for tb, methods in by_testbed.items():
         if "pure GP" in methods:
-            ratio = methods["pure GP"]["median_episodes"] / methods["greedy+GP"]["median_episodes"]
+            gp_, greedy = methods["pure GP"], methods["greedy+GP"]
             print(
-                f"\ntestbed {tb}: pure GP uses {ratio:.1f}x the episodes of greedy+GP "
-                f"(median; GP failures counted at their budget)"
+                f"\ntestbed {tb}: pure GP / greedy+GP episodes (medians; GP failures counted at "
+                f"their budget): {gp_['median_learning'] / greedy['median_learning']:.1f}x to "
+                f"learn, {gp_['median_episodes'] / greedy['median_episodes']:.1f}x with anti-bloat"
             )
 
     if not args.no_generalisation:

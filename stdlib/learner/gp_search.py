@@ -31,8 +31,8 @@ SELECTIONS = ("naive", "rank", "diversity")
 class GPSettings:
     """Parameters of one GP run (the defaults are the ones `btc learn` uses for a rule's slot)."""
 
-    population: int = 16
-    generations: int = 8
+    population: int = 10
+    generations: int = 6
     selection: str = "rank"
     p_c: float = 0.5
     elite: int = 2

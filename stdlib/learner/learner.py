@@ -81,6 +81,8 @@ class Result:
     rules: int
     complete: bool  # False when stopped by the budget or an interruption
     stopped_by: str = ""
+    #: Episodes spent before the anti-bloat pass (learning proper).
+    episodes_learning: int = 0
 
 
 def compose(conditions: Sequence[Node], acts: Node, tree: Node | None) -> Node:
@@ -204,6 +206,7 @@ class Learner:
 
     def finish(self, tree: Node | None, fitness: float, stopped_by: str) -> Result:
         self.size_before = tree_size(tree)
+        episodes_learning = self.evaluator.episodes
         if tree is not None and self.settings.antibloat:
             self.phase = "anti-bloat"
             tree, fitness = anti_bloat(
@@ -221,6 +224,7 @@ class Learner:
             rules=self.rule,
             complete=stopped_by == "solved",
             stopped_by=stopped_by,
+            episodes_learning=episodes_learning,
         )
 
     def _initial(self) -> tuple[Node | None, float]:
