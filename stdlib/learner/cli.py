@@ -366,7 +366,10 @@ def execute(args: argparse.Namespace) -> int:
     if str(out_folder) and not out_folder.is_dir():
         raise LearnError("the output folder does not exist", filename=args.output)
 
-    log = open(args.log, "w", encoding="utf-8") if args.log else None  # noqa: SIM115
+    try:
+        log = open(args.log, "w", encoding="utf-8") if args.log else None  # noqa: SIM115
+    except OSError as e:
+        raise LearnError(f"cannot write the log: {e.strerror or e}", filename=args.log) from None
     progress = Progress(None if args.quiet else sys.stderr, log)
     evaluator = Evaluator(task, workers=workers, budget=budget, elapsed_offset=elapsed_offset)
     evaluator.preload(entries)

@@ -156,3 +156,11 @@ def test_budget_parsing():
     assert (both.episodes, both.seconds) == (2000, 90.0)
     assert learn_cli.parse_budget(["2m"]).seconds == 120.0
     assert learn_cli.parse_budget(None).episodes == learn_cli.DEFAULT_BUDGET_EPISODES
+
+
+def test_an_unwritable_log_is_a_clear_error(level, tmp_path, capsys):
+    log = tmp_path / "no" / "such" / "run.jsonl"
+    assert learn(level, "-o", str(tmp_path / "t.bt"), "--log", str(log)) == 2
+    err = capsys.readouterr().err
+    assert str(log) in err
+    assert "internal error" not in err
