@@ -44,8 +44,8 @@ __all__ = [
     "as_module",
 ]
 
-#: Ticks without progress after which an episode is cut short.  Two seconds of game time
-#: (the framework runs at 30 ticks/s, MECHANICS.md §1): long enough to wait out an enemy's
+#: Ticks without progress after which an episode is cut short: 1.8 s of game time (the
+#: framework's clock runs 30 ms per tick, MECHANICS.md §1), long enough to wait out an enemy's
 #: walk cycle, short enough that a Mario stuck at a pipe costs 60 ticks, not 3000.
 DEFAULT_STALL_TICKS = 60
 
