@@ -605,8 +605,13 @@ class Tree:
         size = ast.size(self.root.body)
         return f"<btc.Tree {self.root.name!r} of {size} nodes>"
 
-    def _repr_svg_(self) -> str | None:
-        return self.root._repr_svg_()
+    def _repr_svg_(self) -> str | None:  # Jupyter: the picture of the whole program
+        try:
+            from btc.render import to_svg
+
+            return to_svg(self)
+        except Exception:  # no dot binary: Jupyter falls back to repr
+            return None
 
 
 def compile_program(program: Program, *, inline: bool = True) -> Tree:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shutil
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -191,3 +193,9 @@ def test_deep_nesting_is_split_into_functions():
     tree = compile(node, [vocab])
     assert tree.source.count("\ndef ") > 1
     run_both(node, contexts(5, 20))
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="graphviz's dot is not installed")
+def test_compiled_tree_shows_as_svg_in_jupyter():
+    tree = compile(ast.Fallback([L("c", (0,)), L("a", (1,))]), [vocab])
+    assert "<svg" in tree._repr_svg_()
