@@ -11,6 +11,18 @@ in one of the same kind is flattened into its parent (both are the paper's seman
 sequence of one child returns the child's status, ``fallback(fallback(a, b), c)`` ticks a, b, c
 in order and returns the first SUCCESS or RUNNING).
 
+**Free removals.**  The engine is deterministic, so some removals provably leave every episode
+unchanged and need no evaluation (:func:`prune_unused`).  Given the *usage* of the tree — the
+statuses every node returned on the ticks of its episodes, on every level, recorded by playing
+it once per level with the reference interpreter — a child ``S`` of a sequence (fallback) can be
+dropped when, on every tick, ``S`` was either not ticked, or returned SUCCESS (FAILURE) and no
+action inside it was ticked.  On such a tick the parent goes on to its next child exactly as if
+``S`` were not there, ``S`` pressed nothing and conditions only read the world, so every tick
+of every episode is the same (by induction over the ticks).  A never-ticked subtree is the
+special case.  Several such removals at once stay exact, because each keeps the statuses of all
+other nodes on all ticks (the parent is never emptied: when all its children qualify, the first
+one stays).  The fitness is therefore equal, never lower.
+
 Candidates are evaluated in chunks of a fixed size (not the number of workers) and the first
 one in breadth-first order that does not lower the fitness is taken — exactly the tree a
 one-at-a-time pass would keep, whatever the chunking.
@@ -18,16 +30,36 @@ one-at-a-time pass would keep, whatever the chunking.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 from btc import ast
 from btc.ast import Control, Fallback, Node, Parallel
 from btc.ast import Sequence as Seq
 
-__all__ = ["removals", "simplify", "anti_bloat"]
+__all__ = [
+    "SUCCESS_BIT",
+    "FAILURE_BIT",
+    "RUNNING_BIT",
+    "Usage",
+    "removals",
+    "simplify",
+    "prune_unused",
+    "plays_like",
+    "anti_bloat",
+]
 
-#: Candidates evaluated per batch (fixed, so the result never depends on the workers).
-CHUNK = 8
+#: Candidates evaluated per batch: fixed, so the result and the counts never depend on the
+#: workers.  Small because every candidate after the accepted one in its batch is a wasted
+#: episode (8 cost testbed 3 about half again as many anti-bloat episodes as 2); 2 keeps the
+#: two cores of a small machine busy.
+CHUNK = 2
+
+#: Bits of a usage entry: the statuses a node returned on the ticks it was ticked.
+SUCCESS_BIT, FAILURE_BIT, RUNNING_BIT = 1, 2, 4
+
+#: Node address (child indices from the root, as :func:`btc.ast.breadth_first` gives them) ->
+#: the statuses it returned over all recorded ticks; a node that was never ticked is absent.
+Usage = Mapping[tuple[int, ...], int]
 
 
 def simplify(node: Node) -> Node:
@@ -76,33 +108,172 @@ def removals(tree: Node) -> list[Node]:
     return out
 
 
+def prune_unused(tree: Node, usage: Usage, effectful: Callable[[Node], bool]) -> Node:
+    """``tree`` without the children that provably changed nothing on the recorded ticks.
+
+    A child of a ``sequence`` (``fallback``, reactive or memory) goes when its usage holds no
+    status but SUCCESS (FAILURE) and no node of its subtree for which ``effectful(node)`` is
+    true (an action, anything not known to be side-effect free) was ever ticked — in
+    particular when it was never ticked at all.  The module docstring gives the argument; the
+    result is not simplified (addresses stay those of ``usage`` until the end).  Children of a
+    ``parallel`` always count towards its threshold and are kept.
+    """
+
+    def quiet(node: Node, address: tuple[int, ...], neutral: int) -> bool:
+        if usage.get(address, 0) & ~neutral:
+            return False
+        return not any(
+            effectful(n) and usage.get(address + rel, 0) for rel, n in ast.breadth_first(node)
+        )
+
+    def visit(node: Node, address: tuple[int, ...]) -> Node:
+        if not node.children:
+            return node
+        indices: Sequence[int] = range(len(node.children))
+        if isinstance(node, Seq | Fallback):
+            neutral = SUCCESS_BIT if isinstance(node, Seq) else FAILURE_BIT
+            indices = [
+                i for i, c in enumerate(node.children) if not quiet(c, (*address, i), neutral)
+            ] or [0]
+        children = [visit(node.children[i], (*address, i)) for i in indices]
+        if len(children) == len(node.children) and all(
+            a is b for a, b in zip(children, node.children, strict=True)
+        ):
+            return node
+        return node.with_children(children)
+
+    return visit(tree, ())
+
+
+def plays_like(
+    candidate: Node, recorded: Node, usage: Usage, effectful: Callable[[Node], bool]
+) -> bool:
+    """Whether ``candidate`` is ``recorded`` with some of the children that
+    :func:`prune_unused` may drop (given ``recorded``'s usage) removed and then simplified — so
+    that it provably plays every episode exactly as ``recorded`` does.
+
+    A matcher, conservative: children are matched in order (a kept subsequence of a control's
+    children, the skipped ones quiet), a control left with one child may collapse onto it; any
+    other shape answers False (the candidate is then simply evaluated).
+    """
+    if ast.size(candidate) > ast.size(recorded):
+        return False
+
+    def quiet(node: Node, address: tuple[int, ...], neutral: int) -> bool:
+        if usage.get(address, 0) & ~neutral:
+            return False
+        return not any(
+            effectful(n) and usage.get(address + rel, 0) for rel, n in ast.breadth_first(node)
+        )
+
+    def match(c: Node, address: tuple[int, ...], d: Node) -> bool:
+        if c == d:
+            return True
+        if isinstance(c, Seq | Fallback):
+            neutral = SUCCESS_BIT if isinstance(c, Seq) else FAILURE_BIT
+            kids = c.children
+            q = [quiet(k, (*address, i), neutral) for i, k in enumerate(kids)]
+            # The control collapses: one child kept (reactive only), every other one quiet.
+            if not c.memory:
+                for j, k in enumerate(kids):
+                    if all(q[i] for i in range(len(kids)) if i != j) and match(k, (*address, j), d):
+                        return True
+            if type(d) is not type(c) or d.memory != c.memory:
+                return False
+            # The control stays: d's children are a subsequence of c's, the skipped ones quiet.
+            want = d.children
+            ok = [[False] * (len(want) + 1) for _ in range(len(kids) + 1)]
+            ok[len(kids)][len(want)] = True
+            for i in range(len(kids) - 1, -1, -1):
+                ok[i][len(want)] = q[i] and ok[i + 1][len(want)]
+                for j in range(len(want) - 1, -1, -1):
+                    ok[i][j] = (q[i] and ok[i + 1][j]) or (
+                        ok[i + 1][j + 1] and match(kids[i], (*address, i), want[j])
+                    )
+            return ok[0][0]
+        if type(c) is not type(d) or len(c.children) != len(d.children) or not c.children:
+            return False
+        if c.with_children(d.children) != d:  # the node itself (name, args, threshold) differs
+            return False
+        return all(
+            match(k, (*address, i), dk)
+            for i, (k, dk) in enumerate(zip(c.children, d.children, strict=True))
+        )
+
+    return match(recorded, (), candidate)
+
+
 def anti_bloat(
     tree: Node,
     fitness_of: Callable[[Sequence[Node]], list[float]],
     *,
     fitness: float | None = None,
+    usage_of: Callable[[Node], Usage] | None = None,
+    effectful: Callable[[Node], bool] | None = None,
+    recorded: Callable[[], Iterable[tuple[Node, Usage]]] | None = None,
+    same_as: Callable[[Node, Node], None] | None = None,
     on_step: Callable[[Node, float], None] | None = None,
 ) -> tuple[Node, float]:
     """Prune ``tree``; return the pruned tree and its fitness (never below the original's).
 
-    ``fitness_of`` evaluates a batch of trees; ``fitness`` is the tree's known fitness.
+    ``fitness_of`` evaluates a batch of trees; ``fitness`` is the tree's known fitness.  With
+    ``usage_of`` (the recorded usage of a tree over all levels, simulating if need be) and
+    ``effectful``, the free removals of :func:`prune_unused` are made without evaluation —
+    first, and again after every accepted evaluated removal.  With ``recorded`` (the trees whose
+    usage is known, newest first) a candidate that :func:`plays_like` one of them gets its
+    fitness without a simulation.  ``same_as(new, old)`` is told of every tree that provably
+    plays exactly like one already evaluated, so the caller can reuse ``old``'s outcomes.
     """
     current = tree
     best = fitness if fitness is not None else fitness_of([tree])[0]
-    simpler = simplify(current)
-    if simpler != current and fitness_of([simpler])[0] >= best:
-        current = simpler
+    free = usage_of is not None and effectful is not None
+    fresh = True  # ``current`` came from an evaluation (or is the input): prune it for free
+
+    def become(candidate: Node) -> None:
+        nonlocal current
+        if candidate != current:
+            if same_as is not None:
+                same_as(candidate, current)
+            current = candidate
+            if on_step is not None:
+                on_step(current, best)
+
+    def score(chunk: list[Node]) -> list[float]:
+        """Fitness of each candidate; the ones that play like a recorded tree for free."""
+        like: dict[int, Node] = {}
+        if free and recorded is not None:
+            assert effectful is not None
+            known = list(recorded())
+            for i, candidate in enumerate(chunk):
+                for tree_, usage in known:
+                    if plays_like(candidate, tree_, usage, effectful):
+                        like[i] = tree_
+                        break
+        for i, tree_ in like.items():
+            if same_as is not None:
+                same_as(chunk[i], tree_)
+        rest = [c for i, c in enumerate(chunk) if i not in like]
+        scores = iter(fitness_of(rest) if rest else [])
+        known_scores = fitness_of(list(like.values())) if like else []
+        by_like = dict(zip(like, known_scores, strict=True))
+        return [by_like[i] if i in by_like else next(scores) for i in range(len(chunk))]
+
     restart = True
     while restart:
         restart = False
+        if fresh and free:
+            assert usage_of is not None and effectful is not None
+            become(simplify(prune_unused(current, usage_of(current), effectful)))
+        else:
+            become(simplify(current))
+        fresh = False
         candidates = removals(current)
         for start in range(0, len(candidates), CHUNK):
             chunk = candidates[start : start + CHUNK]
-            scores = fitness_of(chunk)
-            for candidate, score in zip(chunk, scores, strict=True):
-                if score >= best:
-                    current, best = candidate, score
-                    restart = True
+            for candidate, value in zip(chunk, score(chunk), strict=True):
+                if value >= best:
+                    current, best = candidate, value
+                    restart = fresh = True
                     break
             if restart:
                 if on_step is not None:

@@ -381,7 +381,7 @@ def execute(args: argparse.Namespace) -> int:
             checkpoint.save(
                 args.checkpoint,
                 settings={"levels": levels, "options": options},
-                entries=[(n, lv, o) for (n, lv), o in evaluator.cache.items()],
+                entries=evaluator.entries(),
                 elapsed=evaluator.elapsed,
             )
             last_checkpoint[0] = evaluator.elapsed

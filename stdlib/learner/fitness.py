@@ -3,9 +3,11 @@
 Three things make it cheap (the paper, section on the learning setup, evaluates every candidate
 by replaying the level from the start):
 
-* an **exact cache** keyed by ``(tree, level index)``: the engine is deterministic and AST nodes
-  are hashable and equal exactly when they print the same, so a tree is never simulated twice on
-  a level;
+* an **exact cache** keyed by ``(simplify(tree), level index)``: the engine is deterministic,
+  AST nodes are hashable and equal exactly when they print the same, and
+  :func:`~.antibloat.simplify` only rewrites a tree into one that ticks identically (a reactive
+  control of one child is that child; nested reactive controls of one kind are one control), so
+  neither a tree nor a trivially different spelling of it is simulated twice on a level;
 * **early termination** of hopeless episodes: ``run_episode(..., stall_ticks=N)`` stops an
   episode once Mario's best x has not improved for N ticks (:data:`DEFAULT_STALL_TICKS`);
 * **parallel workers** (``multiprocessing``, ``forkserver`` context where available, else
@@ -14,6 +16,11 @@ by replaying the level from the start):
 
 Several levels are aggregated by the **mean γ** over the levels.  Every level's γ is below 1
 unless the level is won, so the mean is 1 exactly when every level is won.
+
+The anti-bloat pass also needs the *usage* of a tree (which statuses each node returned on the
+ticks of its episode): ``Task.record`` plays an episode with the reference interpreter
+(``btc.interpreter.Interpreter(record=True)``), which gives the same episode as the compiled tree,
+only slower.  A recorded episode is a real simulation and counts as one.
 
 A :class:`Task` says how one episode is played.  :class:`PlatformerTask` plays the
 ``btc.stdlib.platformer`` engine; tests use small fake tasks with the same interface.
@@ -30,7 +37,9 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from btc import ast
-from btc.ast import Import, Leaf, Module, Node, TreeDef
+from btc.ast import Control, Decorator, Import, Leaf, Module, Node, TreeDef
+
+from .antibloat import FAILURE_BIT, RUNNING_BIT, SUCCESS_BIT, simplify
 
 __all__ = [
     "DEFAULT_STALL_TICKS",
@@ -87,6 +96,14 @@ class Task(Protocol):
     def run(self, node: Node | None, level: int) -> Outcome: ...
 
     def trace(self, node: Node | None, level: int) -> Trace: ...
+
+    # Optional (the anti-bloat pass's free removals need both):
+    #   record(node, level) -> (Outcome, {address: status bits})  -- the node usage of an episode
+    #   effectful(node) -> bool  -- may ticking this one node (not its children) change the world
+
+
+#: Decorators whose own tick has no side effect (their child's may).
+PURE_DECORATORS = frozenset({"not", "force_success", "force_failure", "repeat", "retry"})
 
 
 def as_module(node: Node, vocabulary: str = "platformer") -> Module:
@@ -177,6 +194,42 @@ class PlatformerTask:
     def run(self, node: Node | None, level: int) -> Outcome:
         return self._outcome(self._play(node, level, False))
 
+    def record(self, node: Node | None, level: int) -> tuple[Outcome, dict[tuple[int, ...], int]]:
+        """Play ``node`` with the reference interpreter, recording the statuses every node
+        returned on every tick (the usage the anti-bloat pass needs)."""
+        from btc.stdlib.platformer import run_episode, vocabulary
+
+        from btc.interpreter import Interpreter
+
+        if node is None:
+            return self.run(None, level), {}
+        interpreter = Interpreter(as_module(node), [vocabulary], record=True)
+        seen: dict[str, int] = {}
+
+        def on_tick(world: Any, ctx: Any) -> None:
+            for name, status in interpreter.last_statuses.items():
+                seen[name] = seen.get(name, 0) | _BITS[status.value]
+
+        result = run_episode(
+            interpreter, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
+        )
+        usage = {}
+        for name, bits in seen.items():
+            path = name.partition(":")[2]  # "main:0.1" -> (0, 1); "main:" is the root
+            usage[tuple(int(i) for i in path.split(".")) if path else ()] = bits
+        return self._outcome(result), usage
+
+    def effectful(self, node: Node) -> bool:
+        """True unless ticking ``node`` itself provably changes nothing in the world: a
+        condition (it only reads), a control node, a built-in decorator."""
+        from btc.stdlib.platformer import vocabulary
+
+        if isinstance(node, Control):
+            return False
+        if isinstance(node, Decorator):
+            return node.name not in PURE_DECORATORS
+        return not (node.name in vocabulary and vocabulary[node.name].kind == "condition")
+
     def trace(self, node: Node | None, level: int) -> Trace:
         result = self._play(node, level, True)
         xs, masks = _trace_columns(result.trace)
@@ -239,13 +292,23 @@ def _worker_run(job: tuple[Node | None, int]) -> Outcome:
     return _WORKER_TASK.run(node, level)
 
 
+def _worker_record(job: tuple[Node | None, int]) -> tuple[Outcome, dict[tuple[int, ...], int]]:
+    node, level = job
+    return _WORKER_TASK.record(node, level)
+
+
+_BITS = {"success": SUCCESS_BIT, "failure": FAILURE_BIT, "running": RUNNING_BIT}
+
+
 class Evaluator:
     """Fitness of candidate trees over all levels of a task, with cache, budget and workers.
 
-    Counters: ``episodes`` (real simulations, trace replays included), ``cache_hits``,
-    ``ticks`` (ticks simulated).  ``preload`` entries (from a checkpoint) are trusted results of
-    earlier simulations: their first use counts as an episode, exactly as in the run that
-    simulated them, so a resumed run reports the same counts as an uninterrupted one.
+    Counters: ``episodes`` (real simulations, trace and usage replays included),
+    ``cache_hits``, ``ticks`` (ticks simulated).  ``preload`` entries (from a checkpoint) are
+    trusted results of earlier simulations: their first use counts as an episode, exactly as in
+    the run that simulated them, so a resumed run reports the same counts as an uninterrupted
+    one.  :meth:`same_as` enters outcomes known without a simulation (a tree that provably plays
+    like another); they are never counted as episodes and never written to a checkpoint.
     """
 
     def __init__(
@@ -262,9 +325,15 @@ class Evaluator:
         self.budget = budget or Budget()
         self.cache: dict[tuple[Node | None, int], Outcome] = {}
         self.preloaded: set[tuple[Node | None, int]] = set()
+        self.derived: set[tuple[Node | None, int]] = set()
+        #: (exact tree, level) -> usage of that episode (addresses of the tree as given).
+        self.usages: dict[tuple[Node | None, int], dict[tuple[int, ...], int]] = {}
         self.episodes = 0
         self.cache_hits = 0
         self.ticks = 0
+        self._keys: dict[Node, Node] = {}
+        #: Trees recorded on every level -> the union of their usage, in recording order.
+        self._recorded: dict[Node, dict[tuple[int, ...], int]] = {}
         self._clock = clock
         self._start = clock() - elapsed_offset
         self._pool: Any = None
@@ -294,12 +363,33 @@ class Evaluator:
     def elapsed(self) -> float:
         return self._clock() - self._start
 
+    @property
+    def can_record(self) -> bool:
+        """Whether the task can record node usage (the anti-bloat pass's free removals)."""
+        return hasattr(self.task, "record") and hasattr(self.task, "effectful")
+
+    def key(self, node: Node | None) -> Node | None:
+        """The cache key of a tree: its simplified form (ticks identically, see module doc)."""
+        if node is None:
+            return None
+        key = self._keys.get(node)
+        if key is None:
+            if len(self._keys) > 65536:  # bound memory on long runs
+                self._keys.clear()
+            key = self._keys[node] = simplify(node)
+        return key
+
     def preload(self, entries: Iterable[tuple[Node | None, int, Outcome]]) -> None:
         for node, level, outcome in entries:
-            key = (node, level)
+            key = (self.key(node), level)
             if key not in self.cache:
                 self.cache[key] = outcome
                 self.preloaded.add(key)
+
+    def entries(self) -> list[tuple[Node | None, int, Outcome]]:
+        """Every simulated outcome, for a checkpoint (outcomes from :meth:`same_as` are left
+        out: a resumed run derives them again at the same point)."""
+        return [(n, lv, o) for (n, lv), o in self.cache.items() if (n, lv) not in self.derived]
 
     def check_budget(self) -> None:
         if self.budget.spent(self.episodes, self.elapsed):
@@ -307,20 +397,56 @@ class Evaluator:
 
     # -- evaluation ----------------------------------------------------------------------------
 
-    def outcomes(self, nodes: Sequence[Node | None], *, enforce_budget: bool = True):
-        """Per node, the list of its outcomes on every level (simulating cache misses)."""
+    def _simulate(self, jobs: list[tuple[Node | None, int]], record: bool) -> list[Any]:
+        """Play ``jobs`` in submission order (on the workers when there are several)."""
+        if self.workers > 1 and len(jobs) > 1:
+            chunk = max(1, len(jobs) // (4 * self.workers))
+            worker = _worker_record if record else _worker_run
+            return self._get_pool().map(worker, jobs, chunksize=chunk)
+        play = self.task.record if record else self.task.run
+        return [play(node, level) for node, level in jobs]
+
+    def _store(self, jobs: list[tuple[Node | None, int]], results: list[Any], record: bool):
+        for (node, level), result in zip(jobs, results, strict=True):
+            if record:
+                outcome, usage = result
+                self.usages[(node, level)] = usage
+                if node is not None:
+                    self._complete_usage(node)
+            else:
+                outcome = result
+            key = (self.key(node), level)
+            self.cache[key] = outcome
+            self.preloaded.discard(key)
+            self.derived.discard(key)
+            self.episodes += 1
+            self.ticks += outcome.ticks
+
+    def outcomes(
+        self, nodes: Sequence[Node | None], *, enforce_budget: bool = True, record: bool = False
+    ):
+        """Per node, the list of its outcomes on every level (simulating cache misses).
+
+        With ``record``, cache misses are simulated by :meth:`Task.record` and their usage is
+        kept; a preloaded outcome is then simulated again at its first use (counted once, as
+        its first use always is), so a resumed run has the same usages at the same points."""
         if enforce_budget:
             self.check_budget()
         levels = range(self.task.n_levels)
-        misses: list[tuple[Node | None, int]] = []
+        jobs: list[tuple[Node | None, int]] = []
         queued: set[tuple[Node | None, int]] = set()
         for node in nodes:
+            k = self.key(node)
             for level in levels:
-                key = (node, level)
+                key = (k, level)
                 if key in queued:
                     self.cache_hits += 1
                 elif key in self.cache:
                     if key in self.preloaded:
+                        if record:
+                            queued.add(key)
+                            jobs.append((node, level))
+                            continue
                         self.preloaded.discard(key)
                         self.episodes += 1
                         self.ticks += self.cache[key].ticks
@@ -328,33 +454,61 @@ class Evaluator:
                         self.cache_hits += 1
                 else:
                     queued.add(key)
-                    misses.append(key)
-        if misses:
-            if self.workers > 1 and len(misses) > 1:
-                chunk = max(1, len(misses) // (4 * self.workers))
-                results = self._get_pool().map(_worker_run, misses, chunksize=chunk)
-            else:
-                results = [self.task.run(node, level) for node, level in misses]
-            for key, outcome in zip(misses, results, strict=True):
-                self.cache[key] = outcome
-                self.episodes += 1
-                self.ticks += outcome.ticks
-        return [[self.cache[(node, level)] for level in levels] for node in nodes]
+                    jobs.append((node, level))
+        if jobs:
+            self._store(jobs, self._simulate(jobs, record), record)
+        return [[self.cache[(self.key(node), level)] for level in levels] for node in nodes]
 
-    def fitness(self, nodes: Sequence[Node | None], *, enforce_budget: bool = True) -> list[float]:
+    def fitness(
+        self, nodes: Sequence[Node | None], *, enforce_budget: bool = True, record: bool = False
+    ) -> list[float]:
         """Mean γ over the levels, per node (1 exactly when every level is won)."""
         return [
             aggregate(per_level)
-            for per_level in self.outcomes(nodes, enforce_budget=enforce_budget)
+            for per_level in self.outcomes(nodes, enforce_budget=enforce_budget, record=record)
         ]
+
+    def _complete_usage(self, node: Node) -> None:
+        if node in self._recorded:
+            return
+        levels = range(self.task.n_levels)
+        if all((node, level) in self.usages for level in levels):
+            total: dict[tuple[int, ...], int] = {}
+            for level in levels:
+                for address, bits in self.usages[(node, level)].items():
+                    total[address] = total.get(address, 0) | bits
+            self._recorded[node] = total
+
+    def usage(self, node: Node) -> dict[tuple[int, ...], int]:
+        """The usage of ``node`` over all levels (the union of the status bits per address),
+        recording the episodes not recorded yet (each a real, counted simulation)."""
+        jobs = [(node, lv) for lv in range(self.task.n_levels) if (node, lv) not in self.usages]
+        if jobs:
+            self._store(jobs, self._simulate(jobs, True), True)
+        return self._recorded[node]
+
+    def recorded(self) -> list[tuple[Node, dict[tuple[int, ...], int]]]:
+        """``(tree, usage)`` for every tree recorded on all levels, the newest first."""
+        return list(reversed(self._recorded.items()))
+
+    def same_as(self, node: Node | None, like: Node | None) -> None:
+        """Record that ``node`` plays every level exactly as ``like`` does (proved, e.g. by the
+        anti-bloat pass): its outcomes are ``like``'s, with no simulation."""
+        k, k_like = self.key(node), self.key(like)
+        for level in range(self.task.n_levels):
+            key, source = (k, level), (k_like, level)
+            if key not in self.cache and source in self.cache and source not in self.preloaded:
+                self.cache[key] = self.cache[source]
+                self.derived.add(key)
 
     def trace(self, node: Node | None, level: int) -> Trace:
         """Replay ``node`` on ``level`` recording the trace (one real episode)."""
         trace = self.task.trace(node, level)
         self.episodes += 1
         self.ticks += trace.outcome.ticks
-        key = (node, level)
+        key = (self.key(node), level)
         self.cache.setdefault(key, trace.outcome)
+        self.preloaded.discard(key)  # a trace is a first use too
         return trace
 
 

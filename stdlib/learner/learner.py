@@ -131,8 +131,10 @@ class Learner:
 
     # -- evaluation with bookkeeping ------------------------------------------------------------
 
-    def evaluate(self, trees: Sequence[Node | None], *, enforce_budget: bool = True) -> list[float]:
-        scores = self.evaluator.fitness(trees, enforce_budget=enforce_budget)
+    def evaluate(
+        self, trees: Sequence[Node | None], *, enforce_budget: bool = True, record: bool = False
+    ) -> list[float]:
+        scores = self.evaluator.fitness(trees, enforce_budget=enforce_budget, record=record)
         for tree, score in zip(trees, scores, strict=True):
             if score > self.best_fitness:
                 self.best, self.best_fitness = tree, score
@@ -209,10 +211,18 @@ class Learner:
         episodes_learning = self.evaluator.episodes
         if tree is not None and self.settings.antibloat:
             self.phase = "anti-bloat"
+            ev = self.evaluator
+            # Candidates are played with the recording interpreter when the task can record:
+            # an accepted candidate's usage then costs nothing more (its free removals follow).
+            recording = ev.can_record
             tree, fitness = anti_bloat(
                 tree,
-                lambda trees: self.evaluate(trees, enforce_budget=False),
+                lambda trees: self.evaluate(trees, enforce_budget=False, record=recording),
                 fitness=fitness,
+                usage_of=ev.usage if recording else None,
+                effectful=ev.task.effectful if recording else None,
+                recorded=ev.recorded if recording else None,
+                same_as=ev.same_as,
             )
         outcomes = self.evaluator.outcomes([tree], enforce_budget=False)[0]
         return Result(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import random
 
-from btc.stdlib.learner.antibloat import anti_bloat, removals, simplify
+from btc.stdlib.learner.antibloat import anti_bloat, plays_like, prune_unused, removals, simplify
 from btc.stdlib.learner.fitness import Evaluator
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -74,3 +74,155 @@ def test_simplify_preserves_behaviour(seed):
 def test_simplify_flattens_nested_fallbacks_and_single_children():
     a, b, c = Leaf("a"), Leaf("b"), Leaf("c")
     assert simplify(Fallback([Fallback([a, b]), Sequence([c])])) == Fallback([a, b, c])
+
+
+# -- free removals: usage recorded on every tick ------------------------------------------------
+
+FREE_PRIMS = gp.primitives(ACTIONS + CONDITIONS, decorators=("not",), max_children=4)
+
+
+def _usage(task, tree):
+    total: dict = {}
+    for level in range(task.n_levels):
+        for address, bits in task.record(tree, level)[1].items():
+            total[address] = total.get(address, 0) | bits
+    return total
+
+
+def _episodes(task, tree):
+    """Everything an episode shows: per level, the outcome and x and condition values per tick."""
+    return [task.trace(tree, level) for level in range(task.n_levels)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_free_removals_give_identical_episodes(seed):
+    tree = gp.generate(FREE_PRIMS, random.Random(seed), "grow", max_depth=5, max_size=30)
+    pruned = simplify(prune_unused(tree, _usage(TASK, tree), TASK.effectful))
+    assert ast.size(pruned) <= ast.size(tree)
+    assert _episodes(TASK, pruned) == _episodes(TASK, tree)
+
+
+def test_never_ticked_subtrees_are_removed_and_episodes_stay_identical():
+    never = Sequence([Leaf("left"), Leaf("jump")])  # after `right`, which always succeeds
+    tree = Fallback(
+        [Sequence([Leaf("enemy", (1,)), Leaf("shoot")]), Leaf("right"), never, Leaf("shoot")]
+    )
+    usage = _usage(TASK, tree)
+    assert (2,) not in usage and (3,) not in usage
+    pruned = prune_unused(tree, usage, TASK.effectful)
+    assert pruned == Fallback([Sequence([Leaf("enemy", (1,)), Leaf("shoot")]), Leaf("right")])
+    assert _episodes(TASK, pruned) == _episodes(TASK, tree)
+
+
+def test_a_condition_that_never_decided_anything_is_removed():
+    # No enemy on the map: `not enemy(1)` is ticked on every tick and always succeeds.
+    task = ToyTask(["...#....#..."])
+    rule = Sequence([Decorator("not", (), Leaf("enemy", (1,))), Leaf("wall", (1,)), Leaf("jump")])
+    tree = Fallback([rule, Leaf("right")])
+    pruned = prune_unused(tree, _usage(task, tree), task.effectful)
+    assert pruned == Fallback([Sequence([Leaf("wall", (1,)), Leaf("jump")]), Leaf("right")])
+    assert _episodes(task, pruned) == _episodes(task, tree)
+
+
+def test_a_ticked_action_is_never_removed_for_free():
+    task = ToyTask(["........"])
+    tree = Sequence([Leaf("jump"), Leaf("right")])  # jump always succeeds, but presses a key
+    assert prune_unused(tree, _usage(task, tree), task.effectful) == tree
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_candidates_that_play_like_a_recorded_tree_give_identical_episodes(seed):
+    tree = gp.generate(FREE_PRIMS, random.Random(seed), "full", max_depth=4, max_size=30)
+    usage = _usage(TASK, tree)
+    reference = _episodes(TASK, tree)
+    for candidate in removals(tree):
+        if plays_like(candidate, tree, usage, TASK.effectful):
+            assert _episodes(TASK, candidate) == reference
+
+
+def test_plays_like_accepts_free_pruning_and_rejects_other_trees():
+    task = ToyTask(["...#....#..."])
+    rule = Sequence([Decorator("not", (), Leaf("enemy", (1,))), Leaf("wall", (1,)), Leaf("jump")])
+    tree = Fallback([rule, Leaf("right")])
+    usage = _usage(task, tree)
+    free = simplify(prune_unused(tree, usage, task.effectful))
+    assert plays_like(free, tree, usage, task.effectful)
+    assert not plays_like(Leaf("right"), tree, usage, task.effectful)
+    assert not plays_like(Fallback([rule, Leaf("left")]), tree, usage, task.effectful)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_anti_bloat_with_free_removals_never_lowers_fitness(seed):
+    evaluator = Evaluator(TASK)
+    tree = gp.generate(FREE_PRIMS, random.Random(seed), "full", max_depth=4, max_size=24)
+    before = evaluator.fitness([tree])[0]
+    pruned, after = anti_bloat(
+        tree,
+        lambda trees: evaluator.fitness(trees, record=True),
+        fitness=before,
+        usage_of=evaluator.usage,
+        effectful=TASK.effectful,
+        recorded=evaluator.recorded,
+        same_as=evaluator.same_as,
+    )
+    assert after >= before
+    assert ast.size(pruned) <= ast.size(tree)
+    assert Evaluator(TASK).fitness([pruned])[0] == after  # a fresh simulation agrees
+
+
+def test_free_removals_save_episodes_and_reach_the_same_fitness():
+    tree = Fallback(
+        [
+            Sequence([Leaf("enemy", (1,)), Leaf("wall", (1,)), Leaf("left")]),  # never fires
+            Sequence([Leaf("enemy", (1,)), Leaf("shoot")]),
+            Sequence([Leaf("wall", (1,)), Leaf("jump"), Leaf("right")]),
+            Leaf("right"),
+            Sequence([Leaf("left"), Leaf("jump")]),  # never ticked
+        ]
+    )
+    plain = Evaluator(TASK)
+    _, plain_fitness = anti_bloat(tree, plain.fitness)
+    free = Evaluator(TASK)
+    _, free_fitness = anti_bloat(
+        tree,
+        lambda trees: free.fitness(trees, record=True),
+        usage_of=free.usage,
+        effectful=TASK.effectful,
+        recorded=free.recorded,
+        same_as=free.same_as,
+    )
+    assert free_fitness == plain_fitness == 1.0
+    assert free.episodes < plain.episodes
+
+
+def test_platformer_usage_from_the_interpreter_prunes_without_changing_the_episode(tmp_path):
+    from btc.stdlib.learner.fitness import PlatformerTask, as_module
+    from btc.stdlib.platformer import load_level, run_episode, vocabulary
+
+    import btc
+
+    path = tmp_path / "small.yaml"
+    path.write_text(
+        "name: small\ngenerate: {seed: 1, length: 60, difficulty: 1, enemies: none, gaps: false}"
+        "\nmario: {mode: fire}\ntime_limit: 1500\n"
+    )
+    task = PlatformerTask([str(path)])
+    tree = btc.parse_expr(
+        "fallback(sequence(enemy(1, 0), shoot), sequence(obstacle(1, 0), can_jump, jump),"
+        " right, sequence(left, crouch))"
+    )
+    outcome, usage = task.record(tree, 0)
+    assert outcome == task.run(tree, 0)
+    pruned = simplify(prune_unused(tree, usage, task.effectful))
+    assert ast.size(pruned) < ast.size(tree)
+    assert "left" not in btc.format(pruned)  # behind `right`, never ticked
+
+    def episode(node):
+        compiled = btc.compile(as_module(node), vocabularies=[vocabulary])
+        result = run_episode(compiled, load_level(str(path)), trace=True)
+        return result.status, result.fitness, result.trace
+
+    assert episode(pruned) == episode(tree)

@@ -59,3 +59,51 @@ def test_preloaded_results_count_as_episodes_on_first_use_only():
 def test_the_empty_tree_can_be_scored():
     evaluator = Evaluator(ToyTask(["....."]))
     assert evaluator.fitness([None]) == [0.0]
+
+
+def test_trees_equal_after_simplify_share_one_simulation():
+    task = ToyTask(["..#.."])
+    evaluator = Evaluator(task)
+    a = evaluator.fitness([Fallback([Fallback([Leaf("right"), Leaf("jump")]), Leaf("left")])])
+    b = evaluator.fitness([Fallback([Leaf("right"), Sequence([Leaf("jump")]), Leaf("left")])])
+    assert a == b
+    assert (task.runs, evaluator.episodes, evaluator.cache_hits) == (1, 1, 1)
+
+
+def test_a_proved_equivalent_costs_no_episode_and_is_not_checkpointed():
+    task = ToyTask(["..#.."])
+    evaluator = Evaluator(task)
+    evaluator.fitness([SOLVER])
+    evaluator.same_as(Leaf("right"), SOLVER)  # (a deliberate lie, to see it is taken as told)
+    assert evaluator.fitness([Leaf("right")]) == evaluator.fitness([SOLVER])
+    assert (task.runs, evaluator.episodes) == (1, 1)
+    assert [node for node, _, _ in evaluator.entries()] == [SOLVER]
+
+
+def test_recorded_evaluation_counts_each_episode_once_and_keeps_the_usage():
+    task = ToyTask(["..#..", "...E."])
+    evaluator = Evaluator(task)
+    evaluator.fitness([SOLVER], record=True)
+    assert evaluator.episodes == 2
+    usage = evaluator.usage(SOLVER)  # already recorded: no new episode
+    assert evaluator.episodes == 2
+    assert usage[()] == 1  # the root only ever succeeded
+    assert [tree for tree, _ in evaluator.recorded()] == [SOLVER]
+
+
+def test_usage_of_a_cached_tree_is_a_new_counted_episode_per_level():
+    task = ToyTask(["..#..", "...E."])
+    evaluator = Evaluator(task)
+    evaluator.fitness([SOLVER])
+    evaluator.usage(SOLVER)
+    assert (task.runs, evaluator.episodes) == (4, 4)
+
+
+def test_a_preloaded_result_evaluated_with_recording_is_replayed_but_counted_once():
+    task = ToyTask(["....."])
+    evaluator = Evaluator(task)
+    evaluator.preload([(Leaf("right"), 0, Outcome(0.99, False, 4))])
+    evaluator.fitness([Leaf("right")], record=True)
+    evaluator.fitness([Leaf("right")], record=True)
+    assert (task.runs, evaluator.episodes) == (1, 1)
+    assert evaluator.usage(Leaf("right")) == {(): 1}

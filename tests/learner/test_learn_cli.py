@@ -103,6 +103,25 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_output(level, tmp_
     assert out.read_bytes() == uninterrupted
 
 
+def test_resume_after_an_interruption_in_anti_bloat_gives_the_uninterrupted_output(
+    level, tmp_path, monkeypatch
+):
+    import json
+
+    out, ckpt, log = tmp_path / "t.bt", tmp_path / "run.ckpt", tmp_path / "run.jsonl"
+    common = ["-o", str(out), "--workers", "1", "--no-timing", "--seed", "2"]
+    assert learn(level, *common, "--log", str(log)) == 0
+    uninterrupted = out.read_bytes()
+    phases = [json.loads(line)["phase"] for line in log.read_text().splitlines()]
+    pruning = [i for i, phase in enumerate(phases) if phase == "anti-bloat"]
+    assert len(pruning) >= 2
+    with monkeypatch.context() as m:
+        m.setattr(learn_cli.Progress, "__call__", _interrupt_after(pruning[1]))
+        assert learn(level, *common, "--checkpoint", str(ckpt)) == 130
+    assert learn("--resume", str(ckpt), *common) == 0
+    assert out.read_bytes() == uninterrupted
+
+
 def test_the_log_has_one_object_per_batch_and_plots(level, tmp_path):
     out, log, png = tmp_path / "t.bt", tmp_path / "run.jsonl", tmp_path / "curve.png"
     assert learn(level, "-o", str(out), "--workers", "1", "--log", str(log)) == 0

@@ -17,22 +17,33 @@ ACTIONS = [Leaf("right"), Leaf("left"), Leaf("jump"), Leaf("shoot")]
 CONDITIONS = [Leaf("wall", (1,)), Leaf("enemy", (1,)), Leaf("wall", (2,)), Leaf("enemy", (2,))]
 
 
-def tick(node: Node, state: dict, keys: set) -> bool:
-    """Tick a node; True is SUCCESS (every action succeeds; there is no RUNNING here)."""
+def tick(node: Node, state: dict, keys: set, usage: dict | None = None, at: tuple = ()) -> bool:
+    """Tick a node; True is SUCCESS (every action succeeds; there is no RUNNING here).
+
+    With ``usage``, the status of every ticked node is or-ed into ``usage[address]`` (bit 1
+    SUCCESS, bit 2 FAILURE: the learner's usage format)."""
     if isinstance(node, Leaf):
         if node.name in ("wall", "enemy"):
             cell = state["x"] + node.args[0]
             char = state["map"][cell] if cell < len(state["map"]) else "."
-            return char == ("#" if node.name == "wall" else "E")
-        keys.add(node.name)
-        return True
-    if isinstance(node, Decorator):
-        return not tick(node.child, state, keys)
-    if isinstance(node, Sequence):
-        return all(tick(c, state, keys) for c in node.children)
-    if isinstance(node, Fallback):
-        return any(tick(c, state, keys) for c in node.children)
-    raise TypeError(node)
+            ok = char == ("#" if node.name == "wall" else "E")
+        else:
+            keys.add(node.name)
+            ok = True
+    elif isinstance(node, Decorator):
+        ok = not tick(node.child, state, keys, usage, (*at, 0))
+    elif isinstance(node, Sequence | Fallback):
+        go = isinstance(node, Sequence)
+        ok = go
+        for i, c in enumerate(node.children):
+            if tick(c, state, keys, usage, (*at, i)) is not go:
+                ok = not go
+                break
+    else:
+        raise TypeError(node)
+    if usage is not None:
+        usage[at] = usage.get(at, 0) | (1 if ok else 2)
+    return ok
 
 
 class ToyTask:
@@ -55,7 +66,10 @@ class ToyTask:
     def _mask(self, state: dict) -> int:
         return sum(1 << i for i, c in enumerate(CONDITIONS) if tick(c, state, set()))
 
-    def _play(self, node: Node | None, level: int):
+    def effectful(self, node: Node) -> bool:
+        return isinstance(node, Leaf) and node.name not in ("wall", "enemy")
+
+    def _play(self, node: Node | None, level: int, usage: dict | None = None):
         self.runs += 1
         state = {"x": 0, "map": list(self.maps[level])}
         goal = len(state["map"]) - 1
@@ -66,7 +80,7 @@ class ToyTask:
             masks.append(self._mask(state))
             keys: set = set()
             if node is not None:
-                tick(node, state, keys)
+                tick(node, state, keys, usage)
             x, m = state["x"], state["map"]
             if "shoot" in keys and m[x + 1] == "E":
                 m[x + 1] = "."
@@ -96,6 +110,10 @@ class ToyTask:
 
     def run(self, node: Node | None, level: int) -> Outcome:
         return self._play(node, level)[0]
+
+    def record(self, node: Node | None, level: int) -> tuple[Outcome, dict]:
+        usage: dict = {}
+        return self._play(node, level, usage)[0], usage
 
     def trace(self, node: Node | None, level: int) -> Trace:
         outcome, xs, masks, died = self._play(node, level)
