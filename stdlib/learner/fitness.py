@@ -28,6 +28,7 @@ A :class:`Task` says how one episode is played.  :class:`PlatformerTask` plays t
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 import signal
@@ -37,7 +38,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from btc import ast
-from btc.ast import Control, Decorator, Import, Leaf, Module, Node, TreeDef
+from btc.ast import Control, Decorator, Fallback, Import, Leaf, Module, Node, TreeDef
 
 from .antibloat import FAILURE_BIT, RUNNING_BIT, SUCCESS_BIT, simplify
 
@@ -76,6 +77,8 @@ class Trace:
 
     ``xs[t]`` is Mario's x and ``masks[t]`` the condition values the tree saw at tick t, as an
     int bitmask over ``conditions`` (bit i is ``conditions[i]``); ``died`` tells how it ended.
+    ``effects[t]`` is what the tree did to the world at tick t (the platformer: the keys it
+    pressed), comparable with ``Task.effect``; empty when the task does not say.
     """
 
     xs: tuple[float, ...]
@@ -83,6 +86,7 @@ class Trace:
     conditions: tuple[Leaf, ...]
     died: bool
     outcome: Outcome
+    effects: tuple[Any, ...] = ()
 
 
 class Task(Protocol):
@@ -100,6 +104,17 @@ class Task(Protocol):
     # Optional (the anti-bloat pass's free removals need both):
     #   record(node, level) -> (Outcome, {address: status bits})  -- the node usage of an episode
     #   effectful(node) -> bool  -- may ticking this one node (not its children) change the world
+    # Optional (lets the learner skip candidates that provably play like T):
+    #   effect(node) -> hashable | None  -- what a stateless, always-SUCCESS tree does when ticked
+
+
+@functools.cache
+def action_keys() -> dict[str, int]:
+    """The key each platformer action presses (btc.stdlib.platformer.vocabulary: actions "press
+    their key (RIGHT, LEFT, DOWN, SPEED, JUMP) for this tick and return SUCCESS")."""
+    from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED
+
+    return {"right": RIGHT, "left": LEFT, "crouch": DOWN, "shoot": SPEED, "jump": JUMP}
 
 
 #: Decorators whose own tick has no side effect (their child's may).
@@ -232,30 +247,40 @@ class PlatformerTask:
 
     def trace(self, node: Node | None, level: int) -> Trace:
         result = self._play(node, level, True)
-        xs, masks = _trace_columns(result.trace)
+        recorded = result.trace
         return Trace(
-            xs=xs,
-            masks=masks,
+            xs=tuple(recorded.xs),
+            masks=tuple(int(m) for m in recorded.conditions),
             conditions=tuple(self.levels[level].conditions),
             died=result.status == "dead",
             outcome=self._outcome(result),
+            effects=tuple(recorded.keys),
         )
 
+    def effect(self, node: Node) -> int | None:
+        """The keys ``node`` presses whenever it is ticked, if it is a stateless tree of actions
+        that always returns SUCCESS; else None.
 
-def _trace_columns(trace: Any) -> tuple[tuple[float, ...], tuple[int, ...]]:
-    """``(xs, masks)`` from an EpisodeResult trace: a sequence of per-tick records (objects or
-    dicts with ``x`` and ``conditions``), or an object with ``xs`` / ``conditions`` columns."""
-    if hasattr(trace, "xs"):
-        return tuple(trace.xs), tuple(int(m) for m in trace.conditions)
-    xs, masks = [], []
-    for record in trace:
-        if isinstance(record, dict):
-            xs.append(float(record["x"]))
-            masks.append(int(record["conditions"]))
-        else:
-            xs.append(float(record.x))
-            masks.append(int(record.conditions))
-    return tuple(xs), tuple(masks)
+        The platformer's actions press their key and return SUCCESS, nothing else
+        (``btc.stdlib.platformer.vocabulary``); a reactive or memory ``sequence`` and a
+        ``parallel`` of such trees tick every child (all succeed), a ``fallback`` only its first;
+        ``force_success`` passes its child's keys on.
+        """
+        if isinstance(node, Leaf):
+            return action_keys().get(node.name) if not node.args else None
+        effects = [self.effect(c) for c in node.children]
+        if isinstance(node, Fallback):
+            return effects[0]
+        if None in effects:
+            return None
+        if isinstance(node, ast.Sequence | ast.Parallel) or (
+            isinstance(node, Decorator) and node.name == "force_success"
+        ):
+            keys = 0
+            for e in effects:
+                keys |= e  # type: ignore[operator]
+            return keys
+        return None
 
 
 class BudgetSpent(Exception):
@@ -491,11 +516,14 @@ class Evaluator:
         """``(tree, usage)`` for every tree recorded on all levels, the newest first."""
         return list(reversed(self._recorded.items()))
 
-    def same_as(self, node: Node | None, like: Node | None) -> None:
-        """Record that ``node`` plays every level exactly as ``like`` does (proved, e.g. by the
-        anti-bloat pass): its outcomes are ``like``'s, with no simulation."""
+    def same_as(
+        self, node: Node | None, like: Node | None, levels: Iterable[int] | None = None
+    ) -> None:
+        """Record that ``node`` plays every level (or those of ``levels``) exactly as ``like``
+        does (proved, e.g. by the anti-bloat pass): its outcomes there are ``like``'s, with no
+        simulation."""
         k, k_like = self.key(node), self.key(like)
-        for level in range(self.task.n_levels):
+        for level in range(self.task.n_levels) if levels is None else levels:
             key, source = (k, level), (k_like, level)
             if key not in self.cache and source in self.cache and source not in self.preloaded:
                 self.cache[key] = self.cache[source]

@@ -31,13 +31,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from btc import gp
-from btc.ast import Fallback, Leaf, Node
+from btc import ast, gp
+from btc.ast import Decorator, Fallback, Leaf, Node
 from btc.ast import Sequence as Seq
 
 from .antibloat import anti_bloat
 from .conditions import rule_conditions
-from .fitness import BudgetSpent, Evaluator, aggregate, tree_size
+from .fitness import BudgetSpent, Evaluator, Trace, aggregate, tree_size
 from .gp_search import GPSettings, evolve
 
 __all__ = ["Settings", "Result", "Learner", "compose"]
@@ -128,6 +128,9 @@ class Learner:
         self.generation = 0
         self.actions: list[Leaf] = list(evaluator.task.actions())
         self.action_prims = gp.primitives(self.actions)
+        #: (T, level, T's trace there) while a rule is searched, when the task tells effects
+        #: and T is stateless: the basis of :meth:`_skip_unchanged`.
+        self._basis: tuple[Node, int, Trace] | None = None
 
     # -- evaluation with bookkeeping ------------------------------------------------------------
 
@@ -166,9 +169,13 @@ class Learner:
         settings: GPSettings,
         wrap: Callable[[Node], Node],
         threshold: float,
+        conds: Sequence[Node] | None = None,
     ):
         def fitness_of(individuals: Sequence[Node]) -> list[float]:
-            return self.evaluate([wrap(x) for x in individuals])
+            trees = [wrap(x) for x in individuals]
+            if conds is not None:
+                self._skip_unchanged([(conds, x) for x in individuals], trees)
+            return self.evaluate(trees)
 
         def on_generation(g: int, best: float, mean: float) -> None:
             self.generation = g + 1
@@ -274,6 +281,10 @@ class Learner:
             level = self._first_unsolved(tree)
             self.phase = "trace"
             trace = self.evaluator.trace(tree, level)
+            effect = getattr(self.evaluator.task, "effect", None)
+            self._basis = (
+                (tree, level, trace) if trace.effects and effect and _stateless(tree) else None
+            )
             # The paper's window first, then windows moved one τ earlier each (the retries).
             windows: list[tuple[Node, ...]] = []
             for attempt in range(self.settings.retries + 1):
@@ -313,6 +324,7 @@ class Learner:
             for label, pairs in searches:
                 self.phase = f"rule {number} {label}greedy{where}"
                 candidates = [compose(c, a, tree) for c, a in pairs]
+                self._skip_unchanged(pairs, candidates)
                 scores = self.evaluate(candidates)
                 i = max(range(len(scores)), key=lambda j: (scores[j], -j))
                 if scores[i] > fitness:
@@ -325,10 +337,51 @@ class Learner:
                     self.settings.slot_gp,
                     lambda acts, c=chosen: compose(c, acts, tree),
                     fitness,
+                    conds=chosen,
                 )
                 if result.fitness > fitness:
                     return compose(chosen, result.best, tree), result.fitness
         return None
+
+    def _skip_unchanged(
+        self, pairs: Sequence[tuple[Sequence[Node], Node]], candidates: Sequence[Node]
+    ) -> None:
+        """Give each candidate ``fallback(sequence(conds, acts), T)`` that provably plays T's
+        traced level exactly as T does T's outcome there, without a simulation.
+
+        T's trace has the condition values and the keys T pressed on every tick.  Until the
+        first tick where ``conds`` all hold, the candidate ticks the same conditions (which only
+        read the world) and then T's rules: the same keys.  On a tick where they hold it ticks
+        ``acts`` instead of T's rules; if ``acts`` is a stateless tree of actions that always
+        succeeds (``Task.effect`` is its keys) and those are the keys T pressed on that tick,
+        the world steps the same way again, and T, stateless, is not changed by being skipped.
+        So if that is true on every tick where ``conds`` hold, every tick is the same (by
+        induction), and so is the outcome.
+        """
+        if self._basis is None:
+            return
+        tree, level, trace = self._basis
+        effect = self.evaluator.task.effect  # type: ignore[attr-defined]
+        bits = {leaf: 1 << i for i, leaf in enumerate(trace.conditions)}
+        for (conds, acts), candidate in zip(pairs, candidates, strict=True):
+            keys = effect(acts)
+            if keys is None:
+                continue
+            must = must_not = 0
+            for c in conds:
+                if isinstance(c, Leaf) and c in bits:
+                    must |= bits[c]
+                elif isinstance(c, Decorator) and c.name == "not" and c.child in bits:
+                    must_not |= bits[c.child]
+                else:
+                    break
+            else:
+                if all(
+                    pressed == keys
+                    for mask, pressed in zip(trace.masks, trace.effects, strict=True)
+                    if mask & must == must and not mask & must_not
+                ):
+                    self.evaluator.same_as(candidate, tree, levels=[level])
 
     def _pure_gp(self) -> tuple[Node | None, float]:
         self.phase = "gp"
@@ -348,3 +401,18 @@ class Learner:
         )
         result = self._gp(prims, self.settings.full_gp, lambda x: x, 1.0 - 1e-12)
         return result.best, result.fitness
+
+
+def _stateless(tree: Node) -> bool:
+    """No node of ``tree`` keeps state between ticks (memory controls, repeat, retry, or a
+    vocabulary decorator, which may)."""
+    for node in ast.walk(tree):
+        if isinstance(node, Seq | Fallback) and node.memory:
+            return False
+        if isinstance(node, Decorator) and node.name not in (
+            "not",
+            "force_success",
+            "force_failure",
+        ):
+            return False
+    return True

@@ -107,3 +107,27 @@ def test_a_preloaded_result_evaluated_with_recording_is_replayed_but_counted_onc
     evaluator.fitness([Leaf("right")], record=True)
     assert (task.runs, evaluator.episodes) == (1, 1)
     assert evaluator.usage(Leaf("right")) == {(): 1}
+
+
+def test_platformer_actions_press_exactly_the_keys_effect_assumes():
+    from btc.stdlib.learner.fitness import PlatformerTask, action_keys
+    from btc.stdlib.platformer import vocabulary
+
+    from btc.status import SUCCESS
+
+    class Ctx:
+        keys = 0
+
+        def press(self, key):
+            self.keys |= key
+            return SUCCESS
+
+    task = PlatformerTask([])
+    for leaf in vocabulary.instances("action"):
+        ctx = Ctx()
+        assert vocabulary[leaf.name].function(ctx) is SUCCESS
+        assert ctx.keys == action_keys()[leaf.name] == task.effect(leaf)
+    keys = action_keys()
+    jump_right = Sequence([Leaf("jump"), Fallback([Leaf("right"), Leaf("left")])])
+    assert task.effect(jump_right) == keys["jump"] | keys["right"]
+    assert task.effect(Sequence([Leaf("can_jump"), Leaf("jump")])) is None

@@ -86,3 +86,36 @@ def test_pure_gp_improves_on_the_empty_tree(selection):
     )
     assert result.fitness > evaluator.fitness([None])[0]
     assert ast.size(result.tree) <= 12
+
+
+def test_candidates_skipped_as_unchanged_really_play_like_the_tree():
+    task = ToyTask(MAPS)
+    evaluator = Evaluator(task)
+    skipped = []
+    plain_same_as = evaluator.same_as
+
+    def same_as(node, like, levels=None):
+        if levels is not None:
+            skipped.extend((node, like, level) for level in levels)
+        plain_same_as(node, like, levels)
+
+    evaluator.same_as = same_as
+    result = Learner(evaluator, Settings(tau=3, antibloat=False)).run()
+    assert result.fitness == 1.0
+    assert skipped
+    for node, like, level in skipped:
+        a, b = task.trace(node, level), task.trace(like, level)
+        assert (a.outcome, a.xs, a.effects) == (b.outcome, b.xs, b.effects)
+
+
+def test_skipping_unchanged_candidates_saves_episodes_without_changing_the_result():
+    class Opaque(ToyTask):
+        """The same game, without the effects the skipping needs."""
+
+        effect = None
+
+    fast_result, fast, _ = learn(tau=3)
+    slow = Evaluator(Opaque(MAPS))
+    slow_result = Learner(slow, Settings(tau=3)).run()
+    assert fast_result.tree == slow_result.tree
+    assert fast.episodes < slow.episodes

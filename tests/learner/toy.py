@@ -66,6 +66,17 @@ class ToyTask:
     def _mask(self, state: dict) -> int:
         return sum(1 << i for i, c in enumerate(CONDITIONS) if tick(c, state, set()))
 
+    def effect(self, node: Node):
+        """The keys a tree of actions presses when ticked (every action succeeds)."""
+        if isinstance(node, Leaf):
+            return None if node.name in ("wall", "enemy") else frozenset([node.name])
+        if isinstance(node, Fallback):
+            return self.effect(node.children[0])
+        if isinstance(node, Sequence):
+            parts = [self.effect(c) for c in node.children]
+            return None if None in parts else frozenset().union(*parts)
+        return None
+
     def effectful(self, node: Node) -> bool:
         return isinstance(node, Leaf) and node.name not in ("wall", "enemy")
 
@@ -73,7 +84,7 @@ class ToyTask:
         self.runs += 1
         state = {"x": 0, "map": list(self.maps[level])}
         goal = len(state["map"]) - 1
-        xs, masks = [], []
+        xs, masks, pressed = [], [], []
         best, since, died = 0, 0, False
         for _ in range(self.max_ticks):
             xs.append(state["x"])
@@ -81,6 +92,7 @@ class ToyTask:
             keys: set = set()
             if node is not None:
                 tick(node, state, keys, usage)
+            pressed.append(frozenset(keys))
             x, m = state["x"], state["map"]
             if "shoot" in keys and m[x + 1] == "E":
                 m[x + 1] = "."
@@ -106,7 +118,7 @@ class ToyTask:
         fitness = 1.0 if won else 0.99 * max(state["x"], best) / goal
         status = "win" if won else ("dead" if died else "timeout")
         outcome = Outcome(fitness, won, len(xs), status, float(max(best, state["x"])))
-        return outcome, xs, masks, died
+        return outcome, xs, masks, died, pressed
 
     def run(self, node: Node | None, level: int) -> Outcome:
         return self._play(node, level)[0]
@@ -116,5 +128,5 @@ class ToyTask:
         return self._play(node, level, usage)[0], usage
 
     def trace(self, node: Node | None, level: int) -> Trace:
-        outcome, xs, masks, died = self._play(node, level)
-        return Trace(tuple(xs), tuple(masks), tuple(CONDITIONS), died, outcome)
+        outcome, xs, masks, died, pressed = self._play(node, level)
+        return Trace(tuple(xs), tuple(masks), tuple(CONDITIONS), died, outcome, tuple(pressed))
