@@ -63,8 +63,10 @@ class BTError(Exception):
 
     def render(self) -> str:
         """The message as the CLI prints it: location, severity, message, source line, caret."""
-        head = f"{self.location()}: {self.severity}: "
-        if self.key is not None and self.line is None:
+        # No file: a problem with the command line itself (a flag's value), as argparse says it.
+        where = self.location() if self.filename is not None else "btc"
+        head = f"{where}: {self.severity}: "
+        if self.key is not None and self.line is None and self.key not in self.message:
             head += f"key '{self.key}': "
         text = head + self.message
         snippet = self._snippet()
