@@ -3,11 +3,13 @@
 Three things make it cheap (the paper, section on the learning setup, evaluates every candidate
 by replaying the level from the start):
 
-* an **exact cache** keyed by ``(simplify(tree), level index)``: the engine is deterministic,
-  AST nodes are hashable and equal exactly when they print the same, and
-  :func:`~.antibloat.simplify` only rewrites a tree into one that ticks identically (a reactive
-  control of one child is that child; nested reactive controls of one kind are one control), so
-  neither a tree nor a trivially different spelling of it is simulated twice on a level;
+* an **exact cache** keyed by ``(simplify(canonical(tree)), level index)``: the engine is
+  deterministic, AST nodes are hashable and equal exactly when they print the same, and both
+  rewrites only turn a tree into one that ticks identically — :func:`~.antibloat.simplify`: a
+  reactive control of one child is that child, nested reactive controls of one kind are one
+  control; ``Task.canonical`` (optional; the platformer's): a stateless tree of actions that
+  always succeeds is the set of keys it presses — so neither a tree nor a trivially different
+  spelling of it is simulated twice on a level;
 * **early termination** of hopeless episodes: ``run_episode(..., stall_ticks=N)`` stops an
   episode once Mario's best x has not improved for N ticks (:data:`DEFAULT_STALL_TICKS`);
 * **parallel workers** (``multiprocessing``, ``forkserver`` context where available, else
@@ -33,7 +35,7 @@ import multiprocessing
 import os
 import signal
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -257,6 +259,17 @@ class PlatformerTask:
             effects=tuple(recorded.keys),
         )
 
+    def canonical(self, node: Node) -> Node:
+        """``node`` with its action trees written as the keys they press (:func:`canonical`):
+        ``sequence(jump, right)``, ``sequence(right, jump)`` and
+        ``fallback(sequence(right, jump), left)`` are one tree to the cache."""
+        keys = action_keys()
+
+        def spell(pressed: int) -> list[Leaf]:
+            return [Leaf(name) for name, key in keys.items() if pressed & key]
+
+        return canonical(node, self.effect, spell, lambda a, b: a | b)
+
     def effect(self, node: Node) -> int | None:
         """The keys ``node`` presses whenever it is ticked, if it is a stateless tree of actions
         that always returns SUCCESS; else None.
@@ -281,6 +294,59 @@ class PlatformerTask:
                 keys |= e  # type: ignore[operator]
             return keys
         return None
+
+
+def canonical(
+    node: Node,
+    effect: Callable[[Node], Any],
+    spell: Callable[[Any], list[Leaf]],
+    union: Callable[[Any, Any], Any],
+) -> Node:
+    """``node`` with every action tree written in one fixed way.
+
+    ``effect(tree)`` is what a stateless tree that always succeeds does when ticked (None when
+    that is not so); ``spell(effect)`` the action leaves that do it, in a fixed order.  A
+    subtree with an effect becomes its spelling (one leaf, or a ``sequence``); inside a reactive
+    ``sequence``, a run of consecutive children with effects becomes one spelling of their
+    union (all of them are ticked, all succeed, in any order).  On every tick the result
+    returns the same statuses and does the same to the world as ``node``, so it plays
+    identically.  (A run does not extend over a condition: ``sequence(jump, c, right)`` presses
+    jump even when c fails.)
+    """
+
+    def group(pressed: Any) -> Node:
+        leaves = spell(pressed)
+        return leaves[0] if len(leaves) == 1 else ast.Sequence(leaves)
+
+    def visit(n: Node) -> Node:
+        pressed = effect(n)
+        if pressed is not None:
+            return group(pressed)
+        if not n.children:
+            return n
+        children = [visit(c) for c in n.children]
+        if isinstance(n, ast.Sequence) and not n.memory:
+            merged: list[Node] = []
+            run: Any = None
+            for child in children:
+                e = effect(child)
+                if e is None:
+                    if run is not None:
+                        merged.append(group(run))
+                        run = None
+                    merged.append(child)
+                else:
+                    run = e if run is None else union(run, e)
+            if run is not None:
+                merged.append(group(run))
+            children = merged
+        if len(children) == len(n.children) and all(
+            a is b for a, b in zip(children, n.children, strict=True)
+        ):
+            return n
+        return n.with_children(children)
+
+    return visit(node)
 
 
 class BudgetSpent(Exception):
@@ -394,14 +460,19 @@ class Evaluator:
         return hasattr(self.task, "record") and hasattr(self.task, "effectful")
 
     def key(self, node: Node | None) -> Node | None:
-        """The cache key of a tree: its simplified form (ticks identically, see module doc)."""
+        """The cache key of a tree: its simplified form, after the task's ``canonical`` rewrite
+        if it has one (both tick identically, see the module docstring)."""
         if node is None:
             return None
         key = self._keys.get(node)
         if key is None:
             if len(self._keys) > 65536:  # bound memory on long runs
                 self._keys.clear()
-            key = self._keys[node] = simplify(node)
+            canonical = getattr(self.task, "canonical", None)
+            key = simplify(node)
+            if canonical is not None:  # on the flat form, so runs of actions are seen whole
+                key = simplify(canonical(key))
+            self._keys[node] = key
         return key
 
     def preload(self, entries: Iterable[tuple[Node | None, int, Outcome]]) -> None:

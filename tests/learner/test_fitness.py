@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import random
+
 import pytest
 from btc.stdlib.learner.fitness import Budget, BudgetSpent, Evaluator, Outcome
-from toy import ToyTask
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from toy import ACTIONS, CONDITIONS, ToyTask
 
+from btc import gp
 from btc.ast import Fallback, Leaf, Sequence
 
 SOLVER = Fallback(
@@ -77,7 +82,7 @@ def test_a_proved_equivalent_costs_no_episode_and_is_not_checkpointed():
     evaluator.same_as(Leaf("right"), SOLVER)  # (a deliberate lie, to see it is taken as told)
     assert evaluator.fitness([Leaf("right")]) == evaluator.fitness([SOLVER])
     assert (task.runs, evaluator.episodes) == (1, 1)
-    assert [node for node, _, _ in evaluator.entries()] == [SOLVER]
+    assert [node for node, _, _ in evaluator.entries()] == [evaluator.key(SOLVER)]
 
 
 def test_recorded_evaluation_counts_each_episode_once_and_keeps_the_usage():
@@ -131,3 +136,56 @@ def test_platformer_actions_press_exactly_the_keys_effect_assumes():
     jump_right = Sequence([Leaf("jump"), Fallback([Leaf("right"), Leaf("left")])])
     assert task.effect(jump_right) == keys["jump"] | keys["right"]
     assert task.effect(Sequence([Leaf("can_jump"), Leaf("jump")])) is None
+
+
+def test_action_trees_with_the_same_keys_share_one_simulation():
+    task = ToyTask(["..#.."])
+    evaluator = Evaluator(task)
+    rule = [Leaf("wall", (1,))]
+    a = Fallback([Sequence([*rule, Leaf("jump"), Leaf("right")]), Leaf("right")])
+    b = Fallback(
+        [
+            Sequence([*rule, Fallback([Sequence([Leaf("right"), Leaf("jump")]), Leaf("left")])]),
+            Leaf("right"),
+        ]
+    )
+    assert evaluator.fitness([a]) == evaluator.fitness([b])
+    assert (task.runs, evaluator.episodes) == (1, 1)
+
+
+def test_platformer_canonical_trees_play_identically(tmp_path):
+    from btc.stdlib.learner.fitness import PlatformerTask
+
+    import btc
+
+    path = tmp_path / "small.yaml"
+    path.write_text(
+        "name: small\ngenerate: {seed: 1, length: 60, difficulty: 1, enemies: none, gaps: false}"
+        "\nmario: {mode: fire}\ntime_limit: 1500\n"
+    )
+    task = PlatformerTask([str(path)])
+    tree = btc.parse_expr(
+        "fallback(sequence(obstacle(1, 0), fallback(sequence(jump, right), left)),"
+        " force_success sequence(right, right), sequence(jump, can_jump, shoot, right))"
+    )
+    canonical = task.canonical(tree)
+    assert canonical == btc.parse_expr(
+        "fallback(sequence(obstacle(1, 0), sequence(right, jump)), right,"
+        " sequence(jump, can_jump, sequence(right, shoot)))"
+    )
+    a, b = task.trace(tree, 0), task.trace(canonical, 0)
+    assert (a.outcome, a.xs, a.effects) == (b.outcome, b.xs, b.effects)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_cache_keys_play_like_the_trees_they_stand_for(seed):
+    task = ToyTask(["...#....E...#...", "..E..#.....#..E."])
+    evaluator = Evaluator(task)
+    prims = gp.primitives(ACTIONS + CONDITIONS, decorators=("not",), max_children=4)
+    tree = gp.generate(prims, random.Random(seed), "grow", max_depth=5, max_size=30)
+    key = evaluator.key(tree)
+    assert evaluator.key(key) == key
+    for level in range(task.n_levels):
+        a, b = task.trace(tree, level), task.trace(key, level)
+        assert (a.outcome, a.xs, a.effects) == (b.outcome, b.xs, b.effects)

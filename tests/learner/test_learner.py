@@ -108,11 +108,12 @@ def test_candidates_skipped_as_unchanged_really_play_like_the_tree():
         assert (a.outcome, a.xs, a.effects) == (b.outcome, b.xs, b.effects)
 
 
-def test_skipping_unchanged_candidates_saves_episodes_without_changing_the_result():
+def test_action_effects_save_episodes_without_changing_the_result():
     class Opaque(ToyTask):
-        """The same game, without the effects the skipping needs."""
+        """The same game, without the effects that skipping and canonical keys need."""
 
         effect = None
+        canonical = None
 
     fast_result, fast, _ = learn(tau=3)
     slow = Evaluator(Opaque(MAPS))

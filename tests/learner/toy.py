@@ -9,7 +9,7 @@ for the reactive subset (sequence, fallback, not, leaves), so these tests need n
 
 from __future__ import annotations
 
-from btc.stdlib.learner.fitness import Outcome, Trace
+from btc.stdlib.learner.fitness import Outcome, Trace, canonical
 
 from btc.ast import Decorator, Fallback, Leaf, Node, Sequence
 
@@ -76,6 +76,11 @@ class ToyTask:
             parts = [self.effect(c) for c in node.children]
             return None if None in parts else frozenset().union(*parts)
         return None
+
+    def canonical(self, node: Node) -> Node:
+        return canonical(
+            node, self.effect, lambda keys: [a for a in ACTIONS if a.name in keys], frozenset.union
+        )
 
     def effectful(self, node: Node) -> bool:
         return isinstance(node, Leaf) and node.name not in ("wall", "enemy")
