@@ -1,10 +1,10 @@
 """btc: a language and toolkit for behavior trees.
 
-    import btc
-    module = btc.parse(text, filename="x.bt")     # -> btc.ast.Module; raises btc.BTSyntaxError
-    text = btc.format(module)                      # canonical source
-    tree = btc.compile(text, vocabularies=[vocab]) # checked, compiled to Python
-    status = tree.tick(ctx)                        # btc.Status.SUCCESS / FAILURE / RUNNING
+``btc.parse`` turns ``.bt`` text into a :class:`btc.ast.Module` (raising
+:class:`btc.BTSyntaxError`), ``btc.format`` turns a module back into canonical text,
+``btc.compile`` checks a module against vocabularies and compiles it to Python, and the
+resulting ``tree.tick(ctx)`` returns ``btc.SUCCESS``, ``btc.FAILURE`` or ``btc.RUNNING``.
+README.md has a tour; docs/ has the references.
 """
 
 from __future__ import annotations
