@@ -383,6 +383,11 @@ def _worker_run(job: tuple[Node | None, int]) -> Outcome:
     return _WORKER_TASK.run(node, level)
 
 
+def _worker_trace(job: tuple[Node | None, int]) -> Trace:
+    node, level = job
+    return _WORKER_TASK.trace(node, level)
+
+
 def _worker_record(job: tuple[Node | None, int]) -> tuple[Outcome, dict[tuple[int, ...], int]]:
     node, level = job
     return _WORKER_TASK.record(node, level)
@@ -425,6 +430,9 @@ class Evaluator:
         self._keys: dict[Node, Node] = {}
         #: Trees recorded on every level -> the union of their usage, in recording order.
         self._recorded: dict[Node, dict[tuple[int, ...], int]] = {}
+        #: (cache key, level) -> the trace of that episode, for episodes played with
+        #: ``trace=True`` (or proved equal to one) since :meth:`forget_traces`.
+        self.traces: dict[tuple[Node | None, int], Trace] = {}
         self._clock = clock
         self._start = clock() - elapsed_offset
         self._pool: Any = None
@@ -493,22 +501,33 @@ class Evaluator:
 
     # -- evaluation ----------------------------------------------------------------------------
 
-    def _simulate(self, jobs: list[tuple[Node | None, int]], record: bool) -> list[Any]:
+    def _simulate(
+        self, jobs: list[tuple[Node | None, int]], record: bool, trace: bool = False
+    ) -> list[Any]:
         """Play ``jobs`` in submission order (on the workers when there are several)."""
         if self.workers > 1 and len(jobs) > 1:
             chunk = max(1, len(jobs) // (4 * self.workers))
-            worker = _worker_record if record else _worker_run
+            worker = _worker_record if record else _worker_trace if trace else _worker_run
             return self._get_pool().map(worker, jobs, chunksize=chunk)
-        play = self.task.record if record else self.task.run
+        play = self.task.record if record else self.task.trace if trace else self.task.run
         return [play(node, level) for node, level in jobs]
 
-    def _store(self, jobs: list[tuple[Node | None, int]], results: list[Any], record: bool):
+    def _store(
+        self,
+        jobs: list[tuple[Node | None, int]],
+        results: list[Any],
+        record: bool,
+        trace: bool = False,
+    ):
         for (node, level), result in zip(jobs, results, strict=True):
             if record:
                 outcome, usage = result
                 self.usages[(node, level)] = usage
                 if node is not None:
                     self._complete_usage(node)
+            elif trace:
+                outcome = result.outcome
+                self.traces[(self.key(node), level)] = result
             else:
                 outcome = result
             key = (self.key(node), level)
@@ -519,13 +538,20 @@ class Evaluator:
             self.ticks += outcome.ticks
 
     def outcomes(
-        self, nodes: Sequence[Node | None], *, enforce_budget: bool = True, record: bool = False
+        self,
+        nodes: Sequence[Node | None],
+        *,
+        enforce_budget: bool = True,
+        record: bool = False,
+        trace: bool = False,
     ):
         """Per node, the list of its outcomes on every level (simulating cache misses).
 
         With ``record``, cache misses are simulated by :meth:`Task.record` and their usage is
         kept; a preloaded outcome is then simulated again at its first use (counted once, as
-        its first use always is), so a resumed run has the same usages at the same points."""
+        its first use always is), so a resumed run has the same usages at the same points.
+        ``trace`` does the same with :meth:`Task.trace`, keeping the traces in ``traces``."""
+        resimulate = record or trace
         if enforce_budget:
             self.check_budget()
         levels = range(self.task.n_levels)
@@ -539,7 +565,7 @@ class Evaluator:
                     self.cache_hits += 1
                 elif key in self.cache:
                     if key in self.preloaded:
-                        if record:
+                        if resimulate:
                             queued.add(key)
                             jobs.append((node, level))
                             continue
@@ -552,16 +578,23 @@ class Evaluator:
                     queued.add(key)
                     jobs.append((node, level))
         if jobs:
-            self._store(jobs, self._simulate(jobs, record), record)
+            self._store(jobs, self._simulate(jobs, record, trace), record, trace)
         return [[self.cache[(self.key(node), level)] for level in levels] for node in nodes]
 
     def fitness(
-        self, nodes: Sequence[Node | None], *, enforce_budget: bool = True, record: bool = False
+        self,
+        nodes: Sequence[Node | None],
+        *,
+        enforce_budget: bool = True,
+        record: bool = False,
+        trace: bool = False,
     ) -> list[float]:
         """Mean γ over the levels, per node (1 exactly when every level is won)."""
         return [
             aggregate(per_level)
-            for per_level in self.outcomes(nodes, enforce_budget=enforce_budget, record=record)
+            for per_level in self.outcomes(
+                nodes, enforce_budget=enforce_budget, record=record, trace=trace
+            )
         ]
 
     def _complete_usage(self, node: Node) -> None:
@@ -599,9 +632,23 @@ class Evaluator:
             if key not in self.cache and source in self.cache and source not in self.preloaded:
                 self.cache[key] = self.cache[source]
                 self.derived.add(key)
+                if source in self.traces:  # the same episode, so the same trace
+                    self.traces[key] = self.traces[source]
+
+    def trace_of(self, node: Node | None, level: int) -> Trace | None:
+        """The kept trace of ``node``'s episode on ``level``, if it was played with a trace."""
+        return self.traces.get((self.key(node), level))
+
+    def forget_traces(self) -> None:
+        self.traces.clear()
 
     def trace(self, node: Node | None, level: int) -> Trace:
-        """Replay ``node`` on ``level`` recording the trace (one real episode)."""
+        """``node``'s trace on ``level``: the kept one if its episode was played with a trace
+        (or proved equal to one), else a replay (one real episode)."""
+        key = (self.key(node), level)
+        kept = self.traces.get(key)
+        if kept is not None and key in self.cache and key not in self.preloaded:
+            return kept
         trace = self.task.trace(node, level)
         self.episodes += 1
         self.ticks += trace.outcome.ticks

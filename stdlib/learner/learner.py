@@ -131,13 +131,25 @@ class Learner:
         #: (T, level, T's trace there) while a rule is searched, when the task tells effects
         #: and T is stateless: the basis of :meth:`_skip_unchanged`.
         self._basis: tuple[Node, int, Trace] | None = None
+        #: Rule candidates played with a trace against the current basis, as
+        #: ``(must, must_not, candidate)``: further bases of :meth:`_skip_unchanged`.
+        self._played: list[tuple[int, int, Node]] = []
+        self._distinct: dict[int, tuple[tuple[int, Any], ...]] = {}
+        self._keep: list[Trace] = []
 
     # -- evaluation with bookkeeping ------------------------------------------------------------
 
     def evaluate(
-        self, trees: Sequence[Node | None], *, enforce_budget: bool = True, record: bool = False
+        self,
+        trees: Sequence[Node | None],
+        *,
+        enforce_budget: bool = True,
+        record: bool = False,
+        trace: bool = False,
     ) -> list[float]:
-        scores = self.evaluator.fitness(trees, enforce_budget=enforce_budget, record=record)
+        scores = self.evaluator.fitness(
+            trees, enforce_budget=enforce_budget, record=record, trace=trace
+        )
         for tree, score in zip(trees, scores, strict=True):
             if score > self.best_fitness:
                 self.best, self.best_fitness = tree, score
@@ -173,9 +185,13 @@ class Learner:
     ):
         def fitness_of(individuals: Sequence[Node]) -> list[float]:
             trees = [wrap(x) for x in individuals]
-            if conds is not None:
-                self._skip_unchanged([(conds, x) for x in individuals], trees)
-            return self.evaluate(trees)
+            if conds is None:
+                return self.evaluate(trees)
+            pairs = [(conds, x) for x in individuals]
+            self._skip_unchanged(pairs, trees)
+            scores = self.evaluate(trees, trace=True)
+            self._remember(pairs, trees)
+            return scores
 
         def on_generation(g: int, best: float, mean: float) -> None:
             self.generation = g + 1
@@ -247,7 +263,8 @@ class Learner:
     def _initial(self) -> tuple[Node | None, float]:
         self.phase = "T0"
         (empty,) = self.evaluate([None])
-        scores = self.evaluate(self.actions)
+        # With traces: the first rule's trace of T0 is then already there.
+        scores = self.evaluate(self.actions, trace=True)
         i = max(range(len(scores)), key=lambda j: (scores[j], -j))
         if scores[i] > empty:
             return self.actions[i], scores[i]
@@ -281,6 +298,11 @@ class Learner:
             level = self._first_unsolved(tree)
             self.phase = "trace"
             trace = self.evaluator.trace(tree, level)
+            # Traces are kept for one rule: candidates of the next one have another T.
+            self.evaluator.forget_traces()
+            self._played = []
+            self._distinct = {}
+            self._keep = []
             effect = getattr(self.evaluator.task, "effect", None)
             self._basis = (
                 (tree, level, trace) if trace.effects and effect and _stateless(tree) else None
@@ -317,19 +339,28 @@ class Learner:
         number = self.rule + 1
         for w, conds in enumerate(windows):
             where = f" (window {w + 1})" if w else ""
-            searches = [("", [(list(conds), a) for a in self.actions])]
+            searches = [("", [[(list(conds), a) for a in self.actions]])]
             if len(conds) > 1:
-                searches.append(("relaxed ", [([c], a) for c in conds for a in self.actions]))
+                # One batch per condition, so that later conditions' candidates can be proved
+                # to play like earlier ones (:meth:`_skip_unchanged`); the choice is the same
+                # as from one batch of all pairs: the best, ties to the first.
+                searches.append(("relaxed ", [[([c], a) for a in self.actions] for c in conds]))
             slots: list[tuple[str, list[Node]]] = []
-            for label, pairs in searches:
+            for label, batches in searches:
                 self.phase = f"rule {number} {label}greedy{where}"
-                candidates = [compose(c, a, tree) for c, a in pairs]
-                self._skip_unchanged(pairs, candidates)
-                scores = self.evaluate(candidates)
-                i = max(range(len(scores)), key=lambda j: (scores[j], -j))
-                if scores[i] > fitness:
-                    return candidates[i], scores[i]
-                slots.append((f"{label}gp{where}", pairs[i][0]))
+                best: tuple[float, Node, list[Node]] | None = None
+                for pairs in batches:
+                    candidates = [compose(c, a, tree) for c, a in pairs]
+                    self._skip_unchanged(pairs, candidates)
+                    scores = self.evaluate(candidates, trace=True)
+                    self._remember(pairs, candidates)
+                    for (c, _), candidate, score in zip(pairs, candidates, scores, strict=True):
+                        if best is None or score > best[0]:
+                            best = (score, candidate, c)
+                assert best is not None
+                if best[0] > fitness:
+                    return best[1], best[0]
+                slots.append((f"{label}gp{where}", best[2]))
             for label, chosen in slots:
                 self.phase = f"rule {number} {label}"
                 result = self._gp(
@@ -346,8 +377,9 @@ class Learner:
     def _skip_unchanged(
         self, pairs: Sequence[tuple[Sequence[Node], Node]], candidates: Sequence[Node]
     ) -> None:
-        """Give each candidate ``fallback(sequence(conds, acts), T)`` that provably plays T's
-        traced level exactly as T does T's outcome there, without a simulation.
+        """Give each candidate ``fallback(sequence(conds, acts), T)`` that provably plays an
+        episode already played — T's on its traced level, or an earlier rule candidate's — that
+        episode's outcome, without a simulation.
 
         T's trace has the condition values and the keys T pressed on every tick.  Until the
         first tick where ``conds`` all hold, the candidate ticks the same conditions (which only
@@ -357,31 +389,81 @@ class Learner:
         the world steps the same way again, and T, stateless, is not changed by being skipped.
         So if that is true on every tick where ``conds`` hold, every tick is the same (by
         induction), and so is the outcome.
+
+        The same holds against the trace of an earlier candidate X =
+        ``fallback(sequence(C1, a1), T)`` (same T): on a tick where C1 does not hold, X pressed
+        T's keys.  If on every tick of X's episode C1 ⇒ conds (where X did not tick T, the
+        candidate does not either) and, where conds hold, ``acts``'s keys are the keys X
+        pressed, the candidate presses X's keys on every tick: X's episode.  T is the case
+        where C1 never holds.
         """
         if self._basis is None:
             return
         tree, level, trace = self._basis
         effect = self.evaluator.task.effect  # type: ignore[attr-defined]
-        bits = {leaf: 1 << i for i, leaf in enumerate(trace.conditions)}
+        ev = self.evaluator
         for (conds, acts), candidate in zip(pairs, candidates, strict=True):
             keys = effect(acts)
-            if keys is None:
+            masks = self._masks(conds, trace.conditions)
+            if keys is None or masks is None:
                 continue
-            must = must_not = 0
-            for c in conds:
-                if isinstance(c, Leaf) and c in bits:
-                    must |= bits[c]
-                elif isinstance(c, Decorator) and c.name == "not" and c.child in bits:
-                    must_not |= bits[c.child]
-                else:
-                    break
+            must, must_not = masks
+            if self._plays_like(trace, 0, -1, must, must_not, keys):
+                ev.same_as(candidate, tree, levels=[level])
+            for must1, must_not1, other in self._played:
+                for lv in range(ev.task.n_levels):
+                    seen = ev.trace_of(other, lv)
+                    if seen is not None and self._plays_like(
+                        seen, must1, must_not1, must, must_not, keys
+                    ):
+                        ev.same_as(candidate, other, levels=[lv])
+
+    @staticmethod
+    def _masks(conds: Sequence[Node], conditions: Sequence[Leaf]) -> tuple[int, int] | None:
+        """``conds`` as (bits that must be set, bits that must be clear), or None when one of
+        them is not a receptive-field condition or its ``not``."""
+        bits = {leaf: 1 << i for i, leaf in enumerate(conditions)}
+        must = must_not = 0
+        for c in conds:
+            if isinstance(c, Leaf) and c in bits:
+                must |= bits[c]
+            elif isinstance(c, Decorator) and c.name == "not" and c.child in bits:
+                must_not |= bits[c.child]
             else:
-                if all(
-                    pressed == keys
-                    for mask, pressed in zip(trace.masks, trace.effects, strict=True)
-                    if mask & must == must and not mask & must_not
-                ):
-                    self.evaluator.same_as(candidate, tree, levels=[level])
+                return None
+        return must, must_not
+
+    def _plays_like(
+        self, seen: Trace, must1: int, must_not1: int, must: int, must_not: int, keys: Any
+    ) -> bool:
+        """Whether a rule (must, must_not) → keys, before X's T, plays the episode ``seen`` of
+        X = rule (must1, must_not1) before the same T (``must1 = -1``: X is T itself)."""
+        pairs = self._distinct.get(id(seen))
+        if pairs is None:
+            pairs = tuple(dict.fromkeys(zip(seen.masks, seen.effects, strict=True)))
+            self._distinct[id(seen)] = pairs
+            self._keep.append(seen)  # keep id() unique while it is a key
+        for mask, pressed in pairs:
+            holds = mask & must == must and not mask & must_not
+            held = must1 != -1 and mask & must1 == must1 and not mask & must_not1
+            if (held and not holds) or (holds and pressed != keys):
+                return False
+        return True
+
+    def _remember(
+        self, pairs: Sequence[tuple[Sequence[Node], Node]], candidates: Sequence[Node]
+    ) -> None:
+        """Keep the candidates just played with a trace as bases for :meth:`_skip_unchanged`."""
+        if self._basis is None:
+            return
+        conditions = self._basis[2].conditions
+        for (conds, _), candidate in zip(pairs, candidates, strict=True):
+            masks = self._masks(conds, conditions)
+            if masks is not None and any(
+                self.evaluator.trace_of(candidate, lv) is not None
+                for lv in range(self.evaluator.task.n_levels)
+            ):
+                self._played.append((*masks, candidate))
 
     def _pure_gp(self) -> tuple[Node | None, float]:
         self.phase = "gp"
