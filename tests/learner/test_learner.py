@@ -120,3 +120,37 @@ def test_action_effects_save_episodes_without_changing_the_result():
     slow_result = Learner(slow, Settings(tau=3)).run()
     assert fast_result.tree == slow_result.tree
     assert fast.episodes < slow.episodes
+
+
+def test_candidates_proved_like_earlier_candidates_really_play_like_them():
+    task = ToyTask(MAPS)
+    evaluator = Evaluator(task)
+    bases, skipped = [], []
+    plain_same_as, plain_trace = evaluator.same_as, evaluator.trace
+
+    def same_as(node, like, levels=None):
+        if levels is not None:
+            skipped.extend((node, like, level) for level in levels)
+        plain_same_as(node, like, levels)
+
+    def trace(node, level):
+        bases.append(node)
+        return plain_trace(node, level)
+
+    evaluator.same_as, evaluator.trace = same_as, trace
+    Learner(evaluator, Settings(tau=3, antibloat=False)).run()
+    like_candidates = [(n, like, lv) for n, like, lv in skipped if like not in bases]
+    assert like_candidates
+    for node, like, level in like_candidates:
+        a, b = task.trace(node, level), task.trace(like, level)
+        assert (a.outcome, a.xs, a.effects) == (b.outcome, b.xs, b.effects)
+
+
+def test_a_tree_played_with_a_trace_is_not_replayed_for_its_trace():
+    evaluator = Evaluator(ToyTask(MAPS))
+    tree = Fallback([Sequence([Leaf("wall", (1,)), Leaf("jump")]), Leaf("right")])
+    evaluator.fitness([tree], trace=True)
+    episodes = evaluator.episodes
+    kept = evaluator.trace(tree, 0)
+    assert evaluator.episodes == episodes
+    assert kept == ToyTask(MAPS).trace(tree, 0)
