@@ -49,10 +49,11 @@ __all__ = [
 ]
 
 #: Candidates evaluated per batch: fixed, so the result and the counts never depend on the
-#: workers.  Small because every candidate after the accepted one in its batch is a wasted
-#: episode (8 cost testbed 3 about half again as many anti-bloat episodes as 2); 2 keeps the
-#: two cores of a small machine busy.
-CHUNK = 2
+#: workers.  One, because every candidate after the accepted one in its batch is a wasted
+#: episode (8 cost testbed 3 about half again as many anti-bloat episodes as 2; 1 saves 5 of
+#: testbed 2's 55 over 2, bench/README.md).  The workers still share a candidate's episodes
+#: when there are several levels.
+CHUNK = 1
 
 #: Bits of a usage entry: the statuses a node returned on the ticks it was ticked.
 SUCCESS_BIT, FAILURE_BIT, RUNNING_BIT = 1, 2, 4
