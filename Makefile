@@ -12,7 +12,7 @@ BIN := $(VENV)/bin
 OUT ?= out
 SEED ?= 1
 
-.PHONY: demo test bench graphviz venv clean
+.PHONY: demo test lint bench graphviz venv clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,11 @@ demo: venv graphviz
 test: venv graphviz
 	$(BIN)/python -m pip install --quiet '.[test]'
 	$(BIN)/pytest
+
+lint: venv
+	$(BIN)/python -m pip install --quiet '.[test]'
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 
 bench: venv
 	$(BIN)/python -m pip install --quiet '.[test]'
