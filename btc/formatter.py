@@ -360,12 +360,15 @@ class _Writer:
         return "\n".join(self.lines)
 
     def module(self, module: Module) -> None:
+        statements = module.imports + module.trees
+        if statements:
+            self._emit_file_header(statements[0])
         for imp in module.imports:
             self._emit_comments_before(_start(imp), 0)
             self.import_(imp)
         trees = module.trees
         for i, tree in enumerate(trees):
-            if self.lines:
+            if i > 0 or module.imports:
                 self.lines.append("")
             self._emit_comments_before(_start(tree), 0)
             stop = (_start(trees[i + 1]) if i + 1 < len(trees) else None) or _INFINITY
@@ -374,6 +377,19 @@ class _Writer:
             self.lines.append("")  # comments at the end of the file, after a blank line
         while self._peek() is not None:
             self.lines.append(self._take().text)
+
+    def _emit_file_header(self, first: Node) -> None:
+        """The comments before the first statement; a blank line after them stays (a file's
+        header comment is usually set apart from the code)."""
+        position = _start(first)
+        if position is None:
+            return
+        last = None
+        while (c := self._peek()) is not None and (c.line, c.column) < position:
+            last = self._take()
+            self.lines.append(last.text)
+        if last is not None and position[0] > last.line + 1:
+            self.lines.append("")
 
     def import_(self, imp: Import) -> None:
         target = _quote(imp.target) if imp.is_file else self._name(imp.target)

@@ -294,3 +294,10 @@ def test_deep_tree_output_is_linear_in_its_size():
     for _ in range(10_000):
         node = Sequence([node])
     assert len(format(node)) < 40 * 10_000
+
+
+def test_a_file_header_comment_keeps_the_blank_line_after_it():
+    text = "# header\n# more\n\nimport platformer\n\ntree main: right\n"
+    assert format(parse(text)) == text
+    joined = "# header\nimport platformer\n\ntree main: right\n"
+    assert format(parse(joined)) == joined

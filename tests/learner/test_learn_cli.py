@@ -183,3 +183,10 @@ def test_an_unwritable_log_is_a_clear_error(level, tmp_path, capsys):
     err = capsys.readouterr().err
     assert str(log) in err
     assert "internal error" not in err
+
+
+def test_the_learned_file_is_in_canonical_format(level, tmp_path):
+    out = tmp_path / "mario.bt"
+    assert learn(level, "-o", str(out), "--workers", "1", "--budget", "600") == 0
+    text = out.read_text()
+    assert btc.format(btc.parse(text)) == text
