@@ -231,9 +231,12 @@ class _Generator:
 
     # -- functions -----------------------------------------------------------------------------
 
-    def function_for(self, node: ast.Node, *, share: bool = True) -> str:
-        """The name of a generated function that ticks ``node`` and returns its status."""
-        shareable = share and not self.stateful(node)
+    def function_for(self, node: ast.Node) -> str:
+        """The name of a generated function that ticks ``node`` and returns its status.
+
+        Stateless subtrees that are equal share one function; a stateful one gets its own
+        (its state belongs to this occurrence)."""
+        shareable = not self.stateful(node)
         if shareable and node in self.memo_fn:
             return self.memo_fn[node]
         name = f"_n{next(self.counter)}"
