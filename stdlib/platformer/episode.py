@@ -10,16 +10,21 @@ best x has not improved for that many ticks: a hopeless episode ends early as a 
 
 **Fitness** (the paper's gamma in [0, 1], 1 exactly when the level is completed)::
 
-    gamma = 1                                             on a win
-    gamma = clamp(progress - hurt_penalty * hurts
-                  - death_penalty * dead
-                  + kill_bonus * kills, 0, 1) * (1 - epsilon)    otherwise
+    gamma = 1                                                   on a win
+    gamma = clamp(progress * (1 - hurt_penalty) ** hurts
+                  * (1 - death_penalty * dead)
+                  + kill_bonus * kills, 0, 1) * (1 - epsilon)          otherwise
 
 with ``progress = distance / length``: ``distance`` = best x - start x (px), ``length`` = the
 finish line's x - start x; ``hurts`` counts real hits (not the ones absorbed by invulnerability),
 ``dead`` is 1 when Mario died.  The weights come from the level's ``fitness:`` key
 (:class:`~btc.stdlib.platformer.levels.FitnessWeights`); ``epsilon > 0`` keeps every non-win
 below 1.
+
+The penalties *scale* the progress instead of being subtracted from it, so that the fitness is
+never flat where Mario makes progress: a subtracted death penalty clamps every early death to 0
+(a gap at the start of a level gave every first candidate γ = 0 and the learner no direction),
+while a scaled one still ranks two deaths by how far Mario got.
 """
 
 from __future__ import annotations
@@ -134,7 +139,11 @@ def _scorer(weights: FitnessWeights, length: float) -> Callable[..., float]:
             return 1.0
         progress = distance * inverse
         progress = 0.0 if progress < 0.0 else 1.0 if progress > 1.0 else progress
-        raw = progress - hurt * hurts - death * dead + kill * kills
+        if hurts:
+            progress *= (1.0 - hurt) ** hurts
+        if dead:
+            progress *= 1.0 - death
+        raw = progress + kill * kills
         return (0.0 if raw < 0.0 else 1.0 if raw > 1.0 else raw) * scale
 
     return score

@@ -67,8 +67,8 @@ class FitnessWeights:
     """Weights of the fitness formula (docs/platformer.md, "Fitness").
 
     ``gamma = 1`` on a win; otherwise
-    ``clamp(progress - hurt_penalty*hurts - death_penalty*dead + kill_bonus*kills, 0, 1)
-    * (1 - epsilon)``, with ``progress`` = distance / length of the level.
+    ``clamp(progress * (1 - hurt_penalty)**hurts * (1 - death_penalty*dead) + kill_bonus*kills,
+    0, 1) * (1 - epsilon)``, with ``progress`` = distance / length of the level.
     """
 
     hurt_penalty: float = 0.02

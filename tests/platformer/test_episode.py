@@ -228,3 +228,15 @@ def test_a_scripted_run_on_every_sample_level_never_raises(path):
     result = run_episode(play, load_level(path), trace=True, max_ticks=800)
     assert result.status in ("win", "dead", "timeout")
     assert 0.0 <= result.fitness <= 1.0
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(1, 999), st.floats(1, 999), st.integers(0, 3))
+def test_deaths_early_in_a_level_still_rank_by_distance(a, b, hurts):
+    # A subtracted death penalty clamped every early death to 0: a flat landscape (issue 8).
+    low, high = sorted((a, b))
+    common = dict(won=False, dead=True, length=20_000.0, kills=0, hurts=hurts)
+    w = FitnessWeights()
+    assert 0.0 < fitness(w, distance=low, **common)
+    if high > low * 1.001:
+        assert fitness(w, distance=low, **common) < fitness(w, distance=high, **common)
