@@ -87,7 +87,16 @@ def save(
         "settings": settings,
         "elapsed": elapsed,
         "entries": [
-            [node_to_data(node), level, o.fitness, o.won, o.ticks, o.status, o.distance]
+            [
+                node_to_data(node),
+                level,
+                o.fitness,
+                o.won,
+                o.ticks,
+                o.status,
+                o.distance,
+                o.simulated,
+            ]
             for node, level, o in entries
         ],
     }
@@ -117,14 +126,22 @@ def load(
         elapsed = float(data["elapsed"])
         entries = []
         for i, row in enumerate(data["entries"]):
-            node, level, fitness, won, ticks, status, distance = row
+            node, level, fitness, won, ticks, status, distance, *rest = row
+            simulated = int(rest[0]) if rest else -1
             if not isinstance(level, int) or isinstance(level, bool):
                 raise ValueError(f"entry {i}: bad level index")
             entries.append(
                 (
                     node_from_data(node),
                     level,
-                    Outcome(float(fitness), bool(won), int(ticks), str(status), float(distance)),
+                    Outcome(
+                        float(fitness),
+                        bool(won),
+                        int(ticks),
+                        str(status),
+                        float(distance),
+                        simulated,
+                    ),
                 )
             )
     except (KeyError, TypeError, ValueError, IndexError) as e:

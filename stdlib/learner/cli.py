@@ -96,6 +96,26 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected 0 or more, got {value}")
+    return value
+
+
+def _gain(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0 <= value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {value}")
+    return value
+
+
 def _probability(text: str) -> float:
     try:
         value = float(text)
@@ -150,7 +170,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
         f"{DEFAULT_STALL_TICKS})",
     )
     parser.add_argument(
-        "--max-rules", type=_positive_int, default=40, help="most rules to add (default 40)"
+        "--max-rules",
+        type=_count,
+        default=0,
+        help="most rules to add (default 0: no limit; learning stops on success or the budget)",
+    )
+    parser.add_argument(
+        "--min-gain",
+        type=_gain,
+        default=0.002,
+        help="smallest fitness gain a new rule must bring to be kept (default 0.002)",
     )
     parser.add_argument("--no-antibloat", action="store_true", help="skip the anti-bloat pass")
     parser.add_argument(
@@ -193,6 +222,7 @@ _SETTING_KEYS = (
     "p_c",
     "stall_ticks",
     "max_rules",
+    "min_gain",
     "no_antibloat",
 )
 
@@ -216,6 +246,7 @@ def _settings_of(options: dict[str, Any]) -> Settings:
         seed=options["seed"],
         tau=options["tau"],
         max_rules=options["max_rules"],
+        min_gain=options.get("min_gain", 0.002),
         antibloat=not options["no_antibloat"],
         slot_gp=slot,
         full_gp=full,
@@ -233,7 +264,8 @@ def _command(options: dict[str, Any], levels: list[str], output: str) -> str:
         "selection": "rank",
         "p_c": 0.5,
         "stall_ticks": DEFAULT_STALL_TICKS,
-        "max_rules": 40,
+        "max_rules": 0,
+        "min_gain": 0.002,
         "no_antibloat": False,
     }
     words += ["--seed", str(options["seed"])]

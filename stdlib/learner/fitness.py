@@ -71,6 +71,14 @@ class Outcome:
     ticks: int
     status: str = ""
     distance: float = 0.0
+    #: Ticks actually simulated to get this outcome, when fewer than ``ticks`` (an episode
+    #: resumed from a checkpoint) or more (checkpoints of T recorded first); -1: ``ticks``.
+    simulated: int = -1
+
+    @property
+    def cost(self) -> int:
+        """Ticks simulated for this outcome."""
+        return self.ticks if self.simulated < 0 else self.simulated
 
 
 @dataclass(frozen=True)
@@ -89,6 +97,9 @@ class Trace:
     died: bool
     outcome: Outcome
     effects: tuple[Any, ...] = ()
+    #: What ended the episode, in words ("fell into a gap", "killed by an enemy", ...), when
+    #: the task can tell; the learner reports it where it is stuck.
+    cause: str = ""
 
 
 class Task(Protocol):
@@ -135,6 +146,9 @@ def _idle(ctx: Any) -> None:
 class PlatformerTask:
     """Episodes of the ``platformer`` engine on a list of level files.
 
+    ``resumable``: an episode known to play like a stateless T until some tick resumes from
+    T's checkpoints (:meth:`_play`) instead of replaying the prefix.
+
     Levels are loaded lazily in each process from their paths (a worker receives the paths, not
     the parsed levels).  ``stall_ticks`` is passed to ``run_episode`` (early termination).
     """
@@ -144,8 +158,11 @@ class PlatformerTask:
     ) -> None:
         self.paths = [os.fspath(p) for p in paths]
         self.stall_ticks = stall_ticks
+        self.resumable = True
         self._levels: list[Any] | None = None
         self._compiled: dict[Node, Any] = {}
+        #: (T, level) -> (T's traced result, its checkpoints): see :meth:`_play`.
+        self._bases: dict[tuple[Node, int], tuple[Any, list[Any]]] = {}
 
     def __getstate__(self) -> dict[str, Any]:
         return {"paths": self.paths, "stall_ticks": self.stall_ticks}
@@ -191,25 +208,71 @@ class PlatformerTask:
             tree.reset()
         return tree
 
-    def _play(self, node: Node | None, level: int, trace: bool):
+    def _play(self, node: Node | None, level: int, trace: bool, resume: Any = None):
+        """Play an episode; ``resume = (T, tick)`` says that ``node`` plays exactly like the
+        stateless tree T before ``tick`` (a rule candidate before its rule first fires), so the
+        episode goes on from T's last checkpoint at or before ``tick``.  Returns the result,
+        the ticks simulated, and T's trace prefix (or None)."""
         from btc.stdlib.platformer import run_episode
 
-        return run_episode(
-            self._tree(node), self.levels[level], trace=trace, stall_ticks=self.stall_ticks
+        level_ = self.levels[level]
+        if resume is None:
+            result = run_episode(
+                self._tree(node), level_, trace=trace, stall_ticks=self.stall_ticks
+            )
+            return result, result.ticks, None
+        base, tick = resume
+        base_result, checkpoints, cost = self._checkpoints(base, level)
+        start = None
+        for cp in checkpoints:
+            if cp.world.tick > tick:
+                break
+            start = cp
+        result = run_episode(
+            self._tree(node), level_, trace=trace, stall_ticks=self.stall_ticks, start=start
         )
+        begun = start.world.tick if start is not None else 0
+        # The checkpoints' own episode (``cost``) is counted by the Evaluator, once per T and
+        # level whatever the number of workers, so that the counts never depend on them.
+        del cost
+        return result, result.ticks - begun, (base_result, begun)
+
+    def _checkpoints(self, base: Node, level: int):
+        """T's checkpoints on ``level`` (played once per process and kept for the last few
+        T): ``(T's traced result, checkpoints, ticks simulated now)``."""
+        from btc.stdlib.platformer import run_episode
+
+        key = (base, level)
+        kept = self._bases.get(key)
+        if kept is not None:
+            return kept[0], kept[1], 0
+        checkpoints: list[Any] = []
+        result = run_episode(
+            self._tree(base),
+            self.levels[level],
+            trace=True,
+            stall_ticks=self.stall_ticks,
+            checkpoints=checkpoints,
+        )
+        if len(self._bases) >= 2 * max(1, self.n_levels):
+            self._bases.pop(next(iter(self._bases)))
+        self._bases[key] = (result, checkpoints)
+        return result, checkpoints, result.ticks
 
     @staticmethod
-    def _outcome(result: Any) -> Outcome:
+    def _outcome(result: Any, cost: int | None = None) -> Outcome:
         return Outcome(
             fitness=float(result.fitness),
             won=result.status == "win",
             ticks=int(result.ticks),
             status=str(result.status),
             distance=float(result.distance),
+            simulated=-1 if cost is None or cost == result.ticks else int(cost),
         )
 
-    def run(self, node: Node | None, level: int) -> Outcome:
-        return self._outcome(self._play(node, level, False))
+    def run(self, node: Node | None, level: int, resume: Any = None) -> Outcome:
+        result, cost, _ = self._play(node, level, False, resume)
+        return self._outcome(result, cost)
 
     def record(self, node: Node | None, level: int) -> tuple[Outcome, dict[tuple[int, ...], int]]:
         """Play ``node`` with the reference interpreter, recording the statuses every node
@@ -247,17 +310,30 @@ class PlatformerTask:
             return node.name not in PURE_DECORATORS
         return not (node.name in vocabulary and vocabulary[node.name].kind == "condition")
 
-    def trace(self, node: Node | None, level: int) -> Trace:
-        result = self._play(node, level, True)
+    def trace(self, node: Node | None, level: int, resume: Any = None) -> Trace:
+        result, cost, prefix = self._play(node, level, True, resume)
         recorded = result.trace
+        xs, masks, keys = recorded.xs, recorded.conditions, recorded.keys
+        last_y = recorded.ys[-1] if recorded.ys else None
+        if prefix is not None:  # T's ticks before the checkpoint, then the resumed ones
+            base, begun = prefix
+            before = base.trace
+            xs = before.xs[:begun] + xs
+            masks = before.conditions[:begun] + masks
+            keys = before.keys[:begun] + keys
         return Trace(
-            xs=tuple(recorded.xs),
-            masks=tuple(int(m) for m in recorded.conditions),
+            xs=tuple(xs),
+            masks=tuple(int(m) for m in masks),
             conditions=tuple(self.levels[level].conditions),
             died=result.status == "dead",
-            outcome=self._outcome(result),
-            effects=tuple(recorded.keys),
+            outcome=self._outcome(result, cost),
+            effects=tuple(keys),
+            cause=_cause(result.status, result.stalled, last_y, self.levels[level]),
         )
+
+    def level_name(self, level: int) -> str:
+        """How the user named the level (its path, or path@seed)."""
+        return self.paths[level]
 
     def canonical(self, node: Node) -> Node:
         """``node`` with its action trees written as the keys they press (:func:`canonical`):
@@ -294,6 +370,19 @@ class PlatformerTask:
                 keys |= e  # type: ignore[operator]
             return keys
         return None
+
+
+def _cause(status: str, stalled: bool, last_y: float | None, level: Any) -> str:
+    """What ended a platformer episode, in words (from its status and Mario's last y)."""
+    if status == "win":
+        return "won"
+    if status == "dead":
+        if last_y is not None and last_y > len(level.rows) * 16:
+            return "fell into a gap"
+        return "killed by an enemy"
+    if stalled:
+        return "blocked: no progress for the stall limit"
+    return "ran out of time"
 
 
 def canonical(
@@ -378,18 +467,22 @@ def _worker_init(task: Task) -> None:
     _WORKER_TASK = task
 
 
-def _worker_run(job: tuple[Node | None, int]) -> Outcome:
-    node, level = job
-    return _WORKER_TASK.run(node, level)
+def _worker_run(job: tuple[Node | None, int, Any]) -> Outcome:
+    node, level, resume = job
+    if resume is None:
+        return _WORKER_TASK.run(node, level)
+    return _WORKER_TASK.run(node, level, resume)
 
 
-def _worker_trace(job: tuple[Node | None, int]) -> Trace:
-    node, level = job
-    return _WORKER_TASK.trace(node, level)
+def _worker_trace(job: tuple[Node | None, int, Any]) -> Trace:
+    node, level, resume = job
+    if resume is None:
+        return _WORKER_TASK.trace(node, level)
+    return _WORKER_TASK.trace(node, level, resume)
 
 
-def _worker_record(job: tuple[Node | None, int]) -> tuple[Outcome, dict[tuple[int, ...], int]]:
-    node, level = job
+def _worker_record(job: tuple[Node | None, int, Any]) -> tuple[Outcome, dict[tuple[int, ...], int]]:
+    node, level, _ = job
     return _WORKER_TASK.record(node, level)
 
 
@@ -433,6 +526,11 @@ class Evaluator:
         #: (cache key, level) -> the trace of that episode, for episodes played with
         #: ``trace=True`` (or proved equal to one) since :meth:`forget_traces`.
         self.traces: dict[tuple[Node | None, int], Trace] = {}
+        #: (tree, level) -> (T, tick): the tree plays like the stateless T before that tick
+        #: (set by the learner for rule candidates), so its episode may resume from T's
+        #: checkpoints (``Task.run(..., resume=)``; tasks without checkpoints ignore it).
+        self.resume: dict[tuple[Node | None, int], tuple[Node, int]] = {}
+        self._bases_counted: set[tuple[Node, int]] = set()
         self._clock = clock
         self._start = clock() - elapsed_offset
         self._pool: Any = None
@@ -505,12 +603,22 @@ class Evaluator:
         self, jobs: list[tuple[Node | None, int]], record: bool, trace: bool = False
     ) -> list[Any]:
         """Play ``jobs`` in submission order (on the workers when there are several)."""
+        hinted = [(node, level, self.resume.get((node, level))) for node, level in jobs]
+        for _, level, hint in hinted:
+            if hint is not None and (hint[0], level) not in self._bases_counted:
+                # T's episode with checkpoints, played once per process before resuming.
+                self._bases_counted.add((hint[0], level))
+                base = self.cache.get((self.key(hint[0]), level))
+                self.ticks += base.ticks if base is not None else 0
         if self.workers > 1 and len(jobs) > 1:
             chunk = max(1, len(jobs) // (4 * self.workers))
             worker = _worker_record if record else _worker_trace if trace else _worker_run
-            return self._get_pool().map(worker, jobs, chunksize=chunk)
+            return self._get_pool().map(worker, hinted, chunksize=chunk)
         play = self.task.record if record else self.task.trace if trace else self.task.run
-        return [play(node, level) for node, level in jobs]
+        return [
+            play(node, level) if hint is None or record else play(node, level, hint)
+            for node, level, hint in hinted
+        ]
 
     def _store(
         self,
@@ -535,7 +643,8 @@ class Evaluator:
             self.preloaded.discard(key)
             self.derived.discard(key)
             self.episodes += 1
-            self.ticks += outcome.ticks
+            self.ticks += outcome.cost
+            self.resume.pop((node, level), None)
 
     def outcomes(
         self,
@@ -571,7 +680,7 @@ class Evaluator:
                             continue
                         self.preloaded.discard(key)
                         self.episodes += 1
-                        self.ticks += self.cache[key].ticks
+                        self.ticks += self.cache[key].cost
                     else:
                         self.cache_hits += 1
                 else:
@@ -651,7 +760,7 @@ class Evaluator:
             return kept
         trace = self.task.trace(node, level)
         self.episodes += 1
-        self.ticks += trace.outcome.ticks
+        self.ticks += trace.outcome.cost
         key = (self.key(node), level)
         self.cache.setdefault(key, trace.outcome)
         self.preloaded.discard(key)  # a trace is a first use too

@@ -26,9 +26,11 @@ consumed in program order, so a seed determines the result whatever the number o
 
 from __future__ import annotations
 
+import itertools
+import math
 import random
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from btc import ast, gp
@@ -36,13 +38,41 @@ from btc.ast import Decorator, Fallback, Leaf, Node
 from btc.ast import Sequence as Seq
 
 from .antibloat import anti_bloat
-from .conditions import rule_conditions
+from .conditions import rule_conditions, stall_tick
 from .fitness import BudgetSpent, Evaluator, Trace, aggregate, tree_size
 from .gp_search import GPSettings, evolve
 
 __all__ = ["Settings", "Result", "Learner", "compose"]
 
 METHODS = ("greedy", "gp")
+
+
+@dataclass(frozen=True)
+class Effort:
+    """How wide one search for a rule is (docs/learning.md, "When no rule improves")."""
+
+    #: Windows read, each one τ earlier than the last (the paper's is shift 0).
+    shifts: int
+    #: Factor on the slot GP's population and generations.
+    gp_scale: int
+
+
+#: Effort 0 is the paper's search; each later one is tried when the one before found nothing.
+#: 1: every action set in the slot, more and other windows; 2: the rule placed last too, the
+#: default action replaced; 3+: a whole-tree GP restart seeded with T, growing.
+EFFORTS = (Effort(3, 1), Effort(8, 2), Effort(8, 2), Effort(12, 3), Effort(16, 4))
+
+
+def _scaled(settings: GPSettings, effort: int) -> GPSettings:
+    """``settings`` with population and generations grown for ``effort``."""
+    factor = EFFORTS[min(effort, len(EFFORTS) - 1)].gp_scale
+    if factor == 1:
+        return settings
+    return replace(
+        settings,
+        population=settings.population * factor,
+        generations=settings.generations * factor,
+    )
 
 
 @dataclass(frozen=True)
@@ -53,8 +83,16 @@ class Settings:
     seed: int = 0
     tau: int = 10
     retries: int = 3
-    max_rules: int = 40
+    #: Most rules to add; 0 = no limit (learning stops on success or the budget only).
+    max_rules: int = 0
     antibloat: bool = True
+    #: The smallest gain in fitness that makes a new rule worth keeping (about one tile of
+    #: progress on a 200-tile level); and a rule that lowers any training level's fitness is
+    #: never kept, whatever it gains elsewhere.
+    min_gain: float = 0.002
+    #: The widest search (:data:`EFFORTS`): when it fails too, the tree is pruned and learning
+    #: goes on from there; searches at the widest effort repeat with fresh random GP trees.
+    max_effort: int = 4
     #: GP for T0 and for a rule's action slot (small trees of actions).
     slot_gp: GPSettings = field(default_factory=GPSettings)
     #: GP for the pure-GP baseline (whole trees of actions, conditions and ``not``).
@@ -69,6 +107,10 @@ class Settings:
             raise ValueError(f"method must be one of {METHODS}")
         if self.tau < 1:
             raise ValueError("tau must be at least 1")
+        if self.min_gain < 0:
+            raise ValueError("min_gain must not be negative")
+        if self.max_rules < 0:
+            raise ValueError("max_rules must not be negative")
 
 
 @dataclass
@@ -83,6 +125,8 @@ class Result:
     stopped_by: str = ""
     #: Episodes spent before the anti-bloat pass (learning proper).
     episodes_learning: int = 0
+    #: Where the search was stuck when it stopped below γ = 1, one line per unsolved level.
+    stuck: list[str] = field(default_factory=list)
 
 
 def compose(conditions: Sequence[Node], acts: Node, tree: Node | None) -> Node:
@@ -133,9 +177,15 @@ class Learner:
         self._basis: tuple[Node, int, Trace] | None = None
         #: Rule candidates played with a trace against the current basis, as
         #: ``(must, must_not, candidate)``: further bases of :meth:`_skip_unchanged`.
-        self._played: list[tuple[int, int, Node]] = []
+        #: ``(must, must_not, keys, candidate, traces)``: rule candidates played with a trace
+        #: (``keys`` its action slot's effect, ``traces`` its kept traces by level).
+        self._played: list[tuple[int, int, Any, Node, dict[int, Trace]]] = []
         self._distinct: dict[int, tuple[tuple[int, Any], ...]] = {}
         self._keep: list[Trace] = []
+        #: The current tree's fitness per level (a new rule may lower none of them).
+        self._current_levels: list[float] | None = None
+        #: Level -> where the search is stuck there (the latest failed search).
+        self.stuck: dict[int, str] = {}
 
     # -- evaluation with bookkeeping ------------------------------------------------------------
 
@@ -182,6 +232,7 @@ class Learner:
         wrap: Callable[[Node], Node],
         threshold: float,
         conds: Sequence[Node] | None = None,
+        seeds: Sequence[Node] = (),
     ):
         def fitness_of(individuals: Sequence[Node]) -> list[float]:
             trees = [wrap(x) for x in individuals]
@@ -189,6 +240,7 @@ class Learner:
                 return self.evaluate(trees)
             pairs = [(conds, x) for x in individuals]
             self._skip_unchanged(pairs, trees)
+            self._resume_hints(pairs, trees)
             scores = self.evaluate(trees, trace=True)
             self._remember(pairs, trees)
             return scores
@@ -202,7 +254,8 @@ class Learner:
             fitness_of,
             self.rng,
             settings,
-            stop=lambda f: f > threshold,
+            stop=lambda f: f >= threshold,
+            seeds=seeds,
             on_generation=on_generation,
         )
         self.generation = 0
@@ -230,6 +283,7 @@ class Learner:
         return self.finish(tree, fitness, stopped_by)
 
     def finish(self, tree: Node | None, fitness: float, stopped_by: str) -> Result:
+        """Prune ``tree`` (the anti-bloat pass) and sum up the run."""
         self.size_before = tree_size(tree)
         episodes_learning = self.evaluator.episodes
         if tree is not None and self.settings.antibloat:
@@ -248,6 +302,10 @@ class Learner:
                 same_as=ev.same_as,
             )
         outcomes = self.evaluator.outcomes([tree], enforce_budget=False)[0]
+        name = getattr(self.evaluator.task, "level_name", lambda lv: f"level {lv + 1}")
+        stuck = [
+            f"{name(lv)}: {text}" for lv, text in sorted(self.stuck.items()) if not outcomes[lv].won
+        ]
         return Result(
             tree=tree,
             fitness=aggregate(outcomes),
@@ -258,6 +316,7 @@ class Learner:
             complete=stopped_by == "solved",
             stopped_by=stopped_by,
             episodes_learning=episodes_learning,
+            stuck=stuck,
         )
 
     def _initial(self) -> tuple[Node | None, float]:
@@ -268,34 +327,86 @@ class Learner:
         i = max(range(len(scores)), key=lambda j: (scores[j], -j))
         if scores[i] > empty:
             return self.actions[i], scores[i]
-        self.phase = "T0 gp"
         prims = gp.primitives(self.actions + self._conditions())
-        result = self._gp(prims, self.settings.slot_gp, lambda x: x, empty)
-        if result.fitness > empty:
-            return result.best, result.fitness
+        for effort in range(self.settings.max_effort + 1):
+            self.phase = "T0 gp" + (f" (effort {effort})" if effort else "")
+            better = math.nextafter(empty, math.inf)
+            result = self._gp(prims, _scaled(self.settings.slot_gp, effort), lambda x: x, better)
+            if result.fitness > empty:
+                return result.best, result.fitness
         return None, empty
 
     def _conditions(self) -> list[Leaf]:
         conditions = getattr(self.evaluator.task, "conditions", None)
         return list(conditions()) if conditions is not None else []
 
-    def _first_unsolved(self, tree: Node | None) -> int:
+    def _unsolved(self, tree: Node | None) -> list[int]:
+        """The levels ``tree`` does not win, the worst first (ties in level order)."""
         outcomes = self.evaluator.outcomes([tree])[0]
-        for level, outcome in enumerate(outcomes):
-            if not outcome.won:
-                return level
-        return 0
+        lost = [lv for lv, o in enumerate(outcomes) if not o.won]
+        return sorted(lost, key=lambda lv: (outcomes[lv].fitness, lv))
 
     def _greedy(self) -> tuple[Node | None, float, str]:
+        """The paper's loop, which widens its search instead of giving up (docs/learning.md,
+        "When no rule improves"): a failed search is repeated at the next effort of
+        :data:`EFFORTS`; when the widest fails too, the tree is pruned and learning goes on from
+        the pruned tree; at the widest effort the GP searches draw new random trees every
+        round.  It stops on γ = 1, the budget (:class:`BudgetSpent`), ``max_rules``, or when a
+        whole round at the widest effort could not play a single new episode."""
         tree, fitness = self._initial()
         if tree is None:
             return tree, fitness, "stuck"
-        tau = self.settings.tau
+        effort = 0
+        pruned: Node | None = None
         while fitness < 1.0:
-            if self.rule >= self.settings.max_rules:
+            self._current_levels = [
+                o.fitness for o in self.evaluator.outcomes([tree], enforce_budget=False)[0]
+            ]
+            if self.settings.max_rules and self.rule >= self.settings.max_rules:
                 return tree, fitness, "max_rules"
             self.evaluator.check_budget()
-            level = self._first_unsolved(tree)
+            before = self.evaluator.episodes
+            found = self._search(tree, fitness, effort)
+            if found is not None:
+                tree, fitness = found
+                self.rule += 1
+                effort = 0
+                continue
+            if effort < self.settings.max_effort:
+                effort += 1
+                continue
+            if self.settings.antibloat and tree != pruned:
+                # Learning goes on after pruning: a rule that helped once may hurt now.
+                self.phase = f"rule {self.rule + 1} prune"
+                tree, fitness = self._prune(tree, fitness)
+                pruned = tree
+                effort = 0
+                continue
+            if self.evaluator.episodes == before:
+                return tree, fitness, "exhausted"
+        return tree, fitness, "solved"
+
+    def _prune(self, tree: Node, fitness: float) -> tuple[Node, float]:
+        ev = self.evaluator
+        recording = ev.can_record
+        return anti_bloat(
+            tree,
+            lambda trees: self.evaluate(trees, record=recording),
+            fitness=fitness,
+            usage_of=ev.usage if recording else None,
+            effectful=ev.task.effectful if recording else None,
+            recorded=ev.recorded if recording else None,
+            same_as=ev.same_as,
+        )
+
+    def _search(self, tree: Node, fitness: float, effort: int) -> tuple[Node, float] | None:
+        """One search for a new rule at ``effort``: the unsolved levels (the worst first; only
+        the first at effort 0, as the paper), each traced, its stall tick and τ windows giving
+        the rule's conditions."""
+        levels = self._unsolved(tree)
+        if effort == 0:
+            levels = levels[:1]
+        for level in levels:
             self.phase = "trace"
             trace = self.evaluator.trace(tree, level)
             # Traces are kept for one rule: candidates of the next one have another T.
@@ -307,71 +418,198 @@ class Learner:
             self._basis = (
                 (tree, level, trace) if trace.effects and effect and _stateless(tree) else None
             )
-            # The paper's window first, then windows moved one τ earlier each (the retries).
-            windows: list[tuple[Node, ...]] = []
-            for attempt in range(self.settings.retries + 1):
+            found = self._new_rule(self._windows(trace, effort), tree, fitness, effort)
+            if found is not None:
+                return found
+            self._note_stuck(level, trace)
+        return None
+
+    def _windows(self, trace: Trace, effort: int) -> list[tuple[Node, ...]]:
+        """The candidate T_cond: the paper's window first, then windows moved one τ earlier
+        each (``retries`` of them); from effort 1 on, ``EFFORTS[effort].shifts`` windows and the
+        windows of τ/2 and 2τ too."""
+        tau = self.settings.tau
+        shifts = max(self.settings.retries, EFFORTS[min(effort, len(EFFORTS) - 1)].shifts)
+        taus = [tau] if effort == 0 else [tau, max(1, tau // 2), 2 * tau]
+        windows: list[tuple[Node, ...]] = []
+        for attempt in range(shifts + 1):
+            for t in taus:
                 conds, _ = rule_conditions(
-                    trace.xs, trace.masks, trace.died, trace.conditions, tau, shift=attempt * tau
+                    trace.xs, trace.masks, trace.died, trace.conditions, t, shift=attempt * tau
                 )
-                if conds not in windows:
+                if conds and conds not in windows:
                     windows.append(conds)
-            found = self._new_rule(windows, tree, fitness)
-            if found is None:
-                return tree, fitness, "stuck"
-            tree, fitness = found
-            self.rule += 1
-        return tree, fitness, "solved"
+        return windows
+
+    def _note_stuck(self, level: int, trace: Trace) -> None:
+        self.stuck[level] = where_stuck(trace, self.settings.tau)
+
+    def _combos(self) -> list[Node]:
+        """Every set of two or more actions as one ``sequence`` (in vocabulary order): with the
+        single actions, all that a rule's action slot can do when every action succeeds."""
+        combos: list[Node] = []
+        for k in range(2, len(self.actions) + 1):
+            for group in itertools.combinations(self.actions, k):
+                combos.append(Seq(list(group)))
+        return combos
 
     def _new_rule(
-        self, windows: Sequence[Sequence[Node]], tree: Node, fitness: float
+        self, windows: Sequence[Sequence[Node]], tree: Node, fitness: float, effort: int = 0
     ) -> tuple[Node, float] | None:
-        """A strict improvement ``fallback(sequence(conds, acts), T)``, or None.
+        """A worthwhile improvement ``fallback(sequence(conds, acts), T)``, or None.
 
-        ``windows`` are the candidate T_cond, the paper's window first.  For each, the paper's
-        step 3: every single action behind all its conditions.  *Condition relaxation* (btc's
-        addition, docs/learning.md) when it has several conditions: each single condition with
-        each single action — a rule whose trigger needs every condition of the window often
-        stops firing one tick later (Mario moved, the window's cells shifted), which releases
-        the jump key too early.  Per window: greedy (all conditions), greedy (relaxed), GP for
-        the slot behind all conditions, GP behind the best single condition; then the next
-        window.
+        ``windows`` are the candidate T_cond, the paper's window first.  At effort 0, for each:
+        the paper's step 3 (every single action behind all its conditions); *condition
+        relaxation* (each single condition with each single action — a rule whose trigger needs
+        every condition of the window often stops firing one tick later, Mario moved and the
+        window's cells shifted, which releases the jump key too early); then GP for the slot
+        behind all conditions and behind the best single condition.  From effort 1 on, the
+        action slot is searched exhaustively (every set of actions, which is everything a tree
+        of always-succeeding actions can do), the rule may also go last (just before T's final
+        fallback child) and the final child itself may be replaced; the GP searches grow with
+        the effort (:func:`_scaled`).
         """
         number = self.rule + 1
+        acts = list(self.actions) if effort == 0 else list(self.actions) + self._combos()
+        slots: list[tuple[str, list[Node]]] = []
         for w, conds in enumerate(windows):
             where = f" (window {w + 1})" if w else ""
-            searches = [("", [[(list(conds), a) for a in self.actions]])]
+            tag = f" e{effort}" if effort else ""
+            searches = [("", [[(list(conds), a) for a in acts]])]
             if len(conds) > 1:
                 # One batch per condition, so that later conditions' candidates can be proved
                 # to play like earlier ones (:meth:`_skip_unchanged`); the choice is the same
                 # as from one batch of all pairs: the best, ties to the first.
-                searches.append(("relaxed ", [[([c], a) for a in self.actions] for c in conds]))
-            slots: list[tuple[str, list[Node]]] = []
+                searches.append(("relaxed ", [[([c], a) for a in acts] for c in conds]))
             for label, batches in searches:
-                self.phase = f"rule {number} {label}greedy{where}"
+                self.phase = f"rule {number}{tag} {label}greedy{where}"
                 best: tuple[float, Node, list[Node]] | None = None
+                accepted: tuple[float, Node] | None = None
                 for pairs in batches:
                     candidates = [compose(c, a, tree) for c, a in pairs]
                     self._skip_unchanged(pairs, candidates)
+                    self._resume_hints(pairs, candidates)
                     scores = self.evaluate(candidates, trace=True)
                     self._remember(pairs, candidates)
                     for (c, _), candidate, score in zip(pairs, candidates, scores, strict=True):
                         if best is None or score > best[0]:
                             best = (score, candidate, c)
+                    pick = self._acceptable(candidates, scores, fitness)
+                    if pick is not None and (accepted is None or pick[0] > accepted[0]):
+                        accepted = pick
+                if accepted is not None:
+                    return accepted[1], accepted[0]
                 assert best is not None
-                if best[0] > fitness:
-                    return best[1], best[0]
                 slots.append((f"{label}gp{where}", best[2]))
-            for label, chosen in slots:
-                self.phase = f"rule {number} {label}"
-                result = self._gp(
-                    self.action_prims,
-                    self.settings.slot_gp,
-                    lambda acts, c=chosen: compose(c, acts, tree),
-                    fitness,
-                    conds=chosen,
-                )
-                if result.fitness > fitness:
-                    return compose(chosen, result.best, tree), result.fitness
+            if effort >= 2:
+                found = self._elsewhere(conds, acts, tree, fitness, f"rule {number}{tag}{where}")
+                if found is not None:
+                    return found
+            if effort == 0:
+                found = self._slot_gp(slots, tree, fitness, number, effort)
+                slots = []
+                if found is not None:
+                    return found
+        if effort:
+            found = self._slot_gp(slots[:2], tree, fitness, number, effort)
+            if found is not None:
+                return found
+        if effort >= 3:
+            return self._restart(tree, fitness, effort)
+        return None
+
+    def _slot_gp(
+        self,
+        slots: Sequence[tuple[str, list[Node]]],
+        tree: Node,
+        fitness: float,
+        number: int,
+        effort: int,
+    ) -> tuple[Node, float] | None:
+        settings = _scaled(self.settings.slot_gp, effort)
+        for label, chosen in slots:
+            self.phase = f"rule {number}{f' e{effort}' if effort else ''} {label}"
+            result = self._gp(
+                self.action_prims,
+                settings,
+                lambda acts, c=chosen: compose(c, acts, tree),
+                fitness + self.settings.min_gain,
+                conds=chosen,
+            )
+            candidate = compose(chosen, result.best, tree)
+            pick = self._acceptable([candidate], [result.fitness], fitness)
+            if pick is not None:
+                return pick[1], pick[0]
+        return None
+
+    def _elsewhere(
+        self, conds: Sequence[Node], acts: Sequence[Node], tree: Node, fitness: float, phase: str
+    ) -> tuple[Node, float] | None:
+        """Effort 2: the rule with the lowest priority (just before T's final fallback child,
+        so it never overrides an earlier rule), and T's final child replaced by each action
+        set (the default action T0 chose is often not the one the whole level wants)."""
+        if not isinstance(tree, Fallback) or tree.memory:
+            return None
+        *rules, default = tree.children
+        self.phase = phase + " last"
+        candidates: list[Node] = []
+        for a in acts:
+            rule = compose(conds, a, None)
+            candidates.append(Fallback([*rules, rule, default]))
+        for a in acts:
+            if a != default:
+                candidates.append(Fallback([*rules, a]))
+        scores = self.evaluate(candidates)
+        pick = self._acceptable(candidates, scores, fitness)
+        return (pick[1], pick[0]) if pick is not None else None
+
+    def _restart(self, tree: Node, fitness: float, effort: int) -> tuple[Node, float] | None:
+        """Effort 3 and more: GP over whole trees, seeded with T and the best trees seen (a
+        restart from the best tree so far), with a population that grows with the effort."""
+        prims = gp.Primitives(
+            {"action": tuple(self.actions), "condition": tuple(self._conditions())}
+            if self._conditions()
+            else {"action": tuple(self.actions)},
+            ("sequence", "fallback"),
+            ("not",),
+        )
+        size = max(tree_size(tree) + 6, self.settings.full_gp.max_size)
+        base = self.settings.full_gp
+        settings = GPSettings(
+            population=base.population * (effort - 2),
+            generations=10,
+            selection=base.selection,
+            p_c=base.p_c,
+            elite=base.elite,
+            max_depth=max(base.max_depth, ast.depth(tree) + 1),
+            max_size=size,
+            init_depth=base.init_depth,
+        )
+        self.phase = f"rule {self.rule + 1} e{effort} restart gp"
+        result = self._gp(
+            prims, settings, lambda x: x, fitness + self.settings.min_gain, seeds=[tree]
+        )
+        pick = self._acceptable([result.best], [result.fitness], fitness)
+        return (pick[1], pick[0]) if pick is not None else None
+
+    def _acceptable(
+        self, candidates: Sequence[Node], scores: Sequence[float], fitness: float
+    ) -> tuple[float, Node] | None:
+        """The best candidate worth keeping, ties to the first: it gains at least
+        ``min_gain`` (or wins every level) and loses on no level against the current tree."""
+        current = self._current_levels
+        order = sorted(range(len(candidates)), key=lambda i: (-scores[i], i))
+        for i in order:
+            score = scores[i]
+            if score < 1.0 and score < fitness + self.settings.min_gain:
+                return None
+            if score <= fitness:
+                return None
+            per_level = self.evaluator.outcomes([candidates[i]], enforce_budget=False)[0]
+            if current is None or all(
+                o.fitness >= f - 1e-12 for o, f in zip(per_level, current, strict=True)
+            ):
+                return score, candidates[i]
         return None
 
     def _skip_unchanged(
@@ -410,13 +648,40 @@ class Learner:
             must, must_not = masks
             if self._plays_like(trace, 0, -1, must, must_not, keys):
                 ev.same_as(candidate, tree, levels=[level])
-            for must1, must_not1, other in self._played:
-                for lv in range(ev.task.n_levels):
-                    seen = ev.trace_of(other, lv)
-                    if seen is not None and self._plays_like(
-                        seen, must1, must_not1, must, must_not, keys
-                    ):
+            for must1, must_not1, keys1, other, traces in self._played:
+                # Where X's rule fired it pressed keys1; the candidate must press the same there.
+                if keys1 != keys:
+                    continue
+                for lv, seen in traces.items():
+                    if self._plays_like(seen, must1, must_not1, must, must_not, keys):
                         ev.same_as(candidate, other, levels=[lv])
+
+    def _resume_hints(
+        self, pairs: Sequence[tuple[Sequence[Node], Node]], candidates: Sequence[Node]
+    ) -> None:
+        """Tell the evaluator where each rule candidate's episode on T's traced level first
+        differs from T's: the first tick where the rule's conditions hold in T's trace.  Until
+        then the candidate ticks the same conditions (they only read the world) and then T's
+        rules, so it plays T's ticks (the argument of :meth:`_skip_unchanged`), and a task with
+        checkpoints resumes there instead of replaying the prefix (docs/learning.md, "Episodes
+        that resume")."""
+        if self._basis is None or not getattr(self.evaluator.task, "resumable", False):
+            return
+        tree, level, trace = self._basis
+        first: dict[tuple[int, int], int | None] = {}
+        for (conds, _), candidate in zip(pairs, candidates, strict=True):
+            masks = self._masks(conds, trace.conditions)
+            if masks is None:
+                continue
+            if masks not in first:
+                must, must_not = masks
+                first[masks] = next(
+                    (t for t, m in enumerate(trace.masks) if m & must == must and not m & must_not),
+                    None,
+                )
+            tick = first[masks]
+            if tick:  # None: never fires (plays like T); 0: nothing to skip
+                self.evaluator.resume[(candidate, level)] = (tree, tick)
 
     @staticmethod
     def _masks(conds: Sequence[Node], conditions: Sequence[Leaf]) -> tuple[int, int] | None:
@@ -457,13 +722,18 @@ class Learner:
         if self._basis is None:
             return
         conditions = self._basis[2].conditions
-        for (conds, _), candidate in zip(pairs, candidates, strict=True):
+        effect = self.evaluator.task.effect  # type: ignore[attr-defined]
+        for (conds, acts), candidate in zip(pairs, candidates, strict=True):
             masks = self._masks(conds, conditions)
-            if masks is not None and any(
-                self.evaluator.trace_of(candidate, lv) is not None
-                for lv in range(self.evaluator.task.n_levels)
-            ):
-                self._played.append((*masks, candidate))
+            if masks is None:
+                continue
+            traces = {}
+            for lv in range(self.evaluator.task.n_levels):
+                seen = self.evaluator.trace_of(candidate, lv)
+                if seen is not None:
+                    traces[lv] = seen
+            if traces:
+                self._played.append((*masks, effect(acts), candidate, traces))
 
     def _pure_gp(self) -> tuple[Node | None, float]:
         self.phase = "gp"
@@ -483,6 +753,18 @@ class Learner:
         )
         result = self._gp(prims, self.settings.full_gp, lambda x: x, 1.0 - 1e-12)
         return result.best, result.fitness
+
+
+def where_stuck(trace: Trace, tau: int) -> str:
+    """Where and how T fails in ``trace``: the x position (and tile) of the stall tick and what
+    happened there, e.g. ``"x 1234 (tile 77): fell into a gap"``."""
+    tick = stall_tick(trace.xs, trace.died, tau)
+    x = trace.xs[min(tick, len(trace.xs) - 1)] if trace.xs else 0.0
+    cause = trace.cause or {
+        "dead": "died",
+        "timeout": "ran out of time",
+    }.get(trace.outcome.status, trace.outcome.status or "no progress")
+    return f"x {x:.0f} (tile {int(x) // 16}), tick {tick}: {cause}"
 
 
 def _stateless(tree: Node) -> bool:

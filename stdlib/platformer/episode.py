@@ -34,9 +34,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from btc.stdlib.platformer.levels import MODE_NAMES, FitnessWeights, Level
+from btc.stdlib.platformer.snapshot import snapshot
 from btc.stdlib.platformer.vocabulary import PlatformerContext, observe
 
-__all__ = ["run_episode", "EpisodeResult", "Trace", "fitness", "KEY_LETTERS", "key_letters"]
+__all__ = [
+    "run_episode",
+    "EpisodeResult",
+    "Trace",
+    "Checkpoint",
+    "fitness",
+    "KEY_LETTERS",
+    "key_letters",
+]
 
 #: The trace script's key letters (LEFT, RIGHT, DOWN, SPEED, JUMP = bits 1, 2, 4, 8, 16).
 KEY_LETTERS = "LRDSJ"
@@ -149,6 +158,17 @@ def _scorer(weights: FitnessWeights, length: float) -> Callable[..., float]:
     return score
 
 
+@dataclass(frozen=True)
+class Checkpoint:
+    """An episode stopped before a tick: an exact copy of the world and the episode's own
+    bookkeeping (best x so far and when), so that :func:`run_episode` can go on from there
+    exactly as the uninterrupted episode would (the engine is deterministic)."""
+
+    world: Any  # engine.World, never stepped (resuming steps a copy of it)
+    best_x: float
+    best_tick: int
+
+
 def run_episode(
     tree: Any,
     level: Level,
@@ -157,12 +177,22 @@ def run_episode(
     stall_ticks: int | None = None,
     max_ticks: int | None = None,
     on_tick: Callable[[Any, PlatformerContext], None] | None = None,
+    start: Checkpoint | None = None,
+    checkpoints: list[Checkpoint] | None = None,
+    every: int = 25,
 ) -> EpisodeResult:
     """Play ``level`` with ``tree`` from the start and return the result.
 
     ``tree`` has ``.tick(ctx)`` and ``.reset()`` (a compiled :class:`btc.Tree` or an
     interpreter), or is a plain callable ``f(ctx)``.  ``on_tick(world, ctx)`` is called after
     every step (drawing frames, recording node statuses).
+
+    ``start`` resumes an episode at a :class:`Checkpoint` (from tick ``start.world.tick``) instead
+    of playing from tick 0: the result is the whole episode's, provided the ticks before the
+    checkpoint are the ones ``tree`` would have played (the caller's proof; the learner's rule
+    candidates play like T until their rule first fires).  With ``trace``, only the ticks from
+    the checkpoint on are recorded.  ``checkpoints``, when given, receives a checkpoint before
+    every ``every``-th tick of this episode.
     """
     if hasattr(tree, "tick"):
         if hasattr(tree, "reset"):
@@ -173,13 +203,16 @@ def run_episode(
     else:
         raise TypeError("run_episode needs a tree with .tick(ctx) or a callable f(ctx)")
 
-    world = level.world()
+    if start is None:
+        world = level.world()
+        best_x = world.mario.x
+        best_tick = 0
+    else:
+        world = snapshot(start.world)
+        best_x, best_tick = start.best_x, start.best_tick
     ctx = PlatformerContext(world)
-    mario = world.mario
-    start_x = mario.x
-    best_x = start_x
+    start_x = world.start_x
     score = _scorer(level.fitness, world.exit_x - start_x)
-    best_tick = 0
     stalled = False
     limit = max_ticks if max_ticks is not None else -1
     step = world.step
@@ -192,6 +225,8 @@ def run_episode(
     gammas: list[float] = []
 
     while world.status == "RUNNING" and world.tick != limit:
+        if checkpoints is not None and world.tick % every == 0:
+            checkpoints.append(Checkpoint(snapshot(world), best_x, best_tick))
         ctx.keys = 0
         if trace:
             masks.append(observe(ctx, radius))
