@@ -13,6 +13,8 @@ and after anti-bloat) and is written atomically.  Ctrl-C writes the best tree so
 from __future__ import annotations
 
 import argparse
+import contextlib
+import glob
 import json
 import os
 import shlex
@@ -126,13 +128,83 @@ def _probability(text: str) -> float:
     return value
 
 
+def parse_seeds(text: str, *, key: str = "--seeds") -> list[int]:
+    """``"100-149"``, ``"1,3,5"``, ``"7"`` or a mix (``"1-3,9"``) -> the seeds, in order."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        low, dash, high = part.partition("-")
+        try:
+            if dash and low:
+                a, b = int(low), int(high)
+                if b < a:
+                    raise ValueError
+                if b - a >= 100_000:
+                    raise LearnError(f"seed range {part!r} is too large", key=key)
+                seeds.extend(range(a, b + 1))
+            else:
+                seeds.append(int(part))
+        except ValueError:
+            raise LearnError(
+                f"bad seeds {part!r}: expected N, N-M or a comma-separated list", key=key
+            ) from None
+    return seeds
+
+
+def expand_levels(specs: list[str], seeds: str | None = None, *, key: str = "LEVEL") -> list[str]:
+    """The levels named on the command line, one spec each (a path, or ``path@seed``).
+
+    A spec may be a glob (``levels/*.txt``, sorted), a file, or ``gen.yaml@SEEDS`` (a
+    ``generate:`` level.yaml played with each seed; SEEDS as :func:`parse_seeds`); ``seeds``
+    (``--seeds``) gives the seeds of every ``.yaml`` named without ``@``."""
+    out: list[str] = []
+    for spec in specs:
+        path, at, tail = spec.rpartition("@")
+        if at and path and tail and tail[0].isdigit():
+            out.extend(f"{path}@{n}" for n in parse_seeds(tail, key=key))
+            continue
+        if any(ch in spec for ch in "*?["):
+            matches = sorted(glob.glob(spec))
+            if not matches:
+                raise LearnError(f"no level matches {spec!r}", key=key)
+        else:
+            matches = [spec]
+        for m in matches:
+            if seeds is not None and m.lower().endswith((".yaml", ".yml")):
+                out.extend(f"{m}@{n}" for n in parse_seeds(seeds))
+            else:
+                out.append(m)
+    return out
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "levels",
         nargs="*",
         metavar="LEVEL",
-        help="level files (.yaml or framework .txt); one tree is learned for all of them "
+        help="level files (.yaml or framework .txt), globs, or GEN.yaml@SEEDS (a generator "
+        "level with each seed, e.g. gen.yaml@100-149); one tree is learned for all of them "
         "(default: examples/testbed1.yaml)",
+    )
+    parser.add_argument(
+        "--seeds",
+        metavar="SEEDS",
+        help="generator seeds (100-149, 1,3,5) for every LEVEL .yaml given without @SEEDS",
+    )
+    parser.add_argument(
+        "--validate",
+        action="append",
+        metavar="LEVEL",
+        help="held-out validation levels (same forms as LEVEL; may be repeated): every tree "
+        "the learner adopts is played there and the one best on validation is written",
+    )
+    parser.add_argument(
+        "--curriculum",
+        type=_count,
+        default=0,
+        metavar="K",
+        help="start with the K easiest levels and add K more whenever those are won or the "
+        "search on them is stuck (default 0: all levels at once)",
     )
     parser.add_argument("-o", "--output", required=True, metavar="OUT.bt", help="the tree file")
     parser.add_argument(
@@ -223,6 +295,7 @@ _SETTING_KEYS = (
     "stall_ticks",
     "max_rules",
     "min_gain",
+    "curriculum",
     "no_antibloat",
 )
 
@@ -247,6 +320,7 @@ def _settings_of(options: dict[str, Any]) -> Settings:
         tau=options["tau"],
         max_rules=options["max_rules"],
         min_gain=options.get("min_gain", 0.002),
+        curriculum=options.get("curriculum", 0),
         antibloat=not options["no_antibloat"],
         slot_gp=slot,
         full_gp=full,
@@ -266,6 +340,7 @@ def _command(options: dict[str, Any], levels: list[str], output: str) -> str:
         "stall_ticks": DEFAULT_STALL_TICKS,
         "max_rules": 0,
         "min_gain": 0.002,
+        "curriculum": 0,
         "no_antibloat": False,
     }
     words += ["--seed", str(options["seed"])]
@@ -277,6 +352,12 @@ def _command(options: dict[str, Any], levels: list[str], output: str) -> str:
         words += [flag] if isinstance(value, bool) else [flag, str(value)]
     for part in options.get("budget") or []:
         words += ["--budget", part]
+    if options.get("validate"):
+        words += (
+            ["--validate", *options["validate"]]
+            if len(options["validate"]) == 1
+            else [w for spec in options["validate"] for w in ("--validate", spec)]
+        )
     return shlex.join(words)
 
 
@@ -342,20 +423,31 @@ def render_output(
     size_after: int,
     timing: bool,
     note: str = "",
+    method: str = "greedy",
+    validation: tuple[list[str], list[Any], Evaluator] | None = None,
 ) -> str:
-    """The .bt file: the header comment block, then the formatted module."""
+    """The .bt file: the header comment block, then the formatted module.  Every figure in
+    it is of the tree written below it."""
     from btc.stdlib.learner.fitness import as_module
 
     import btc
 
-    lines = ["# Learned by `btc learn` (greedy + GP learner, docs/learning.md)."]
+    how = "the pure-GP baseline" if method == "gp" else "greedy + GP learner"
+    lines = [f"# Learned by `btc learn` ({how}, docs/learning.md)."]
     if note:
         lines.append(f"# NOTE: {note}")
     lines.append(f"# command: {command}")
     lines.append(f"# seed: {seed}")
-    lines.append(f"# levels: {' '.join(levels)}")
-    for path, fitness, w in zip(levels, per_level, won, strict=True):
-        lines.append(f"# fitness: {fitness:.6f} on {path}{' (completed)' if w else ''}")
+    lines.append(f"# levels: {' '.join(levels) if len(levels) <= 20 else f'{len(levels)} levels'}")
+    _level_lines(lines, "fitness", levels, per_level, won)
+    lines.append(f"# training: won {sum(won)} of {len(won)} levels")
+    if validation is not None:
+        names, held, validator = validation
+        _level_lines(lines, "validation", names, [o.fitness for o in held], [o.won for o in held])
+        lines.append(
+            f"# validation: won {sum(o.won for o in held)} of {len(held)} levels "
+            f"({validator.episodes} episodes)"
+        )
     lines.append(
         f"# episodes: {evaluator.episodes} (cache hits {evaluator.cache_hits}, "
         f"ticks simulated {evaluator.ticks})"
@@ -365,20 +457,44 @@ def render_output(
     lines.append(f"# tree size: {size_before} nodes before anti-bloat, {size_after} after")
     if result is not None:
         lines.append(f"# rules added: {result.rules}; stopped: {result.stopped_by}")
+        for where in result.stuck:
+            lines.append(f"# stuck: {where}")
     return "\n".join(lines) + "\n\n" + btc.format(as_module(tree))
+
+
+def _level_lines(
+    lines: list[str], label: str, names: list[str], fitness: list[float], won: list[bool]
+) -> None:
+    """One header line per level (only the lost ones past 20 levels)."""
+    many = len(names) > 20
+    for path, f, w in zip(names, fitness, won, strict=True):
+        if many and w:
+            continue
+        lines.append(f"# {label}: {f:.6f} on {path}{' (completed)' if w else ''}")
 
 
 def execute(args: argparse.Namespace) -> int:
     options = {key: getattr(args, key) for key in _SETTING_KEYS}
     options["budget"] = args.budget
-    levels = list(args.levels)
+    levels = expand_levels(list(args.levels), args.seeds)
+    validation = expand_levels(list(args.validate or []), None, key="--validate")
+    options["validate"] = validation
+    options["validate_args"] = list(args.validate or [])
+    options["level_args"] = [*args.levels, *(["--seeds", args.seeds] if args.seeds else [])]
     entries: list = []
     elapsed_offset = 0.0
     if args.resume:
         saved, entries, elapsed_offset = checkpoint.load(args.resume)
         try:
             levels = list(saved["levels"])
-            options = {key: saved["options"][key] for key in (*_SETTING_KEYS, "budget")}
+            given = saved["options"]
+            options = {key: given[key] for key in (*_SETTING_KEYS, "budget") if key in given}
+            options.setdefault("min_gain", 0.002)
+            options.setdefault("curriculum", 0)
+            validation = list(given.get("validate", []))
+            options["validate"] = validation
+            options["validate_args"] = list(given.get("validate_args", validation))
+            options["level_args"] = list(given.get("level_args", levels))
         except (KeyError, TypeError):
             raise checkpoint.CheckpointError(
                 "damaged checkpoint: no settings", filename=args.resume
@@ -392,8 +508,13 @@ def execute(args: argparse.Namespace) -> int:
         raise LearnError(str(e)) from None
     task = PlatformerTask(levels, stall_ticks=options["stall_ticks"])
     _ = task.levels  # load (and validate) every level before anything starts
+    held_out = (
+        PlatformerTask(validation, stall_ticks=options["stall_ticks"]) if validation else None
+    )
+    if held_out is not None:
+        _ = held_out.levels
     workers = args.workers or os.cpu_count() or 1
-    command = _command(options, levels, args.output)
+    command = _command(options, options["level_args"] or levels, args.output)
     out_folder = Path(args.output).parent
     if str(out_folder) and not out_folder.is_dir():
         raise LearnError("the output folder does not exist", filename=args.output)
@@ -405,7 +526,13 @@ def execute(args: argparse.Namespace) -> int:
     progress = Progress(None if args.quiet else sys.stderr, log)
     evaluator = Evaluator(task, workers=workers, budget=budget, elapsed_offset=elapsed_offset)
     evaluator.preload(entries)
-    learner = Learner(evaluator, settings, observer=progress)
+    validator = Evaluator(held_out, workers=workers) if held_out is not None else None
+    learner = Learner(
+        evaluator,
+        settings,
+        observer=progress,
+        validate=(lambda tree: validator.fitness([tree])[0]) if validator is not None else None,
+    )
     last_checkpoint = [evaluator.elapsed]
 
     def save_checkpoint() -> None:
@@ -425,7 +552,7 @@ def execute(args: argparse.Namespace) -> int:
 
     learner.observer = observe
     try:
-        with evaluator:
+        with evaluator, validator or contextlib.nullcontext():
             try:
                 result = learner.run()
             except KeyboardInterrupt:
@@ -439,11 +566,14 @@ def execute(args: argparse.Namespace) -> int:
                 )
                 return 130
             save_checkpoint()
-            progress.show(learner_event(learner))
+            tree = result.tree if result.tree is not None else task.actions()[0]
+            outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
+            held = validator.outcomes([tree])[0] if validator is not None else None
+            progress.show(learner_event(learner))  # the same counts as the header's
             progress.done()
-            outcomes = evaluator.outcomes([result.tree], enforce_budget=False)[0]
+            size = ast.size(tree)
             text = render_output(
-                result.tree if result.tree is not None else task.actions()[0],
+                tree,
                 result,
                 command=command,
                 seed=options["seed"],
@@ -451,21 +581,32 @@ def execute(args: argparse.Namespace) -> int:
                 per_level=[o.fitness for o in outcomes],
                 won=[o.won for o in outcomes],
                 evaluator=evaluator,
-                size_before=result.size_before,
-                size_after=result.size_after,
+                size_before=result.size_before if result.tree is not None else size,
+                size_after=size,
                 timing=not args.no_timing,
+                method=options["method"],
+                validation=(validation, held, validator) if held is not None else None,
             )
             write_atomic(args.output, text)
     finally:
         if log is not None:
             log.close()
-    summary = ", ".join(f"{f:.4f}" for f in result.per_level)
+    wins = sum(o.won for o in outcomes)
+    shown = result.per_level if len(result.per_level) <= 8 else []
+    summary = f" ({', '.join(f'{f:.4f}' for f in shown)})" if shown else ""
     if not args.quiet:
+        line = (
+            f"btc learn: fitness {result.fitness:.4f}{summary}; won {wins} of {len(outcomes)}"
+            f" training levels"
+        )
+        if held is not None:
+            line += f", {sum(o.won for o in held)} of {len(held)} validation levels"
         print(
-            f"btc learn: fitness {result.fitness:.4f} ({summary}); {evaluator.episodes} "
-            f"episodes; {result.size_after} nodes; wrote {args.output}",
+            f"{line}; {evaluator.episodes} episodes; {size} nodes; wrote {args.output}",
             file=sys.stderr,
         )
+        for text_line in result.stuck:
+            print(f"btc learn: stuck on {text_line}", file=sys.stderr)
     return 0 if result.fitness >= 1.0 else 1
 
 
@@ -499,5 +640,6 @@ def _write_best(args, learner: Learner, evaluator: Evaluator, command, options, 
         size_after=size,
         timing=not args.no_timing,
         note="interrupted: the best tree so far, before anti-bloat",
+        method=options["method"],
     )
     write_atomic(args.output, text)

@@ -173,9 +173,9 @@ class PlatformerTask:
     @property
     def levels(self) -> list[Any]:
         if self._levels is None:
-            from btc.stdlib.platformer import load_level
+            from btc.stdlib.platformer.levels import load_spec
 
-            self._levels = [load_level(p) for p in self.paths]
+            self._levels = [load_spec(p) for p in self.paths]
         return self._levels
 
     @property
@@ -530,6 +530,9 @@ class Evaluator:
         #: (set by the learner for rule candidates), so its episode may resume from T's
         #: checkpoints (``Task.run(..., resume=)``; tasks without checkpoints ignore it).
         self.resume: dict[tuple[Node | None, int], tuple[Node, int]] = {}
+        #: The levels that count (a curriculum's current set): fitness is the mean γ over
+        #: them, and outcomes lists are in this order.  All levels unless :meth:`set_active`.
+        self.active: list[int] = list(range(task.n_levels))
         self._bases_counted: set[tuple[Node, int]] = set()
         self._clock = clock
         self._start = clock() - elapsed_offset
@@ -593,6 +596,11 @@ class Evaluator:
         out: a resumed run derives them again at the same point)."""
         return [(n, lv, o) for (n, lv), o in self.cache.items() if (n, lv) not in self.derived]
 
+    def set_active(self, levels: Iterable[int]) -> None:
+        """Count only ``levels`` from now on (in that order)."""
+        self.active = list(levels)
+        self._recorded.clear()  # usages over another set of levels
+
     def check_budget(self) -> None:
         if self.budget.spent(self.episodes, self.elapsed):
             raise BudgetSpent()
@@ -654,7 +662,7 @@ class Evaluator:
         record: bool = False,
         trace: bool = False,
     ):
-        """Per node, the list of its outcomes on every level (simulating cache misses).
+        """Per node, the list of its outcomes on every active level (simulating cache misses).
 
         With ``record``, cache misses are simulated by :meth:`Task.record` and their usage is
         kept; a preloaded outcome is then simulated again at its first use (counted once, as
@@ -663,7 +671,7 @@ class Evaluator:
         resimulate = record or trace
         if enforce_budget:
             self.check_budget()
-        levels = range(self.task.n_levels)
+        levels = self.active
         jobs: list[tuple[Node | None, int]] = []
         queued: set[tuple[Node | None, int]] = set()
         for node in nodes:
@@ -709,7 +717,7 @@ class Evaluator:
     def _complete_usage(self, node: Node) -> None:
         if node in self._recorded:
             return
-        levels = range(self.task.n_levels)
+        levels = self.active
         if all((node, level) in self.usages for level in levels):
             total: dict[tuple[int, ...], int] = {}
             for level in levels:
@@ -720,7 +728,7 @@ class Evaluator:
     def usage(self, node: Node) -> dict[tuple[int, ...], int]:
         """The usage of ``node`` over all levels (the union of the status bits per address),
         recording the episodes not recorded yet (each a real, counted simulation)."""
-        jobs = [(node, lv) for lv in range(self.task.n_levels) if (node, lv) not in self.usages]
+        jobs = [(node, lv) for lv in self.active if (node, lv) not in self.usages]
         if jobs:
             self._store(jobs, self._simulate(jobs, True), True)
         return self._recorded[node]

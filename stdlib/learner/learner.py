@@ -90,6 +90,9 @@ class Settings:
     #: progress on a 200-tile level); and a rule that lowers any training level's fitness is
     #: never kept, whatever it gains elsewhere.
     min_gain: float = 0.002
+    #: Curriculum: 0 learns on all levels at once; k > 0 starts with the k easiest levels and
+    #: adds k more whenever those are all won or the widest search on them fails.
+    curriculum: int = 0
     #: The widest search (:data:`EFFORTS`): when it fails too, the tree is pruned and learning
     #: goes on from there; searches at the widest effort repeat with fresh random GP trees.
     max_effort: int = 4
@@ -127,6 +130,8 @@ class Result:
     episodes_learning: int = 0
     #: Where the search was stuck when it stopped below γ = 1, one line per unsolved level.
     stuck: list[str] = field(default_factory=list)
+    #: The tree's fitness on the validation levels (None without validation).
+    validation: float | None = None
 
 
 def compose(conditions: Sequence[Node], acts: Node, tree: Node | None) -> Node:
@@ -158,9 +163,19 @@ class Learner:
     """
 
     def __init__(
-        self, evaluator: Evaluator, settings: Settings, *, observer: Observer | None = None
+        self,
+        evaluator: Evaluator,
+        settings: Settings,
+        *,
+        observer: Observer | None = None,
+        validate: Callable[[Node], float] | None = None,
     ) -> None:
         self.evaluator = evaluator
+        #: Held-out validation: ``validate(tree)`` is the tree's fitness on the validation
+        #: levels.  Every tree the learner adopts is validated, and the result is the one
+        #: best on validation (ties to the later, more trained one).
+        self.validate = validate
+        self.validated: tuple[float, Node] | None = None
         self.settings = settings
         self.observer = observer
         self.rng = random.Random(settings.seed)
@@ -283,7 +298,11 @@ class Learner:
         return self.finish(tree, fitness, stopped_by)
 
     def finish(self, tree: Node | None, fitness: float, stopped_by: str) -> Result:
-        """Prune ``tree`` (the anti-bloat pass) and sum up the run."""
+        """Prune ``tree`` (the anti-bloat pass) and sum up the run, over every level."""
+        if len(self.evaluator.active) != self.evaluator.task.n_levels:
+            self.evaluator.set_active(range(self.evaluator.task.n_levels))
+            if tree is not None:
+                fitness = self.evaluate([tree], enforce_budget=False)[0]
         self.size_before = tree_size(tree)
         episodes_learning = self.evaluator.episodes
         if tree is not None and self.settings.antibloat:
@@ -301,11 +320,15 @@ class Learner:
                 recorded=ev.recorded if recording else None,
                 same_as=ev.same_as,
             )
+        self._adopted(tree)
+        if self.validated is not None and self.validated[1] != tree:
+            tree = self.validated[1]  # the best on validation, not the last one
+            self.size_before = tree_size(tree)
         outcomes = self.evaluator.outcomes([tree], enforce_budget=False)[0]
         name = getattr(self.evaluator.task, "level_name", lambda lv: f"level {lv + 1}")
         stuck = [
             f"{name(lv)}: {text}" for lv, text in sorted(self.stuck.items()) if not outcomes[lv].won
-        ]
+        ]  # (the final outcomes are over all levels: finish() makes every level active)
         return Result(
             tree=tree,
             fitness=aggregate(outcomes),
@@ -317,6 +340,7 @@ class Learner:
             stopped_by=stopped_by,
             episodes_learning=episodes_learning,
             stuck=stuck,
+            validation=self.validated[0] if self.validated is not None else None,
         )
 
     def _initial(self) -> tuple[Node | None, float]:
@@ -343,8 +367,12 @@ class Learner:
     def _unsolved(self, tree: Node | None) -> list[int]:
         """The levels ``tree`` does not win, the worst first (ties in level order)."""
         outcomes = self.evaluator.outcomes([tree])[0]
-        lost = [lv for lv, o in enumerate(outcomes) if not o.won]
-        return sorted(lost, key=lambda lv: (outcomes[lv].fitness, lv))
+        lost = [
+            (o.fitness, lv)
+            for lv, o in zip(self.evaluator.active, outcomes, strict=True)
+            if not o.won
+        ]
+        return [lv for _, lv in sorted(lost)]
 
     def _greedy(self) -> tuple[Node | None, float, str]:
         """The paper's loop, which widens its search instead of giving up (docs/learning.md,
@@ -356,9 +384,29 @@ class Learner:
         tree, fitness = self._initial()
         if tree is None:
             return tree, fitness, "stuck"
+        self._adopted(tree)
+        waiting = self._curriculum(tree)
+        if waiting:
+            fitness = self.evaluate([tree])[0]
+            self.best, self.best_fitness = tree, fitness
         effort = 0
         pruned: Node | None = None
-        while fitness < 1.0:
+        widest_failed = False
+        while True:
+            if fitness >= 1.0 or (waiting and widest_failed):
+                widest_failed = False
+                if not waiting:
+                    break
+                # The curriculum's next levels: when the current ones are all won, or the
+                # widest search on them failed (new levels bring new stall points).
+                step = max(1, self.settings.curriculum)
+                self.evaluator.set_active([*self.evaluator.active, *waiting[:step]])
+                waiting = waiting[step:]
+                self.phase = f"curriculum {len(self.evaluator.active)} levels"
+                fitness = self.evaluate([tree])[0]
+                self.best, self.best_fitness = tree, fitness
+                effort = 0
+                continue
             self._current_levels = [
                 o.fitness for o in self.evaluator.outcomes([tree], enforce_budget=False)[0]
             ]
@@ -371,9 +419,13 @@ class Learner:
                 tree, fitness = found
                 self.rule += 1
                 effort = 0
+                self._adopted(tree)
                 continue
             if effort < self.settings.max_effort:
                 effort += 1
+                continue
+            if waiting:
+                widest_failed = True
                 continue
             if self.settings.antibloat and tree != pruned:
                 # Learning goes on after pruning: a rule that helped once may hurt now.
@@ -381,10 +433,32 @@ class Learner:
                 tree, fitness = self._prune(tree, fitness)
                 pruned = tree
                 effort = 0
+                self._adopted(tree)
                 continue
             if self.evaluator.episodes == before:
                 return tree, fitness, "exhausted"
         return tree, fitness, "solved"
+
+    def _adopted(self, tree: Node | None) -> None:
+        """Validate a tree the learner adopts; keep the best on validation."""
+        if self.validate is None or tree is None:
+            return
+        score = self.validate(tree)
+        if self.validated is None or score >= self.validated[0]:
+            self.validated = (score, tree)
+
+    def _curriculum(self, tree: Node) -> list[int]:
+        """With ``Settings.curriculum = k`` and more than k levels: make the k easiest levels
+        (highest fitness of T0, ties in level order) the active ones and return the others,
+        easiest first, to be added k at a time (docs/learning.md, "Curriculum")."""
+        k = self.settings.curriculum
+        n = self.evaluator.task.n_levels
+        if not k or n <= k:
+            return []
+        outcomes = self.evaluator.outcomes([tree])[0]
+        order = sorted(range(n), key=lambda lv: (-outcomes[lv].fitness, lv))
+        self.evaluator.set_active(sorted(order[:k]))
+        return order[k:]
 
     def _prune(self, tree: Node, fitness: float) -> tuple[Node, float]:
         ev = self.evaluator

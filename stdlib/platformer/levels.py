@@ -233,13 +233,35 @@ def level_from_text(text: str, *, name: str = "level", filename: str = "<map>") 
 # level.yaml
 
 
-def load_level(path: str | os.PathLike) -> Level:
-    """Load a framework ASCII map (``.txt``) or a ``level.yaml`` (``.yaml`` / ``.yml``)."""
+def load_level(path: str | os.PathLike, *, seed: int | None = None) -> Level:
+    """Load a framework ASCII map (``.txt``) or a ``level.yaml`` (``.yaml`` / ``.yml``).
+
+    ``seed`` replaces the generator seed of a ``level.yaml`` whose map comes from
+    ``generate:`` (one file then stands for a whole family of levels: ``btc learn gen.yaml@1-50``);
+    giving a seed for any other level is an error."""
     name = os.fspath(path)
     text = read_text(path)
     if Path(name).suffix.lower() in (".yaml", ".yml"):
-        return _YamlLevel(name, text).load()
+        return _YamlLevel(name, text, seed=seed).load()
+    if seed is not None:
+        raise LevelError(
+            "a seed needs a level.yaml whose map comes from 'generate:'", filename=name
+        )
     return level_from_text(text, name=Path(name).stem, filename=name)
+
+
+def split_seed(spec: str) -> tuple[str, int | None]:
+    """``"gen.yaml@7"`` -> ``("gen.yaml", 7)``; a spec without ``@N`` -> ``(spec, None)``."""
+    path, at, tail = spec.rpartition("@")
+    if at and path and tail.lstrip("-").isdigit():
+        return path, int(tail)
+    return spec, None
+
+
+def load_spec(spec: str) -> Level:
+    """A level named as ``btc learn`` names them: a path, or ``path@seed`` for a generator."""
+    path, seed = split_seed(spec)
+    return load_level(path, seed=seed)
 
 
 _TOP_KEYS = (
@@ -259,9 +281,10 @@ _GENERATE_KEYS = ("seed", "length", "difficulty", "enemies", "gaps", "pipes", "b
 class _YamlLevel:
     """One ``level.yaml``: walks PyYAML's composed nodes so that errors carry line and column."""
 
-    def __init__(self, filename: str, text: str) -> None:
+    def __init__(self, filename: str, text: str, seed: int | None = None) -> None:
         self.filename = filename
         self.text = text
+        self.seed = seed
         self.loader = yaml.SafeLoader(text)
 
     # -- errors --------------------------------------------------------------------------------
@@ -305,11 +328,19 @@ class _YamlLevel:
                 key_node,
                 key=sources[1],
             )
+        if self.seed is not None and sources[0] != "generate":
+            raise self.error(
+                f"a seed (@{self.seed}) needs a map from 'generate:', not '{sources[0]}'",
+                top[sources[0]][0],
+                key=sources[0],
+            )
         rows = getattr(self, "rows_from_" + sources[0])(*top[sources[0]])
 
         name = Path(self.filename).stem
         if "name" in top:
             name = self.string(top["name"][1], "name")
+        if self.seed is not None:
+            name = f"{name}@{self.seed}"
         if "description" in top:
             self.string(top["description"][1], "description")
         mode = DEFAULTS["mode"]
@@ -489,6 +520,8 @@ class _YamlLevel:
                 options[key] = self.choice(value_node, path, generator.ENEMY_SETS)
             else:
                 options[key] = self.boolean(value_node, path)
+        if self.seed is not None:
+            options["seed"] = self.seed
         return tuple(generator.generate(**options))
 
 

@@ -1,0 +1,237 @@
+"""Learning on real and generated levels (issue 8): does `btc learn` finish them, and do its
+trees win levels they never saw?
+
+    python bench/learn_real.py real    [--budget 10m] [--jobs 2] [--workers 1]
+    python bench/learn_real.py general [--train 10] [--unseen 100] [--budget 10m]
+    python bench/learn_real.py harder  [--budget 5000] [--seeds 3]
+
+``real``: every sample level of the Mario AI Framework in ``../shared/platformer/levels/``
+(``--levels DIR``), learned alone with ``btc learn LEVEL --budget B`` (a real CLI run, so the
+figures include start-up and the final anti-bloat pass); ``--jobs`` levels run at once, each
+with ``--workers`` evaluation processes.  Per level: won, fitness, distance, episodes, ticks
+simulated, wall time, tree size, and where it is stuck.
+
+``general``: per testbed kind, one tree learned on ``--train`` generated levels
+(``examples/generated/testbedK.yaml@100-...``, curriculum on) with validation on 20 more seeds,
+then played on ``--unseen`` seeds it never saw (1000-...).
+
+``harder``: the paper's greedy + GP learner against the pure-GP baseline on the harder
+generated families (``notchlike``), same episode budget, ``--seeds`` learner seeds: win rate and
+episodes to win.
+
+Each part prints a Markdown table (bench/README.md keeps a copy).  The machines are shared and
+noisy: the wall times are what one run measured; the episode counts are exact.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SHARED = ROOT.parent / "shared" / "platformer" / "levels" / "mario-ai-framework"
+BTC = [sys.executable, "-m", "btc"]
+
+
+def header(text: str) -> dict[str, str]:
+    """The figures of a learned file's header comment block."""
+    out: dict[str, str] = {}
+    for line in text.splitlines():
+        if not line.startswith("# "):
+            break
+        key, _, value = line[2:].partition(": ")
+        out.setdefault(key, value)
+        if key == "stuck":
+            out["stuck"] = out.get("stuck", "") if out["stuck"] != value else value
+    return out
+
+
+def learn(levels: list[str], out: Path, budget: str, workers: int, seed: int, extra=()) -> dict:
+    start = time.perf_counter()
+    proc = subprocess.run(
+        [*BTC, "learn", *levels, "-o", str(out), "--budget", budget, "--workers", str(workers),
+         "--seed", str(seed), "-q", "--no-timing", *extra],
+        capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    wall = time.perf_counter() - start
+    if proc.returncode not in (0, 1):
+        raise RuntimeError(f"btc learn failed ({proc.returncode}): {proc.stderr[-2000:]}")
+    text = out.read_text(encoding="utf-8")
+    h = header(text)
+    episodes = re.match(r"(\d+) \(cache hits (\d+), ticks simulated (\d+)\)", h["episodes"])
+    size = re.search(r"(\d+) after", h["tree size"])
+    stuck = [line[len("# stuck: ") :] for line in text.splitlines() if line.startswith("# stuck: ")]
+    return {
+        "wall": wall,
+        "episodes": int(episodes.group(1)),
+        "ticks": int(episodes.group(3)),
+        "size": int(size.group(1)),
+        "stuck": stuck,
+        "stopped": h.get("rules added", ""),
+    }
+
+
+def play(tree: Path, level: str) -> dict:
+    proc = subprocess.run(
+        [*BTC, "run", str(tree), level, "--json"], capture_output=True, text=True, cwd=ROOT
+    )
+    if proc.returncode not in (0, 1):
+        raise RuntimeError(f"btc run failed: {proc.stderr[-2000:]}")
+    return json.loads(proc.stdout)
+
+
+def play_many(tree: Path, levels: list[str]) -> list[dict]:
+    """Play ``tree`` on many levels in one process (faster than one `btc run` each)."""
+    code = (
+        "import json, sys\n"
+        "import btc\n"
+        "from btc.stdlib.platformer import vocabulary, run_episode\n"
+        "from btc.stdlib.platformer.levels import load_spec\n"
+        "tree = btc.compile(open(sys.argv[1]).read(), vocabularies=[vocabulary])\n"
+        "for spec in sys.argv[2:]:\n"
+        "    r = run_episode(tree, load_spec(spec))\n"
+        "    print(json.dumps({'level': spec, 'status': r.status, 'fitness': r.fitness}))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(tree), *levels], capture_output=True, text=True, cwd=ROOT
+    )
+    if proc.returncode != 0:
+        raise RuntimeError(proc.stderr[-2000:])
+    return [json.loads(line) for line in proc.stdout.splitlines()]
+
+
+# -- real levels ---------------------------------------------------------------------------------
+
+
+def part_real(args) -> None:
+    folder = Path(args.levels)
+    if not folder.is_dir():
+        print(f"skipped: no sample levels at {folder}", file=sys.stderr)
+        return
+    levels = sorted(str(p) for p in folder.glob("*/*.txt"))
+    if args.only:
+        levels = [lv for lv in levels if any(o in lv for o in args.only)]
+    tmp = Path(tempfile.mkdtemp(prefix="btc-learn-real-"))
+
+    def one(level: str) -> dict:
+        name = f"{Path(level).parent.name}/{Path(level).stem}"
+        out = tmp / (name.replace("/", "_") + ".bt")
+        row = learn([level], out, args.budget, args.workers, args.seed)
+        result = play(out, level)
+        row.update(name=name, won=result["status"] == "win", fitness=result["fitness"],
+                   distance=result["distance"])  # fmt: skip
+        print(f"  {name}: {'won' if row['won'] else 'lost'} {row['fitness']:.3f} "
+              f"{row['episodes']} ep {row['wall']:.0f}s", file=sys.stderr, flush=True)  # fmt: skip
+        return row
+
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        rows = list(pool.map(one, levels))
+    print(f"\nPer real level, learned alone: budget {args.budget}, {args.jobs} levels at once, "
+          f"{args.workers} worker(s) each, seed {args.seed}\n")  # fmt: skip
+    print("| level | won | fitness | distance px | episodes | ticks simulated | wall s | nodes "
+          "| stuck at |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        stuck = "; ".join(s.split(": ", 1)[1] for s in r["stuck"]) if not r["won"] else ""
+        print(f"| {r['name']} | {'yes' if r['won'] else 'no'} | {r['fitness']:.3f} | "
+              f"{r['distance']:.0f} | {r['episodes']} | {r['ticks']} | {r['wall']:.0f} | "
+              f"{r['size']} | {stuck} |")  # fmt: skip
+    won = sum(r["won"] for r in rows)
+    wall = statistics.median(r["wall"] for r in rows)
+    nodes = statistics.median(r["size"] for r in rows)
+    print(f"\nwon {won} of {len(rows)}; median wall {wall:.0f} s; median nodes {nodes:.0f}")
+
+
+# -- generalisation --------------------------------------------------------------------------
+
+
+def part_general(args) -> None:
+    tmp = Path(tempfile.mkdtemp(prefix="btc-learn-general-"))
+    print(f"\nGeneralisation: learn on {args.train} generated levels (seeds 100-...), validate "
+          f"on 20 (500-519), play {args.unseen} unseen (1000-...); "
+          f"budget {args.budget}\n")  # fmt: skip
+    print("| kind | training won | validation won | unseen won | nodes | episodes | wall s |")
+    print("|---|---|---|---|---|---|---|")
+    for kind in args.kinds:
+        gen = f"examples/generated/{kind}.yaml"
+        out = tmp / f"{kind}.bt"
+        row = learn([f"{gen}@100-{99 + args.train}"], out, args.budget, args.workers, args.seed,
+                    extra=["--validate", f"{gen}@500-519", "--curriculum", "2"])  # fmt: skip
+        h = header(out.read_text(encoding="utf-8"))
+        unseen = play_many(out, [f"{gen}@{s}" for s in range(1000, 1000 + args.unseen)])
+        wins = sum(r["status"] == "win" for r in unseen)
+        print(f"| {kind} | {h['training'].removeprefix('won ')} | "
+              f"{h.get('validation', '-').split(' (')[0].removeprefix('won ')} | "
+              f"{wins}/{len(unseen)} | {row['size']} | {row['episodes']} | {row['wall']:.0f} |",
+              flush=True)  # fmt: skip
+
+
+# -- greedy + GP vs pure GP ----------------------------------------------------------------------
+
+
+def part_harder(args) -> None:
+    tmp = Path(tempfile.mkdtemp(prefix="btc-learn-harder-"))
+    print(f"\nGreedy + GP vs pure GP, same budget ({args.budget} episodes), learner seeds "
+          f"1..{args.seeds}\n")  # fmt: skip
+    print("| level | method | won | median episodes to win (lost: budget) | median fitness |")
+    print("|---|---|---|---|---|")
+    for level in args.harder:
+        for method in ("greedy", "gp"):
+            rows = []
+            for seed in range(1, args.seeds + 1):
+                out = tmp / f"{Path(level).stem}-{method}-{seed}.bt"
+                row = learn([level], out, args.budget, args.workers, seed,
+                            extra=["--method", method, "--no-antibloat"])  # fmt: skip
+                result = play(out, level.split("@")[0] if "@" not in level else level)
+                row["won"] = result["status"] == "win"
+                row["fitness"] = result["fitness"]
+                rows.append(row)
+            won = sum(r["won"] for r in rows)
+            eps = statistics.median(r["episodes"] if r["won"] else int(args.budget) for r in rows)
+            fit = statistics.median(r["fitness"] for r in rows)
+            print(f"| {level} | {method} | {won}/{len(rows)} | {eps:.0f} | {fit:.3f} |", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("part", nargs="?", default="real", choices=("real", "general", "harder"))
+    parser.add_argument("--budget", default=None)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--levels", default=str(SHARED))
+    parser.add_argument("--only", nargs="*")
+    parser.add_argument("--train", type=int, default=10)
+    parser.add_argument("--unseen", type=int, default=100)
+    parser.add_argument("--kinds", nargs="*", default=["testbed1", "testbed2", "testbed3"])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--harder", nargs="*", default=["examples/testbed4.yaml"])
+    parser.add_argument("--quick", action="store_true", help="a short look (make bench)")
+    args = parser.parse_args()
+    if args.quick:
+        args.budget = args.budget or "20s"
+        args.only = args.only or ["notch/lvl-902"]
+        args.train, args.unseen, args.seeds = 2, 5, 1
+    if args.part == "real":
+        args.budget = args.budget or "10m"
+        part_real(args)
+    elif args.part == "general":
+        args.budget = args.budget or "10m"
+        part_general(args)
+    else:
+        args.budget = args.budget or "5000"
+        part_harder(args)
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("PYTHONHASHSEED", "0")
+    main()
