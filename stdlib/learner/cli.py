@@ -443,7 +443,9 @@ def render_output(
     lines.append(f"# training: won {sum(won)} of {len(won)} levels")
     if validation is not None:
         names, held, validator = validation
-        _level_lines(lines, "validation", names, [o.fitness for o in held], [o.won for o in held])
+        _level_lines(
+            lines, "validation fitness", names, [o.fitness for o in held], [o.won for o in held]
+        )
         lines.append(
             f"# validation: won {sum(o.won for o in held)} of {len(held)} levels "
             f"({validator.episodes} episodes)"

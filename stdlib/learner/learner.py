@@ -380,7 +380,7 @@ class Learner:
         :data:`EFFORTS`; when the widest fails too, the tree is pruned and learning goes on from
         the pruned tree; at the widest effort the GP searches draw new random trees every
         round.  It stops on γ = 1, the budget (:class:`BudgetSpent`), ``max_rules``, or when a
-        whole round at the widest effort could not play a single new episode."""
+        whole round at the widest effort found no episode not played before ("exhausted")."""
         tree, fitness = self._initial()
         if tree is None:
             return tree, fitness, "stuck"
@@ -413,7 +413,7 @@ class Learner:
             if self.settings.max_rules and self.rule >= self.settings.max_rules:
                 return tree, fitness, "max_rules"
             self.evaluator.check_budget()
-            before = self.evaluator.episodes
+            before = len(self.evaluator.cache)  # distinct episodes known
             found = self._search(tree, fitness, effort)
             if found is not None:
                 tree, fitness = found
@@ -435,8 +435,8 @@ class Learner:
                 effort = 0
                 self._adopted(tree)
                 continue
-            if self.evaluator.episodes == before:
-                return tree, fitness, "exhausted"
+            if len(self.evaluator.cache) == before:
+                return tree, fitness, "exhausted"  # a whole round found no new episode
         return tree, fitness, "solved"
 
     def _adopted(self, tree: Node | None) -> None:
@@ -483,8 +483,10 @@ class Learner:
         for level in levels:
             self.phase = "trace"
             trace = self.evaluator.trace(tree, level)
-            # Traces are kept for one rule: candidates of the next one have another T.
+            # Traces are kept for one rule: candidates of the next one have another T.  T's
+            # own is kept for the next search if T stays (a wider search of the same rule).
             self.evaluator.forget_traces()
+            self.evaluator.traces[(self.evaluator.key(tree), level)] = trace
             self._played = []
             self._distinct = {}
             self._keep = []
@@ -640,13 +642,7 @@ class Learner:
     def _restart(self, tree: Node, fitness: float, effort: int) -> tuple[Node, float] | None:
         """Effort 3 and more: GP over whole trees, seeded with T and the best trees seen (a
         restart from the best tree so far), with a population that grows with the effort."""
-        prims = gp.Primitives(
-            {"action": tuple(self.actions), "condition": tuple(self._conditions())}
-            if self._conditions()
-            else {"action": tuple(self.actions)},
-            ("sequence", "fallback"),
-            ("not",),
-        )
+        prims = self._full_prims()
         size = max(tree_size(tree) + 6, self.settings.full_gp.max_size)
         base = self.settings.full_gp
         settings = GPSettings(
@@ -809,15 +805,15 @@ class Learner:
             if traces:
                 self._played.append((*masks, effect(acts), candidate, traces))
 
-    def _pure_gp(self) -> tuple[Node | None, float]:
-        self.phase = "gp"
+    def _full_prims(self) -> gp.Primitives:
+        """Primitives of whole trees: actions, conditions, sequence, fallback and ``not``, with
+        actions and conditions drawn equally often (see gp.Primitives)."""
         prims = gp.primitives(
             self.actions + self._conditions(),
             controls=("sequence", "fallback"),
             decorators=("not",),
         )
-        # Leaves are grouped: actions and conditions drawn equally often (see gp.Primitives).
-        prims = gp.Primitives(
+        return gp.Primitives(
             {"action": tuple(self.actions), "condition": tuple(self._conditions())}
             if self._conditions()
             else {"action": tuple(self.actions)},
@@ -825,6 +821,10 @@ class Learner:
             prims.decorators,
             prims.max_children,
         )
+
+    def _pure_gp(self) -> tuple[Node | None, float]:
+        self.phase = "gp"
+        prims = self._full_prims()
         result = self._gp(prims, self.settings.full_gp, lambda x: x, 1.0 - 1e-12)
         return result.best, result.fitness
 

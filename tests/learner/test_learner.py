@@ -154,3 +154,32 @@ def test_a_tree_played_with_a_trace_is_not_replayed_for_its_trace():
     kept = evaluator.trace(tree, 0)
     assert evaluator.episodes == episodes
     assert kept == ToyTask(MAPS).trace(tree, 0)
+
+
+def test_the_learner_widens_its_search_instead_of_stopping_stuck():
+    # Walls need jump+right together; with a GP too small to find the pair, the paper's
+    # search (single actions) finds nothing; effort 1 tries every set of actions.
+    tiny = GPSettings(population=2, generations=1, max_size=1, max_depth=1, init_depth=1)
+    result, _, events = learn(["...#...#..."], tau=3, slot_gp=tiny)
+    assert result.fitness == 1.0
+    assert any(" e1 " in e["phase"] for e in events)
+
+
+def test_an_unsolvable_level_ends_exhausted_not_in_an_endless_loop():
+    # An enemy right behind a wall: nothing the toy allows passes it.
+    result, evaluator, _ = learn(["..#E....."], tau=3, max_effort=1)
+    assert result.fitness < 1.0
+    assert result.stopped_by == "exhausted"
+    assert result.stuck and result.stuck[0].startswith("level 1: x ")
+
+
+def test_a_rule_must_gain_at_least_min_gain():
+    strict, _, _ = learn(tau=3, min_gain=0.5, max_effort=0, antibloat=False)
+    assert strict.rules == 0
+
+
+def test_the_widest_efforts_restart_with_whole_tree_gp_and_still_end():
+    full = GPSettings(population=4, generations=2, max_depth=3, max_size=8, init_depth=2)
+    result, _, events = learn(["..#E....."], tau=3, max_effort=4, full_gp=full)
+    assert any("restart gp" in e["phase"] for e in events)
+    assert result.stopped_by == "exhausted" or result.fitness < 1.0
