@@ -59,6 +59,9 @@ BUILTIN_DECORATORS: dict[str, tuple[type, ...]] = {
     "force_failure": (),
     "repeat": (int,),
     "retry": (int,),
+    # BehaviorTree.CPP's Repeat and RetryUntilSuccessful (docs/semantics.md); -1 is "forever".
+    "repeat*": (int,),
+    "retry*": (int,),
 }
 
 
@@ -292,22 +295,39 @@ class Fallback(Control):
 
 class Parallel(Control):
     """Ticks all N children; SUCCESS if at least ``threshold`` succeed, FAILURE if more than
-    N - ``threshold`` fail, else RUNNING."""
+    N - ``threshold`` fail, else RUNNING.
 
-    __slots__ = ("threshold",)
-    _fields = ("threshold", "children")
+    With ``memory`` (``parallel*``, BehaviorTree.CPP's ``Parallel``) children that finished are
+    not ticked again until the node completes, the node decides after each child, and halts the
+    children still running when it does (docs/semantics.md)."""
+
+    __slots__ = ("threshold", "memory")
+    _fields = ("threshold", "children", "memory")
     keyword = "parallel"
     threshold: int
+    memory: bool
 
     def __init__(
-        self, threshold: int, children: Iterable[Node], *, span: Span | None = None
+        self,
+        threshold: int,
+        children: Iterable[Node],
+        memory: bool = False,
+        *,
+        span: Span | None = None,
     ) -> None:
         if isinstance(threshold, bool) or not isinstance(threshold, int):
             raise TypeError("parallel's threshold must be an int")
-        self._init((threshold,), span, _children=_check_children(children), threshold=threshold)
+        key = (threshold, True) if memory else (threshold,)
+        self._init(
+            key,
+            span,
+            _children=_check_children(children),
+            threshold=threshold,
+            memory=bool(memory),
+        )
 
     def with_children(self, children: Iterable[Node]) -> Parallel:
-        return Parallel(self.threshold, children, span=self.span)
+        return Parallel(self.threshold, children, self.memory, span=self.span)
 
 
 class TreeDef(Node):

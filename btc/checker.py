@@ -334,8 +334,12 @@ class _Checker:
             for value in node.args:
                 if isinstance(value, bool) or not isinstance(value, int):
                     self.report(f"'{name}' takes an int, got {_describe(value)}", node, module)
-                elif value < 1:
-                    self.report(f"'{name}({value})': the count must be at least 1", node, module)
+                elif value < 1 and not (value == -1 and name.endswith("*")):
+                    # BehaviorTree.CPP's -1 ("forever") exists only in its forms, repeat*/retry*
+                    extra = " (or -1: forever)" if name.endswith("*") else ""
+                    self.report(
+                        f"'{name}({value})': the count must be at least 1{extra}", node, module
+                    )
             return
         entry = self.entries.get(name)
         if entry is None or entry.kind != "decorator":

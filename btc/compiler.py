@@ -141,7 +141,7 @@ class _Generator:
             order.append(n)
             stack.extend(n.children)
         for n in reversed(order):
-            if isinstance(n, ast.Sequence | ast.Fallback) and n.memory:
+            if isinstance(n, ast.Sequence | ast.Fallback | ast.Parallel) and n.memory:
                 value = True
             elif isinstance(n, ast.Decorator) and n.name not in (
                 "not",
@@ -350,6 +350,9 @@ class _Generator:
             if not all(c.small for c in stops):
                 return self.via_variable(node, cs, cf, cr, level)
             return self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level)
+        if isinstance(node, ast.Parallel) and node.memory:
+            fn = self.parallel_memory_function(node)
+            return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
         if isinstance(node, ast.Parallel):
             return self.gen_parallel(node, cs, cf, cr, level)
         raise TypeError(f"cannot compile {type(node).__name__}")
@@ -469,7 +472,103 @@ class _Generator:
         self.define(name, body, prologue)
         return name
 
+    # BehaviorTree.CPP's forms (docs/semantics.md; btc.interpreter has the plain version).
+
+    def parallel_memory_function(self, node: ast.Parallel) -> str:
+        """``parallel*``: finished children are remembered in a bit mask (slot k), successes
+        and failures counted in slots k+1 and k+2; deciding halts the children still running,
+        i.e. marks the slots of their subtrees as not ticked, so they start afresh."""
+        name = f"_n{next(self.counter)}"
+        k = self.slot()
+        self.slot()
+        self.slot()
+        n = len(node.children)
+        m = node.threshold
+        prologue = [
+            "t = _clk[0]",
+            f"if _seen[{k}] < t - 1:",
+            f"    _pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0",
+            f"_seen[{k}] = t",
+        ]
+
+        def body() -> list[str]:
+            children, halt = [], []
+            for i, c in enumerate(node.children):
+                first = self.slots
+                children.append(self.function_for(c))
+                last = self.slots
+                if last > first:  # halt the children still running: they start afresh
+                    halt += [
+                        f"if not _pos[{k}] & {1 << i}:",
+                        f"    _seen[{first}:{last}] = (-2,) * {last - first}",
+                    ]
+            halt.append(f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0")
+            lines: list[str] = []
+            for i, child in enumerate(children):
+                bit = 1 << i
+                lines += [
+                    f"if not _pos[{k}] & {bit}:",
+                    f"    s = {child}(ctx)",
+                    "    if s is SUCCESS:",
+                    f"        _pos[{k}] |= {bit}",
+                    f"        _pos[{k + 1}] += 1",
+                    "    elif s is FAILURE:",
+                    f"        _pos[{k}] |= {bit}",
+                    f"        _pos[{k + 2}] += 1",
+                    f"if _pos[{k + 1}] >= {m}:",
+                    *_indent(halt),
+                    "    return SUCCESS",
+                    f"if {n} - _pos[{k + 2}] < {m} or _pos[{k + 2}] == {n - m + 1}:",
+                    *_indent(halt),
+                    "    return FAILURE",
+                ]
+            return lines + ["return RUNNING"]
+
+        self.define(name, body, prologue)
+        return name
+
+    def repeat_same_tick_function(self, node: ast.Decorator) -> str:
+        """``repeat*`` / ``retry*``: the count in slot k; slot k+1 holds 1 + the tick on which
+        the child last returned RUNNING (0: it is idle)."""
+        name = f"_n{next(self.counter)}"
+        k = self.slot()
+        self.slot()
+        child = self.function_for(node.child)
+        (limit,) = node.args
+        win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat*" else ("FAILURE", "SUCCESS")
+        prologue = [
+            "t = _clk[0]",
+            f"if _seen[{k}] < t - 1:",
+            f"    _pos[{k}] = _pos[{k + 1}] = 0",
+            f"_seen[{k}] = t",
+        ]
+        done = (
+            [f"    if _pos[{k}] >= {limit}:", f"        _pos[{k}] = 0", f"        return {win}"]
+            if limit != -1
+            else []
+        )
+        body = [
+            "while True:",
+            f"    w = _pos[{k + 1}] == t",
+            f"    s = {child}(ctx)",
+            "    if s is RUNNING:",
+            f"        _pos[{k + 1}] = t + 1",
+            "        return RUNNING",
+            f"    _pos[{k + 1}] = 0",
+            f"    if s is {lose}:",
+            f"        _pos[{k}] = 0",
+            f"        return {lose}",
+            f"    _pos[{k}] += 1",
+            *done,
+            "    if not w:",
+            "        return RUNNING",
+        ]
+        self.define(name, lambda: body, prologue)
+        return name
+
     def decorator_function(self, node: ast.Decorator) -> str:
+        if node.name in ("repeat*", "retry*"):
+            return self.repeat_same_tick_function(node)
         name = f"_n{next(self.counter)}"
         k = self.slot()
         child = self.function_for(node.child)

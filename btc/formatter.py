@@ -55,6 +55,8 @@ _KEYWORDS = frozenset(
     {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
 )
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+#: The decorators whose names end in ``*`` (BehaviorTree.CPP's forms, docs/semantics.md).
+_STARRED = frozenset({"repeat*", "retry*"})
 _SHORT_ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r"}
 _INFINITY = (1 << 62, 0)  # a position after every comment
 
@@ -108,7 +110,7 @@ def _quote(text: str) -> str:
 
 def _keyword(node: Control) -> str:
     if isinstance(node, Parallel):
-        return "parallel"
+        return "parallel*" if node.memory else "parallel"
     base = "sequence" if isinstance(node, Sequence) else "fallback"
     return base + "*" if node.memory else base
 
@@ -204,7 +206,8 @@ class _Writer:
         return name
 
     def _call(self, name: str, args: tuple[Value, ...]) -> str:
-        name = self._name(name)
+        if name not in _STARRED:
+            name = self._name(name)
         if not args:
             return name
         return name + "(" + ", ".join(format_value(a) for a in args) + ")"
@@ -243,7 +246,7 @@ class _Writer:
             prefix.append(self._call(node.name, node.args) + " ")
             node = node.child
         if isinstance(node, Parallel):
-            return "".join(prefix) + f"parallel({node.threshold}):"
+            return "".join(prefix) + f"{_keyword(node)}({node.threshold}):"
         return "".join(prefix) + _keyword(node) + ":"
 
     # comments ---------------------------------------------------------------------------

@@ -97,8 +97,7 @@ def to_networkx(
                 attrs.update(name=node.keyword, args=(), label=control_label(node))
                 if isinstance(node, Parallel):
                     attrs["threshold"] = node.threshold
-                else:
-                    attrs["memory"] = node.memory
+                attrs["memory"] = node.memory
             else:
                 attrs.update(name=node.name, args=node.args, label=leaf_label(node.name, node.args))
                 if k == "tree" and node.name in names:

@@ -158,6 +158,9 @@ class Interpreter:
             state[1] = 0
             return go
 
+        if isinstance(node, ast.Parallel) and node.memory:
+            return self._parallel_memory(node, ctx)
+
         if isinstance(node, ast.Parallel):
             n = len(node.children)
             ok = ko = 0
@@ -182,6 +185,8 @@ class Interpreter:
                 if name == "not":
                     return FAILURE if status is SUCCESS else SUCCESS
                 return SUCCESS if name == "force_success" else FAILURE
+            if name in ("repeat*", "retry*"):
+                return self._repeat_same_tick(node, ctx)
             if name in ("repeat", "retry"):
                 state = self._fresh_state(0)
                 status = self._child(node, 0, ctx)
@@ -203,6 +208,68 @@ class Interpreter:
             return result
 
         raise TypeError(f"cannot interpret {type(node).__name__}")
+
+    # BehaviorTree.CPP's forms (docs/semantics.md, "BehaviorTree.CPP's forms").
+
+    def _halt(self, i: int) -> None:
+        """Halt child ``i`` of the node at the current path, which is running: everything
+        below it starts afresh (BehaviorTree.CPP's ``haltChild``)."""
+        prefix = tuple(self._path) + (i,)
+        k = len(prefix)
+        for key in [key for key in self._state if key[:k] == prefix]:
+            del self._state[key]
+
+    def _parallel_memory(self, node: ast.Parallel, ctx: Any) -> Status:
+        """``parallel*``: BehaviorTree.CPP 4's ``ParallelNode::tick`` (src/controls/
+        parallel_node.cpp) with success_count m and failure_count N - m + 1."""
+        n = len(node.children)
+        m = node.threshold
+        state = self._fresh_state(lambda: [set(), 0, 0])  # finished children, successes, failures
+        done = state[1][0]
+        for i in range(n):
+            if i not in done:
+                status = self._child(node, i, ctx)
+                if status is SUCCESS:
+                    done.add(i)
+                    state[1][1] += 1
+                elif status is FAILURE:
+                    done.add(i)
+                    state[1][2] += 1
+            ok, ko = state[1][1], state[1][2]
+            decided = SUCCESS if ok >= m else FAILURE if n - ko < m or ko == n - m + 1 else None
+            if decided is not None:
+                # resetChildren: the children still running are halted (the ones that finished
+                # only lose their status, which btc does not keep)
+                for j in range(n):
+                    if j not in done:
+                        self._halt(j)
+                state[1] = [set(), 0, 0]
+                return decided
+        return RUNNING
+
+    def _repeat_same_tick(self, node: ast.Decorator, ctx: Any) -> Status:
+        """``repeat*(n)`` / ``retry*(n)``: BehaviorTree.CPP 4's ``RepeatNode`` / ``RetryNode``
+        (src/decorators/repeat_node.cpp, retry_node.cpp): a child that completes after being
+        RUNNING is ticked again in the same tick; one that completes at once yields RUNNING."""
+        win, lose = (SUCCESS, FAILURE) if node.name == "repeat*" else (FAILURE, SUCCESS)
+        limit = node.args[0]
+        state = self._fresh_state(lambda: [0, None])  # count, tick the child was last RUNNING
+        while True:
+            was_running = state[1][1] == self._clock - 1
+            status = self._child(node, 0, ctx)
+            if status is RUNNING:
+                state[1][1] = self._clock
+                return RUNNING
+            state[1][1] = None  # resetChild: the child is IDLE again
+            if status is lose:
+                state[1][0] = 0
+                return lose
+            state[1][0] += 1
+            if limit != -1 and state[1][0] >= limit:
+                state[1][0] = 0
+                return win
+            if not was_running:
+                return RUNNING  # BehaviorTree.CPP yields after a child that completed at once
 
 
 def interpret(

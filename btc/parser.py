@@ -311,7 +311,8 @@ class _Builder(Transformer):
 
     def parallel_block(self, children: list) -> Parallel:
         keyword, _lpar, threshold, _rpar, body = children
-        return Parallel(_int(threshold), body, span=_span(keyword, body[-1]))
+        memory = keyword.type == "PARALLEL_MEM"
+        return Parallel(_int(threshold), body, memory, span=_span(keyword, body[-1]))
 
     # compact forms -----------------------------------------------------------------------
 
@@ -321,7 +322,8 @@ class _Builder(Transformer):
 
     def parallel_compact(self, children: list) -> Parallel:
         keyword, threshold, rpar = children[0], children[2], children[-1]
-        return Parallel(_int(threshold), children[3:-1], span=_span(keyword, rpar))
+        memory = keyword.type == "PARALLEL_MEM"
+        return Parallel(_int(threshold), children[3:-1], memory, span=_span(keyword, rpar))
 
     def kind(self, children: list) -> Token:
         return children[0]
@@ -699,7 +701,7 @@ _KEYWORD_TOKENS = {
     "TRUE",
     "FALSE",
 }
-_KEYWORD_TOKENS |= {"SEQUENCE_MEM", "FALLBACK_MEM", "SELECTOR_MEM"}
+_KEYWORD_TOKENS |= {"SEQUENCE_MEM", "FALLBACK_MEM", "SELECTOR_MEM", "PARALLEL_MEM", "DECORATOR_MEM"}
 
 _TOKEN_WORDS = {
     "$END": "end of file",
@@ -714,6 +716,7 @@ _TOKEN_WORDS = {
     "RPAR": "')'",
     "COMMA": "','",
     "COLON": "':'",
+    "DECORATOR_MEM": "'repeat*' or 'retry*'",
 }
 
 

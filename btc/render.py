@@ -93,7 +93,7 @@ def leaf_label(name: str, args: Iterable[Any]) -> str:
 def control_label(node: Control) -> str:
     """The paper's glyph of a control node: ``?``, ``→``, ``⇉ m``; ``*`` marks memory."""
     if isinstance(node, Parallel):
-        return f"⇉ {node.threshold}"
+        return f"⇉{'*' if node.memory else ''} {node.threshold}"
     glyph = "→" if isinstance(node, Sequence) else "?"
     return glyph + ("*" if node.memory else "")
 

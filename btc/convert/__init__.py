@@ -124,5 +124,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    convert(args.input, args.output)
+    import sys
+    import warnings
+
+    from btc.convert.xml import BTXMLWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", BTXMLWarning)
+        convert(args.input, args.output)
+    for w in caught:
+        if issubclass(w.category, BTXMLWarning):
+            print(f"btc: warning: {w.message}", file=sys.stderr)
+        else:  # not ours: hand it on as it came
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return 0

@@ -6,7 +6,7 @@
 
     NODE = {"type": "sequence", "memory": false, "children": [NODE, ...]}
          | {"type": "fallback", "memory": false, "children": [NODE, ...]}
-         | {"type": "parallel", "threshold": 2, "children": [NODE, ...]}
+         | {"type": "parallel", "threshold": 2, "memory": false, "children": [NODE, ...]}
          | {"type": "decorator", "name": "repeat", "args": [3], "child": NODE}
          | {"type": "leaf", "name": "enemy", "args": [1, 0]}
 
@@ -49,6 +49,8 @@ def _node_data(node: Node) -> dict[str, Any]:
             out.update(type=n.keyword, memory=n.memory, children=[])
         elif isinstance(n, Parallel):
             out.update(type="parallel", threshold=n.threshold, children=[])
+            if n.memory:  # parallel* (the key is left out otherwise, as version 1 wrote it)
+                out.update(memory=True)
         elif isinstance(n, Decorator):
             child: dict[str, Any] = {}
             out.update(type="decorator", name=n.name, args=list(n.args), child=child)
@@ -184,7 +186,8 @@ class _Reader:
                 node: Node = cls([built[id(c)] for c in data["children"]], memory)
             elif kind == "parallel":
                 threshold = self.integer(data["threshold"], _join(p, "threshold"))
-                node = Parallel(threshold, [built[id(c)] for c in data["children"]])
+                memory = self.boolean(data.get("memory", False), _join(p, "memory"))
+                node = Parallel(threshold, [built[id(c)] for c in data["children"]], memory)
             elif kind == "decorator":
                 name = self.name(data["name"], _join(p, "name"))
                 args = self.args(data.get("args", []), _join(p, "args"))
@@ -228,7 +231,7 @@ class _Reader:
 _NODE_KEYS: dict[str, tuple[set[str], set[str]]] = {
     "sequence": ({"type", "children"}, {"memory"}),
     "fallback": ({"type", "children"}, {"memory"}),
-    "parallel": ({"type", "threshold", "children"}, set()),
+    "parallel": ({"type", "threshold", "children"}, {"memory"}),
     "decorator": ({"type", "name", "child"}, {"args"}),
     "leaf": ({"type", "name"}, {"args"}),
 }

@@ -38,7 +38,8 @@ from __future__ import annotations
 import json
 import os
 import re
-from collections.abc import Iterable, Mapping
+import warnings
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.parsers import expat
@@ -66,6 +67,7 @@ from btc.vocabulary import Vocabulary
 
 __all__ = [
     "BTXMLError",
+    "BTXMLWarning",
     "Port",
     "NodeModel",
     "to_xml",
@@ -723,6 +725,11 @@ class _Importer:
             return Sequence(children, memory=tag != "ReactiveSequence")
         if tag in ("Fallback", "ReactiveFallback"):
             return Fallback(children, memory=tag == "Fallback")
+        if tag == "BtcParallel":  # btc's own parallel, as btc writes it
+            m = _as_int(e.attrs.get("success_count", ""))
+            if m is not None and set(e.attrs) <= {"success_count", "name"}:
+                return Parallel(m, children)
+            return self.foreign(e, tag, source)
         if tag == "Parallel":
             parallel = self.parallel(e, children, source)
             if parallel is not None:
@@ -738,7 +745,8 @@ class _Importer:
             if count_port is None:
                 return Decorator(btc_name, (), children[0])
             count = _as_int(e.attrs.get(count_port, ""))
-            if count is None:
+            # -1 is "forever" in BehaviorTree.CPP's Repeat and RetryUntilSuccessful only
+            if count is None or count < 1 and not (count == -1 and btc_name.endswith("*")):
                 return self.foreign(e, tag, source)  # e.g. num_cycles="{n}": keep the port
             return Decorator(btc_name, (count,), children[0])
         return self.foreign(e, tag, source)
@@ -761,7 +769,7 @@ class _Importer:
         f = failure if failure >= 0 else n + failure + 1
         if f != n - m + 1:
             return None
-        return Parallel(m, children)
+        return Parallel(m, children, memory=True)
 
     def foreign(self, e: _Element, name: str, source: _Source) -> Node:
         """A node type btc has no word for, kept with its name and ports."""
@@ -787,10 +795,28 @@ _DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
     "Inverter": ("not", None),
     "ForceSuccess": ("force_success", None),
     "ForceFailure": ("force_failure", None),
-    "Repeat": ("repeat", "num_cycles"),
-    "RetryUntilSuccessful": ("retry", "num_attempts"),
-    "RetryUntilSuccesful": ("retry", "num_attempts"),  # BehaviorTree.CPP 3's spelling
+    "Repeat": ("repeat*", "num_cycles"),
+    "RetryUntilSuccessful": ("retry*", "num_attempts"),
+    "RetryUntilSuccesful": ("retry*", "num_attempts"),  # BehaviorTree.CPP 3's spelling
+    "BtcRepeat": ("repeat", "num_cycles"),  # btc's own repeat and retry, as btc writes them
+    "BtcRetry": ("retry", "num_attempts"),
 }
+# btc decorators -> (XML tag, count port).  The starred forms are BehaviorTree.CPP's own nodes;
+# btc's repeat and retry tick their child once per tick, which no BehaviorTree.CPP node does, so
+# they are written as the custom nodes of _BTC_NODES.
+_EXPORT_DECORATORS: dict[str, tuple[str, str | None]] = {
+    "not": ("Inverter", None),
+    "force_success": ("ForceSuccess", None),
+    "force_failure": ("ForceFailure", None),
+    "repeat*": ("Repeat", "num_cycles"),
+    "retry*": ("RetryUntilSuccessful", "num_attempts"),
+    "repeat": ("BtcRepeat", "num_cycles"),
+    "retry": ("BtcRetry", "num_attempts"),
+}
+#: btc's own nodes as custom BehaviorTree.CPP nodes -> their one (int) port.  A reference
+#: implementation of each is in bench/btcpp/driver.cpp.
+_BTC_NODES = {"BtcParallel": "success_count", "BtcRepeat": "num_cycles", "BtcRetry": "num_attempts"}
+
 _NATIVE_MAPPED = {
     "Sequence",
     "ReactiveSequence",
@@ -798,6 +824,7 @@ _NATIVE_MAPPED = {
     "SequenceWithMemory",
     "Fallback",
     "ReactiveFallback",
+    "BtcParallel",
     *_DECORATOR_MAP,
 }
 
@@ -852,7 +879,11 @@ def load_xml(path: str | os.PathLike) -> Module:
 
 class _Exporter:
     def __init__(
-        self, module: Module, vocabularies: Iterable[Vocabulary], base_path: str | None
+        self,
+        module: Module,
+        vocabularies: Iterable[Vocabulary],
+        base_path: str | None,
+        warn: Callable[[str], None],
     ) -> None:
         self.module = module
         self.trees = {t.name for t in module.trees}
@@ -865,6 +896,8 @@ class _Exporter:
             self.folder = base_path or "."
         # name -> (kind, argument values by position) gathered while writing, for the model
         self.used: dict[str, tuple[str, list[list[Value]]]] = {}
+        self.btc_nodes: dict[str, str] = {}  # BtcParallel, ... used: their kinds
+        self.warn = warn
 
     def port_names(self, name: str, count: int) -> list[str]:
         names: list[str] = []
@@ -900,10 +933,15 @@ class _Exporter:
             tag = "Sequence" if isinstance(node, Sequence) else "Fallback"
             tag = tag if node.memory else "Reactive" + tag
             self.block(tag, "", node.children, out, pad)
-        elif isinstance(node, Parallel):
+        elif isinstance(node, Parallel) and node.memory:
             n = len(node.children)
             attrs = f' success_count="{node.threshold}" failure_count="{n - node.threshold + 1}"'
             self.block("Parallel", attrs, node.children, out, pad)
+        elif isinstance(node, Parallel):
+            # BehaviorTree.CPP's Parallel skips finished children: btc's parallel is not it.
+            self.own("parallel", "BtcParallel", "control")
+            attrs = f' success_count="{node.threshold}"'
+            self.block("BtcParallel", attrs, node.children, out, pad)
         elif isinstance(node, Decorator):
             self.decorator(node, out, pad)
         elif isinstance(node, Leaf):
@@ -921,15 +959,11 @@ class _Exporter:
         out.append(f"{pad}</{tag}>")
 
     def decorator(self, node: Decorator, out: list[str], pad: str) -> None:
-        builtin = {
-            "not": ("Inverter", None),
-            "force_success": ("ForceSuccess", None),
-            "force_failure": ("ForceFailure", None),
-            "repeat": ("Repeat", "num_cycles"),
-            "retry": ("RetryUntilSuccessful", "num_attempts"),
-        }.get(node.name)
+        builtin = _EXPORT_DECORATORS.get(node.name)
         if builtin is not None and len(node.args) == (0 if builtin[1] is None else 1):
             tag, port = builtin
+            if tag in _BTC_NODES:
+                self.own(node.name, tag, "decorator")
             attrs = f" {port}={_attr(port_text(node.args[0]))}" if port else ""
             self.block(tag, attrs, (node.child,), out, pad)
             return
@@ -968,6 +1002,18 @@ class _Exporter:
         else:
             out.append(f"{pad}<{node.name}{attrs}/>")
 
+    def own(self, word: str, tag: str, kind: str) -> None:
+        """Note a btc node BehaviorTree.CPP has no node for: written as the custom node ``tag``
+        (declared in TreeNodesModel), with a warning, once per node type."""
+        if tag in self.btc_nodes:
+            return
+        self.btc_nodes[tag] = kind
+        star = word + "*"
+        self.warn(
+            f"{word} has no BehaviorTree.CPP equivalent: written as the custom node <{tag}>, "
+            f"which a BehaviorTree.CPP program must register (its BehaviorTree.CPP form is {star})"
+        )
+
     def imported_trees(self) -> list[tuple[str, TreeDef]]:
         """The trees of ``import "file.bt"`` files (transitively), which SubTrees may name.
         Files that cannot be read are left out: the checker reports them."""
@@ -1000,6 +1046,11 @@ class _Exporter:
 
     def model_xml(self) -> list[str]:
         lines = []
+        for tag in sorted(self.btc_nodes):
+            kind, port = self.btc_nodes[tag], _BTC_NODES[tag]
+            lines.append(f"    <{kind.capitalize()} ID={_attr(tag)}>")
+            lines.append(f'      <input_port name="{port}" type="int"/>')
+            lines.append(f"    </{kind.capitalize()}>")
         for name in sorted(self.used):
             kind, uses = self.used[name]
             if _builtin_kind(name) == kind:
@@ -1059,15 +1110,29 @@ class _Exporter:
         return "\n".join(out) + "\n"
 
 
+class BTXMLWarning(UserWarning):
+    """A btc node written as a custom node BehaviorTree.CPP must be given (docs/formats.md)."""
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, BTXMLWarning, stacklevel=4)
+
+
 def to_xml(
     module: Module,
     vocabularies: Iterable[Vocabulary] = (),
     *,
     base_path: str | os.PathLike | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> str:
-    """BehaviorTree.CPP v4 XML for ``module`` (Groot2 opens it)."""
+    """BehaviorTree.CPP v4 XML for ``module`` (Groot2 opens it).
+
+    btc nodes BehaviorTree.CPP has no node for (``parallel``, ``repeat``, ``retry``) are written
+    as custom nodes declared in TreeNodesModel; ``warn`` (default: :func:`warnings.warn` with
+    :class:`BTXMLWarning`) is told once per such node type."""
     if not isinstance(module, Module):
         raise TypeError("to_xml() takes a btc.ast.Module")
     if not module.trees:
         raise BTXMLError("there is no tree to export", filename=module.filename)
-    return _Exporter(module, vocabularies, os.fspath(base_path) if base_path else None).document()
+    base = os.fspath(base_path) if base_path else None
+    return _Exporter(module, vocabularies, base, warn or _warn).document()

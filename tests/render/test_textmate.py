@@ -38,11 +38,13 @@ def test_memory_marker_follows_exactly_the_starred_lark_keywords():
     starred = {w[:-1] for w in lark_keywords() if w.endswith("*")}
     assert starred <= words("control")
     assert "(\\*)?" in TM["repository"]["control"]["match"]
-    assert words("control") - starred == {"parallel"}
+    assert words("control") == starred  # parallel* too
 
 
 def test_builtin_decorators_are_those_of_the_ast():
-    assert words("builtin-decorator") == set(BUILTIN_DECORATORS) | set(DECORATOR_ALIASES)
+    builtin = {name.rstrip("*") for name in BUILTIN_DECORATORS} | set(DECORATOR_ALIASES)
+    assert words("builtin-decorator") == builtin
+    assert "(\\*)?" in TM["repository"]["builtin-decorator"]["match"]  # repeat*, retry*
 
 
 def test_every_included_rule_exists():

@@ -10,7 +10,7 @@ from btcpp_rules import violations
 import btc
 from btc.ast import Decorator, Fallback, Leaf, Module, Parallel, Sequence, TreeDef
 from btc.convert import dumps, load
-from btc.convert.xml import BTXMLError, from_xml, load_xml, to_xml
+from btc.convert.xml import BTXMLError, BTXMLWarning, from_xml, load_xml, to_xml
 from btc.errors import BTError
 from btc.vocabulary import Vocabulary
 
@@ -44,10 +44,36 @@ def test_memoryless_nodes_export_as_reactive_and_memory_nodes_as_plain():
         assert tag in xml
 
 
-def test_parallel_exports_success_count_and_the_matching_failure_count():
-    xml = to_xml(btc.parse("tree main: parallel(2, a, b, c, d)"))
+def test_parallel_star_exports_success_count_and_the_matching_failure_count():
+    xml = to_xml(btc.parse("tree main: parallel*(2, a, b, c, d)"))
     # FAILURE once more than N - m = 2 children fail, i.e. when 3 have failed
     assert '<Parallel success_count="2" failure_count="3">' in xml
+
+
+@pytest.mark.parametrize(
+    ("source", "tag", "kind", "port"),
+    [
+        ("parallel(1, a, b)", '<BtcParallel success_count="1">', "Control", "success_count"),
+        ("repeat(3) a", '<BtcRepeat num_cycles="3">', "Decorator", "num_cycles"),
+        ("retry(2) a", '<BtcRetry num_attempts="2">', "Decorator", "num_attempts"),
+    ],
+)
+def test_btc_nodes_without_a_behaviortree_cpp_equivalent_export_as_declared_custom_nodes(
+    source, tag, kind, port
+):
+    told: list[str] = []
+    xml = to_xml(btc.parse(f"tree main: {source}"), warn=told.append)
+    assert tag in xml
+    name = tag.split()[0][1:]
+    assert f'<{kind} ID="{name}">\n      <input_port name="{port}" type="int"/>' in xml
+    assert len(told) == 1 and f"<{name}>" in told[0] and "no BehaviorTree.CPP equivalent" in told[0]
+    # and they come back as btc's own nodes
+    assert from_xml(xml).root.body == btc.parse(f"tree main: {source}").root.body
+
+
+def test_the_warning_defaults_to_a_python_warning():
+    with pytest.warns(BTXMLWarning, match="BtcRepeat"):
+        to_xml(btc.parse("tree main: repeat(2) a"))
 
 
 @pytest.mark.parametrize(
@@ -56,8 +82,9 @@ def test_parallel_exports_success_count_and_the_matching_failure_count():
         ("not a", "<Inverter>"),
         ("force_success a", "<ForceSuccess>"),
         ("force_failure a", "<ForceFailure>"),
-        ("repeat(3) a", '<Repeat num_cycles="3">'),
-        ("retry(2) a", '<RetryUntilSuccessful num_attempts="2">'),
+        ("repeat*(3) a", '<Repeat num_cycles="3">'),
+        ("retry*(2) a", '<RetryUntilSuccessful num_attempts="2">'),
+        ("retry*(-1) a", '<RetryUntilSuccessful num_attempts="-1">'),
         ("sub", '<SubTree ID="sub"/>'),
     ],
 )
@@ -137,7 +164,7 @@ def test_v3_file_without_format_imports_old_names():
     assert [t.name for t in module.trees] == ["Patrol", "Report"]
     patrol = module.trees[0].body
     assert isinstance(patrol, Sequence) and patrol.memory  # SequenceStar
-    assert patrol.children[1] == Decorator("retry", (3,), Leaf("MoveBase", ("1;2;3",)))
+    assert patrol.children[1] == Decorator("retry*", (3,), Leaf("MoveBase", ("1;2;3",)))
     assert patrol.children[2] == Parallel(
         2, [Leaf("Scan", (0.5,)), Leaf("Listen"), Decorator("not", (), Leaf("Alarm"))]
     )

@@ -1,0 +1,423 @@
+"""Differential testing of btc against a real BehaviorTree.CPP 4 (issue 12).
+
+Every leaf, on both sides, answers from the same deterministic function of (leaf name, tick
+number, how often that leaf was ticked before): :func:`leaf_status` here, ``leafStatus`` in
+``driver.cpp``.  A run is 20 root ticks; what is compared is, per tick, the leaves ticked in
+order and the root's status.  The driver also records halts of running actions, for the day
+btc has halts to compare.
+
+BehaviorTree.CPP itself is not built here: point ``BTCPP_PREFIX`` at an installed
+BehaviorTree.CPP 4 (a CMake install prefix holding ``include/behaviortree_cpp`` and
+``lib/libbehaviortree_cpp.so``), else the newest ``~/.cache/btc/btcpp/*/install`` is used.
+``BTCPP_SOURCE`` (else ``../src`` beside that install) is the source tree whose XML files are
+imported.  The driver is compiled with g++ once per (driver source, prefix) and cached under
+``~/.cache/btc/btcpp-driver/``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import json
+import os
+import random
+import re
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import btc
+from btc import ast
+from btc.convert.xml import to_xml
+from btc.status import FAILURE, RUNNING, SUCCESS, Status
+from btc.vocabulary import Vocabulary
+
+HERE = Path(__file__).resolve().parent
+DRIVER_SOURCE = HERE / "driver.cpp"
+CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "btc"
+TICKS = 20
+
+# -- the status function (driver.cpp: leafStatus) -------------------------------------------------
+
+_M32 = 0xFFFFFFFF
+
+
+def _fnv1a(text: str) -> int:
+    h = 2166136261
+    for b in text.encode("utf-8"):
+        h = ((h ^ b) * 16777619) & _M32
+    return h
+
+
+def _mix(x: int) -> int:
+    x &= _M32
+    x ^= x >> 16
+    x = (x * 0x7FEB352D) & _M32
+    x ^= x >> 15
+    x = (x * 0x846CA68B) & _M32
+    x ^= x >> 16
+    return x
+
+
+def leaf_status(name: str, condition: bool, tick: int, count: int, seed: int = 0) -> Status:
+    """The status leaf ``name`` answers on root tick ``tick`` (1-based) when it was ticked
+    ``count`` times before; conditions never answer RUNNING."""
+    x = _mix(_fnv1a(name) ^ _mix(tick * 0x9E3779B1 + count * 0x85EBCA77 + seed * 0xC2B2AE3D))
+    if condition:
+        return SUCCESS if x % 2 == 0 else FAILURE
+    r = x % 8
+    return SUCCESS if r < 3 else FAILURE if r < 6 else RUNNING
+
+
+# -- finding BehaviorTree.CPP and building the driver --------------------------------------------
+
+
+def find_prefix() -> Path | None:
+    """An installed BehaviorTree.CPP 4: ``$BTCPP_PREFIX``, else the newest cached install."""
+    env = os.environ.get("BTCPP_PREFIX")
+    candidates = (
+        [Path(env)]
+        if env
+        else sorted(
+            (CACHE / "btcpp").glob("*/install"), key=lambda p: p.stat().st_mtime, reverse=True
+        )
+    )
+    for prefix in candidates:
+        if (prefix / "include/behaviortree_cpp/bt_factory.h").exists():
+            return prefix
+    return None
+
+
+def find_source(prefix: Path | None) -> Path | None:
+    """BehaviorTree.CPP's source tree (for its XML files): ``$BTCPP_SOURCE``, else ``../src``."""
+    env = os.environ.get("BTCPP_SOURCE")
+    if env:
+        return Path(env) if Path(env).is_dir() else None
+    if prefix is not None and (prefix.parent / "src" / "include").is_dir():
+        return prefix.parent / "src"
+    return None
+
+
+class Unavailable(Exception):
+    """BehaviorTree.CPP or a compiler is missing, or the driver does not build."""
+
+
+def build_driver(prefix: Path | None = None) -> Path:
+    """The compiled driver (built once per driver source and prefix)."""
+    prefix = prefix or find_prefix()
+    if prefix is None:
+        raise Unavailable(
+            "no BehaviorTree.CPP 4 install found: set BTCPP_PREFIX to its CMake install prefix"
+        )
+    compiler = shutil.which("g++") or shutil.which("c++")
+    if compiler is None:
+        raise Unavailable("no C++ compiler (g++) on PATH")
+    key = hashlib.sha256(DRIVER_SOURCE.read_bytes() + str(prefix).encode()).hexdigest()[:16]
+    target = CACHE / "btcpp-driver" / key / "driver"
+    if target.exists():
+        return target
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_suffix(".tmp")
+    lib = prefix / "lib"
+    cmd = [
+        compiler,
+        "-std=c++17",
+        "-O1",
+        str(DRIVER_SOURCE),
+        f"-I{prefix / 'include'}",
+        f"-L{lib}",
+        "-lbehaviortree_cpp",
+        f"-Wl,-rpath,{lib}",
+        "-o",
+        str(tmp),
+    ]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise Unavailable(f"the driver does not build:\n{done.stderr[-2000:]}")
+    os.replace(tmp, target)
+    return target
+
+
+# -- running jobs in BehaviorTree.CPP -------------------------------------------------------------
+
+
+@dataclass
+class Job:
+    path: Path
+    leaves: dict[str, tuple[str, list[str]]]  # name -> (kind, ports)
+    ticks: int = TICKS
+    seed: int = 0
+
+
+def run_driver(driver: Path, jobs: Sequence[Job]) -> list[dict]:
+    """The driver's JSON result for every job, in order."""
+    lines = []
+    for job in jobs:
+        lines.append(f"job\t{Path(job.path).resolve()}")
+        lines.append(f"ticks\t{job.ticks}")
+        lines.append(f"seed\t{job.seed}")
+        for name, (kind, ports) in job.leaves.items():
+            lines.append("\t".join(["leaf", kind, name, *ports]))
+        lines.append("run")
+    done = subprocess.run(
+        [str(driver)], input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=600
+    )
+    results = [json.loads(line) for line in done.stdout.splitlines() if line.strip()]
+    if len(results) != len(jobs):
+        raise RuntimeError(f"the driver stopped after {len(results)} jobs: {done.stderr[-500:]}")
+    return results
+
+
+def ticks_only(result: dict) -> list[tuple[str, tuple[str, ...]]]:
+    """What is compared now: per tick, the root status and the leaves ticked, in order."""
+    return [
+        (t["status"], tuple(e[1] for e in t["events"] if e[0] == "tick")) for t in result["ticks"]
+    ]
+
+
+# -- running the same in btc -----------------------------------------------------------------------
+
+
+class Ctx:
+    def __init__(self, seed: int) -> None:
+        self.seed = seed
+        self.tick = 0
+        self.counts: dict[str, int] = {}
+        self.log: list[str] = []
+
+
+def _leaf_function(name: str, kind: str, types: Sequence[type]):
+    condition = kind == "condition"
+
+    def leaf(ctx: Ctx, *_args: Any):
+        count = ctx.counts.get(name, 0)
+        ctx.counts[name] = count + 1
+        ctx.log.append(name)
+        status = leaf_status(name, condition, ctx.tick, count, ctx.seed)
+        return status is SUCCESS if condition else status
+
+    # A signature with one positional parameter per port, so btc's checker types the arguments.
+    params = [inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    params += [
+        inspect.Parameter(f"p{i}", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=t)
+        for i, t in enumerate(types)
+    ]
+    leaf.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+    leaf.__annotations__ = {f"p{i}": t for i, t in enumerate(types)}
+    leaf.__name__ = "leaf"
+    return leaf
+
+
+def vocabulary(leaves: dict[str, tuple[str, Sequence[type]]]) -> Vocabulary:
+    """A vocabulary whose leaves answer :func:`leaf_status` and log their names."""
+    vocab = Vocabulary("btcpp_diff")
+    for name, (kind, types) in leaves.items():
+        vocab.add(kind, _leaf_function(name, kind, types), name=name)
+    return vocab
+
+
+def btc_run(
+    module: ast.Module, vocab: Vocabulary, *, compiled: bool, ticks: int = TICKS, seed: int = 0
+) -> list[tuple[str, tuple[str, ...]]]:
+    tree = btc.compile(module, [vocab]) if compiled else btc.Interpreter(module, [vocab])
+    ctx = Ctx(seed)
+    out = []
+    for t in range(1, ticks + 1):
+        ctx.tick = t
+        ctx.log = []
+        status = tree.tick(ctx)
+        out.append((status.name, tuple(ctx.log)))
+    return out
+
+
+# -- random trees ----------------------------------------------------------------------------------
+
+ACTIONS = [f"a{i}" for i in range(5)]
+CONDITIONS = [f"c{i}" for i in range(3)]
+#: Every node form btc exports, with its weight in random trees.
+FORMS = [
+    "sequence",
+    "fallback",
+    "sequence*",
+    "fallback*",
+    "parallel",
+    "parallel*",
+    "not",
+    "force_success",
+    "force_failure",
+    "repeat",
+    "retry",
+    "repeat*",
+    "retry*",
+]
+
+
+def random_node(rng: random.Random, budget: list[int], depth: int, refs: list[str]) -> ast.Node:
+    if budget[0] <= 0 or depth > 5 or rng.random() < 0.3:
+        budget[0] -= 1
+        if refs and rng.random() < 0.1:
+            return ast.Leaf(rng.choice(refs))
+        return ast.Leaf(rng.choice(ACTIONS if rng.random() < 0.65 else CONDITIONS))
+    form = rng.choice(FORMS)
+    budget[0] -= 1
+    if form in ("not", "force_success", "force_failure"):
+        return ast.Decorator(form, (), random_node(rng, budget, depth + 1, refs))
+    if form in ("repeat", "retry", "repeat*", "retry*"):
+        counts = [1, 2, 3, 4] + ([-1] if form.endswith("*") else [])
+        child = random_node(rng, budget, depth + 1, refs)
+        return ast.Decorator(form, (rng.choice(counts),), child)
+    children = [random_node(rng, budget, depth + 1, refs) for _ in range(rng.randint(1, 4))]
+    if form.startswith("parallel"):
+        return ast.Parallel(rng.randint(1, len(children)), children, form == "parallel*")
+    cls = ast.Sequence if form.startswith("sequence") else ast.Fallback
+    return cls(children, form.endswith("*"))
+
+
+def random_module(seed: int) -> ast.Module:
+    """A random file: ``main`` and, one time in three, a tree ``sub`` that main refers to."""
+    rng = random.Random(seed)
+    trees = []
+    refs: list[str] = []
+    if rng.random() < 0.33:
+        trees.append(ast.TreeDef("sub", random_node(rng, [6], 1, [])))
+        refs = ["sub"]
+    main = ast.TreeDef("main", random_node(rng, [rng.randint(3, 16)], 0, refs))
+    return ast.Module((), [main, *trees])
+
+
+def random_vocabulary() -> Vocabulary:
+    return vocabulary(
+        {**{a: ("action", ()) for a in ACTIONS}, **{c: ("condition", ()) for c in CONDITIONS}}
+    )
+
+
+@dataclass
+class Outcome:
+    """One comparison: what disagreed (empty when everything agreed)."""
+
+    name: str
+    problems: list[str] = field(default_factory=list)
+    forms: set[str] = field(default_factory=set)
+
+
+def forms_of(module: ast.Module) -> set[str]:
+    found = set()
+    for t in module.trees:
+        for n in ast.walk(t.body):
+            if isinstance(n, ast.Parallel):
+                found.add("parallel*" if n.memory else "parallel")
+            elif isinstance(n, ast.Sequence | ast.Fallback):
+                found.add(n.keyword + ("*" if n.memory else ""))
+            elif isinstance(n, ast.Decorator):
+                found.add(n.name)
+    return found
+
+
+def _first_difference(a, b) -> str:
+    for t, (x, y) in enumerate(zip(a, b, strict=True), 1):
+        if x != y:
+            return f"tick {t}: {x[0]} {list(x[1])} vs {y[0]} {list(y[1])}"
+    return "same"
+
+
+def random_trees(count: int, driver: Path, first_seed: int = 0) -> list[Outcome]:
+    """btc → XML → BehaviorTree.CPP against btc's interpreter and compiled tree."""
+    vocab = random_vocabulary()
+    leaves = {a: ("action", []) for a in ACTIONS} | {c: ("condition", []) for c in CONDITIONS}
+    outcomes, jobs, runs = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in range(first_seed, first_seed + count):
+            module = random_module(seed)
+            # through the text, so the parser and formatter take part too
+            module = btc.parse(btc.format(module))
+            path = Path(tmp) / f"t{seed}.xml"
+            path.write_text(to_xml(module, [vocab], warn=lambda _m: None))
+            jobs.append(Job(path, leaves, seed=seed))
+            interp = btc_run(module, vocab, compiled=False, seed=seed)
+            comp = btc_run(module, vocab, compiled=True, seed=seed)
+            runs.append((module, interp, comp))
+        results = run_driver(driver, jobs)
+    for seed, (module, interp, comp), result in zip(
+        range(first_seed, first_seed + count), runs, results, strict=True
+    ):
+        out = Outcome(f"random tree {seed}", forms=forms_of(module))
+        if "error" in result:
+            out.problems.append(f"BehaviorTree.CPP: {result['error']}")
+        else:
+            cpp = ticks_only(result)
+            if interp != cpp:
+                out.problems.append("interpreter: " + _first_difference(interp, cpp))
+            if comp != cpp:
+                out.problems.append("compiled: " + _first_difference(comp, cpp))
+        outcomes.append(out)
+    return outcomes
+
+
+# -- BehaviorTree.CPP's own files --------------------------------------------------------------
+
+#: Node types BehaviorTree.CPP registers itself (BehaviorTreeFactory's constructor, 4.x).
+_STRUCTURE = {"root", "BehaviorTree", "TreeNodesModel", "include", "SubTree", "SubTreePlus"}
+_EXPLICIT = {"Action", "Condition", "Control", "Decorator"}
+_RAW_XML = re.compile(r'R"\(\s*(<root.*?</root>)\s*\)"', re.S)
+
+
+def source_xml_files(source: Path) -> list[tuple[str, str]]:
+    """(name, text) of every XML tree in BehaviorTree.CPP's source tree: its .xml files and
+    the ``R"(<root ...>)"`` strings of its C++ sources."""
+    found = []
+    for path in sorted(source.rglob("*.xml")):
+        if "build" in path.parts or path.name in ("package.xml",):
+            continue
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (UnicodeDecodeError, OSError):
+            continue
+        if "<root" in text:
+            found.append((str(path.relative_to(source)), text))
+    for path in sorted(source.rglob("*.cpp")):
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (UnicodeDecodeError, OSError):
+            continue
+        for i, m in enumerate(_RAW_XML.finditer(text)):
+            found.append((f"{path.relative_to(source)}#{i}", m.group(1)))
+    return found
+
+
+def leaf_spec(text: str, builtin: Iterable[str]) -> dict[str, tuple[str, list[str]]]:
+    """The leaves to register for an XML text: every node type that is no built-in, no
+    structure and not declared as a control or decorator, with the ports its instances use."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(text)
+    builtin = set(builtin)
+    declared: dict[str, str] = {}
+    for model in root.iter("TreeNodesModel"):
+        for m in model:
+            if m.get("ID"):
+                declared[m.get("ID")] = m.tag.lower()
+    spec: dict[str, tuple[str, list[str]]] = {}
+    for e in root.iter():
+        if e.tag in _STRUCTURE or any(e.tag == m.tag for m in root.iter("TreeNodesModel")):
+            continue
+        name = e.get("ID") if e.tag in _EXPLICIT else e.tag
+        if name is None or name in builtin or len(e) > 0:
+            continue
+        kind = declared.get(name) or ("condition" if e.tag == "Condition" else "action")
+        if kind not in ("action", "condition"):
+            continue
+        ports = [a for a in e.attrib if a not in ("name", "ID") and not a.startswith("_")]
+        old = spec.get(name, (kind, []))[1]
+        spec[name] = (kind, old + [p for p in ports if p not in old])
+    # the model's ports too (a port may only appear in some files)
+    for model in root.iter("TreeNodesModel"):
+        for m in model:
+            name = m.get("ID")
+            if name in spec:
+                more = [p.get("name") for p in m if p.tag.endswith("_port") and p.get("name")]
+                spec[name][1].extend(p for p in more if p not in spec[name][1])
+    return spec
