@@ -10,7 +10,7 @@
 //   leaf   KIND NAME [PORT...]  register NAME (KIND action or condition) with these input ports
 //   run                         load, tick, print one JSON line, forget the job
 //
-// Output: {"ticks": [{"status": "RUNNING", "events": [["tick", "a0", "SUCCESS"],
+// Output, after "@btc ": {"ticks": [{"status": "RUNNING", "events": [["tick", "a0", "SUCCESS"],
 // ["halt", "a1"]]}, ...]} or {"error": "..."} when BehaviorTree.CPP refuses the file or throws.
 // "halt" events (an action halted while RUNNING) are recorded for the comparison of halts once
 // btc has them.
@@ -432,7 +432,9 @@ int main()
     }
     else if(f[0] == "run")
     {
-      std::cout << runJob(job) << std::endl;
+      // a prefix: nodes of the files under test may print to stdout themselves
+      const std::string result = runJob(job);
+      std::cout << "\n@btc " << result << std::endl;
     }
     else
     {

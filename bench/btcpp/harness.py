@@ -153,22 +153,27 @@ class Job:
     seed: int = 0
 
 
+def _job_lines(job: Job) -> list[str]:
+    lines = [f"job\t{Path(job.path).resolve()}", f"ticks\t{job.ticks}", f"seed\t{job.seed}"]
+    for name, (kind, ports) in job.leaves.items():
+        lines.append("\t".join(["leaf", kind, name, *ports]))
+    return lines + ["run"]
+
+
 def run_driver(driver: Path, jobs: Sequence[Job]) -> list[dict]:
-    """The driver's JSON result for every job, in order."""
-    lines = []
-    for job in jobs:
-        lines.append(f"job\t{Path(job.path).resolve()}")
-        lines.append(f"ticks\t{job.ticks}")
-        lines.append(f"seed\t{job.seed}")
-        for name, (kind, ports) in job.leaves.items():
-            lines.append("\t".join(["leaf", kind, name, *ports]))
-        lines.append("run")
-    done = subprocess.run(
-        [str(driver)], input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=600
-    )
-    results = [json.loads(line) for line in done.stdout.splitlines() if line.strip()]
-    if len(results) != len(jobs):
-        raise RuntimeError(f"the driver stopped after {len(results)} jobs: {done.stderr[-500:]}")
+    """The driver's JSON result for every job, in order.  A job that kills the driver (some
+    BehaviorTree.CPP errors end in std::terminate) gets an error result; the rest run on."""
+    results: list[dict] = []
+    while len(results) < len(jobs):
+        todo = jobs[len(results) :]
+        text = "\n".join(line for job in todo for line in _job_lines(job)) + "\n"
+        done = subprocess.run(
+            [str(driver)], input=text, capture_output=True, text=True, timeout=600
+        )
+        got = [json.loads(x[5:]) for x in done.stdout.splitlines() if x.startswith("@btc ")]
+        results += got
+        if len(got) < len(todo):
+            results.append({"error": f"the driver died: {done.stderr.strip()[-300:]}"})
     return results
 
 
@@ -421,3 +426,97 @@ def leaf_spec(text: str, builtin: Iterable[str]) -> dict[str, tuple[str, list[st
                 more = [p.get("name") for p in m if p.tag.endswith("_port") and p.get("name")]
                 spec[name][1].extend(p for p in more if p not in spec[name][1])
     return spec
+
+
+def _builtin_names() -> set[str]:
+    from btc.convert.xml import _BUILTIN_KINDS, _NATIVE
+
+    return set(_BUILTIN_KINDS) | set(_NATIVE) | {"BtcParallel", "BtcRepeat", "BtcRetry"}
+
+
+def source_files(source: Path, driver: Path) -> tuple[list[Outcome], int]:
+    """BehaviorTree.CPP's own XML: each file BehaviorTree.CPP loads is imported into btc,
+    exported back, loaded again and ticked (same ticks, order, halts and root statuses); when
+    btc's checker accepts it, btc's interpreter and compiled tree are compared too.  Returns
+    the outcomes and how many files BehaviorTree.CPP itself refused."""
+    from btc.convert.xml import from_xml
+
+    builtin = _builtin_names()
+    found = source_xml_files(source)
+    outcomes: list[Outcome] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        jobs, entries = [], []
+        for i, (name, text) in enumerate(found):
+            try:
+                spec = leaf_spec(text, builtin)
+            except Exception:  # not well-formed: BehaviorTree.CPP refuses it too
+                continue
+            where = source / name.split("#")[0]
+            path = where if "#" not in name else Path(tmp) / f"s{i}.xml"
+            if "#" in name:
+                path.write_text(text, encoding="utf-8")
+            jobs.append(Job(path, spec))
+            entries.append((name, text, where, spec))
+        originals = run_driver(driver, jobs)
+        loaded = [(e, r) for e, r in zip(entries, originals, strict=True) if "error" not in r]
+        back_jobs, modules, problems = [], [], []
+        for i, ((_name, text, where, spec), _r) in enumerate(loaded):
+            try:
+                module = from_xml(text, str(where))
+                xml = to_xml(module, warn=lambda _m: None)
+            except Exception as e:  # noqa: BLE001 - every failure is a finding
+                problems.append(f"{type(e).__name__}: {e}")
+                back_jobs.append(None)
+                modules.append(None)
+                continue
+            path = Path(tmp) / f"back{i}.xml"
+            path.write_text(xml, encoding="utf-8")
+            back_jobs.append(Job(path, spec))
+            modules.append(module)
+            problems.append("")
+        backs = run_driver(driver, [j for j in back_jobs if j is not None])
+        it = iter(backs)
+        for ((name, _text, _where, spec), original), job, module, problem in zip(
+            loaded, back_jobs, modules, problems, strict=True
+        ):
+            out = Outcome(name)
+            if job is None:
+                out.problems.append("btc import/export: " + problem)
+                outcomes.append(out)
+                continue
+            back = next(it)
+            if "error" in back:
+                out.problems.append("re-exported XML: " + back["error"])
+            elif back != original:
+                out.problems.append(
+                    "re-exported XML: " + _first_difference(ticks_only(back), ticks_only(original))
+                )
+            out.forms = forms_of(module)
+            runnable = _btc_runnable(module, spec)
+            if runnable is not None:
+                cpp = ticks_only(original)
+                for compiled in (False, True):
+                    mine = btc_run(module, runnable, compiled=compiled)
+                    if mine != cpp:
+                        label = "compiled" if compiled else "interpreter"
+                        out.problems.append(f"{label}: " + _first_difference(mine, cpp))
+                out.forms.add("(run by btc)")
+            outcomes.append(out)
+    return outcomes, len(originals) - len(loaded)
+
+
+def _btc_runnable(module: ast.Module, spec) -> Vocabulary | None:
+    """A vocabulary that runs ``module`` with the status function, or None when btc's checker
+    refuses it (foreign nodes, blackboard scripts, ...)."""
+    types: dict[str, list[type]] = {}
+    for t in module.trees:
+        for n in ast.walk(t.body):
+            if isinstance(n, ast.Leaf) and n.name in spec:
+                types[n.name] = [type(a) for a in n.args]
+    leaves = {name: (spec[name][0], tuple(ts)) for name, ts in types.items()}
+    try:
+        vocab = vocabulary(leaves)
+        btc.check(module, [vocab]).raise_for_errors()
+    except Exception:  # noqa: BLE001
+        return None
+    return vocab

@@ -117,7 +117,17 @@ _DIRECTION_WORDS = {"input": "", "output": "out ", "inout": "inout "}
 # right kind of node without a TreeNodesModel (BehaviorTree.CPP 4.x, src/bt_factory.cpp).
 _BUILTIN_KINDS: dict[str, str] = {
     **dict.fromkeys(
-        ["ParallelAll", "IfThenElse", "WhileDoElse", "ManualSelector", "FallbackStar"], "control"
+        # SequenceWithMemory yields after each child that succeeds at once and resumes at a
+        # failed child: no btc sequence does that, so it is kept as BehaviorTree.CPP's own.
+        [
+            "ParallelAll",
+            "IfThenElse",
+            "WhileDoElse",
+            "ManualSelector",
+            "FallbackStar",
+            "SequenceWithMemory",
+        ],
+        "control",
     ),
     **{f"Switch{i}": "control" for i in range(2, 7)},
     **dict.fromkeys(
@@ -151,7 +161,6 @@ _NATIVE = {
     "Sequence",
     "ReactiveSequence",
     "SequenceStar",
-    "SequenceWithMemory",
     "Fallback",
     "ReactiveFallback",
     "Parallel",
@@ -721,7 +730,7 @@ class _Importer:
                 raise source.error(f"<{tag}> cannot have child nodes", e)
             name = e.attrs["ID"]
             return Leaf(name, self.args_of(e, name, source))
-        if tag in ("Sequence", "SequenceStar", "SequenceWithMemory", "ReactiveSequence"):
+        if tag in ("Sequence", "SequenceStar", "ReactiveSequence"):
             return Sequence(children, memory=tag != "ReactiveSequence")
         if tag in ("Fallback", "ReactiveFallback"):
             return Fallback(children, memory=tag == "Fallback")
@@ -821,7 +830,6 @@ _NATIVE_MAPPED = {
     "Sequence",
     "ReactiveSequence",
     "SequenceStar",
-    "SequenceWithMemory",
     "Fallback",
     "ReactiveFallback",
     "BtcParallel",
