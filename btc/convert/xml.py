@@ -6,14 +6,13 @@ The mapping (DESIGN.md section 8; docs/formats.md has the full table):
 btc                         BehaviorTree.CPP
 ==========================  ===========================================================
 ``sequence`` / ``fallback``  ``ReactiveSequence`` / ``ReactiveFallback`` (memoryless)
-``sequence*``/``fallback*``  ``Sequence`` / ``Fallback`` (v3 ``SequenceStar`` and v4
-                            ``SequenceWithMemory`` import as ``sequence*``)
-``parallel(m)`` over N      ``Parallel success_count="m" failure_count="N-m+1"`` (DESIGN.md
-                            section 3: FAILURE once more than N-m children fail); v3
-                            ``Parallel threshold="m"``
+``sequence*``/``fallback*``  ``Sequence`` / ``Fallback`` (v3 ``SequenceStar``; ``SequenceWithMemory``
+                            stays BehaviorTree.CPP's own, a foreign control)
+``parallel*(m)`` over N     ``Parallel success_count="m" failure_count="N-m+1"``
+``parallel(m)``              ``BtcParallel success_count="m"`` (custom, declared, with a warning)
 ``not``, ``force_success``  ``Inverter``, ``ForceSuccess``, ``ForceFailure``
-``repeat(n)``, ``retry(n)`` ``Repeat num_cycles``, ``RetryUntilSuccessful num_attempts`` (and
-                            the v3 spelling ``RetryUntilSuccesful``)
+``repeat*(n)``, ``retry*(n)`` ``Repeat num_cycles``, ``RetryUntilSuccessful num_attempts``
+``repeat(n)``, ``retry(n)`` ``BtcRepeat``, ``BtcRetry`` (custom, declared, with a warning)
 tree reference              ``SubTree ID`` (v3 ``SubTreePlus``)
 leaf ``enemy(1, 0)``         ``<enemy dx="1" dy="0"/>``, ports named after the vocabulary's
                             parameters, else ``arg0``, ``arg1``, ...
