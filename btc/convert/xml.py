@@ -6,8 +6,8 @@ The mapping (DESIGN.md section 8; docs/formats.md has the full table):
 btc                         BehaviorTree.CPP
 ==========================  ===========================================================
 ``sequence`` / ``fallback``  ``ReactiveSequence`` / ``ReactiveFallback`` (memoryless)
-``sequence*``/``fallback*``  ``Sequence`` / ``Fallback`` (v3 ``SequenceStar``; ``SequenceWithMemory``
-                            stays BehaviorTree.CPP's own, a foreign control)
+``sequence*``/``fallback*``  ``Sequence`` / ``Fallback`` (v3 ``SequenceStar``; v4
+                            ``SequenceWithMemory`` stays a foreign control)
 ``parallel*(m)`` over N     ``Parallel success_count="m" failure_count="N-m+1"``
 ``parallel(m)``              ``BtcParallel success_count="m"`` (custom, declared, with a warning)
 ``not``, ``force_success``  ``Inverter``, ``ForceSuccess``, ``ForceFailure``
