@@ -214,7 +214,9 @@ def main() -> None:
     parser.add_argument("--unseen", type=int, default=100)
     parser.add_argument("--kinds", nargs="*", default=["testbed1", "testbed2", "testbed3"])
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--harder", nargs="*", default=["examples/testbed4.yaml"])
+    parser.add_argument(
+        "--harder", nargs="*", default=["examples/testbed4.yaml", "examples/testbed5.yaml"]
+    )
     parser.add_argument("--quick", action="store_true", help="a short look (make bench)")
     args = parser.parse_args()
     if args.quick:

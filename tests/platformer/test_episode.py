@@ -240,3 +240,18 @@ def test_deaths_early_in_a_level_still_rank_by_distance(a, b, hurts):
     assert 0.0 < fitness(w, distance=low, **common)
     if high > low * 1.001:
         assert fitness(w, distance=low, **common) < fitness(w, distance=high, **common)
+
+
+@pytest.mark.parametrize("name", ["testbed4", "testbed5"])
+def test_the_harder_testbeds_load_and_mario_bt_does_not_finish_them(name):
+    level = load_level(EXAMPLES / f"{name}.yaml")
+    assert level.mode == 2 and level.time_limit == 3000
+    assert run_episode(mario(), level).status != "win"
+
+
+@pytest.mark.parametrize("kind", ["testbed1", "testbed2", "testbed3", "notchlike"])
+def test_every_generated_family_loads_with_any_seed(kind):
+    from btc.stdlib.platformer.levels import load_spec
+
+    rows = {load_spec(f"{EXAMPLES}/generated/{kind}.yaml@{s}").rows for s in (0, 1, 2)}
+    assert len(rows) == 3
