@@ -12,12 +12,72 @@ docs/platformer.md describes levels, the vocabulary and episodes; docs/engine.md
 
 from __future__ import annotations
 
+import hashlib
 import importlib
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import os
+import sys
+from pathlib import Path
 from typing import Any
 
+# -- the compiled engine and its pure-Python fallback ------------------------------------------
+# setup.py compiles engine, sprites and tiles with mypyc when it can; the .py sources are
+# installed beside them.  Python would import a compiled module before its source, so a finder
+# placed first on sys.meta_path loads the sources instead when BTC_PURE_ENGINE is set, or when
+# the compiled modules were not built from these very sources (their shared library is named
+# after a digest of the sources, as setup.py names it).  Both give identical results
+# (tests/platformer/test_compiled.py).
+
+#: The modules setup.py compiles, in the order of the digest.
+COMPILED_MODULES = ("engine", "sprites", "tiles")
+_HERE = Path(__file__).resolve().parent
+
+
+def _source_digest() -> str:
+    h = hashlib.sha256()
+    for name in COMPILED_MODULES:
+        h.update((_HERE / f"{name}.py").read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _use_sources() -> bool:
+    if os.environ.get("BTC_PURE_ENGINE", "") not in ("", "0"):
+        return True
+    if not all((_HERE / f"{name}.py").exists() for name in COMPILED_MODULES):
+        return False  # no sources to fall back to
+    return importlib.util.find_spec(f"btc_platformer_{_source_digest()}__mypyc") is None
+
+
+class _SourceFinder(importlib.abc.MetaPathFinder):
+    """Finds the .py source of the compiled modules, ahead of the compiled ones."""
+
+    def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> Any:
+        package, _, name = fullname.rpartition(".")
+        if package != __name__ or name not in COMPILED_MODULES:
+            return None
+        return importlib.util.spec_from_file_location(fullname, _HERE / f"{name}.py")
+
+
+if _use_sources():
+    sys.meta_path.insert(0, _SourceFinder())
+
+
+def engine_build() -> str:
+    """``"compiled"`` when the engine runs as mypyc-compiled modules, else ``"pure"``."""
+    from btc.stdlib.platformer import engine
+
+    return "pure" if engine.__file__.endswith(".py") else "compiled"
+
+
 # Imported eagerly: the submodule `vocabulary` would otherwise shadow the Vocabulary object of
-# the same name as an attribute of this package.
-from btc.stdlib.platformer.vocabulary import PlatformerContext, receptive_field, vocabulary
+# the same name as an attribute of this package.  (After the finder: it imports the engine.)
+from btc.stdlib.platformer.vocabulary import (  # noqa: E402
+    PlatformerContext,
+    receptive_field,
+    vocabulary,
+)
 
 # The rest is loaded on first use.
 _LAZY = {

@@ -18,8 +18,19 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_left
+from collections.abc import Sequence
+from typing import Final
 
-from .sprites import BulletBill, Fireball, FireFlower, LifeMushroom, Mushroom, spawn_enemy
+from .sprites import (
+    BulletBill,
+    Fireball,
+    FireFlower,
+    LifeMushroom,
+    Mushroom,
+    Shell,
+    Sprite,
+    spawn_enemy,
+)
 from .tiles import (
     BLOCK_ALL,
     BLOCK_LOWER,
@@ -34,25 +45,26 @@ from .tiles import (
     PICKABLE,
     SPECIAL,
     Level,
+    SpawnCell,
 )
 
 __all__ = ["World", "Mario", "LEFT", "RIGHT", "DOWN", "SPEED", "JUMP", "keys_to_action"]
 
 # Buttons as bits (the framework's boolean[5] is LEFT 0, RIGHT 1, DOWN 2, SPEED 3, JUMP 4).
-LEFT = 1
-RIGHT = 2
-DOWN = 4
-SPEED = 8
-JUMP = 16
+LEFT: Final = 1
+RIGHT: Final = 2
+DOWN: Final = 4
+SPEED: Final = 8
+JUMP: Final = 16
 
-SCREEN_WIDTH = 256  # MarioGame.width
-SCREEN_HEIGHT = 256  # MarioGame.height
-_POWERUP_PAUSE = 9  # 3 * POWERUP_TIME
-_INERTIA = 0.89  # GROUND_INERTIA == AIR_INERTIA
-_OBS_BRICK = 22  # MarioForwardModel.OBS_BRICK, the param of a brick's BUMP event
-_OBS_QUESTION_BLOCK = 24  # MarioForwardModel.OBS_QUESTION_BLOCK
+SCREEN_WIDTH: Final = 256  # MarioGame.width
+SCREEN_HEIGHT: Final = 256  # MarioGame.height
+_POWERUP_PAUSE: Final = 9  # 3 * POWERUP_TIME
+_INERTIA: Final = 0.89  # GROUND_INERTIA == AIR_INERTIA
+_OBS_BRICK: Final = 22  # MarioForwardModel.OBS_BRICK, the param of a brick's BUMP event
+_OBS_QUESTION_BLOCK: Final = 24  # MarioForwardModel.OBS_QUESTION_BLOCK
 
-_KILL_CAUSES = {
+_KILL_CAUSES: Final[dict[str, str]] = {
     "STOMP_KILL": "stomp",
     "FIRE_KILL": "fire",
     "SHELL_KILL": "shell",
@@ -70,7 +82,7 @@ def keys_to_action(keys: int) -> str:
     return text or "-"
 
 
-class Mario:
+class Mario(Sprite):
     """Mario (Mario.java): physics, jumps, power modes, hurts and stomps.
 
     Per tick (MECHANICS.md section 2): invulnerability counts down, ducking is re-evaluated on
@@ -80,19 +92,11 @@ class Mario:
     the air.
     """
 
+    # Mario takes part in the world's sprite loops, so he is a Sprite (his collide, bump,
+    # shell and fireball checks are the base class's, which do nothing).
     __slots__ = (
-        "world",
-        "x",
-        "y",
-        "xa",
-        "ya",
-        "width",
-        "height",
-        "facing",
-        "alive",
         "is_large",
         "is_fire",
-        "on_ground",
         "was_on_ground",
         "ducking",
         "can_shoot",
@@ -103,25 +107,16 @@ class Mario:
         "invulnerable",
         "x_jump_start",
         "keys",
-        "type",
-        "type_value",
-        "is_enemy",
-        "initial_code",
     )
 
-    def __init__(self, world: World, x: float, y: float) -> None:
-        self.world = world
-        self.x = x + 8.0
-        self.y = y + 15.0
-        self.xa = 0.0
-        self.ya = 0.0
+    def __init__(self, world: World | None = None, x: float = 0.0, y: float = 0.0) -> None:
+        super().__init__(x + 8.0, y + 15.0, "MARIO")
+        if world is not None:
+            self.world = world
         self.width = 4
         self.height = 24
-        self.facing = 1
-        self.alive = True
         self.is_large = False
         self.is_fire = False
-        self.on_ground = False
         self.was_on_ground = False
         self.ducking = False
         self.can_shoot = False
@@ -132,28 +127,11 @@ class Mario:
         self.invulnerable = 0
         self.x_jump_start = -100.0
         self.keys = 0
-        self.type = "MARIO"
-        self.type_value = -31
-        self.is_enemy = False
-        self.initial_code = -1
 
     @property
     def mode(self) -> int:
         """0 small, 1 large, 2 fire (getMarioMode)."""
         return 2 if self.is_fire else 1 if self.is_large else 0
-
-    # Mario takes part in the world's sprite loops; these do nothing for him.
-    def collide_check(self) -> None:
-        pass
-
-    def bump_check(self, tx: int, ty: int) -> None:
-        pass
-
-    def shell_collide_check(self, shell) -> bool:
-        return False
-
-    def fireball_collide_check(self, fireball) -> bool:
-        return False
 
     def update(self) -> None:
         if not self.alive:
@@ -276,15 +254,31 @@ class Mario:
         own = xt == int(x * 0.0625)
         own_y = int(y * 0.0625)
         collide = False
-        for py in (y - h, y - h // 2, y):  # all three probes are evaluated
-            yt = int(py * 0.0625)
-            if 0 <= yt < rows and not (own and yt == own_y):
-                t = tiles[base + yt]
-                if t:
-                    if IS_PICKABLE[t]:
-                        self._collect_tile(xt, yt, t)
-                    if BLOCKS_LEVEL[t]:
-                        collide = True
+        # All three probes (head, middle, feet) are evaluated, each may collect a coin.
+        yt = int((y - h) * 0.0625)
+        if 0 <= yt < rows and not (own and yt == own_y):
+            t = tiles[base + yt]
+            if t:
+                if IS_PICKABLE[t]:
+                    self._collect_tile(xt, yt, t)
+                if BLOCKS_LEVEL[t]:
+                    collide = True
+        yt = int((y - h // 2) * 0.0625)
+        if 0 <= yt < rows and not (own and yt == own_y):
+            t = tiles[base + yt]
+            if t:
+                if IS_PICKABLE[t]:
+                    self._collect_tile(xt, yt, t)
+                if BLOCKS_LEVEL[t]:
+                    collide = True
+        yt = int(y * 0.0625)
+        if 0 <= yt < rows and not (own and yt == own_y):
+            t = tiles[base + yt]
+            if t:
+                if IS_PICKABLE[t]:
+                    self._collect_tile(xt, yt, t)
+                if BLOCKS_LEVEL[t]:
+                    collide = True
         if collide:
             if xa < 0:
                 self.x = float(int((x - w) * 0.0625) * 16 + w)
@@ -321,52 +315,83 @@ class Mario:
         xr = int((x + w) * 0.0625)
         bl = ((xl if xl < cols else cols - 1) if xl >= 0 else 0) * rows
         br = ((xr if xr < cols else cols - 1) if xr >= 0 else 0) * rows
-        collide = False
         if ya > 0:
-            # feet: at y + ya only solid tiles block, at y + ya + 1 platforms too
-            y0 = int((y + ya) * 0.0625)
-            y1 = int((y + ya + 1) * 0.0625)
-            for xt, base, yt, table in (
-                (xl, bl, y0, BLOCKS_LEVEL),
-                (xr, br, y0, BLOCKS_LEVEL),
-                (xl, bl, y1, BLOCKS_FALLING),
-                (xr, br, y1, BLOCKS_FALLING),
-            ):
-                if 0 <= yt < rows and not (xt == own_x and yt == own_y):
-                    t = tiles[base + yt]
+            # Feet: at y + ya only solid tiles block, at y + ya + 1 platforms too; the first
+            # blocking probe ends the test (each one evaluated may collect a coin).
+            yt = int((y + ya) * 0.0625)
+            if 0 <= yt < rows:
+                if not (xl == own_x and yt == own_y):
+                    t = tiles[bl + yt]
                     if t:
                         if IS_PICKABLE[t]:
-                            self._collect_tile(xt, yt, t)
-                        if table[t]:
-                            collide = True
-                            break
-            if collide:
-                self.y = float(int((y - 1) * 0.0625 + 1) * 16 - 1)
-                self.on_ground = True
-                return False
+                            self._collect_tile(xl, yt, t)
+                        if BLOCKS_LEVEL[t]:
+                            return self._land(y)
+                if not (xr == own_x and yt == own_y):
+                    t = tiles[br + yt]
+                    if t:
+                        if IS_PICKABLE[t]:
+                            self._collect_tile(xr, yt, t)
+                        if BLOCKS_LEVEL[t]:
+                            return self._land(y)
+            yt = int((y + ya + 1) * 0.0625)
+            if 0 <= yt < rows:
+                if not (xl == own_x and yt == own_y):
+                    t = tiles[bl + yt]
+                    if t:
+                        if IS_PICKABLE[t]:
+                            self._collect_tile(xl, yt, t)
+                        if BLOCKS_FALLING[t]:
+                            return self._land(y)
+                if not (xr == own_x and yt == own_y):
+                    t = tiles[br + yt]
+                    if t:
+                        if IS_PICKABLE[t]:
+                            self._collect_tile(xr, yt, t)
+                        if BLOCKS_FALLING[t]:
+                            return self._land(y)
         else:
             h = self.height
             yt = int((y + ya - h) * 0.0625)
             if 0 <= yt < rows:
-                bm = ((own_x if own_x < cols else cols - 1) if own_x >= 0 else 0) * rows
-                for xt, base in ((own_x, bm), (xl, bl), (xr, br)):
-                    if not (xt == own_x and yt == own_y):
-                        t = tiles[base + yt]
-                        if t:
-                            if IS_PICKABLE[t]:
-                                self._collect_tile(xt, yt, t)
-                            if BLOCKS_RISING[t]:
-                                collide = True
-                                if FEATURES[t] & (BUMPABLE | BREAKABLE):
-                                    self.world.bump(xt, yt, self.is_large)
-                                break
-            if collide:
-                self.y = float(int((y - h) * 0.0625) * 16 + h)
-                self.jump_time = 0
-                self.ya = 0.0
-                return False
+                # Head: the middle column, then the left and right edges.
+                if yt != own_y:
+                    bm = ((own_x if own_x < cols else cols - 1) if own_x >= 0 else 0) * rows
+                    t = tiles[bm + yt]
+                    if t:
+                        if IS_PICKABLE[t]:
+                            self._collect_tile(own_x, yt, t)
+                        if BLOCKS_RISING[t]:
+                            return self._head_bump(own_x, yt, t, y, h)
+                if not (xl == own_x and yt == own_y):
+                    t = tiles[bl + yt]
+                    if t:
+                        if IS_PICKABLE[t]:
+                            self._collect_tile(xl, yt, t)
+                        if BLOCKS_RISING[t]:
+                            return self._head_bump(xl, yt, t, y, h)
+                if not (xr == own_x and yt == own_y):
+                    t = tiles[br + yt]
+                    if t:
+                        if IS_PICKABLE[t]:
+                            self._collect_tile(xr, yt, t)
+                        if BLOCKS_RISING[t]:
+                            return self._head_bump(xr, yt, t, y, h)
         self.y = y + ya
         return True
+
+    def _land(self, y: float) -> bool:
+        self.y = float(int((y - 1) * 0.0625 + 1) * 16 - 1)
+        self.on_ground = True
+        return False
+
+    def _head_bump(self, xt: int, yt: int, t: int, y: float, h: int) -> bool:
+        if FEATURES[t] & (BUMPABLE | BREAKABLE):
+            self.world.bump(xt, yt, self.is_large)
+        self.y = float(int((y - h) * 0.0625) * 16 + h)
+        self.jump_time = 0
+        self.ya = 0.0
+        return False
 
     def _collect_tile(self, xt: int, yt: int, tile: int) -> None:
         world = self.world
@@ -406,7 +431,7 @@ class Mario:
             self.world.bump(xt, yt, self.is_large)
         return blocking
 
-    def stomp(self, target) -> None:
+    def stomp(self, target: Sprite) -> None:
         """Bounce off a stomped enemy, shell or bullet bill: feet to its middle, ``ya = -15.2``,
         ``jump_time = 8``, invulnerable for 1 tick."""
         if not self.alive:
@@ -456,7 +481,7 @@ class Mario:
         else:
             self.collect_coin()
 
-    def kick(self, shell) -> None:
+    def kick(self, shell: Sprite) -> None:
         if not self.alive:
             return
         self.invulnerable = 1
@@ -484,14 +509,48 @@ class World:
     with no button held, so the state afterwards is the traces' tick 0.
     """
 
+    # Every attribute is plain state (copy.deepcopy or pickle of a world gives an independent
+    # game at the same tick); _cells is a per-tick cache, rebuilt from the sprites on demand.
+    level: Level
+    width: int
+    height: int
+    exit_x: int
+    status: str
+    pause_timer: int
+    fireballs_on_screen: int
+    time_left_ms: int
+    camera_x: float
+    camera_y: float
+    world_tick: int
+    tick: int
+    coins: int
+    lives: int
+    kills_by: dict[str, int]
+    hurts: int
+    hits: int
+    events: list[tuple[str, int]]
+    keys: int
+    mario: Mario
+    start_x: float
+    sprites: list[Sprite]
+    _added: list[Sprite]
+    _removed: list[Sprite]
+    _shells: list[Shell]
+    _fireballs: list[Fireball]
+    _cells: frozenset[tuple[int, int]] | None
+
     def __init__(
         self,
-        rows: list[str],
+        rows: Sequence[str] | None = None,
         mode: int = 0,
         timer_ms: int = 20000,
         *,
         filename: str | None = None,
     ) -> None:
+        if rows is None:
+            # An empty shell for copy and pickle to fill in (a compiled World can only be
+            # made through __init__); not a playable world.
+            return
         level = Level.cached(rows, filename=filename)
         self.level = level
         self.width = level.tile_width
@@ -510,7 +569,7 @@ class World:
         self.kills_by = {"stomp": 0, "fire": 0, "shell": 0, "fall": 0}
         self.hurts = 0
         self.hits = 0
-        self.events: list[tuple[str, int]] = []
+        self.events = []
         self.keys = 0
         mx, my = level.mario_tile
         mario = Mario(self, mx * 16.0, my * 16.0)
@@ -518,12 +577,12 @@ class World:
         mario.is_fire = mode > 1
         self.mario = mario
         self.start_x = mario.x
-        self.sprites: list = [mario]
+        self.sprites = [mario]
         self._added: list = []
         self._removed: list = []
         self._shells: list = []
         self._fireballs: list = []
-        self._cells: frozenset[tuple[int, int]] | None = None
+        self._cells = None
         self._update(0)
 
     # -- public interface -----------------------------------------------------------------
@@ -639,21 +698,21 @@ class World:
     def add_event(self, kind: str, param: int) -> None:
         self.events.append((kind, param))
 
-    def add_sprite(self, sprite) -> None:
+    def add_sprite(self, sprite: Sprite) -> None:
         """MarioWorld.addSprite: queue it for the front of the list and update it once now."""
         self._added.append(sprite)
         sprite.alive = True
         sprite.world = self
         sprite.update()
 
-    def remove_sprite(self, sprite) -> None:
+    def remove_sprite(self, sprite: Sprite) -> None:
         self._removed.append(sprite)
         sprite.alive = False
 
-    def check_shell_collide(self, shell) -> None:
+    def check_shell_collide(self, shell: Shell) -> None:
         self._shells.append(shell)
 
-    def check_fireball_collide(self, fireball) -> None:
+    def check_fireball_collide(self, fireball: Fireball) -> None:
         self._fireballs.append(fireball)
 
     def bump(self, tx: int, ty: int, can_break_bricks: bool) -> None:
@@ -717,9 +776,10 @@ class World:
         spawns = level.spawns
         cannons = level.cannons
         mx = self.mario.x
-        codes = None
+        codes: set[int] | None = None
+        no_cells: list[SpawnCell] = []
         for x in range(x_first, x_last + 1):
-            cells = spawns[x] if 0 <= x < w else ()
+            cells = spawns[x] if 0 <= x < w else no_cells
             heads = cannons[0 if x < 0 else w - 1 if x >= w else x]
             if not cells and not heads:
                 continue
@@ -728,20 +788,23 @@ class World:
                 direction = -1
             if x * 16 + 8 < mx - 16:
                 direction = 1
-            order = [(c.y, 0, c) for c in cells]
+            # (row, 0 = enemy cell / 1 = cannon head, index into cells)
+            order = [(c.y, 0, i) for i, c in enumerate(cells)]
             if heads and direction != 0:
-                order += [(y, 1, None) for y in heads]
-                order.sort(key=lambda e: (e[0], e[1]))
-            for y, kind, cell in order:
+                order += [(y, 1, 0) for y in heads]
+                order.sort()
+            for y, kind, i in order:
                 if y < y_first or y > y_last:
                     continue
                 if kind == 0:
-                    if codes is None:
-                        codes = {s.initial_code for s in self.sprites}
-                    if cell.code not in codes and cell.last_seen != tick - 1:
-                        sprite = spawn_enemy(cell.sprite, x, y, direction)
-                        sprite.initial_code = cell.code
-                        self.add_sprite(sprite)
+                    cell = cells[i]
+                    if cell.last_seen != tick - 1:
+                        if codes is None:
+                            codes = {s.initial_code for s in self.sprites}
+                        if cell.code not in codes:
+                            sprite = spawn_enemy(cell.sprite, x, y, direction)
+                            sprite.initial_code = cell.code
+                            self.add_sprite(sprite)
                     cell.last_seen = tick
                 else:
                     self.add_sprite(
@@ -769,14 +832,14 @@ class World:
 
         cam_x = mario.x - SCREEN_WIDTH / 2
         if cam_x + SCREEN_WIDTH > level.width:
-            cam_x = level.width - SCREEN_WIDTH
+            cam_x = float(level.width - SCREEN_WIDTH)
         if cam_x < 0:
-            cam_x = 0
+            cam_x = 0.0
         cam_y = mario.y - SCREEN_HEIGHT / 2
         if cam_y + SCREEN_HEIGHT > level.height:
-            cam_y = level.height - SCREEN_HEIGHT
+            cam_y = float(level.height - SCREEN_HEIGHT)
         if cam_y < 0:
-            cam_y = 0
+            cam_y = 0.0
         self.camera_x = cam_x
         self.camera_y = cam_y
 
@@ -813,7 +876,10 @@ class World:
             n = len(columns)
             if i < n and columns[i] <= x_last:
                 spawns = level.spawns
-                codes = {s.initial_code for s in sprites}
+                # A cell can only spawn when it was out of view last tick, so the spawn codes
+                # of the live sprites are only gathered on such ticks.
+                codes: set[int] | None = None
+                seen = tick - 1
                 mx = mario.x
                 while i < n:
                     x = columns[i]
@@ -829,10 +895,13 @@ class World:
                         y = cell.y
                         if y < y_first or y > y_last:
                             continue
-                        if cell.code not in codes and cell.last_seen != tick - 1:
-                            sprite = spawn_enemy(cell.sprite, x, y, direction)
-                            sprite.initial_code = cell.code
-                            self.add_sprite(sprite)
+                        if cell.last_seen != seen:
+                            if codes is None:
+                                codes = {s.initial_code for s in sprites}
+                            if cell.code not in codes:
+                                sprite = spawn_enemy(cell.sprite, x, y, direction)
+                                sprite.initial_code = cell.code
+                                self.add_sprite(sprite)
                         cell.last_seen = tick
 
         mario.keys = keys

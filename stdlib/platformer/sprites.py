@@ -12,7 +12,12 @@ through ``world.level`` (the tile map), ``world.mario``, ``world.add_sprite``,
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, ClassVar, Final
+
 from .tiles import BLOCKS_FALLING, BLOCKS_LEVEL, BLOCKS_RISING, SPRITE_VALUES
+
+if TYPE_CHECKING:
+    from .engine import World
 
 __all__ = [
     "Sprite",
@@ -27,7 +32,7 @@ __all__ = [
     "spawn_enemy",
 ]
 
-_INERTIA = 0.89  # GROUND_INERTIA == AIR_INERTIA in every sprite class
+_INERTIA: Final = 0.89  # GROUND_INERTIA == AIR_INERTIA in every sprite class
 
 
 class Sprite:
@@ -52,9 +57,14 @@ class Sprite:
     )
 
     #: reported in the trace's ``enemies`` list (Enemy, FlowerEnemy, BulletBill)
-    IS_ENEMY = False
+    IS_ENEMY: ClassVar[bool] = False
 
-    def __init__(self, x: float, y: float, type_: str) -> None:
+    #: the world, set by ``World.add_sprite`` (unset before)
+    world: World
+
+    # Every constructor can be called without arguments: copy and pickle of the compiled
+    # engine make their instances through __init__.
+    def __init__(self, x: float = 0.0, y: float = 0.0, type_: str = "MUSHROOM") -> None:
         self.type = type_
         self.type_value = SPRITE_VALUES[type_]
         self.is_enemy = self.IS_ENEMY
@@ -66,7 +76,6 @@ class Sprite:
         self.height = 16
         self.facing = 1
         self.alive = True
-        self.world = None
         self.initial_code = -1
         self.on_ground = False
         self.avoid_cliffs = False
@@ -86,7 +95,7 @@ class Sprite:
     def fireball_collide_check(self, fireball: Fireball) -> bool:
         return False
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         """The trace's sprite object (type, x, y, xa, ya, facing)."""
         return {
             "type": self.type,
@@ -132,12 +141,19 @@ class Sprite:
         base = col * rows
         own = xt == int(x * 0.0625)
         own_y = int(y * 0.0625)
-        collide = False
-        for py in (y - h, y - h // 2, y):
-            yt = int(py * 0.0625)
-            if 0 <= yt < rows and not (own and yt == own_y) and BLOCKS_LEVEL[tiles[base + yt]]:
-                collide = True
-                break
+        # head, middle, feet: the first blocking probe ends the test
+        yt = int((y - h) * 0.0625)
+        collide = 0 <= yt < rows and not (own and yt == own_y) and BLOCKS_LEVEL[tiles[base + yt]]
+        if not collide:
+            yt = int((y - h // 2) * 0.0625)
+            collide = (
+                0 <= yt < rows and not (own and yt == own_y) and BLOCKS_LEVEL[tiles[base + yt]]
+            )
+        if not collide:
+            yt = int(y * 0.0625)
+            collide = (
+                0 <= yt < rows and not (own and yt == own_y) and BLOCKS_LEVEL[tiles[base + yt]]
+            )
         if not collide and self.avoid_cliffs and self.on_ground:
             # Red koopas turn at ledges: the cell below the leading edge must block.
             yt = int(y * 0.0625 + 1)
@@ -223,7 +239,9 @@ class Enemy(Sprite):
     __slots__ = ("winged", "no_fireball_death")
     IS_ENEMY = True
 
-    def __init__(self, x: float, y: float, facing: int, type_: str) -> None:
+    def __init__(
+        self, x: float = 0.0, y: float = 0.0, facing: int = 1, type_: str = "GOOMBA"
+    ) -> None:
         super().__init__(x, y, type_)
         self.width = 4
         self.height = 24 if "KOOPA" in type_ else 12
@@ -232,7 +250,7 @@ class Enemy(Sprite):
         self.no_fireball_death = type_ in ("SPIKY", "SPIKY_WINGED")
         self.facing = facing if facing != 0 else 1
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         d = super().to_dict()
         d["winged"] = self.winged
         return d
@@ -339,7 +357,7 @@ class FlowerEnemy(Enemy):
 
     __slots__ = ("y_start", "wait_time")
 
-    def __init__(self, x: float, y: float) -> None:
+    def __init__(self, x: float = 0.0, y: float = 0.0) -> None:
         super().__init__(x, y, 0, "ENEMY_FLOWER")
         self.winged = False
         self.no_fireball_death = False
@@ -348,7 +366,7 @@ class FlowerEnemy(Enemy):
         self.ya = -1.0
         self.wait_time = 0
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return Sprite.to_dict(self)
 
     def update(self) -> None:
@@ -388,7 +406,7 @@ class Shell(Sprite):
 
     __slots__ = ("shell_type",)
 
-    def __init__(self, x: float, y: float, shell_type: int, code: int) -> None:
+    def __init__(self, x: float = 0.0, y: float = 0.0, shell_type: int = 0, code: int = -1) -> None:
         super().__init__(x, y, "SHELL")
         self.width = 4
         self.height = 12
@@ -525,7 +543,7 @@ class Fireball(Sprite):
 
     __slots__ = ()
 
-    def __init__(self, x: float, y: float, facing: int) -> None:
+    def __init__(self, x: float = 0.0, y: float = 0.0, facing: int = 1) -> None:
         super().__init__(x, y, "FIREBALL")
         self.facing = facing
         self.ya = 4.0
@@ -561,7 +579,7 @@ class BulletBill(Sprite):
     __slots__ = ()
     IS_ENEMY = True
 
-    def __init__(self, x: float, y: float, facing: int) -> None:
+    def __init__(self, x: float = 0.0, y: float = 0.0, facing: int = 1) -> None:
         super().__init__(x, y, "BULLET_BILL")
         self.width = 4
         self.height = 12
@@ -614,7 +632,7 @@ class Mushroom(Sprite):
 
     __slots__ = ("life",)
 
-    def __init__(self, x: float, y: float, type_: str = "MUSHROOM") -> None:
+    def __init__(self, x: float = 0.0, y: float = 0.0, type_: str = "MUSHROOM") -> None:
         super().__init__(x, y, type_)
         self.width = 4
         self.height = 12
@@ -674,7 +692,7 @@ class LifeMushroom(Mushroom):
 
     __slots__ = ()
 
-    def __init__(self, x: float, y: float) -> None:
+    def __init__(self, x: float = 0.0, y: float = 0.0) -> None:
         super().__init__(x, y, "LIFE_MUSHROOM")
 
     def _collect(self) -> None:
@@ -687,7 +705,7 @@ class FireFlower(Sprite):
 
     __slots__ = ("life",)
 
-    def __init__(self, x: float, y: float) -> None:
+    def __init__(self, x: float = 0.0, y: float = 0.0) -> None:
         super().__init__(x, y, "FIRE_FLOWER")
         self.width = 4
         self.height = 12

@@ -13,7 +13,8 @@ The tile map is column-major (``tiles[x * height + y]``), like the framework's
 from __future__ import annotations
 
 import re
-from typing import NamedTuple
+from collections.abc import Sequence
+from typing import ClassVar, Final, NamedTuple
 
 from btc.errors import BTError
 
@@ -41,19 +42,19 @@ __all__ = [
     "split_level_text",
 ]
 
-TILE_SIZE = 16
+TILE_SIZE: Final = 16
 
 # Tile feature bits (TileFeature.java, same order).
-BLOCK_UPPER = 1  # solid only to something moving up into it (invisible blocks)
-BLOCK_ALL = 2  # solid
-BLOCK_LOWER = 4  # solid only to something moving down onto it (jump-through platforms)
-SPECIAL = 8  # holds a mushroom (small Mario) or a fire flower (large Mario)
-LIFE = 16  # holds a 1-up mushroom
-BUMPABLE = 32  # bumping it from below gives its content and turns it into a used block (14)
-BREAKABLE = 64  # a normal brick: a large Mario breaks it
-PICKABLE = 128  # a coin: collected on touch
-ANIMATED = 256
-SPAWNER = 512  # a cannon head: fires bullet bills
+BLOCK_UPPER: Final = 1  # solid only to something moving up into it (invisible blocks)
+BLOCK_ALL: Final = 2  # solid
+BLOCK_LOWER: Final = 4  # solid only to something moving down onto it (jump-through platforms)
+SPECIAL: Final = 8  # holds a mushroom (small Mario) or a fire flower (large Mario)
+LIFE: Final = 16  # holds a 1-up mushroom
+BUMPABLE: Final = 32  # bumping it from below gives its content and turns it into a used block (14)
+BREAKABLE: Final = 64  # a normal brick: a large Mario breaks it
+PICKABLE: Final = 128  # a coin: collected on touch
+ANIMATED: Final = 256
+SPAWNER: Final = 512  # a cannon head: fires bullet bills
 
 FEATURE_NAMES = {
     BLOCK_UPPER: "BLOCK_UPPER",
@@ -93,10 +94,10 @@ FEATURES: tuple[int, ...] = _feature_table()
 
 # Blocking tables by the sign of the vertical speed (MarioLevel.isBlocking): ya < 0 also meets
 # BLOCK_UPPER tiles, ya > 0 also BLOCK_LOWER tiles.  bytes for fast indexing.
-BLOCKS_LEVEL = bytes(1 if f & BLOCK_ALL else 0 for f in FEATURES)
-BLOCKS_RISING = bytes(1 if f & (BLOCK_ALL | BLOCK_UPPER) else 0 for f in FEATURES)
-BLOCKS_FALLING = bytes(1 if f & (BLOCK_ALL | BLOCK_LOWER) else 0 for f in FEATURES)
-IS_PICKABLE = bytes(1 if f & PICKABLE else 0 for f in FEATURES)
+BLOCKS_LEVEL: Final = bytes(1 if f & BLOCK_ALL else 0 for f in FEATURES)
+BLOCKS_RISING: Final = bytes(1 if f & (BLOCK_ALL | BLOCK_UPPER) else 0 for f in FEATURES)
+BLOCKS_FALLING: Final = bytes(1 if f & (BLOCK_ALL | BLOCK_LOWER) else 0 for f in FEATURES)
+IS_PICKABLE: Final = bytes(1 if f & PICKABLE else 0 for f in FEATURES)
 
 
 def tile_features(tile: int) -> frozenset[str]:
@@ -213,7 +214,7 @@ class SpawnCell:
 
     __slots__ = ("x", "y", "sprite", "code", "last_seen")
 
-    def __init__(self, x: int, y: int, sprite: str, code: int) -> None:
+    def __init__(self, x: int = 0, y: int = 0, sprite: str = "", code: int = 0) -> None:
         self.x = x
         self.y = y
         self.sprite = sprite
@@ -242,7 +243,23 @@ class Level:
         "total_coins",
     )
 
-    def __init__(self, rows: list[str], filename: str | None = None) -> None:
+    tile_width: int
+    tile_height: int
+    width: int
+    height: int
+    tiles: bytearray
+    mario_tile: tuple[int, int]
+    exit_tile: tuple[int, int]
+    spawns: list[list[SpawnCell]]
+    spawn_columns: list[int]
+    cannons: list[list[int]]
+    total_coins: int
+
+    def __init__(self, rows: Sequence[str] | None = None, filename: str | None = None) -> None:
+        if rows is None:
+            # An empty shell, filled in by copy() (and by copy/pickle of a compiled Level,
+            # whose instances can only be made through __init__).
+            return
         rows = [r[:-1] if r.endswith("\r") else r for r in rows]
         if not rows or not "".join(rows).strip():
             raise BTError("the level is empty", filename=filename)
@@ -371,19 +388,19 @@ class Level:
         self.exit_tile = exit_
         self.total_coins = coins
 
-        self.spawns: list[list[SpawnCell]] = [[] for _ in range(w)]
+        self.spawns = [[] for _ in range(w)]
         for (x, y), sprite in sorted(sprites.items()):
             code = (x * h + y) * 32 + SPRITE_VALUES[sprite]
             self.spawns[x].append(SpawnCell(x, y, sprite, code))
         self.spawn_columns = [x for x in range(w) if self.spawns[x]]
-        self.cannons: list[list[int]] = [
+        self.cannons = [
             [y for y in range(h) if FEATURES[tiles[x * h + y]] & SPAWNER] for x in range(w)
         ]
 
-    _cache: dict[tuple[str, ...], Level] = {}
+    _cache: ClassVar[dict[tuple[str, ...], Level]] = {}
 
     @classmethod
-    def cached(cls, rows: list[str], filename: str | None = None) -> Level:
+    def cached(cls, rows: Sequence[str], filename: str | None = None) -> Level:
         """A fresh copy of the level parsed from ``rows``; the parse is cached, since
         learners replay the same level many times."""
         key = tuple(rows)
@@ -397,9 +414,16 @@ class Level:
 
     def copy(self) -> Level:
         """A copy with its own tiles and spawn cells (the rest never changes)."""
-        other = object.__new__(Level)
-        for name in Level.__slots__:
-            setattr(other, name, getattr(self, name))
+        other = Level()
+        other.tile_width = self.tile_width
+        other.tile_height = self.tile_height
+        other.width = self.width
+        other.height = self.height
+        other.mario_tile = self.mario_tile
+        other.exit_tile = self.exit_tile
+        other.spawn_columns = self.spawn_columns
+        other.cannons = self.cannons
+        other.total_coins = self.total_coins
         other.tiles = bytearray(self.tiles)
         other.spawns = [[SpawnCell(c.x, c.y, c.sprite, c.code) for c in col] for col in self.spawns]
         return other

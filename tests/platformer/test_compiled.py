@@ -1,0 +1,149 @@
+"""The compiled engine (mypyc, setup.py) and its pure-Python sources play exactly alike.
+
+setup.py compiles ``engine``, ``sprites`` and ``tiles`` when it can; ``BTC_PURE_ENGINE=1``
+makes btc import their ``.py`` sources instead (``stdlib/platformer/__init__.py``).  These tests
+run in whichever build this process has and replay the same games in a child process with the
+other one: every per-tick state, the enemy cells and copies of a world taken mid-game must be
+the same.  CI sets ``BTC_REQUIRE_COMPILED=1`` so that a build that silently fell back to pure
+Python fails instead of testing one path twice.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import os
+import pickle
+import random
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from btc.stdlib.platformer import engine_build
+from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED, World
+from btc.stdlib.platformer.generator import generate
+
+HERE = Path(__file__).resolve()
+TRACE_LEVELS = HERE.parents[2].parent / "shared" / "platformer" / "traces" / "levels"
+
+
+def _keys(seed: str, ticks: int) -> list[int]:
+    """Running right with jumps of random length, SPEED released now and then (fireballs in
+    fire mode), a few ticks of LEFT, DOWN or nothing."""
+    rng = random.Random(seed)
+    keys: list[int] = []
+    while len(keys) < ticks:
+        run = RIGHT | (SPEED if rng.random() < 0.8 else 0)
+        keys += [run] * rng.randint(1, 10) + [run | JUMP] * rng.randint(1, 14)
+        r = rng.random()
+        if r < 0.1:
+            keys += [LEFT | SPEED] * rng.randint(1, 8)
+        elif r < 0.15:
+            keys += [DOWN] * rng.randint(1, 4)
+        elif r < 0.25:
+            keys += [0] * rng.randint(1, 6)
+    return keys[:ticks]
+
+
+def _levels() -> list[tuple[str, list[str]]]:
+    found = []
+    for seed, difficulty, enemies in ((1, 2, "walking"), (2, 4, "mixed"), (3, 3, "flying")):
+        rows = generate(seed=seed, length=120, difficulty=difficulty, enemies=enemies, gaps=True)
+        found.append((f"generated-{seed}", rows))
+    found.append(("enemies", ["-" * 40] * 11 + ["--M--g--k-r-y--G-K-R-Y--?--Q--S-T--*--F-"]
+                  + ["-" * 40] * 2 + ["X" * 40] * 2))  # fmt: skip
+    for path in sorted(TRACE_LEVELS.glob("*.txt")):
+        found.append((path.stem, path.read_text().splitlines()))
+    return found
+
+
+def play_digest() -> str:
+    """A digest of every state of a set of games, in this process's build."""
+    total = hashlib.sha256()
+    for name, rows in _levels():
+        for mode in (0, 1, 2):
+            world = World(rows, mode=mode, timer_ms=15000)
+            keys = _keys(f"{name} {mode}", 500)
+            states = [repr(world.state())]
+            copies = []
+            for i, k in enumerate(keys):
+                if world.status != "RUNNING":
+                    break
+                if i in (60, 200):
+                    copies.append((i, copy.deepcopy(world), pickle.loads(pickle.dumps(world))))
+                world.step(k)
+                states.append(repr(world.state()) + repr(sorted(world.enemy_cells())))
+            for i, deep, pickled in copies:  # a copy plays on exactly as the original did
+                for w in (deep, pickled):
+                    replay = []
+                    for k in keys[i:]:
+                        if w.status != "RUNNING":
+                            break
+                        w.step(k)
+                        replay.append(repr(w.state()) + repr(sorted(w.enemy_cells())))
+                    assert replay == states[i + 1 : i + 1 + len(replay)], (name, mode, i)
+                    assert len(replay) == len(states) - 1 - i
+            total.update("\n".join(states).encode())
+    return total.hexdigest()
+
+
+def _other_build_env() -> dict[str, str]:
+    env = dict(os.environ)
+    if engine_build() == "compiled":
+        env["BTC_PURE_ENGINE"] = "1"
+    else:
+        env.pop("BTC_PURE_ENGINE", None)
+    return env
+
+
+def _require_both() -> None:
+    if engine_build() == "pure" and os.environ.get("BTC_PURE_ENGINE", "") in ("", "0"):
+        pytest.skip("the engine is not compiled here (pip install . builds it with mypyc)")
+
+
+def test_the_build_is_the_one_asked_for() -> None:
+    if os.environ.get("BTC_PURE_ENGINE", "") not in ("", "0"):
+        assert engine_build() == "pure"
+    elif os.environ.get("BTC_REQUIRE_COMPILED", "") not in ("", "0"):
+        assert engine_build() == "compiled", "BTC_REQUIRE_COMPILED is set: build with mypyc"
+    assert engine_build() in ("pure", "compiled")
+
+
+def test_copies_of_a_world_play_on_alike() -> None:
+    play_digest()  # asserts inside
+
+
+def test_compiled_and_pure_builds_play_identical_games() -> None:
+    _require_both()
+    here = play_digest()
+    child = subprocess.run(
+        [sys.executable, str(HERE)],
+        env=_other_build_env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert child.returncode == 0, child.stderr
+    build, digest = child.stdout.split()
+    assert build != engine_build()
+    assert digest == here
+
+
+def test_the_reference_traces_pass_in_the_other_build() -> None:
+    _require_both()
+    child = subprocess.run(
+        [sys.executable, "-m", "pytest", "-o", "addopts=", "-q", "-p", "no:cacheprovider",
+         str(HERE.with_name("test_traces.py")), str(HERE.with_name("test_mechanics.py"))],
+        env=_other_build_env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=HERE.parents[2],
+    )  # fmt: skip
+    assert child.returncode == 0, child.stdout[-3000:] + child.stderr[-3000:]
+    assert " passed" in child.stdout and " failed" not in child.stdout
+
+
+if __name__ == "__main__":
+    print(engine_build(), play_digest())
