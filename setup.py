@@ -1,12 +1,13 @@
 """Build hook: compile the platformer engine with mypyc when it can be, else install it as is.
 
 The metadata lives in pyproject.toml; this file only adds the optional extension modules.
-``btc.stdlib.platformer.engine``, ``.sprites`` and ``.tiles`` are compiled together by mypyc
-(their ``.py`` sources are installed beside the compiled modules and are the pure-Python fallback:
-``BTC_PURE_ENGINE=1`` selects them, see ``stdlib/platformer/__init__.py``).  Without mypyc or a C
-compiler, or with ``BTC_PURE_BUILD=1``, btc installs the pure-Python engine alone.
+``btc.stdlib.platformer.engine``, ``.sprites``, ``.tiles`` and ``.context`` are compiled
+together by mypyc (their ``.py`` sources are installed beside the compiled modules and are the
+pure-Python fallback: ``BTC_PURE_ENGINE=1`` selects them, see ``stdlib/platformer/__init__.py``).
+Without mypyc or a C compiler, or with ``BTC_PURE_BUILD=1``, btc installs the pure-Python engine
+alone.
 
-The shared library's name carries a digest of the three sources, so an installed or in-place
+The shared library's name carries a digest of their sources, so an installed or in-place
 build is only used while the sources it was compiled from are unchanged.
 """
 
@@ -24,7 +25,7 @@ HERE = Path(__file__).resolve().parent
 SOURCES = HERE / "stdlib" / "platformer"
 #: The compiled modules, in the order their digest is taken (the same list and digest as
 #: stdlib/platformer/__init__.py's).
-COMPILED = ("engine", "sprites", "tiles")
+COMPILED = ("engine", "sprites", "tiles", "context")
 
 
 def source_digest() -> str:

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 # -- the compiled engine and its pure-Python fallback ------------------------------------------
-# setup.py compiles engine, sprites and tiles with mypyc when it can; the .py sources are
+# setup.py compiles engine, sprites, tiles and context with mypyc when it can; the .py sources are
 # installed beside them.  Python would import a compiled module before its source, so a finder
 # placed first on sys.meta_path loads the sources instead when BTC_PURE_ENGINE is set, or when
 # the compiled modules were not built from these very sources (their shared library is named
@@ -31,7 +31,7 @@ from typing import Any
 # (tests/platformer/test_compiled.py).
 
 #: The modules setup.py compiles, in the order of the digest.
-COMPILED_MODULES = ("engine", "sprites", "tiles")
+COMPILED_MODULES = ("engine", "sprites", "tiles", "context")
 _HERE = Path(__file__).resolve().parent
 
 
@@ -42,12 +42,17 @@ def _source_digest() -> str:
     return h.hexdigest()[:16]
 
 
+def compiled_engine_available() -> bool:
+    """Is there a compiled build of these very engine sources (whether in use or not)?"""
+    if not all((_HERE / f"{name}.py").exists() for name in COMPILED_MODULES):
+        return True  # installed without sources: only the compiled modules are there
+    return importlib.util.find_spec(f"btc_platformer_{_source_digest()}__mypyc") is not None
+
+
 def _use_sources() -> bool:
     if os.environ.get("BTC_PURE_ENGINE", "") not in ("", "0"):
         return True
-    if not all((_HERE / f"{name}.py").exists() for name in COMPILED_MODULES):
-        return False  # no sources to fall back to
-    return importlib.util.find_spec(f"btc_platformer_{_source_digest()}__mypyc") is None
+    return not compiled_engine_available()
 
 
 class _SourceFinder(importlib.abc.MetaPathFinder):

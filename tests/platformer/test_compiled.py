@@ -20,9 +20,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from btc.stdlib.platformer import engine_build
+from btc.stdlib.platformer import compiled_engine_available, engine_build
 from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED, World
 from btc.stdlib.platformer.generator import generate
+from btc.stdlib.platformer.vocabulary import PlatformerContext, observe
 
 HERE = Path(__file__).resolve()
 TRACE_LEVELS = HERE.parents[2].parent / "shared" / "platformer" / "traces" / "levels"
@@ -58,6 +59,13 @@ def _levels() -> list[tuple[str, list[str]]]:
     return found
 
 
+def _seen(world: World, ctx: PlatformerContext) -> str:
+    """The state, the enemy cells and what the conditions see (the learner's trace at radius
+    2 and 3, cells beyond the radius-2 field)."""
+    far = [ctx.enemy(dx, dy) for dx, dy in ((3, 0), (-3, 1), (4, -2))]
+    return repr((world.state(), sorted(world.enemy_cells()), observe(ctx), observe(ctx, 3), far))
+
+
 def play_digest() -> str:
     """A digest of every state of a set of games, in this process's build."""
     total = hashlib.sha256()
@@ -65,7 +73,7 @@ def play_digest() -> str:
         for mode in (0, 1, 2):
             world = World(rows, mode=mode, timer_ms=15000)
             keys = _keys(f"{name} {mode}", 500)
-            states = [repr(world.state())]
+            states = [_seen(world, PlatformerContext(world))]
             copies = []
             for i, k in enumerate(keys):
                 if world.status != "RUNNING":
@@ -73,7 +81,7 @@ def play_digest() -> str:
                 if i in (60, 200):
                     copies.append((i, copy.deepcopy(world), pickle.loads(pickle.dumps(world))))
                 world.step(k)
-                states.append(repr(world.state()) + repr(sorted(world.enemy_cells())))
+                states.append(_seen(world, PlatformerContext(world)))
             for i, deep, pickled in copies:  # a copy plays on exactly as the original did
                 for w in (deep, pickled):
                     replay = []
@@ -81,7 +89,7 @@ def play_digest() -> str:
                         if w.status != "RUNNING":
                             break
                         w.step(k)
-                        replay.append(repr(w.state()) + repr(sorted(w.enemy_cells())))
+                        replay.append(_seen(w, PlatformerContext(w)))
                     assert replay == states[i + 1 : i + 1 + len(replay)], (name, mode, i)
                     assert len(replay) == len(states) - 1 - i
             total.update("\n".join(states).encode())
@@ -98,7 +106,7 @@ def _other_build_env() -> dict[str, str]:
 
 
 def _require_both() -> None:
-    if engine_build() == "pure" and os.environ.get("BTC_PURE_ENGINE", "") in ("", "0"):
+    if not compiled_engine_available():
         pytest.skip("the engine is not compiled here (pip install . builds it with mypyc)")
 
 

@@ -173,6 +173,12 @@ def _check_observe_matches_conditions(world: World, radius: int) -> None:
     for i, leaf in enumerate(receptive_field(radius)):
         value = vocabulary[leaf.name].function(ctx, *leaf.args)
         assert bool(mask >> i & 1) == bool(value), (world.tick, leaf)
+    # enemy(dx, dy) is world.enemy_cells() seen from the feet tile, in the field and beyond it
+    fx, fy = ctx.feet
+    cells = world.enemy_cells()
+    for dx in range(-4, 5):
+        for dy in range(-4, 5):
+            assert ctx.enemy(dx, dy) == ((fx + dx, fy - dy) in cells), (world.tick, dx, dy)
 
 
 @settings(max_examples=20, deadline=None)

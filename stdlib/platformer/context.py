@@ -1,0 +1,202 @@
+"""What a platformer tree ticks with, and the learner's per-tick condition trace.
+
+:class:`PlatformerContext` and :func:`observe` are documented with the vocabulary
+(``vocabulary.py`` re-exports them); they live in this module because setup.py compiles it with
+the engine (mypyc), so the conditions a tree asks every tick and the 52-bit trace cost a native
+call instead of interpreted Python.  The ``.py`` source is the pure-Python fallback and gives
+the same answers (tests/platformer/test_vocabulary.py checks every condition against
+:func:`observe`; tests/platformer/test_compiled.py compares the builds).
+
+Cell (0, 0) is Mario's feet tile, the tile containing (mario.x, mario.y - 1); dx grows to the
+right and dy **upward**.  Bit ``(r - dy) * (2r + 1) + dx + r`` of a field of radius r is the
+cell (dx, dy): rows from the top, each row from the left.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+from btc.stdlib.platformer.engine import World
+from btc.stdlib.platformer.tiles import BLOCK_ALL, BLOCK_LOWER, FEATURES
+
+from btc.status import SUCCESS, Status
+
+__all__ = ["PlatformerContext", "observe", "DEFAULT_RADIUS"]
+
+DEFAULT_RADIUS: Final = 2
+
+# 1 for the tile ids World.tile_blocks calls obstacles (solid or jump-through).
+_OBSTACLE: Final = bytes(1 if f & (BLOCK_ALL | BLOCK_LOWER) else 0 for f in FEATURES)
+
+#: Obstacle bits of a window of the map, by (radius, feet row, the window's columns' tiles).
+_WINDOWS: dict[tuple[int, int, bytes], int] = {}
+_WINDOWS_MAX: Final = 200_000  # entries (a few per tile of the levels played); cleared when full
+
+
+class PlatformerContext:
+    """What a platformer tree ticks with: the world and the keys its actions press.
+
+    ``keys`` is an int bitmask (LEFT 1, RIGHT 2, DOWN 4, SPEED 8, JUMP 16) that the actions OR
+    into; the episode loop clears it before each tick and passes it to ``world.step``.  Mario's
+    feet tile and the enemies of the radius-2 field are read once per world tick, however many
+    conditions ask.
+    """
+
+    __slots__ = ("world", "keys", "_world", "_tick", "_fx", "_fy", "_field", "_enemies")
+
+    world: World
+    keys: int
+
+    def __init__(self, world: World | None = None) -> None:
+        if world is not None:
+            self.world = world
+        self.keys = 0
+        self._world: World | None = None
+        self._tick = -1
+        self._fx = 0
+        self._fy = 0
+        self._field = 0  # enemy bits of the radius-2 field
+        self._enemies: frozenset[tuple[int, int]] | None = None  # world.enemy_cells(), lazily
+
+    def _refresh(self) -> None:
+        world = self.world
+        mario = world.mario
+        fx = int(mario.x // 16)
+        fy = int((mario.y - 1) // 16)
+        self._fx = fx
+        self._fy = fy
+        self._field = enemy_field(world, fx, fy, DEFAULT_RADIUS)
+        self._enemies = None
+        self._world = world
+        self._tick = world.tick
+
+    @property
+    def feet(self) -> tuple[int, int]:
+        """Mario's feet tile (tx, ty) in level tiles (ty grows downward, as in the map)."""
+        world = self.world
+        if self._world is not world or self._tick != world.tick:
+            self._refresh()
+        return self._fx, self._fy
+
+    def enemy(self, dx: int, dy: int) -> bool:
+        world = self.world
+        if self._world is not world or self._tick != world.tick:
+            self._refresh()
+        if -2 <= dx <= 2 and -2 <= dy <= 2:
+            return (self._field >> ((2 - dy) * 5 + dx + 2)) & 1 == 1
+        cells = self._enemies
+        if cells is None:
+            cells = self._enemies = world.enemy_cells()
+        return (self._fx + dx, self._fy - dy) in cells
+
+    def obstacle(self, dx: int, dy: int) -> bool:
+        world = self.world
+        if self._world is not world or self._tick != world.tick:
+            self._refresh()
+        return world.tile_blocks(self._fx + dx, self._fy - dy)
+
+    def can_jump(self) -> bool:
+        mario = self.world.mario
+        return mario.may_jump or mario.jump_time > 0
+
+    def can_shoot(self) -> bool:
+        world = self.world
+        mario = world.mario
+        # Mario.java: a fireball needs isFire, canShoot (SPEED released last tick) and fewer
+        # than 2 fireballs on screen.
+        return mario.is_fire and mario.can_shoot and world.fireballs_on_screen < 2
+
+    def press(self, key: int) -> Status:
+        self.keys |= key
+        return SUCCESS
+
+
+def enemy_field(world: World, fx: int, fy: int, radius: int) -> int:
+    """The enemy bits of the field of ``radius`` around the feet tile (fx, fy): a cell is set
+    when it is in ``world.enemy_cells()`` (the half-open box [x - w, x + w) x [y - h, y) of a
+    live enemy, piranha, bullet bill or shell overlaps it), computed from the sprites."""
+    side = 2 * radius + 1
+    x0 = fx - radius
+    y0 = fy - radius
+    x1 = x0 + side - 1
+    y1 = y0 + side - 1
+    bits = 0
+    mario = world.mario
+    for s in world.sprites:
+        if not s.alive or s is mario or not (s.is_enemy or s.type_value == 14):
+            continue
+        # floor(a / 16) == a // 16 and ceil(b / 16) == -(-b // 16) exactly (16 is a power of 2)
+        tx0 = int((s.x - s.width) // 16)
+        tx1 = -int(-(s.x + s.width) // 16) - 1
+        ty0 = int((s.y - s.height) // 16)
+        ty1 = -int(-s.y // 16) - 1
+        if tx1 < x0 or tx0 > x1 or ty1 < y0 or ty0 > y1:
+            continue
+        if tx0 < x0:
+            tx0 = x0
+        if tx1 > x1:
+            tx1 = x1
+        if ty0 < y0:
+            ty0 = y0
+        if ty1 > y1:
+            ty1 = y1
+        for ty in range(ty0, ty1 + 1):
+            row = (ty - y0) * side - x0
+            for tx in range(tx0, tx1 + 1):
+                bits |= 1 << (row + tx)
+    return bits
+
+
+def _obstacle_bits(tiles: bytearray, height: int, width: int, x0: int, fy: int, radius: int) -> int:
+    """The obstacle cells of the field whose left column is x0, in place (shifted past the
+    enemy bits), by ``World.tile_blocks``'s rule: outside the map, left and right are walls,
+    above and below are open."""
+    side = 2 * radius + 1
+    bit = 1 << (side * side)
+    bits = 0
+    for ty in range(fy - radius, fy + radius + 1):  # rows from the top of the field
+        if 0 <= ty < height:
+            for tx in range(x0, x0 + side):
+                if tx < 0 or tx >= width or _OBSTACLE[tiles[tx * height + ty]]:
+                    bits |= bit
+                bit <<= 1
+        else:
+            bit <<= side
+    return bits
+
+
+def observe(ctx: PlatformerContext, radius: int = DEFAULT_RADIUS) -> int:
+    """The values of ``receptive_field(radius)`` now, as one int (bit i = condition i).
+
+    This is the learner's per-tick trace, so it is written for speed: enemy bits come from the
+    (few) enemies near Mario rather than from testing every cell, and obstacle bits are looked
+    up by the tiles of the columns around Mario (they only change when a block breaks or is
+    used), and computed from the tile map on a miss.  A test checks it against every condition.
+    """
+    fx, fy = ctx.feet
+    side = 2 * radius + 1
+    area = side * side
+    world = ctx.world
+    bits = ctx._field if radius == DEFAULT_RADIUS else enemy_field(world, fx, fy, radius)
+    level = world.level
+    tiles = level.tiles
+    height = level.tile_height
+    width = level.tile_width
+    x0 = fx - radius
+    if x0 >= 0 and x0 + side <= width:
+        key = (radius, fy, bytes(tiles[x0 * height : (x0 + side) * height]))
+        obstacles = _WINDOWS.get(key)
+        if obstacles is None:
+            if len(_WINDOWS) >= _WINDOWS_MAX:
+                _WINDOWS.clear()
+            obstacles = _obstacle_bits(tiles, height, width, x0, fy, radius)
+            _WINDOWS[key] = obstacles
+        bits |= obstacles
+    else:
+        bits |= _obstacle_bits(tiles, height, width, x0, fy, radius)
+    bit = 1 << (2 * area)
+    if ctx.can_jump():
+        bits |= bit
+    if ctx.can_shoot():
+        bits |= bit << 1
+    return bits
