@@ -30,7 +30,8 @@ The framework is not part of this repository and this script does not build it: 
 of amidos2006/Mario-AI-Framework at b0f01f22) and ``--framework`` (``BTC_MARIO_FRAMEWORK``) at a
 checkout of it for the extra levels.  The driver, which is ours, is compiled with ``javac`` into
 ``~/.cache/btc/engine-driver/``.  Without java, javac or the classes the script says so and exits
-0 after timing btc alone.
+0 after timing btc alone.  The engine timed is the one installed: the mypyc-compiled build, or
+the pure-Python sources with ``BTC_PURE_ENGINE=1`` (docs/engine.md).
 
     python bench/engine_vs_java.py [--quick] [--rounds R] [--ticks N] [--classes DIR]
         [--framework DIR] [--workload script|tree|both]
@@ -53,6 +54,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from btc.stdlib.platformer import engine_build
 from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED, World
 from btc.stdlib.platformer.episode import run_episode
 from btc.stdlib.platformer.levels import load_level
@@ -337,6 +339,7 @@ def main(argv: list[str] | None = None) -> int:
         args.rounds = min(args.rounds, 2)
         args.ticks = min(args.ticks, 6_000)
 
+    print(f"btc engine: {engine_build()} (BTC_PURE_ENGINE=1 times the pure-Python sources)")
     paths = level_paths(args.framework, args.quick)
     if not paths:
         print(f"no levels found (looked in {SHARED})", file=sys.stderr)

@@ -147,7 +147,7 @@ def test_the_reference_traces_pass_in_the_other_build() -> None:
         capture_output=True,
         text=True,
         timeout=600,
-        cwd=HERE.parents[2],
+        cwd=HERE.parent,  # not the checkout's root, whose btc/ would shadow the installed one
     )  # fmt: skip
     assert child.returncode == 0, child.stdout[-3000:] + child.stderr[-3000:]
     assert " passed" in child.stdout and " failed" not in child.stdout
