@@ -1,7 +1,7 @@
 """How fast are whole episodes?  Ticks per second with a compiled tree, side by side with the raw
 engine.
 
-For each level (testbed 3 and every sample level of the Mario AI Framework found in
+For each level (the three testbeds and every sample level of the Mario AI Framework found in
 ``../shared/platformer/levels/mario-ai-framework/``) it plays ``examples/mario.bt`` (a compiled
 tree of about 20 nodes, ticked every frame) with ``run_episode``:
 
@@ -10,9 +10,10 @@ tree of about 20 nodes, ticked every frame) with ``run_episode``:
 - **raw**: the same key sequence replayed on a bare ``World`` with ``world.step`` only.
 
 Each is repeated until ``--seconds`` of play; the figures are whole episodes (world
-construction included), in game ticks per second on one core, with the ratio to 53k ticks/s,
-the Java framework's headless rate (MECHANICS.md section 10).  Finally the peak memory
-(tracemalloc) of a traced episode on a 1,000-tile level holding 100 enemies.
+construction included), in game ticks per second on one core, and episodes per second.  The
+engine is the installed build (compiled, or ``BTC_PURE_ENGINE=1`` for the pure-Python sources);
+``bench/engine_vs_java.py`` compares it with the Java framework side by side.  Finally the peak
+memory (tracemalloc) of a traced episode on a 1,000-tile level holding 100 enemies.
 
     python bench/episode_speed.py [--seconds S] [--quick]
 """
@@ -24,6 +25,7 @@ import time
 import tracemalloc
 from pathlib import Path
 
+from btc.stdlib.platformer import engine_build
 from btc.stdlib.platformer.episode import run_episode
 from btc.stdlib.platformer.generator import generate
 from btc.stdlib.platformer.levels import Level, load_level
@@ -31,28 +33,30 @@ from btc.stdlib.platformer.levels import Level, load_level
 import btc
 from btc.ast import size
 
-JAVA_TICKS_PER_SECOND = 53_000
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLES = ROOT.parent / "shared" / "platformer" / "levels" / "mario-ai-framework"
 
 
 def levels() -> list[tuple[str, Level]]:
-    found = [("testbed3", load_level(ROOT / "examples" / "testbed3.yaml"))]
+    found = [(f"testbed{i}", load_level(ROOT / "examples" / f"testbed{i}.yaml")) for i in (1, 2, 3)]
     for path in sorted(SAMPLES.glob("*/*.txt")):
         found.append((f"{path.parent.name}/{path.stem}", load_level(path)))
     return found
 
 
-def rate(play, seconds: float) -> float:
-    """Ticks per second of ``play()`` (which returns the ticks it played), repeated."""
+def rate(play, seconds: float) -> tuple[float, float]:
+    """Ticks and episodes per CPU second of ``play()`` (which plays one episode and returns its
+    ticks), repeated for ``seconds``."""
     ticks = 0
-    clock = time.perf_counter
+    episodes = 0
+    clock = time.thread_time
     start = clock()
     while True:
         ticks += play()
+        episodes += 1
         elapsed = clock() - start
         if elapsed >= seconds:
-            return ticks / elapsed
+            return ticks / elapsed, episodes / elapsed
 
 
 def raw_replay(level: Level, keys: bytes) -> int:
@@ -91,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=1.0, help="play time per measure")
     parser.add_argument(
-        "--quick", action="store_true", help="a smoke run: 0.1 s per measure, three levels"
+        "--quick", action="store_true", help="a smoke run: 0.1 s per measure, four levels"
     )
     args = parser.parse_args(argv)
     if args.quick:
@@ -100,32 +104,27 @@ def main(argv: list[str] | None = None) -> int:
     source = (ROOT / "examples" / "mario.bt").read_text(encoding="utf-8")
     tree = btc.compile(source)
     nodes = sum(size(t.body) for t in btc.parse(source).trees)
-    print(f"tree: examples/mario.bt, {nodes} nodes; ratios are to 53k ticks/s (Java framework)")
-    print(f"{'level':14s} {'ticks':>5s} {'outcome':>7s} | {'raw':>14s} | {'tree':>14s} | "
-          f"{'tree+trace':>14s} | tree/raw")  # fmt: skip
-    totals = {"raw": [], "tree": [], "trace": []}
-    for name, level in levels()[: 3 if args.quick else None]:
+    print(f"tree: examples/mario.bt, {nodes} nodes; engine: {engine_build()}")
+    print(f"{'level':14s} {'ticks':>5s} {'outcome':>7s} | {'raw ticks/s':>11s} | "
+          f"{'tree ticks/s':>12s} {'episodes/s':>10s} | {'traced ticks/s':>14s} "
+          f"{'episodes/s':>10s} | tree/raw")  # fmt: skip
+    totals: dict[str, list[float]] = {k: [] for k in ("raw", "tree", "trace", "tree_e", "trace_e")}
+    for name, level in levels()[: 4 if args.quick else None]:
         result = run_episode(tree, level, trace=True)
         keys = result.trace.keys
-        measured = {
-            "raw": rate(lambda lv=level, k=keys: raw_replay(lv, k), args.seconds),
-            "tree": rate(lambda lv=level: run_episode(tree, lv).ticks, args.seconds),
-            "trace": rate(lambda lv=level: run_episode(tree, lv, trace=True).ticks, args.seconds),
-        }
-        for key, value in measured.items():
-            totals[key].append(value)
-        cells = " | ".join(
-            f"{measured[k]:8,.0f} x{measured[k] / JAVA_TICKS_PER_SECOND:4.2f}"
-            for k in ("raw", "tree", "trace")
+        raw, _ = rate(lambda lv=level, k=keys: raw_replay(lv, k), args.seconds)
+        plain, plain_e = rate(lambda lv=level: run_episode(tree, lv).ticks, args.seconds)
+        traced, traced_e = rate(
+            lambda lv=level: run_episode(tree, lv, trace=True).ticks, args.seconds
         )
-        print(f"{name:14s} {result.ticks:5d} {result.status:>7s} | {cells} | "
-              f"{measured['tree'] / measured['raw']:.2f}")  # fmt: skip
-    medians = {k: sorted(v)[len(v) // 2] for k, v in totals.items()}
-    cells = " | ".join(
-        f"{medians[k]:8,.0f} x{medians[k] / JAVA_TICKS_PER_SECOND:4.2f}"
-        for k in ("raw", "tree", "trace")
-    )
-    print(f"{'median':28s} | {cells} | {medians['tree'] / medians['raw']:.2f}")
+        for key, value in zip(totals, (raw, plain, traced, plain_e, traced_e), strict=True):
+            totals[key].append(value)
+        print(f"{name:14s} {result.ticks:5d} {result.status:>7s} | {raw:11,.0f} | "
+              f"{plain:12,.0f} {plain_e:10,.0f} | {traced:14,.0f} {traced_e:10,.0f} | "
+              f"{plain / raw:.2f}")  # fmt: skip
+    m = {k: sorted(v)[len(v) // 2] for k, v in totals.items()}
+    print(f"{'median':28s} | {m['raw']:11,.0f} | {m['tree']:12,.0f} {m['tree_e']:10,.0f} | "
+          f"{m['trace']:14,.0f} {m['trace_e']:10,.0f} | {m['tree'] / m['raw']:.2f}")  # fmt: skip
 
     big = big_level()
     enemies = sum(ch in "gkr" for row in big.rows for ch in row)

@@ -14,14 +14,15 @@ cell (dx, dy): rows from the top, each row from the left.
 
 from __future__ import annotations
 
-from typing import Final
+from collections.abc import Callable
+from typing import Any, Final
 
 from btc.stdlib.platformer.engine import World
 from btc.stdlib.platformer.tiles import BLOCK_ALL, BLOCK_LOWER, FEATURES
 
 from btc.status import SUCCESS, Status
 
-__all__ = ["PlatformerContext", "observe", "DEFAULT_RADIUS"]
+__all__ = ["PlatformerContext", "observe", "DEFAULT_RADIUS", "Scorer", "play_episode"]
 
 DEFAULT_RADIUS: Final = 2
 
@@ -200,3 +201,87 @@ def observe(ctx: PlatformerContext, radius: int = DEFAULT_RADIUS) -> int:
     if ctx.can_shoot():
         bits |= bit << 1
     return bits
+
+
+class Scorer:
+    """The fitness gamma of one level, with its constants bound: episode.py's formula (its
+    module docstring), scored on every tick of a traced episode."""
+
+    __slots__ = ("inverse", "hurt", "death", "kill", "scale")
+
+    def __init__(
+        self,
+        inverse: float = 0.0,
+        hurt: float = 0.0,
+        death: float = 0.0,
+        kill: float = 0.0,
+        scale: float = 1.0,
+    ) -> None:
+        self.inverse = inverse  # 1 / the level's length in px (0 for an empty one)
+        self.hurt = hurt
+        self.death = death
+        self.kill = kill
+        self.scale = scale  # 1 - epsilon
+
+    def score(self, distance: float, hurts: int, kills: int, won: bool, dead: bool) -> float:
+        if won:
+            return 1.0
+        progress = distance * self.inverse
+        progress = 0.0 if progress < 0.0 else 1.0 if progress > 1.0 else progress
+        raw = progress - self.hurt * hurts - self.death * (1.0 if dead else 0.0)
+        raw += self.kill * kills
+        return (0.0 if raw < 0.0 else 1.0 if raw > 1.0 else raw) * self.scale
+
+
+def play_episode(
+    world: World,
+    ctx: PlatformerContext,
+    tick: Callable[[PlatformerContext], Any],
+    limit: int,
+    stall_ticks: int | None,
+    on_tick: Callable[[World, PlatformerContext], Any] | None,
+    scorer: Scorer,
+    radius: int,
+    trace: list[Any] | None,
+) -> tuple[float, bool]:
+    """The loop of ``episode.run_episode``: ``keys = 0; tree.tick(ctx); world.step(keys)``
+    until the game ends, ``limit`` ticks (-1: none) or ``stall_ticks`` without progress (None:
+    never).  With ``trace`` = [masks, keys, xs, ys, gammas] it records every tick there.
+    Returns Mario's best x and whether the episode stalled."""
+    mario = world.mario
+    start_x = mario.x
+    best_x = start_x
+    best_tick = 0
+    masks: list[int] = trace[0] if trace is not None else []
+    keys_seen: bytearray = trace[1] if trace is not None else bytearray()
+    xs: list[float] = trace[2] if trace is not None else []
+    ys: list[float] = trace[3] if trace is not None else []
+    gammas: list[float] = trace[4] if trace is not None else []
+    recording = trace is not None
+    while world.status == "RUNNING" and world.tick != limit:
+        ctx.keys = 0
+        if recording:
+            masks.append(observe(ctx, radius))
+        tick(ctx)
+        world.step(ctx.keys)
+        mario = world.mario
+        x = mario.x
+        if x > best_x:
+            best_x = x
+            best_tick = world.tick
+        if recording:
+            keys_seen.append(ctx.keys)
+            xs.append(x)
+            ys.append(mario.y)
+            status = world.status
+            gammas.append(
+                scorer.score(
+                    best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE"
+                )
+            )
+        if on_tick is not None:
+            on_tick(world, ctx)
+        if stall_ticks is not None and world.tick - best_tick >= stall_ticks:
+            if world.status == "RUNNING":
+                return best_x, True
+    return best_x, False

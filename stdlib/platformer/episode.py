@@ -28,8 +28,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from btc.stdlib.platformer.context import Scorer as _Scorer
+from btc.stdlib.platformer.context import play_episode
 from btc.stdlib.platformer.levels import MODE_NAMES, FitnessWeights, Level
-from btc.stdlib.platformer.vocabulary import PlatformerContext, observe
+from btc.stdlib.platformer.vocabulary import PlatformerContext
 
 __all__ = ["run_episode", "EpisodeResult", "Trace", "fitness", "KEY_LETTERS", "key_letters"]
 
@@ -124,20 +126,12 @@ def fitness(
 
 def _scorer(weights: FitnessWeights, length: float) -> Callable[..., float]:
     """``score(distance, hurts, kills, won, dead)``: :func:`fitness` for one level, with its
-    constants bound (the trace scores every tick)."""
+    constants bound (the trace scores every tick; context.Scorer holds the formula)."""
     inverse = 1.0 / length if length > 0 else 0.0
-    hurt, death, kill = weights.hurt_penalty, weights.death_penalty, weights.kill_bonus
     scale = 1.0 - weights.epsilon
-
-    def score(distance: float, hurts: int, kills: int, won: bool, dead: bool) -> float:
-        if won:
-            return 1.0
-        progress = distance * inverse
-        progress = 0.0 if progress < 0.0 else 1.0 if progress > 1.0 else progress
-        raw = progress - hurt * hurts - death * dead + kill * kills
-        return (0.0 if raw < 0.0 else 1.0 if raw > 1.0 else raw) * scale
-
-    return score
+    return _Scorer(
+        inverse, weights.hurt_penalty, weights.death_penalty, weights.kill_bonus, scale
+    ).score
 
 
 def run_episode(
@@ -166,53 +160,37 @@ def run_episode(
 
     world = level.world()
     ctx = PlatformerContext(world)
-    mario = world.mario
-    start_x = mario.x
-    best_x = start_x
-    score = _scorer(level.fitness, world.exit_x - start_x)
-    best_tick = 0
-    stalled = False
-    limit = max_ticks if max_ticks is not None else -1
-    step = world.step
-
-    radius = level.radius
-    masks: list[int] = []
-    keys_seen = bytearray()
-    xs: list[float] = []
-    ys: list[float] = []
-    gammas: list[float] = []
-
-    while world.status == "RUNNING" and world.tick != limit:
-        ctx.keys = 0
-        if trace:
-            masks.append(observe(ctx, radius))
-        tick(ctx)
-        step(ctx.keys)
-        mario = world.mario
-        x = mario.x
-        if x > best_x:
-            best_x = x
-            best_tick = world.tick
-        if trace:
-            keys_seen.append(ctx.keys)
-            xs.append(x)
-            ys.append(mario.y)
-            status = world.status
-            gammas.append(
-                score(best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE")
-            )
-        if on_tick is not None:
-            on_tick(world, ctx)
-        if stall_ticks is not None and world.tick - best_tick >= stall_ticks:
-            if world.status == "RUNNING":
-                stalled = True
-                break
+    start_x = world.mario.x
+    weights = level.fitness
+    length = world.exit_x - start_x
+    scorer = _Scorer(
+        1.0 / length if length > 0 else 0.0,
+        weights.hurt_penalty,
+        weights.death_penalty,
+        weights.kill_bonus,
+        1.0 - weights.epsilon,
+    )
+    score = scorer.score
+    # masks, keys, xs, ys, gammas: filled in by the loop (compiled with the engine)
+    recorded_lists: list[Any] | None = [[], bytearray(), [], [], []] if trace else None
+    best_x, stalled = play_episode(
+        world,
+        ctx,
+        tick,
+        max_ticks if max_ticks is not None else -1,
+        stall_ticks,
+        on_tick,
+        scorer,
+        level.radius,
+        recorded_lists,
+    )
 
     status = _STATUS[world.status]
     distance = best_x - start_x
     gamma = score(distance, world.hits, world.kills, status == "win", status == "dead")
     recorded = None
-    if trace:
+    if recorded_lists is not None:
+        masks, keys_seen, xs, ys, gammas = recorded_lists
         recorded = Trace(
             level.conditions, tuple(masks), bytes(keys_seen), tuple(xs), tuple(ys), tuple(gammas)
         )

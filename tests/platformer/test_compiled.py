@@ -22,8 +22,12 @@ from pathlib import Path
 import pytest
 from btc.stdlib.platformer import compiled_engine_available, engine_build
 from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED, World
+from btc.stdlib.platformer.episode import run_episode
 from btc.stdlib.platformer.generator import generate
+from btc.stdlib.platformer.levels import Level
 from btc.stdlib.platformer.vocabulary import PlatformerContext, observe
+
+import btc
 
 HERE = Path(__file__).resolve()
 TRACE_LEVELS = HERE.parents[2].parent / "shared" / "platformer" / "traces" / "levels"
@@ -93,6 +97,17 @@ def play_digest() -> str:
                     assert replay == states[i + 1 : i + 1 + len(replay)], (name, mode, i)
                     assert len(replay) == len(states) - 1 - i
             total.update("\n".join(states).encode())
+    # whole episodes of examples/mario.bt, traced (the learner's path), plain, stalled, cut
+    tree = btc.compile((HERE.parents[2] / "examples" / "mario.bt").read_text(encoding="utf-8"))
+    for name, rows in _levels():
+        for mode in (0, 2):
+            level = Level(name, tuple(rows), mode=mode, time_limit=600, radius=2 + mode // 2)
+            for options in ({}, {"stall_ticks": 30}, {"max_ticks": 77}):
+                result = run_episode(tree, level, trace=True, **options)
+                t = result.trace
+                seen = (result.to_json(), t.conditions, t.keys, t.xs, t.ys, t.fitness)
+                assert run_episode(tree, level, **options) == result
+                total.update(repr(seen).encode())
     return total.hexdigest()
 
 
