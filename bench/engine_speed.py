@@ -4,14 +4,15 @@ Runs a forward-jump policy (hold RIGHT + SPEED, press JUMP whenever Mario may ju
 held while the jump can go higher) on every sample level of the Mario AI Framework found in
 ``../shared/platformer/levels/mario-ai-framework/`` and on the traces' levels, restarting the
 level whenever an episode ends (20 s game timer, as the framework's PlayLevel).  Only
-``World.step`` is timed, in CPU time (so the figure is per core), best of ``--repeat`` runs.
-The ratio is to 53k ticks/s, the low end of the Java framework's headless rate (update plus
-one forward-model clone per tick, MECHANICS.md section 10).
+``World.step`` is timed, in CPU time (so the figure is per core), best of ``--repeat`` runs, in
+the installed build of the engine (compiled, or ``BTC_PURE_ENGINE=1`` for the pure-Python
+sources).  The comparison with the Java framework, side by side on the same keys, is
+``bench/engine_vs_java.py``.
 
 It also measures, with tracemalloc, the peak memory of a 1,000-column level holding 100
 enemies while it is played.
 
-    python bench/engine_speed.py [--ticks N] [--repeat R] [LEVEL.txt ...]
+    python bench/engine_speed.py [--quick] [--ticks N] [--repeat R] [LEVEL.txt ...]
 """
 
 from __future__ import annotations
@@ -22,10 +23,10 @@ import time
 import tracemalloc
 from pathlib import Path
 
+from btc.stdlib.platformer import engine_build
 from btc.stdlib.platformer.engine import JUMP, RIGHT, SPEED, World
 from btc.stdlib.platformer.tiles import split_level_text
 
-JAVA_TICKS_PER_SECOND = 53_000
 ROOT = Path(__file__).resolve().parent.parent
 SHARED = ROOT.parent / "shared" / "platformer"
 
@@ -93,12 +94,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("levels", nargs="*", type=Path, help="level files (default: samples)")
     parser.add_argument("--ticks", type=int, default=20_000, help="ticks per level and run")
     parser.add_argument("--repeat", type=int, default=3, help="runs per level (best is kept)")
+    parser.add_argument("--quick", action="store_true", help="2,000 ticks per level, one run")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.ticks, args.repeat = 2_000, 1
     levels = args.levels or sample_levels()
     if not levels:
         print("no levels found; pass level files", file=sys.stderr)
         return 2
-    print(f"{'level':40s} {'ticks/s':>10s} {'x 53k':>7s} {'episodes':>8s}")
+    print(f"engine: {engine_build()}")
+    print(f"{'level':40s} {'ticks/s':>10s} {'episodes':>8s}")
     rates = []
     for path in levels:
         rows = split_level_text(path.read_text())
@@ -106,14 +111,10 @@ def main(argv: list[str] | None = None) -> int:
         rate, episodes = max(runs)
         rates.append(rate)
         name = str(path.relative_to(SHARED)) if path.is_relative_to(SHARED) else str(path)
-        print(f"{name:40s} {rate:10,.0f} {rate / JAVA_TICKS_PER_SECOND:7.2f} {episodes:8d}")
+        print(f"{name:40s} {rate:10,.0f} {episodes:8d}")
     rates.sort()
     median = rates[len(rates) // 2]
-    print(
-        f"{'min / median / max':40s} {rates[0]:,.0f} / {median:,.0f} / {rates[-1]:,.0f} ticks/s"
-        f"  (x {rates[0] / JAVA_TICKS_PER_SECOND:.2f} / {median / JAVA_TICKS_PER_SECOND:.2f}"
-        f" / {rates[-1] / JAVA_TICKS_PER_SECOND:.2f} of 53k)"
-    )
+    print(f"{'min / median / max':40s} {rates[0]:,.0f} / {median:,.0f} / {rates[-1]:,.0f} ticks/s")
     mb = peak_memory_mb(big_level())
     print(f"peak memory, 1000x16 level with 100 enemies: {mb:.2f} MB (limit 50 MB)")
     return 0
