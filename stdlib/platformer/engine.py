@@ -547,11 +547,9 @@ class World:
         *,
         filename: str | None = None,
     ) -> None:
-        if rows is None:
-            # An empty shell for copy and pickle to fill in (a compiled World can only be
-            # made through __init__); not a playable world.
-            return
-        level = Level.cached(rows, filename=filename)
+        # World() is an empty shell (a 0 x 0 map, no update played) for copy and pickle to
+        # fill in: a compiled World can only be made through __init__.  Not a playable world.
+        level = Level.cached(rows, filename=filename) if rows is not None else Level()
         self.level = level
         self.width = level.tile_width
         self.height = level.tile_height
@@ -583,7 +581,8 @@ class World:
         self._shells: list = []
         self._fireballs: list = []
         self._cells = None
-        self._update(0)
+        if rows is not None:
+            self._update(0)
 
     # -- public interface -----------------------------------------------------------------
 

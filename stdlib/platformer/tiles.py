@@ -257,8 +257,15 @@ class Level:
 
     def __init__(self, rows: Sequence[str] | None = None, filename: str | None = None) -> None:
         if rows is None:
-            # An empty shell, filled in by copy() (and by copy/pickle of a compiled Level,
+            # An empty 0 x 0 map, filled in by copy() (and by copy/pickle of a compiled Level,
             # whose instances can only be made through __init__).
+            self.tile_width = self.tile_height = self.width = self.height = 0
+            self.tiles = bytearray()
+            self.mario_tile = self.exit_tile = (0, 0)
+            self.spawns = []
+            self.spawn_columns = []
+            self.cannons = []
+            self.total_coins = 0
             return
         rows = [r[:-1] if r.endswith("\r") else r for r in rows]
         if not rows or not "".join(rows).strip():
