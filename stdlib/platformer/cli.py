@@ -105,8 +105,13 @@ def execute(args: argparse.Namespace) -> int:
         if recorder.gif or recorder.ascii_out is not None:
             recorder(world, ctx)
 
+    watching = args.trace or recorder.gif or recorder.ascii_out is not None
     result = run_episode(
-        tree, level, max_ticks=args.max_ticks, stall_ticks=args.stall_ticks, on_tick=on_tick
+        tree,
+        level,
+        max_ticks=args.max_ticks,
+        stall_ticks=args.stall_ticks,
+        on_tick=on_tick if watching else None,  # a plain run pays no per-tick callback
     )
     if args.gif:
         recorder.save(args.gif)
