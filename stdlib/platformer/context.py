@@ -39,11 +39,11 @@ class PlatformerContext:
 
     ``keys`` is an int bitmask (LEFT 1, RIGHT 2, DOWN 4, SPEED 8, JUMP 16) that the actions OR
     into; the episode loop clears it before each tick and passes it to ``world.step``.  Mario's
-    feet tile and the enemies of the radius-2 field are read once per world tick, however many
-    conditions ask.
+    feet tile and the enemies of the radius-2 field are read once per world tick (keyed on
+    ``world.serial``, so ``world`` may be switched or restored), however many conditions ask.
     """
 
-    __slots__ = ("world", "keys", "_world", "_tick", "_fx", "_fy", "_field", "_enemies")
+    __slots__ = ("world", "keys", "_serial", "_fx", "_fy", "_field", "_enemies")
 
     world: World
     keys: int
@@ -52,8 +52,7 @@ class PlatformerContext:
         if world is not None:
             self.world = world
         self.keys = 0
-        self._world: World | None = None
-        self._tick = -1
+        self._serial = -1  # world.serial of the cached feet tile and field
         self._fx = 0
         self._fy = 0
         self._field = 0  # enemy bits of the radius-2 field
@@ -68,20 +67,19 @@ class PlatformerContext:
         self._fy = fy
         self._field = enemy_field(world, fx, fy, DEFAULT_RADIUS)
         self._enemies = None
-        self._world = world
-        self._tick = world.tick
+        self._serial = world.serial
 
     @property
     def feet(self) -> tuple[int, int]:
         """Mario's feet tile (tx, ty) in level tiles (ty grows downward, as in the map)."""
         world = self.world
-        if self._world is not world or self._tick != world.tick:
+        if self._serial != world.serial:
             self._refresh()
         return self._fx, self._fy
 
     def enemy(self, dx: int, dy: int) -> bool:
         world = self.world
-        if self._world is not world or self._tick != world.tick:
+        if self._serial != world.serial:
             self._refresh()
         if -2 <= dx <= 2 and -2 <= dy <= 2:
             return (self._field >> ((2 - dy) * 5 + dx + 2)) & 1 == 1
@@ -92,7 +90,7 @@ class PlatformerContext:
 
     def obstacle(self, dx: int, dy: int) -> bool:
         world = self.world
-        if self._world is not world or self._tick != world.tick:
+        if self._serial != world.serial:
             self._refresh()
         return world.tile_blocks(self._fx + dx, self._fy - dy)
 

@@ -72,6 +72,15 @@ _KILL_CAUSES: Final[dict[str, str]] = {
 }
 
 
+_SERIALS = [0]  # the last serial given to a world
+
+
+def _next_serial() -> int:
+    n = _SERIALS[0] + 1
+    _SERIALS[0] = n
+    return n
+
+
 def keys_to_action(keys: int) -> str:
     """A key bitmask in the traces' canonical ``LRDSJ`` order, ``-`` for none."""
     text = "".join(
@@ -511,6 +520,9 @@ class World:
 
     # Every attribute is plain state (copy.deepcopy or pickle of a world gives an independent
     # game at the same tick); _cells is a per-tick cache, rebuilt from the sprites on demand.
+    # ``serial`` is new on every construction and step (a counter shared by all worlds), so a
+    # cache keyed on it (the tree's context) is right for a copy, and for a world restored from
+    # a copy, as long as the state is only changed by step().
     level: Level
     width: int
     height: int
@@ -538,6 +550,7 @@ class World:
     _shells: list[Shell]
     _fireballs: list[Fireball]
     _cells: frozenset[tuple[int, int]] | None
+    serial: int
 
     def __init__(
         self,
@@ -581,6 +594,7 @@ class World:
         self._shells: list = []
         self._fireballs: list = []
         self._cells = None
+        self.serial = _next_serial()
         if rows is not None:
             self._update(0)
 
@@ -596,6 +610,7 @@ class World:
         if self.status != "RUNNING":
             return
         self._cells = None
+        self.serial = _next_serial()
         self.keys = keys
         self._update(keys)
         self.tick += 1

@@ -224,3 +224,27 @@ def test_observe_sees_a_tile_that_changed_since_the_last_tick():
     world.step(0)
     assert not observe(ctx) >> brick & 1
     _check_observe_matches_conditions(world, 2)
+
+
+def test_the_context_follows_a_world_restored_from_a_copy():
+    import copy
+
+    world = world_of(
+        "----------------------",
+        "------G-------S?------",
+        "---------------------F",
+        "--M---g--k---tt-------",
+        "XXXXXXXXXXXXXXXXX--XXX",
+    )
+    settle(world, 5, RIGHT)
+    snapshot = copy.deepcopy(world)
+    ctx = PlatformerContext(world)
+    for keys in (RIGHT | SPEED, LEFT):  # two branches from the same snapshot, same tick numbers
+        ctx.world = world = copy.deepcopy(snapshot)
+        for _ in range(12):
+            world.step(keys)
+            fresh = PlatformerContext(world)
+            assert observe(ctx) == observe(fresh)
+            assert [ctx.enemy(dx, 0) for dx in range(-4, 5)] == [
+                fresh.enemy(dx, 0) for dx in range(-4, 5)
+            ]
