@@ -19,6 +19,7 @@ from typing import Any, Final
 
 from btc.stdlib.platformer.engine import World
 from btc.stdlib.platformer.tiles import BLOCK_ALL, BLOCK_LOWER, FEATURES
+from mypy_extensions import mypyc_attr
 
 from btc.status import SUCCESS, Status
 
@@ -34,6 +35,7 @@ _WINDOWS: dict[tuple[int, int, bytes], int] = {}
 _WINDOWS_MAX: Final = 200_000  # entries (a few per tile of the levels played); cleared when full
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)  # Python subclasses of the compiled class
 class PlatformerContext:
     """What a platformer tree ticks with: the world and the keys its actions press.
 

@@ -21,6 +21,8 @@ from bisect import bisect_left
 from collections.abc import Sequence
 from typing import Final
 
+from mypy_extensions import mypyc_attr
+
 from .sprites import (
     BulletBill,
     Fireball,
@@ -509,6 +511,8 @@ class Mario(Sprite):
             self.collect_1up()
 
 
+# Python classes may subclass the compiled World (mypyc's allow_interpreted_subclasses).
+@mypyc_attr(allow_interpreted_subclasses=True)
 class World:
     """One game: the tile map, Mario and the sprites, advanced one tick per :meth:`step`.
 

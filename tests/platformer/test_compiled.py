@@ -170,3 +170,19 @@ def test_the_reference_traces_pass_in_the_other_build() -> None:
 
 if __name__ == "__main__":
     print(engine_build(), play_digest())
+
+
+def test_python_subclasses_of_the_world_and_the_context_work() -> None:
+    class Watched(World):
+        def step(self, keys: int) -> None:
+            super().step(keys)
+            self.seen = self.tick  # a subclass instance may hold attributes of its own
+
+    class Noting(PlatformerContext):
+        pass
+
+    world = Watched(["----", "M--F", "XXXX"], timer_ms=0)
+    world.step(RIGHT)
+    ctx = Noting(world)
+    ctx.note = 1
+    assert (world.seen, ctx.enemy(0, 0), ctx.note) == (1, False, 1)
