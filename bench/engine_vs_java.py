@@ -28,7 +28,9 @@ of the framework (``--framework``).  ``--quick``: six levels, fewer rounds.
 The framework is not part of this repository and this script does not build it: point
 ``--classes`` (or ``BTC_MARIO_CLASSES``) at the framework's compiled classes (a folder or a jar
 of amidos2006/Mario-AI-Framework at b0f01f22) and ``--framework`` (``BTC_MARIO_FRAMEWORK``) at a
-checkout of it for the extra levels.  The driver, which is ours, is compiled with ``javac`` into
+checkout of it for the extra levels (by default both are looked for in
+``~/.cache/btc/mario-java/<commit>/classes`` and ``.../framework``).  The driver, which is
+ours, is compiled with ``javac`` into
 ``~/.cache/btc/engine-driver/``.  Without java, javac or the classes the script says so and exits
 0 after timing btc alone.  The engine timed is the one installed: the mypyc-compiled build, or
 the pure-Python sources with ``BTC_PURE_ENGINE=1`` (docs/engine.md).
@@ -68,7 +70,9 @@ SHARED = ROOT.parent / "shared" / "platformer" / "levels" / "mario-ai-framework"
 DRIVER = ROOT / "bench" / "java" / "EngineDriver.java"
 CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "btc" / "engine-driver"
 COMMIT = "b0f01f224f868cdedf6a4b1f75ecc4c7a1f53545"
+#: Where the framework's classes and a checkout are looked for when not given.
 DEFAULT_CLASSES = Path.home() / ".cache" / "btc" / "mario-java" / COMMIT / "classes"
+DEFAULT_FRAMEWORK = Path.home() / ".cache" / "btc" / "mario-java" / COMMIT / "framework"
 
 #: The framework's own levels that ../shared does not hold, read from --framework.
 EXTRA_LEVELS = ["original/lvl-1.txt", "original/lvl-2.txt", "original/lvl-3.txt",
@@ -326,7 +330,8 @@ def main(argv: list[str] | None = None) -> int:
                         default=Path(env_classes) if env_classes else DEFAULT_CLASSES,
                         help="the framework's compiled classes (folder or jar)")  # fmt: skip
     parser.add_argument("--framework", type=Path,
-                        default=Path(env_framework) if env_framework else None,
+                        default=Path(env_framework) if env_framework else
+                        DEFAULT_FRAMEWORK if DEFAULT_FRAMEWORK.is_dir() else None,
                         help="a checkout of the framework (for its levels/)")  # fmt: skip
     parser.add_argument("--rounds", type=int, default=5, help="interleaved timing rounds")
     parser.add_argument("--ticks", type=int, default=15_000, help="ticks per level, side, round")
