@@ -16,10 +16,11 @@ Units: px and ticks, 16 px tiles, y grows downward, positions are the bottom cen
 
 from __future__ import annotations
 
+import copy
 import math
 from bisect import bisect_left
 from collections.abc import Sequence
-from typing import Final
+from typing import Any, Final, cast
 
 from mypy_extensions import mypyc_attr
 
@@ -73,6 +74,13 @@ _KILL_CAUSES: Final[dict[str, str]] = {
     "FALL_KILL": "fall",
 }
 
+
+#: The attributes World.__deepcopy__ copies itself.
+_WORLD_FIELDS: Final = frozenset(
+    "level width height exit_x status pause_timer fireballs_on_screen time_left_ms camera_x "
+    "camera_y world_tick tick coins lives kills_by hurts hits events keys mario start_x sprites "
+    "_added _removed _shells _fireballs _cells serial".split()
+)
 
 _SERIALS = [0]  # the last serial given to a world
 
@@ -138,6 +146,22 @@ class Mario(Sprite):
         self.invulnerable = 0
         self.x_jump_start = -100.0
         self.keys = 0
+
+    def _copy_into(self, other: Sprite) -> None:
+        super()._copy_into(other)
+        o = cast(Mario, other)
+        o.is_large = self.is_large
+        o.is_fire = self.is_fire
+        o.was_on_ground = self.was_on_ground
+        o.ducking = self.ducking
+        o.can_shoot = self.can_shoot
+        o.may_jump = self.may_jump
+        o.jump_time = self.jump_time
+        o.x_jump_speed = self.x_jump_speed
+        o.y_jump_speed = self.y_jump_speed
+        o.invulnerable = self.invulnerable
+        o.x_jump_start = self.x_jump_start
+        o.keys = self.keys
 
     @property
     def mode(self) -> int:
@@ -601,6 +625,62 @@ class World:
         self.serial = _next_serial()
         if rows is not None:
             self._update(0)
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> World:
+        """An independent copy at the same tick (``copy.deepcopy``): the same game, field by
+        field, with its own tile map, spawn cells, Mario and sprites (their links to each other
+        and to the world kept), an order of magnitude faster than the generic deep copy.
+        Attributes that are not the world's own (set by a caller or a subclass) are deep-copied
+        the generic way."""
+        cls = type(self)
+        other = World() if cls is World else copy.copy(self)
+        memo[id(self)] = other
+        level = self.level.clone()
+        memo[id(self.level)] = level
+        other.level = level
+        other.width = self.width
+        other.height = self.height
+        other.exit_x = self.exit_x
+        other.status = self.status
+        other.pause_timer = self.pause_timer
+        other.fireballs_on_screen = self.fireballs_on_screen
+        other.time_left_ms = self.time_left_ms
+        other.camera_x = self.camera_x
+        other.camera_y = self.camera_y
+        other.world_tick = self.world_tick
+        other.tick = self.tick
+        other.coins = self.coins
+        other.lives = self.lives
+        other.kills_by = dict(self.kills_by)
+        other.hurts = self.hurts
+        other.hits = self.hits
+        other.events = list(self.events)
+        other.keys = self.keys
+        other.start_x = self.start_x
+        other._cells = self._cells  # a frozenset: shared
+        other.serial = self.serial
+        copies: dict[int, Sprite] = {}
+
+        def twin(s: Sprite) -> Sprite:
+            c = copies.get(id(s))
+            if c is None:
+                c = s.clone(other)
+                copies[id(s)] = c
+                memo[id(s)] = c
+            return c
+
+        other.mario = cast(Mario, twin(self.mario))
+        other.sprites = [twin(s) for s in self.sprites]
+        other._added = [twin(s) for s in self._added]
+        other._removed = [twin(s) for s in self._removed]
+        other._shells = [cast(Shell, twin(s)) for s in self._shells]
+        other._fireballs = [cast(Fireball, twin(s)) for s in self._fireballs]
+        extra = getattr(self, "__dict__", None)  # the pure World, or a Python subclass
+        if extra:
+            for name, value in extra.items():
+                if name not in _WORLD_FIELDS:
+                    setattr(other, name, copy.deepcopy(value, memo))
+        return other
 
     # -- public interface -----------------------------------------------------------------
 

@@ -12,7 +12,7 @@ through ``world.level`` (the tile map), ``world.mario``, ``world.add_sprite``,
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar, Final
+from typing import TYPE_CHECKING, ClassVar, Final, cast
 
 from .tiles import BLOCKS_FALLING, BLOCKS_LEVEL, BLOCKS_RISING, SPRITE_VALUES
 
@@ -79,6 +79,30 @@ class Sprite:
         self.initial_code = -1
         self.on_ground = False
         self.avoid_cliffs = False
+
+    def clone(self, world: World) -> Sprite:
+        """A copy of this sprite, every field, belonging to ``world`` (World.__deepcopy__)."""
+        other = type(self)()
+        self._copy_into(other)
+        other.world = world
+        return other
+
+    def _copy_into(self, other: Sprite) -> None:
+        # Every field but world; each subclass adds its own (test_compiled checks them all).
+        other.type = self.type
+        other.type_value = self.type_value
+        other.is_enemy = self.is_enemy
+        other.x = self.x
+        other.y = self.y
+        other.xa = self.xa
+        other.ya = self.ya
+        other.width = self.width
+        other.height = self.height
+        other.facing = self.facing
+        other.alive = self.alive
+        other.initial_code = self.initial_code
+        other.on_ground = self.on_ground
+        other.avoid_cliffs = self.avoid_cliffs
 
     def update(self) -> None:
         pass
@@ -255,6 +279,12 @@ class Enemy(Sprite):
         d["winged"] = self.winged
         return d
 
+    def _copy_into(self, other: Sprite) -> None:
+        super()._copy_into(other)
+        o = cast(Enemy, other)
+        o.winged = self.winged
+        o.no_fireball_death = self.no_fireball_death
+
     def update(self) -> None:
         if not self.alive:
             return
@@ -369,6 +399,12 @@ class FlowerEnemy(Enemy):
     def to_dict(self) -> dict[str, object]:
         return Sprite.to_dict(self)
 
+    def _copy_into(self, other: Sprite) -> None:
+        super()._copy_into(other)
+        o = cast(FlowerEnemy, other)
+        o.y_start = self.y_start
+        o.wait_time = self.wait_time
+
     def update(self) -> None:
         if not self.alive:
             return
@@ -414,6 +450,10 @@ class Shell(Sprite):
         self.ya = -5.0
         self.shell_type = shell_type
         self.initial_code = code
+
+    def _copy_into(self, other: Sprite) -> None:
+        super()._copy_into(other)
+        cast(Shell, other).shell_type = self.shell_type
 
     def update(self) -> None:
         if not self.alive:
@@ -639,6 +679,10 @@ class Mushroom(Sprite):
         self.facing = 1
         self.life = 0
 
+    def _copy_into(self, other: Sprite) -> None:
+        super()._copy_into(other)
+        cast(Mushroom, other).life = self.life
+
     def update(self) -> None:
         if not self.alive:
             return
@@ -711,6 +755,10 @@ class FireFlower(Sprite):
         self.height = 12
         self.facing = 1
         self.life = 0
+
+    def _copy_into(self, other: Sprite) -> None:
+        super()._copy_into(other)
+        cast(FireFlower, other).life = self.life
 
     def update(self) -> None:
         self.life += 1

@@ -421,6 +421,14 @@ class Level:
 
     def copy(self) -> Level:
         """A copy with its own tiles and spawn cells (the rest never changes)."""
+        return self._copy(False)
+
+    def clone(self) -> Level:
+        """An independent copy in the same state: its own tiles and spawn cells, with the
+        cells' last-seen ticks (a running world's copy, World.__deepcopy__)."""
+        return self._copy(True)
+
+    def _copy(self, seen: bool) -> Level:
         other = Level()
         other.tile_width = self.tile_width
         other.tile_height = self.tile_height
@@ -432,7 +440,17 @@ class Level:
         other.cannons = self.cannons
         other.total_coins = self.total_coins
         other.tiles = bytearray(self.tiles)
-        other.spawns = [[SpawnCell(c.x, c.y, c.sprite, c.code) for c in col] for col in self.spawns]
+        # The column lists are never changed after parsing, so the empty ones are shared.
+        spawns = list(self.spawns)
+        for x in self.spawn_columns:
+            column = []
+            for c in spawns[x]:
+                cell = SpawnCell(c.x, c.y, c.sprite, c.code)
+                if seen:
+                    cell.last_seen = c.last_seen
+                column.append(cell)
+            spawns[x] = column
+        other.spawns = spawns
         return other
 
     @staticmethod

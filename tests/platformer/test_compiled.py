@@ -186,3 +186,59 @@ def test_python_subclasses_of_the_world_and_the_context_work() -> None:
     ctx = Noting(world)
     ctx.note = 1
     assert (world.seen, ctx.enemy(0, 0), ctx.note) == (1, False, 1)
+
+
+def _fields(cls: type) -> list[str]:
+    """Every instance attribute of a class: mypyc's list, or the __slots__ along the MRO."""
+    compiled = getattr(cls, "__mypyc_attrs__", None)
+    if compiled is not None:
+        return [a for a in compiled if a != "__dict__"]
+    return [a for k in cls.__mro__ for a in getattr(k, "__slots__", ())]
+
+
+def test_a_copied_world_copies_every_field_of_every_sprite_and_of_the_world() -> None:
+    from btc.stdlib.platformer import engine, sprites
+
+    world = World(["----", "M--F", "XXXX"], timer_ms=0)
+    kinds = [engine.Mario, sprites.Enemy, sprites.FlowerEnemy, sprites.Shell, sprites.Fireball]
+    kinds += [sprites.BulletBill, sprites.Mushroom, sprites.LifeMushroom, sprites.FireFlower]
+    for kind in kinds:
+        original = kind()
+        for name in _fields(kind):
+            value = getattr(original, name, None)
+            if isinstance(value, bool):
+                setattr(original, name, not value)
+            elif isinstance(value, int):
+                setattr(original, name, value + 7)
+            elif isinstance(value, float):
+                setattr(original, name, value + 1.5)
+            elif isinstance(value, str):
+                setattr(original, name, value + "!")
+        twin = original.clone(world)
+        assert twin.world is world and type(twin) is kind
+        for name in _fields(kind):
+            if name != "world":
+                assert getattr(twin, name) == getattr(original, name), (kind.__name__, name)
+    if engine_build() == "pure":  # the pure World keeps its fields in __dict__
+        assert set(vars(world)) == engine._WORLD_FIELDS
+    else:
+        assert set(_fields(World)) == engine._WORLD_FIELDS
+
+
+def test_a_deep_copy_keeps_identities_and_extra_attributes() -> None:
+    world = World(dict(_levels())["enemies"], mode=2, timer_ms=0)
+    for _ in range(20):
+        world.step(RIGHT)
+    assert world.status == "RUNNING" and len(world.sprites) > 2
+    copied, mario, second = copy.deepcopy((world, world.mario, world.sprites[1]))
+    assert mario is copied.mario and second is copied.sprites[1]
+    assert all(s.world is copied for s in copied.sprites)
+    assert copied.level is not world.level and copied.level.tiles == world.level.tiles
+
+    class Noted(World):
+        pass
+
+    noted = Noted(["----", "M--F", "XXXX"], timer_ms=0)
+    noted.note = [1, 2]
+    twin = copy.deepcopy(noted)
+    assert type(twin) is Noted and twin.note == [1, 2] and twin.note is not noted.note
