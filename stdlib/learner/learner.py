@@ -38,7 +38,7 @@ from btc.ast import Decorator, Fallback, Leaf, Node
 from btc.ast import Sequence as Seq
 
 from .antibloat import anti_bloat
-from .conditions import rule_conditions, stall_tick
+from .conditions import rule_conditions
 from .fitness import BudgetSpent, Evaluator, Trace, aggregate, tree_size
 from .gp_search import GPSettings, evolve
 
@@ -199,8 +199,6 @@ class Learner:
         self._keep: list[Trace] = []
         #: The current tree's fitness per level (a new rule may lower none of them).
         self._current_levels: list[float] | None = None
-        #: Level -> where the search is stuck there (the latest failed search).
-        self.stuck: dict[int, str] = {}
 
     # -- evaluation with bookkeeping ------------------------------------------------------------
 
@@ -326,9 +324,12 @@ class Learner:
             self.size_before = tree_size(tree)
         outcomes = self.evaluator.outcomes([tree], enforce_budget=False)[0]
         name = getattr(self.evaluator.task, "level_name", lambda lv: f"level {lv + 1}")
-        stuck = [
-            f"{name(lv)}: {text}" for lv, text in sorted(self.stuck.items()) if not outcomes[lv].won
-        ]  # (the final outcomes are over all levels: finish() makes every level active)
+        stuck = []
+        if tree is not None:  # where the tree written fails, on each level it does not win
+            for lv, outcome in enumerate(outcomes):
+                if not outcome.won:
+                    trace = self.evaluator.trace(tree, lv)
+                    stuck.append(f"{name(lv)}: {where_stuck(trace)}")
         return Result(
             tree=tree,
             fitness=aggregate(outcomes),
@@ -497,7 +498,6 @@ class Learner:
             found = self._new_rule(self._windows(trace, effort), tree, fitness, effort)
             if found is not None:
                 return found
-            self._note_stuck(level, trace)
         return None
 
     def _windows(self, trace: Trace, effort: int) -> list[tuple[Node, ...]]:
@@ -516,9 +516,6 @@ class Learner:
                 if conds and conds not in windows:
                     windows.append(conds)
         return windows
-
-    def _note_stuck(self, level: int, trace: Trace) -> None:
-        self.stuck[level] = where_stuck(trace, self.settings.tau)
 
     def _combos(self) -> list[Node]:
         """Every set of two or more actions as one ``sequence`` (in vocabulary order): with the
@@ -829,11 +826,17 @@ class Learner:
         return result.best, result.fitness
 
 
-def where_stuck(trace: Trace, tau: int) -> str:
-    """Where and how T fails in ``trace``: the x position (and tile) of the stall tick and what
-    happened there, e.g. ``"x 1234 (tile 77): fell into a gap"``."""
-    tick = stall_tick(trace.xs, trace.died, tau)
-    x = trace.xs[min(tick, len(trace.xs) - 1)] if trace.xs else 0.0
+def where_stuck(trace: Trace) -> str:
+    """Where and how a tree fails in ``trace``: where Mario died, or where he got furthest
+    before the time-out or the stall limit, and what happened, e.g.
+    ``"x 1234 (tile 77), tick 420: fell into a gap"``."""
+    if not trace.xs:
+        return "no ticks played"
+    if trace.died:
+        tick = len(trace.xs) - 1
+    else:
+        tick = max(range(len(trace.xs)), key=lambda t: (trace.xs[t], -t))
+    x = trace.xs[tick]
     cause = trace.cause or {
         "dead": "died",
         "timeout": "ran out of time",
