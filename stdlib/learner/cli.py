@@ -352,12 +352,8 @@ def _command(options: dict[str, Any], levels: list[str], output: str) -> str:
         words += [flag] if isinstance(value, bool) else [flag, str(value)]
     for part in options.get("budget") or []:
         words += ["--budget", part]
-    if options.get("validate"):
-        words += (
-            ["--validate", *options["validate"]]
-            if len(options["validate"]) == 1
-            else [w for spec in options["validate"] for w in ("--validate", spec)]
-        )
+    for spec in options.get("validate_args") or []:
+        words += ["--validate", spec]
     return shlex.join(words)
 
 

@@ -293,6 +293,11 @@ class Learner:
         # The best whole tree seen (T itself unless the budget cut a search short).
         if self.best_fitness > fitness or tree is None:
             tree, fitness = self.best, self.best_fitness
+        self._adopted(tree)
+        if self.validated is not None and self.validated[1] != tree:
+            # The tree best on validation, not the last one; it is pruned like any other.
+            tree = self.validated[1]
+            fitness = self.evaluate([tree], enforce_budget=False)[0]
         return self.finish(tree, fitness, stopped_by)
 
     def finish(self, tree: Node | None, fitness: float, stopped_by: str) -> Result:
@@ -318,10 +323,8 @@ class Learner:
                 recorded=ev.recorded if recording else None,
                 same_as=ev.same_as,
             )
-        self._adopted(tree)
-        if self.validated is not None and self.validated[1] != tree:
-            tree = self.validated[1]  # the best on validation, not the last one
-            self.size_before = tree_size(tree)
+        if self.validate is not None and tree is not None:
+            self.validated = (self.validate(tree), tree)  # the pruned tree's own figure
         outcomes = self.evaluator.outcomes([tree], enforce_budget=False)[0]
         name = getattr(self.evaluator.task, "level_name", lambda lv: f"level {lv + 1}")
         stuck = []
