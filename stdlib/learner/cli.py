@@ -199,6 +199,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "the learner adopts is played there and the one best on validation is written",
     )
     parser.add_argument(
+        "--guard",
+        action="store_true",
+        help="with --validate: a new rule must not lower the validation fitness either",
+    )
+    parser.add_argument(
         "--curriculum",
         type=_count,
         default=0,
@@ -296,6 +301,7 @@ _SETTING_KEYS = (
     "max_rules",
     "min_gain",
     "curriculum",
+    "guard",
     "no_antibloat",
 )
 
@@ -321,6 +327,7 @@ def _settings_of(options: dict[str, Any]) -> Settings:
         max_rules=options["max_rules"],
         min_gain=options.get("min_gain", 0.002),
         curriculum=options.get("curriculum", 0),
+        guard=options.get("guard", False),
         antibloat=not options["no_antibloat"],
         slot_gp=slot,
         full_gp=full,
@@ -341,6 +348,7 @@ def _command(options: dict[str, Any], levels: list[str], output: str) -> str:
         "max_rules": 0,
         "min_gain": 0.002,
         "curriculum": 0,
+        "guard": False,
         "no_antibloat": False,
     }
     words += ["--seed", str(options["seed"])]
@@ -489,6 +497,7 @@ def execute(args: argparse.Namespace) -> int:
             options = {key: given[key] for key in (*_SETTING_KEYS, "budget") if key in given}
             options.setdefault("min_gain", 0.002)
             options.setdefault("curriculum", 0)
+            options.setdefault("guard", False)
             validation = list(given.get("validate", []))
             options["validate"] = validation
             options["validate_args"] = list(given.get("validate_args", validation))

@@ -93,6 +93,10 @@ class Settings:
     #: Curriculum: 0 learns on all levels at once; k > 0 starts with the k easiest levels and
     #: adds k more whenever those are all won or the widest search on them fails.
     curriculum: int = 0
+    #: With validation levels: a new rule must not lower the validation fitness either (the
+    #: validation levels then guide the search, and only levels never given to the learner
+    #: measure generalisation).
+    guard: bool = False
     #: The widest search (:data:`EFFORTS`): when it fails too, the tree is pruned and learning
     #: goes on from there; searches at the widest effort repeat with fresh random GP trees.
     max_effort: int = 4
@@ -199,6 +203,7 @@ class Learner:
         self._keep: list[Trace] = []
         #: The current tree's fitness per level (a new rule may lower none of them).
         self._current_levels: list[float] | None = None
+        self._current_validation = 0.0
 
     # -- evaluation with bookkeeping ------------------------------------------------------------
 
@@ -414,6 +419,8 @@ class Learner:
             self._current_levels = [
                 o.fitness for o in self.evaluator.outcomes([tree], enforce_budget=False)[0]
             ]
+            if self.settings.guard and self.validate is not None:
+                self._current_validation = self.validate(tree)
             if self.settings.max_rules and self.rule >= self.settings.max_rules:
                 return tree, fitness, "max_rules"
             self.evaluator.check_budget()
@@ -668,6 +675,7 @@ class Learner:
         """The best candidate worth keeping, ties to the first: it gains at least
         ``min_gain`` (or wins every level) and loses on no level against the current tree."""
         current = self._current_levels
+        checks = 0
         order = sorted(range(len(candidates)), key=lambda i: (-scores[i], i))
         for i in order:
             score = scores[i]
@@ -679,6 +687,12 @@ class Learner:
             if current is None or all(
                 o.fitness >= f - 1e-12 for o, f in zip(per_level, current, strict=True)
             ):
+                if self.settings.guard and self.validate is not None:
+                    checks += 1
+                    if self.validate(candidates[i]) < self._current_validation - 1e-12:
+                        if checks >= 3:  # the validation levels cost episodes: a few only
+                            return None
+                        continue
                 return score, candidates[i]
         return None
 
