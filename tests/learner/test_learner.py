@@ -183,3 +183,22 @@ def test_the_widest_efforts_restart_with_whole_tree_gp_and_still_end():
     result, _, events = learn(["..#E....."], tau=3, max_effort=4, full_gp=full)
     assert any("restart gp" in e["phase"] for e in events)
     assert result.stopped_by == "exhausted" or result.fitness < 1.0
+
+
+def test_the_guard_rejects_rules_that_lower_the_validation_fitness():
+    def run(guard: bool):
+        evaluator = Evaluator(ToyTask(MAPS))
+        settings = Settings(tau=3, guard=guard, max_effort=0, antibloat=False)
+        # A validation that prefers small trees: every new rule lowers it.
+        return Learner(evaluator, settings, validate=lambda t: -ast.size(t)).run()
+
+    assert run(False).rules > 0
+    guarded = run(True)
+    assert guarded.rules == 0
+    assert guarded.validation == -1  # the single action of T0
+
+
+def test_with_validation_the_result_is_the_tree_best_there():
+    evaluator = Evaluator(ToyTask(MAPS))
+    result = Learner(evaluator, Settings(tau=3), validate=lambda t: -ast.size(t)).run()
+    assert result.validation == -ast.size(result.tree)
