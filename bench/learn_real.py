@@ -12,8 +12,8 @@ with ``--workers`` evaluation processes.  Per level: won, fitness, distance, epi
 simulated, wall time, tree size, and where it is stuck.
 
 ``general``: per testbed kind, one tree learned on ``--train`` generated levels
-(``examples/generated/testbedK.yaml@100-...``, curriculum on) with validation on 20 more seeds,
-then played on ``--unseen`` seeds it never saw (1000-...).
+(``examples/generated/testbedK.yaml@100-...``, curriculum 2, ``--guard``) with validation on
+20 more seeds, then played on ``--unseen`` seeds it never saw (1000-...).
 
 ``harder``: the paper's greedy + GP learner against the pure-GP baseline on the harder
 generated families (``notchlike``), same episode budget, ``--seeds`` learner seeds: win rate and
@@ -164,8 +164,10 @@ def part_general(args) -> None:
     for kind in args.kinds:
         gen = f"examples/generated/{kind}.yaml"
         out = tmp / f"{kind}.bt"
-        row = learn([f"{gen}@100-{99 + args.train}"], out, args.budget, args.workers, args.seed,
-                    extra=["--validate", f"{gen}@500-519", "--curriculum", "2"])  # fmt: skip
+        extra = ["--validate", f"{gen}@500-519", "--curriculum", "2", "--guard"]
+        row = learn(
+            [f"{gen}@100-{99 + args.train}"], out, args.budget, args.workers, args.seed, extra
+        )
         h = header(out.read_text(encoding="utf-8"))
         unseen = play_many(out, [f"{gen}@{s}" for s in range(1000, 1000 + args.unseen)])
         wins = sum(r["status"] == "win" for r in unseen)
