@@ -40,6 +40,8 @@ _LAZY = {
     "render": "btc.render",
     "to_dot": "btc.render",
     "to_networkx": "btc.graph",
+    "StatefulAction": "btc.runtime",
+    "StatefulDecorator": "btc.runtime",
 }
 
 __all__ = [

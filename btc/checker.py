@@ -44,6 +44,11 @@ class Program:
     entries: dict[str, Entry]
     module: ast.Module
     vocabularies: list[Vocabulary] = field(default_factory=list)
+    #: The module (file) each tree was defined in, for runtime errors that name a place.
+    tree_modules: dict[str, ast.Module] = field(default_factory=dict)
+
+    def module_of(self, tree: str) -> ast.Module:
+        return self.tree_modules.get(tree, self.module)
 
     def kind(self, name: str) -> str | None:
         if name in self.trees:
@@ -261,7 +266,14 @@ class _Checker:
         self.diagnostics.sort(key=_position)
         program = None
         if not any(d.severity == "error" for d in self.diagnostics):
-            program = Program(root, dict(self.trees), dict(self.entries), self.module, self.vocabs)
+            program = Program(
+                root,
+                dict(self.trees),
+                dict(self.entries),
+                self.module,
+                self.vocabs,
+                dict(self.tree_module),
+            )
         return Report(self.diagnostics, program, self.kinds)
 
     def check_tree(self, tree: ast.TreeDef, module: ast.Module) -> list[tuple[str, ast.Leaf]]:

@@ -37,8 +37,14 @@ from typing import Any
 
 from btc import ast
 from btc.checker import Program, check
-from btc.errors import BTRuntimeError
 from btc.recursion import deep_call
+from btc.runtime import (
+    ActionRunner,
+    DecoratorRunner,
+    FunctionDecoratorRunner,
+    Place,
+    bad_status,
+)
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
 
@@ -53,7 +59,7 @@ MAX_EXPR_LEAVES = 4000
 
 _STATUS_NAME = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", RUNNING: "RUNNING"}
 #: Names of the generated namespace that exist before the code runs (safe to bind as defaults).
-_BINDABLE = re.compile(r"\b(_[LD]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_clk|_pos|_seen|_ds)\b")
+_BINDABLE = re.compile(r"\b(_[LAD]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos)\b")
 
 
 class Code:
@@ -93,7 +99,12 @@ class _Generator:
         self.functions: list[list[str]] = []
         self.names: dict[str, Any] = {}  # generated identifier -> object
         self.leaf_ids: dict[tuple[str, int], str] = {}
-        self.descriptions: list[str] = []  # leaf descriptions for runtime errors
+        self.descriptions: list[Place] = []  # leaf places for runtime errors
+        #: generated runner name -> factory of a fresh runner (one object per tree instance)
+        self.factories: dict[str, Callable[[], Any]] = {}
+        #: halt lines of the node gen() generated last (set by every path through gen)
+        self.last_halt: list[str] = []
+        self.modules = [program.module_of(program.root.name)]
         self.counter = itertools.count()
         self.slots = 0
         self.parallels = 0
@@ -115,10 +126,19 @@ class _Generator:
             self.names[name] = obj
         return name
 
+    def place(self, node: ast.Leaf | ast.Decorator) -> Place:
+        kind = "decorator" if isinstance(node, ast.Decorator) else self.kind(node)
+        return Place.of(node, kind, self.modules[-1])
+
     def describe(self, node: ast.Node) -> int:
         """Index of ``node`` in the table runtime errors name leaves from."""
-        self.descriptions.append(node)
+        self.descriptions.append(self.place(node))
         return len(self.descriptions) - 1
+
+    def runner(self, prefix: str, factory: Callable[[], Any]) -> str:
+        name = f"_{prefix}{len(self.leaf_ids) + len(self.factories)}"
+        self.factories[name] = factory
+        return name
 
     # -- classification ------------------------------------------------------------------------
 
@@ -151,6 +171,9 @@ class _Generator:
                 value = True
             elif isinstance(n, ast.Leaf) and n.name in self.program.trees:
                 value = self.stateful(self.program.trees[n.name].body)
+            elif isinstance(n, ast.Leaf):
+                entry = self.program.entries.get(n.name)
+                value = entry is not None and entry.stateful
             else:
                 value = any(self.memo_state.get(id(c), False) for c in n.children)
             self.memo_state[id(n)] = value
@@ -319,13 +342,23 @@ class _Generator:
 
     def gen(self, node: ast.Node, cs: Code, cf: Code, cr: Code, level: int) -> list[str]:
         """Lines (relative indentation) that tick ``node`` and then run the snippet for its
-        status (or leave the function, when the snippet does)."""
+        status (or leave the function, when the snippet does).
+
+        Afterwards :attr:`last_halt` holds the lines that halt this occurrence of ``node``
+        (empty when halting it can do nothing: it keeps no state and has no hooks)."""
         expr = self.bool_expr(node)
         if expr is not None:
+            self.last_halt = []
             return self.gen_bool(expr, cs, cf)
+        if self.stateful(node) and (level > MAX_LEVEL or self.is_atom(node)):
+            call, halt = self.prepare(node)
+            self.last_halt = halt
+            return self.dispatch_call(call, cs, cf, cr, None)
         if level > MAX_LEVEL:
+            self.last_halt = []
             return self.dispatch_call(f"{self.function_for(node)}(ctx)", cs, cf, cr, None)
         if isinstance(node, ast.Leaf):
+            self.last_halt = []
             if self.kind(node) == "tree":
                 body = self.program.trees[node.name].body
                 fn = self.function_for(body)
@@ -334,36 +367,98 @@ class _Generator:
         if isinstance(node, ast.Decorator):
             if node.name == "not":
                 return self.gen(node.child, cf, cs, cr, level)
-            if node.name in ("force_success", "force_failure"):
-                target = cs if node.name == "force_success" else cf
-                if not target.small:
-                    return self.via_variable(node, cs, cf, cr, level)
-                return self.gen(node.child, target, target, cr, level)
-            return self.dispatch_call(f"{self.decorator_function(node)}(ctx)", cs, cf, cr, None)
+            # force_success / force_failure (the others are atoms)
+            target = cs if node.name == "force_success" else cf
+            if not target.small:
+                return self.via_variable(node, cs, cf, cr, level)
+            return self.gen(node.child, target, target, cr, level)
         if isinstance(node, ast.Sequence | ast.Fallback):
-            if node.memory:
-                fn = self.memory_function(node)
-                return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
             is_seq = isinstance(node, ast.Sequence)
             # The snippets for the statuses that stop early may be copied once per child.
             stops = (cf, cr) if is_seq else (cs, cr)
             if not all(c.small for c in stops):
                 return self.via_variable(node, cs, cf, cr, level)
-            return self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level)
+            prepared = self.prepare_children(node.children)
+            lines = self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level, prepared)
+            self.last_halt = [line for p in prepared if p for line in p[1]]
+            return lines
         if isinstance(node, ast.Parallel):
             return self.gen_parallel(node, cs, cf, cr, level)
         raise TypeError(f"cannot compile {type(node).__name__}")
+
+    def is_atom(self, node: ast.Node) -> bool:
+        """Nodes with state or hooks of their own: memory nodes, the stateful decorators,
+        stateful leaves, and references (a referenced tree is an instance of its own)."""
+        if isinstance(node, ast.Sequence | ast.Fallback):
+            return node.memory
+        if isinstance(node, ast.Decorator):
+            return node.name not in ("not", "force_success", "force_failure")
+        return isinstance(node, ast.Leaf)
+
+    def prepare_children(self, children) -> list[tuple[str, list[str]] | None]:
+        """For each child that can be halted, the expression ticking it and its halt lines;
+        generated before the parent's code, which needs the halt lines of later children."""
+        return [
+            self.prepare(c) if self.stateful(c) and self.bool_expr(c) is None else None
+            for c in children
+        ]
+
+    def prepare(self, node: ast.Node) -> tuple[str, list[str]]:
+        """(expression ticking this occurrence of ``node``, lines halting it)."""
+        if isinstance(node, ast.Leaf):
+            if node.name in self.program.trees:
+                body = self.program.trees[node.name].body
+                self.modules.append(self.program.module_of(node.name))
+                try:
+                    return self.prepare(body)
+                finally:
+                    self.modules.pop()
+            entry = self.program.entries[node.name]
+            place = self.place(node)
+            name = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
+            args = "".join(", " + repr(a) for a in node.args)
+            return f"{name}(ctx{args})", [f"{name}.halt(ctx)"]
+        if isinstance(node, ast.Sequence | ast.Fallback) and node.memory:
+            name, halt = self.memory_function(node)
+        elif self.is_atom(node):
+            name, halt = self.decorator_function(node)
+        else:
+            name = f"_n{next(self.counter)}"
+            halts: list[list[str]] = []
+
+            def body() -> list[str]:
+                lines = self.gen(node, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
+                halts.append(self.last_halt)
+                return lines
+
+            self.define(name, body)
+            halt = self.halt_function(name, halts[0])
+        return f"{name}(ctx)", ([f"{halt}(ctx)"] if halt else [])
+
+    def halt_function(self, name: str, lines: list[str]) -> str | None:
+        """Define ``<name>_halt(ctx)`` running ``lines``; None when there is nothing to halt."""
+        if not lines:
+            return None
+        self.define(f"{name}_halt", lambda: list(lines))
+        return f"{name}_halt"
 
     def via_variable(self, node, cs, cf, cr, level) -> list[str]:
         """Tick ``node`` into ``s``, then branch once on it (keeps long snippets single)."""
         lines = self.gen(node, ASSIGN[SUCCESS], ASSIGN[FAILURE], ASSIGN[RUNNING], level)
         return lines + self.dispatch_var(cs, cf, cr)
 
-    def gen_chain(self, children, start, is_seq, cs, cf, cr, level) -> list[str]:
+    def gen_child(self, child, prepared, cs, cf, cr, level) -> list[str]:
+        if prepared is not None:
+            return self.dispatch_call(prepared[0], cs, cf, cr, None)
+        return self.gen(child, cs, cf, cr, level)
+
+    def gen_chain(self, children, start, is_seq, cs, cf, cr, level, prepared) -> list[str]:
         """Children of a reactive sequence (``is_seq``) or fallback from ``start`` on.
 
         For a sequence the child status that continues is SUCCESS and the one that stops is
-        FAILURE; for a fallback it is the other way round.  RUNNING always stops."""
+        FAILURE; for a fallback it is the other way round.  RUNNING always stops.  Where a
+        child stops the node, the children after it are halted (after it was ticked, before
+        the node returns: docs/semantics.md)."""
         go, stop_code = (SUCCESS, cf) if is_seq else (FAILURE, cs)
         done_code = cs if is_seq else cf  # every child continued
         lines: list[str] = []
@@ -371,16 +466,25 @@ class _Generator:
         n = len(children)
         if n == 0:
             return list(done_code.lines)
+
+        def halted(code: Code, after: int) -> Code:
+            halt = [line for p in prepared[after + 1 :] if p for line in p[1]]
+            if not halt:
+                return code
+            return Code(halt + list(code.lines), code.exits, code.small and len(halt) <= 2)
+
         while True:
             child = children[i]
+            p = prepared[i]
             if i == n - 1:
-                return lines + self.gen(child, cs, cf, cr, level)
+                return lines + self.gen_child(child, p, cs, cf, cr, level)
+            stop_i, cr_i = halted(stop_code, i), halted(cr, i)
             if stop_code.exits and cr.exits:
                 # Splice: stopping leaves the function, continuing falls through to the next child.
                 if is_seq:
-                    lines += self.gen(child, EMPTY, cf, cr, level)
+                    lines += self.gen_child(child, p, EMPTY, stop_i, cr_i, level)
                 else:
-                    lines += self.gen(child, cs, EMPTY, cr, level)
+                    lines += self.gen_child(child, p, stop_i, EMPTY, cr_i, level)
                 i += 1
                 continue
             if level >= MAX_LEVEL:
@@ -388,14 +492,21 @@ class _Generator:
                 self.define(
                     name,
                     lambda start=i: self.gen_chain(
-                        children, start, is_seq, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1
+                        children,
+                        start,
+                        is_seq,
+                        RET[SUCCESS],
+                        RET[FAILURE],
+                        RET[RUNNING],
+                        1,
+                        prepared,
                     ),
                 )
                 return lines + self.dispatch_call(f"{name}(ctx)", cs, cf, cr, None)
             # Nest the rest of the chain under the branch where the child continued.
             exprs = []
             j = i
-            while j < n - 1 and len(exprs) < 64:
+            while j < n - 1 and len(exprs) < 64 and prepared[j] is None:
                 e = self.bool_expr(children[j])
                 if e is None:
                     break
@@ -405,32 +516,38 @@ class _Generator:
                 test = " and ".join(exprs) if is_seq else "not (" + " or ".join(exprs) + ")"
                 if len(exprs) == 1 and not is_seq:
                     test = f"not {exprs[0]}"
-                rest = self.gen_chain(children, j, is_seq, cs, cf, cr, level + 1)
+                rest = self.gen_chain(children, j, is_seq, cs, cf, cr, level + 1, prepared)
                 lines += [f"if {test}:"] + (_indent(rest) if rest else ["    pass"])
-                if stop_code:
-                    lines += ["else:"] + _body(stop_code)
+                stop_j = halted(stop_code, j - 1)
+                if stop_j:
+                    lines += ["else:"] + _body(stop_j)
                 return lines
-            rest_lines = self.gen_chain(children, i + 1, is_seq, cs, cf, cr, level + 1)
+            rest_lines = self.gen_chain(children, i + 1, is_seq, cs, cf, cr, level + 1, prepared)
             rest = Code(rest_lines, exits=False, small=False)
             if is_seq:
-                return lines + self.gen(child, rest, cf, cr, level + 1)
-            return lines + self.gen(child, cs, rest, cr, level + 1)
+                return lines + self.gen_child(child, p, rest, stop_i, cr_i, level + 1)
+            return lines + self.gen_child(child, p, stop_i, rest, cr_i, level + 1)
 
     def gen_parallel(self, node: ast.Parallel, cs, cf, cr, level) -> list[str]:
+        """Every child is ticked; when the node completes, the children still RUNNING are
+        halted, left to right (BehaviorTree.CPP's ``Parallel`` does the same)."""
         k = self.parallels
         self.parallels += 1
         ok, ko = f"_ok{k}", f"_ko{k}"
         lines = [f"{ok} = 0", f"{ko} = 0"]
         count_s = Code([f"{ok} += 1"])
         count_f = Code([f"{ko} += 1"])
-        for child in node.children:
-            lines += self.gen(child, count_s, count_f, EMPTY, level)
+        prepared = self.prepare_children(node.children)
+        for child, p in zip(node.children, prepared, strict=True):
+            lines += self.gen_child(child, p, count_s, count_f, EMPTY, level)
+        halt = [line for p in prepared if p for line in p[1]]
         n = len(node.children)
         m = node.threshold
-        lines += [f"if {ok} >= {m}:"] + _body(cs)
-        lines += [f"elif {ko} > {n - m}:"] + _body(cf)
+        lines += [f"if {ok} >= {m}:"] + _indent(halt) + _body(cs)
+        lines += [f"elif {ko} > {n - m}:"] + _indent(halt) + _body(cf)
         if cr:
             lines += ["else:"] + _body(cr)
+        self.last_halt = halt
         return lines
 
     # -- stateful nodes ------------------------------------------------------------------------
@@ -439,47 +556,47 @@ class _Generator:
         self.slots += 1
         return self.slots - 1
 
-    def memory_function(self, node: ast.Sequence | ast.Fallback) -> str:
-        """``sequence*`` / ``fallback*``: resume at the child that was RUNNING."""
+    def memory_function(self, node: ast.Sequence | ast.Fallback) -> tuple[str, str | None]:
+        """``sequence*`` / ``fallback*``: resume at the child that was RUNNING.  Only that
+        child can be RUNNING, and it is the first one ticked, so ticking never halts; halting
+        the node halts its children and sends it back to the first."""
         k = self.slot()
         name = f"_n{next(self.counter)}"
         is_seq = isinstance(node, ast.Sequence)
-        prologue = [
-            "t = _clk[0]",
-            f"if _seen[{k}] < t - 1:",
-            f"    _pos[{k}] = 0",
-            f"_seen[{k}] = t",
-            f"i = _pos[{k}]",
-        ]
+        prepared = self.prepare_children(node.children)
 
         def body() -> list[str]:
             lines: list[str] = []
             final = "SUCCESS" if is_seq else "FAILURE"
-            for j, child in enumerate(node.children):
+            for j, (child, p) in enumerate(zip(node.children, prepared, strict=True)):
                 running = Code([f"_pos[{k}] = {j}", "return RUNNING"], exits=True)
                 if is_seq:
                     stop = Code([f"_pos[{k}] = 0", "return FAILURE"], exits=True)
-                    inner = self.gen(child, EMPTY, stop, running, 2)
+                    inner = self.gen_child(child, p, EMPTY, stop, running, 2)
                 else:
                     stop = Code([f"_pos[{k}] = 0", "return SUCCESS"], exits=True)
-                    inner = self.gen(child, stop, EMPTY, running, 2)
+                    inner = self.gen_child(child, p, stop, EMPTY, running, 2)
                 lines += [f"if i <= {j}:"] + (_indent(inner) if inner else ["    pass"])
             return lines + [f"_pos[{k}] = 0", f"return {final}"]
 
-        self.define(name, body, prologue)
-        return name
+        self.define(name, body, [f"i = _pos[{k}]"])
+        halt = [line for p in prepared if p for line in p[1]] + [f"_pos[{k}] = 0"]
+        return name, self.halt_function(name, halt)
 
-    def decorator_function(self, node: ast.Decorator) -> str:
+    def child_call(self, child: ast.Node) -> tuple[str, list[str]]:
+        if self.stateful(child) and self.bool_expr(child) is None:
+            return self.prepare(child)
+        return f"{self.function_for(child)}(ctx)", []
+
+    def decorator_function(self, node: ast.Decorator) -> tuple[str, str | None]:
         name = f"_n{next(self.counter)}"
-        k = self.slot()
-        child = self.function_for(node.child)
-        prologue = ["t = _clk[0]", f"if _seen[{k}] < t - 1:"]
         if node.name in ("repeat", "retry"):
+            k = self.slot()
+            child, child_halt = self.child_call(node.child)
             (count,) = node.args
-            prologue += [f"    _pos[{k}] = 0", f"_seen[{k}] = t"]
             win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat" else ("FAILURE", "SUCCESS")
             body = [
-                f"s = {child}(ctx)",
+                f"s = {child}",
                 f"if s is {win}:",
                 f"    _pos[{k}] += 1",
                 f"    if _pos[{k}] >= {count}:",
@@ -490,30 +607,38 @@ class _Generator:
                 f"    _pos[{k}] = 0",
                 "return s",
             ]
+            self.define(name, lambda: body)
+            return name, self.halt_function(name, child_halt + [f"_pos[{k}] = 0"])
+        entry = self.program.entries[node.name]
+        place = self.place(node)
+        if entry.stateful:
+            runner = self.runner("D", lambda cls=entry.function: DecoratorRunner(cls, place))
         else:
-            entry = self.program.entries[node.name]
-            fn = self.ref(entry.function, "D")
-            args = "".join(", " + repr(a) for a in node.args)
-            check = self.describe(node)
-            prologue += [f"    _ds[{k}].clear()", f"_seen[{k}] = t"]
-            body = [
-                f"s = {fn}(ctx, lambda: {child}(ctx), _ds[{k}]{args})",
-                f"return s if s.__class__ is _Status else _bad(s, {check})",
-            ]
-        self.define(name, lambda: body, prologue)
-        return name
+            runner = self.runner("D", lambda fn=entry.function: FunctionDecoratorRunner(fn, place))
+        child, child_halt = self.child_call(node.child)
+        args = "".join(", " + repr(a) for a in node.args)
+        body = [f"s = {runner}(ctx, lambda: {child}{args})"]
+        if child_halt:
+            # A decorator that completes leaves no RUNNING child behind (docs/semantics.md).
+            body += ["if s is not RUNNING:"] + _indent(child_halt)
+        body += ["return s"]
+        self.define(name, lambda: body)
+        halt = [f"if {runner}.active:"] + _indent(child_halt) + [f"    {runner}.halt(ctx)"]
+        return name, self.halt_function(name, halt)
 
     # -- program -------------------------------------------------------------------------------
 
     def generate(self) -> str:
         root = self.program.root.body
+        halts: list[list[str]] = []
 
         def body() -> list[str]:
             lines = self.gen(root, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
-            # The clock that tells stateful nodes whether they were ticked on the previous tick.
-            return (["_clk[0] += 1"] if self.slots else []) + lines
+            halts.append(self.last_halt)
+            return lines
 
         self.define("_tick", body)
+        self.define("_halt", lambda: halts[0] or ["return None"])
         header = [
             "# Generated by btc from "
             + repr(self.program.module.filename or "<string>")
@@ -534,6 +659,7 @@ class Blueprint:
         self.slots = gen.slots
         self.descriptions = gen.descriptions
         self.names = gen.names
+        self.factories = gen.factories
         filename = f"<btc {program.module.filename or 'string'}:{program.root.name}>"
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
         self.code = deep_call(builtins.compile, self.source, filename, "exec")
@@ -542,11 +668,7 @@ class Blueprint:
         descriptions = self.descriptions
 
         def bad(value: Any, index: int) -> Status:
-            node = descriptions[index]
-            raise BTRuntimeError(
-                f"'{node.name}' returned {value!r}, not a btc.Status "
-                "(actions return Status.SUCCESS, FAILURE or RUNNING)"
-            )
+            raise bad_status(descriptions[index], value)
 
         ns: dict[str, Any] = {
             "__builtins__": {},
@@ -555,19 +677,22 @@ class Blueprint:
             "RUNNING": RUNNING,
             "_Status": Status,
             "_bad": bad,
-            "_clk": [0],
             "_pos": [0] * self.slots,
-            "_seen": [0] * self.slots,
-            "_ds": [{} for _ in range(self.slots)],
         }
         ns.update(self.names)
+        for name, factory in self.factories.items():
+            ns[name] = factory()
         exec(self.code, ns)
         return ns
 
 
 class Tree:
-    """A compiled behavior tree.  ``tree.tick(ctx)`` ticks the root once and returns its status;
-    ``tree.reset()`` forgets all memory (memory nodes, repeat/retry counters)."""
+    """A compiled behavior tree.
+
+    ``tree.tick(ctx)`` ticks the root once and returns its status; ``tree.halt(ctx)`` halts
+    every node that is RUNNING (their ``halt`` hooks run, docs/semantics.md gives the order);
+    ``tree.reset()`` forgets all state (memory nodes, counters, stateful nodes' objects) without
+    running hooks."""
 
     def __init__(self, blueprint: Blueprint) -> None:
         self.blueprint = blueprint
@@ -592,13 +717,15 @@ class Tree:
         """The generated Python source (for reading; it is already compiled)."""
         return self.blueprint.source
 
+    def halt(self, ctx: Any = None) -> None:
+        """Halt the nodes that are RUNNING, as a parent halts a child it stops ticking."""
+        self._ns["_halt"](ctx)
+
     def reset(self) -> None:
         ns = self._ns
-        ns["_clk"][0] = 0
         ns["_pos"][:] = [0] * self.blueprint.slots
-        ns["_seen"][:] = [0] * self.blueprint.slots
-        for d in ns["_ds"]:
-            d.clear()
+        for name in self.blueprint.factories:
+            ns[name].reset()
 
     def copy(self) -> Tree:
         """An independent tree with the same code and fresh state."""

@@ -19,7 +19,10 @@ Semantics (DESIGN.md section 3, and for the stateful nodes, what the compiler do
 - repeat(n): one child tick per tick; each SUCCESS counts, the n-th returns SUCCESS, earlier ones
   RUNNING; FAILURE returns FAILURE and resets the count.  retry(n) is the mirror image (counting
   FAILUREs), as in py_trees' ``Repeat`` and ``Retry``.
-- A stateful node that was not ticked on the previous tick starts afresh (it was halted).
+- Halting (docs/semantics.md): a reactive sequence or fallback that stops at a child halts
+  the children after it; a parallel that completes halts its children; a vocabulary decorator
+  that completes halts its child; ``halt()`` halts the whole tree.  Only RUNNING nodes are
+  halted, children before parents, left to right.
 """
 
 from __future__ import annotations
@@ -31,6 +34,14 @@ from btc import ast
 from btc.checker import Program, check
 from btc.errors import BTRuntimeError
 from btc.recursion import deep_call
+from btc.runtime import (
+    ActionRunner,
+    DecoratorRunner,
+    FunctionDecoratorRunner,
+    Place,
+    bad_status,
+    runtime_error,
+)
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
 
@@ -60,8 +71,14 @@ class Interpreter:
         self.program = program
         self.record = record
         self.last_statuses: dict[str, Status] = {}
-        self._clock = 0
-        self._state: dict[tuple, list[Any]] = {}
+        # State of the stateful nodes, by path: counters and positions ([value]), and the
+        # runners of stateful leaves and vocabulary decorators.
+        self._state: dict[tuple, list[int]] = {}
+        self._runners: dict[tuple, Any] = {}
+        #: paths of the stateful nodes that returned RUNNING and were not halted since
+        self._active: set[tuple] = set()
+        self._path: list = []
+        self._trees: list[tuple[str, int]] = [(program.root.name, 0)]
         depth = max(ast.depth(t.body) for t in program.trees.values())
         self._depth = depth * max(1, len(program.trees))
 
@@ -74,20 +91,59 @@ class Interpreter:
         return self.program.root
 
     def reset(self) -> None:
-        self._clock = 0
+        for runner in self._runners.values():
+            runner.reset()
         self._state.clear()
+        self._active.clear()
         self.last_statuses = {}
 
     def tick(self, ctx: Any) -> Status:
-        self._clock += 1
         if self.record:
             self.last_statuses = {}
         root = self.program.root
         # The path of child indices from the root ("ref" marks entering a referenced tree), and
         # for each tree entered, its name and where its part of the path starts.
-        self._path: list = []
-        self._trees: list[tuple[str, int]] = [(root.name, 0)]
+        self._path = []
+        self._trees = [(root.name, 0)]
         return deep_call(self._tick, root.body, ctx, depth=self._depth)
+
+    def halt(self, ctx: Any = None) -> None:
+        """Halt every node that is RUNNING (children before parents, left to right)."""
+        self._halt_under((), ctx)
+
+    # -- halting -------------------------------------------------------------------------------
+
+    def _halt_under(self, prefix: tuple, ctx: Any) -> None:
+        """Halt the RUNNING stateful nodes at or below ``prefix``, in post-order (a node's
+        children, left to right, before the node itself: docs/semantics.md)."""
+        n = len(prefix)
+        doomed = [key for key in self._active if key[:n] == prefix]
+        doomed.sort(key=_post_order)
+        for key in doomed:
+            self._active.discard(key)
+            runner = self._runners.get(key)
+            if runner is not None:
+                runner.halt(ctx)
+            state = self._state.get(key)
+            if state is not None:
+                state[0] = 0
+
+    def _halt_children(self, node: ast.Node, first: int, ctx: Any) -> None:
+        if not self._active:
+            return
+        for j in range(first, len(node.children)):
+            self._halt_under((*self._path, j), ctx)
+
+    def _done(self, status: Status) -> Status:
+        """Record whether the stateful node at the current path is RUNNING."""
+        key = tuple(self._path)
+        if status is RUNNING:
+            self._active.add(key)
+        else:
+            self._active.discard(key)
+        return status
+
+    # -- ticking -------------------------------------------------------------------------------
 
     def _tick(self, node: ast.Node, ctx: Any) -> Status:
         status = self._evaluate(node, ctx)
@@ -103,16 +159,22 @@ class Interpreter:
         finally:
             self._path.pop()
 
-    def _fresh_state(self, initial: Any) -> list[Any]:
-        """The [seen, value] state of the stateful node at the current path, reset if it was
-        not ticked on the previous tick (it was halted)."""
+    def _counter(self) -> list[int]:
         key = tuple(self._path)
         state = self._state.get(key)
-        if state is None or state[0] < self._clock - 1:
-            state = [self._clock, initial() if callable(initial) else initial]
-            self._state[key] = state
-        state[0] = self._clock
+        if state is None:
+            state = self._state[key] = [0]
         return state
+
+    def _place(self, node: ast.Leaf | ast.Decorator, kind: str) -> Place:
+        return Place.of(node, kind, self.program.module_of(self._trees[-1][0]))
+
+    def _runner(self, make: Any) -> Any:
+        key = tuple(self._path)
+        runner = self._runners.get(key)
+        if runner is None:
+            runner = self._runners[key] = make()
+        return runner
 
     def _evaluate(self, node: ast.Node, ctx: Any) -> Status:
         if isinstance(node, ast.Leaf):
@@ -127,14 +189,24 @@ class Interpreter:
                     self._trees.pop()
                     self._path.pop()
             entry = self.program.entries[node.name]
-            result = entry.function(ctx, *node.args)
+            if entry.stateful:
+                place = self._place(node, "action")
+                runner = self._runner(lambda: ActionRunner(entry.function, place))
+                return self._done(runner(ctx, *node.args))
+            try:
+                result = entry.function(ctx, *node.args)
+            except BTRuntimeError:
+                raise
+            except Exception as e:
+                raise runtime_error(
+                    self._place(node, kind), f"raised {type(e).__name__}: {e}"
+                ) from e
             if kind == "condition":
+                if isinstance(result, Status):
+                    raise bad_status(self._place(node, kind), result)
                 return SUCCESS if result else FAILURE
             if not isinstance(result, Status):
-                raise BTRuntimeError(
-                    f"'{node.name}' returned {result!r}, not a btc.Status "
-                    "(actions return Status.SUCCESS, FAILURE or RUNNING)"
-                )
+                raise bad_status(self._place(node, kind), result)
             return result
 
         if isinstance(node, ast.Sequence | ast.Fallback):
@@ -144,19 +216,22 @@ class Interpreter:
                 for i in range(n):
                     status = self._child(node, i, ctx)
                     if status is not go:
+                        self._halt_children(node, i + 1, ctx)
                         return status
                 return go
-            state = self._fresh_state(0)
-            for i in range(state[1], n):
+            # Only the child at the remembered position can be RUNNING, and it is ticked
+            # first: a memory node never halts a child while ticking.
+            state = self._counter()
+            for i in range(state[0], n):
                 status = self._child(node, i, ctx)
                 if status is RUNNING:
-                    state[1] = i
-                    return RUNNING
+                    state[0] = i
+                    return self._done(RUNNING)
                 if status is not go:
-                    state[1] = 0
-                    return status
-            state[1] = 0
-            return go
+                    state[0] = 0
+                    return self._done(status)
+            state[0] = 0
+            return self._done(go)
 
         if isinstance(node, ast.Parallel):
             n = len(node.children)
@@ -167,11 +242,14 @@ class Interpreter:
                     ok += 1
                 elif status is FAILURE:
                     ko += 1
+            result = RUNNING
             if ok >= node.threshold:
-                return SUCCESS
-            if ko > n - node.threshold:
-                return FAILURE
-            return RUNNING
+                result = SUCCESS
+            elif ko > n - node.threshold:
+                result = FAILURE
+            if result is not RUNNING:
+                self._halt_children(node, 0, ctx)
+            return result
 
         if isinstance(node, ast.Decorator):
             name = node.name
@@ -183,26 +261,36 @@ class Interpreter:
                     return FAILURE if status is SUCCESS else SUCCESS
                 return SUCCESS if name == "force_success" else FAILURE
             if name in ("repeat", "retry"):
-                state = self._fresh_state(0)
+                state = self._counter()
                 status = self._child(node, 0, ctx)
                 win, lose = (SUCCESS, FAILURE) if name == "repeat" else (FAILURE, SUCCESS)
                 if status is win:
-                    state[1] += 1
-                    if state[1] >= node.args[0]:
-                        state[1] = 0
-                        return win
-                    return RUNNING
+                    state[0] += 1
+                    if state[0] >= node.args[0]:
+                        state[0] = 0
+                        return self._done(win)
+                    return self._done(RUNNING)
                 if status is lose:
-                    state[1] = 0
-                return status
+                    state[0] = 0
+                return self._done(status)
             entry = self.program.entries[name]
-            state = self._fresh_state(dict)
-            result = entry.function(ctx, lambda: self._child(node, 0, ctx), state[1], *node.args)
-            if not isinstance(result, Status):
-                raise BTRuntimeError(f"decorator '{name}' returned {result!r}, not a btc.Status")
-            return result
+            place = self._place(node, "decorator")
+            if entry.stateful:
+                runner = self._runner(lambda: DecoratorRunner(entry.function, place))
+            else:
+                runner = self._runner(lambda: FunctionDecoratorRunner(entry.function, place))
+            status = runner(ctx, lambda: self._child(node, 0, ctx), *node.args)
+            if status is not RUNNING:
+                self._halt_children(node, 0, ctx)
+            return self._done(status)
 
         raise TypeError(f"cannot interpret {type(node).__name__}")
+
+
+def _post_order(key: tuple) -> tuple:
+    # Children before their parent, siblings left to right; "ref" (entering a referenced
+    # tree) is the only child of its leaf.
+    return (*(-1 if step == "ref" else step for step in key), float("inf"))
 
 
 def interpret(

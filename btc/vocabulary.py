@@ -18,7 +18,17 @@ for a decorator) is a literal argument whose type is its annotation (``int``, ``
 or ``bool``) or the type of its default.  A condition returns a truth value (SUCCESS or FAILURE,
 never RUNNING); an action returns a :class:`~btc.Status`; a decorator calls ``child()`` to tick
 its child and returns a status, keeping what it must remember in ``state`` (a dict of its own,
-cleared by ``Tree.reset``).
+emptied when the decorator is halted and by ``Tree.reset``).
+
+An action or decorator may also be a *class* with lifecycle hooks (``start``, ``tick``,
+``halt``; see :mod:`btc.runtime`): each node instance of a tree gets an object of its own, and
+the parameters are those of ``tick`` after ``self, ctx`` (``self, ctx, child``)::
+
+    @vocab.action
+    class move_to(btc.StatefulAction):
+        def start(self, ctx, place: str) -> btc.Status: ...
+        def tick(self, ctx, place: str) -> btc.Status: ...
+        def halt(self, ctx) -> None: ...
 
 ``domains`` lists the values a parameter may take when trees are generated (the GP operators and
 the learner enumerate them); ``inline`` is an optional Python expression template the compiler may
@@ -96,6 +106,8 @@ class Entry(NamedTuple):
     inline: str | None
     vocabulary: str
     doc: str
+    #: True for a class with lifecycle hooks (one object per node instance; btc.runtime).
+    stateful: bool = False
 
     @property
     def arity(self) -> tuple[int, int]:
@@ -182,7 +194,15 @@ class Vocabulary:
             raise ValueError(f"{name!r} is reserved by the language")
         if name in self._entries:
             raise ValueError(f"{self.name} already defines {name!r}")
-        params = _params_of(function, kind, dict(domains or {}))
+        stateful = inspect.isclass(function)
+        if stateful and kind == "condition":
+            raise TypeError(
+                f"{name}: a condition is a function returning a truth value, not a class"
+            )
+        if stateful and not callable(getattr(function, "tick", None)):
+            raise TypeError(f"{name}: a stateful {kind} class needs a tick method")
+        target = _hook_signature(function) if stateful else function
+        params = _params_of(target, kind, dict(domains or {}), stateful=stateful)
         entry = Entry(
             kind,
             name,
@@ -191,6 +211,7 @@ class Vocabulary:
             inline,
             self.name,
             doc if doc is not None else inspect.getdoc(function) or "",
+            stateful,
         )
         self._entries[name] = entry
         return entry
@@ -227,11 +248,26 @@ class Vocabulary:
         return f"<Vocabulary {self.name!r}: {counts}>"
 
 
-def _params_of(function: Callable, kind: str, domains: dict[str, Iterable]) -> tuple[Param, ...]:
+def _hook_signature(cls: type) -> Callable:
+    """The ``tick`` method of a stateful node class, as the function whose parameters after
+    ``self, ctx`` (``self, ctx, child`` for a decorator) are the node's literal parameters."""
+    return cls.tick
+
+
+def _params_of(
+    function: Callable, kind: str, domains: dict[str, Iterable], *, stateful: bool = False
+) -> tuple[Param, ...]:
     sig = inspect.signature(function)
-    skip = 3 if kind == "decorator" else 1
+    name = function.__qualname__
+    if stateful:
+        skip = 3 if kind == "decorator" else 2  # self, ctx[, child]
+    else:
+        skip = 3 if kind == "decorator" else 1
     positional = list(sig.parameters.values())
     if len(positional) < skip:
+        if stateful:
+            expected = "(self, ctx, child, ...)" if kind == "decorator" else "(self, ctx, ...)"
+            raise TypeError(f"{name}: tick takes {expected}")
         expected = "(ctx, child, state, ...)" if kind == "decorator" else "(ctx, ...)"
         raise TypeError(f"{function.__name__}: a {kind} takes {expected}")
     try:

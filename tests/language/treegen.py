@@ -3,6 +3,13 @@
 The vocabulary ``scripted`` has conditions ``c(i)`` and actions ``a(i)`` whose outcomes on each
 tick come from a table in the context, and which log every call, so two implementations can be
 compared on statuses *and* on which leaves they ticked, in which order.
+
+Stateful nodes log their whole lifecycle: ``w(i)`` is a stateful action (its outcome is
+``a(i)``'s) that logs start, every tick with the number of ticks of its current run, and halt;
+``limit(k)`` is a stateful decorator that fails after ``k`` ticks of one run without ticking its
+child (so btc must halt the child) and logs start and halt; ``gate(k)`` is a function decorator
+with a state dict.  Two implementations that share state between instances, start a run at the
+wrong time or halt in a different order write different logs.
 """
 
 from __future__ import annotations
@@ -12,6 +19,7 @@ import random
 from hypothesis import strategies as st
 
 from btc import ast
+from btc.runtime import StatefulAction, StatefulDecorator
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
 
@@ -42,6 +50,44 @@ def gate(ctx, child, state, every: int) -> Status:
     return child()
 
 
+@vocab.action
+class w(StatefulAction):
+    """A stateful action: its outcome on each tick is ``a(i)``'s."""
+
+    def start(self, ctx, i: int) -> Status:
+        self.n = 0
+        ctx.log.append(("w-start", i))
+        return self.tick(ctx, i)
+
+    def tick(self, ctx, i: int) -> Status:
+        self.n += 1
+        ctx.log.append(("w", i, self.n))
+        return ctx.actions[i]
+
+    def halt(self, ctx) -> None:
+        ctx.log.append(("w-halt", self.n))
+
+
+@vocab.decorator
+class limit(StatefulDecorator):
+    """Ticks its child for at most ``ticks`` ticks of one run, then FAILURE (a timeout)."""
+
+    def start(self, ctx, child, ticks: int) -> Status:
+        self.n = 0
+        ctx.log.append(("limit-start", ticks))
+        return self.tick(ctx, child, ticks)
+
+    def tick(self, ctx, child, ticks: int) -> Status:
+        self.n += 1
+        if self.n > ticks:
+            ctx.log.append(("limit-out", ticks))
+            return FAILURE
+        return child()
+
+    def halt(self, ctx) -> None:
+        ctx.log.append(("limit-halt", self.n))
+
+
 class Ctx:
     def __init__(self, conditions, actions):
         self.conditions = conditions
@@ -65,9 +111,12 @@ leaves = st.one_of(
     st.integers(0, N_COND - 1).map(lambda i: ast.Leaf("c", (i,))),
     st.integers(0, N_ACT - 1).map(lambda i: ast.Leaf("a", (i,))),
 )
+stateful_leaves = st.one_of(leaves, st.integers(0, N_ACT - 1).map(lambda i: ast.Leaf("w", (i,))))
 
 
 def nodes(memory: bool = True, parallel: bool = True, stateful: bool = True, max_leaves=14):
+    """Random trees; ``stateful`` adds repeat, retry, gate, limit and the stateful action w."""
+
     def extend(children):
         kids = st.lists(children, min_size=1, max_size=4)
         options = [
@@ -94,7 +143,10 @@ def nodes(memory: bool = True, parallel: bool = True, stateful: bool = True, max
                 st.tuples(st.integers(1, 3), children).map(
                     lambda t: ast.Decorator("gate", (t[0],), t[1])
                 ),
+                st.tuples(st.integers(1, 3), children).map(
+                    lambda t: ast.Decorator("limit", (t[0],), t[1])
+                ),
             ]
         return st.one_of(options)
 
-    return st.recursive(leaves, extend, max_leaves=max_leaves)
+    return st.recursive(stateful_leaves if stateful else leaves, extend, max_leaves=max_leaves)

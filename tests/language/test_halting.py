@@ -1,0 +1,222 @@
+"""Lifecycle and halting: stateful leaves and decorators, who halts whom, and in which order.
+
+The property tests compare the compiled tree with the reference interpreter on random trees
+whose stateful nodes log their whole lifecycle (treegen's ``w`` and ``limit``), including
+``halt()`` at a random tick; the unit tests pin down the documented order (docs/semantics.md).
+"""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from treegen import Ctx, contexts, nodes, vocab
+
+import btc
+from btc import ast
+from btc.compiler import compile
+from btc.interpreter import Interpreter
+from btc.status import FAILURE, RUNNING, SUCCESS
+
+L = ast.Leaf
+W = [L("w", (i,)) for i in range(4)]
+
+
+def both(node):
+    return compile(node, [vocab]), Interpreter(node, [vocab])
+
+
+def tick_both(trees, conditions, actions):
+    logs = []
+    statuses = []
+    for tree in trees:
+        ctx = Ctx(conditions, actions)
+        statuses.append(tree.tick(ctx))
+        logs.append(ctx.log)
+    assert statuses[0] is statuses[1]
+    assert logs[0] == logs[1]
+    return statuses[0], logs[0]
+
+
+def halt_both(trees):
+    logs = []
+    for tree in trees:
+        ctx = Ctx([], [])
+        tree.halt(ctx)
+        logs.append(ctx.log)
+    assert logs[0] == logs[1]
+    return logs[0]
+
+
+@settings(max_examples=150)
+@given(nodes(), st.integers(0, 2**32 - 1), st.integers(0, 12))
+def test_compiled_and_interpreted_trees_agree_on_every_tick_and_halt(node, seed, cut):
+    trees = both(node)
+    ticks = contexts(seed, 16)
+    for i, ctx in enumerate(ticks):
+        if i == cut:
+            halt_both(trees)
+        tick_both(trees, ctx.conditions, ctx.actions)
+    halt_both(trees)
+    assert halt_both(trees) == []  # nothing is RUNNING after a halt
+
+
+@settings(max_examples=60)
+@given(st.lists(nodes(max_leaves=6), min_size=2, max_size=3), st.integers(0, 2**32 - 1))
+def test_agreement_when_trees_reference_trees(bodies, seed):
+    names = [f"t{i}" for i in range(len(bodies))]
+    # Each tree but the last references the next one twice: two instances of one tree.
+    trees = [
+        ast.TreeDef(
+            n, ast.Fallback([b, L(names[i + 1]), L(names[i + 1])]) if i + 1 < len(names) else b
+        )
+        for i, (n, b) in enumerate(zip(names, bodies, strict=True))
+    ]
+    module = ast.Module((), trees)
+    pair = (compile(module, [vocab]), Interpreter(module, [vocab]))
+    for ctx in contexts(seed, 10):
+        tick_both(pair, ctx.conditions, ctx.actions)
+    halt_both(pair)
+
+
+def test_reactive_fallback_halts_the_running_branch_when_a_higher_priority_one_takes_over():
+    trees = both(ast.Fallback([L("c", (0,)), W[0]]))
+    assert tick_both(trees, [False], [RUNNING])[1] == [("c", 0), ("w-start", 0), ("w", 0, 1)]
+    # c(0) succeeds: it is ticked first, then w(0) is halted, then the fallback returns
+    status, log = tick_both(trees, [True], [RUNNING])
+    assert status is SUCCESS
+    assert log == [("c", 0), ("w-halt", 1)]
+    # the next run of w(0) starts afresh (its own state, not the leftover of the last run)
+    assert tick_both(trees, [False], [RUNNING])[1] == [("c", 0), ("w-start", 0), ("w", 0, 1)]
+
+
+def test_reactive_sequence_halts_the_running_child_when_an_earlier_child_fails():
+    trees = both(ast.Sequence([L("c", (0,)), W[0]]))
+    tick_both(trees, [True], [RUNNING])
+    status, log = tick_both(trees, [False], [RUNNING])
+    assert status is FAILURE and log == [("c", 0), ("w-halt", 1)]
+
+
+def test_reactive_sequence_halts_a_later_child_when_an_earlier_one_runs():
+    trees = both(ast.Sequence([W[0], W[1]]))
+    tick_both(trees, [], [SUCCESS, RUNNING])
+    status, log = tick_both(trees, [], [RUNNING, RUNNING])
+    assert status is RUNNING
+    assert log == [("w-start", 0), ("w", 0, 1), ("w-halt", 1)]
+
+
+def test_a_running_child_that_is_ticked_again_is_not_halted():
+    trees = both(ast.Fallback([L("c", (0,)), W[0]]))
+    tick_both(trees, [False], [RUNNING])
+    status, log = tick_both(trees, [False], [SUCCESS])
+    assert status is SUCCESS and log == [("c", 0), ("w", 0, 2)]
+
+
+def test_memory_sequence_resumes_and_is_halted_as_a_whole():
+    memory = ast.Sequence([W[0], W[1]], memory=True)
+    trees = both(ast.Fallback([L("c", (0,)), memory]))
+    tick_both(trees, [False], [SUCCESS, RUNNING])
+    assert tick_both(trees, [False], [FAILURE, RUNNING])[1] == [("c", 0), ("w", 1, 2)]
+    assert tick_both(trees, [True], [0, 0])[1] == [("c", 0), ("w-halt", 2)]
+    # halted: it starts again at its first child
+    assert tick_both(trees, [False], [RUNNING, 0])[1] == [("c", 0), ("w-start", 0), ("w", 0, 1)]
+
+
+def test_parallel_halts_the_children_still_running_when_it_completes():
+    trees = both(ast.Parallel(1, [W[0], W[1], W[2]]))
+    status, log = tick_both(trees, [], [RUNNING, SUCCESS, RUNNING])
+    assert status is SUCCESS
+    assert log[-2:] == [("w-halt", 1), ("w-halt", 1)]  # w(0) then w(2), left to right
+
+
+def test_parallel_keeps_running_children_while_it_runs():
+    trees = both(ast.Parallel(2, [W[0], W[1]]))
+    status, log = tick_both(trees, [], [RUNNING, SUCCESS])
+    assert status is RUNNING and ("w-halt", 1) not in log
+
+
+def test_decorator_that_times_out_halts_its_child_and_the_child_restarts():
+    inner = ast.Sequence([W[0], W[1]], memory=True)
+    trees = both(ast.Decorator("limit", (2,), inner))
+    tick_both(trees, [], [SUCCESS, RUNNING])
+    tick_both(trees, [], [SUCCESS, RUNNING])
+    status, log = tick_both(trees, [], [SUCCESS, RUNNING])
+    assert status is FAILURE
+    assert log == [("limit-out", 2), ("w-halt", 2)]
+    # the sequence* starts at its first child again, not mid-way
+    assert tick_both(trees, [], [RUNNING, 0])[1] == [
+        ("limit-start", 2),
+        ("w-start", 0),
+        ("w", 0, 1),
+    ]
+
+
+def test_halt_order_is_children_first_left_to_right():
+    limit = ast.Decorator("limit", (5,), ast.Parallel(2, [W[0], W[1]]))
+    trees = both(ast.Sequence([limit]))
+    tick_both(trees, [], [RUNNING, RUNNING])
+    assert halt_both(trees) == [("w-halt", 1), ("w-halt", 1), ("limit-halt", 1)]
+
+
+def test_tree_halt_halts_nothing_when_nothing_runs():
+    trees = both(ast.Sequence([W[0]]))
+    tick_both(trees, [], [SUCCESS])
+    assert halt_both(trees) == []
+
+
+def test_two_instances_of_one_stateful_action_have_their_own_state():
+    trees = both(ast.Parallel(2, [W[0], W[0]]))
+    tick_both(trees, [], [RUNNING])
+    assert tick_both(trees, [], [RUNNING])[1] == [("w", 0, 2), ("w", 0, 2)]
+
+
+def test_tree_copies_and_references_are_independent_instances():
+    module = btc.parse("tree main: parallel(2, sub, sub)\ntree sub: w(0)\n")
+    tree = compile(module, [vocab])
+    other = tree.copy()
+    ctx = Ctx([], [RUNNING])
+    tree.tick(ctx)
+    tree.tick(ctx)
+    fresh = Ctx([], [RUNNING])
+    other.tick(fresh)
+    assert fresh.log == [("w-start", 0), ("w", 0, 1)] * 2
+
+
+def test_reset_forgets_state_without_calling_hooks():
+    trees = both(ast.Sequence([W[0]]))
+    tick_both(trees, [], [RUNNING])
+    for tree in trees:
+        tree.reset()
+    assert halt_both(trees) == []
+    assert tick_both(trees, [], [RUNNING])[1] == [("w-start", 0), ("w", 0, 1)]
+
+
+def test_function_decorator_keeps_its_state_until_it_is_halted():
+    # gate(2) fails on odd ticks; when its parent skips it, it keeps its count (it was not
+    # RUNNING, so nothing halts it)
+    trees = both(ast.Fallback([L("c", (0,)), ast.Decorator("gate", (2,), L("a", (0,)))]))
+    assert tick_both(trees, [False], [SUCCESS])[0] is FAILURE  # n = 1
+    tick_both(trees, [True], [SUCCESS])  # skipped
+    assert tick_both(trees, [False], [SUCCESS])[0] is SUCCESS  # n = 2
+
+
+def test_stateful_condition_is_refused():
+    v = btc.Vocabulary("bad_lifecycle")
+    with pytest.raises(TypeError, match="condition"):
+
+        @v.condition
+        class near:
+            def tick(self, ctx) -> bool:
+                return True
+
+
+def test_stateful_action_parameters_come_from_tick():
+    v = btc.Vocabulary("params_lifecycle")
+
+    @v.action
+    class move_to(btc.StatefulAction):
+        def tick(self, ctx, place: str, speed: float = 1.0) -> btc.Status:
+            return btc.SUCCESS
+
+    assert v["move_to"].signature() == "move_to(place: str, speed: float = 1.0)"
+    assert v["move_to"].stateful
