@@ -21,9 +21,11 @@ tick.  Leaf functions are reached through generated identifiers (``_L3``), never
 names, and literal arguments are written with ``repr`` after the checker has typed them, so
 nothing in a ``.bt`` file can inject code.
 
-Stateful nodes (``sequence*``, ``fallback*``, ``repeat``, ``retry``, vocabulary decorators) keep
-per-instance state.  A stateful node that was not ticked on the previous tick starts afresh, which
-is what halting does in BehaviorTree.CPP and py_trees when a higher-priority branch takes over.
+Stateful nodes (``sequence*``, ``fallback*``, ``repeat``, ``retry``, vocabulary decorators,
+stateful actions) keep per-instance state and are reached through functions or runner objects
+of their own (btc.runtime); a parent that stops ticking a RUNNING child halts it with the
+child's generated halt code (docs/semantics.md).  Trees without stateful nodes generate no halt
+code at all, so plain-function trees tick as fast as before lifecycles existed.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from typing import Any
 
 from btc import ast
 from btc.checker import Program, check
+from btc.errors import BTError
 from btc.recursion import deep_call
 from btc.runtime import (
     ActionRunner,
@@ -44,6 +47,7 @@ from btc.runtime import (
     FunctionDecoratorRunner,
     Place,
     bad_status,
+    runtime_error,
 )
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
@@ -59,7 +63,7 @@ MAX_EXPR_LEAVES = 4000
 
 _STATUS_NAME = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", RUNNING: "RUNNING"}
 #: Names of the generated namespace that exist before the code runs (safe to bind as defaults).
-_BINDABLE = re.compile(r"\b(_[LAD]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos)\b")
+_BINDABLE = re.compile(r"\b(_[LAD]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos|_fail|_Exc)\b")
 
 
 class Code:
@@ -105,6 +109,8 @@ class _Generator:
         #: halt lines of the node gen() generated last (set by every path through gen)
         self.last_halt: list[str] = []
         self.modules = [program.module_of(program.root.name)]
+        #: the text of each leaf call in the generated code -> the places it stands for
+        self.call_places: dict[str, list[Place]] = {}
         self.counter = itertools.count()
         self.slots = 0
         self.parallels = 0
@@ -193,10 +199,14 @@ class _Generator:
                     break
                 values[param.name] = repr(value)
             if usable:
-                return "(" + entry.inline.format(ctx="ctx", **values) + ")"
+                text = entry.inline.format(ctx="ctx", **values)
+                self.call_places.setdefault(text, []).append(self.place(leaf))
+                return "(" + text + ")"
         fn = self.ref(entry.function, "L")
         args = "".join(", " + repr(a) for a in leaf.args)
-        return f"{fn}(ctx{args})"
+        text = f"{fn}(ctx{args})"
+        self.call_places.setdefault(text, []).append(self.place(leaf))
+        return text
 
     def bool_expr(self, node: ast.Node, depth: int = 0) -> str | None:
         """A Python expression true exactly when ``node`` succeeds, if the node can never be
@@ -221,7 +231,11 @@ class _Generator:
             if kind == "condition":
                 return self.call(node)
             if kind == "tree":
-                return self._bool_expr(self.program.trees[node.name].body, depth + 1, leaves)
+                self.modules.append(self.program.module_of(node.name))
+                try:
+                    return self._bool_expr(self.program.trees[node.name].body, depth + 1, leaves)
+                finally:
+                    self.modules.pop()
             return None
         if isinstance(node, ast.Decorator):
             if node.name not in ("not", "force_success", "force_failure"):
@@ -361,7 +375,11 @@ class _Generator:
             self.last_halt = []
             if self.kind(node) == "tree":
                 body = self.program.trees[node.name].body
-                fn = self.function_for(body)
+                self.modules.append(self.program.module_of(node.name))
+                try:
+                    fn = self.function_for(body)
+                finally:
+                    self.modules.pop()
                 return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
             return self.dispatch_call(self.call(node), cs, cf, cr, self.describe(node))
         if isinstance(node, ast.Decorator):
@@ -635,7 +653,9 @@ class _Generator:
         def body() -> list[str]:
             lines = self.gen(root, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
             halts.append(self.last_halt)
-            return lines
+            # A leaf that raises becomes a BTRuntimeError naming it (try costs nothing until
+            # something is raised, CPython >= 3.11).
+            return ["try:"] + _indent(lines) + ["except _Exc as e:", "    _fail(e)"]
 
         self.define("_tick", body)
         self.define("_halt", lambda: halts[0] or ["return None"])
@@ -660,15 +680,61 @@ class Blueprint:
         self.descriptions = gen.descriptions
         self.names = gen.names
         self.factories = gen.factories
+        self.call_places = gen.call_places
         filename = f"<btc {program.module.filename or 'string'}:{program.root.name}>"
+        self.filename = filename
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
         self.code = deep_call(builtins.compile, self.source, filename, "exec")
+
+    def locate(self, error: BaseException) -> tuple[Place, Any] | None:
+        """The leaf an exception raised in this tree's code came from, found from where the
+        generated code was when it was raised (its line and column, CPython >= 3.11), and
+        the status a condition returned, if that was the trouble (a Status has no truth
+        value)."""
+        tb = error.__traceback__
+        frames = []
+        while tb is not None:
+            frames.append(tb)
+            tb = tb.tb_next
+        inside = [i for i, t in enumerate(frames) if t.tb_frame.f_code.co_filename == self.filename]
+        if not inside:
+            return None
+        here = frames[inside[-1]]
+        callee = frames[inside[-1] + 1].tb_frame if inside[-1] + 1 < len(frames) else None
+        segment = _segment(self.source, here)
+        truth = None
+        if callee is not None and callee.f_code is Status.__bool__.__code__:
+            truth = callee.f_locals.get("self")
+        candidates = [t for t in self.call_places if segment and t in segment]
+        if callee is not None and truth is None:
+            named = [
+                t
+                for t in candidates
+                if getattr(self.names.get(t.split("(", 1)[0]), "__code__", None) is callee.f_code
+            ]
+            candidates = named or candidates
+        if not candidates:
+            return None
+        # The innermost call of the segment: the longest text is the whole expression's.
+        text = min(candidates, key=len) if truth is None else candidates[0]
+        return self.call_places[text][0], truth
 
     def instantiate(self) -> dict[str, Any]:
         descriptions = self.descriptions
 
         def bad(value: Any, index: int) -> Status:
             raise bad_status(descriptions[index], value)
+
+        def fail(error: BaseException) -> None:
+            if isinstance(error, BTError):
+                raise error
+            found = self.locate(error)
+            if found is None:
+                raise error
+            place, truth = found
+            if isinstance(truth, Status):
+                raise bad_status(place, truth) from None
+            raise runtime_error(place, f"raised {type(error).__name__}: {error}") from error
 
         ns: dict[str, Any] = {
             "__builtins__": {},
@@ -677,6 +743,8 @@ class Blueprint:
             "RUNNING": RUNNING,
             "_Status": Status,
             "_bad": bad,
+            "_fail": fail,
+            "_Exc": Exception,
             "_pos": [0] * self.slots,
         }
         ns.update(self.names)
@@ -742,6 +810,24 @@ class Tree:
             return to_svg(self)
         except Exception:  # no dot binary: Jupyter falls back to repr
             return None
+
+
+def _segment(source: str, tb: Any) -> str:
+    """The source text of the instruction a traceback entry stopped at."""
+    code = tb.tb_frame.f_code
+    try:
+        positions = list(code.co_positions())
+        line, end_line, col, end_col = positions[tb.tb_lasti // 2]
+    except (AttributeError, IndexError):  # CPython < 3.11: the whole line
+        line, end_line, col, end_col = tb.tb_lineno, tb.tb_lineno, 0, None
+    if line is None:
+        return ""
+    lines = source.splitlines()
+    if not 1 <= line <= len(lines):
+        return ""
+    if end_line == line:
+        return lines[line - 1][col:end_col]
+    return lines[line - 1][col or 0 :]
 
 
 def compile_program(program: Program, *, inline: bool = True) -> Tree:

@@ -158,6 +158,8 @@ class ActionRunner:
         except BTRuntimeError:
             raise
         except Exception as e:
+            if _raised_below(e):
+                raise
             raise runtime_error(self.place, f"raised {type(e).__name__}: {e}") from e
         if s.__class__ is not Status:
             raise bad_status(self.place, s)
@@ -170,6 +172,17 @@ class ActionRunner:
             hook = getattr(self.node, "halt", None)
             if hook is not None:
                 hook(ctx)
+
+
+def _raised_below(error: BaseException) -> bool:
+    """Whether ``error`` came from a tree a decorator ticked (its child), not the decorator:
+    the tree's own code names the culprit leaf then."""
+    tb = error.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code.co_filename.startswith("<btc "):
+            return True
+        tb = tb.tb_next
+    return False
 
 
 def _start(node: Any):
@@ -189,6 +202,8 @@ class DecoratorRunner(ActionRunner):
         except BTRuntimeError:
             raise
         except Exception as e:
+            if _raised_below(e):
+                raise
             raise runtime_error(self.place, f"raised {type(e).__name__}: {e}") from e
         if s.__class__ is not Status:
             raise bad_status(self.place, s)
@@ -214,6 +229,8 @@ class FunctionDecoratorRunner:
         except BTRuntimeError:
             raise
         except Exception as e:
+            if _raised_below(e):
+                raise
             raise runtime_error(self.place, f"raised {type(e).__name__}: {e}") from e
         if s.__class__ is not Status:
             raise bad_status(self.place, s)
