@@ -115,6 +115,9 @@ class _Checker:
         self.tree_module: dict[str, ast.Module] = {}
         self.modules: list[ast.Module] = []
         self.kinds: dict[str, str] = {}
+        #: an ``import NAME`` failed: unknown names may be that vocabulary's, so they are not
+        #: reported (one error, not one per leaf)
+        self.missing_vocabulary = False
 
     # -- reporting -----------------------------------------------------------------------------
 
@@ -157,14 +160,17 @@ class _Checker:
                         vocab = resolve(imp.target)
                     except Exception as e:  # a broken vocabulary module
                         self.report(f"vocabulary '{imp.target}' failed to load: {e}", imp, module)
+                        self.missing_vocabulary = True
                         continue
                 if vocab is None:
                     names = available() + [v.name for v in self.given]
-                    self.report(
-                        f"unknown vocabulary '{imp.target}'{_suggest(imp.target, names)}",
-                        imp,
-                        module,
+                    hint = _suggest(imp.target, names) or (
+                        " (a Python vocabulary: pass it with --vocab MODULE:ATTR, give it to"
+                        " btc.compile, or install it under the 'btc.vocabularies' entry point;"
+                        " see docs/language.md)"
                     )
+                    self.report(f"unknown vocabulary '{imp.target}'{hint}", imp, module)
+                    self.missing_vocabulary = True
                     continue
                 self.add_vocabulary(vocab)
                 continue
@@ -321,6 +327,8 @@ class _Checker:
             if name in BUILTIN_DECORATORS:
                 self.report(f"'{name}' is a decorator and needs a child", leaf, module)
                 return False
+            if self.missing_vocabulary:
+                return False  # probably the missing vocabulary's: reported once, at the import
             candidates = list(self.trees) + [
                 e.name for e in self.entries.values() if e.kind != "decorator"
             ]
@@ -353,6 +361,8 @@ class _Checker:
         if entry is None or entry.kind != "decorator":
             if entry is not None:
                 self.report(f"'{name}' is an {entry.kind}, not a decorator", node, module)
+                return
+            if self.missing_vocabulary:
                 return
             names = list(BUILTIN_DECORATORS) + [
                 e.name for e in self.entries.values() if e.kind == "decorator"

@@ -17,6 +17,7 @@ import sys
 
 from btc.errors import BTError, BTSyntaxError
 from btc.files import read_text, write_atomic
+from btc.vocabulary import add_vocab_option, vocabularies_from
 
 __all__ = ["configure_check", "execute_check", "configure_fmt", "execute_fmt"]
 
@@ -32,12 +33,14 @@ def configure_check(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--strict", action="store_true", help="treat warnings as problems (exit 1)")
     parser.add_argument("--tree", metavar="NAME", help="check with NAME as the root tree")
     parser.add_argument("-q", "--quiet", action="store_true", help="print errors only")
+    add_vocab_option(parser)
 
 
 def execute_check(args: argparse.Namespace) -> int:
     from btc.checker import check
     from btc.parser import parse
 
+    vocabularies = vocabularies_from(args)
     problems = 0
     unreadable = 0
     for path in args.files:
@@ -54,7 +57,7 @@ def execute_check(args: argparse.Namespace) -> int:
             print(e.render(), file=sys.stderr)
             problems += 1
             continue
-        report = check(module, tree=args.tree)
+        report = check(module, vocabularies, tree=args.tree)
         for d in report.diagnostics:
             if d.severity == "warning" and args.quiet:
                 continue

@@ -804,12 +804,18 @@ class Tree:
         return f"<btc.Tree {self.root.name!r} of {size} nodes>"
 
     def _repr_svg_(self) -> str | None:  # Jupyter: the picture of the whole program
-        try:
-            from btc.render import to_svg
+        return program_svg(self.program)
 
-            return to_svg(self)
-        except Exception:  # no dot binary: Jupyter falls back to repr
-            return None
+
+def program_svg(program: Program) -> str | None:
+    """The picture of a checked program, its leaves drawn as what the checker resolved them
+    to (with the vocabularies the tree was compiled with), or None without graphviz."""
+    try:
+        from btc.render import to_svg
+
+        return to_svg(program.module, kinds=program.kind)
+    except Exception:  # no dot binary: Jupyter falls back to repr
+        return None
 
 
 def _segment(source: str, tb: Any) -> str:

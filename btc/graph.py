@@ -41,7 +41,7 @@ from btc.ast import (
 )
 from btc.kinds import leaf_kinds
 from btc.render import control_label, leaf_label, node_id
-from btc.vocabulary import Vocabulary
+from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
 
 __all__ = ["to_networkx", "children", "stats", "format_stats", "configure", "execute"]
 
@@ -282,13 +282,14 @@ def format_stats(s: dict[str, Any]) -> str:
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="a .bt file (or BehaviorTree.CPP .xml, btc .json)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_vocab_option(parser)
 
 
 def execute(args: argparse.Namespace) -> int:
     from btc.convert import load
 
     module = load(args.file)
-    result = stats(module, base_path=Path(args.file).parent)
+    result = stats(module, vocabularies_from(args), base_path=Path(args.file).parent)
     result["file"] = os.fspath(args.file)
     if args.json:
         sys.stdout.write(json.dumps(result, indent=2, ensure_ascii=False) + "\n")

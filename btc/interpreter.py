@@ -90,6 +90,14 @@ class Interpreter:
     def root(self) -> ast.TreeDef:
         return self.program.root
 
+    def _repr_svg_(self) -> str | None:  # Jupyter: the picture of the whole program
+        from btc.compiler import program_svg
+
+        return program_svg(self.program)
+
+    def __repr__(self) -> str:
+        return f"<btc.Interpreter {self.program.root.name!r} of {ast.size(self.root.body)} nodes>"
+
     def reset(self) -> None:
         for runner in self._runners.values():
             runner.reset()

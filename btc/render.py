@@ -31,7 +31,7 @@ from btc.files import read_text, write_atomic
 from btc.formatter import format_value
 from btc.kinds import leaf_kinds
 from btc.status import Status
-from btc.vocabulary import Vocabulary
+from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
 
 __all__ = [
     "to_dot",
@@ -489,6 +489,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--tick", type=int, metavar="K", help="the tick to show with --highlight (default: last)"
     )
+    add_vocab_option(parser)
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -509,5 +510,6 @@ def execute(args: argparse.Namespace) -> int:
         expand=args.expand,
         statuses=statuses,
         base_path=Path(args.file).parent,
+        vocabularies=vocabularies_from(args),
     )
     return 0

@@ -44,8 +44,11 @@ one installed under the ``btc.vocabularies`` entry-point group.  Nothing else is
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import inspect
 import itertools
+import os
+import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, NamedTuple
 
@@ -58,6 +61,9 @@ __all__ = [
     "register",
     "resolve",
     "available",
+    "load_spec",
+    "add_vocab_option",
+    "vocabularies_from",
     "KINDS",
     "LITERAL_TYPES",
     "RESERVED",
@@ -348,3 +354,69 @@ def available() -> list[str]:
     except Exception:
         pass
     return sorted(names)
+
+
+# ---------------------------------------------------------------------------------------------
+# --vocab MODULE:ATTR (every CLI verb that resolves names)
+
+
+def load_spec(spec: str) -> list[Vocabulary]:
+    """The vocabularies ``MODULE:ATTR`` names: ``ATTR`` of the importable module ``MODULE`` (or
+    of the Python file ``MODULE``, when it ends in ``.py``), a :class:`Vocabulary` or an iterable
+    of them; without ``:ATTR``, the module's ``vocabulary``.  Raises :class:`btc.BTError`."""
+    from btc.errors import BTError
+
+    module_name, _, attr = spec.partition(":")
+    attr = attr or "vocabulary"
+    if not module_name:
+        raise BTError(f"--vocab {spec!r}: expected MODULE:ATTR (e.g. robot.vocab:vocabulary)")
+    try:
+        if module_name.endswith(".py"):
+            if not os.path.isfile(module_name):
+                raise BTError(f"--vocab {spec}: no such file {module_name!r}")
+            name = "btc_vocab_" + os.path.splitext(os.path.basename(module_name))[0]
+            loader_spec = importlib.util.spec_from_file_location(name, module_name)
+            assert loader_spec is not None and loader_spec.loader is not None
+            module = importlib.util.module_from_spec(loader_spec)
+            sys.modules[name] = module
+            loader_spec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(module_name)
+    except BTError:
+        raise
+    except Exception as e:
+        raise BTError(
+            f"--vocab {spec}: cannot import {module_name}: {type(e).__name__}: {e}"
+        ) from None
+    if not hasattr(module, attr):
+        raise BTError(f"--vocab {spec}: module {module_name} has no attribute {attr!r}")
+    value = getattr(module, attr)
+    found = [value] if isinstance(value, Vocabulary) else None
+    if found is None:
+        try:
+            found = list(value)
+        except TypeError:
+            found = []
+        if not found or not all(isinstance(v, Vocabulary) for v in found):
+            raise BTError(
+                f"--vocab {spec}: {module_name}.{attr} is not a btc.Vocabulary "
+                f"(it is a {type(value).__name__})"
+            )
+    return found
+
+
+def add_vocab_option(parser: Any) -> None:
+    """Add ``--vocab MODULE:ATTR`` (repeatable) to an argparse parser; read it back with
+    :func:`vocabularies_from`."""
+    parser.add_argument(
+        "--vocab",
+        action="append",
+        default=[],
+        metavar="MODULE:ATTR",
+        help="a Python vocabulary to use (e.g. robot.vocab:vocabulary or path/to/robot.py:vocab);"
+        " repeatable",
+    )
+
+
+def vocabularies_from(args: Any) -> list[Vocabulary]:
+    return [v for spec in getattr(args, "vocab", None) or () for v in load_spec(spec)]

@@ -22,7 +22,7 @@ from btc.ast import Module
 from btc.errors import BTError
 from btc.files import read_text, write_atomic
 from btc.kinds import vocabulary_entries
-from btc.vocabulary import Vocabulary
+from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
 
 __all__ = ["FORMATS", "load", "dump", "dumps", "convert", "configure", "execute"]
 
@@ -121,8 +121,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "-o", "--output", required=True, help="the file to write: OUT.bt, OUT.xml or OUT.json"
     )
+    add_vocab_option(parser)
 
 
 def execute(args: argparse.Namespace) -> int:
-    convert(args.input, args.output)
+    convert(args.input, args.output, vocabularies_from(args))
     return 0
