@@ -40,6 +40,7 @@ _LAZY = {
     "render": "btc.render",
     "to_dot": "btc.render",
     "to_networkx": "btc.graph",
+    "trace": "btc.trace",
     "StatefulAction": "btc.runtime",
     "StatefulDecorator": "btc.runtime",
 }
@@ -67,7 +68,8 @@ def __getattr__(name: str) -> Any:
     module_name = _LAZY.get(name)
     if module_name is None:
         raise AttributeError(f"module 'btc' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module_name), name)
+    module = importlib.import_module(module_name)
+    value = module if module_name == f"btc.{name}" else getattr(module, name)
     globals()[name] = value
     return value
 

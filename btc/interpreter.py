@@ -77,8 +77,14 @@ class Interpreter:
         self._runners: dict[tuple, Any] = {}
         #: paths of the stateful nodes that returned RUNNING and were not halted since
         self._active: set[tuple] = set()
+        self._ids: dict[tuple, str] = {}
         self._path: list = []
         self._trees: list[tuple[str, int]] = [(program.root.name, 0)]
+        self._observers: list[Any] = []
+        self._ticks = 0
+        self._halted: list[str] = []
+        #: the :class:`btc.trace.TickRecord` of the last tick (when observed or recording)
+        self.last_record: Any = None
         depth = max(ast.depth(t.body) for t in program.trees.values())
         self._depth = depth * max(1, len(program.trees))
 
@@ -104,20 +110,44 @@ class Interpreter:
         self._state.clear()
         self._active.clear()
         self.last_statuses = {}
+        self.last_record = None
+        self._ticks = 0
+
+    def observe(self, observer: Any) -> Any:
+        """Call ``observer(record)`` after every tick with a :class:`btc.trace.TickRecord`."""
+        self._observers.append(observer)
+        self.record = True
+        return observer
 
     def tick(self, ctx: Any) -> Status:
         if self.record:
             self.last_statuses = {}
+        self._halted = []
         root = self.program.root
         # The path of child indices from the root ("ref" marks entering a referenced tree), and
         # for each tree entered, its name and where its part of the path starts.
         self._path = []
         self._trees = [(root.name, 0)]
-        return deep_call(self._tick, root.body, ctx, depth=self._depth)
+        status = deep_call(self._tick, root.body, ctx, depth=self._depth)
+        self._ticks += 1
+        if self.record:
+            from btc.trace import TickRecord
+
+            self.last_record = TickRecord(self._ticks, status, self.last_statuses, self._halted)
+            for observer in self._observers:
+                observer(self.last_record)
+        return status
 
     def halt(self, ctx: Any = None) -> None:
         """Halt every node that is RUNNING (children before parents, left to right)."""
+        self._halted = []
         self._halt_under((), ctx)
+        if self._observers:
+            from btc.trace import TickRecord
+
+            record = TickRecord(self._ticks, None, {}, self._halted)
+            for observer in self._observers:
+                observer(record)
 
     # -- halting -------------------------------------------------------------------------------
 
@@ -130,8 +160,8 @@ class Interpreter:
         for key in doomed:
             self._active.discard(key)
             runner = self._runners.get(key)
-            if runner is not None:
-                runner.halt(ctx)
+            if runner is not None and runner.halt(ctx):
+                self._halted.append(self._ids[key])
             state = self._state.get(key)
             if state is not None:
                 state[0] = 0
@@ -156,9 +186,12 @@ class Interpreter:
     def _tick(self, node: ast.Node, ctx: Any) -> Status:
         status = self._evaluate(node, ctx)
         if self.record:
-            name, start = self._trees[-1]
-            self.last_statuses[f"{name}:{'.'.join(map(str, self._path[start:]))}"] = status
+            self.last_statuses[self._node_id()] = status
         return status
+
+    def _node_id(self) -> str:
+        name, start = self._trees[-1]
+        return f"{name}:{'.'.join(map(str, self._path[start:]))}"
 
     def _child(self, node: ast.Node, i: int, ctx: Any) -> Status:
         self._path.append(i)
@@ -182,6 +215,7 @@ class Interpreter:
         runner = self._runners.get(key)
         if runner is None:
             runner = self._runners[key] = make()
+            self._ids[key] = self._node_id()
         return runner
 
     def _evaluate(self, node: ast.Node, ctx: Any) -> Status:

@@ -17,7 +17,6 @@ the DOT text is the same on every run (the golden tests rely on it).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import subprocess
@@ -125,18 +124,16 @@ def _status_name(value: Any) -> str | None:
 def load_statuses(
     data: Mapping[str, Any] | str, tick: int | None = None, *, filename: str | None = None
 ) -> dict[str, str]:
-    """Node id -> status name on tick ``tick`` (default: the last tick) of a ``btc run --json
-    --trace`` result ``{"trace": [{"tick": k, "nodes": {"main:": "success", ...}}, ...]}``.
+    """Node id -> status name on tick ``tick`` (default: the last tick) of a recorded run: a
+    replay file of :class:`btc.trace.Recorder` (JSON lines ``{"tick": k, "nodes": {...}}``) or a
+    ``btc run --json --trace`` result ``{"trace": [{"tick": k, "nodes": {"main:": ...}}, ...]}``.
 
-    ``data`` is the parsed object or its JSON text.
+    ``data`` is the parsed object or its text.
     """
     if isinstance(data, str):
-        try:
-            data = json.loads(data)
-        except json.JSONDecodeError as e:
-            raise BTError(
-                f"not JSON: {e.msg}", filename=filename, line=e.lineno, column=e.colno
-            ) from None
+        from btc.trace import read_replay
+
+        data = {"trace": read_replay(data, filename=filename)}
     if not isinstance(data, Mapping) or not isinstance(data.get("trace"), list):
         raise BTError(
             "expected the output of 'btc run --json --trace' (an object with a \"trace\" list)",
@@ -484,7 +481,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--highlight",
         metavar="RUN.json",
-        help="colour nodes by the status they returned (output of 'btc run --json --trace')",
+        help="colour nodes by the status they returned: a replay file (btc.trace.Recorder) or"
+        " the output of 'btc run --json --trace'",
     )
     parser.add_argument(
         "--tick", type=int, metavar="K", help="the tick to show with --highlight (default: last)"

@@ -166,12 +166,15 @@ class ActionRunner:
         self.active = s is RUNNING
         return s
 
-    def halt(self, ctx: Any) -> None:
-        if self.active:
-            self.active = False
-            hook = getattr(self.node, "halt", None)
-            if hook is not None:
-                hook(ctx)
+    def halt(self, ctx: Any) -> bool:
+        """Run the halt hook if the node is RUNNING; whether it was."""
+        if not self.active:
+            return False
+        self.active = False
+        hook = getattr(self.node, "halt", None)
+        if hook is not None:
+            hook(ctx)
+        return True
 
 
 def _raised_below(error: BaseException) -> bool:
@@ -237,10 +240,12 @@ class FunctionDecoratorRunner:
         self.active = s is RUNNING
         return s
 
-    def halt(self, ctx: Any) -> None:
-        if self.active:
-            self.active = False
-            self.state.clear()
+    def halt(self, ctx: Any) -> bool:
+        if not self.active:
+            return False
+        self.active = False
+        self.state.clear()
+        return True
 
     def reset(self) -> None:
         self.active = False

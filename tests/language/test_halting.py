@@ -220,3 +220,108 @@ def test_stateful_action_parameters_come_from_tick():
 
     assert v["move_to"].signature() == "move_to(place: str, speed: float = 1.0)"
     assert v["move_to"].stateful
+
+
+# -- tracing -------------------------------------------------------------------------------------
+
+
+def tick_all(trees, conditions, actions):
+    results = []
+    for tree in trees:
+        ctx = Ctx(conditions, actions)
+        results.append((tree.tick(ctx), ctx.log))
+    assert all(r[0] is results[0][0] and r[1] == results[0][1] for r in results)
+
+
+@settings(max_examples=100)
+@given(nodes(), st.integers(0, 2**32 - 1), st.integers(0, 12))
+def test_traced_compiled_tree_records_what_the_interpreter_records(node, seed, cut):
+    trees = (compile(node, [vocab]), compile(node, [vocab], trace=True), Interpreter(node, [vocab]))
+    records: list[list] = [[], []]
+    trees[1].observe(records[0].append)
+    trees[2].observe(records[1].append)
+    for i, ctx in enumerate(contexts(seed, 14)):
+        if i == cut:
+            logs = []
+            for tree in trees:
+                halt_ctx = Ctx([], [])
+                tree.halt(halt_ctx)
+                logs.append(halt_ctx.log)
+            assert logs[0] == logs[1] == logs[2]
+        tick_all(trees, ctx.conditions, ctx.actions)
+    assert records[0] == records[1]
+    assert [r.tick for r in records[0] if r.status is not None] == list(range(1, 15))
+    assert trees[1].last_statuses == trees[2].last_statuses
+
+
+def test_records_name_every_node_ticked_and_every_halt():
+    node = ast.Fallback([L("c", (0,)), ast.Sequence([L("a", (1,)), W[0]], memory=True)])
+    tree = compile(node, [vocab], trace=True)
+    seen = []
+    tree.observe(seen.append)
+    tree.tick(Ctx([False], [RUNNING, SUCCESS]))
+    tree.tick(Ctx([True], [RUNNING, SUCCESS]))
+    first, second = seen
+    assert first.statuses == {
+        "main:0": FAILURE,
+        "main:1.0": SUCCESS,
+        "main:1.1": RUNNING,
+        "main:1": RUNNING,
+        "main:": RUNNING,
+    }
+    assert second.halted == ["main:1.1"] and second.status is SUCCESS
+
+
+def test_observe_needs_a_traced_tree():
+    with pytest.raises(ValueError, match="trace=True"):
+        compile(W[0], [vocab]).observe(print)
+
+
+def test_status_text_shows_statuses_like_py_trees_unicode_tree():
+    from btc.trace import status_text
+
+    module = btc.parse("tree main: fallback(c(0), sub)\ntree sub: sequence*(a(1), w(0))\n")
+    tree = Interpreter(module, [vocab], record=True)
+    tree.tick(Ctx([False], [RUNNING, SUCCESS]))
+    assert status_text(tree) == (
+        "tree main\n"
+        "└─ fallback  *\n"
+        "   ├─ c(0)  ✕\n"
+        "   └─ sub  *\n"
+        "      └─ sequence*  *\n"
+        "         ├─ a(1)  ✓\n"
+        "         └─ w(0)  *\n"
+    )
+    tree.tick(Ctx([True], [RUNNING, SUCCESS]))
+    assert "w(0)  - (halted)" in status_text(tree)
+
+
+def test_recorder_writes_a_replay_that_render_highlights(tmp_path, capsys):
+    from btc.cli import main
+    from btc.trace import Recorder, read_replay
+
+    source = tmp_path / "t.bt"
+    source.write_text("import scripted\ntree main: fallback(c(0), w(1))\n")
+    btc.register(vocab)
+    tree = btc.compile(btc.parse(source.read_text(), filename=str(source)), trace=True)
+    replay = tmp_path / "run.jsonl"
+    with Recorder(replay) as recorder:
+        tree.observe(recorder)
+        tree.tick(Ctx([False], [0, RUNNING]))
+        assert not replay.exists()  # written atomically, at the end
+        tree.tick(Ctx([True], [0, RUNNING]))
+    records = read_replay(replay.read_text())
+    assert [r["tick"] for r in records] == [1, 2]
+    assert records[1]["halted"] == ["main:1"] and records[1]["nodes"]["main:0"] == "success"
+    out = tmp_path / "t.dot"
+    args = ["render", str(source), "-o", str(out), "--highlight", str(replay), "--tick", "1"]
+    assert main(args) == 0
+    assert "#" in out.read_text()  # coloured
+
+
+def test_a_bad_replay_line_names_its_line(tmp_path):
+    from btc.trace import read_replay
+
+    with pytest.raises(btc.BTError) as info:
+        read_replay('{"tick": 1, "nodes": {}}\n{oops\n', filename="run.jsonl")
+    assert info.value.line == 2
