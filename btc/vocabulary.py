@@ -311,6 +311,7 @@ _REGISTRY: dict[str, Vocabulary] = {}
 #: Standard-library vocabularies: name -> module that defines ``vocabulary``.  Loaded on demand.
 _STDLIB: dict[str, str] = {
     "platformer": "btc.stdlib.platformer.vocabulary",
+    "timing": "btc.timing",
 }
 
 
