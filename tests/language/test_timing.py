@@ -80,15 +80,8 @@ def test_cooldown_refuses_its_child_for_a_period_after_it_completes(make):
     assert run(tree, ctx, 6, [btc.SUCCESS] * 6) == "SFFSFF"
 
 
-@pytest.mark.parametrize("make", MAKERS)
-def test_cooldown_remembers_while_its_parent_skips_it(make):
-    tree = (
-        make(
-            "import timing\ntree main: fallback(busy, cooldown(4) walk)\n",
-        )
-        if False
-        else None
-    )
+@pytest.mark.parametrize("compiled", [True, False])
+def test_cooldown_remembers_while_its_parent_skips_it(compiled):
     w = btc.Vocabulary("skip")
 
     @w.condition
@@ -96,7 +89,7 @@ def test_cooldown_remembers_while_its_parent_skips_it(make):
         return ctx.busy
 
     text = "import timing\ntree main: fallback(busy, cooldown(4) walk)\n"
-    tree = btc.compile(text, [v, w]) if make is MAKERS[0].values[0] else Interpreter(text, [v, w])
+    tree = btc.compile(text, [v, w]) if compiled else Interpreter(text, [v, w])
     ctx = Ctx()
     ctx.outcome = btc.SUCCESS
     ctx.busy = False
