@@ -51,7 +51,7 @@ def test_the_robot_delivers_the_cup_after_charging(robot):
     assert halts == [(12, ["deliver:1"])]
     assert world.log[:5] == ["go shelf", "grip cup", "go bin", "go dock", "stop at 4"]
     # after charging, the delivery starts afresh: a new run of move_to("bin") from the dock
-    assert world.log[-2:] == ["go bin", "drop cup at bin"]
+    assert world.log[-3:] == ["charge from 4", "go bin", "drop cup at bin"]
     assert world.time == 38
 
 
