@@ -34,6 +34,7 @@ __all__ = [
     "Decorator",
     "Leaf",
     "Value",
+    "Ref",
     "DECORATOR_ALIASES",
     "BUILTIN_DECORATORS",
     "walk",
@@ -46,8 +47,19 @@ __all__ = [
     "NodeTransformer",
 ]
 
-#: A literal argument: int, float, str or bool.
-Value = Union[int, float, str, bool]  # noqa: UP007 (a runtime alias)
+
+class Ref(NamedTuple):
+    """A blackboard port argument, ``{key}`` in source: the leaf reads (input port) or writes
+    (output port) the blackboard entry ``key`` instead of taking a literal."""
+
+    key: str
+
+    def __repr__(self) -> str:
+        return f"Ref({self.key!r})"
+
+
+#: An argument: an int, float, str or bool literal, or a blackboard reference ``{key}``.
+Value = Union[int, float, str, bool, Ref]  # noqa: UP007 (a runtime alias)
 
 #: Spellings that mean the same decorator; the AST stores the canonical name.
 DECORATOR_ALIASES: dict[str, str] = {"invert": "not"}
@@ -82,12 +94,18 @@ class Comment(NamedTuple):
 def _value_key(value: Value) -> tuple[str, Any]:
     # 1 == 1.0 == True in Python, and 0.0 == -0.0, but they print differently: the key keeps
     # the type and, for floats, the exact repr.
+    if isinstance(value, Ref):
+        return ("ref", value.key)
     if isinstance(value, float):
         return ("float", repr(value))
     return (type(value).__name__, value)
 
 
 def _check_value(value: Any) -> Value:
+    if isinstance(value, Ref):
+        if not isinstance(value.key, str) or not value.key.isidentifier():
+            raise ValueError(f"blackboard key {value.key!r} is not a name")
+        return value
     if isinstance(value, bool | int | str):
         return value
     if isinstance(value, float):

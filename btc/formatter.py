@@ -38,6 +38,7 @@ from btc.ast import (
     Module,
     Node,
     Parallel,
+    Ref,
     Sequence,
     TreeDef,
     Value,
@@ -74,7 +75,10 @@ def format(node: Node, *, width: int = WIDTH) -> str:
 
 
 def format_value(value: Value) -> str:
-    """The canonical literal for an argument value (``true``, ``-2``, ``1e-05``, ``"a\\n"``)."""
+    """The canonical literal for an argument value (``true``, ``-2``, ``1e-05``, ``"a\\n"``,
+    ``{key}``)."""
+    if isinstance(value, Ref):
+        return "{" + value.key + "}"
     if value is True:
         return "true"
     if value is False:

@@ -40,6 +40,7 @@ from btc.ast import (
     Module,
     Node,
     Parallel,
+    Ref,
     Sequence,
     Span,
     TreeDef,
@@ -335,6 +336,8 @@ class _Builder(Transformer):
     def literal(self, children: list) -> Value:
         token = children[0]
         kind = token.type
+        if kind == "LBRACE":
+            return Ref(children[1].value)
         if kind == "INT":
             return _int(token)
         if kind == "FLOAT":
@@ -584,7 +587,7 @@ _EXAMPLES: dict[str, list[str]] = {
         "tree a: parallel(b)\n",
         "tree a: parallel(1.5, b)\n",
     ],
-    'arguments must be literals (numbers, "strings", true, false)': [
+    'arguments must be literals (numbers, "strings", true, false) or {keys}': [
         "tree a: b(c)\n",
         "tree a: b(1, c)\n",
         "tree a: b(-)\n",

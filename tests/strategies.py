@@ -5,8 +5,9 @@ Stable API (import as ``from strategies import ...`` or ``from tests.strategies 
 ``names()``
     valid identifiers that are neither keywords nor builtin decorator names (nor ``invert``).
 ``values()``
-    literal arguments: ints, finite floats (including ``-0.0`` and tiny/huge magnitudes), strings
-    with odd characters (quotes, backslashes, newlines, control characters, non-ASCII), bools.
+    arguments: ints, finite floats (including ``-0.0`` and tiny/huge magnitudes), strings
+    with odd characters (quotes, backslashes, newlines, control characters, non-ASCII), bools,
+    and blackboard references ``Ref(key)``.
 ``leaves(names=None)``
     ``Leaf`` nodes with 0..3 arguments; ``names`` is a strategy of names or a sequence of names
     to choose from (default: :func:`names`).
@@ -39,6 +40,7 @@ from btc.ast import (
     Module,
     Node,
     Parallel,
+    Ref,
     Sequence,
     TreeDef,
 )
@@ -74,6 +76,7 @@ def values() -> st.SearchStrategy[int | float | str | bool]:
         st.floats(allow_nan=False, allow_infinity=False),
         strings,
         st.booleans(),
+        names().map(Ref),
     )
 
 

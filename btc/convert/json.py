@@ -10,7 +10,8 @@
          | {"type": "decorator", "name": "repeat", "args": [3], "child": NODE}
          | {"type": "leaf", "name": "enemy", "args": [1, 0]}
 
-Arguments keep their JSON types exactly: ``1`` is an int, ``1.0`` a float, ``true`` a bool.
+Arguments keep their JSON types exactly: ``1`` is an int, ``1.0`` a float, ``true`` a bool;
+a blackboard port ``{goal}`` is ``{"ref": "goal"}``.
 Reading is strict: an unknown key, a missing key or a value of the wrong type is a
 :class:`BTError` naming its JSON path (``trees[0].root.children[2].args[1]``).
 """
@@ -22,7 +23,18 @@ import math
 from collections.abc import Iterable
 from typing import Any
 
-from btc.ast import Decorator, Fallback, Import, Leaf, Module, Node, Parallel, Sequence, TreeDef
+from btc.ast import (
+    Decorator,
+    Fallback,
+    Import,
+    Leaf,
+    Module,
+    Node,
+    Parallel,
+    Ref,
+    Sequence,
+    TreeDef,
+)
 from btc.errors import BTError
 
 __all__ = ["FORMAT", "VERSION", "to_json", "from_json", "module_to_data", "data_to_module"]
@@ -39,6 +51,10 @@ class BTJSONError(BTError):
 # Writing
 
 
+def _args_data(args: tuple) -> list[Any]:
+    return [{"ref": a.key} if isinstance(a, Ref) else a for a in args]
+
+
 def _node_data(node: Node) -> dict[str, Any]:
     # Iterative: learnt trees can be thousands of levels deep.
     root: dict[str, Any] = {}
@@ -51,11 +67,11 @@ def _node_data(node: Node) -> dict[str, Any]:
             out.update(type="parallel", threshold=n.threshold, children=[])
         elif isinstance(n, Decorator):
             child: dict[str, Any] = {}
-            out.update(type="decorator", name=n.name, args=list(n.args), child=child)
+            out.update(type="decorator", name=n.name, args=_args_data(n.args), child=child)
             stack.append((n.child, child))
             continue
         elif isinstance(n, Leaf):
-            out.update(type="leaf", name=n.name, args=list(n.args))
+            out.update(type="leaf", name=n.name, args=_args_data(n.args))
             continue
         else:
             raise TypeError(f"a {type(n).__name__} cannot stand inside a tree")
@@ -140,6 +156,10 @@ class _Reader:
     def args(self, value: Any, path: str) -> tuple:
         out = []
         for i, a in enumerate(self.array(value, path)):
+            if isinstance(a, dict):
+                key = self.name(self.obj(a, f"{path}[{i}]", {"ref"})["ref"], f"{path}[{i}].ref")
+                out.append(Ref(key))
+                continue
             if isinstance(a, float) and not math.isfinite(a):
                 raise self.fail(f"{path}[{i}]", "arguments must be finite numbers")
             if not isinstance(a, bool | int | float | str):

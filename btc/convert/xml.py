@@ -53,6 +53,7 @@ from btc.ast import (
     Module,
     Node,
     Parallel,
+    Ref,
     Sequence,
     TreeDef,
     Value,
@@ -189,7 +190,10 @@ def _cpp_type(value: Value) -> str:
 
 
 def port_text(value: Value) -> str:
-    """How a literal is written as a port value (floats as ``repr``, so they read back)."""
+    """How a literal is written as a port value (floats as ``repr``, so they read back); a
+    blackboard reference as BehaviorTree.CPP writes it, ``{key}``."""
+    if isinstance(value, Ref):
+        return "{" + value.key + "}"
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
@@ -243,8 +247,16 @@ def _as_bool(text: str) -> bool | None:
     return {"true": True, "false": False}.get(text)
 
 
+#: A port value that is a blackboard reference, ``{key}`` (BehaviorTree.CPP 4).
+_PORT_REF = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}\Z")
+
+
 def port_value(text: str, cpp_type: str | None) -> Value:
-    """A port's text as a literal: by the declared type, else by its spelling."""
+    """A port's text as a literal: by the declared type, else by its spelling; ``{key}`` is a
+    blackboard reference."""
+    ref = _PORT_REF.match(text)
+    if ref is not None:
+        return Ref(ref.group(1))
     if cpp_type is not None:
         t = cpp_type.strip()
         if t in _CPP_STR:

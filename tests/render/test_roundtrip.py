@@ -10,7 +10,7 @@ from hypothesis import given
 from strategies import modules
 
 import btc
-from btc.ast import Decorator, Leaf, Module, walk
+from btc.ast import Decorator, Leaf, Module, Ref, walk
 from btc.convert import dumps
 from btc.convert.json import from_json, to_json
 from btc.convert.xml import _NOT_XML, BTXMLError, from_xml, port_value, to_xml
@@ -37,8 +37,8 @@ def xml_can_carry(module: Module) -> bool:
                     type(a) if not isinstance(a, int | float) or isinstance(a, bool) else "num"
                 )
                 if isinstance(a, str):
-                    if _NOT_XML.search(a):
-                        return False
+                    if _NOT_XML.search(a) or isinstance(port_value(a, "std::string"), Ref):
+                        return False  # "{key}" is a blackboard port in BehaviorTree.CPP
                     if port_value(a, None) != a or type(port_value(a, None)) is not str:
                         ambiguous.add((node.name, i))
         if getattr(node, "target", None) and _NOT_XML.search(node.target):

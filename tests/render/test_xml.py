@@ -8,7 +8,7 @@ import pytest
 from btcpp_rules import violations
 
 import btc
-from btc.ast import Decorator, Fallback, Leaf, Module, Parallel, Sequence, TreeDef
+from btc.ast import Decorator, Fallback, Leaf, Module, Parallel, Ref, Sequence, TreeDef
 from btc.convert import dumps, load
 from btc.convert.xml import BTXMLError, from_xml, load_xml, to_xml
 from btc.errors import BTError
@@ -158,7 +158,7 @@ def test_tree_nodes_model_types_decide_argument_types():
 
 def test_undeclared_ports_read_as_numbers_only_when_spelled_like_btc_literals():
     tree = body(one_tree('<X a="1" b="1.5" c="1.50" d="true" e="True" f="{bb}" g="-0"/>'))
-    assert tree == Leaf("X", (1, 1.5, "1.50", True, "True", "{bb}", "-0"))
+    assert tree == Leaf("X", (1, 1.5, "1.50", True, "True", Ref("bb"), "-0"))
 
 
 def test_main_tree_to_execute_becomes_the_root():
