@@ -22,7 +22,7 @@ from btc.errors import (
     Diagnostic,
 )
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
-from btc.vocabulary import Vocabulary, register
+from btc.vocabulary import Output, Vocabulary, register
 
 __version__ = "0.1.0"
 
@@ -41,6 +41,7 @@ _LAZY = {
     "to_dot": "btc.render",
     "to_networkx": "btc.graph",
     "trace": "btc.trace",
+    "Blackboard": "btc.runtime",
     "StatefulAction": "btc.runtime",
     "StatefulDecorator": "btc.runtime",
 }
@@ -58,6 +59,7 @@ __all__ = [
     "FAILURE",
     "RUNNING",
     "Vocabulary",
+    "Output",
     "register",
     "__version__",
     *_LAZY,

@@ -46,6 +46,8 @@ class Program:
     vocabularies: list[Vocabulary] = field(default_factory=list)
     #: The module (file) each tree was defined in, for runtime errors that name a place.
     tree_modules: dict[str, ast.Module] = field(default_factory=dict)
+    #: The type of each blackboard key, from the ports that use it.
+    key_types: dict[str, type] = field(default_factory=dict)
 
     def module_of(self, tree: str) -> ast.Module:
         return self.tree_modules.get(tree, self.module)
@@ -118,6 +120,8 @@ class _Checker:
         #: an ``import NAME`` failed: unknown names may be that vocabulary's, so they are not
         #: reported (one error, not one per leaf)
         self.missing_vocabulary = False
+        #: blackboard key -> (type, the leaf that decided it, its module)
+        self.keys: dict[str, tuple[type, ast.Node, ast.Module]] = {}
 
     # -- reporting -----------------------------------------------------------------------------
 
@@ -279,6 +283,7 @@ class _Checker:
                 self.module,
                 self.vocabs,
                 dict(self.tree_module),
+                {key: kind for key, (kind, _, _) in self.keys.items()},
             )
         return Report(self.diagnostics, program, self.kinds)
 
@@ -384,6 +389,17 @@ class _Checker:
             )
             return
         for param, value in zip(params, args, strict=False):
+            if isinstance(value, ast.Ref):
+                self.use_key(value.key, param, name, node, module)
+                continue
+            if param.direction == "out":
+                self.report(
+                    f"argument '{param.name}' of '{name}' is an output port: pass a blackboard "
+                    f"key to write, e.g. {{{param.name}}}",
+                    node,
+                    module,
+                )
+                continue
             if not param.accepts(value):
                 self.report(
                     f"argument '{param.name}' of '{name}' must be {param.type.__name__}, "
@@ -391,6 +407,26 @@ class _Checker:
                     node,
                     module,
                 )
+
+    def use_key(self, key: str, param, name: str, node: ast.Node, module: ast.Module) -> None:
+        """A port of ``name`` uses the blackboard key ``key``: keys have one type."""
+        first = self.keys.get(key)
+        if first is None:
+            self.keys[key] = (param.type, node, module)
+            return
+        kind, other, _ = first
+        if kind is param.type:
+            return
+        if {kind, param.type} == {int, float}:
+            self.keys[key] = (float, other, module)  # an int is a float
+            return
+        where = f" (line {other.span.line})" if other.span else ""
+        self.report(
+            f"blackboard key {{{key}}} is a {kind.__name__} for '{getattr(other, 'name', '?')}'"
+            f"{where} but '{param.name}' of '{name}' is a {param.type.__name__}",
+            node,
+            module,
+        )
 
     def check_recursion(self, references: dict[str, list[tuple[str, ast.Leaf]]]) -> None:
         # Depth-first search with colours over the reference graph (iterative).
@@ -445,6 +481,8 @@ def _position(d: Diagnostic) -> tuple:
 
 
 def _describe(value: object) -> str:
+    if isinstance(value, ast.Ref):
+        return f"the blackboard key {{{value.key}}}"
     kind = {bool: "bool", int: "int", float: "float", str: "str"}.get(type(value), "?")
     text = repr(value) if not isinstance(value, bool) else ("true" if value else "false")
     return f"{kind} {text}"

@@ -43,10 +43,13 @@ from btc.errors import BTError
 from btc.recursion import deep_call
 from btc.runtime import (
     ActionRunner,
+    Blackboard,
     DecoratorRunner,
     FunctionDecoratorRunner,
     Place,
+    Port,
     bad_status,
+    read_port,
     runtime_error,
 )
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
@@ -63,7 +66,7 @@ MAX_EXPR_LEAVES = 4000
 
 _STATUS_NAME = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", RUNNING: "RUNNING"}
 #: Names of the generated namespace that exist before the code runs (safe to bind as defaults).
-_BINDABLE = re.compile(r"\b(_[LAD]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos|_fail|_Exc)\b")
+_BINDABLE = re.compile(r"\b(_[LADP]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos|_fail|_Exc|_rd)\b")
 
 
 class Code:
@@ -141,7 +144,30 @@ class _Generator:
         self.descriptions.append(self.place(node))
         return len(self.descriptions) - 1
 
-    def runner(self, prefix: str, factory: Callable[[], Any]) -> str:
+    def args_text(self, node: ast.Leaf | ast.Decorator) -> str:
+        """The arguments of a call after ``ctx``: literals by ``repr``; an input port
+        ``{key}`` reads the blackboard (``_rd``), an output port passes a :class:`Port`."""
+        if not any(isinstance(a, ast.Ref) for a in node.args):
+            return "".join(", " + repr(a) for a in node.args)
+        entry = self.program.entries[node.name]
+        place = self.place(node)
+        index = None
+        parts = []
+        for param, value in zip(entry.params, node.args, strict=False):
+            if not isinstance(value, ast.Ref):
+                parts.append(repr(value))
+            elif param.direction == "out":
+                parts.append(
+                    self.runner("P", lambda bb, k=value.key, t=param.type: Port(bb, k, t, place))
+                )
+            else:
+                if index is None:
+                    self.descriptions.append(place)
+                    index = len(self.descriptions) - 1
+                parts.append(f"_rd({value.key!r}, {index})")
+        return "".join(", " + p for p in parts)
+
+    def runner(self, prefix: str, factory: Callable[..., Any]) -> str:
         name = f"_{prefix}{len(self.leaf_ids) + len(self.factories)}"
         self.factories[name] = factory
         return name
@@ -203,7 +229,7 @@ class _Generator:
                 self.call_places.setdefault(text, []).append(self.place(leaf))
                 return "(" + text + ")"
         fn = self.ref(entry.function, "L")
-        args = "".join(", " + repr(a) for a in leaf.args)
+        args = self.args_text(leaf)
         text = f"{fn}(ctx{args})"
         self.call_places.setdefault(text, []).append(self.place(leaf))
         return text
@@ -434,7 +460,7 @@ class _Generator:
             entry = self.program.entries[node.name]
             place = self.place(node)
             name = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
-            args = "".join(", " + repr(a) for a in node.args)
+            args = self.args_text(node)
             return f"{name}(ctx{args})", [f"{name}.halt(ctx)"]
         if isinstance(node, ast.Sequence | ast.Fallback) and node.memory:
             name, halt = self.memory_function(node)
@@ -634,7 +660,7 @@ class _Generator:
         else:
             runner = self.runner("D", lambda fn=entry.function: FunctionDecoratorRunner(fn, place))
         child, child_halt = self.child_call(node.child)
-        args = "".join(", " + repr(a) for a in node.args)
+        args = self.args_text(node)
         body = [f"s = {runner}(ctx, lambda: {child}{args})"]
         if child_halt:
             # A decorator that completes leaves no RUNNING child behind (docs/semantics.md).
@@ -715,7 +741,7 @@ class _TracedGenerator(_Generator):
                     self.modules.pop()
                 return [f"return {fn}(ctx)"], [f"{halt}(ctx)"] if halt else []
             entry = self.program.entries[node.name]
-            args = "".join(", " + repr(a) for a in node.args)
+            args = self.args_text(node)
             if entry.stateful:
                 place = self.place(node)
                 runner = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
@@ -795,7 +821,7 @@ class _TracedGenerator(_Generator):
             runner = self.runner("D", lambda cls=entry.function: DecoratorRunner(cls, place))
         else:
             runner = self.runner("D", lambda f=entry.function: FunctionDecoratorRunner(f, place))
-        args = "".join(", " + repr(a) for a in node.args)
+        args = self.args_text(node)
         lines = [f"s = {runner}(ctx, lambda: {fn}(ctx){args})"]
         if halt:
             lines += ["if s is not RUNNING:"] + _indent(halt)
@@ -859,6 +885,13 @@ class Blueprint:
 
     def instantiate(self) -> dict[str, Any]:
         descriptions = self.descriptions
+        blackboard = Blackboard(self.program.key_types)
+
+        def rd(key: str, index: int) -> Any:
+            try:
+                return blackboard.data[key]
+            except KeyError:
+                return read_port(blackboard, key, descriptions[index])
 
         def bad(value: Any, index: int) -> Status:
             raise bad_status(descriptions[index], value)
@@ -886,10 +919,12 @@ class Blueprint:
             "_pos": [0] * self.slots,
             "_rec": {},
             "_halted": [],
+            "_bb": blackboard,
+            "_rd": rd,
         }
         ns.update(self.names)
         for name, factory in self.factories.items():
-            ns[name] = factory()
+            ns[name] = factory(blackboard) if name.startswith("_P") else factory()
         exec(self.code, ns)
         return ns
 
@@ -959,6 +994,11 @@ class Tree:
     def source(self) -> str:
         """The generated Python source (for reading; it is already compiled)."""
         return self.blueprint.source
+
+    @property
+    def blackboard(self) -> Blackboard:
+        """This tree's blackboard (what its ``{key}`` ports read and write)."""
+        return self._ns["_bb"]
 
     def halt(self, ctx: Any = None) -> None:
         """Halt the nodes that are RUNNING, as a parent halts a child it stops ticking."""

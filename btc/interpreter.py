@@ -36,10 +36,13 @@ from btc.errors import BTRuntimeError
 from btc.recursion import deep_call
 from btc.runtime import (
     ActionRunner,
+    Blackboard,
     DecoratorRunner,
     FunctionDecoratorRunner,
     Place,
+    Port,
     bad_status,
+    read_port,
     runtime_error,
 )
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
@@ -78,6 +81,8 @@ class Interpreter:
         #: paths of the stateful nodes that returned RUNNING and were not halted since
         self._active: set[tuple] = set()
         self._ids: dict[tuple, str] = {}
+        #: what the tree's ``{key}`` ports read and write
+        self.blackboard = Blackboard(program.key_types)
         self._path: list = []
         self._trees: list[tuple[str, int]] = [(program.root.name, 0)]
         self._observers: list[Any] = []
@@ -218,6 +223,21 @@ class Interpreter:
             self._ids[key] = self._node_id()
         return runner
 
+    def _args(self, node: ast.Leaf | ast.Decorator, entry: Any, kind: str) -> tuple:
+        """The arguments to call with: literals, the values of input ports, output ports."""
+        if not any(isinstance(a, ast.Ref) for a in node.args):
+            return node.args
+        place = self._place(node, kind)
+        out = []
+        for param, value in zip(entry.params, node.args, strict=False):
+            if not isinstance(value, ast.Ref):
+                out.append(value)
+            elif param.direction == "out":
+                out.append(Port(self.blackboard, value.key, param.type, place))
+            else:
+                out.append(read_port(self.blackboard, value.key, place))
+        return tuple(out)
+
     def _evaluate(self, node: ast.Node, ctx: Any) -> Status:
         if isinstance(node, ast.Leaf):
             kind = self.program.kind(node.name)
@@ -234,9 +254,10 @@ class Interpreter:
             if entry.stateful:
                 place = self._place(node, "action")
                 runner = self._runner(lambda: ActionRunner(entry.function, place))
-                return self._done(runner(ctx, *node.args))
+                return self._done(runner(ctx, *self._args(node, entry, "action")))
+            args = self._args(node, entry, kind)
             try:
-                result = entry.function(ctx, *node.args)
+                result = entry.function(ctx, *args)
             except BTRuntimeError:
                 raise
             except Exception as e:
@@ -321,7 +342,8 @@ class Interpreter:
                 runner = self._runner(lambda: DecoratorRunner(entry.function, place))
             else:
                 runner = self._runner(lambda: FunctionDecoratorRunner(entry.function, place))
-            status = runner(ctx, lambda: self._child(node, 0, ctx), *node.args)
+            args = self._args(node, entry, "decorator")
+            status = runner(ctx, lambda: self._child(node, 0, ctx), *args)
             if status is not RUNNING:
                 self._halt_children(node, 0, ctx)
             return self._done(status)

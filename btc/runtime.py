@@ -31,6 +31,8 @@ from btc.errors import BTRuntimeError
 from btc.status import RUNNING, Status
 
 __all__ = [
+    "Blackboard",
+    "Port",
     "StatefulAction",
     "StatefulDecorator",
     "ActionRunner",
@@ -250,3 +252,100 @@ class FunctionDecoratorRunner:
     def reset(self) -> None:
         self.active = False
         self.state.clear()
+
+
+# ---------------------------------------------------------------------------------------------
+# The blackboard
+
+
+class Blackboard:
+    """The key/value store a tree's ``{key}`` ports read and write; one per tree instance
+    (``tree.blackboard``).  Typed: each key has the type the checker found for it from the
+    ports that use it, and a value of another type is refused.  Set inputs from Python with
+    ``tree.blackboard["goal"] = "bin"``; ``tree.reset()`` leaves the blackboard alone."""
+
+    __slots__ = ("data", "types")
+
+    def __init__(self, types: dict[str, type] | None = None) -> None:
+        self.data: dict[str, Any] = {}
+        self.types: dict[str, type] = dict(types or {})
+
+    def __getitem__(self, key: str) -> Any:
+        return self.data[key]
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        kind = self.types.get(key)
+        if kind is not None and not _accepts(kind, value):
+            raise BTRuntimeError(f"blackboard key {{{key}}} holds a {kind.__name__}, not {value!r}")
+        self.data[key] = value
+
+    def __delitem__(self, key: str) -> None:
+        del self.data[key]
+
+    def __contains__(self, key: object) -> bool:
+        return key in self.data
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self.data.get(key, default)
+
+    def keys(self):
+        return self.data.keys()
+
+    def items(self):
+        return self.data.items()
+
+    def clear(self) -> None:
+        self.data.clear()
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+    def __repr__(self) -> str:
+        return f"Blackboard({self.data!r})"
+
+
+def _accepts(kind: type, value: Any) -> bool:
+    from btc.vocabulary import accepts
+
+    return accepts(kind, value)
+
+
+class Port:
+    """An output port bound to one blackboard key: the leaf calls ``port.set(value)``
+    (BehaviorTree.CPP's ``setOutput``); ``port.get()`` reads the current value."""
+
+    __slots__ = ("blackboard", "key", "type", "place")
+
+    def __init__(self, blackboard: Blackboard, key: str, kind: type, place: Place) -> None:
+        self.blackboard = blackboard
+        self.key = key
+        self.type = kind
+        self.place = place
+
+    def set(self, value: Any) -> None:
+        if not _accepts(self.type, value):
+            raise runtime_error(
+                self.place,
+                f"wrote {value!r} to the blackboard key {{{self.key}}}, which holds a "
+                f"{self.type.__name__}",
+            )
+        self.blackboard.data[self.key] = value
+
+    def get(self, default: Any = None) -> Any:
+        return self.blackboard.data.get(self.key, default)
+
+    def reset(self) -> None:
+        return None
+
+    def __repr__(self) -> str:
+        return f"<Port {{{self.key}}}>"
+
+
+def read_port(blackboard: Blackboard, key: str, place: Place) -> Any:
+    """The value of an input port's key; a missing value is an error naming the leaf."""
+    try:
+        return blackboard.data[key]
+    except KeyError:
+        raise runtime_error(
+            place, f"reads the blackboard key {{{key}}}, which has no value"
+        ) from None

@@ -57,6 +57,7 @@ from btc.ast import BUILTIN_DECORATORS, DECORATOR_ALIASES, Leaf
 __all__ = [
     "Param",
     "Entry",
+    "Output",
     "Vocabulary",
     "register",
     "resolve",
@@ -81,13 +82,38 @@ RESERVED = frozenset(
 _EMPTY = inspect.Parameter.empty
 
 
+class Output:
+    """The annotation of an output port, ``where: btc.Output[str]``: the argument must be a
+    blackboard key (``find_cup({cup_pose})``) and the function receives a port to ``set`` the
+    value on (BehaviorTree.CPP's ``OutputPort<T>`` / ``setOutput``)."""
+
+    __slots__ = ("type",)
+
+    def __init__(self, type: type) -> None:
+        self.type = type
+
+    def __class_getitem__(cls, item: type) -> Output:
+        return cls(item)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Output) and other.type is self.type
+
+    def __hash__(self) -> int:
+        return hash((Output, self.type))
+
+    def __repr__(self) -> str:
+        return f"Output[{getattr(self.type, '__name__', self.type)}]"
+
+
 class Param(NamedTuple):
-    """One literal parameter of a leaf or decorator."""
+    """One parameter of a leaf or decorator: an input (a literal or a blackboard key ``{k}``
+    to read) or, with ``direction == "out"``, an output port (a blackboard key to write)."""
 
     name: str
     type: type
     default: Any = _EMPTY
     domain: tuple | None = None
+    direction: str = "in"
 
     @property
     def required(self) -> bool:
@@ -95,11 +121,16 @@ class Param(NamedTuple):
 
     def accepts(self, value: Any) -> bool:
         """Whether a literal may be passed here (an int is accepted where a float is wanted)."""
-        if self.type is float:
-            return isinstance(value, int | float) and not isinstance(value, bool)
-        if self.type is int:
-            return isinstance(value, int) and not isinstance(value, bool)
-        return isinstance(value, self.type)
+        return accepts(self.type, value)
+
+
+def accepts(kind: type, value: Any) -> bool:
+    """Whether ``value`` is a ``kind`` (int, float, str, bool; an int is a float)."""
+    if kind is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if kind is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, kind)
 
 
 class Entry(NamedTuple):
@@ -124,6 +155,8 @@ class Entry(NamedTuple):
         parts = []
         for p in self.params:
             text = f"{p.name}: {p.type.__name__}"
+            if p.direction == "out":
+                text = f"{p.name}: Output[{p.type.__name__}]"
             if not p.required:
                 text += f" = {p.default!r}"
             parts.append(text)
@@ -287,6 +320,9 @@ def _params_of(
         annotation = hints.get(p.name, _EMPTY)
         if isinstance(annotation, str):
             annotation = LITERAL_TYPES.get(annotation, annotation)
+        direction = "in"
+        if isinstance(annotation, Output):
+            direction, annotation = "out", annotation.type
         if annotation is _EMPTY and p.default is not _EMPTY:
             annotation = type(p.default)
         if annotation not in (int, float, str, bool):
@@ -296,7 +332,13 @@ def _params_of(
             )
         domain = domains.pop(p.name, None)
         params.append(
-            Param(p.name, annotation, p.default, tuple(domain) if domain is not None else None)
+            Param(
+                p.name,
+                annotation,
+                p.default,
+                tuple(domain) if domain is not None else None,
+                direction,
+            )
         )
     if domains:
         raise TypeError(f"{function.__name__}: domains for unknown parameters {sorted(domains)}")

@@ -7,7 +7,7 @@ import shutil
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from treegen import Ctx, contexts, nodes, vocab
+from treegen import KEYS, Ctx, contexts, nodes, vocab
 
 import btc
 from btc import ast
@@ -21,6 +21,8 @@ L = ast.Leaf
 def run_both(node, ticks):
     tree = compile(node, [vocab])
     oracle = Interpreter(node, [vocab])
+    for i, key in enumerate(KEYS):
+        tree.blackboard[key] = oracle.blackboard[key] = i
     for ctx in ticks:
         twin = Ctx(ctx.conditions, ctx.actions)
         assert tree.tick(ctx) is oracle.tick(twin)
@@ -37,10 +39,13 @@ def test_compiled_tree_agrees_with_interpreter(node, seed):
 def test_reset_forgets_memory_like_a_fresh_tree(node, seed, cut):
     ticks = contexts(seed, 12)
     tree = compile(node, [vocab])
+    for i, key in enumerate(KEYS):
+        tree.blackboard[key] = i
     for ctx in ticks[:cut]:
         tree.tick(ctx)
     tree.reset()
     fresh = compile(node, [vocab])
+    fresh.blackboard.data.update(tree.blackboard.data)  # reset() leaves the blackboard alone
     for ctx in ticks[cut:]:
         a, b = Ctx(ctx.conditions, ctx.actions), Ctx(ctx.conditions, ctx.actions)
         assert tree.tick(a) is fresh.tick(b)

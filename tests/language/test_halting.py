@@ -10,7 +10,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from treegen import Ctx, contexts, nodes, vocab
+from treegen import KEYS, Ctx, contexts, nodes, vocab
 
 import btc
 from btc import ast
@@ -23,7 +23,14 @@ W = [L("w", (i,)) for i in range(4)]
 
 
 def both(node):
-    return compile(node, [vocab]), Interpreter(node, [vocab])
+    return prepared(compile(node, [vocab]), Interpreter(node, [vocab]))
+
+
+def prepared(*trees):
+    for tree in trees:
+        for i, key in enumerate(KEYS):
+            tree.blackboard[key] = i
+    return trees
 
 
 def tick_both(trees, conditions, actions):
@@ -35,6 +42,7 @@ def tick_both(trees, conditions, actions):
         logs.append(ctx.log)
     assert statuses[0] is statuses[1]
     assert logs[0] == logs[1]
+    assert trees[0].blackboard.data == trees[1].blackboard.data
     return statuses[0], logs[0]
 
 
@@ -73,7 +81,7 @@ def test_agreement_when_trees_reference_trees(bodies, seed):
         for i, (n, b) in enumerate(zip(names, bodies, strict=True))
     ]
     module = ast.Module((), trees)
-    pair = (compile(module, [vocab]), Interpreter(module, [vocab]))
+    pair = prepared(compile(module, [vocab]), Interpreter(module, [vocab]))
     for ctx in contexts(seed, 10):
         tick_both(pair, ctx.conditions, ctx.actions)
     halt_both(pair)
@@ -231,12 +239,15 @@ def tick_all(trees, conditions, actions):
         ctx = Ctx(conditions, actions)
         results.append((tree.tick(ctx), ctx.log))
     assert all(r[0] is results[0][0] and r[1] == results[0][1] for r in results)
+    assert all(t.blackboard.data == trees[0].blackboard.data for t in trees)
 
 
 @settings(max_examples=100)
 @given(nodes(), st.integers(0, 2**32 - 1), st.integers(0, 12))
 def test_traced_compiled_tree_records_what_the_interpreter_records(node, seed, cut):
-    trees = (compile(node, [vocab]), compile(node, [vocab], trace=True), Interpreter(node, [vocab]))
+    trees = prepared(
+        compile(node, [vocab]), compile(node, [vocab], trace=True), Interpreter(node, [vocab])
+    )
     records: list[list] = [[], []]
     trees[1].observe(records[0].append)
     trees[2].observe(records[1].append)

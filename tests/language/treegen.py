@@ -8,8 +8,10 @@ Stateful nodes log their whole lifecycle: ``w(i)`` is a stateful action (its out
 ``a(i)``'s) that logs start, every tick with the number of ticks of its current run, and halt;
 ``limit(k)`` is a stateful decorator that fails after ``k`` ticks of one run without ticking its
 child (so btc must halt the child) and logs start and halt; ``gate(k)`` is a function decorator
-with a state dict.  Two implementations that share state between instances, start a run at the
-wrong time or halt in a different order write different logs.
+with a state dict.  ``put(i, {k})`` writes to
+the blackboard and ``even({k})`` reads it.  Two implementations that share state between
+instances, start a run at the wrong time, halt in a different order or read and write the
+blackboard differently write different logs.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from hypothesis import strategies as st
 from btc import ast
 from btc.runtime import StatefulAction, StatefulDecorator
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
-from btc.vocabulary import Vocabulary
+from btc.vocabulary import Output, Vocabulary
 
 N_COND = 4
 N_ACT = 4
@@ -88,6 +90,25 @@ class limit(StatefulDecorator):
         ctx.log.append(("limit-halt", self.n))
 
 
+@vocab.action
+def put(ctx, i: int, slot: Output[int]) -> Status:
+    """Writes the length of the log to a blackboard key; outcome as ``a(i)``'s."""
+    slot.set(len(ctx.log))
+    ctx.log.append(("put", i))
+    return ctx.actions[i]
+
+
+@vocab.condition
+def even(ctx, value: int) -> bool:
+    """Reads a blackboard key (``even({x})``)."""
+    ctx.log.append(("even", value))
+    return value % 2 == 0
+
+
+#: Blackboard keys the random trees use; tests set them before the first tick.
+KEYS = ("x", "y")
+
+
 class Ctx:
     def __init__(self, conditions, actions):
         self.conditions = conditions
@@ -111,7 +132,14 @@ leaves = st.one_of(
     st.integers(0, N_COND - 1).map(lambda i: ast.Leaf("c", (i,))),
     st.integers(0, N_ACT - 1).map(lambda i: ast.Leaf("a", (i,))),
 )
-stateful_leaves = st.one_of(leaves, st.integers(0, N_ACT - 1).map(lambda i: ast.Leaf("w", (i,))))
+stateful_leaves = st.one_of(
+    leaves,
+    st.integers(0, N_ACT - 1).map(lambda i: ast.Leaf("w", (i,))),
+    st.tuples(st.integers(0, N_ACT - 1), st.sampled_from(KEYS)).map(
+        lambda t: ast.Leaf("put", (t[0], ast.Ref(t[1])))
+    ),
+    st.sampled_from(KEYS).map(lambda k: ast.Leaf("even", (ast.Ref(k),))),
+)
 
 
 def nodes(memory: bool = True, parallel: bool = True, stateful: bool = True, max_leaves=14):

@@ -1,0 +1,112 @@
+"""The blackboard: {key} input and output ports, typed keys, errors with a place."""
+
+from __future__ import annotations
+
+import pytest
+
+import btc
+from btc.checker import check
+from btc.interpreter import Interpreter
+
+v = btc.Vocabulary("ports")
+
+
+@v.action
+def find(ctx, thing: str, where: btc.Output[str]) -> btc.Status:
+    where.set(ctx[thing])
+    return btc.SUCCESS
+
+
+@v.action
+def go(ctx, place: str) -> btc.Status:
+    ctx["log"].append(place)
+    return btc.SUCCESS
+
+
+@v.action
+def lie(ctx, where: btc.Output[str]) -> btc.Status:
+    where.set(42)
+    return btc.SUCCESS
+
+
+@v.condition
+def near(ctx, distance: float) -> bool:
+    return distance < 2
+
+
+MAKERS = [
+    pytest.param(lambda text: btc.compile(text, [v], filename="nav.bt"), id="compiled"),
+    pytest.param(lambda text: btc.compile(text, [v], trace=True, filename="nav.bt"), id="traced"),
+    pytest.param(lambda text: Interpreter(text, [v], filename="nav.bt"), id="interpreted"),
+]
+
+
+@pytest.mark.parametrize("make", MAKERS)
+def test_an_output_port_feeds_an_input_port(make):
+    tree = make('tree main: sequence(find("cup", {goal}), go({goal}), go("home"))\n')
+    ctx = {"cup": "shelf", "log": []}
+    assert tree.tick(ctx) is btc.SUCCESS
+    assert ctx["log"] == ["shelf", "home"]
+    assert tree.blackboard["goal"] == "shelf"
+
+
+@pytest.mark.parametrize("make", MAKERS)
+def test_inputs_can_be_set_from_python_and_are_typed(make):
+    tree = make("tree main: near({distance})\n")
+    tree.blackboard["distance"] = 1  # an int is a float
+    assert tree.tick({}) is btc.SUCCESS
+    with pytest.raises(btc.BTRuntimeError, match="holds a float"):
+        tree.blackboard["distance"] = "far"
+
+
+@pytest.mark.parametrize("make", MAKERS)
+def test_reading_a_key_that_has_no_value_names_the_leaf(make):
+    tree = make("tree main:\n    go({goal})\n")
+    with pytest.raises(btc.BTRuntimeError) as info:
+        tree.tick({"log": []})
+    e = info.value
+    assert "action 'go' reads the blackboard key {goal}, which has no value" in e.message
+    assert (e.filename, e.line, e.column) == ("nav.bt", 2, 5)
+
+
+@pytest.mark.parametrize("make", MAKERS)
+def test_writing_a_value_of_the_wrong_type_names_the_leaf(make):
+    tree = make("tree main: sequence(lie({goal}), go({goal}))\n")
+    with pytest.raises(btc.BTRuntimeError, match="action 'lie' wrote 42 to the blackboard key"):
+        tree.tick({"log": []})
+
+
+def report(text):
+    return check(btc.parse(text), [v])
+
+
+def test_an_output_port_needs_a_key():
+    (error,) = report('tree main: find("cup", "goal")\n').errors
+    assert "is an output port: pass a blackboard key" in error.message
+
+
+def test_a_key_has_one_type():
+    (error,) = report('tree main: sequence(find("cup", {x}), near({x}))\n').errors
+    assert "blackboard key {x} is a str" in error.message and "float" in error.message
+
+
+def test_int_and_float_uses_of_a_key_agree_as_float():
+    w = btc.Vocabulary("counts")
+
+    @w.action
+    def count(ctx, n: btc.Output[int]) -> btc.Status:
+        n.set(1)
+        return btc.SUCCESS
+
+    program = check(btc.parse("tree main: sequence(count({d}), near({d}))\n"), [v, w])
+    assert program.ok and program.program.key_types == {"d": float}
+
+
+def test_builtin_decorators_take_literals_only():
+    (error,) = report('tree main: repeat({n}) go("x")\n').errors
+    assert "takes an int, got the blackboard key {n}" in error.message
+
+
+def test_signature_shows_output_ports():
+    assert v["find"].signature() == "find(thing: str, where: Output[str])"
+    assert v["find"].params[1].direction == "out"
