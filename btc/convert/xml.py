@@ -199,6 +199,10 @@ def port_text(value: Value) -> str:
     if isinstance(value, float):
         return repr(value)
     text = str(value)
+    if _PORT_REF.match(text):
+        raise BTXMLError(
+            f"the string {text!r} would read back as a blackboard port in BehaviorTree.CPP"
+        )
     bad = _NOT_XML.search(text)
     if bad is not None:
         raise BTXMLError(
@@ -1032,6 +1036,8 @@ class _Exporter:
                     direction, cpp_type = declared[port].direction, declared[port].type
                 elif port in params:
                     cpp_type = _cpp_type(params[port].type())
+                    if getattr(params[port], "direction", "in") == "out":
+                        direction = "output"  # a vocabulary's btc.Output[T] parameter
                 else:
                     types = {_cpp_type(v) for v in values}
                     if types <= {"int", "double"} and "double" in types:

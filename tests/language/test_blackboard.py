@@ -110,3 +110,56 @@ def test_builtin_decorators_take_literals_only():
 def test_signature_shows_output_ports():
     assert v["find"].signature() == "find(thing: str, where: Output[str])"
     assert v["find"].params[1].direction == "out"
+
+
+def nav2_vocabulary():
+    """Just enough of Nav2's node types to run tests/render/xml/nav_replanning.xml: the
+    planner writes {path}, the controller reads it; Nav2's control nodes as pass-through
+    decorators over the sequences the import puts under them."""
+    nav = btc.Vocabulary("nav2")
+
+    @nav.action
+    def ComputePathToPose(ctx, goal: str, path: btc.Output[str], planner_id: str) -> btc.Status:
+        path.set(f"{planner_id}:{ctx['start']}->{goal}")
+        return btc.SUCCESS
+
+    @nav.action
+    def FollowPath(ctx, path: str, controller_id: str) -> btc.Status:
+        ctx["followed"].append(path)
+        return btc.SUCCESS
+
+    @nav.action
+    def ClearEntireCostmap(ctx, service_name: str) -> btc.Status:
+        return btc.SUCCESS
+
+    nav.add("action", lambda ctx, x=0.0: btc.SUCCESS, name="Spin")
+    nav.add("action", lambda ctx, x=0: btc.SUCCESS, name="Wait")
+    nav.add("action", lambda ctx, d="", s=0.0: btc.SUCCESS, name="BackUp")
+    nav.add("condition", lambda ctx: False, name="GoalUpdated")
+    for name, extra in (("RecoveryNode", 1), ("RateController", 1.0)):
+        nav.add("decorator", _passing(extra), name=name)
+    nav.add("decorator", lambda ctx, child, state: child(), name="PipelineSequence")
+    nav.add("decorator", lambda ctx, child, state: child(), name="RoundRobin")
+    return nav
+
+
+def _passing(example):
+    if isinstance(example, int):
+        return lambda ctx, child, state, n=1: child()
+    return lambda ctx, child, state, hz=1.0: child()
+
+
+@pytest.mark.parametrize("make", [btc.compile, Interpreter])
+def test_a_nav2_style_tree_runs_after_import(make):
+    from pathlib import Path
+
+    from btc.convert.xml import from_xml
+
+    xml = Path(__file__).parents[1] / "render" / "xml" / "nav_replanning.xml"
+    module = from_xml(xml.read_text(), filename=str(xml))
+    tree = make(module, [nav2_vocabulary()])
+    tree.blackboard["goal"] = "kitchen"
+    ctx = {"start": "dock", "followed": []}
+    assert tree.tick(ctx) is btc.SUCCESS
+    assert ctx["followed"] == ["GridBased:dock->kitchen"]
+    assert tree.blackboard["path"] == "GridBased:dock->kitchen"
