@@ -41,6 +41,7 @@ __all__ = [
     "breadth_first",
     "get",
     "replace",
+    "bind",
     "size",
     "depth",
     "NodeVisitor",
@@ -329,17 +330,25 @@ class Parallel(Control):
 
 
 class TreeDef(Node):
-    """``tree NAME: BODY``."""
+    """``tree NAME: BODY``, or ``tree NAME(PARAM, ...): BODY``: a tree with parameters, which
+    its body uses as blackboard ports ``{PARAM}`` and each reference binds (a literal, or a
+    key of the caller's blackboard: remapping)."""
 
-    __slots__ = ("name", "body")
-    _fields = ("name", "body")
+    __slots__ = ("name", "body", "params")
+    _fields = ("name", "body", "params")
     name: str
     body: Node
+    params: tuple[str, ...]
 
-    def __init__(self, name: str, body: Node, *, span: Span | None = None) -> None:
+    def __init__(
+        self, name: str, body: Node, params: Iterable[str] = (), *, span: Span | None = None
+    ) -> None:
         if not isinstance(body, Node):
             raise TypeError("a tree's body must be a node")
-        self._init((name,), span, name=name, body=body)
+        params = tuple(params)
+        if not all(isinstance(p, str) and p.isidentifier() for p in params):
+            raise ValueError(f"tree parameters must be names, not {params!r}")
+        self._init((name, params), span, name=name, body=body, params=params)
 
     @property
     def children(self) -> tuple[Node, ...]:
@@ -347,7 +356,7 @@ class TreeDef(Node):
 
     def with_children(self, children: Iterable[Node]) -> TreeDef:
         (body,) = children
-        return TreeDef(self.name, body, span=self.span)
+        return TreeDef(self.name, body, self.params, span=self.span)
 
 
 class Import(Node):
@@ -438,6 +447,37 @@ class Module(Node):
 
 # ---------------------------------------------------------------------------------------------
 # Walking and addressing
+
+
+def bind(body: Node, bindings: dict[str, Value]) -> Node:
+    """``body`` with the blackboard ports ``{name}`` of ``bindings`` replaced by their values
+    (a literal, or another ``Ref``): how a reference ``sub("bin")`` or ``sub({goal})`` passes
+    arguments to ``tree sub(place): ...``.  Iterative; unchanged subtrees are shared."""
+    if not bindings:
+        return body
+    order: list[Node] = []
+    stack = [body]
+    while stack:
+        n = stack.pop()
+        order.append(n)
+        stack.extend(n.children)
+    done: dict[int, Node] = {}
+    for n in reversed(order):
+        children = tuple(done[id(c)] for c in n.children)
+        if isinstance(n, Leaf | Decorator):
+            args = tuple(bindings.get(a.key, a) if isinstance(a, Ref) else a for a in n.args)
+            if isinstance(n, Leaf):
+                new: Node = Leaf(n.name, args, span=n.span) if args != n.args else n
+            else:
+                child = children[0]
+                same = args == n.args and child is n.child
+                new = n if same else Decorator(n.name, args, child, span=n.span)
+        elif any(c is not o for c, o in zip(children, n.children, strict=True)):
+            new = n.with_children(children)
+        else:
+            new = n
+        done[id(n)] = new
+    return done[id(body)]
 
 
 def walk(node: Node) -> Iterator[Node]:

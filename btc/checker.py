@@ -49,8 +49,24 @@ class Program:
     #: The type of each blackboard key, from the ports that use it.
     key_types: dict[str, type] = field(default_factory=dict)
 
+    #: bodies of parameterised trees with a reference's arguments bound, by reference
+    bound: dict[tuple, ast.Node] = field(default_factory=dict, repr=False)
+
     def module_of(self, tree: str) -> ast.Module:
         return self.tree_modules.get(tree, self.module)
+
+    def body_of(self, reference: ast.Leaf) -> ast.Node:
+        """The body a reference ticks: the tree's, with its parameters bound to the
+        reference's arguments (the same object for equal references)."""
+        tree = self.trees[reference.name]
+        if not tree.params:
+            return tree.body
+        key = (reference.name, reference._key)
+        body = self.bound.get(key)
+        if body is None:
+            body = ast.bind(tree.body, dict(zip(tree.params, reference.args, strict=True)))
+            self.bound[key] = body
+        return body
 
     def kind(self, name: str) -> str | None:
         if name in self.trees:
@@ -122,6 +138,10 @@ class _Checker:
         self.missing_vocabulary = False
         #: blackboard key -> (type, the leaf that decided it, its module)
         self.keys: dict[str, tuple[type, ast.Node, ast.Module]] = {}
+        #: parameters of the tree being checked, and (tree, parameter) -> (type, direction)
+        self.params: tuple[str, ...] = ()
+        self.tree_name = ""
+        self.param_uses: dict[tuple[str, str], tuple[type, str]] = {}
 
     # -- reporting -----------------------------------------------------------------------------
 
@@ -251,6 +271,9 @@ class _Checker:
         references: dict[str, list[tuple[str, ast.Leaf]]] = {}
         for name, tree in self.trees.items():
             references[name] = self.check_tree(tree, self.tree_module[name])
+        for name, refs in references.items():
+            for _, leaf in refs:
+                self.check_reference_args(leaf, self.tree_module[name])
 
         try:
             root = self.module.tree(tree_name)
@@ -289,6 +312,13 @@ class _Checker:
 
     def check_tree(self, tree: ast.TreeDef, module: ast.Module) -> list[tuple[str, ast.Leaf]]:
         refs: list[tuple[str, ast.Leaf]] = []
+        self.params, self.tree_name = tree.params, tree.name
+        if tree.name == self.module.root.name and tree.params and module is self.module:
+            self.report(
+                f"the root tree '{tree.name}' cannot have parameters (nothing passes them)",
+                tree,
+                module,
+            )
         for node in ast.walk(tree.body):
             if isinstance(node, ast.Leaf):
                 ref = self.check_leaf(node, module)
@@ -324,8 +354,17 @@ class _Checker:
             )
             return False
         if name in self.trees:
-            if leaf.args:
-                self.report(f"tree '{name}' takes no arguments", leaf, module)
+            params = self.trees[name].params
+            if len(leaf.args) != len(params):
+                if params:
+                    want = f"{len(params)} argument{'s' if len(params) != 1 else ''}"
+                    self.report(
+                        f"tree '{name}' takes {want} ({', '.join(params)}), got {len(leaf.args)}",
+                        leaf,
+                        module,
+                    )
+                else:
+                    self.report(f"tree '{name}' takes no arguments", leaf, module)
             return True
         entry = self.entries.get(name)
         if entry is None:
@@ -390,7 +429,10 @@ class _Checker:
             return
         for param, value in zip(params, args, strict=False):
             if isinstance(value, ast.Ref):
-                self.use_key(value.key, param, name, node, module)
+                if value.key in self.params:
+                    self.use_param(value.key, param, name, node, module)
+                else:
+                    self.use_key(value.key, param, name, node, module)
                 continue
             if param.direction == "out":
                 self.report(
@@ -407,6 +449,66 @@ class _Checker:
                     node,
                     module,
                 )
+
+    def use_param(self, key: str, param, name: str, node: ast.Node, module: ast.Module) -> None:
+        """A port of ``name`` inside a parameterised tree uses the parameter ``key``."""
+        slot = (self.tree_name, key)
+        first = self.param_uses.get(slot)
+        if first is None:
+            self.param_uses[slot] = (param.type, param.direction)
+            return
+        kind, direction = first
+        if {kind, param.type} == {int, float}:
+            kind = float
+        elif kind is not param.type:
+            self.report(
+                f"parameter '{key}' of tree '{self.tree_name}' is used as a {kind.__name__} and "
+                f"as a {param.type.__name__} (by '{name}')",
+                node,
+                module,
+            )
+        self.param_uses[slot] = (kind, "out" if "out" in (direction, param.direction) else "in")
+
+    def check_reference_args(self, leaf: ast.Leaf, module: ast.Module) -> None:
+        """Arguments of a reference to a parameterised tree: a literal must suit every use of
+        its parameter (and no use may write it); a key takes the parameter's type."""
+        tree = self.trees.get(leaf.name)
+        if tree is None or len(leaf.args) != len(tree.params):
+            return
+        for param, value in zip(tree.params, leaf.args, strict=True):
+            use = self.param_uses.get((tree.name, param))
+            if use is None:
+                continue
+            kind, direction = use
+            if isinstance(value, ast.Ref):
+                if value.key in self.params_of(leaf):
+                    continue  # passed on from the caller's own parameter
+                from btc.vocabulary import Param
+
+                self.use_key(value.key, Param(param, kind), leaf.name, leaf, module)
+            elif direction == "out":
+                self.report(
+                    f"parameter '{param}' of tree '{tree.name}' is written by the tree: pass a "
+                    f"blackboard key, e.g. {{{param}}}",
+                    leaf,
+                    module,
+                )
+            else:
+                from btc.vocabulary import accepts
+
+                if not accepts(kind, value):
+                    self.report(
+                        f"argument '{param}' of tree '{tree.name}' must be {kind.__name__}, got "
+                        f"{_describe(value)}",
+                        leaf,
+                        module,
+                    )
+
+    def params_of(self, leaf: ast.Leaf) -> tuple[str, ...]:
+        for tree in self.trees.values():
+            if any(n is leaf for n in ast.walk(tree.body)):
+                return tree.params
+        return ()
 
     def use_key(self, key: str, param, name: str, node: ast.Node, module: ast.Module) -> None:
         """A port of ``name`` uses the blackboard key ``key``: keys have one type."""

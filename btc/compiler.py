@@ -202,7 +202,7 @@ class _Generator:
             ):
                 value = True
             elif isinstance(n, ast.Leaf) and n.name in self.program.trees:
-                value = self.stateful(self.program.trees[n.name].body)
+                value = self.stateful(self.program.body_of(n))
             elif isinstance(n, ast.Leaf):
                 entry = self.program.entries.get(n.name)
                 value = entry is not None and entry.stateful
@@ -259,7 +259,7 @@ class _Generator:
             if kind == "tree":
                 self.modules.append(self.program.module_of(node.name))
                 try:
-                    return self._bool_expr(self.program.trees[node.name].body, depth + 1, leaves)
+                    return self._bool_expr(self.program.body_of(node), depth + 1, leaves)
                 finally:
                     self.modules.pop()
             return None
@@ -400,7 +400,7 @@ class _Generator:
         if isinstance(node, ast.Leaf):
             self.last_halt = []
             if self.kind(node) == "tree":
-                body = self.program.trees[node.name].body
+                body = self.program.body_of(node)
                 self.modules.append(self.program.module_of(node.name))
                 try:
                     fn = self.function_for(body)
@@ -451,7 +451,7 @@ class _Generator:
         """(expression ticking this occurrence of ``node``, lines halting it)."""
         if isinstance(node, ast.Leaf):
             if node.name in self.program.trees:
-                body = self.program.trees[node.name].body
+                body = self.program.body_of(node)
                 self.modules.append(self.program.module_of(node.name))
                 try:
                     return self.prepare(body)
@@ -736,7 +736,7 @@ class _TracedGenerator(_Generator):
             if kind == "tree":
                 self.modules.append(self.program.module_of(node.name))
                 try:
-                    fn, halt = self.node_fn(self.program.trees[node.name].body, node.name, ())
+                    fn, halt = self.node_fn(self.program.body_of(node), node.name, ())
                 finally:
                     self.modules.pop()
                 return [f"return {fn}(ctx)"], [f"{halt}(ctx)"] if halt else []

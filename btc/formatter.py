@@ -401,7 +401,10 @@ class _Writer:
         self.lines.append("import " + target + self._trailing(line))
 
     def tree(self, tree: TreeDef, stop: tuple[int, int]) -> None:
-        head = "tree " + self._name(tree.name) + ":"
+        params = ""
+        if tree.params:
+            params = "(" + ", ".join(self._name(p) for p in tree.params) + ")"
+        head = "tree " + self._name(tree.name) + params + ":"
         body = tree.body
         holds = self._holds_comments(tree, stop)
         if not holds and len(head) + 1 + self.lengths[id(body)] <= self.width:

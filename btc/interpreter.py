@@ -242,7 +242,7 @@ class Interpreter:
         if isinstance(node, ast.Leaf):
             kind = self.program.kind(node.name)
             if kind == "tree":
-                body = self.program.trees[node.name].body
+                body = self.program.body_of(node)
                 self._path.append("ref")
                 self._trees.append((node.name, len(self._path)))
                 try:

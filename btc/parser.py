@@ -252,12 +252,23 @@ class _Builder(Transformer):
         keyword, path = children
         return Import(_string(path), True, span=_span(keyword, path))
 
+    def params(self, children: list) -> tuple[str, ...]:
+        names = [t for t in children if t.type == "NAME"]
+        seen: set[str] = set()
+        for t in names:
+            if t.value in seen:
+                raise _Error(f"parameter '{t.value}' is declared twice", t.line, t.column)
+            seen.add(t.value)
+        return tuple(t.value for t in names)
+
     def tree_compact(self, children: list) -> TreeDef:
-        keyword, name, body = children
-        return TreeDef(name.value, body, span=_span(keyword, body))
+        keyword, name, *params, body = children
+        params = params[0] if params else ()
+        return TreeDef(name.value, body, params, span=_span(keyword, body))
 
     def tree_block(self, children: list) -> TreeDef:
-        keyword, name, body = children
+        keyword, name, *params, body = children
+        params = params[0] if params else ()
         if len(body) > 1:
             second = body[1].span
             raise _Error(
@@ -265,7 +276,7 @@ class _Builder(Transformer):
                 second.line,
                 second.column,
             )
-        return TreeDef(name.value, body[0], span=_span(keyword, body[0]))
+        return TreeDef(name.value, body[0], params, span=_span(keyword, body[0]))
 
     def block(self, children: list) -> list[Node]:
         return children

@@ -18,8 +18,8 @@ Stable API (import as ``from strategies import ...`` or ``from tests.strategies 
     and random names with random arguments (if ``decorators``).
 ``modules(nodes=None, max_trees=3, imports=True)``
     ``Module`` with 0..3 imports (vocabulary names and ``"file.bt"`` paths, if ``imports``) and
-    1..``max_trees`` trees with unique names, bodies drawn from ``nodes`` (default
-    :func:`nodes`).
+    1..``max_trees`` trees with unique names, 0..2 parameters and bodies drawn from ``nodes``
+    (default :func:`nodes`).
 
 The ASTs carry no spans and no comments.  Keep example counts modest (the machine is shared).
 """
@@ -155,7 +155,11 @@ def modules(
         if imports
         else st.just([])
     )
+    params = st.lists(names(), max_size=2, unique=True)
     trees = st.lists(
-        st.tuples(names(), bodies), min_size=1, max_size=max_trees, unique_by=lambda t: t[0]
-    ).map(lambda pairs: [TreeDef(n, b) for n, b in pairs])
+        st.tuples(names(), bodies, params),
+        min_size=1,
+        max_size=max_trees,
+        unique_by=lambda t: t[0],
+    ).map(lambda triples: [TreeDef(n, b, p) for n, b, p in triples])
     return st.builds(Module, import_list, trees)

@@ -2,7 +2,7 @@
 
     {"format": "btc", "version": 1,
      "imports": [{"vocabulary": "platformer"}, {"file": "lib.bt"}],
-     "trees": [{"name": "main", "root": NODE}, ...]}
+     "trees": [{"name": "main", "root": NODE}, {"name": "sub", "params": ["place"], ...}]}
 
     NODE = {"type": "sequence", "memory": false, "children": [NODE, ...]}
          | {"type": "fallback", "memory": false, "children": [NODE, ...]}
@@ -87,7 +87,14 @@ def module_to_data(module: Module) -> dict[str, Any]:
     imports = [
         {"file": i.target} if i.is_file else {"vocabulary": i.target} for i in module.imports
     ]
-    trees = [{"name": t.name, "root": _node_data(t.body)} for t in module.trees]
+    trees = [
+        {
+            "name": t.name,
+            **({"params": list(t.params)} if t.params else {}),
+            "root": _node_data(t.body),
+        }
+        for t in module.trees
+    ]
     return {"format": FORMAT, "version": VERSION, "imports": imports, "trees": trees}
 
 
@@ -236,12 +243,16 @@ class _Reader:
         seen: set[str] = set()
         for i, item in enumerate(self.array(data["trees"], "trees")):
             p = f"trees[{i}]"
-            self.obj(item, p, {"name", "root"})
+            self.obj(item, p, {"name", "root"}, {"params"})
             name = self.name(item["name"], _join(p, "name"))
+            params = tuple(
+                self.name(x, f"{_join(p, 'params')}[{j}]")
+                for j, x in enumerate(self.array(item.get("params", []), _join(p, "params")))
+            )
             if name in seen:
                 raise self.fail(_join(p, "name"), f"a second tree named {name!r}")
             seen.add(name)
-            trees.append(TreeDef(name, self.node(item["root"], _join(p, "root"))))
+            trees.append(TreeDef(name, self.node(item["root"], _join(p, "root")), params))
         return Module(imports, trees, filename=self.filename)
 
 

@@ -1062,6 +1062,12 @@ class _Exporter:
             target = _json_string(imp.target) if imp.is_file else imp.target
             out.append(f"  <!-- btc import {_comment_safe(target)} -->")
         for t in self.module.trees:
+            if getattr(t, "params", ()):
+                # BehaviorTree.CPP remaps SubTree ports by name; btc's tree parameters have
+                # no XML form yet (docs/language.md).
+                raise BTXMLError(
+                    f"tree '{t.name}' has parameters, which BehaviorTree.CPP XML cannot carry yet"
+                )
             out.append(f"  <BehaviorTree ID={_attr(t.name)}>")
             deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
             out.append("  </BehaviorTree>")

@@ -163,3 +163,54 @@ def test_a_nav2_style_tree_runs_after_import(make):
     assert tree.tick(ctx) is btc.SUCCESS
     assert ctx["followed"] == ["GridBased:dock->kitchen"]
     assert tree.blackboard["path"] == "GridBased:dock->kitchen"
+
+
+SUBTREES = """tree main: sequence(fetch("cup", {goal}), visit({goal}), visit("home"))
+tree fetch(thing, pose): find({thing}, {pose})
+tree visit(place): sequence(go({place}), go({place}))
+"""
+
+
+@pytest.mark.parametrize("make", MAKERS)
+def test_subtree_parameters_take_literals_and_remapped_keys(make):
+    tree = make(SUBTREES)
+    ctx = {"cup": "shelf", "log": []}
+    assert tree.tick(ctx) is btc.SUCCESS
+    assert ctx["log"] == ["shelf", "shelf", "home", "home"]
+    # {pose} inside fetch is the caller's {goal}; the parameters are not blackboard keys
+    assert tree.blackboard.data == {"goal": "shelf"}
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("tree main: visit(3)\ntree visit(place): go({place})\n", "must be str, got int 3"),
+        ("tree main: visit\ntree visit(place): go({place})\n", "takes 1 argument (place), got 0"),
+        (
+            'tree main: fetch("cup", "x")\ntree fetch(thing, pose): find({thing}, {pose})\n',
+            "is written by the tree: pass a blackboard key",
+        ),
+        ("tree main(x): go({x})\n", "cannot have parameters"),
+        (
+            'tree main: sequence(find("a", {k}), visit({k}))\ntree visit(place): near({place})\n',
+            "blackboard key {k} is a str",
+        ),
+    ],
+)
+def test_subtree_parameters_are_checked(text, message):
+    errors = report(text).errors
+    assert len(errors) == 1 and message in errors[0].message
+
+
+def test_parameters_round_trip_through_text_and_json():
+    from btc.convert.json import from_json, to_json
+
+    module = btc.parse(SUBTREES)
+    assert module.trees[1].params == ("thing", "pose")
+    assert btc.parse(btc.format(module)) == module
+    assert from_json(to_json(module)) == module
+
+
+def test_a_parameter_declared_twice_is_a_syntax_error():
+    with pytest.raises(btc.BTSyntaxError, match="declared twice"):
+        btc.parse("tree t(a, a): x\n")

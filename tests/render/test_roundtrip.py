@@ -29,6 +29,8 @@ def xml_can_carry(module: Module) -> bool:
     kinds = defaultdict(set)
     types = defaultdict(set)
     ambiguous = set()
+    if any(t.params for t in module.trees):
+        return False  # tree parameters have no XML form yet
     for node in walk(module):
         if isinstance(node, Leaf | Decorator):
             kinds[node.name].add(type(node))
