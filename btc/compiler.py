@@ -897,7 +897,8 @@ class Blueprint:
             raise bad_status(descriptions[index], value)
 
         def fail(error: BaseException) -> None:
-            if isinstance(error, BTError):
+            # A tree too deep for the stack is not a leaf's fault (nor is memory running out).
+            if isinstance(error, BTError | RecursionError | MemoryError):
                 raise error
             found = self.locate(error)
             if found is None:
