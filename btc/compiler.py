@@ -114,6 +114,7 @@ class _Generator:
         self.modules = [program.module_of(program.root.name)]
         #: the text of each leaf call in the generated code -> the places it stands for
         self.call_places: dict[str, list[Place]] = {}
+        self.later: dict[int, tuple[list, list[list[str]]]] = {}
         self.counter = itertools.count()
         self.slots = 0
         self.parallels = 0
@@ -447,6 +448,23 @@ class _Generator:
             for c in children
         ]
 
+    def halts_after(self, prepared: list) -> list[list[str]]:
+        """For each child index, the halt lines of the children after it (computed once per
+        children list: a 100,000-wide fallback must not cost n² here)."""
+        key = id(prepared)
+        cached = self.later.get(key)
+        if cached is not None and cached[0] is prepared:
+            return cached[1]
+        out: list[list[str]] = [[] for _ in prepared]
+        acc: list[str] = []
+        for i in range(len(prepared) - 1, -1, -1):
+            out[i] = acc
+            p = prepared[i]
+            if p and p[1]:
+                acc = p[1] + acc
+        self.later[key] = (prepared, out)
+        return out
+
     def prepare(self, node: ast.Node) -> tuple[str, list[str]]:
         """(expression ticking this occurrence of ``node``, lines halting it)."""
         if isinstance(node, ast.Leaf):
@@ -511,8 +529,10 @@ class _Generator:
         if n == 0:
             return list(done_code.lines)
 
+        later = self.halts_after(prepared)
+
         def halted(code: Code, after: int) -> Code:
-            halt = [line for p in prepared[after + 1 :] if p for line in p[1]]
+            halt = later[after]
             if not halt:
                 return code
             return Code(halt + list(code.lines), code.exits, code.small and len(halt) <= 2)
