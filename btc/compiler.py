@@ -194,7 +194,7 @@ class _Generator:
             order.append(n)
             stack.extend(n.children)
         for n in reversed(order):
-            if isinstance(n, ast.Sequence | ast.Fallback) and n.memory:
+            if isinstance(n, ast.Sequence | ast.Fallback | ast.Parallel) and n.memory:
                 value = True
             elif isinstance(n, ast.Decorator) and n.name not in (
                 "not",
@@ -434,7 +434,7 @@ class _Generator:
     def is_atom(self, node: ast.Node) -> bool:
         """Nodes with state or hooks of their own: memory nodes, the stateful decorators,
         stateful leaves, and references (a referenced tree is an instance of its own)."""
-        if isinstance(node, ast.Sequence | ast.Fallback):
+        if isinstance(node, ast.Sequence | ast.Fallback | ast.Parallel):
             return node.memory
         if isinstance(node, ast.Decorator):
             return node.name not in ("not", "force_success", "force_failure")
@@ -482,6 +482,8 @@ class _Generator:
             return f"{name}(ctx{args})", [f"{name}.halt(ctx)"]
         if isinstance(node, ast.Sequence | ast.Fallback) and node.memory:
             name, halt = self.memory_function(node)
+        elif isinstance(node, ast.Parallel) and node.memory:
+            name, halt = self.parallel_memory_function(node)
         elif self.is_atom(node):
             name, halt = self.decorator_function(node)
         else:
@@ -652,7 +654,92 @@ class _Generator:
             return self.prepare(child)
         return f"{self.function_for(child)}(ctx)", []
 
+    # BehaviorTree.CPP's forms (docs/semantics.md; btc.interpreter has the plain version).
+
+    def parallel_memory_function(self, node: ast.Parallel) -> tuple[str, str | None]:
+        """``parallel*``: finished children are remembered in a bit mask (slot k), successes
+        and failures counted in slots k+1 and k+2; deciding zeroes them and halts the
+        children still running, left to right; halting the node halts its running children
+        and zeroes them too."""
+        name = f"_n{next(self.counter)}"
+        k = self.slot()
+        self.slot()
+        self.slot()
+        n = len(node.children)
+        m = node.threshold
+        calls = [self.child_call(c) for c in node.children]
+        zero = f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0"
+        halt_running: list[str] = []
+        for i, (_, child_halt) in enumerate(calls):
+            if child_halt:
+                halt_running += [f"if not d & {1 << i}:"] + _indent(child_halt)
+        decide = ([f"d = _pos[{k}]"] if halt_running else []) + [zero] + halt_running
+
+        def body() -> list[str]:
+            lines: list[str] = []
+            for i, (expr, _) in enumerate(calls):
+                bit = 1 << i
+                lines += [
+                    f"if not _pos[{k}] & {bit}:",
+                    f"    s = {expr}",
+                    "    if s is SUCCESS:",
+                    f"        _pos[{k}] |= {bit}",
+                    f"        _pos[{k + 1}] += 1",
+                    "    elif s is FAILURE:",
+                    f"        _pos[{k}] |= {bit}",
+                    f"        _pos[{k + 2}] += 1",
+                    f"if _pos[{k + 1}] >= {m}:",
+                    *_indent(decide),
+                    "    return SUCCESS",
+                    f"if {n} - _pos[{k + 2}] < {m} or _pos[{k + 2}] == {n - m + 1}:",
+                    *_indent(decide),
+                    "    return FAILURE",
+                ]
+            return lines + ["return RUNNING"]
+
+        self.define(name, body)
+        # Halting: the running children (post-order: children first), then the counters.
+        halt = [f"d = _pos[{k}]"] + halt_running + [zero] if halt_running else [zero]
+        return name, self.halt_function(name, halt)
+
+    def repeat_same_tick_function(self, node: ast.Decorator) -> tuple[str, str | None]:
+        """``repeat*`` / ``retry*``: the count in slot k; slot k+1 is 1 while the child is
+        RUNNING.  The child is never halted while ticking (it completed whenever the node
+        stops ticking it); halting the node halts the child and zeroes both slots."""
+        name = f"_n{next(self.counter)}"
+        k = self.slot()
+        self.slot()
+        child, child_halt = self.child_call(node.child)
+        (limit,) = node.args
+        win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat*" else ("FAILURE", "SUCCESS")
+        done = (
+            [f"    if _pos[{k}] >= {limit}:", f"        _pos[{k}] = 0", f"        return {win}"]
+            if limit != -1
+            else []
+        )
+        body = [
+            "while True:",
+            f"    w = _pos[{k + 1}]",
+            f"    s = {child}",
+            "    if s is RUNNING:",
+            f"        _pos[{k + 1}] = 1",
+            "        return RUNNING",
+            f"    _pos[{k + 1}] = 0",
+            f"    if s is {lose}:",
+            f"        _pos[{k}] = 0",
+            f"        return {lose}",
+            f"    _pos[{k}] += 1",
+            *done,
+            "    if not w:",
+            "        return RUNNING",
+        ]
+        self.define(name, lambda: body)
+        halt = child_halt + [f"_pos[{k}] = _pos[{k + 1}] = 0"]
+        return name, self.halt_function(name, halt)
+
     def decorator_function(self, node: ast.Decorator) -> tuple[str, str | None]:
+        if node.name in ("repeat*", "retry*"):
+            return self.repeat_same_tick_function(node)
         name = f"_n{next(self.counter)}"
         if node.name in ("repeat", "retry"):
             k = self.slot()
@@ -799,6 +886,37 @@ class _TracedGenerator(_Generator):
                     "        return s",
                 ]
             return lines + [f"_pos[{k}] = 0", f"return {go}"], self.halts(fns) + [f"_pos[{k}] = 0"]
+        if isinstance(node, ast.Parallel) and node.memory:
+            fns = self.children_fns(node, tree, path)
+            n, m = len(fns), node.threshold
+            k = self.slot()
+            self.slot()
+            self.slot()
+            zero = f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0"
+            halt_running = [f"d = _pos[{k}]"]
+            for i, (_, h) in enumerate(fns):
+                if h:
+                    halt_running += [f"if not d & {1 << i}:", f"    {h}(ctx)"]
+            lines = []
+            for i, (fn, _) in enumerate(fns):
+                bit = 1 << i
+                lines += [
+                    f"if not _pos[{k}] & {bit}:",
+                    f"    s = {fn}(ctx)",
+                    "    if s is SUCCESS:",
+                    f"        _pos[{k}] |= {bit}",
+                    f"        _pos[{k + 1}] += 1",
+                    "    elif s is FAILURE:",
+                    f"        _pos[{k}] |= {bit}",
+                    f"        _pos[{k + 2}] += 1",
+                    "ok, ko = " + f"_pos[{k + 1}], _pos[{k + 2}]",
+                    f"s = SUCCESS if ok >= {m} else FAILURE if {n} - ko < {m} or ko == {n - m + 1}"
+                    " else RUNNING",
+                    "if s is not RUNNING:",
+                    *_indent(halt_running[:1] + [zero] + halt_running[1:]),
+                    "    return s",
+                ]
+            return lines + ["return RUNNING"], halt_running + [zero]
         if isinstance(node, ast.Parallel):
             fns = self.children_fns(node, tree, path)
             n, m = len(fns), node.threshold
@@ -819,6 +937,30 @@ class _TracedGenerator(_Generator):
             if node.name == "not":
                 return lines + ["return FAILURE if s is SUCCESS else SUCCESS"], halt
             return lines + ["return " + node.name.split("_")[1].upper()], halt
+        if node.name in ("repeat*", "retry*"):
+            k = self.slot()
+            self.slot()
+            win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat*" else ("FAILURE", "SUCCESS")
+            limit = node.args[0]
+            lines = [
+                "while True:",
+                f"    w = _pos[{k + 1}]",
+                f"    s = {fn}(ctx)",
+                "    if s is RUNNING:",
+                f"        _pos[{k + 1}] = 1",
+                "        return s",
+                f"    _pos[{k + 1}] = 0",
+                f"    if s is {lose}:",
+                f"        _pos[{k}] = 0",
+                "        return s",
+                f"    _pos[{k}] += 1",
+                f"    if {limit} != -1 and _pos[{k}] >= {limit}:",
+                f"        _pos[{k}] = 0",
+                f"        return {win}",
+                "    if not w:",
+                "        return RUNNING",
+            ]
+            return lines, halt + [f"_pos[{k}] = _pos[{k + 1}] = 0"]
         if node.name in ("repeat", "retry"):
             k = self.slot()
             win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat" else ("FAILURE", "SUCCESS")

@@ -169,7 +169,7 @@ class Interpreter:
                 self._halted.append(self._ids[key])
             state = self._state.get(key)
             if state is not None:
-                state[0] = 0
+                state[:] = [0] * len(state)
 
     def _halt_children(self, node: ast.Node, first: int, ctx: Any) -> None:
         if not self._active:
@@ -205,11 +205,11 @@ class Interpreter:
         finally:
             self._path.pop()
 
-    def _counter(self) -> list[int]:
+    def _counter(self, size: int = 1) -> list[int]:
         key = tuple(self._path)
         state = self._state.get(key)
         if state is None:
-            state = self._state[key] = [0]
+            state = self._state[key] = [0] * size
         return state
 
     def _place(self, node: ast.Leaf | ast.Decorator, kind: str) -> Place:
@@ -296,6 +296,9 @@ class Interpreter:
             state[0] = 0
             return self._done(go)
 
+        if isinstance(node, ast.Parallel) and node.memory:
+            return self._parallel_memory(node, ctx)
+
         if isinstance(node, ast.Parallel):
             n = len(node.children)
             ok = ko = 0
@@ -323,6 +326,8 @@ class Interpreter:
                 if name == "not":
                     return FAILURE if status is SUCCESS else SUCCESS
                 return SUCCESS if name == "force_success" else FAILURE
+            if name in ("repeat*", "retry*"):
+                return self._repeat_same_tick(node, ctx)
             if name in ("repeat", "retry"):
                 state = self._counter()
                 status = self._child(node, 0, ctx)
@@ -349,6 +354,65 @@ class Interpreter:
             return self._done(status)
 
         raise TypeError(f"cannot interpret {type(node).__name__}")
+
+    # BehaviorTree.CPP's forms (docs/semantics.md, "BehaviorTree.CPP's forms").
+
+    def _parallel_memory(self, node: ast.Parallel, ctx: Any) -> Status:
+        """``parallel*``: BehaviorTree.CPP 4's ``ParallelNode::tick`` (src/controls/
+        parallel_node.cpp) with success_count m and failure_count N - m + 1.  Its state is
+        [bit mask of the finished children, successes, failures], zeroed when it is halted."""
+        n = len(node.children)
+        m = node.threshold
+        state = self._counter(3)
+        for i in range(n):
+            bit = 1 << i
+            if not state[0] & bit:
+                status = self._child(node, i, ctx)
+                if status is SUCCESS:
+                    state[0] |= bit
+                    state[1] += 1
+                elif status is FAILURE:
+                    state[0] |= bit
+                    state[2] += 1
+            ok, ko = state[1], state[2]
+            decided = SUCCESS if ok >= m else FAILURE if n - ko < m or ko == n - m + 1 else None
+            if decided is not None:
+                # resetChildren: the children still running are halted, left to right (the
+                # ones that finished only lose their status, which btc does not keep)
+                mask = state[0]
+                state[:] = [0, 0, 0]
+                if self._active:
+                    for j in range(n):
+                        if not mask & (1 << j):
+                            self._halt_under((*self._path, j), ctx)
+                return self._done(decided)
+        return self._done(RUNNING)
+
+    def _repeat_same_tick(self, node: ast.Decorator, ctx: Any) -> Status:
+        """``repeat*(n)`` / ``retry*(n)``: BehaviorTree.CPP 4's ``RepeatNode`` / ``RetryNode``
+        (src/decorators/repeat_node.cpp, retry_node.cpp): a child that completes after being
+        RUNNING is ticked again in the same tick; one that completes at once yields RUNNING.
+        Its state is [count, 1 if the child is RUNNING], zeroed when it is halted."""
+        win, lose = (SUCCESS, FAILURE) if node.name == "repeat*" else (FAILURE, SUCCESS)
+        limit = node.args[0]
+        state = self._counter(2)
+        while True:
+            was_running = state[1]
+            status = self._child(node, 0, ctx)
+            if status is RUNNING:
+                state[1] = 1
+                return self._done(RUNNING)
+            state[1] = 0  # resetChild: the child is IDLE again
+            if status is lose:
+                state[0] = 0
+                return self._done(lose)
+            state[0] += 1
+            if limit != -1 and state[0] >= limit:
+                state[0] = 0
+                return self._done(win)
+            if not was_running:
+                # BehaviorTree.CPP yields after a child that completed at once
+                return self._done(RUNNING)
 
 
 def _post_order(key: tuple) -> tuple:

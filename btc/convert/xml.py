@@ -6,14 +6,13 @@ The mapping (DESIGN.md section 8; docs/formats.md has the full table):
 btc                         BehaviorTree.CPP
 ==========================  ===========================================================
 ``sequence`` / ``fallback``  ``ReactiveSequence`` / ``ReactiveFallback`` (memoryless)
-``sequence*``/``fallback*``  ``Sequence`` / ``Fallback`` (v3 ``SequenceStar`` and v4
-                            ``SequenceWithMemory`` import as ``sequence*``)
-``parallel(m)`` over N      ``Parallel success_count="m" failure_count="N-m+1"`` (DESIGN.md
-                            section 3: FAILURE once more than N-m children fail); v3
-                            ``Parallel threshold="m"``
+``sequence*``/``fallback*``  ``Sequence`` / ``Fallback`` (v3 ``SequenceStar``; v4
+                            ``SequenceWithMemory`` stays a foreign control)
+``parallel*(m)`` over N     ``Parallel success_count="m" failure_count="N-m+1"``
+``parallel(m)``              ``BtcParallel success_count="m"`` (custom, declared, with a warning)
 ``not``, ``force_success``  ``Inverter``, ``ForceSuccess``, ``ForceFailure``
-``repeat(n)``, ``retry(n)`` ``Repeat num_cycles``, ``RetryUntilSuccessful num_attempts`` (and
-                            the v3 spelling ``RetryUntilSuccesful``)
+``repeat*(n)``, ``retry*(n)`` ``Repeat num_cycles``, ``RetryUntilSuccessful num_attempts``
+``repeat(n)``, ``retry(n)`` ``BtcRepeat``, ``BtcRetry`` (custom, declared, with a warning)
 tree reference              ``SubTree ID`` (v3 ``SubTreePlus``)
 leaf ``enemy(1, 0)``         ``<enemy dx="1" dy="0"/>``, ports named after the vocabulary's
                             parameters, else ``arg0``, ``arg1``, ...
@@ -38,7 +37,8 @@ from __future__ import annotations
 import json
 import os
 import re
-from collections.abc import Iterable, Mapping
+import warnings
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.parsers import expat
@@ -67,6 +67,7 @@ from btc.vocabulary import Vocabulary
 
 __all__ = [
     "BTXMLError",
+    "BTXMLWarning",
     "Port",
     "NodeModel",
     "to_xml",
@@ -116,7 +117,17 @@ _DIRECTION_WORDS = {"input": "", "output": "out ", "inout": "inout "}
 # right kind of node without a TreeNodesModel (BehaviorTree.CPP 4.x, src/bt_factory.cpp).
 _BUILTIN_KINDS: dict[str, str] = {
     **dict.fromkeys(
-        ["ParallelAll", "IfThenElse", "WhileDoElse", "ManualSelector", "FallbackStar"], "control"
+        # SequenceWithMemory yields after each child that succeeds at once and resumes at a
+        # failed child: no btc sequence does that, so it is kept as BehaviorTree.CPP's own.
+        [
+            "ParallelAll",
+            "IfThenElse",
+            "WhileDoElse",
+            "ManualSelector",
+            "FallbackStar",
+            "SequenceWithMemory",
+        ],
+        "control",
     ),
     **{f"Switch{i}": "control" for i in range(2, 7)},
     **dict.fromkeys(
@@ -150,7 +161,6 @@ _NATIVE = {
     "Sequence",
     "ReactiveSequence",
     "SequenceStar",
-    "SequenceWithMemory",
     "Fallback",
     "ReactiveFallback",
     "Parallel",
@@ -735,10 +745,15 @@ class _Importer:
                 raise source.error(f"<{tag}> cannot have child nodes", e)
             name = e.attrs["ID"]
             return Leaf(name, self.args_of(e, name, source))
-        if tag in ("Sequence", "SequenceStar", "SequenceWithMemory", "ReactiveSequence"):
+        if tag in ("Sequence", "SequenceStar", "ReactiveSequence"):
             return Sequence(children, memory=tag != "ReactiveSequence")
         if tag in ("Fallback", "ReactiveFallback"):
             return Fallback(children, memory=tag == "Fallback")
+        if tag == "BtcParallel":  # btc's own parallel, as btc writes it
+            m = _as_int(e.attrs.get("success_count", ""))
+            if m is not None and set(e.attrs) <= {"success_count", "name"}:
+                return Parallel(m, children)
+            return self.foreign(e, tag, source)
         if tag == "Parallel":
             parallel = self.parallel(e, children, source)
             if parallel is not None:
@@ -754,7 +769,8 @@ class _Importer:
             if count_port is None:
                 return Decorator(btc_name, (), children[0])
             count = _as_int(e.attrs.get(count_port, ""))
-            if count is None:
+            # -1 is "forever" in BehaviorTree.CPP's Repeat and RetryUntilSuccessful only
+            if count is None or count < 1 and not (count == -1 and btc_name.endswith("*")):
                 return self.foreign(e, tag, source)  # e.g. num_cycles="{n}": keep the port
             return Decorator(btc_name, (count,), children[0])
         return self.foreign(e, tag, source)
@@ -777,7 +793,7 @@ class _Importer:
         f = failure if failure >= 0 else n + failure + 1
         if f != n - m + 1:
             return None
-        return Parallel(m, children)
+        return Parallel(m, children, memory=True)
 
     def foreign(self, e: _Element, name: str, source: _Source) -> Node:
         """A node type btc has no word for, kept with its name and ports."""
@@ -803,17 +819,35 @@ _DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
     "Inverter": ("not", None),
     "ForceSuccess": ("force_success", None),
     "ForceFailure": ("force_failure", None),
-    "Repeat": ("repeat", "num_cycles"),
-    "RetryUntilSuccessful": ("retry", "num_attempts"),
-    "RetryUntilSuccesful": ("retry", "num_attempts"),  # BehaviorTree.CPP 3's spelling
+    "Repeat": ("repeat*", "num_cycles"),
+    "RetryUntilSuccessful": ("retry*", "num_attempts"),
+    "RetryUntilSuccesful": ("retry*", "num_attempts"),  # BehaviorTree.CPP 3's spelling
+    "BtcRepeat": ("repeat", "num_cycles"),  # btc's own repeat and retry, as btc writes them
+    "BtcRetry": ("retry", "num_attempts"),
 }
+# btc decorators -> (XML tag, count port).  The starred forms are BehaviorTree.CPP's own nodes;
+# btc's repeat and retry tick their child once per tick, which no BehaviorTree.CPP node does, so
+# they are written as the custom nodes of _BTC_NODES.
+_EXPORT_DECORATORS: dict[str, tuple[str, str | None]] = {
+    "not": ("Inverter", None),
+    "force_success": ("ForceSuccess", None),
+    "force_failure": ("ForceFailure", None),
+    "repeat*": ("Repeat", "num_cycles"),
+    "retry*": ("RetryUntilSuccessful", "num_attempts"),
+    "repeat": ("BtcRepeat", "num_cycles"),
+    "retry": ("BtcRetry", "num_attempts"),
+}
+#: btc's own nodes as custom BehaviorTree.CPP nodes -> their one (int) port.  A reference
+#: implementation of each is in bench/btcpp/driver.cpp.
+_BTC_NODES = {"BtcParallel": "success_count", "BtcRepeat": "num_cycles", "BtcRetry": "num_attempts"}
+
 _NATIVE_MAPPED = {
     "Sequence",
     "ReactiveSequence",
     "SequenceStar",
-    "SequenceWithMemory",
     "Fallback",
     "ReactiveFallback",
+    "BtcParallel",
     *_DECORATOR_MAP,
 }
 
@@ -868,7 +902,11 @@ def load_xml(path: str | os.PathLike) -> Module:
 
 class _Exporter:
     def __init__(
-        self, module: Module, vocabularies: Iterable[Vocabulary], base_path: str | None
+        self,
+        module: Module,
+        vocabularies: Iterable[Vocabulary],
+        base_path: str | None,
+        warn: Callable[[str], None],
     ) -> None:
         self.module = module
         self.trees = {t.name for t in module.trees}
@@ -881,6 +919,8 @@ class _Exporter:
             self.folder = base_path or "."
         # name -> (kind, argument values by position) gathered while writing, for the model
         self.used: dict[str, tuple[str, list[list[Value]]]] = {}
+        self.btc_nodes: dict[str, str] = {}  # BtcParallel, ... used: their kinds
+        self.warn = warn
 
     def port_names(self, name: str, count: int) -> list[str]:
         names: list[str] = []
@@ -916,10 +956,15 @@ class _Exporter:
             tag = "Sequence" if isinstance(node, Sequence) else "Fallback"
             tag = tag if node.memory else "Reactive" + tag
             self.block(tag, "", node.children, out, pad)
-        elif isinstance(node, Parallel):
+        elif isinstance(node, Parallel) and node.memory:
             n = len(node.children)
             attrs = f' success_count="{node.threshold}" failure_count="{n - node.threshold + 1}"'
             self.block("Parallel", attrs, node.children, out, pad)
+        elif isinstance(node, Parallel):
+            # BehaviorTree.CPP's Parallel skips finished children: btc's parallel is not it.
+            self.own("parallel", "BtcParallel", "control")
+            attrs = f' success_count="{node.threshold}"'
+            self.block("BtcParallel", attrs, node.children, out, pad)
         elif isinstance(node, Decorator):
             self.decorator(node, out, pad)
         elif isinstance(node, Leaf):
@@ -937,15 +982,11 @@ class _Exporter:
         out.append(f"{pad}</{tag}>")
 
     def decorator(self, node: Decorator, out: list[str], pad: str) -> None:
-        builtin = {
-            "not": ("Inverter", None),
-            "force_success": ("ForceSuccess", None),
-            "force_failure": ("ForceFailure", None),
-            "repeat": ("Repeat", "num_cycles"),
-            "retry": ("RetryUntilSuccessful", "num_attempts"),
-        }.get(node.name)
+        builtin = _EXPORT_DECORATORS.get(node.name)
         if builtin is not None and len(node.args) == (0 if builtin[1] is None else 1):
             tag, port = builtin
+            if tag in _BTC_NODES:
+                self.own(node.name, tag, "decorator")
             attrs = f" {port}={_attr(port_text(node.args[0]))}" if port else ""
             self.block(tag, attrs, (node.child,), out, pad)
             return
@@ -984,6 +1025,18 @@ class _Exporter:
         else:
             out.append(f"{pad}<{node.name}{attrs}/>")
 
+    def own(self, word: str, tag: str, kind: str) -> None:
+        """Note a btc node BehaviorTree.CPP has no node for: written as the custom node ``tag``
+        (declared in TreeNodesModel), with a warning, once per node type."""
+        if tag in self.btc_nodes:
+            return
+        self.btc_nodes[tag] = kind
+        star = word + "*"
+        self.warn(
+            f"{word} has no BehaviorTree.CPP equivalent: written as the custom node <{tag}>, "
+            f"which a BehaviorTree.CPP program must register (its BehaviorTree.CPP form is {star})"
+        )
+
     def imported_trees(self) -> list[tuple[str, TreeDef]]:
         """The trees of ``import "file.bt"`` files (transitively), which SubTrees may name.
         Files that cannot be read are left out: the checker reports them."""
@@ -1016,6 +1069,11 @@ class _Exporter:
 
     def model_xml(self) -> list[str]:
         lines = []
+        for tag in sorted(self.btc_nodes):
+            kind, port = self.btc_nodes[tag], _BTC_NODES[tag]
+            lines.append(f"    <{kind.capitalize()} ID={_attr(tag)}>")
+            lines.append(f'      <input_port name="{port}" type="int"/>')
+            lines.append(f"    </{kind.capitalize()}>")
         for name in sorted(self.used):
             kind, uses = self.used[name]
             if _builtin_kind(name) == kind:
@@ -1083,15 +1141,29 @@ class _Exporter:
         return "\n".join(out) + "\n"
 
 
+class BTXMLWarning(UserWarning):
+    """A btc node written as a custom node BehaviorTree.CPP must be given (docs/formats.md)."""
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, BTXMLWarning, stacklevel=4)
+
+
 def to_xml(
     module: Module,
     vocabularies: Iterable[Vocabulary] = (),
     *,
     base_path: str | os.PathLike | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> str:
-    """BehaviorTree.CPP v4 XML for ``module`` (Groot2 opens it)."""
+    """BehaviorTree.CPP v4 XML for ``module`` (Groot2 opens it).
+
+    btc nodes BehaviorTree.CPP has no node for (``parallel``, ``repeat``, ``retry``) are written
+    as custom nodes declared in TreeNodesModel; ``warn`` (default: :func:`warnings.warn` with
+    :class:`BTXMLWarning`) is told once per such node type."""
     if not isinstance(module, Module):
         raise TypeError("to_xml() takes a btc.ast.Module")
     if not module.trees:
         raise BTXMLError("there is no tree to export", filename=module.filename)
-    return _Exporter(module, vocabularies, os.fspath(base_path) if base_path else None).document()
+    base = os.fspath(base_path) if base_path else None
+    return _Exporter(module, vocabularies, base, warn or _warn).document()

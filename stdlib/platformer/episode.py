@@ -10,16 +10,21 @@ best x has not improved for that many ticks: a hopeless episode ends early as a 
 
 **Fitness** (the paper's gamma in [0, 1], 1 exactly when the level is completed)::
 
-    gamma = 1                                             on a win
-    gamma = clamp(progress - hurt_penalty * hurts
-                  - death_penalty * dead
-                  + kill_bonus * kills, 0, 1) * (1 - epsilon)    otherwise
+    gamma = 1                                                   on a win
+    gamma = clamp(progress * (1 - hurt_penalty) ** hurts
+                  * (1 - death_penalty * dead)
+                  + kill_bonus * kills, 0, 1) * (1 - epsilon)          otherwise
 
 with ``progress = distance / length``: ``distance`` = best x - start x (px), ``length`` = the
 finish line's x - start x; ``hurts`` counts real hits (not the ones absorbed by invulnerability),
 ``dead`` is 1 when Mario died.  The weights come from the level's ``fitness:`` key
 (:class:`~btc.stdlib.platformer.levels.FitnessWeights`); ``epsilon > 0`` keeps every non-win
 below 1.
+
+The penalties *scale* the progress instead of being subtracted from it, so that the fitness is
+never flat where Mario makes progress: a subtracted death penalty clamps every early death to 0
+(a gap at the start of a level gave every first candidate γ = 0 and the learner no direction),
+while a scaled one still ranks two deaths by how far Mario got.
 """
 
 from __future__ import annotations
@@ -28,10 +33,21 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from btc.stdlib.platformer.context import Scorer as _Scorer
+from btc.stdlib.platformer.context import play_episode
 from btc.stdlib.platformer.levels import MODE_NAMES, FitnessWeights, Level
-from btc.stdlib.platformer.vocabulary import PlatformerContext, observe
+from btc.stdlib.platformer.snapshot import snapshot
+from btc.stdlib.platformer.vocabulary import PlatformerContext
 
-__all__ = ["run_episode", "EpisodeResult", "Trace", "fitness", "KEY_LETTERS", "key_letters"]
+__all__ = [
+    "run_episode",
+    "EpisodeResult",
+    "Trace",
+    "Checkpoint",
+    "fitness",
+    "KEY_LETTERS",
+    "key_letters",
+]
 
 #: The trace script's key letters (LEFT, RIGHT, DOWN, SPEED, JUMP = bits 1, 2, 4, 8, 16).
 KEY_LETTERS = "LRDSJ"
@@ -124,20 +140,23 @@ def fitness(
 
 def _scorer(weights: FitnessWeights, length: float) -> Callable[..., float]:
     """``score(distance, hurts, kills, won, dead)``: :func:`fitness` for one level, with its
-    constants bound (the trace scores every tick)."""
+    constants bound (the trace scores every tick; context.Scorer holds the formula)."""
     inverse = 1.0 / length if length > 0 else 0.0
-    hurt, death, kill = weights.hurt_penalty, weights.death_penalty, weights.kill_bonus
     scale = 1.0 - weights.epsilon
+    return _Scorer(
+        inverse, weights.hurt_penalty, weights.death_penalty, weights.kill_bonus, scale
+    ).score
 
-    def score(distance: float, hurts: int, kills: int, won: bool, dead: bool) -> float:
-        if won:
-            return 1.0
-        progress = distance * inverse
-        progress = 0.0 if progress < 0.0 else 1.0 if progress > 1.0 else progress
-        raw = progress - hurt * hurts - death * dead + kill * kills
-        return (0.0 if raw < 0.0 else 1.0 if raw > 1.0 else raw) * scale
 
-    return score
+@dataclass(frozen=True)
+class Checkpoint:
+    """An episode stopped before a tick: an exact copy of the world and the episode's own
+    bookkeeping (best x so far and when), so that :func:`run_episode` can go on from there
+    exactly as the uninterrupted episode would (the engine is deterministic)."""
+
+    world: Any  # engine.World, never stepped (resuming steps a copy of it)
+    best_x: float
+    best_tick: int
 
 
 def run_episode(
@@ -148,12 +167,22 @@ def run_episode(
     stall_ticks: int | None = None,
     max_ticks: int | None = None,
     on_tick: Callable[[Any, PlatformerContext], None] | None = None,
+    start: Checkpoint | None = None,
+    checkpoints: list[Checkpoint] | None = None,
+    every: int = 25,
 ) -> EpisodeResult:
     """Play ``level`` with ``tree`` from the start and return the result.
 
     ``tree`` has ``.tick(ctx)`` and ``.reset()`` (a compiled :class:`btc.Tree` or an
     interpreter), or is a plain callable ``f(ctx)``.  ``on_tick(world, ctx)`` is called after
     every step (drawing frames, recording node statuses).
+
+    ``start`` resumes an episode at a :class:`Checkpoint` (from tick ``start.world.tick``) instead
+    of playing from tick 0: the result is the whole episode's, provided the ticks before the
+    checkpoint are the ones ``tree`` would have played (the caller's proof; the learner's rule
+    candidates play like T until their rule first fires).  With ``trace``, only the ticks from
+    the checkpoint on are recorded.  ``checkpoints``, when given, receives a checkpoint before
+    every ``every``-th tick of this episode.
     """
     if hasattr(tree, "tick"):
         if hasattr(tree, "reset"):
@@ -164,55 +193,56 @@ def run_episode(
     else:
         raise TypeError("run_episode needs a tree with .tick(ctx) or a callable f(ctx)")
 
-    world = level.world()
+    if start is None:
+        world = level.world()
+        best_x = world.mario.x
+        best_tick = 0
+    else:
+        world = snapshot(start.world)
+        best_x, best_tick = start.best_x, start.best_tick
     ctx = PlatformerContext(world)
-    mario = world.mario
-    start_x = mario.x
-    best_x = start_x
-    score = _scorer(level.fitness, world.exit_x - start_x)
-    best_tick = 0
-    stalled = False
-    limit = max_ticks if max_ticks is not None else -1
-    step = world.step
+    start_x = world.start_x
+    weights = level.fitness
+    length = world.exit_x - start_x
+    scorer = _Scorer(
+        1.0 / length if length > 0 else 0.0,
+        weights.hurt_penalty,
+        weights.death_penalty,
+        weights.kill_bonus,
+        1.0 - weights.epsilon,
+    )
+    score = scorer.score
+    # masks, keys, xs, ys, gammas: filled in by the loop (compiled with the engine)
+    recorded_lists: list[Any] | None = [[], bytearray(), [], [], []] if trace else None
+    keep = None
+    if checkpoints is not None:
+        store = checkpoints
 
-    radius = level.radius
-    masks: list[int] = []
-    keys_seen = bytearray()
-    xs: list[float] = []
-    ys: list[float] = []
-    gammas: list[float] = []
+        def keep(w: Any, bx: float, bt: int) -> None:
+            store.append(Checkpoint(snapshot(w), bx, bt))
 
-    while world.status == "RUNNING" and world.tick != limit:
-        ctx.keys = 0
-        if trace:
-            masks.append(observe(ctx, radius))
-        tick(ctx)
-        step(ctx.keys)
-        mario = world.mario
-        x = mario.x
-        if x > best_x:
-            best_x = x
-            best_tick = world.tick
-        if trace:
-            keys_seen.append(ctx.keys)
-            xs.append(x)
-            ys.append(mario.y)
-            status = world.status
-            gammas.append(
-                score(best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE")
-            )
-        if on_tick is not None:
-            on_tick(world, ctx)
-        if stall_ticks is not None and world.tick - best_tick >= stall_ticks:
-            if world.status == "RUNNING":
-                stalled = True
-                break
+    best_x, stalled = play_episode(
+        world,
+        ctx,
+        tick,
+        max_ticks if max_ticks is not None else -1,
+        stall_ticks,
+        on_tick,
+        scorer,
+        level.radius,
+        recorded_lists,
+        best_x,
+        best_tick,
+        keep,
+        every,
+    )
 
     status = _STATUS[world.status]
     distance = best_x - start_x
     gamma = score(distance, world.hits, world.kills, status == "win", status == "dead")
     recorded = None
-    if trace:
+    if recorded_lists is not None:
+        masks, keys_seen, xs, ys, gammas = recorded_lists
         recorded = Trace(
             level.conditions, tuple(masks), bytes(keys_seen), tuple(xs), tuple(ys), tuple(gammas)
         )

@@ -143,7 +143,8 @@ stateful_leaves = st.one_of(
 
 
 def nodes(memory: bool = True, parallel: bool = True, stateful: bool = True, max_leaves=14):
-    """Random trees; ``stateful`` adds repeat, retry, gate, limit and the stateful action w."""
+    """Random trees; ``memory`` with ``parallel`` adds parallel*; ``stateful`` adds repeat,
+    retry, repeat*, retry*, gate, limit and the stateful action w."""
 
     def extend(children):
         kids = st.lists(children, min_size=1, max_size=4)
@@ -163,11 +164,23 @@ def nodes(memory: bool = True, parallel: bool = True, stateful: bool = True, max
             options.append(
                 kids.flatmap(lambda k: st.integers(1, len(k)).map(lambda m: ast.Parallel(m, k)))
             )
+        if parallel and memory:  # BehaviorTree.CPP's Parallel
+            options.append(
+                kids.flatmap(
+                    lambda k: st.integers(1, len(k)).map(lambda m: ast.Parallel(m, k, True))
+                )
+            )
         if stateful:
             options += [
                 st.tuples(st.sampled_from(["repeat", "retry"]), st.integers(1, 3), children).map(
                     lambda t: ast.Decorator(t[0], (t[1],), t[2])
                 ),
+                # BehaviorTree.CPP's Repeat / RetryUntilSuccessful (-1: forever)
+                st.tuples(
+                    st.sampled_from(["repeat*", "retry*"]),
+                    st.sampled_from([-1, 1, 2, 3]),
+                    children,
+                ).map(lambda t: ast.Decorator(t[0], (t[1],), t[2])),
                 st.tuples(st.integers(1, 3), children).map(
                     lambda t: ast.Decorator("gate", (t[0],), t[1])
                 ),
