@@ -22,7 +22,7 @@ from btc.errors import (
     Diagnostic,
 )
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
-from btc.vocabulary import Vocabulary, register
+from btc.vocabulary import Output, Vocabulary, register
 
 __version__ = "0.1.0"
 
@@ -40,6 +40,10 @@ _LAZY = {
     "render": "btc.render",
     "to_dot": "btc.render",
     "to_networkx": "btc.graph",
+    "trace": "btc.trace",
+    "Blackboard": "btc.runtime",
+    "StatefulAction": "btc.runtime",
+    "StatefulDecorator": "btc.runtime",
 }
 
 __all__ = [
@@ -55,6 +59,7 @@ __all__ = [
     "FAILURE",
     "RUNNING",
     "Vocabulary",
+    "Output",
     "register",
     "__version__",
     *_LAZY,
@@ -65,7 +70,8 @@ def __getattr__(name: str) -> Any:
     module_name = _LAZY.get(name)
     if module_name is None:
         raise AttributeError(f"module 'btc' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module_name), name)
+    module = importlib.import_module(module_name)
+    value = module if module_name == f"btc.{name}" else getattr(module, name)
     globals()[name] = value
     return value
 

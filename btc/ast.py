@@ -34,20 +34,33 @@ __all__ = [
     "Decorator",
     "Leaf",
     "Value",
+    "Ref",
     "DECORATOR_ALIASES",
     "BUILTIN_DECORATORS",
     "walk",
     "breadth_first",
     "get",
     "replace",
+    "bind",
     "size",
     "depth",
     "NodeVisitor",
     "NodeTransformer",
 ]
 
-#: A literal argument: int, float, str or bool.
-Value = Union[int, float, str, bool]  # noqa: UP007 (a runtime alias)
+
+class Ref(NamedTuple):
+    """A blackboard port argument, ``{key}`` in source: the leaf reads (input port) or writes
+    (output port) the blackboard entry ``key`` instead of taking a literal."""
+
+    key: str
+
+    def __repr__(self) -> str:
+        return f"Ref({self.key!r})"
+
+
+#: An argument: an int, float, str or bool literal, or a blackboard reference ``{key}``.
+Value = Union[int, float, str, bool, Ref]  # noqa: UP007 (a runtime alias)
 
 #: Spellings that mean the same decorator; the AST stores the canonical name.
 DECORATOR_ALIASES: dict[str, str] = {"invert": "not"}
@@ -85,12 +98,18 @@ class Comment(NamedTuple):
 def _value_key(value: Value) -> tuple[str, Any]:
     # 1 == 1.0 == True in Python, and 0.0 == -0.0, but they print differently: the key keeps
     # the type and, for floats, the exact repr.
+    if isinstance(value, Ref):
+        return ("ref", value.key)
     if isinstance(value, float):
         return ("float", repr(value))
     return (type(value).__name__, value)
 
 
 def _check_value(value: Any) -> Value:
+    if isinstance(value, Ref):
+        if not isinstance(value.key, str) or not value.key.isidentifier():
+            raise ValueError(f"blackboard key {value.key!r} is not a name")
+        return value
     if isinstance(value, bool | int | str):
         return value
     if isinstance(value, float):
@@ -331,17 +350,25 @@ class Parallel(Control):
 
 
 class TreeDef(Node):
-    """``tree NAME: BODY``."""
+    """``tree NAME: BODY``, or ``tree NAME(PARAM, ...): BODY``: a tree with parameters, which
+    its body uses as blackboard ports ``{PARAM}`` and each reference binds (a literal, or a
+    key of the caller's blackboard: remapping)."""
 
-    __slots__ = ("name", "body")
-    _fields = ("name", "body")
+    __slots__ = ("name", "body", "params")
+    _fields = ("name", "body", "params")
     name: str
     body: Node
+    params: tuple[str, ...]
 
-    def __init__(self, name: str, body: Node, *, span: Span | None = None) -> None:
+    def __init__(
+        self, name: str, body: Node, params: Iterable[str] = (), *, span: Span | None = None
+    ) -> None:
         if not isinstance(body, Node):
             raise TypeError("a tree's body must be a node")
-        self._init((name,), span, name=name, body=body)
+        params = tuple(params)
+        if not all(isinstance(p, str) and p.isidentifier() for p in params):
+            raise ValueError(f"tree parameters must be names, not {params!r}")
+        self._init((name, params), span, name=name, body=body, params=params)
 
     @property
     def children(self) -> tuple[Node, ...]:
@@ -349,7 +376,7 @@ class TreeDef(Node):
 
     def with_children(self, children: Iterable[Node]) -> TreeDef:
         (body,) = children
-        return TreeDef(self.name, body, span=self.span)
+        return TreeDef(self.name, body, self.params, span=self.span)
 
 
 class Import(Node):
@@ -440,6 +467,37 @@ class Module(Node):
 
 # ---------------------------------------------------------------------------------------------
 # Walking and addressing
+
+
+def bind(body: Node, bindings: dict[str, Value]) -> Node:
+    """``body`` with the blackboard ports ``{name}`` of ``bindings`` replaced by their values
+    (a literal, or another ``Ref``): how a reference ``sub("bin")`` or ``sub({goal})`` passes
+    arguments to ``tree sub(place): ...``.  Iterative; unchanged subtrees are shared."""
+    if not bindings:
+        return body
+    order: list[Node] = []
+    stack = [body]
+    while stack:
+        n = stack.pop()
+        order.append(n)
+        stack.extend(n.children)
+    done: dict[int, Node] = {}
+    for n in reversed(order):
+        children = tuple(done[id(c)] for c in n.children)
+        if isinstance(n, Leaf | Decorator):
+            args = tuple(bindings.get(a.key, a) if isinstance(a, Ref) else a for a in n.args)
+            if isinstance(n, Leaf):
+                new: Node = Leaf(n.name, args, span=n.span) if args != n.args else n
+            else:
+                child = children[0]
+                same = args == n.args and child is n.child
+                new = n if same else Decorator(n.name, args, child, span=n.span)
+        elif any(c is not o for c, o in zip(children, n.children, strict=True)):
+            new = n.with_children(children)
+        else:
+            new = n
+        done[id(n)] = new
+    return done[id(body)]
 
 
 def walk(node: Node) -> Iterator[Node]:

@@ -44,6 +44,29 @@ class Program:
     entries: dict[str, Entry]
     module: ast.Module
     vocabularies: list[Vocabulary] = field(default_factory=list)
+    #: The module (file) each tree was defined in, for runtime errors that name a place.
+    tree_modules: dict[str, ast.Module] = field(default_factory=dict)
+    #: The type of each blackboard key, from the ports that use it.
+    key_types: dict[str, type] = field(default_factory=dict)
+
+    #: bodies of parameterised trees with a reference's arguments bound, by reference
+    bound: dict[tuple, ast.Node] = field(default_factory=dict, repr=False)
+
+    def module_of(self, tree: str) -> ast.Module:
+        return self.tree_modules.get(tree, self.module)
+
+    def body_of(self, reference: ast.Leaf) -> ast.Node:
+        """The body a reference ticks: the tree's, with its parameters bound to the
+        reference's arguments (the same object for equal references)."""
+        tree = self.trees[reference.name]
+        if not tree.params:
+            return tree.body
+        key = (reference.name, reference._key)
+        body = self.bound.get(key)
+        if body is None:
+            body = ast.bind(tree.body, dict(zip(tree.params, reference.args, strict=True)))
+            self.bound[key] = body
+        return body
 
     def kind(self, name: str) -> str | None:
         if name in self.trees:
@@ -110,6 +133,15 @@ class _Checker:
         self.tree_module: dict[str, ast.Module] = {}
         self.modules: list[ast.Module] = []
         self.kinds: dict[str, str] = {}
+        #: an ``import NAME`` failed: unknown names may be that vocabulary's, so they are not
+        #: reported (one error, not one per leaf)
+        self.missing_vocabulary = False
+        #: blackboard key -> (type, the leaf that decided it, its module)
+        self.keys: dict[str, tuple[type, ast.Node, ast.Module]] = {}
+        #: parameters of the tree being checked, and (tree, parameter) -> (type, direction)
+        self.params: tuple[str, ...] = ()
+        self.tree_name = ""
+        self.param_uses: dict[tuple[str, str], tuple[type, str]] = {}
 
     # -- reporting -----------------------------------------------------------------------------
 
@@ -152,14 +184,17 @@ class _Checker:
                         vocab = resolve(imp.target)
                     except Exception as e:  # a broken vocabulary module
                         self.report(f"vocabulary '{imp.target}' failed to load: {e}", imp, module)
+                        self.missing_vocabulary = True
                         continue
                 if vocab is None:
                     names = available() + [v.name for v in self.given]
-                    self.report(
-                        f"unknown vocabulary '{imp.target}'{_suggest(imp.target, names)}",
-                        imp,
-                        module,
+                    hint = _suggest(imp.target, names) or (
+                        " (a Python vocabulary: pass it with --vocab MODULE:ATTR, give it to"
+                        " btc.compile, or install it under the 'btc.vocabularies' entry point;"
+                        " see docs/language.md)"
                     )
+                    self.report(f"unknown vocabulary '{imp.target}'{hint}", imp, module)
+                    self.missing_vocabulary = True
                     continue
                 self.add_vocabulary(vocab)
                 continue
@@ -236,6 +271,9 @@ class _Checker:
         references: dict[str, list[tuple[str, ast.Leaf]]] = {}
         for name, tree in self.trees.items():
             references[name] = self.check_tree(tree, self.tree_module[name])
+        for name, refs in references.items():
+            for _, leaf in refs:
+                self.check_reference_args(leaf, self.tree_module[name])
 
         try:
             root = self.module.tree(tree_name)
@@ -261,11 +299,26 @@ class _Checker:
         self.diagnostics.sort(key=_position)
         program = None
         if not any(d.severity == "error" for d in self.diagnostics):
-            program = Program(root, dict(self.trees), dict(self.entries), self.module, self.vocabs)
+            program = Program(
+                root,
+                dict(self.trees),
+                dict(self.entries),
+                self.module,
+                self.vocabs,
+                dict(self.tree_module),
+                {key: kind for key, (kind, _, _) in self.keys.items()},
+            )
         return Report(self.diagnostics, program, self.kinds)
 
     def check_tree(self, tree: ast.TreeDef, module: ast.Module) -> list[tuple[str, ast.Leaf]]:
         refs: list[tuple[str, ast.Leaf]] = []
+        self.params, self.tree_name = tree.params, tree.name
+        if tree.name == self.module.root.name and tree.params and module is self.module:
+            self.report(
+                f"the root tree '{tree.name}' cannot have parameters (nothing passes them)",
+                tree,
+                module,
+            )
         for node in ast.walk(tree.body):
             if isinstance(node, ast.Leaf):
                 ref = self.check_leaf(node, module)
@@ -301,14 +354,25 @@ class _Checker:
             )
             return False
         if name in self.trees:
-            if leaf.args:
-                self.report(f"tree '{name}' takes no arguments", leaf, module)
+            params = self.trees[name].params
+            if len(leaf.args) != len(params):
+                if params:
+                    want = f"{len(params)} argument{'s' if len(params) != 1 else ''}"
+                    self.report(
+                        f"tree '{name}' takes {want} ({', '.join(params)}), got {len(leaf.args)}",
+                        leaf,
+                        module,
+                    )
+                else:
+                    self.report(f"tree '{name}' takes no arguments", leaf, module)
             return True
         entry = self.entries.get(name)
         if entry is None:
             if name in BUILTIN_DECORATORS:
                 self.report(f"'{name}' is a decorator and needs a child", leaf, module)
                 return False
+            if self.missing_vocabulary:
+                return False  # probably the missing vocabulary's: reported once, at the import
             candidates = list(self.trees) + [
                 e.name for e in self.entries.values() if e.kind != "decorator"
             ]
@@ -346,6 +410,8 @@ class _Checker:
             if entry is not None:
                 self.report(f"'{name}' is an {entry.kind}, not a decorator", node, module)
                 return
+            if self.missing_vocabulary:
+                return
             names = list(BUILTIN_DECORATORS) + [
                 e.name for e in self.entries.values() if e.kind == "decorator"
             ]
@@ -366,6 +432,20 @@ class _Checker:
             )
             return
         for param, value in zip(params, args, strict=False):
+            if isinstance(value, ast.Ref):
+                if value.key in self.params:
+                    self.use_param(value.key, param, name, node, module)
+                else:
+                    self.use_key(value.key, param, name, node, module)
+                continue
+            if param.direction == "out":
+                self.report(
+                    f"argument '{param.name}' of '{name}' is an output port: pass a blackboard "
+                    f"key to write, e.g. {{{param.name}}}",
+                    node,
+                    module,
+                )
+                continue
             if not param.accepts(value):
                 self.report(
                     f"argument '{param.name}' of '{name}' must be {param.type.__name__}, "
@@ -373,6 +453,86 @@ class _Checker:
                     node,
                     module,
                 )
+
+    def use_param(self, key: str, param, name: str, node: ast.Node, module: ast.Module) -> None:
+        """A port of ``name`` inside a parameterised tree uses the parameter ``key``."""
+        slot = (self.tree_name, key)
+        first = self.param_uses.get(slot)
+        if first is None:
+            self.param_uses[slot] = (param.type, param.direction)
+            return
+        kind, direction = first
+        if {kind, param.type} == {int, float}:
+            kind = float
+        elif kind is not param.type:
+            self.report(
+                f"parameter '{key}' of tree '{self.tree_name}' is used as a {kind.__name__} and "
+                f"as a {param.type.__name__} (by '{name}')",
+                node,
+                module,
+            )
+        self.param_uses[slot] = (kind, "out" if "out" in (direction, param.direction) else "in")
+
+    def check_reference_args(self, leaf: ast.Leaf, module: ast.Module) -> None:
+        """Arguments of a reference to a parameterised tree: a literal must suit every use of
+        its parameter (and no use may write it); a key takes the parameter's type."""
+        tree = self.trees.get(leaf.name)
+        if tree is None or len(leaf.args) != len(tree.params):
+            return
+        for param, value in zip(tree.params, leaf.args, strict=True):
+            use = self.param_uses.get((tree.name, param))
+            if use is None:
+                continue
+            kind, direction = use
+            if isinstance(value, ast.Ref):
+                if value.key in self.params_of(leaf):
+                    continue  # passed on from the caller's own parameter
+                from btc.vocabulary import Param
+
+                self.use_key(value.key, Param(param, kind), leaf.name, leaf, module)
+            elif direction == "out":
+                self.report(
+                    f"parameter '{param}' of tree '{tree.name}' is written by the tree: pass a "
+                    f"blackboard key, e.g. {{{param}}}",
+                    leaf,
+                    module,
+                )
+            else:
+                from btc.vocabulary import accepts
+
+                if not accepts(kind, value):
+                    self.report(
+                        f"argument '{param}' of tree '{tree.name}' must be {kind.__name__}, got "
+                        f"{_describe(value)}",
+                        leaf,
+                        module,
+                    )
+
+    def params_of(self, leaf: ast.Leaf) -> tuple[str, ...]:
+        for tree in self.trees.values():
+            if any(n is leaf for n in ast.walk(tree.body)):
+                return tree.params
+        return ()
+
+    def use_key(self, key: str, param, name: str, node: ast.Node, module: ast.Module) -> None:
+        """A port of ``name`` uses the blackboard key ``key``: keys have one type."""
+        first = self.keys.get(key)
+        if first is None:
+            self.keys[key] = (param.type, node, module)
+            return
+        kind, other, _ = first
+        if kind is param.type:
+            return
+        if {kind, param.type} == {int, float}:
+            self.keys[key] = (float, other, module)  # an int is a float
+            return
+        where = f" (line {other.span.line})" if other.span else ""
+        self.report(
+            f"blackboard key {{{key}}} is a {kind.__name__} for '{getattr(other, 'name', '?')}'"
+            f"{where} but '{param.name}' of '{name}' is a {param.type.__name__}",
+            node,
+            module,
+        )
 
     def check_recursion(self, references: dict[str, list[tuple[str, ast.Leaf]]]) -> None:
         # Depth-first search with colours over the reference graph (iterative).
@@ -427,6 +587,8 @@ def _position(d: Diagnostic) -> tuple:
 
 
 def _describe(value: object) -> str:
+    if isinstance(value, ast.Ref):
+        return f"the blackboard key {{{value.key}}}"
     kind = {bool: "bool", int: "int", float: "float", str: "str"}.get(type(value), "?")
     text = repr(value) if not isinstance(value, bool) else ("true" if value else "false")
     return f"{kind} {text}"

@@ -21,9 +21,11 @@ tick.  Leaf functions are reached through generated identifiers (``_L3``), never
 names, and literal arguments are written with ``repr`` after the checker has typed them, so
 nothing in a ``.bt`` file can inject code.
 
-Stateful nodes (``sequence*``, ``fallback*``, ``repeat``, ``retry``, vocabulary decorators) keep
-per-instance state.  A stateful node that was not ticked on the previous tick starts afresh, which
-is what halting does in BehaviorTree.CPP and py_trees when a higher-priority branch takes over.
+Stateful nodes (``sequence*``, ``fallback*``, ``repeat``, ``retry``, vocabulary decorators,
+stateful actions) keep per-instance state and are reached through functions or runner objects
+of their own (btc.runtime); a parent that stops ticking a RUNNING child halts it with the
+child's generated halt code (docs/semantics.md).  Trees without stateful nodes generate no halt
+code at all, so plain-function trees tick as fast as before lifecycles existed.
 """
 
 from __future__ import annotations
@@ -37,8 +39,19 @@ from typing import Any
 
 from btc import ast
 from btc.checker import Program, check
-from btc.errors import BTRuntimeError
+from btc.errors import BTError
 from btc.recursion import deep_call
+from btc.runtime import (
+    ActionRunner,
+    Blackboard,
+    DecoratorRunner,
+    FunctionDecoratorRunner,
+    Place,
+    Port,
+    bad_status,
+    read_port,
+    runtime_error,
+)
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
 
@@ -53,7 +66,7 @@ MAX_EXPR_LEAVES = 4000
 
 _STATUS_NAME = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", RUNNING: "RUNNING"}
 #: Names of the generated namespace that exist before the code runs (safe to bind as defaults).
-_BINDABLE = re.compile(r"\b(_[LD]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_clk|_pos|_seen|_ds)\b")
+_BINDABLE = re.compile(r"\b(_[LADP]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos|_fail|_Exc|_rd)\b")
 
 
 class Code:
@@ -93,7 +106,15 @@ class _Generator:
         self.functions: list[list[str]] = []
         self.names: dict[str, Any] = {}  # generated identifier -> object
         self.leaf_ids: dict[tuple[str, int], str] = {}
-        self.descriptions: list[str] = []  # leaf descriptions for runtime errors
+        self.descriptions: list[Place] = []  # leaf places for runtime errors
+        #: generated runner name -> factory of a fresh runner (one object per tree instance)
+        self.factories: dict[str, Callable[[], Any]] = {}
+        #: halt lines of the node gen() generated last (set by every path through gen)
+        self.last_halt: list[str] = []
+        self.modules = [program.module_of(program.root.name)]
+        #: the text of each leaf call in the generated code -> the places it stands for
+        self.call_places: dict[str, list[Place]] = {}
+        self.later: dict[int, tuple[list, list[list[str]]]] = {}
         self.counter = itertools.count()
         self.slots = 0
         self.parallels = 0
@@ -115,10 +136,42 @@ class _Generator:
             self.names[name] = obj
         return name
 
+    def place(self, node: ast.Leaf | ast.Decorator) -> Place:
+        kind = "decorator" if isinstance(node, ast.Decorator) else self.kind(node)
+        return Place.of(node, kind, self.modules[-1])
+
     def describe(self, node: ast.Node) -> int:
         """Index of ``node`` in the table runtime errors name leaves from."""
-        self.descriptions.append(node)
+        self.descriptions.append(self.place(node))
         return len(self.descriptions) - 1
+
+    def args_text(self, node: ast.Leaf | ast.Decorator) -> str:
+        """The arguments of a call after ``ctx``: literals by ``repr``; an input port
+        ``{key}`` reads the blackboard (``_rd``), an output port passes a :class:`Port`."""
+        if not any(isinstance(a, ast.Ref) for a in node.args):
+            return "".join(", " + repr(a) for a in node.args)
+        entry = self.program.entries[node.name]
+        place = self.place(node)
+        index = None
+        parts = []
+        for param, value in zip(entry.params, node.args, strict=False):
+            if not isinstance(value, ast.Ref):
+                parts.append(repr(value))
+            elif param.direction == "out":
+                parts.append(
+                    self.runner("P", lambda bb, k=value.key, t=param.type: Port(bb, k, t, place))
+                )
+            else:
+                if index is None:
+                    self.descriptions.append(place)
+                    index = len(self.descriptions) - 1
+                parts.append(f"_rd({value.key!r}, {index})")
+        return "".join(", " + p for p in parts)
+
+    def runner(self, prefix: str, factory: Callable[..., Any]) -> str:
+        name = f"_{prefix}{len(self.leaf_ids) + len(self.factories)}"
+        self.factories[name] = factory
+        return name
 
     # -- classification ------------------------------------------------------------------------
 
@@ -150,7 +203,10 @@ class _Generator:
             ):
                 value = True
             elif isinstance(n, ast.Leaf) and n.name in self.program.trees:
-                value = self.stateful(self.program.trees[n.name].body)
+                value = self.stateful(self.program.body_of(n))
+            elif isinstance(n, ast.Leaf):
+                entry = self.program.entries.get(n.name)
+                value = entry is not None and entry.stateful
             else:
                 value = any(self.memo_state.get(id(c), False) for c in n.children)
             self.memo_state[id(n)] = value
@@ -170,10 +226,14 @@ class _Generator:
                     break
                 values[param.name] = repr(value)
             if usable:
-                return "(" + entry.inline.format(ctx="ctx", **values) + ")"
+                text = entry.inline.format(ctx="ctx", **values)
+                self.call_places.setdefault(text, []).append(self.place(leaf))
+                return "(" + text + ")"
         fn = self.ref(entry.function, "L")
-        args = "".join(", " + repr(a) for a in leaf.args)
-        return f"{fn}(ctx{args})"
+        args = self.args_text(leaf)
+        text = f"{fn}(ctx{args})"
+        self.call_places.setdefault(text, []).append(self.place(leaf))
+        return text
 
     def bool_expr(self, node: ast.Node, depth: int = 0) -> str | None:
         """A Python expression true exactly when ``node`` succeeds, if the node can never be
@@ -198,7 +258,11 @@ class _Generator:
             if kind == "condition":
                 return self.call(node)
             if kind == "tree":
-                return self._bool_expr(self.program.trees[node.name].body, depth + 1, leaves)
+                self.modules.append(self.program.module_of(node.name))
+                try:
+                    return self._bool_expr(self.program.body_of(node), depth + 1, leaves)
+                finally:
+                    self.modules.pop()
             return None
         if isinstance(node, ast.Decorator):
             if node.name not in ("not", "force_success", "force_failure"):
@@ -319,54 +383,146 @@ class _Generator:
 
     def gen(self, node: ast.Node, cs: Code, cf: Code, cr: Code, level: int) -> list[str]:
         """Lines (relative indentation) that tick ``node`` and then run the snippet for its
-        status (or leave the function, when the snippet does)."""
+        status (or leave the function, when the snippet does).
+
+        Afterwards :attr:`last_halt` holds the lines that halt this occurrence of ``node``
+        (empty when halting it can do nothing: it keeps no state and has no hooks)."""
         expr = self.bool_expr(node)
         if expr is not None:
+            self.last_halt = []
             return self.gen_bool(expr, cs, cf)
+        if self.stateful(node) and (level > MAX_LEVEL or self.is_atom(node)):
+            call, halt = self.prepare(node)
+            self.last_halt = halt
+            return self.dispatch_call(call, cs, cf, cr, None)
         if level > MAX_LEVEL:
+            self.last_halt = []
             return self.dispatch_call(f"{self.function_for(node)}(ctx)", cs, cf, cr, None)
         if isinstance(node, ast.Leaf):
+            self.last_halt = []
             if self.kind(node) == "tree":
-                body = self.program.trees[node.name].body
-                fn = self.function_for(body)
+                body = self.program.body_of(node)
+                self.modules.append(self.program.module_of(node.name))
+                try:
+                    fn = self.function_for(body)
+                finally:
+                    self.modules.pop()
                 return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
             return self.dispatch_call(self.call(node), cs, cf, cr, self.describe(node))
         if isinstance(node, ast.Decorator):
             if node.name == "not":
                 return self.gen(node.child, cf, cs, cr, level)
-            if node.name in ("force_success", "force_failure"):
-                target = cs if node.name == "force_success" else cf
-                if not target.small:
-                    return self.via_variable(node, cs, cf, cr, level)
-                return self.gen(node.child, target, target, cr, level)
-            return self.dispatch_call(f"{self.decorator_function(node)}(ctx)", cs, cf, cr, None)
+            # force_success / force_failure (the others are atoms)
+            target = cs if node.name == "force_success" else cf
+            if not target.small:
+                return self.via_variable(node, cs, cf, cr, level)
+            return self.gen(node.child, target, target, cr, level)
         if isinstance(node, ast.Sequence | ast.Fallback):
-            if node.memory:
-                fn = self.memory_function(node)
-                return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
             is_seq = isinstance(node, ast.Sequence)
             # The snippets for the statuses that stop early may be copied once per child.
             stops = (cf, cr) if is_seq else (cs, cr)
             if not all(c.small for c in stops):
                 return self.via_variable(node, cs, cf, cr, level)
-            return self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level)
-        if isinstance(node, ast.Parallel) and node.memory:
-            fn = self.parallel_memory_function(node)
-            return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
+            prepared = self.prepare_children(node.children)
+            lines = self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level, prepared)
+            self.last_halt = [line for p in prepared if p for line in p[1]]
+            return lines
         if isinstance(node, ast.Parallel):
             return self.gen_parallel(node, cs, cf, cr, level)
         raise TypeError(f"cannot compile {type(node).__name__}")
+
+    def is_atom(self, node: ast.Node) -> bool:
+        """Nodes with state or hooks of their own: memory nodes, the stateful decorators,
+        stateful leaves, and references (a referenced tree is an instance of its own)."""
+        if isinstance(node, ast.Sequence | ast.Fallback | ast.Parallel):
+            return node.memory
+        if isinstance(node, ast.Decorator):
+            return node.name not in ("not", "force_success", "force_failure")
+        return isinstance(node, ast.Leaf)
+
+    def prepare_children(self, children) -> list[tuple[str, list[str]] | None]:
+        """For each child that can be halted, the expression ticking it and its halt lines;
+        generated before the parent's code, which needs the halt lines of later children."""
+        return [
+            self.prepare(c) if self.stateful(c) and self.bool_expr(c) is None else None
+            for c in children
+        ]
+
+    def halts_after(self, prepared: list) -> list[list[str]]:
+        """For each child index, the halt lines of the children after it (computed once per
+        children list: a 100,000-wide fallback must not cost n² here)."""
+        key = id(prepared)
+        cached = self.later.get(key)
+        if cached is not None and cached[0] is prepared:
+            return cached[1]
+        out: list[list[str]] = [[] for _ in prepared]
+        acc: list[str] = []
+        for i in range(len(prepared) - 1, -1, -1):
+            out[i] = acc
+            p = prepared[i]
+            if p and p[1]:
+                acc = p[1] + acc
+        self.later[key] = (prepared, out)
+        return out
+
+    def prepare(self, node: ast.Node) -> tuple[str, list[str]]:
+        """(expression ticking this occurrence of ``node``, lines halting it)."""
+        if isinstance(node, ast.Leaf):
+            if node.name in self.program.trees:
+                body = self.program.body_of(node)
+                self.modules.append(self.program.module_of(node.name))
+                try:
+                    return self.prepare(body)
+                finally:
+                    self.modules.pop()
+            entry = self.program.entries[node.name]
+            place = self.place(node)
+            name = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
+            args = self.args_text(node)
+            return f"{name}(ctx{args})", [f"{name}.halt(ctx)"]
+        if isinstance(node, ast.Sequence | ast.Fallback) and node.memory:
+            name, halt = self.memory_function(node)
+        elif isinstance(node, ast.Parallel) and node.memory:
+            name, halt = self.parallel_memory_function(node)
+        elif self.is_atom(node):
+            name, halt = self.decorator_function(node)
+        else:
+            name = f"_n{next(self.counter)}"
+            halts: list[list[str]] = []
+
+            def body() -> list[str]:
+                lines = self.gen(node, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
+                halts.append(self.last_halt)
+                return lines
+
+            self.define(name, body)
+            halt = self.halt_function(name, halts[0])
+        return f"{name}(ctx)", ([f"{halt}(ctx)"] if halt else [])
+
+    def halt_function(self, name: str, lines: list[str]) -> str | None:
+        """Define ``<name>_halt(ctx)`` running ``lines``; None when there is nothing to halt."""
+        if not lines:
+            return None
+        self.define(f"{name}_halt", lambda: list(lines))
+        return f"{name}_halt"
 
     def via_variable(self, node, cs, cf, cr, level) -> list[str]:
         """Tick ``node`` into ``s``, then branch once on it (keeps long snippets single)."""
         lines = self.gen(node, ASSIGN[SUCCESS], ASSIGN[FAILURE], ASSIGN[RUNNING], level)
         return lines + self.dispatch_var(cs, cf, cr)
 
-    def gen_chain(self, children, start, is_seq, cs, cf, cr, level) -> list[str]:
+    def gen_child(self, child, prepared, cs, cf, cr, level) -> list[str]:
+        if prepared is not None:
+            return self.dispatch_call(prepared[0], cs, cf, cr, None)
+        return self.gen(child, cs, cf, cr, level)
+
+    def gen_chain(self, children, start, is_seq, cs, cf, cr, level, prepared) -> list[str]:
         """Children of a reactive sequence (``is_seq``) or fallback from ``start`` on.
 
         For a sequence the child status that continues is SUCCESS and the one that stops is
-        FAILURE; for a fallback it is the other way round.  RUNNING always stops."""
+        FAILURE; for a fallback it is the other way round.  RUNNING always stops.  Where a
+        child stops the node, the children after it are halted (after it was ticked, before
+        the node returns: docs/semantics.md)."""
         go, stop_code = (SUCCESS, cf) if is_seq else (FAILURE, cs)
         done_code = cs if is_seq else cf  # every child continued
         lines: list[str] = []
@@ -374,16 +530,27 @@ class _Generator:
         n = len(children)
         if n == 0:
             return list(done_code.lines)
+
+        later = self.halts_after(prepared)
+
+        def halted(code: Code, after: int) -> Code:
+            halt = later[after]
+            if not halt:
+                return code
+            return Code(halt + list(code.lines), code.exits, code.small and len(halt) <= 2)
+
         while True:
             child = children[i]
+            p = prepared[i]
             if i == n - 1:
-                return lines + self.gen(child, cs, cf, cr, level)
+                return lines + self.gen_child(child, p, cs, cf, cr, level)
+            stop_i, cr_i = halted(stop_code, i), halted(cr, i)
             if stop_code.exits and cr.exits:
                 # Splice: stopping leaves the function, continuing falls through to the next child.
                 if is_seq:
-                    lines += self.gen(child, EMPTY, cf, cr, level)
+                    lines += self.gen_child(child, p, EMPTY, stop_i, cr_i, level)
                 else:
-                    lines += self.gen(child, cs, EMPTY, cr, level)
+                    lines += self.gen_child(child, p, stop_i, EMPTY, cr_i, level)
                 i += 1
                 continue
             if level >= MAX_LEVEL:
@@ -391,14 +558,21 @@ class _Generator:
                 self.define(
                     name,
                     lambda start=i: self.gen_chain(
-                        children, start, is_seq, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1
+                        children,
+                        start,
+                        is_seq,
+                        RET[SUCCESS],
+                        RET[FAILURE],
+                        RET[RUNNING],
+                        1,
+                        prepared,
                     ),
                 )
                 return lines + self.dispatch_call(f"{name}(ctx)", cs, cf, cr, None)
             # Nest the rest of the chain under the branch where the child continued.
             exprs = []
             j = i
-            while j < n - 1 and len(exprs) < 64:
+            while j < n - 1 and len(exprs) < 64 and prepared[j] is None:
                 e = self.bool_expr(children[j])
                 if e is None:
                     break
@@ -408,32 +582,38 @@ class _Generator:
                 test = " and ".join(exprs) if is_seq else "not (" + " or ".join(exprs) + ")"
                 if len(exprs) == 1 and not is_seq:
                     test = f"not {exprs[0]}"
-                rest = self.gen_chain(children, j, is_seq, cs, cf, cr, level + 1)
+                rest = self.gen_chain(children, j, is_seq, cs, cf, cr, level + 1, prepared)
                 lines += [f"if {test}:"] + (_indent(rest) if rest else ["    pass"])
-                if stop_code:
-                    lines += ["else:"] + _body(stop_code)
+                stop_j = halted(stop_code, j - 1)
+                if stop_j:
+                    lines += ["else:"] + _body(stop_j)
                 return lines
-            rest_lines = self.gen_chain(children, i + 1, is_seq, cs, cf, cr, level + 1)
+            rest_lines = self.gen_chain(children, i + 1, is_seq, cs, cf, cr, level + 1, prepared)
             rest = Code(rest_lines, exits=False, small=False)
             if is_seq:
-                return lines + self.gen(child, rest, cf, cr, level + 1)
-            return lines + self.gen(child, cs, rest, cr, level + 1)
+                return lines + self.gen_child(child, p, rest, stop_i, cr_i, level + 1)
+            return lines + self.gen_child(child, p, stop_i, rest, cr_i, level + 1)
 
     def gen_parallel(self, node: ast.Parallel, cs, cf, cr, level) -> list[str]:
+        """Every child is ticked; when the node completes, the children still RUNNING are
+        halted, left to right (BehaviorTree.CPP's ``Parallel`` does the same)."""
         k = self.parallels
         self.parallels += 1
         ok, ko = f"_ok{k}", f"_ko{k}"
         lines = [f"{ok} = 0", f"{ko} = 0"]
         count_s = Code([f"{ok} += 1"])
         count_f = Code([f"{ko} += 1"])
-        for child in node.children:
-            lines += self.gen(child, count_s, count_f, EMPTY, level)
+        prepared = self.prepare_children(node.children)
+        for child, p in zip(node.children, prepared, strict=True):
+            lines += self.gen_child(child, p, count_s, count_f, EMPTY, level)
+        halt = [line for p in prepared if p for line in p[1]]
         n = len(node.children)
         m = node.threshold
-        lines += [f"if {ok} >= {m}:"] + _body(cs)
-        lines += [f"elif {ko} > {n - m}:"] + _body(cf)
+        lines += [f"if {ok} >= {m}:"] + _indent(halt) + _body(cs)
+        lines += [f"elif {ko} > {n - m}:"] + _indent(halt) + _body(cf)
         if cr:
             lines += ["else:"] + _body(cr)
+        self.last_halt = halt
         return lines
 
     # -- stateful nodes ------------------------------------------------------------------------
@@ -442,73 +622,66 @@ class _Generator:
         self.slots += 1
         return self.slots - 1
 
-    def memory_function(self, node: ast.Sequence | ast.Fallback) -> str:
-        """``sequence*`` / ``fallback*``: resume at the child that was RUNNING."""
+    def memory_function(self, node: ast.Sequence | ast.Fallback) -> tuple[str, str | None]:
+        """``sequence*`` / ``fallback*``: resume at the child that was RUNNING.  Only that
+        child can be RUNNING, and it is the first one ticked, so ticking never halts; halting
+        the node halts its children and sends it back to the first."""
         k = self.slot()
         name = f"_n{next(self.counter)}"
         is_seq = isinstance(node, ast.Sequence)
-        prologue = [
-            "t = _clk[0]",
-            f"if _seen[{k}] < t - 1:",
-            f"    _pos[{k}] = 0",
-            f"_seen[{k}] = t",
-            f"i = _pos[{k}]",
-        ]
+        prepared = self.prepare_children(node.children)
 
         def body() -> list[str]:
             lines: list[str] = []
             final = "SUCCESS" if is_seq else "FAILURE"
-            for j, child in enumerate(node.children):
+            for j, (child, p) in enumerate(zip(node.children, prepared, strict=True)):
                 running = Code([f"_pos[{k}] = {j}", "return RUNNING"], exits=True)
                 if is_seq:
                     stop = Code([f"_pos[{k}] = 0", "return FAILURE"], exits=True)
-                    inner = self.gen(child, EMPTY, stop, running, 2)
+                    inner = self.gen_child(child, p, EMPTY, stop, running, 2)
                 else:
                     stop = Code([f"_pos[{k}] = 0", "return SUCCESS"], exits=True)
-                    inner = self.gen(child, stop, EMPTY, running, 2)
+                    inner = self.gen_child(child, p, stop, EMPTY, running, 2)
                 lines += [f"if i <= {j}:"] + (_indent(inner) if inner else ["    pass"])
             return lines + [f"_pos[{k}] = 0", f"return {final}"]
 
-        self.define(name, body, prologue)
-        return name
+        self.define(name, body, [f"i = _pos[{k}]"])
+        halt = [line for p in prepared if p for line in p[1]] + [f"_pos[{k}] = 0"]
+        return name, self.halt_function(name, halt)
+
+    def child_call(self, child: ast.Node) -> tuple[str, list[str]]:
+        if self.stateful(child) and self.bool_expr(child) is None:
+            return self.prepare(child)
+        return f"{self.function_for(child)}(ctx)", []
 
     # BehaviorTree.CPP's forms (docs/semantics.md; btc.interpreter has the plain version).
 
-    def parallel_memory_function(self, node: ast.Parallel) -> str:
+    def parallel_memory_function(self, node: ast.Parallel) -> tuple[str, str | None]:
         """``parallel*``: finished children are remembered in a bit mask (slot k), successes
-        and failures counted in slots k+1 and k+2; deciding halts the children still running,
-        i.e. marks the slots of their subtrees as not ticked, so they start afresh."""
+        and failures counted in slots k+1 and k+2; deciding zeroes them and halts the
+        children still running, left to right; halting the node halts its running children
+        and zeroes them too."""
         name = f"_n{next(self.counter)}"
         k = self.slot()
         self.slot()
         self.slot()
         n = len(node.children)
         m = node.threshold
-        prologue = [
-            "t = _clk[0]",
-            f"if _seen[{k}] < t - 1:",
-            f"    _pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0",
-            f"_seen[{k}] = t",
-        ]
+        calls = [self.child_call(c) for c in node.children]
+        zero = f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0"
+        halt_running: list[str] = []
+        for i, (_, child_halt) in enumerate(calls):
+            if child_halt:
+                halt_running += [f"if not d & {1 << i}:"] + _indent(child_halt)
+        decide = ([f"d = _pos[{k}]"] if halt_running else []) + [zero] + halt_running
 
         def body() -> list[str]:
-            children, halt = [], []
-            for i, c in enumerate(node.children):
-                first = self.slots
-                children.append(self.function_for(c))
-                last = self.slots
-                if last > first:  # halt the children still running: they start afresh
-                    halt += [
-                        f"if not _pos[{k}] & {1 << i}:",
-                        f"    _seen[{first}:{last}] = (-2,) * {last - first}",
-                    ]
-            halt.append(f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0")
             lines: list[str] = []
-            for i, child in enumerate(children):
+            for i, (expr, _) in enumerate(calls):
                 bit = 1 << i
                 lines += [
                     f"if not _pos[{k}] & {bit}:",
-                    f"    s = {child}(ctx)",
+                    f"    s = {expr}",
                     "    if s is SUCCESS:",
                     f"        _pos[{k}] |= {bit}",
                     f"        _pos[{k + 1}] += 1",
@@ -516,32 +689,29 @@ class _Generator:
                     f"        _pos[{k}] |= {bit}",
                     f"        _pos[{k + 2}] += 1",
                     f"if _pos[{k + 1}] >= {m}:",
-                    *_indent(halt),
+                    *_indent(decide),
                     "    return SUCCESS",
                     f"if {n} - _pos[{k + 2}] < {m} or _pos[{k + 2}] == {n - m + 1}:",
-                    *_indent(halt),
+                    *_indent(decide),
                     "    return FAILURE",
                 ]
             return lines + ["return RUNNING"]
 
-        self.define(name, body, prologue)
-        return name
+        self.define(name, body)
+        # Halting: the running children (post-order: children first), then the counters.
+        halt = [f"d = _pos[{k}]"] + halt_running + [zero] if halt_running else [zero]
+        return name, self.halt_function(name, halt)
 
-    def repeat_same_tick_function(self, node: ast.Decorator) -> str:
-        """``repeat*`` / ``retry*``: the count in slot k; slot k+1 holds 1 + the tick on which
-        the child last returned RUNNING (0: it is idle)."""
+    def repeat_same_tick_function(self, node: ast.Decorator) -> tuple[str, str | None]:
+        """``repeat*`` / ``retry*``: the count in slot k; slot k+1 is 1 while the child is
+        RUNNING.  The child is never halted while ticking (it completed whenever the node
+        stops ticking it); halting the node halts the child and zeroes both slots."""
         name = f"_n{next(self.counter)}"
         k = self.slot()
         self.slot()
-        child = self.function_for(node.child)
+        child, child_halt = self.child_call(node.child)
         (limit,) = node.args
         win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat*" else ("FAILURE", "SUCCESS")
-        prologue = [
-            "t = _clk[0]",
-            f"if _seen[{k}] < t - 1:",
-            f"    _pos[{k}] = _pos[{k + 1}] = 0",
-            f"_seen[{k}] = t",
-        ]
         done = (
             [f"    if _pos[{k}] >= {limit}:", f"        _pos[{k}] = 0", f"        return {win}"]
             if limit != -1
@@ -549,10 +719,10 @@ class _Generator:
         )
         body = [
             "while True:",
-            f"    w = _pos[{k + 1}] == t",
-            f"    s = {child}(ctx)",
+            f"    w = _pos[{k + 1}]",
+            f"    s = {child}",
             "    if s is RUNNING:",
-            f"        _pos[{k + 1}] = t + 1",
+            f"        _pos[{k + 1}] = 1",
             "        return RUNNING",
             f"    _pos[{k + 1}] = 0",
             f"    if s is {lose}:",
@@ -563,22 +733,21 @@ class _Generator:
             "    if not w:",
             "        return RUNNING",
         ]
-        self.define(name, lambda: body, prologue)
-        return name
+        self.define(name, lambda: body)
+        halt = child_halt + [f"_pos[{k}] = _pos[{k + 1}] = 0"]
+        return name, self.halt_function(name, halt)
 
-    def decorator_function(self, node: ast.Decorator) -> str:
+    def decorator_function(self, node: ast.Decorator) -> tuple[str, str | None]:
         if node.name in ("repeat*", "retry*"):
             return self.repeat_same_tick_function(node)
         name = f"_n{next(self.counter)}"
-        k = self.slot()
-        child = self.function_for(node.child)
-        prologue = ["t = _clk[0]", f"if _seen[{k}] < t - 1:"]
         if node.name in ("repeat", "retry"):
+            k = self.slot()
+            child, child_halt = self.child_call(node.child)
             (count,) = node.args
-            prologue += [f"    _pos[{k}] = 0", f"_seen[{k}] = t"]
             win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat" else ("FAILURE", "SUCCESS")
             body = [
-                f"s = {child}(ctx)",
+                f"s = {child}",
                 f"if s is {win}:",
                 f"    _pos[{k}] += 1",
                 f"    if _pos[{k}] >= {count}:",
@@ -589,30 +758,40 @@ class _Generator:
                 f"    _pos[{k}] = 0",
                 "return s",
             ]
+            self.define(name, lambda: body)
+            return name, self.halt_function(name, child_halt + [f"_pos[{k}] = 0"])
+        entry = self.program.entries[node.name]
+        place = self.place(node)
+        if entry.stateful:
+            runner = self.runner("D", lambda cls=entry.function: DecoratorRunner(cls, place))
         else:
-            entry = self.program.entries[node.name]
-            fn = self.ref(entry.function, "D")
-            args = "".join(", " + repr(a) for a in node.args)
-            check = self.describe(node)
-            prologue += [f"    _ds[{k}].clear()", f"_seen[{k}] = t"]
-            body = [
-                f"s = {fn}(ctx, lambda: {child}(ctx), _ds[{k}]{args})",
-                f"return s if s.__class__ is _Status else _bad(s, {check})",
-            ]
-        self.define(name, lambda: body, prologue)
-        return name
+            runner = self.runner("D", lambda fn=entry.function: FunctionDecoratorRunner(fn, place))
+        child, child_halt = self.child_call(node.child)
+        args = self.args_text(node)
+        body = [f"s = {runner}(ctx, lambda: {child}{args})"]
+        if child_halt:
+            # A decorator that completes leaves no RUNNING child behind (docs/semantics.md).
+            body += ["if s is not RUNNING:"] + _indent(child_halt)
+        body += ["return s"]
+        self.define(name, lambda: body)
+        halt = [f"if {runner}.active:"] + _indent(child_halt) + [f"    {runner}.halt(ctx)"]
+        return name, self.halt_function(name, halt)
 
     # -- program -------------------------------------------------------------------------------
 
     def generate(self) -> str:
         root = self.program.root.body
+        halts: list[list[str]] = []
 
         def body() -> list[str]:
             lines = self.gen(root, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
-            # The clock that tells stateful nodes whether they were ticked on the previous tick.
-            return (["_clk[0] += 1"] if self.slots else []) + lines
+            halts.append(self.last_halt)
+            # A leaf that raises becomes a BTRuntimeError naming it (try costs nothing until
+            # something is raised, CPython >= 3.11).
+            return ["try:"] + _indent(lines) + ["except _Exc as e:", "    _fail(e)"]
 
         self.define("_tick", body)
+        self.define("_halt", lambda: halts[0] or ["return None"])
         header = [
             "# Generated by btc from "
             + repr(self.program.module.filename or "<string>")
@@ -622,30 +801,274 @@ class _Generator:
         return "\n".join(header + [line for fn in self.functions for line in fn]) + "\n"
 
 
+class _TracedGenerator(_Generator):
+    """The code of a traced tree (``btc.compile(..., trace=True)``): one function per node,
+    each recording its status under its node id (``_rec``) and each halted stateful leaf or
+    decorator (``_halted``); the same rules as the fast code and the interpreter, written as
+    plainly as the interpreter (tests compare all three)."""
+
+    def __init__(self, program: Program) -> None:
+        super().__init__(program, inline=False)
+
+    def generate(self) -> str:
+        root = self.program.root
+        fn, halt = self.node_fn(root.body, root.name, ())
+        self.define(
+            "_tick",
+            lambda: ["try:", f"    return {fn}(ctx)", "except _Exc as e:", "    _fail(e)"],
+        )
+        self.define("_halt", lambda: [f"{halt}(ctx)"] if halt else ["return None"])
+        header = ["# Generated by btc (traced) from " + repr(self.program.module.filename)]
+        return "\n".join(header + [line for fn in self.functions for line in fn]) + "\n"
+
+    def node_fn(self, node: ast.Node, tree: str, path: tuple) -> tuple[str, str | None]:
+        """(name of the function ticking ``node``, name of the function halting it or None)."""
+        name = f"_n{next(self.counter)}"
+        node_id = f"{tree}:{'.'.join(map(str, path))}"
+        lines, halt = self.node_body(node, tree, path, node_id)
+        self.define(f"{name}_body", lambda: lines)
+        self.define(name, lambda: [f"s = {name}_body(ctx)", f"_rec[{node_id!r}] = s", "return s"])
+        return name, self.halt_function(name, halt)
+
+    def children_fns(self, node, tree, path):
+        return [self.node_fn(c, tree, (*path, i)) for i, c in enumerate(node.children)]
+
+    @staticmethod
+    def halts(fns) -> list[str]:
+        return [f"{h}(ctx)" for _, h in fns if h]
+
+    def node_body(self, node, tree, path, node_id) -> tuple[list[str], list[str]]:
+        if isinstance(node, ast.Leaf):
+            kind = self.kind(node)
+            if kind == "tree":
+                self.modules.append(self.program.module_of(node.name))
+                try:
+                    fn, halt = self.node_fn(self.program.body_of(node), node.name, ())
+                finally:
+                    self.modules.pop()
+                return [f"return {fn}(ctx)"], [f"{halt}(ctx)"] if halt else []
+            entry = self.program.entries[node.name]
+            args = self.args_text(node)
+            if entry.stateful:
+                place = self.place(node)
+                runner = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
+                halt = [f"if {runner}.halt(ctx):", f"    _halted.append({node_id!r})"]
+                return [f"return {runner}(ctx{args})"], halt
+            call = self.call(node)
+            d = self.describe(node)
+            if kind == "condition":
+                return [
+                    f"v = {call}",
+                    f"if v.__class__ is _Status: _bad(v, {d})",
+                    "return SUCCESS if v else FAILURE",
+                ], []
+            return [f"s = {call}", f"return s if s.__class__ is _Status else _bad(s, {d})"], []
+        if isinstance(node, ast.Sequence | ast.Fallback):
+            go = "SUCCESS" if isinstance(node, ast.Sequence) else "FAILURE"
+            fns = self.children_fns(node, tree, path)
+            lines: list[str] = []
+            if not node.memory:
+                for i, (fn, _) in enumerate(fns):
+                    lines += [f"s = {fn}(ctx)", f"if s is not {go}:"]
+                    lines += _indent(self.halts(fns[i + 1 :]) + ["return s"])
+                return lines + [f"return {go}"], self.halts(fns)
+            k = self.slot()
+            lines = [f"i = _pos[{k}]"]
+            for j, (fn, _) in enumerate(fns):
+                lines += [
+                    f"if i <= {j}:",
+                    f"    s = {fn}(ctx)",
+                    "    if s is RUNNING:",
+                    f"        _pos[{k}] = {j}",
+                    "        return s",
+                    f"    if s is not {go}:",
+                    f"        _pos[{k}] = 0",
+                    "        return s",
+                ]
+            return lines + [f"_pos[{k}] = 0", f"return {go}"], self.halts(fns) + [f"_pos[{k}] = 0"]
+        if isinstance(node, ast.Parallel) and node.memory:
+            fns = self.children_fns(node, tree, path)
+            n, m = len(fns), node.threshold
+            k = self.slot()
+            self.slot()
+            self.slot()
+            zero = f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0"
+            halt_running = [f"d = _pos[{k}]"]
+            for i, (_, h) in enumerate(fns):
+                if h:
+                    halt_running += [f"if not d & {1 << i}:", f"    {h}(ctx)"]
+            lines = []
+            for i, (fn, _) in enumerate(fns):
+                bit = 1 << i
+                lines += [
+                    f"if not _pos[{k}] & {bit}:",
+                    f"    s = {fn}(ctx)",
+                    "    if s is SUCCESS:",
+                    f"        _pos[{k}] |= {bit}",
+                    f"        _pos[{k + 1}] += 1",
+                    "    elif s is FAILURE:",
+                    f"        _pos[{k}] |= {bit}",
+                    f"        _pos[{k + 2}] += 1",
+                    "ok, ko = " + f"_pos[{k + 1}], _pos[{k + 2}]",
+                    f"s = SUCCESS if ok >= {m} else FAILURE if {n} - ko < {m} or ko == {n - m + 1}"
+                    " else RUNNING",
+                    "if s is not RUNNING:",
+                    *_indent(halt_running[:1] + [zero] + halt_running[1:]),
+                    "    return s",
+                ]
+            return lines + ["return RUNNING"], halt_running + [zero]
+        if isinstance(node, ast.Parallel):
+            fns = self.children_fns(node, tree, path)
+            n, m = len(fns), node.threshold
+            lines = ["ok = 0", "ko = 0"]
+            for fn, _ in fns:
+                lines += [f"s = {fn}(ctx)", "if s is SUCCESS:", "    ok += 1"]
+                lines += ["elif s is FAILURE:", "    ko += 1"]
+            lines += [f"s = SUCCESS if ok >= {m} else FAILURE if ko > {n - m} else RUNNING"]
+            halt = self.halts(fns)
+            if halt:
+                lines += ["if s is not RUNNING:"] + _indent(halt)
+            return lines + ["return s"], halt
+        assert isinstance(node, ast.Decorator)
+        ((fn, child_halt),) = self.children_fns(node, tree, path)
+        halt = [f"{child_halt}(ctx)"] if child_halt else []
+        if node.name in ("not", "force_success", "force_failure"):
+            lines = [f"s = {fn}(ctx)", "if s is RUNNING:", "    return s"]
+            if node.name == "not":
+                return lines + ["return FAILURE if s is SUCCESS else SUCCESS"], halt
+            return lines + ["return " + node.name.split("_")[1].upper()], halt
+        if node.name in ("repeat*", "retry*"):
+            k = self.slot()
+            self.slot()
+            win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat*" else ("FAILURE", "SUCCESS")
+            limit = node.args[0]
+            lines = [
+                "while True:",
+                f"    w = _pos[{k + 1}]",
+                f"    s = {fn}(ctx)",
+                "    if s is RUNNING:",
+                f"        _pos[{k + 1}] = 1",
+                "        return s",
+                f"    _pos[{k + 1}] = 0",
+                f"    if s is {lose}:",
+                f"        _pos[{k}] = 0",
+                "        return s",
+                f"    _pos[{k}] += 1",
+                f"    if {limit} != -1 and _pos[{k}] >= {limit}:",
+                f"        _pos[{k}] = 0",
+                f"        return {win}",
+                "    if not w:",
+                "        return RUNNING",
+            ]
+            return lines, halt + [f"_pos[{k}] = _pos[{k + 1}] = 0"]
+        if node.name in ("repeat", "retry"):
+            k = self.slot()
+            win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat" else ("FAILURE", "SUCCESS")
+            lines = [
+                f"s = {fn}(ctx)",
+                f"if s is {win}:",
+                f"    _pos[{k}] += 1",
+                f"    if _pos[{k}] >= {node.args[0]}:",
+                f"        _pos[{k}] = 0",
+                f"        return {win}",
+                "    return RUNNING",
+                f"if s is {lose}:",
+                f"    _pos[{k}] = 0",
+                "return s",
+            ]
+            return lines, halt + [f"_pos[{k}] = 0"]
+        entry = self.program.entries[node.name]
+        place = self.place(node)
+        if entry.stateful:
+            runner = self.runner("D", lambda cls=entry.function: DecoratorRunner(cls, place))
+        else:
+            runner = self.runner("D", lambda f=entry.function: FunctionDecoratorRunner(f, place))
+        args = self.args_text(node)
+        lines = [f"s = {runner}(ctx, lambda: {fn}(ctx){args})"]
+        if halt:
+            lines += ["if s is not RUNNING:"] + _indent(halt)
+        own = [f"if {runner}.active:"] + _indent(halt)
+        own += [f"    if {runner}.halt(ctx):", f"        _halted.append({node_id!r})"]
+        return lines + ["return s"], own
+
+
 class Blueprint:
     """The compiled code of one program: instantiate it for each independent tree."""
 
-    def __init__(self, program: Program, inline: bool = True) -> None:
+    def __init__(self, program: Program, inline: bool = True, trace: bool = False) -> None:
         self.program = program
-        gen = _Generator(program, inline)
+        self.traced = trace
+        gen = _TracedGenerator(program) if trace else _Generator(program, inline)
         depth = max(ast.depth(t.body) for t in program.trees.values())
         self.source = deep_call(gen.generate, depth=depth // 4)
         self.slots = gen.slots
         self.descriptions = gen.descriptions
         self.names = gen.names
-        filename = f"<btc {program.module.filename or 'string'}:{program.root.name}>"
+        self.factories = gen.factories
+        self.call_places = gen.call_places
+        traced = " traced" if trace else ""
+        filename = f"<btc {program.module.filename or 'string'}:{program.root.name}{traced}>"
+        self.filename = filename
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
         self.code = deep_call(builtins.compile, self.source, filename, "exec")
 
+    def locate(self, error: BaseException) -> tuple[Place, Any] | None:
+        """The leaf an exception raised in this tree's code came from, found from where the
+        generated code was when it was raised (its line and column, CPython >= 3.11), and
+        the status a condition returned, if that was the trouble (a Status has no truth
+        value)."""
+        tb = error.__traceback__
+        frames = []
+        while tb is not None:
+            frames.append(tb)
+            tb = tb.tb_next
+        inside = [i for i, t in enumerate(frames) if t.tb_frame.f_code.co_filename == self.filename]
+        if not inside:
+            return None
+        here = frames[inside[-1]]
+        callee = frames[inside[-1] + 1].tb_frame if inside[-1] + 1 < len(frames) else None
+        segment = _segment(self.source, here)
+        truth = None
+        if callee is not None and callee.f_code is Status.__bool__.__code__:
+            truth = callee.f_locals.get("self")
+        candidates = [t for t in self.call_places if segment and t in segment]
+        if callee is not None and truth is None:
+            named = [
+                t
+                for t in candidates
+                if getattr(self.names.get(t.split("(", 1)[0]), "__code__", None) is callee.f_code
+            ]
+            candidates = named or candidates
+        if not candidates:
+            return None
+        # The innermost call of the segment: the longest text is the whole expression's.
+        text = min(candidates, key=len) if truth is None else candidates[0]
+        return self.call_places[text][0], truth
+
     def instantiate(self) -> dict[str, Any]:
         descriptions = self.descriptions
+        blackboard = Blackboard(self.program.key_types)
+
+        def rd(key: str, index: int) -> Any:
+            try:
+                return blackboard.data[key]
+            except KeyError:
+                return read_port(blackboard, key, descriptions[index])
 
         def bad(value: Any, index: int) -> Status:
-            node = descriptions[index]
-            raise BTRuntimeError(
-                f"'{node.name}' returned {value!r}, not a btc.Status "
-                "(actions return Status.SUCCESS, FAILURE or RUNNING)"
-            )
+            raise bad_status(descriptions[index], value)
+
+        def fail(error: BaseException) -> None:
+            # A tree too deep for the stack is not a leaf's fault (nor is memory running out).
+            if isinstance(error, BTError | RecursionError | MemoryError):
+                raise error
+            found = self.locate(error)
+            if found is None:
+                raise error
+            place, truth = found
+            if isinstance(truth, Status):
+                raise bad_status(place, truth) from None
+            raise runtime_error(place, f"raised {type(error).__name__}: {error}") from error
 
         ns: dict[str, Any] = {
             "__builtins__": {},
@@ -654,25 +1077,69 @@ class Blueprint:
             "RUNNING": RUNNING,
             "_Status": Status,
             "_bad": bad,
-            "_clk": [0],
+            "_fail": fail,
+            "_Exc": Exception,
             "_pos": [0] * self.slots,
-            "_seen": [0] * self.slots,
-            "_ds": [{} for _ in range(self.slots)],
+            "_rec": {},
+            "_halted": [],
+            "_bb": blackboard,
+            "_rd": rd,
         }
         ns.update(self.names)
+        for name, factory in self.factories.items():
+            ns[name] = factory(blackboard) if name.startswith("_P") else factory()
         exec(self.code, ns)
         return ns
 
 
 class Tree:
-    """A compiled behavior tree.  ``tree.tick(ctx)`` ticks the root once and returns its status;
-    ``tree.reset()`` forgets all memory (memory nodes, repeat/retry counters)."""
+    """A compiled behavior tree.
+
+    ``tree.tick(ctx)`` ticks the root once and returns its status; ``tree.halt(ctx)`` halts
+    every node that is RUNNING (their ``halt`` hooks run, docs/semantics.md gives the order);
+    ``tree.reset()`` forgets all state (memory nodes, counters, stateful nodes' objects) without
+    running hooks."""
 
     def __init__(self, blueprint: Blueprint) -> None:
         self.blueprint = blueprint
         self._ns = blueprint.instantiate()
+        self._observers: list[Callable[[Any], Any]] = []
+        self._ticks = 0
+        #: the :class:`btc.trace.TickRecord` of the last tick (traced trees only)
+        self.last_record: Any = None
         # The generated function itself: no wrapper between the caller and the tree.
         self.tick: Callable[[Any], Status] = self._ns["_tick"]
+        if blueprint.traced:
+            self.tick = self._traced_tick
+
+    def observe(self, observer: Callable[[Any], Any]) -> Callable[[Any], Any]:
+        """Call ``observer(record)`` after every tick with a :class:`btc.trace.TickRecord`
+        (node statuses and halts); needs a tree compiled with ``trace=True``."""
+        if not self.blueprint.traced:
+            raise ValueError(
+                "observe() needs a traced tree: btc.compile(..., trace=True) (the fast code "
+                "records nothing, so that plain trees tick at full speed)"
+            )
+        self._observers.append(observer)
+        return observer
+
+    @property
+    def last_statuses(self) -> dict[str, Status]:
+        """Node id -> status on the last tick (traced trees; as ``Interpreter``'s)."""
+        return self.last_record.statuses if self.last_record is not None else {}
+
+    def _traced_tick(self, ctx: Any) -> Status:
+        from btc.trace import TickRecord
+
+        ns = self._ns
+        ns["_rec"] = statuses = {}
+        ns["_halted"] = halted = []
+        status = ns["_tick"](ctx)
+        self._ticks += 1
+        self.last_record = record = TickRecord(self._ticks, status, statuses, halted)
+        for observer in self._observers:
+            observer(record)
+        return status
 
     @property
     def program(self) -> Program:
@@ -691,13 +1158,31 @@ class Tree:
         """The generated Python source (for reading; it is already compiled)."""
         return self.blueprint.source
 
+    @property
+    def blackboard(self) -> Blackboard:
+        """This tree's blackboard (what its ``{key}`` ports read and write)."""
+        return self._ns["_bb"]
+
+    def halt(self, ctx: Any = None) -> None:
+        """Halt the nodes that are RUNNING, as a parent halts a child it stops ticking."""
+        if not self.blueprint.traced:
+            self._ns["_halt"](ctx)
+            return
+        from btc.trace import TickRecord
+
+        self._ns["_halted"] = halted = []
+        self._ns["_halt"](ctx)
+        record = TickRecord(self._ticks, None, {}, halted)
+        for observer in self._observers:
+            observer(record)
+
     def reset(self) -> None:
+        self._ticks = 0
+        self.last_record = None
         ns = self._ns
-        ns["_clk"][0] = 0
         ns["_pos"][:] = [0] * self.blueprint.slots
-        ns["_seen"][:] = [0] * self.blueprint.slots
-        for d in ns["_ds"]:
-            d.clear()
+        for name in self.blueprint.factories:
+            ns[name].reset()
 
     def copy(self) -> Tree:
         """An independent tree with the same code and fresh state."""
@@ -708,17 +1193,41 @@ class Tree:
         return f"<btc.Tree {self.root.name!r} of {size} nodes>"
 
     def _repr_svg_(self) -> str | None:  # Jupyter: the picture of the whole program
-        try:
-            from btc.render import to_svg
-
-            return to_svg(self)
-        except Exception:  # no dot binary: Jupyter falls back to repr
-            return None
+        return program_svg(self.program)
 
 
-def compile_program(program: Program, *, inline: bool = True) -> Tree:
+def program_svg(program: Program) -> str | None:
+    """The picture of a checked program, its leaves drawn as what the checker resolved them
+    to (with the vocabularies the tree was compiled with), or None without graphviz."""
+    try:
+        from btc.render import to_svg
+
+        return to_svg(program.module, kinds=program.kind)
+    except Exception:  # no dot binary: Jupyter falls back to repr
+        return None
+
+
+def _segment(source: str, tb: Any) -> str:
+    """The source text of the instruction a traceback entry stopped at."""
+    code = tb.tb_frame.f_code
+    try:
+        positions = list(code.co_positions())
+        line, end_line, col, end_col = positions[tb.tb_lasti // 2]
+    except (AttributeError, IndexError):  # CPython < 3.11: the whole line
+        line, end_line, col, end_col = tb.tb_lineno, tb.tb_lineno, 0, None
+    if line is None:
+        return ""
+    lines = source.splitlines()
+    if not 1 <= line <= len(lines):
+        return ""
+    if end_line == line:
+        return lines[line - 1][col:end_col]
+    return lines[line - 1][col or 0 :]
+
+
+def compile_program(program: Program, *, inline: bool = True, trace: bool = False) -> Tree:
     """Compile an already checked program."""
-    return Tree(Blueprint(program, inline))
+    return Tree(Blueprint(program, inline, trace))
 
 
 def compile(
@@ -729,17 +1238,20 @@ def compile(
     filename: str | None = None,
     base_path: str | None = None,
     inline: bool = True,
+    trace: bool = False,
 ) -> Tree:
     """Parse (if given text), check and compile a tree.
 
     ``source`` is ``.bt`` text, a :class:`btc.ast.Module`, or a bare node (compiled as a tree
     named ``main``).  ``vocabularies`` are in scope whether or not the text imports them.
     ``tree`` picks the root tree.  Raises :class:`btc.BTSyntaxError` or
-    :class:`btc.BTCheckError` (with ``.diagnostics``) on bad input.
+    :class:`btc.BTCheckError` (with ``.diagnostics``) on bad input.  ``trace=True`` compiles
+    code that records every node's status and every halt, for :meth:`Tree.observe`
+    (btc.trace); it ticks several times slower than the default code.
     """
     module = as_module(source, filename)
     program = check(module, vocabularies, base_path=base_path, tree=tree).raise_for_errors()
-    return compile_program(program, inline=inline)
+    return compile_program(program, inline=inline, trace=trace)
 
 
 def as_module(source: str | ast.Module | ast.Node, filename: str | None = None) -> ast.Module:

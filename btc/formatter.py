@@ -38,6 +38,7 @@ from btc.ast import (
     Module,
     Node,
     Parallel,
+    Ref,
     Sequence,
     TreeDef,
     Value,
@@ -76,7 +77,10 @@ def format(node: Node, *, width: int = WIDTH) -> str:
 
 
 def format_value(value: Value) -> str:
-    """The canonical literal for an argument value (``true``, ``-2``, ``1e-05``, ``"a\\n"``)."""
+    """The canonical literal for an argument value (``true``, ``-2``, ``1e-05``, ``"a\\n"``,
+    ``{key}``)."""
+    if isinstance(value, Ref):
+        return "{" + value.key + "}"
     if value is True:
         return "true"
     if value is False:
@@ -400,7 +404,10 @@ class _Writer:
         self.lines.append("import " + target + self._trailing(line))
 
     def tree(self, tree: TreeDef, stop: tuple[int, int]) -> None:
-        head = "tree " + self._name(tree.name) + ":"
+        params = ""
+        if tree.params:
+            params = "(" + ", ".join(self._name(p) for p in tree.params) + ")"
+        head = "tree " + self._name(tree.name) + params + ":"
         body = tree.body
         holds = self._holds_comments(tree, stop)
         if not holds and len(head) + 1 + self.lengths[id(body)] <= self.width:

@@ -40,6 +40,7 @@ from btc.ast import (
     Module,
     Node,
     Parallel,
+    Ref,
     Sequence,
     Span,
     TreeDef,
@@ -251,12 +252,23 @@ class _Builder(Transformer):
         keyword, path = children
         return Import(_string(path), True, span=_span(keyword, path))
 
+    def params(self, children: list) -> tuple[str, ...]:
+        names = [t for t in children if t.type == "NAME"]
+        seen: set[str] = set()
+        for t in names:
+            if t.value in seen:
+                raise _Error(f"parameter '{t.value}' is declared twice", t.line, t.column)
+            seen.add(t.value)
+        return tuple(t.value for t in names)
+
     def tree_compact(self, children: list) -> TreeDef:
-        keyword, name, body = children
-        return TreeDef(name.value, body, span=_span(keyword, body))
+        keyword, name, *params, body = children
+        params = params[0] if params else ()
+        return TreeDef(name.value, body, params, span=_span(keyword, body))
 
     def tree_block(self, children: list) -> TreeDef:
-        keyword, name, body = children
+        keyword, name, *params, body = children
+        params = params[0] if params else ()
         if len(body) > 1:
             second = body[1].span
             raise _Error(
@@ -264,7 +276,7 @@ class _Builder(Transformer):
                 second.line,
                 second.column,
             )
-        return TreeDef(name.value, body[0], span=_span(keyword, body[0]))
+        return TreeDef(name.value, body[0], params, span=_span(keyword, body[0]))
 
     def block(self, children: list) -> list[Node]:
         return children
@@ -337,6 +349,8 @@ class _Builder(Transformer):
     def literal(self, children: list) -> Value:
         token = children[0]
         kind = token.type
+        if kind == "LBRACE":
+            return Ref(children[1].value)
         if kind == "INT":
             return _int(token)
         if kind == "FLOAT":
@@ -586,7 +600,7 @@ _EXAMPLES: dict[str, list[str]] = {
         "tree a: parallel(b)\n",
         "tree a: parallel(1.5, b)\n",
     ],
-    'arguments must be literals (numbers, "strings", true, false)': [
+    'arguments must be literals (numbers, "strings", true, false) or {keys}': [
         "tree a: b(c)\n",
         "tree a: b(1, c)\n",
         "tree a: b(-)\n",

@@ -18,7 +18,17 @@ for a decorator) is a literal argument whose type is its annotation (``int``, ``
 or ``bool``) or the type of its default.  A condition returns a truth value (SUCCESS or FAILURE,
 never RUNNING); an action returns a :class:`~btc.Status`; a decorator calls ``child()`` to tick
 its child and returns a status, keeping what it must remember in ``state`` (a dict of its own,
-cleared by ``Tree.reset``).
+emptied when the decorator is halted and by ``Tree.reset``).
+
+An action or decorator may also be a *class* with lifecycle hooks (``start``, ``tick``,
+``halt``; see :mod:`btc.runtime`): each node instance of a tree gets an object of its own, and
+the parameters are those of ``tick`` after ``self, ctx`` (``self, ctx, child``)::
+
+    @vocab.action
+    class move_to(btc.StatefulAction):
+        def start(self, ctx, place: str) -> btc.Status: ...
+        def tick(self, ctx, place: str) -> btc.Status: ...
+        def halt(self, ctx) -> None: ...
 
 ``domains`` lists the values a parameter may take when trees are generated (the GP operators and
 the learner enumerate them); ``inline`` is an optional Python expression template the compiler may
@@ -34,8 +44,11 @@ one installed under the ``btc.vocabularies`` entry-point group.  Nothing else is
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import inspect
 import itertools
+import os
+import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, NamedTuple
 
@@ -44,10 +57,14 @@ from btc.ast import BUILTIN_DECORATORS, DECORATOR_ALIASES, Leaf
 __all__ = [
     "Param",
     "Entry",
+    "Output",
     "Vocabulary",
     "register",
     "resolve",
     "available",
+    "load_spec",
+    "add_vocab_option",
+    "vocabularies_from",
     "KINDS",
     "LITERAL_TYPES",
     "RESERVED",
@@ -65,13 +82,38 @@ RESERVED = frozenset(
 _EMPTY = inspect.Parameter.empty
 
 
+class Output:
+    """The annotation of an output port, ``where: btc.Output[str]``: the argument must be a
+    blackboard key (``find_cup({cup_pose})``) and the function receives a port to ``set`` the
+    value on (BehaviorTree.CPP's ``OutputPort<T>`` / ``setOutput``)."""
+
+    __slots__ = ("type",)
+
+    def __init__(self, type: type) -> None:
+        self.type = type
+
+    def __class_getitem__(cls, item: type) -> Output:
+        return cls(item)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Output) and other.type is self.type
+
+    def __hash__(self) -> int:
+        return hash((Output, self.type))
+
+    def __repr__(self) -> str:
+        return f"Output[{getattr(self.type, '__name__', self.type)}]"
+
+
 class Param(NamedTuple):
-    """One literal parameter of a leaf or decorator."""
+    """One parameter of a leaf or decorator: an input (a literal or a blackboard key ``{k}``
+    to read) or, with ``direction == "out"``, an output port (a blackboard key to write)."""
 
     name: str
     type: type
     default: Any = _EMPTY
     domain: tuple | None = None
+    direction: str = "in"
 
     @property
     def required(self) -> bool:
@@ -79,11 +121,16 @@ class Param(NamedTuple):
 
     def accepts(self, value: Any) -> bool:
         """Whether a literal may be passed here (an int is accepted where a float is wanted)."""
-        if self.type is float:
-            return isinstance(value, int | float) and not isinstance(value, bool)
-        if self.type is int:
-            return isinstance(value, int) and not isinstance(value, bool)
-        return isinstance(value, self.type)
+        return accepts(self.type, value)
+
+
+def accepts(kind: type, value: Any) -> bool:
+    """Whether ``value`` is a ``kind`` (int, float, str, bool; an int is a float)."""
+    if kind is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if kind is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, kind)
 
 
 class Entry(NamedTuple):
@@ -96,6 +143,8 @@ class Entry(NamedTuple):
     inline: str | None
     vocabulary: str
     doc: str
+    #: True for a class with lifecycle hooks (one object per node instance; btc.runtime).
+    stateful: bool = False
 
     @property
     def arity(self) -> tuple[int, int]:
@@ -106,6 +155,8 @@ class Entry(NamedTuple):
         parts = []
         for p in self.params:
             text = f"{p.name}: {p.type.__name__}"
+            if p.direction == "out":
+                text = f"{p.name}: Output[{p.type.__name__}]"
             if not p.required:
                 text += f" = {p.default!r}"
             parts.append(text)
@@ -182,7 +233,15 @@ class Vocabulary:
             raise ValueError(f"{name!r} is reserved by the language")
         if name in self._entries:
             raise ValueError(f"{self.name} already defines {name!r}")
-        params = _params_of(function, kind, dict(domains or {}))
+        stateful = inspect.isclass(function)
+        if stateful and kind == "condition":
+            raise TypeError(
+                f"{name}: a condition is a function returning a truth value, not a class"
+            )
+        if stateful and not callable(getattr(function, "tick", None)):
+            raise TypeError(f"{name}: a stateful {kind} class needs a tick method")
+        target = _hook_signature(function) if stateful else function
+        params = _params_of(target, kind, dict(domains or {}), stateful=stateful)
         entry = Entry(
             kind,
             name,
@@ -191,6 +250,7 @@ class Vocabulary:
             inline,
             self.name,
             doc if doc is not None else inspect.getdoc(function) or "",
+            stateful,
         )
         self._entries[name] = entry
         return entry
@@ -227,11 +287,26 @@ class Vocabulary:
         return f"<Vocabulary {self.name!r}: {counts}>"
 
 
-def _params_of(function: Callable, kind: str, domains: dict[str, Iterable]) -> tuple[Param, ...]:
+def _hook_signature(cls: type) -> Callable:
+    """The ``tick`` method of a stateful node class, as the function whose parameters after
+    ``self, ctx`` (``self, ctx, child`` for a decorator) are the node's literal parameters."""
+    return cls.tick
+
+
+def _params_of(
+    function: Callable, kind: str, domains: dict[str, Iterable], *, stateful: bool = False
+) -> tuple[Param, ...]:
     sig = inspect.signature(function)
-    skip = 3 if kind == "decorator" else 1
+    name = function.__qualname__
+    if stateful:
+        skip = 3 if kind == "decorator" else 2  # self, ctx[, child]
+    else:
+        skip = 3 if kind == "decorator" else 1
     positional = list(sig.parameters.values())
     if len(positional) < skip:
+        if stateful:
+            expected = "(self, ctx, child, ...)" if kind == "decorator" else "(self, ctx, ...)"
+            raise TypeError(f"{name}: tick takes {expected}")
         expected = "(ctx, child, state, ...)" if kind == "decorator" else "(ctx, ...)"
         raise TypeError(f"{function.__name__}: a {kind} takes {expected}")
     try:
@@ -245,6 +320,9 @@ def _params_of(function: Callable, kind: str, domains: dict[str, Iterable]) -> t
         annotation = hints.get(p.name, _EMPTY)
         if isinstance(annotation, str):
             annotation = LITERAL_TYPES.get(annotation, annotation)
+        direction = "in"
+        if isinstance(annotation, Output):
+            direction, annotation = "out", annotation.type
         if annotation is _EMPTY and p.default is not _EMPTY:
             annotation = type(p.default)
         if annotation not in (int, float, str, bool):
@@ -254,7 +332,13 @@ def _params_of(function: Callable, kind: str, domains: dict[str, Iterable]) -> t
             )
         domain = domains.pop(p.name, None)
         params.append(
-            Param(p.name, annotation, p.default, tuple(domain) if domain is not None else None)
+            Param(
+                p.name,
+                annotation,
+                p.default,
+                tuple(domain) if domain is not None else None,
+                direction,
+            )
         )
     if domains:
         raise TypeError(f"{function.__name__}: domains for unknown parameters {sorted(domains)}")
@@ -269,6 +353,7 @@ _REGISTRY: dict[str, Vocabulary] = {}
 #: Standard-library vocabularies: name -> module that defines ``vocabulary``.  Loaded on demand.
 _STDLIB: dict[str, str] = {
     "platformer": "btc.stdlib.platformer.vocabulary",
+    "timing": "btc.timing",
 }
 
 
@@ -312,3 +397,69 @@ def available() -> list[str]:
     except Exception:
         pass
     return sorted(names)
+
+
+# ---------------------------------------------------------------------------------------------
+# --vocab MODULE:ATTR (every CLI verb that resolves names)
+
+
+def load_spec(spec: str) -> list[Vocabulary]:
+    """The vocabularies ``MODULE:ATTR`` names: ``ATTR`` of the importable module ``MODULE`` (or
+    of the Python file ``MODULE``, when it ends in ``.py``), a :class:`Vocabulary` or an iterable
+    of them; without ``:ATTR``, the module's ``vocabulary``.  Raises :class:`btc.BTError`."""
+    from btc.errors import BTError
+
+    module_name, _, attr = spec.partition(":")
+    attr = attr or "vocabulary"
+    if not module_name:
+        raise BTError(f"--vocab {spec!r}: expected MODULE:ATTR (e.g. robot.vocab:vocabulary)")
+    try:
+        if module_name.endswith(".py"):
+            if not os.path.isfile(module_name):
+                raise BTError(f"--vocab {spec}: no such file {module_name!r}")
+            name = "btc_vocab_" + os.path.splitext(os.path.basename(module_name))[0]
+            loader_spec = importlib.util.spec_from_file_location(name, module_name)
+            assert loader_spec is not None and loader_spec.loader is not None
+            module = importlib.util.module_from_spec(loader_spec)
+            sys.modules[name] = module
+            loader_spec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(module_name)
+    except BTError:
+        raise
+    except Exception as e:
+        raise BTError(
+            f"--vocab {spec}: cannot import {module_name}: {type(e).__name__}: {e}"
+        ) from None
+    if not hasattr(module, attr):
+        raise BTError(f"--vocab {spec}: module {module_name} has no attribute {attr!r}")
+    value = getattr(module, attr)
+    found = [value] if isinstance(value, Vocabulary) else None
+    if found is None:
+        try:
+            found = list(value)
+        except TypeError:
+            found = []
+        if not found or not all(isinstance(v, Vocabulary) for v in found):
+            raise BTError(
+                f"--vocab {spec}: {module_name}.{attr} is not a btc.Vocabulary "
+                f"(it is a {type(value).__name__})"
+            )
+    return found
+
+
+def add_vocab_option(parser: Any) -> None:
+    """Add ``--vocab MODULE:ATTR`` (repeatable) to an argparse parser; read it back with
+    :func:`vocabularies_from`."""
+    parser.add_argument(
+        "--vocab",
+        action="append",
+        default=[],
+        metavar="MODULE:ATTR",
+        help="a Python vocabulary to use (e.g. robot.vocab:vocabulary or path/to/robot.py:vocab);"
+        " repeatable",
+    )
+
+
+def vocabularies_from(args: Any) -> list[Vocabulary]:
+    return [v for spec in getattr(args, "vocab", None) or () for v in load_spec(spec)]

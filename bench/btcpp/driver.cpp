@@ -189,8 +189,8 @@ private:
 // -- btc's own nodes (docs/semantics.md), for the XML btc exports where BT.CPP has none -------------
 
 // btc's parallel(m): every child is ticked on every tick; SUCCESS once m succeed, FAILURE once
-// more than N - m fail.  Children keep running across ticks (btc does not halt them), but like
-// every btc node they start afresh when the parallel was not ticked on the previous tick.
+// more than N - m fail.  While it is RUNNING its children keep running; when it completes it
+// halts the children still RUNNING, left to right (docs/semantics.md, "Who halts whom").
 class BtcParallel : public BT::ControlNode
 {
 public:
@@ -208,11 +208,6 @@ public:
     {
       throw BT::RuntimeError("BtcParallel needs success_count");
     }
-    if(last_tick_ + 1 < run.tick)
-    {
-      resetChildren();
-    }
-    last_tick_ = run.tick;
     setStatus(BT::NodeStatus::RUNNING);
     const int n = int(childrenCount());
     int ok = 0;
@@ -230,23 +225,17 @@ public:
         haltChild(i);  // only resets the status of a child that completed
       }
     }
-    if(ok >= m)
+    if(ok < m && ko <= n - m)
     {
-      return BT::NodeStatus::SUCCESS;
+      return BT::NodeStatus::RUNNING;
     }
-    if(ko > n - m)
-    {
-      return BT::NodeStatus::FAILURE;
-    }
-    return BT::NodeStatus::RUNNING;
+    resetChildren();  // halts the children still RUNNING, left to right
+    return ok >= m ? BT::NodeStatus::SUCCESS : BT::NodeStatus::FAILURE;
   }
   void halt() override
   {
     BT::ControlNode::halt();
   }
-
-private:
-  uint32_t last_tick_ = 0;
 };
 
 // btc's repeat(n) (win = SUCCESS) and retry(n) (win = FAILURE): one child tick per tick; each win
@@ -265,11 +254,6 @@ public:
     {
       throw BT::RuntimeError("missing port ", port_);
     }
-    if(last_tick_ + 1 < run.tick)
-    {
-      count_ = 0;
-    }
-    last_tick_ = run.tick;
     setStatus(BT::NodeStatus::RUNNING);
     const BT::NodeStatus s = child_node_->executeTick();
     if(s == BT::NodeStatus::RUNNING)
@@ -299,7 +283,6 @@ private:
   BT::NodeStatus win_;
   const char* port_;
   int count_ = 0;
-  uint32_t last_tick_ = 0;
 };
 
 void registerBtcNodes(BT::BehaviorTreeFactory& factory)

@@ -22,7 +22,7 @@ from btc.ast import Module
 from btc.errors import BTError
 from btc.files import read_text, write_atomic
 from btc.kinds import vocabulary_entries
-from btc.vocabulary import Vocabulary
+from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
 
 __all__ = ["FORMATS", "load", "dump", "dumps", "convert", "configure", "execute"]
 
@@ -121,6 +121,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "-o", "--output", required=True, help="the file to write: OUT.bt, OUT.xml or OUT.json"
     )
+    add_vocab_option(parser)
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -131,7 +132,7 @@ def execute(args: argparse.Namespace) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", BTXMLWarning)
-        convert(args.input, args.output)
+        convert(args.input, args.output, vocabularies_from(args))
     for w in caught:
         if issubclass(w.category, BTXMLWarning):
             print(f"btc: warning: {w.message}", file=sys.stderr)

@@ -2,7 +2,7 @@
 
     {"format": "btc", "version": 1,
      "imports": [{"vocabulary": "platformer"}, {"file": "lib.bt"}],
-     "trees": [{"name": "main", "root": NODE}, ...]}
+     "trees": [{"name": "main", "root": NODE}, {"name": "sub", "params": ["place"], ...}]}
 
     NODE = {"type": "sequence", "memory": false, "children": [NODE, ...]}
          | {"type": "fallback", "memory": false, "children": [NODE, ...]}
@@ -10,7 +10,8 @@
          | {"type": "decorator", "name": "repeat", "args": [3], "child": NODE}
          | {"type": "leaf", "name": "enemy", "args": [1, 0]}
 
-Arguments keep their JSON types exactly: ``1`` is an int, ``1.0`` a float, ``true`` a bool.
+Arguments keep their JSON types exactly: ``1`` is an int, ``1.0`` a float, ``true`` a bool;
+a blackboard port ``{goal}`` is ``{"ref": "goal"}``.
 Reading is strict: an unknown key, a missing key or a value of the wrong type is a
 :class:`BTError` naming its JSON path (``trees[0].root.children[2].args[1]``).
 """
@@ -22,7 +23,18 @@ import math
 from collections.abc import Iterable
 from typing import Any
 
-from btc.ast import Decorator, Fallback, Import, Leaf, Module, Node, Parallel, Sequence, TreeDef
+from btc.ast import (
+    Decorator,
+    Fallback,
+    Import,
+    Leaf,
+    Module,
+    Node,
+    Parallel,
+    Ref,
+    Sequence,
+    TreeDef,
+)
 from btc.errors import BTError
 
 __all__ = ["FORMAT", "VERSION", "to_json", "from_json", "module_to_data", "data_to_module"]
@@ -39,6 +51,10 @@ class BTJSONError(BTError):
 # Writing
 
 
+def _args_data(args: tuple) -> list[Any]:
+    return [{"ref": a.key} if isinstance(a, Ref) else a for a in args]
+
+
 def _node_data(node: Node) -> dict[str, Any]:
     # Iterative: learnt trees can be thousands of levels deep.
     root: dict[str, Any] = {}
@@ -53,11 +69,11 @@ def _node_data(node: Node) -> dict[str, Any]:
                 out.update(memory=True)
         elif isinstance(n, Decorator):
             child: dict[str, Any] = {}
-            out.update(type="decorator", name=n.name, args=list(n.args), child=child)
+            out.update(type="decorator", name=n.name, args=_args_data(n.args), child=child)
             stack.append((n.child, child))
             continue
         elif isinstance(n, Leaf):
-            out.update(type="leaf", name=n.name, args=list(n.args))
+            out.update(type="leaf", name=n.name, args=_args_data(n.args))
             continue
         else:
             raise TypeError(f"a {type(n).__name__} cannot stand inside a tree")
@@ -73,7 +89,14 @@ def module_to_data(module: Module) -> dict[str, Any]:
     imports = [
         {"file": i.target} if i.is_file else {"vocabulary": i.target} for i in module.imports
     ]
-    trees = [{"name": t.name, "root": _node_data(t.body)} for t in module.trees]
+    trees = [
+        {
+            "name": t.name,
+            **({"params": list(t.params)} if t.params else {}),
+            "root": _node_data(t.body),
+        }
+        for t in module.trees
+    ]
     return {"format": FORMAT, "version": VERSION, "imports": imports, "trees": trees}
 
 
@@ -142,6 +165,10 @@ class _Reader:
     def args(self, value: Any, path: str) -> tuple:
         out = []
         for i, a in enumerate(self.array(value, path)):
+            if isinstance(a, dict):
+                key = self.name(self.obj(a, f"{path}[{i}]", {"ref"})["ref"], f"{path}[{i}].ref")
+                out.append(Ref(key))
+                continue
             if isinstance(a, float) and not math.isfinite(a):
                 raise self.fail(f"{path}[{i}]", "arguments must be finite numbers")
             if not isinstance(a, bool | int | float | str):
@@ -219,12 +246,16 @@ class _Reader:
         seen: set[str] = set()
         for i, item in enumerate(self.array(data["trees"], "trees")):
             p = f"trees[{i}]"
-            self.obj(item, p, {"name", "root"})
+            self.obj(item, p, {"name", "root"}, {"params"})
             name = self.name(item["name"], _join(p, "name"))
+            params = tuple(
+                self.name(x, f"{_join(p, 'params')}[{j}]")
+                for j, x in enumerate(self.array(item.get("params", []), _join(p, "params")))
+            )
             if name in seen:
                 raise self.fail(_join(p, "name"), f"a second tree named {name!r}")
             seen.add(name)
-            trees.append(TreeDef(name, self.node(item["root"], _join(p, "root"))))
+            trees.append(TreeDef(name, self.node(item["root"], _join(p, "root")), params))
         return Module(imports, trees, filename=self.filename)
 
 

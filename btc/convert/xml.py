@@ -53,6 +53,7 @@ from btc.ast import (
     Module,
     Node,
     Parallel,
+    Ref,
     Sequence,
     TreeDef,
     Value,
@@ -199,12 +200,19 @@ def _cpp_type(value: Value) -> str:
 
 
 def port_text(value: Value) -> str:
-    """How a literal is written as a port value (floats as ``repr``, so they read back)."""
+    """How a literal is written as a port value (floats as ``repr``, so they read back); a
+    blackboard reference as BehaviorTree.CPP writes it, ``{key}``."""
+    if isinstance(value, Ref):
+        return "{" + value.key + "}"
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
         return repr(value)
     text = str(value)
+    if _PORT_REF.match(text):
+        raise BTXMLError(
+            f"the string {text!r} would read back as a blackboard port in BehaviorTree.CPP"
+        )
     bad = _NOT_XML.search(text)
     if bad is not None:
         raise BTXMLError(
@@ -253,8 +261,16 @@ def _as_bool(text: str) -> bool | None:
     return {"true": True, "false": False}.get(text)
 
 
+#: A port value that is a blackboard reference, ``{key}`` (BehaviorTree.CPP 4).
+_PORT_REF = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}\Z")
+
+
 def port_value(text: str, cpp_type: str | None) -> Value:
-    """A port's text as a literal: by the declared type, else by its spelling."""
+    """A port's text as a literal: by the declared type, else by its spelling; ``{key}`` is a
+    blackboard reference."""
+    ref = _PORT_REF.match(text)
+    if ref is not None:
+        return Ref(ref.group(1))
     if cpp_type is not None:
         t = cpp_type.strip()
         if t in _CPP_STR:
@@ -1078,6 +1094,8 @@ class _Exporter:
                     direction, cpp_type = declared[port].direction, declared[port].type
                 elif port in params:
                     cpp_type = _cpp_type(params[port].type())
+                    if getattr(params[port], "direction", "in") == "out":
+                        direction = "output"  # a vocabulary's btc.Output[T] parameter
                 else:
                     types = {_cpp_type(v) for v in values}
                     if types <= {"int", "double"} and "double" in types:
@@ -1102,6 +1120,12 @@ class _Exporter:
             target = _json_string(imp.target) if imp.is_file else imp.target
             out.append(f"  <!-- btc import {_comment_safe(target)} -->")
         for t in self.module.trees:
+            if getattr(t, "params", ()):
+                # BehaviorTree.CPP remaps SubTree ports by name; btc's tree parameters have
+                # no XML form yet (docs/language.md).
+                raise BTXMLError(
+                    f"tree '{t.name}' has parameters, which BehaviorTree.CPP XML cannot carry yet"
+                )
             out.append(f"  <BehaviorTree ID={_attr(t.name)}>")
             deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
             out.append("  </BehaviorTree>")
