@@ -107,7 +107,12 @@ def main(argv=None) -> int:
     parser.add_argument("--gp-budget", type=int, default=5_000, help="pure-GP episode budget")
     parser.add_argument("--no-gp", action="store_true")
     parser.add_argument("--no-generalisation", action="store_true")
+    parser.add_argument(
+        "--quick", action="store_true", help="a short look (make bench): 2 seeds, testbed 1"
+    )
     args = parser.parse_args(argv)
+    if args.quick:
+        args.seeds, args.testbeds, args.gp_budget = 2, "1", 2000
     testbeds = [int(t) for t in args.testbeds.split(",")]
 
     rows = []

@@ -45,7 +45,8 @@ def random_tree(nodes: int, seed: int = 1) -> Node:
 
 
 def main() -> None:
-    nodes = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
+    args = [a for a in sys.argv[1:] if a != "--quick"]  # --quick (make bench): the default size
+    nodes = int(args[0]) if args else 1000
     body = random_tree(nodes)
     module = Module((), (TreeDef("main", body),))
     print(f"tree: {size(body)} nodes")

@@ -414,7 +414,7 @@ class Level:
         template = cls._cache.get(key)
         if template is None:
             template = cls(list(rows), filename=filename)
-            if len(cls._cache) >= 64:
+            if len(cls._cache) >= 512:  # a learner's level set (e.g. gen.yaml@1-300)
                 cls._cache.clear()
             cls._cache[key] = template
         return template.copy()
