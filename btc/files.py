@@ -36,6 +36,21 @@ def read_text(path: str | os.PathLike) -> str:
         ) from None
 
 
+def check_writable(path: str | os.PathLike) -> None:
+    """Raise a :class:`BTError` now if ``path`` cannot be written later (its folder is missing or
+    not writable, or it is a folder): commands that run long check their outputs first, so no
+    work is lost to a bad path."""
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    name = os.fspath(path)
+    if not folder.is_dir():
+        raise BTError("the folder does not exist", filename=name)
+    if target.is_dir():
+        raise BTError("is a directory, not a file", filename=name)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise BTError("the folder is not writable", filename=name)
+
+
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     """Write ``data`` to ``path`` so that the file is either the old one or the whole new one."""
     target = Path(path)
@@ -43,7 +58,10 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise BTError("the folder does not exist", filename=os.fspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    except OSError as e:
+        raise BTError(f"cannot write: {e.strerror or e}", filename=os.fspath(path)) from None
     try:
         with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as f:
             f.write(data)
@@ -54,11 +72,13 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
         except OSError:
             pass
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as e:
         try:
             os.unlink(tmp)
         except OSError:
             pass
+        if isinstance(e, OSError):
+            raise BTError(f"cannot write: {e.strerror or e}", filename=os.fspath(path)) from None
         raise
 
 

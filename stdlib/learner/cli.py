@@ -27,7 +27,7 @@ from typing import Any, TextIO
 from btc import ast
 from btc.ast import Node
 from btc.errors import BTError
-from btc.files import write_atomic
+from btc.files import check_writable, write_atomic
 
 from . import checkpoint
 from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
@@ -520,9 +520,10 @@ def execute(args: argparse.Namespace) -> int:
         _ = held_out.levels
     workers = args.workers or os.cpu_count() or 1
     command = _command(options, options["level_args"] or levels, args.output)
-    out_folder = Path(args.output).parent
-    if str(out_folder) and not out_folder.is_dir():
-        raise LearnError("the output folder does not exist", filename=args.output)
+    # Every output is checked before learning starts: no run is lost to a bad path.
+    for path in (args.output, args.checkpoint):
+        if path:
+            check_writable(path)
 
     try:
         log = open(args.log, "w", encoding="utf-8") if args.log else None  # noqa: SIM115

@@ -190,3 +190,13 @@ def test_the_learned_file_is_in_canonical_format(level, tmp_path):
     assert learn(level, "-o", str(out), "--workers", "1", "--budget", "600") == 0
     text = out.read_text()
     assert btc.format(btc.parse(text)) == text
+
+
+def test_a_bad_checkpoint_or_output_path_fails_before_learning_starts(level, tmp_path, capsys):
+    out = tmp_path / "t.bt"
+    missing = tmp_path / "nowhere" / "run.ckpt"
+    assert learn(level, "-o", str(out), "--checkpoint", str(missing), "--budget", "600") == 2
+    assert "the folder does not exist" in capsys.readouterr().err
+    assert not out.exists()
+    assert learn(level, "-o", str(tmp_path), "--budget", "600") == 2
+    assert "is a directory" in capsys.readouterr().err
