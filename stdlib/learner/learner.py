@@ -39,7 +39,7 @@ from btc.ast import Sequence as Seq
 
 from .antibloat import anti_bloat
 from .conditions import rule_conditions
-from .fitness import BudgetSpent, Evaluator, Trace, aggregate, tree_size
+from .fitness import Budget, BudgetSpent, Evaluator, Trace, aggregate, tree_size
 from .gp_search import GPSettings, evolve
 
 __all__ = ["Settings", "Result", "Learner", "compose"]
@@ -61,6 +61,18 @@ class Effort:
 #: 1: every action set in the slot, more and other windows; 2: the rule placed last too, the
 #: default action replaced; 3+: a whole-tree GP restart seeded with T, growing.
 EFFORTS = (Effort(3, 1), Effort(8, 2), Effort(8, 2), Effort(12, 3), Effort(16, 4))
+
+
+#: The final anti-bloat pass may spend this fraction of the budget beyond it.
+ANTIBLOAT_GRACE = 0.25
+
+
+def _grace(budget: Budget) -> Budget:
+    """``budget`` with every limit ``ANTIBLOAT_GRACE`` larger."""
+    return Budget(
+        episodes=None if budget.episodes is None else int(budget.episodes * (1 + ANTIBLOAT_GRACE)),
+        seconds=None if budget.seconds is None else budget.seconds * (1 + ANTIBLOAT_GRACE),
+    )
 
 
 def _scaled(settings: GPSettings, effort: int) -> GPSettings:
@@ -319,15 +331,29 @@ class Learner:
             # Candidates are played with the recording interpreter when the task can record:
             # an accepted candidate's usage then costs nothing more (its free removals follow).
             recording = ev.can_record
-            tree, fitness = anti_bloat(
-                tree,
-                lambda trees: self.evaluate(trees, enforce_budget=False, record=recording),
-                fitness=fitness,
-                usage_of=ev.usage if recording else None,
-                effectful=ev.task.effectful if recording else None,
-                recorded=ev.recorded if recording else None,
-                same_as=ev.same_as,
-            )
+            # The pass may overrun the budget by a quarter (ANTIBLOAT_GRACE), no more: every
+            # tree it steps through is as fit as the input, so stopping there is safe.
+            budget, ev.budget = ev.budget, _grace(ev.budget)
+            pruned = [tree, fitness]
+
+            def step(current: Node, best: float) -> None:
+                pruned[:] = [current, best]
+
+            try:
+                tree, fitness = anti_bloat(
+                    tree,
+                    lambda trees: self.evaluate(trees, record=recording),
+                    fitness=fitness,
+                    usage_of=ev.usage if recording else None,
+                    effectful=ev.task.effectful if recording else None,
+                    recorded=ev.recorded if recording else None,
+                    same_as=ev.same_as,
+                    on_step=step,
+                )
+            except BudgetSpent:
+                tree, fitness = pruned
+            finally:
+                ev.budget = budget
         if self.validate is not None and tree is not None:
             self.validated = (self.validate(tree), tree)  # the pruned tree's own figure
         outcomes = self.evaluator.outcomes([tree], enforce_budget=False)[0]
