@@ -75,6 +75,8 @@ __all__ = [
     "load_xml",
     "parse_directives",
     "directive_lines",
+    "bt_name",
+    "xml_id",
 ]
 
 
@@ -288,6 +290,68 @@ def port_value(text: str, cpp_type: str | None) -> Value:
 
 
 # ---------------------------------------------------------------------------------------------
+# Names: any XML ID as a .bt name, and back
+
+# The .bt name rule (grammar/bt.lark, NAME) and its keywords (btc/formatter.py).
+_BT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_BT_KEYWORDS = frozenset(
+    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
+)
+#: Mangled names start with this; an XML ID that starts with it is mangled too, so that
+#: every .bt name reads back as one XML ID.
+MANGLE_PREFIX = "__x"
+_ESCAPE = re.compile(r"_(_|[0-9a-f]+_)")
+
+
+def bt_name(xml_id: str) -> str:
+    """The .bt name of the XML ID ``xml_id``: itself when it is a .bt name (grammar/bt.lark)
+    that is no keyword and does not start with ``__x``; else ``__x`` followed by the ID with
+    ``_`` doubled and every character other than an ASCII letter or digit written as ``_``,
+    its code point in lower-case hex, ``_`` (``Main Tree`` -> ``__xMain_20_Tree``, ``''`` ->
+    ``__x``).  :func:`xml_id` undoes it."""
+    if (
+        _BT_NAME.match(xml_id)
+        and xml_id not in _BT_KEYWORDS
+        and not xml_id.startswith(MANGLE_PREFIX)
+    ):
+        return xml_id
+    body = []
+    for ch in xml_id:
+        if ch == "_":
+            body.append("__")
+        elif ch.isascii() and ch.isalnum():
+            body.append(ch)
+        else:
+            body.append(f"_{ord(ch):x}_")
+    return MANGLE_PREFIX + "".join(body)
+
+
+def xml_id(name: str) -> str:
+    """The XML ID of the .bt name ``name`` (the inverse of :func:`bt_name`)."""
+    if not name.startswith(MANGLE_PREFIX):
+        return name
+    body = name[len(MANGLE_PREFIX) :]
+    out, i = [], 0
+    while i < len(body):
+        if body[i] != "_":
+            out.append(body[i])
+            i += 1
+            continue
+        m = _ESCAPE.match(body, i)
+        if m is None:  # not written by bt_name: keep it as it is
+            return name
+        out.append("_" if m.group(1) == "_" else chr(int(m.group(1)[:-1], 16)))
+        i = m.end()
+    return "".join(out)
+
+
+# XML 1.0 names (a simplification that is never too loose: letters, digits, _ . - and
+# non-ASCII word characters, not starting with a digit, '.' or '-'); other IDs are written in
+# the explicit form <Action ID="...">.
+_XML_TAG = re.compile(r"[^\W\d][\w.-]*\Z")
+
+
+# ---------------------------------------------------------------------------------------------
 # Directive comments: the node models a .bt file keeps for the way back to XML
 
 # btc's imports ride along in XML comments, which BehaviorTree.CPP ignores.
@@ -476,7 +540,13 @@ class _Importer:
         if version not in ("3", "4"):
             raise source.error(f'BTCPP_format="{version}" is not supported (3 or 4)', root)
         if top:
-            self.main = root.attrs.get("main_tree_to_execute") or None
+            self.main = root.attrs.get("main_tree_to_execute")
+            if self.main is None:
+                # BehaviorTree.CPP runs the file's only <BehaviorTree ID> even when included
+                # files add more (BehaviorTree.CPP 4.x, src/bt_factory.cpp, detectMainTreeId).
+                own = [e for e in root.children if e.tag == "BehaviorTree"]
+                if len(own) == 1 and "ID" in own[0].attrs:
+                    self.main = own[0].attrs["ID"]
             for _, text in comments:
                 m = _IMPORT_COMMENT.match(text)
                 if m is not None:
@@ -659,9 +729,9 @@ class _Importer:
         for name in names:
             ts = self.trees[name]
             body = self.node(ts.element.children[0], ts.source)
-            trees.append(TreeDef(name, body))
+            trees.append(TreeDef(bt_name(name), body))
         kept = {
-            name: model
+            bt_name(name): model
             for name, model in self.models_for_args.items()
             if _builtin_kind(name) is None or name in self.foreign_names
         }
@@ -744,7 +814,7 @@ class _Importer:
             if children:
                 raise source.error(f"<{tag}> cannot have child nodes", e)
             name = e.attrs["ID"]
-            return Leaf(name, self.args_of(e, name, source))
+            return Leaf(bt_name(name), self.args_of(e, name, source))
         if tag in ("Sequence", "SequenceStar", "ReactiveSequence"):
             return Sequence(children, memory=tag != "ReactiveSequence")
         if tag in ("Fallback", "ReactiveFallback"):
@@ -801,18 +871,19 @@ class _Importer:
         kind = self.kind_of(name, explicit)
         args = self.args_of(e, name, source)
         self.foreign_names.add(name)
+        btc_name = bt_name(name)
         if kind == "control":
-            return Decorator(name, args, Sequence([self.node(c, source) for c in e.children]))
+            return Decorator(btc_name, args, Sequence([self.node(c, source) for c in e.children]))
         if kind == "decorator":
             if len(e.children) != 1:
                 raise source.error(
                     f"the decorator <{name}> must have exactly one child, it has {len(e.children)}",
                     e,
                 )
-            return Decorator(name, args, self.node(e.children[0], source))
+            return Decorator(btc_name, args, self.node(e.children[0], source))
         if e.children:
             raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
-        return Leaf(name, args)
+        return Leaf(btc_name, args)
 
 
 _DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
@@ -998,12 +1069,14 @@ class _Exporter:
             children = node.child.children  # the sequence that holds a foreign control's children
         else:
             children = (node.child,)
-        if _needs_explicit(node.name, kind):
-            # A decorator named like a built-in node type: the explicit form keeps it ours.
+        name = xml_id(node.name)
+        if _needs_explicit(name, kind) or not _XML_TAG.match(name):
+            # A decorator named like a built-in node type (the explicit form keeps it ours),
+            # or whose ID is no XML tag name.
             tag = kind.capitalize()
-            self.block(tag, f" ID={_attr(node.name)}{attrs}", children, out, pad)
+            self.block(tag, f" ID={_attr(name)}{attrs}", children, out, pad)
         else:
-            self.block(node.name, attrs, children, out, pad)
+            self.block(name, attrs, children, out, pad)
 
     def leaf(self, node: Leaf, out: list[str], pad: str) -> None:
         kind = self.kind(node.name)
@@ -1012,18 +1085,20 @@ class _Exporter:
             attrs = self.ports(node.name, node.args)
             if node.args:
                 self.note(node.name, "subtree", node.args)
-            out.append(f"{pad}<SubTree ID={_attr(node.name)}{attrs}/>")
+            out.append(f"{pad}<SubTree ID={_attr(xml_id(node.name))}{attrs}/>")
             return
         if model is not None and model.kind in ("action", "condition"):
             kind = model.kind
         kind = kind if kind in ("action", "condition") else "action"
         self.note(node.name, kind, node.args)
         attrs = self.ports(node.name, node.args)
-        if _needs_explicit(node.name, kind):
-            # A leaf named like a built-in node type: the explicit form keeps it a leaf.
-            out.append(f"{pad}<{kind.capitalize()} ID={_attr(node.name)}{attrs}/>")
+        name = xml_id(node.name)
+        if _needs_explicit(name, kind) or not _XML_TAG.match(name):
+            # A leaf named like a built-in node type (the explicit form keeps it a leaf), or
+            # whose ID is no XML tag name.
+            out.append(f"{pad}<{kind.capitalize()} ID={_attr(name)}{attrs}/>")
         else:
-            out.append(f"{pad}<{node.name}{attrs}/>")
+            out.append(f"{pad}<{name}{attrs}/>")
 
     def own(self, word: str, tag: str, kind: str) -> None:
         """Note a btc node BehaviorTree.CPP has no node for: written as the custom node ``tag``
@@ -1076,7 +1151,7 @@ class _Exporter:
             lines.append(f"    </{kind.capitalize()}>")
         for name in sorted(self.used):
             kind, uses = self.used[name]
-            if _builtin_kind(name) == kind:
+            if _builtin_kind(xml_id(name)) == kind:
                 continue  # BehaviorTree.CPP knows its own node types
             tag = {"subtree": "SubTree"}.get(kind, kind.capitalize())
             model = self.directives.get(name)
@@ -1104,17 +1179,17 @@ class _Exporter:
                 attr = f" name={_attr(port)}" + (f" type={_attr(cpp_type)}" if cpp_type else "")
                 ports.append(f"      <{direction}_port{attr}/>")
             if ports:
-                lines.append(f"    <{tag} ID={_attr(name)}>")
+                lines.append(f"    <{tag} ID={_attr(xml_id(name))}>")
                 lines.extend(ports)
                 lines.append(f"    </{tag}>")
             else:
-                lines.append(f"    <{tag} ID={_attr(name)}/>")
+                lines.append(f"    <{tag} ID={_attr(xml_id(name))}/>")
         return lines
 
     def document(self) -> str:
         out = [
             '<?xml version="1.0" encoding="UTF-8"?>',
-            f'<root BTCPP_format="4" main_tree_to_execute={_attr(self.module.root.name)}>',
+            f'<root BTCPP_format="4" main_tree_to_execute={_attr(xml_id(self.module.root.name))}>',
         ]
         for imp in self.module.imports:
             target = _json_string(imp.target) if imp.is_file else imp.target
@@ -1126,12 +1201,12 @@ class _Exporter:
                 raise BTXMLError(
                     f"tree '{t.name}' has parameters, which BehaviorTree.CPP XML cannot carry yet"
                 )
-            out.append(f"  <BehaviorTree ID={_attr(t.name)}>")
+            out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
             deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
             out.append("  </BehaviorTree>")
         for path, t in self.imported_trees():
             out.append(f"  <!-- btc from {_comment_safe(_json_string(path))} -->")
-            out.append(f"  <BehaviorTree ID={_attr(t.name)}>")
+            out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
             deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
             out.append("  </BehaviorTree>")
         out.append("  <TreeNodesModel>")
