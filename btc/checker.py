@@ -410,6 +410,9 @@ class _Checker:
             if entry is not None:
                 self.report(f"'{name}' is an {entry.kind}, not a decorator", node, module)
                 return
+            if _reserved_attribute(name):
+                self.report(_reserved_attribute(name), node, module)
+                return
             if self.missing_vocabulary:
                 return
             names = list(BUILTIN_DECORATORS) + [
@@ -597,6 +600,30 @@ def _describe(value: object) -> str:
 def _suggest(name: str, candidates: Iterable[str]) -> str:
     close = difflib.get_close_matches(name, sorted(set(candidates)), n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+_PRE_CONDITIONS = ("_skipIf", "_successIf", "_failureIf", "_while")
+_POST_CONDITIONS = ("_onSuccess", "_onFailure", "_onHalted", "_post")
+
+
+def _reserved_attribute(name: str) -> str | None:
+    """Why the decorator ``name`` cannot run when it is a BehaviorTree.CPP ``_`` attribute
+    kept from XML (docs/formats.md), else None."""
+    from btc.convert.xml import xml_id
+
+    attribute = xml_id(name)
+    if not attribute.startswith("_"):
+        return None
+    if attribute in _PRE_CONDITIONS:
+        what = "pre-condition script"
+    elif attribute in _POST_CONDITIONS:
+        what = "post-condition script"
+    else:
+        what = "attribute"
+    return (
+        f"'{name}' is BehaviorTree.CPP's {attribute} {what}, kept from XML: btc cannot run it"
+        " (it is written back on export; remove it to run the tree in btc)"
+    )
 
 
 def check(

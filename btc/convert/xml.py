@@ -183,6 +183,34 @@ _NATIVE = {
 #: Attributes that are not ports: the instance name is dropped (btc nodes have none).
 _NOT_PORTS = {"name", "ID"}
 
+#: BehaviorTree.CPP 4's reserved attributes (src/xml_parsing.cpp; docs/formats.md): pre- and
+#: post-conditions, _autoremap and _description.  Every attribute that starts with "_" is
+#: reserved there; they import as the decorator ``_name("text")`` over their node.
+RESERVED_ATTRIBUTES = (
+    "_skipIf",
+    "_successIf",
+    "_failureIf",
+    "_while",
+    "_onSuccess",
+    "_onFailure",
+    "_onHalted",
+    "_post",
+    "_autoremap",
+    "_description",
+)
+
+
+def _is_port(attr: str) -> bool:
+    # "_" attributes are BehaviorTree.CPP's own (conditions, _autoremap): never ports
+    return attr not in _NOT_PORTS and not attr.startswith("_")
+
+
+def is_attribute_decorator(name: str) -> bool:
+    """Whether the .bt decorator ``name`` stands for a ``_`` attribute of its child's XML
+    element (``_skipIf("x") a`` is ``<a _skipIf="x"/>``)."""
+    return xml_id(name).startswith("_")
+
+
 _CPP_INT = {"int", "unsigned", "unsigned int", "long", "int64_t", "uint64_t", "int32_t", "size_t"}
 _CPP_FLOAT = {"double", "float"}
 _CPP_BOOL = {"bool"}
@@ -671,7 +699,7 @@ class _Importer:
         known = {p.name for p in ports}
         for e in self.usage.get(name, ()):
             for attr in e.attrs:
-                if attr not in _NOT_PORTS and attr not in known:
+                if _is_port(attr) and attr not in known:
                     ports.append(Port(attr))
                     known.add(attr)
         return ports
@@ -697,7 +725,7 @@ class _Importer:
                 declared = self.models.get(tree)
                 if declared is not None and declared.kind == "subtree":
                     out.setdefault(tree, NodeModel("subtree", list(declared.ports)))
-                ports = [Port(a) for a in e.attrs if a not in _NOT_PORTS]
+                ports = [Port(a) for a in e.attrs if _is_port(a)]
                 if ports and tree not in out:
                     out[tree] = NodeModel("subtree", ports)
                 elif ports:
@@ -784,9 +812,7 @@ class _Importer:
 
     def args_of(self, e: _Element, name: str, source: _Source) -> tuple[Value, ...]:
         model = self.models_for_args.get(name)
-        ports = (
-            model.ports if model is not None else [Port(a) for a in e.attrs if a not in _NOT_PORTS]
-        )
+        ports = model.ports if model is not None else [Port(a) for a in e.attrs if _is_port(a)]
         present = [i for i, p in enumerate(ports) if p.name in e.attrs]
         if not present:
             return ()
@@ -799,6 +825,17 @@ class _Importer:
         return tuple(args)
 
     def node(self, e: _Element, source: _Source) -> Node:
+        reserved = [(k, v) for k, v in e.attrs.items() if k.startswith("_")]
+        if reserved:
+            # <X _skipIf="c"> is the decorator _skipIf("c") over X: kept, never a port, and
+            # written back as the attribute (the checker refuses what btc cannot run).
+            plain = {k: v for k, v in e.attrs.items() if not k.startswith("_")}
+            node = self.node(_Element(e.tag, plain, e.line, e.column, e.children), source)
+            for k, v in reversed(reserved):
+                # BehaviorTree.CPP 3's __autoremap is 4's _autoremap (btc writes format 4)
+                k = "_autoremap" if k == "__autoremap" else k
+                node = Decorator(bt_name(k), (v,), node)
+            return node
         tag = e.tag
         if tag in ("Action", "Condition", "Control", "Decorator"):
             if "ID" not in e.attrs:
@@ -991,6 +1028,7 @@ class _Exporter:
         # name -> (kind, argument values by position) gathered while writing, for the model
         self.used: dict[str, tuple[str, list[list[Value]]]] = {}
         self.btc_nodes: dict[str, str] = {}  # BtcParallel, ... used: their kinds
+        self.pending = ""  # "_" attributes for the next element (take_attributes)
         self.warn = warn
 
     def port_names(self, name: str, count: int) -> list[str]:
@@ -1021,8 +1059,22 @@ class _Exporter:
                 uses.append([])
             uses[i].append(a)
 
+    def take_attributes(self) -> str:
+        """The ``_`` attributes of the element written next (from decorators over it)."""
+        text, self.pending = self.pending, ""
+        return text
+
     def write(self, node: Node, out: list[str], indent: str) -> None:
         pad = indent
+        if (
+            isinstance(node, Decorator)
+            and is_attribute_decorator(node.name)
+            and len(node.args) == 1
+            and not isinstance(node.args[0], Ref)
+        ):
+            self.pending += f" {xml_id(node.name)}={_attr(port_text(node.args[0]))}"
+            self.write(node.child, out, indent)
+            return
         if isinstance(node, Sequence | Fallback):
             tag = "Sequence" if isinstance(node, Sequence) else "Fallback"
             tag = tag if node.memory else "Reactive" + tag
@@ -1044,6 +1096,7 @@ class _Exporter:
             raise TypeError(f"a {type(node).__name__} cannot stand inside a tree")
 
     def block(self, tag: str, attrs: str, children, out: list[str], pad: str) -> None:
+        attrs += self.take_attributes()
         if not children:
             out.append(f"{pad}<{tag}{attrs}/>")
             return
@@ -1085,13 +1138,14 @@ class _Exporter:
             attrs = self.ports(node.name, node.args)
             if node.args:
                 self.note(node.name, "subtree", node.args)
+            attrs += self.take_attributes()
             out.append(f"{pad}<SubTree ID={_attr(xml_id(node.name))}{attrs}/>")
             return
         if model is not None and model.kind in ("action", "condition"):
             kind = model.kind
         kind = kind if kind in ("action", "condition") else "action"
         self.note(node.name, kind, node.args)
-        attrs = self.ports(node.name, node.args)
+        attrs = self.ports(node.name, node.args) + self.take_attributes()
         name = xml_id(node.name)
         if _needs_explicit(name, kind) or not _XML_TAG.match(name):
             # A leaf named like a built-in node type (the explicit form keeps it a leaf), or

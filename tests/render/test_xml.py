@@ -168,7 +168,8 @@ def test_v3_file_without_format_imports_old_names():
     assert patrol.children[2] == Parallel(
         2, [Leaf("Scan", (0.5,)), Leaf("Listen"), Decorator("not", (), Leaf("Alarm"))]
     )
-    assert patrol.children[3].name == "Report"  # SubTreePlus
+    # SubTreePlus; its __autoremap is BehaviorTree.CPP 4's _autoremap, kept as a decorator
+    assert patrol.children[3] == Decorator("_autoremap", ("true",), Leaf("Report"))
 
 
 def test_include_paths_are_relative_to_the_including_file():

@@ -7,7 +7,7 @@ import pytest
 
 import btc
 from btc.convert import dumps
-from btc.convert.xml import bt_name, from_xml, to_xml, xml_id
+from btc.convert.xml import RESERVED_ATTRIBUTES, bt_name, from_xml, to_xml, xml_id
 
 
 def xml_bt_xml(text: str, **kw) -> tuple[str, str]:
@@ -83,3 +83,61 @@ def test_an_empty_main_tree_to_execute_names_the_tree_with_the_empty_id():
         '<BehaviorTree ID="A"><X/></BehaviorTree><BehaviorTree ID=""><Y/></BehaviorTree></root>'
     )
     assert from_xml(text).root.name == "__x"
+
+
+# -- "_" attributes: pre/post conditions, _autoremap, _description ----------------------------
+
+
+def tree_xml(body: str, extra: str = "") -> str:
+    return f'<root BTCPP_format="4"><BehaviorTree ID="T">{body}</BehaviorTree>{extra}</root>'
+
+
+def test_a_reserved_attribute_on_a_node_btc_maps_to_its_own_is_kept():
+    bt, back = xml_bt_xml(tree_xml('<Inverter _skipIf="true"><A/></Inverter>'))
+    assert 'tree T: _skipIf("true") not A' in bt
+    assert '<Inverter _skipIf="true">' in back
+
+
+@pytest.mark.parametrize("attribute", RESERVED_ATTRIBUTES)
+def test_every_reserved_attribute_comes_back_exactly_and_never_as_a_port(attribute):
+    text = tree_xml(
+        f'<Sequence><A p="1" {attribute}="x &lt; 2 &amp;&amp; y"/><A p="2"/></Sequence>'
+    )
+    bt, back = xml_bt_xml(text)
+    assert "# xml A: action(p)" in bt  # the attribute is no port of A
+    assert f'<A p="1" {attribute}="x &lt; 2 &amp;&amp; y"/>' in back
+    assert '<A p="2"/>' in back  # not filled in as an empty script on the other instance
+    assert f'name="{attribute}"' not in back  # and not declared in TreeNodesModel
+
+
+def test_autoremap_on_a_subtree_is_not_a_subtree_port():
+    text = tree_xml(
+        '<SubTree ID="S" _autoremap="true"/>', '<BehaviorTree ID="S"><A/></BehaviorTree>'
+    )
+    bt, back = xml_bt_xml(text)
+    assert "subtree" not in bt  # no directive: S has no ports
+    assert '<SubTree ID="S" _autoremap="true"/>' in back
+
+
+def test_several_attributes_keep_their_order_and_their_text():
+    text = tree_xml('<Sequence _description="go" _while="true"><A/></Sequence>')
+    bt, back = xml_bt_xml(text)
+    assert '_description("go") _while("true") sequence*' in bt
+    assert '<Sequence _description="go" _while="true">' in back
+
+
+def test_a_bt_attribute_decorator_exports_as_the_attribute_of_its_child():
+    xml = to_xml(btc.parse('tree main: _onFailure("n += 1") sequence(a, _skipIf("done") b)'))
+    assert '<ReactiveSequence _onFailure="n += 1">' in xml
+    assert '<b _skipIf="done"/>' in xml
+    assert "_skipIf" not in xml.split("<TreeNodesModel>")[1]
+
+
+@pytest.mark.parametrize(
+    ("attribute", "what"),
+    [("_skipIf", "pre-condition"), ("_onHalted", "post-condition"), ("_description", "attribute")],
+)
+def test_btc_refuses_to_run_a_reserved_attribute_instead_of_dropping_it(attribute, what):
+    module = from_xml(tree_xml(f'<Inverter {attribute}="true"><AlwaysSuccess/></Inverter>'))
+    with pytest.raises(btc.BTError, match=f"{attribute} {what}.*btc cannot run it"):
+        btc.compile(module)
