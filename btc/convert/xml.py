@@ -26,7 +26,9 @@ stays a leaf, a decorator a decorator, and a control ``X`` with children becomes
 ``X`` over a ``sequence`` of them.  What btc would otherwise forget about them -- the kind, the
 port names, directions and types -- is written as directive comments at the top of the ``.bt``
 file (``# xml ComputePathToPose: action(goal: geometry_msgs::msg::PoseStamped, out path)``) and
-read back on export.
+read back on export.  BehaviorTree.CPP's ``_`` attributes (``_skipIf``, ``_onSuccess``,
+``_autoremap``, ...) become the decorator ``_skipIf("text")`` over their node and are written
+back as attributes; IDs that are no ``.bt`` names are mangled reversibly (:func:`bt_name`).
 
 The reader uses :mod:`xml.parsers.expat` directly, so every element knows its line and column;
 document type declarations with entities are refused, and external entities are never loaded.
