@@ -26,7 +26,9 @@ stays a leaf, a decorator a decorator, and a control ``X`` with children becomes
 ``X`` over a ``sequence`` of them.  What btc would otherwise forget about them -- the kind, the
 port names, directions and types -- is written as directive comments at the top of the ``.bt``
 file (``# xml ComputePathToPose: action(goal: geometry_msgs::msg::PoseStamped, out path)``) and
-read back on export.
+read back on export.  BehaviorTree.CPP's ``_`` attributes (``_skipIf``, ``_onSuccess``,
+``_autoremap``, ...) become the decorator ``_skipIf("text")`` over their node and are written
+back as attributes; IDs that are no ``.bt`` names are mangled reversibly (:func:`bt_name`).
 
 The reader uses :mod:`xml.parsers.expat` directly, so every element knows its line and column;
 document type declarations with entities are refused, and external entities are never loaded.
@@ -75,6 +77,8 @@ __all__ = [
     "load_xml",
     "parse_directives",
     "directive_lines",
+    "bt_name",
+    "xml_id",
 ]
 
 
@@ -181,6 +185,34 @@ _NATIVE = {
 #: Attributes that are not ports: the instance name is dropped (btc nodes have none).
 _NOT_PORTS = {"name", "ID"}
 
+#: BehaviorTree.CPP 4's reserved attributes (src/xml_parsing.cpp; docs/formats.md): pre- and
+#: post-conditions, _autoremap and _description.  Every attribute that starts with "_" is
+#: reserved there; they import as the decorator ``_name("text")`` over their node.
+RESERVED_ATTRIBUTES = (
+    "_skipIf",
+    "_successIf",
+    "_failureIf",
+    "_while",
+    "_onSuccess",
+    "_onFailure",
+    "_onHalted",
+    "_post",
+    "_autoremap",
+    "_description",
+)
+
+
+def _is_port(attr: str) -> bool:
+    # "_" attributes are BehaviorTree.CPP's own (conditions, _autoremap): never ports
+    return attr not in _NOT_PORTS and not attr.startswith("_")
+
+
+def is_attribute_decorator(name: str) -> bool:
+    """Whether the .bt decorator ``name`` stands for a ``_`` attribute of its child's XML
+    element (``_skipIf("x") a`` is ``<a _skipIf="x"/>``)."""
+    return xml_id(name).startswith("_")
+
+
 _CPP_INT = {"int", "unsigned", "unsigned int", "long", "int64_t", "uint64_t", "int32_t", "size_t"}
 _CPP_FLOAT = {"double", "float"}
 _CPP_BOOL = {"bool"}
@@ -285,6 +317,68 @@ def port_value(text: str, cpp_type: str | None) -> Value:
         if value is not None:
             return value
     return text
+
+
+# ---------------------------------------------------------------------------------------------
+# Names: any XML ID as a .bt name, and back
+
+# The .bt name rule (grammar/bt.lark, NAME) and its keywords (btc/formatter.py).
+_BT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_BT_KEYWORDS = frozenset(
+    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
+)
+#: Mangled names start with this; an XML ID that starts with it is mangled too, so that
+#: every .bt name reads back as one XML ID.
+MANGLE_PREFIX = "__x"
+_ESCAPE = re.compile(r"_(_|[0-9a-f]+_)")
+
+
+def bt_name(xml_id: str) -> str:
+    """The .bt name of the XML ID ``xml_id``: itself when it is a .bt name (grammar/bt.lark)
+    that is no keyword and does not start with ``__x``; else ``__x`` followed by the ID with
+    ``_`` doubled and every character other than an ASCII letter or digit written as ``_``,
+    its code point in lower-case hex, ``_`` (``Main Tree`` -> ``__xMain_20_Tree``, ``''`` ->
+    ``__x``).  :func:`xml_id` undoes it."""
+    if (
+        _BT_NAME.match(xml_id)
+        and xml_id not in _BT_KEYWORDS
+        and not xml_id.startswith(MANGLE_PREFIX)
+    ):
+        return xml_id
+    body = []
+    for ch in xml_id:
+        if ch == "_":
+            body.append("__")
+        elif ch.isascii() and ch.isalnum():
+            body.append(ch)
+        else:
+            body.append(f"_{ord(ch):x}_")
+    return MANGLE_PREFIX + "".join(body)
+
+
+def xml_id(name: str) -> str:
+    """The XML ID of the .bt name ``name`` (the inverse of :func:`bt_name`)."""
+    if not name.startswith(MANGLE_PREFIX):
+        return name
+    body = name[len(MANGLE_PREFIX) :]
+    out, i = [], 0
+    while i < len(body):
+        if body[i] != "_":
+            out.append(body[i])
+            i += 1
+            continue
+        m = _ESCAPE.match(body, i)
+        if m is None:  # not written by bt_name: keep it as it is
+            return name
+        out.append("_" if m.group(1) == "_" else chr(int(m.group(1)[:-1], 16)))
+        i = m.end()
+    return "".join(out)
+
+
+# XML 1.0 names (a simplification that is never too loose: letters, digits, _ . - and
+# non-ASCII word characters, not starting with a digit, '.' or '-'); other IDs are written in
+# the explicit form <Action ID="...">.
+_XML_TAG = re.compile(r"[^\W\d][\w.-]*\Z")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -476,7 +570,13 @@ class _Importer:
         if version not in ("3", "4"):
             raise source.error(f'BTCPP_format="{version}" is not supported (3 or 4)', root)
         if top:
-            self.main = root.attrs.get("main_tree_to_execute") or None
+            self.main = root.attrs.get("main_tree_to_execute")
+            if self.main is None:
+                # BehaviorTree.CPP runs the file's only <BehaviorTree ID> even when included
+                # files add more (BehaviorTree.CPP 4.x, src/bt_factory.cpp, detectMainTreeId).
+                own = [e for e in root.children if e.tag == "BehaviorTree"]
+                if len(own) == 1 and "ID" in own[0].attrs:
+                    self.main = own[0].attrs["ID"]
             for _, text in comments:
                 m = _IMPORT_COMMENT.match(text)
                 if m is not None:
@@ -601,7 +701,7 @@ class _Importer:
         known = {p.name for p in ports}
         for e in self.usage.get(name, ()):
             for attr in e.attrs:
-                if attr not in _NOT_PORTS and attr not in known:
+                if _is_port(attr) and attr not in known:
                     ports.append(Port(attr))
                     known.add(attr)
         return ports
@@ -627,7 +727,7 @@ class _Importer:
                 declared = self.models.get(tree)
                 if declared is not None and declared.kind == "subtree":
                     out.setdefault(tree, NodeModel("subtree", list(declared.ports)))
-                ports = [Port(a) for a in e.attrs if a not in _NOT_PORTS]
+                ports = [Port(a) for a in e.attrs if _is_port(a)]
                 if ports and tree not in out:
                     out[tree] = NodeModel("subtree", ports)
                 elif ports:
@@ -659,9 +759,9 @@ class _Importer:
         for name in names:
             ts = self.trees[name]
             body = self.node(ts.element.children[0], ts.source)
-            trees.append(TreeDef(name, body))
+            trees.append(TreeDef(bt_name(name), body))
         kept = {
-            name: model
+            bt_name(name): model
             for name, model in self.models_for_args.items()
             if _builtin_kind(name) is None or name in self.foreign_names
         }
@@ -714,9 +814,7 @@ class _Importer:
 
     def args_of(self, e: _Element, name: str, source: _Source) -> tuple[Value, ...]:
         model = self.models_for_args.get(name)
-        ports = (
-            model.ports if model is not None else [Port(a) for a in e.attrs if a not in _NOT_PORTS]
-        )
+        ports = model.ports if model is not None else [Port(a) for a in e.attrs if _is_port(a)]
         present = [i for i, p in enumerate(ports) if p.name in e.attrs]
         if not present:
             return ()
@@ -729,6 +827,17 @@ class _Importer:
         return tuple(args)
 
     def node(self, e: _Element, source: _Source) -> Node:
+        reserved = [(k, v) for k, v in e.attrs.items() if k.startswith("_")]
+        if reserved:
+            # <X _skipIf="c"> is the decorator _skipIf("c") over X: kept, never a port, and
+            # written back as the attribute (the checker refuses what btc cannot run).
+            plain = {k: v for k, v in e.attrs.items() if not k.startswith("_")}
+            node = self.node(_Element(e.tag, plain, e.line, e.column, e.children), source)
+            for k, v in reversed(reserved):
+                # BehaviorTree.CPP 3's __autoremap is 4's _autoremap (btc writes format 4)
+                k = "_autoremap" if k == "__autoremap" else k
+                node = Decorator(bt_name(k), (v,), node)
+            return node
         tag = e.tag
         if tag in ("Action", "Condition", "Control", "Decorator"):
             if "ID" not in e.attrs:
@@ -744,7 +853,7 @@ class _Importer:
             if children:
                 raise source.error(f"<{tag}> cannot have child nodes", e)
             name = e.attrs["ID"]
-            return Leaf(name, self.args_of(e, name, source))
+            return Leaf(bt_name(name), self.args_of(e, name, source))
         if tag in ("Sequence", "SequenceStar", "ReactiveSequence"):
             return Sequence(children, memory=tag != "ReactiveSequence")
         if tag in ("Fallback", "ReactiveFallback"):
@@ -801,18 +910,19 @@ class _Importer:
         kind = self.kind_of(name, explicit)
         args = self.args_of(e, name, source)
         self.foreign_names.add(name)
+        btc_name = bt_name(name)
         if kind == "control":
-            return Decorator(name, args, Sequence([self.node(c, source) for c in e.children]))
+            return Decorator(btc_name, args, Sequence([self.node(c, source) for c in e.children]))
         if kind == "decorator":
             if len(e.children) != 1:
                 raise source.error(
                     f"the decorator <{name}> must have exactly one child, it has {len(e.children)}",
                     e,
                 )
-            return Decorator(name, args, self.node(e.children[0], source))
+            return Decorator(btc_name, args, self.node(e.children[0], source))
         if e.children:
             raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
-        return Leaf(name, args)
+        return Leaf(btc_name, args)
 
 
 _DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
@@ -920,6 +1030,7 @@ class _Exporter:
         # name -> (kind, argument values by position) gathered while writing, for the model
         self.used: dict[str, tuple[str, list[list[Value]]]] = {}
         self.btc_nodes: dict[str, str] = {}  # BtcParallel, ... used: their kinds
+        self.pending = ""  # "_" attributes for the next element (take_attributes)
         self.warn = warn
 
     def port_names(self, name: str, count: int) -> list[str]:
@@ -950,8 +1061,22 @@ class _Exporter:
                 uses.append([])
             uses[i].append(a)
 
+    def take_attributes(self) -> str:
+        """The ``_`` attributes of the element written next (from decorators over it)."""
+        text, self.pending = self.pending, ""
+        return text
+
     def write(self, node: Node, out: list[str], indent: str) -> None:
         pad = indent
+        if (
+            isinstance(node, Decorator)
+            and is_attribute_decorator(node.name)
+            and len(node.args) == 1
+            and not isinstance(node.args[0], Ref)
+        ):
+            self.pending += f" {xml_id(node.name)}={_attr(port_text(node.args[0]))}"
+            self.write(node.child, out, indent)
+            return
         if isinstance(node, Sequence | Fallback):
             tag = "Sequence" if isinstance(node, Sequence) else "Fallback"
             tag = tag if node.memory else "Reactive" + tag
@@ -973,6 +1098,7 @@ class _Exporter:
             raise TypeError(f"a {type(node).__name__} cannot stand inside a tree")
 
     def block(self, tag: str, attrs: str, children, out: list[str], pad: str) -> None:
+        attrs += self.take_attributes()
         if not children:
             out.append(f"{pad}<{tag}{attrs}/>")
             return
@@ -998,12 +1124,14 @@ class _Exporter:
             children = node.child.children  # the sequence that holds a foreign control's children
         else:
             children = (node.child,)
-        if _needs_explicit(node.name, kind):
-            # A decorator named like a built-in node type: the explicit form keeps it ours.
+        name = xml_id(node.name)
+        if _needs_explicit(name, kind) or not _XML_TAG.match(name):
+            # A decorator named like a built-in node type (the explicit form keeps it ours),
+            # or whose ID is no XML tag name.
             tag = kind.capitalize()
-            self.block(tag, f" ID={_attr(node.name)}{attrs}", children, out, pad)
+            self.block(tag, f" ID={_attr(name)}{attrs}", children, out, pad)
         else:
-            self.block(node.name, attrs, children, out, pad)
+            self.block(name, attrs, children, out, pad)
 
     def leaf(self, node: Leaf, out: list[str], pad: str) -> None:
         kind = self.kind(node.name)
@@ -1012,18 +1140,21 @@ class _Exporter:
             attrs = self.ports(node.name, node.args)
             if node.args:
                 self.note(node.name, "subtree", node.args)
-            out.append(f"{pad}<SubTree ID={_attr(node.name)}{attrs}/>")
+            attrs += self.take_attributes()
+            out.append(f"{pad}<SubTree ID={_attr(xml_id(node.name))}{attrs}/>")
             return
         if model is not None and model.kind in ("action", "condition"):
             kind = model.kind
         kind = kind if kind in ("action", "condition") else "action"
         self.note(node.name, kind, node.args)
-        attrs = self.ports(node.name, node.args)
-        if _needs_explicit(node.name, kind):
-            # A leaf named like a built-in node type: the explicit form keeps it a leaf.
-            out.append(f"{pad}<{kind.capitalize()} ID={_attr(node.name)}{attrs}/>")
+        attrs = self.ports(node.name, node.args) + self.take_attributes()
+        name = xml_id(node.name)
+        if _needs_explicit(name, kind) or not _XML_TAG.match(name):
+            # A leaf named like a built-in node type (the explicit form keeps it a leaf), or
+            # whose ID is no XML tag name.
+            out.append(f"{pad}<{kind.capitalize()} ID={_attr(name)}{attrs}/>")
         else:
-            out.append(f"{pad}<{node.name}{attrs}/>")
+            out.append(f"{pad}<{name}{attrs}/>")
 
     def own(self, word: str, tag: str, kind: str) -> None:
         """Note a btc node BehaviorTree.CPP has no node for: written as the custom node ``tag``
@@ -1076,7 +1207,7 @@ class _Exporter:
             lines.append(f"    </{kind.capitalize()}>")
         for name in sorted(self.used):
             kind, uses = self.used[name]
-            if _builtin_kind(name) == kind:
+            if _builtin_kind(xml_id(name)) == kind:
                 continue  # BehaviorTree.CPP knows its own node types
             tag = {"subtree": "SubTree"}.get(kind, kind.capitalize())
             model = self.directives.get(name)
@@ -1104,17 +1235,17 @@ class _Exporter:
                 attr = f" name={_attr(port)}" + (f" type={_attr(cpp_type)}" if cpp_type else "")
                 ports.append(f"      <{direction}_port{attr}/>")
             if ports:
-                lines.append(f"    <{tag} ID={_attr(name)}>")
+                lines.append(f"    <{tag} ID={_attr(xml_id(name))}>")
                 lines.extend(ports)
                 lines.append(f"    </{tag}>")
             else:
-                lines.append(f"    <{tag} ID={_attr(name)}/>")
+                lines.append(f"    <{tag} ID={_attr(xml_id(name))}/>")
         return lines
 
     def document(self) -> str:
         out = [
             '<?xml version="1.0" encoding="UTF-8"?>',
-            f'<root BTCPP_format="4" main_tree_to_execute={_attr(self.module.root.name)}>',
+            f'<root BTCPP_format="4" main_tree_to_execute={_attr(xml_id(self.module.root.name))}>',
         ]
         for imp in self.module.imports:
             target = _json_string(imp.target) if imp.is_file else imp.target
@@ -1126,12 +1257,12 @@ class _Exporter:
                 raise BTXMLError(
                     f"tree '{t.name}' has parameters, which BehaviorTree.CPP XML cannot carry yet"
                 )
-            out.append(f"  <BehaviorTree ID={_attr(t.name)}>")
+            out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
             deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
             out.append("  </BehaviorTree>")
         for path, t in self.imported_trees():
             out.append(f"  <!-- btc from {_comment_safe(_json_string(path))} -->")
-            out.append(f"  <BehaviorTree ID={_attr(t.name)}>")
+            out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
             deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
             out.append("  </BehaviorTree>")
         out.append("  <TreeNodesModel>")
