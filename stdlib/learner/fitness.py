@@ -757,7 +757,9 @@ class Evaluator:
         return self.traces.get((self.key(node), level))
 
     def forget_traces(self) -> None:
+        """Drop the kept traces and the resume hints (both are of one T, one rule's search)."""
         self.traces.clear()
+        self.resume.clear()
 
     def trace(self, node: Node | None, level: int) -> Trace:
         """``node``'s trace on ``level``: the kept one if its episode was played with a trace
