@@ -222,7 +222,7 @@ class PlatformerTask:
             )
             return result, result.ticks, None
         base, tick = resume
-        base_result, checkpoints, cost = self._checkpoints(base, level)
+        base_result, checkpoints = self._checkpoints(base, level)
         start = None
         for cp in checkpoints:
             if cp.world.tick > tick:
@@ -232,20 +232,19 @@ class PlatformerTask:
             self._tree(node), level_, trace=trace, stall_ticks=self.stall_ticks, start=start
         )
         begun = start.world.tick if start is not None else 0
-        # The checkpoints' own episode (``cost``) is counted by the Evaluator, once per T and
-        # level whatever the number of workers, so that the counts never depend on them.
-        del cost
+        # T's checkpointed episode is counted by the Evaluator, once per T and level whatever
+        # the number of workers, so that the counts never depend on them.
         return result, result.ticks - begun, (base_result, begun)
 
-    def _checkpoints(self, base: Node, level: int):
+    def _checkpoints(self, base: Node, level: int) -> tuple[Any, list[Any]]:
         """T's checkpoints on ``level`` (played once per process and kept for the last few
-        T): ``(T's traced result, checkpoints, ticks simulated now)``."""
+        T): ``(T's traced result, checkpoints)``."""
         from btc.stdlib.platformer import run_episode
 
         key = (base, level)
         kept = self._bases.get(key)
         if kept is not None:
-            return kept[0], kept[1], 0
+            return kept
         checkpoints: list[Any] = []
         result = run_episode(
             self._tree(base),
@@ -257,7 +256,7 @@ class PlatformerTask:
         if len(self._bases) >= 2 * max(1, self.n_levels):
             self._bases.pop(next(iter(self._bases)))
         self._bases[key] = (result, checkpoints)
-        return result, checkpoints, result.ticks
+        return result, checkpoints
 
     @staticmethod
     def _outcome(result: Any, cost: int | None = None) -> Outcome:

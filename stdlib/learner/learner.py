@@ -75,9 +75,14 @@ def _grace(budget: Budget) -> Budget:
     )
 
 
+def _effort(effort: int) -> Effort:
+    """The :data:`EFFORTS` entry of ``effort`` (the last one for every effort past it)."""
+    return EFFORTS[min(effort, len(EFFORTS) - 1)]
+
+
 def _scaled(settings: GPSettings, effort: int) -> GPSettings:
     """``settings`` with population and generations grown for ``effort``."""
-    factor = EFFORTS[min(effort, len(EFFORTS) - 1)].gp_scale
+    factor = _effort(effort).gp_scale
     if factor == 1:
         return settings
     return replace(
@@ -328,9 +333,6 @@ class Learner:
         if tree is not None and self.settings.antibloat:
             self.phase = "anti-bloat"
             ev = self.evaluator
-            # Candidates are played with the recording interpreter when the task can record:
-            # an accepted candidate's usage then costs nothing more (its free removals follow).
-            recording = ev.can_record
             # The pass may overrun the budget by a quarter (ANTIBLOAT_GRACE), no more: every
             # tree it steps through is as fit as the input, so stopping there is safe.
             budget, ev.budget = ev.budget, _grace(ev.budget)
@@ -340,16 +342,7 @@ class Learner:
                 pruned[:] = [current, best]
 
             try:
-                tree, fitness = anti_bloat(
-                    tree,
-                    lambda trees: self.evaluate(trees, record=recording),
-                    fitness=fitness,
-                    usage_of=ev.usage if recording else None,
-                    effectful=ev.task.effectful if recording else None,
-                    recorded=ev.recorded if recording else None,
-                    same_as=ev.same_as,
-                    on_step=step,
-                )
+                tree, fitness = self._prune(tree, fitness, on_step=step)
             except BudgetSpent:
                 tree, fitness = pruned
             finally:
@@ -497,7 +490,15 @@ class Learner:
         self.evaluator.set_active(sorted(order[:k]))
         return order[k:]
 
-    def _prune(self, tree: Node, fitness: float) -> tuple[Node, float]:
+    def _prune(
+        self,
+        tree: Node,
+        fitness: float,
+        on_step: Callable[[Node, float], None] | None = None,
+    ) -> tuple[Node, float]:
+        """The anti-bloat pass on ``tree`` within the budget.  Candidates are played with the
+        recording interpreter when the task can record: an accepted candidate's usage then
+        costs nothing more (its free removals follow)."""
         ev = self.evaluator
         recording = ev.can_record
         return anti_bloat(
@@ -508,6 +509,7 @@ class Learner:
             effectful=ev.task.effectful if recording else None,
             recorded=ev.recorded if recording else None,
             same_as=ev.same_as,
+            on_step=on_step,
         )
 
     def _search(self, tree: Node, fitness: float, effort: int) -> tuple[Node, float] | None:
@@ -541,7 +543,7 @@ class Learner:
         each (``retries`` of them); from effort 1 on, ``EFFORTS[effort].shifts`` windows and the
         windows of τ/2 and 2τ too."""
         tau = self.settings.tau
-        shifts = max(self.settings.retries, EFFORTS[min(effort, len(EFFORTS) - 1)].shifts)
+        shifts = max(self.settings.retries, _effort(effort).shifts)
         taus = [tau] if effort == 0 else [tau, max(1, tau // 2), 2 * tau]
         windows: list[tuple[Node, ...]] = []
         for attempt in range(shifts + 1):
