@@ -32,6 +32,7 @@ from btc.files import check_writable, write_atomic
 from . import checkpoint
 from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
 from .gp_search import SELECTIONS, GPSettings
+from .imitation import Example, Imitation, accuracy, imitate
 from .learner import Learner, Result, Settings
 
 __all__ = ["configure", "execute", "parse_budget", "default_level"]
@@ -209,6 +210,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="start with the K easiest levels and add K more whenever those are won or the "
         "search on them is stuck (default 0: all levels at once)",
     )
+    parser.add_argument(
+        "--demo",
+        action="extend",
+        nargs="+",
+        metavar="DEMO.jsonl",
+        help="learn from demonstrations (btc play --record; one or more files, give LEVELs "
+        "before --demo): start from a "
+        "tree that imitates them, one subtree per key, then refine it on fitness; without "
+        "LEVEL the demos' levels are the training levels",
+    )
     parser.add_argument("-o", "--output", required=True, metavar="OUT.bt", help="the tree file")
     parser.add_argument(
         "--method",
@@ -360,6 +371,8 @@ def _command(options: dict[str, Any], levels: list[str], output: str) -> str:
         words += ["--budget", part]
     for spec in options.get("validate_args") or []:
         words += ["--validate", spec]
+    if options.get("demo"):
+        words += ["--demo", *options["demo"]]
     return shlex.join(words)
 
 
@@ -427,6 +440,7 @@ def render_output(
     note: str = "",
     method: str = "greedy",
     validation: tuple[list[str], list[Any], Evaluator] | None = None,
+    demo_lines: list[str] = (),
 ) -> str:
     """The .bt file: the header comment block, then the formatted module.  Every figure in
     it is of the tree written below it."""
@@ -452,6 +466,7 @@ def render_output(
             f"# validation: won {sum(o.won for o in held)} of {len(held)} levels "
             f"({validator.episodes} episodes)"
         )
+    lines.extend(demo_lines)
     lines.append(
         f"# episodes: {evaluator.episodes} (cache hits {evaluator.cache_hits}, "
         f"ticks simulated {evaluator.ticks})"
@@ -485,6 +500,7 @@ def execute(args: argparse.Namespace) -> int:
     options["validate"] = validation
     options["validate_args"] = list(args.validate or [])
     options["level_args"] = [*args.levels, *(["--seeds", args.seeds] if args.seeds else [])]
+    options["demo"] = list(args.demo or [])
     entries: list = []
     elapsed_offset = 0.0
     if args.resume:
@@ -500,10 +516,18 @@ def execute(args: argparse.Namespace) -> int:
             options["validate"] = validation
             options["validate_args"] = list(given.get("validate_args", validation))
             options["level_args"] = list(given.get("level_args", levels))
+            options["demo"] = list(given.get("demo", []))
         except (KeyError, TypeError):
             raise checkpoint.CheckpointError(
                 "damaged checkpoint: no settings", filename=args.resume
             ) from None
+    demos = _load_demos(options["demo"])
+    if demos and options["method"] == "gp":
+        raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
+                         "go with --method gp", key="--demo")  # fmt: skip
+    if not levels and demos:
+        levels = list(dict.fromkeys(_demo_level(d) for d in demos))
+        options["level_args"] = []
     if not levels:
         levels = [default_level()]
     budget = parse_budget(options["budget"])
@@ -519,7 +543,8 @@ def execute(args: argparse.Namespace) -> int:
     if held_out is not None:
         _ = held_out.levels
     workers = args.workers or os.cpu_count() or 1
-    command = _command(options, options["level_args"] or levels, args.output)
+    level_words = options["level_args"] if demos else options["level_args"] or levels
+    command = _command(options, level_words, args.output)
     # Every output is checked before learning starts: no run is lost to a bad path.
     for path in (args.output, args.checkpoint):
         if path:
@@ -539,6 +564,7 @@ def execute(args: argparse.Namespace) -> int:
         observer=progress,
         validate=(lambda tree: validator.fitness([tree])[0]) if validator is not None else None,
     )
+    examples = _examples(demos, task) if demos else []
     last_checkpoint = [evaluator.elapsed]
 
     def save_checkpoint() -> None:
@@ -559,6 +585,17 @@ def execute(args: argparse.Namespace) -> int:
     learner.observer = observe
     try:
         with evaluator, validator or contextlib.nullcontext():
+            demo_lines: list[str] = []
+            if examples:
+                learner.phase = "imitation"
+                start, imitation, tried = imitate(
+                    examples,
+                    task.conditions(),
+                    task.actions(),
+                    lambda trees: learner.evaluate(trees, enforce_budget=False),
+                )
+                learner.start = start
+                demo_lines = _demo_header(demos, imitation, tried)
             try:
                 result = learner.run()
             except KeyboardInterrupt:
@@ -592,6 +629,7 @@ def execute(args: argparse.Namespace) -> int:
                 timing=not args.no_timing,
                 method=options["method"],
                 validation=(validation, held, validator) if held is not None else None,
+                demo_lines=demo_lines + _written_imitation(tree, examples, task),
             )
             write_atomic(args.output, text)
     finally:
@@ -649,3 +687,73 @@ def _write_best(args, learner: Learner, evaluator: Evaluator, command, options, 
         method=options["method"],
     )
     write_atomic(args.output, text)
+
+
+# -- demonstrations ----------------------------------------------------------------------------
+
+
+def _load_demos(paths: list[str]) -> list[Any]:
+    from btc.stdlib.platformer.demo import load_demo
+
+    return [load_demo(path) for path in paths]
+
+
+def _demo_level(demo: Any) -> str:
+    """The level spec a demo was played on (``path`` or ``GEN.yaml@seed``)."""
+    path = demo.resolved_level_path()
+    relative = os.path.relpath(path)
+    if not relative.startswith(".."):
+        path = relative  # as a user in this folder would type it
+    return path if demo.seed is None else f"{path}@{demo.seed}"
+
+
+def _examples(demos: list[Any], task: PlatformerTask) -> list[Example]:
+    """Every demonstrated tick, checked against the training levels' receptive field."""
+    from btc.stdlib.platformer.demo import condition_names
+
+    names = condition_names(task.levels[0].radius)
+    out: list[Example] = []
+    for demo in demos:
+        if tuple(demo.conditions) != names:
+            raise LearnError(
+                f"the demo's conditions are the receptive field of radius {demo.radius}; the "
+                f"training levels have radius {task.levels[0].radius}",
+                filename=demo.path,
+                line=1,
+            )
+        out.extend(Example(m, k) for m, k in zip(demo.masks, demo.keys, strict=True))
+    if not out:
+        raise LearnError("the demonstrations hold no ticks", key="--demo")
+    return out
+
+
+def _written_imitation(tree: Node, examples: list[Example], task: PlatformerTask) -> list[str]:
+    if not examples:
+        return []
+    return [
+        f"# imitation: the tree written {_percent(accuracy(tree, examples, task.conditions()))}"
+    ]
+
+
+def _percent(imitation: Imitation) -> str:
+    keys = ", ".join(f"{k} {v:.1%}" for k, v in imitation.per_key.items())
+    return f"presses exactly the demonstrated keys on {imitation.exact:.1%} of ticks ({keys})"
+
+
+def _demo_header(
+    demos: list[Any], imitation: Imitation, tried: list[tuple[tuple[int, int], int, float, float]]
+) -> list[str]:
+    agents = sorted({d.agent for d in demos})
+    lines = [
+        f"# demonstrations: {len(demos)} file(s), {imitation.ticks} ticks, agent "
+        f"{', '.join(agents)}"
+    ]
+    for (terms, literals), nodes, exact, score in tried:
+        lines.append(
+            f"# imitation tried: {terms} term(s) of {literals} literal(s) per key: {nodes} "
+            f"nodes, {exact:.1%} of ticks, fitness {score:.6f}"
+        )
+    lines.append(
+        f"# imitation: the start tree ({ast.size(imitation.tree)} nodes) {_percent(imitation)}"
+    )
+    return lines

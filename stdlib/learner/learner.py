@@ -190,8 +190,12 @@ class Learner:
         *,
         observer: Observer | None = None,
         validate: Callable[[Node], float] | None = None,
+        start: Node | None = None,
     ) -> None:
         self.evaluator = evaluator
+        #: A tree to start from instead of the paper's T0 (the imitation tree of ``btc learn
+        #: --demo``): the greedy loop adds rules to it.
+        self.start = start
         #: Held-out validation: ``validate(tree)`` is the tree's fitness on the validation
         #: levels.  Every tree the learner adopts is validated, and the result is the one
         #: best on validation (ties to the later, more trained one).
@@ -372,6 +376,9 @@ class Learner:
         )
 
     def _initial(self) -> tuple[Node | None, float]:
+        if self.start is not None:
+            self.phase = "T0 given"
+            return self.start, self.evaluate([self.start], trace=True)[0]
         self.phase = "T0"
         (empty,) = self.evaluate([None])
         # With traces: the first rule's trace of T0 is then already there.

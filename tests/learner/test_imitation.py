@@ -1,0 +1,165 @@
+"""Learning from demonstrations: the imitation tree (stdlib/learner/imitation.py) and
+`btc learn --demo`."""
+
+from __future__ import annotations
+
+import random
+import re
+
+import pytest
+from btc.stdlib.learner.fitness import action_keys, as_module
+from btc.stdlib.learner.imitation import Example, accuracy, imitate, induce
+from btc.stdlib.platformer import load_level, run_episode, vocabulary
+from btc.stdlib.platformer.demo import write_demo
+
+import btc
+from btc.cli import main
+
+CONDITIONS = load_level("examples/testbed1.yaml").conditions
+ACTIONS = vocabulary.instances("action")
+KEYS = action_keys()
+INDEX = {
+    btc.format(as_module(c)).splitlines()[-1].split(": ", 1)[1]: i for i, c in enumerate(CONDITIONS)
+}
+
+
+def bit(text: str) -> int:
+    return 1 << INDEX[text]
+
+
+def synthetic(rule, n: int = 3000, seed: int = 1) -> list[Example]:
+    """Ticks with random conditions and the keys ``rule(mask)`` presses."""
+    rng = random.Random(seed)
+    out = []
+    for _ in range(n):
+        mask = rng.getrandbits(len(CONDITIONS))
+        out.append(Example(mask, rule(mask)))
+    return out
+
+
+def test_induce_recovers_a_dnf_per_key_and_the_common_literal_is_tested_once():
+    can_jump, wall, gap = bit("can_jump"), bit("obstacle(1, 0)"), bit("obstacle(1, -1)")
+    enemy = bit("enemy(1, 0)")
+
+    def demo(mask: int) -> int:
+        keys = 0
+        if mask & can_jump and (mask & wall or not mask & gap):
+            keys |= KEYS["jump"]
+        if not mask & enemy:
+            keys |= KEYS["right"]
+        return keys
+
+    examples = synthetic(demo)
+    tree = induce(examples, CONDITIONS, ACTIONS, max_terms=2, max_literals=2)
+    text = btc.format(as_module(tree))
+    assert "can_jump" in text and text.count("can_jump") == 1  # hoisted out of both terms
+    assert "jump" in text and "right" in text
+    assert "shoot" not in text and "left" not in text  # never pressed: no subtree
+    imitation = accuracy(tree, examples, CONDITIONS)
+    assert imitation.exact == 1.0
+    assert imitation.ticks == len(examples)
+
+
+def test_accuracy_counts_the_ticks_where_the_tree_presses_exactly_the_demo_keys():
+    right = btc.parse("import platformer\ntree main: right").trees[0].body
+    examples = [Example(0, KEYS["right"])] * 3 + [Example(0, KEYS["right"] | KEYS["jump"])]
+    imitation = accuracy(right, examples, CONDITIONS)
+    assert imitation.exact == 0.75
+    assert imitation.per_key["right"] == 1.0
+    assert imitation.per_key["jump"] == 0.75
+
+
+def test_a_key_pressed_on_most_ticks_is_learned_as_its_exceptions():
+    wall = bit("obstacle(1, 0)")
+    # A wall on a fifth of the ticks: RIGHT is down on most of them.
+    examples = [e if random.Random(i).random() < 0.2 else Example(e.mask & ~wall, e.keys)
+                for i, e in enumerate(synthetic(lambda m: 0))]  # fmt: skip
+    examples = [Example(e.mask, 0 if e.mask & wall else KEYS["right"]) for e in examples]
+    tree = induce(examples, CONDITIONS, ACTIONS)
+    assert (
+        btc.format(as_module(tree)).splitlines()[-1] == "tree main: fallback(obstacle(1, 0), right)"
+    )
+
+
+def test_imitate_keeps_the_size_that_plays_best_not_the_most_accurate():
+    examples = synthetic(lambda m: KEYS["right"] | (KEYS["jump"] if m & 1 else 0))
+    calls = []
+
+    def fitness(trees):
+        calls.append(list(trees))
+        return [
+            1.0 if btc.ast.size(t) == min(btc.ast.size(u) for u in trees) else 0.5 for t in trees
+        ]
+
+    tree, imitation, tried = imitate(examples, CONDITIONS, ACTIONS, fitness)
+    assert len(calls) == 1 and len(tried) == len(calls[0])
+    assert btc.ast.size(tree) == min(nodes for _, nodes, _, _ in tried)
+    assert imitation.tree == tree
+
+
+def test_induce_refuses_no_examples():
+    with pytest.raises(ValueError):
+        induce([], CONDITIONS, ACTIONS)
+
+
+# -- btc learn --demo --------------------------------------------------------------------------
+
+SMALL = """\
+name: small
+generate: {seed: 1, length: 60, difficulty: 1, enemies: none, gaps: false}
+mario: {mode: fire}
+time_limit: 1500
+"""
+
+
+@pytest.fixture
+def demos(tmp_path):
+    """Two demonstrations of examples/mario.bt on a small generated level (seeds 1, 2)."""
+    level_path = tmp_path / "small.yaml"
+    level_path.write_text(SMALL)
+    tree = btc.compile(open("examples/mario.bt").read(), vocabularies=[vocabulary])
+    paths = []
+    for seed in (1, 2):
+        level = load_level(str(level_path), seed=seed)
+        result = run_episode(tree, level, trace=True)
+        path = tmp_path / f"demo{seed}.jsonl"
+        write_demo(
+            str(path),
+            level=level,
+            level_path=str(level_path),
+            seed=seed,
+            agent="tree:examples/mario.bt",
+            trace=result.trace,
+            result=result,
+        )
+        paths.append(str(path))
+    return paths
+
+
+def test_learn_from_demos_starts_from_the_imitation_tree_and_reports_its_accuracy(demos, tmp_path):
+    out = tmp_path / "imitated.bt"
+    code = main(["learn", "-q", "--workers", "1", "--budget", "300", "--no-timing", "-o", str(out),
+                 "--demo", *demos])  # fmt: skip
+    assert code in (0, 1)
+    text = out.read_text()
+    assert "# demonstrations: 2 file(s)" in text
+    assert re.search(r"^# imitation: the start tree \(\d+ nodes\) presses exactly", text, re.M)
+    assert re.search(r"^# imitation: the tree written presses exactly .* of ticks", text, re.M)
+    assert "small.yaml@1" in text and "small.yaml@2" in text  # the demos' levels were learned
+    assert "--demo" in re.search(r"^# command: (.*)$", text, re.M).group(1)
+    # The same run again is byte-identical.
+    again = tmp_path / "again.bt"
+    main(["learn", "-q", "--workers", "1", "--budget", "300", "--no-timing", "-o", str(again),
+          "--demo", *demos])  # fmt: skip
+    assert again.read_text().replace("again.bt", "imitated.bt") == text
+
+
+def test_learn_demo_errors(demos, tmp_path, capsys):
+    out = str(tmp_path / "x.bt")
+    assert main(["learn", "-o", out, "--method", "gp", "--demo", *demos]) == 2
+    assert "--method gp" in capsys.readouterr().err
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text('{"format": "nope"}\n')
+    assert main(["learn", "-o", out, "--demo", str(bad)]) == 2
+    assert "bad.jsonl:1" in capsys.readouterr().err
+    assert not (tmp_path / "x.bt").exists()
