@@ -4,6 +4,7 @@ trees win levels they never saw?
     python bench/learn_real.py real    [--budget 10m] [--jobs 2] [--workers 1]
     python bench/learn_real.py general [--train 10] [--unseen 100] [--budget 10m]
     python bench/learn_real.py harder  [--budget 5000] [--seeds 3]
+    python bench/learn_real.py demo    [--agent astar] [--train 10] [--unseen 100] [--budget 5m]
 
 ``real``: every sample level of the Mario AI Framework in ``../shared/platformer/levels/``
 (``--levels DIR``), learned alone with ``btc learn LEVEL --budget B`` (a real CLI run, so the
@@ -18,6 +19,13 @@ simulated, wall time, tree size, and where it is stuck.
 ``harder``: the paper's greedy + GP learner against the pure-GP baseline on the harder
 generated families (``notchlike``), same episode budget, ``--seeds`` learner seeds: win rate and
 episodes to win.
+
+``demo`` (issue 10): per testbed kind, the ``--agent`` (default the planning agent) plays the
+``--train`` training seeds with ``btc play --record``; one tree is learned from those
+demonstrations (``btc learn --demo``) and one from scratch on the same levels, same budget;
+both are played on the ``--unseen`` seeds.  "episodes to F" is where each run's ``--log`` first
+reached F, the lower of the two runs' final training fitness: the cost of reaching the same
+fitness.
 
 Each part prints a Markdown table (bench/README.md keeps a copy).  The machines are shared and
 noisy: the wall times are what one run measured; the episode counts are exact.
@@ -177,6 +185,73 @@ def part_general(args) -> None:
               flush=True)  # fmt: skip
 
 
+# -- learning from demonstrations ---------------------------------------------------------------
+
+
+def record_demo(agent: str, level: str, out: Path) -> None:
+    proc = subprocess.run(
+        [*BTC, "play", level, "--agent", agent, "--record", str(out)],
+        capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    if proc.returncode not in (0, 1):
+        raise RuntimeError(f"btc play failed ({proc.returncode}): {proc.stderr[-2000:]}")
+
+
+def episodes_to(log: Path, fitness: float) -> int | None:
+    """The episodes a run had spent when its best fitness first reached ``fitness``."""
+    for line in log.read_text(encoding="utf-8").splitlines():
+        event = json.loads(line)
+        if event["best"] >= fitness - 1e-9:
+            return int(event["episodes"])
+    return None
+
+
+def part_demo(args) -> None:
+    tmp = Path(tempfile.mkdtemp(prefix="btc-learn-demo-"))
+    print(f"\nLearning from demonstrations ({args.agent}) against learning from scratch: "
+          f"{args.train} generated levels (seeds 100-...), {args.unseen} unseen (1000-...), "
+          f"budget {args.budget}\n")  # fmt: skip
+    print("| kind | demonstrator won | how | imitation accuracy | training won | unseen won "
+          "| nodes | episodes | episodes to F |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    for kind in args.kinds:
+        gen = f"examples/generated/{kind}.yaml"
+        seeds = range(100, 100 + args.train)
+        demos = []
+        for s in seeds:
+            path = tmp / f"{kind}-{s}.jsonl"
+            record_demo(args.agent, f"{gen}@{s}", path)
+            demos.append(path)
+        shown = sum(
+            json.loads(p.read_text().splitlines()[-1])["result"]["status"] == "win" for p in demos
+        )
+        runs = {}
+        for how in ("demo", "scratch"):
+            out, log = tmp / f"{kind}-{how}.bt", tmp / f"{kind}-{how}.jsonl"
+            extra = ["--log", str(log)]
+            levels = [f"{gen}@100-{99 + args.train}"]
+            if how == "demo":
+                extra += ["--demo", *map(str, demos)]
+            row = learn(levels, out, args.budget, args.workers, args.seed, extra)
+            text = out.read_text(encoding="utf-8")
+            h = header(text)
+            unseen = play_many(out, [f"{gen}@{s}" for s in range(1000, 1000 + args.unseen)])
+            row.update(
+                how=how, log=log, h=h, unseen=sum(r["status"] == "win" for r in unseen),
+                fitness=max(json.loads(x)["best"] for x in log.read_text().splitlines()),
+                accuracy=re.search(r"tree written presses exactly the demonstrated keys on "
+                                   r"([0-9.]+%)", text),
+            )  # fmt: skip
+            runs[how] = row
+        target = min(r["fitness"] for r in runs.values())
+        for how, r in runs.items():
+            acc = r["accuracy"].group(1) if r["accuracy"] else "-"
+            print(f"| {kind} | {shown}/{args.train} | {how} | {acc} | "
+                  f"{r['h']['training'].removeprefix('won ')} | {r['unseen']}/{args.unseen} | "
+                  f"{r['size']} | {r['episodes']} | {episodes_to(r['log'], target)} |",
+                  flush=True)  # fmt: skip
+
+
 # -- greedy + GP vs pure GP ----------------------------------------------------------------------
 
 
@@ -205,7 +280,10 @@ def part_harder(args) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("part", nargs="?", default="real", choices=("real", "general", "harder"))
+    parser.add_argument(
+        "part", nargs="?", default="real", choices=("real", "general", "harder", "demo")
+    )
+    parser.add_argument("--agent", default="astar", help="demo: who plays the demonstrations")
     parser.add_argument("--budget", default=None)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--workers", type=int, default=1)
@@ -231,6 +309,9 @@ def main() -> None:
     elif args.part == "general":
         args.budget = args.budget or "10m"
         part_general(args)
+    elif args.part == "demo":
+        args.budget = args.budget or "5m"
+        part_demo(args)
     else:
         args.budget = args.budget or "5000"
         part_harder(args)
