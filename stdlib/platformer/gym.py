@@ -87,7 +87,6 @@ MARIO = ("x", "y", "xa", "ya", "time_left")
 
 _ACTION_KINDS = ("multibinary", "discrete")
 _GENERATOR_OPTIONS = ("seed", "length", "difficulty", "enemies", "gaps", "pipes", "blocks", "coins")
-_WEIGHTS = np.array([1 << i for i in range(len(BUTTONS))], dtype=np.int64)
 
 
 def keys_to_action(keys: int, kind: str = "multibinary") -> Any:
@@ -110,15 +109,23 @@ def action_to_keys(action: Any, kind: str = "multibinary") -> int:
         if not 0 <= keys < 1 << len(BUTTONS):
             raise BTError(f"action {keys} is outside Discrete(32) (0 to 31)", key="action")
         return keys
-    pressed = np.asarray(action)
-    if pressed.shape != (len(BUTTONS),) or pressed.dtype.kind not in "biu":
+    # One dict lookup for the 32 legal actions (bools and numpy integers hash as the ints).
+    if isinstance(action, np.ndarray):
+        keys = _KEYS.get(tuple(action.tolist())) if action.dtype.kind in "biu" else None
+    elif isinstance(action, list | tuple):
+        keys = _KEYS.get(tuple(action))
+    else:
+        keys = None
+    if keys is None:
         raise BTError(
             f"action {action!r} is not a MultiBinary(5) array of 0/1 for {', '.join(BUTTONS)}",
             key="action",
         )
-    if not ((pressed == 0) | (pressed == 1)).all():
-        raise BTError(f"action {action!r} has entries other than 0 and 1", key="action")
-    return int(pressed.astype(np.int64) @ _WEIGHTS)
+    return keys
+
+
+#: MultiBinary(5) action (as a tuple of 0/1) -> the keys it presses.
+_KEYS = {tuple(keys >> i & 1 for i in range(len(BUTTONS))): keys for keys in range(32)}
 
 
 class _Levels:
@@ -311,6 +318,7 @@ class PlatformerEnv(gymnasium.Env):
         )
         self._area = side * side
         self._bytes = (2 * self._area + 2 + 7) // 8
+        self._grids: dict[int, tuple[Any, Any, bool, bool]] = {}  # condition mask -> grids
         self.level_seed: int | None = None
         self.world: Any = None
         self._keys = 0
@@ -420,18 +428,16 @@ class PlatformerEnv(gymnasium.Env):
     def _observation(self) -> dict[str, Any]:
         world = self.world
         mario = world.mario
-        area = self._area
-        side = 2 * self.radius + 1
         bits = observe(self._ctx, self.radius)  # the receptive field's conditions, trace order
-        flat = np.unpackbits(
-            np.frombuffer(bits.to_bytes(self._bytes, "little"), dtype=np.uint8), bitorder="little"
-        ).astype(np.int8)
+        grids = self._grids.get(bits)
+        if grids is None:
+            grids = self._unpack(bits)
+        enemy, obstacle, can_jump, can_shoot = grids
         return {
-            "enemy": flat[:area].reshape(side, side),
-            "obstacle": flat[area : 2 * area].reshape(side, side),
+            "enemy": enemy.copy(),
+            "obstacle": obstacle.copy(),
             "flags": np.array(
-                [flat[2 * area], flat[2 * area + 1], mario.on_ground, mario.invulnerable > 0],
-                dtype=np.int8,
+                [can_jump, can_shoot, mario.on_ground, mario.invulnerable > 0], dtype=np.int8
             ),
             "mode": np.int64(mario.mode),
             "mario": np.array(
@@ -445,6 +451,27 @@ class PlatformerEnv(gymnasium.Env):
                 dtype=np.float32,
             ),
         }
+
+    def _unpack(self, bits: int) -> tuple[Any, Any, bool, bool]:
+        """The grids and the two flags of a condition mask, kept for the next time it comes
+        (a level shows a few thousand masks; unpacking costs more than the engine's tick)."""
+        area = self._area
+        side = 2 * self.radius + 1
+        flat = np.unpackbits(
+            np.frombuffer(bits.to_bytes(self._bytes, "little"), dtype=np.uint8),
+            count=2 * area + 2,
+            bitorder="little",
+        ).view(np.int8)
+        grids = (
+            flat[:area].reshape(side, side),
+            flat[area : 2 * area].reshape(side, side),
+            bool(flat[2 * area]),
+            bool(flat[2 * area + 1]),
+        )
+        if len(self._grids) >= 65536:  # bound the memory of a long training run
+            self._grids.clear()
+        self._grids[bits] = grids
+        return grids
 
     def _info(self) -> dict[str, Any]:
         world = self.world

@@ -167,6 +167,8 @@ def test_grids_hold_the_vocabularys_condition_values():
 def test_actions_press_the_buttons_in_the_frameworks_order():
     assert BUTTONS == ("left", "right", "crouch", "shoot", "jump")
     assert action_to_keys(np.array([0, 1, 0, 0, 1])) == 2 | 16  # RIGHT | JUMP
+    assert action_to_keys((False, True, False, False, False)) == 2
+    assert action_to_keys(np.array([1, 0, 0, 1, 0], dtype=bool)) == 1 | 8  # LEFT | SPEED
     for keys in range(32):
         assert action_to_keys(keys_to_action(keys)) == keys
         assert action_to_keys(keys_to_action(keys, "discrete"), "discrete") == keys
@@ -383,7 +385,7 @@ def test_bad_steps_are_bt_errors():
     with pytest.raises(btc.BTError, match="call reset"):
         env.step(keys_to_action(0))
     env.reset()
-    for bad in ([1, 0, 1], [0, 2, 0, 0, 0], "right", 3):
+    for bad in ([1, 0, 1], [0, 2, 0, 0, 0], np.array([0.0, 1.0, 0.0, 0.0, 0.0]), "right", 3):
         with pytest.raises(btc.BTError, match="action"):
             env.step(bad)
     play(env, lambda _: keys_to_action(2))
