@@ -396,3 +396,11 @@ def test_bad_steps_are_bt_errors():
     for bad in (32, -1, 1.5, True):
         with pytest.raises(btc.BTError, match="Discrete"):
             discrete.step(bad)
+
+
+def test_the_docs_example_runs_and_prints_what_it_says(capsys, monkeypatch):
+    text = (ROOT / "docs" / "gym.md").read_text(encoding="utf-8")
+    example = text.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(ROOT)  # the example names examples/... relative to the checkout
+    exec(compile(example, "docs/gym.md", "exec"), {})
+    assert capsys.readouterr().out == "win 1.0 1.0\n"
