@@ -34,6 +34,8 @@ The decisions (docs/gym.md gives the whole layout):
   ``level.yaml`` with ``generate:``), ``reset(seed=s)`` plays the generator's level ``s`` (the
   level ``btc learn gen.yaml@s`` plays); ``reset()`` draws the next level seed from the env's
   ``np_random``.  The engine has no randomness, so a fixed map ignores the seed.
+- **Forward model**: ``clone_state()``/``restore_state(state)``, the framework's
+  ``MarioForwardModel.clone`` for planning agents.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from __future__ import annotations
 import difflib
 import os
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 try:
@@ -57,6 +60,7 @@ from btc.stdlib.platformer import generator
 from btc.stdlib.platformer.context import observe
 from btc.stdlib.platformer.episode import _STATUS, EpisodeResult, _scorer
 from btc.stdlib.platformer.levels import MAX_RADIUS, MODE_NAMES, MODES, Level, load_spec
+from btc.stdlib.platformer.snapshot import snapshot
 from btc.stdlib.platformer.vocabulary import PlatformerContext
 
 from btc.errors import BTError
@@ -66,6 +70,7 @@ __all__ = [
     "ENV_ID",
     "BUTTONS",
     "PlatformerEnv",
+    "EnvState",
     "TreePolicy",
     "ObservationContext",
     "keys_to_action",
@@ -396,6 +401,49 @@ class PlatformerEnv(gymnasium.Env):
             return ascii_frame(self.world, self._keys)
         return np.asarray(draw_frame(self.world, self._keys).convert("RGB"))
 
+    # -- the forward model ---------------------------------------------------------------------
+
+    def clone_state(self) -> EnvState:
+        """The episode now, to come back to with :meth:`restore_state`: the Mario AI
+        Framework's forward model (``MarioForwardModel.clone``) for planning agents, like
+        ALE's ``cloneState``.  An exact copy (snapshot.py): restored, the env plays on as it
+        would have from here."""
+        if self.world is None:
+            raise BTError("clone_state() needs an episode: call reset() first", key="state")
+        return EnvState(
+            snapshot(self.world),
+            self.level,
+            self.level_seed,
+            self._best_x,
+            self._best_tick,
+            self._gamma,
+            self._stalled,
+            self._keys,
+        )
+
+    def restore_state(self, state: EnvState) -> dict[str, Any]:
+        """Go back to a state of :meth:`clone_state` (of this env; as often as wanted) and
+        return its observation."""
+        if not isinstance(state, EnvState):
+            raise BTError(
+                f"restore_state() takes a state of clone_state(), not {type(state).__name__}",
+                key="state",
+            )
+        world = snapshot(state.world)  # the state stays as it was, for the next restore
+        self.level = state.level
+        self.level_seed = state.level_seed
+        self.world = world
+        self._ctx = PlatformerContext(world)
+        self._start_x = world.start_x
+        self._score = _scorer(self.level.fitness, world.exit_x - world.start_x)
+        self._best_x = state.best_x
+        self._best_tick = state.best_tick
+        self._gamma = state.fitness
+        self._stalled = state.stalled
+        self._keys = state.keys
+        self._over = state.stalled or world.status != "RUNNING"
+        return self._observation()
+
     # -- what an episode gives ---------------------------------------------------------------
 
     def result(self) -> EpisodeResult:
@@ -490,6 +538,20 @@ class PlatformerEnv(gymnasium.Env):
             "level": self.level.name,
             "level_seed": self.level_seed,
         }
+
+
+@dataclass(frozen=True)
+class EnvState:
+    """A saved episode of :class:`PlatformerEnv` (:meth:`PlatformerEnv.clone_state`)."""
+
+    world: Any  # engine.World, never stepped (restoring steps a copy of it)
+    level: Level
+    level_seed: int | None
+    best_x: float
+    best_tick: int
+    fitness: float
+    stalled: bool
+    keys: int
 
 
 # -- trees as policies -------------------------------------------------------------------------

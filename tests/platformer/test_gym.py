@@ -282,6 +282,46 @@ def test_max_episode_steps_truncates_like_max_ticks():
     assert sum(rewards) == pytest.approx(expected.fitness, abs=1e-9)
 
 
+# -- the forward model --------------------------------------------------------------------------
+
+
+def test_a_restored_state_plays_on_as_the_original():
+    env = PlatformerEnv(GAPS)
+    env.reset(seed=2)
+    choose = random_actions(env, 1)
+    for _ in range(60):
+        env.step(choose(None))
+    state = env.clone_state()
+    rest = [choose(None) for _ in range(400)]
+
+    def play_rest(observation):
+        steps = []
+        for action in rest:
+            observation, reward, terminated, truncated, info = env.step(action)
+            steps.append((reward, terminated, truncated, info))
+            if terminated or truncated:
+                break
+        return steps, env.result()
+
+    first = play_rest(None)
+    for _ in range(2):  # a state can be restored again and again
+        observation = env.restore_state(state)
+        assert env.observation_space.contains(observation)
+        assert play_rest(observation) == first
+
+
+def test_restoring_a_state_of_another_level_brings_that_level_back():
+    env = PlatformerEnv(GAPS)
+    env.reset(seed=5)
+    env.step(keys_to_action(2))
+    state = env.clone_state()
+    env.reset(seed=6)
+    env.restore_state(state)
+    assert env.level.name == "generated@5" and env.world.tick == 1
+    with pytest.raises(btc.BTError, match="clone_state"):
+        env.restore_state("a state")
+
+
 # -- trees as policies --------------------------------------------------------------------------
 
 
