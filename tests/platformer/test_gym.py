@@ -86,7 +86,7 @@ def test_check_env_passes_without_warnings(kwargs):
         check_env(env.unwrapped)
 
 
-def test_make_imports_the_module_by_the_module_colon_id_form():
+def test_make_imports_the_module_by_the_module_colon_id_form(tmp_path):
     # Gymnasium 1.x has no plugin entry points: the module:id form imports what registers.
     code = (
         "import gymnasium\n"
@@ -95,18 +95,24 @@ def test_make_imports_the_module_by_the_module_colon_id_form():
         "observation, info = env.reset(seed=1)\n"
         "print(info['level'])\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    # cwd: not the checkout's root, whose btc/ would shadow the installed package
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path
+    )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "generated@1"
 
 
-def test_import_without_gymnasium_says_what_to_install():
+def test_import_without_gymnasium_says_what_to_install(tmp_path):
     code = (
         "import sys\n"
         "sys.modules['gymnasium'] = None\n"  # as if it were not installed
         "import btc.stdlib.platformer.gym\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    # cwd: not the checkout's root, whose btc/ would shadow the installed package
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path
+    )
     assert done.returncode != 0
     assert "ImportError" in done.stderr and "pip install 'btc[gym]'" in done.stderr
 
