@@ -363,6 +363,23 @@ def test_a_tree_policy_with_discrete_actions_gives_the_same_episode():
     assert env.result() == expected
 
 
+def test_an_interpreted_tree_is_a_policy_too():
+    module = btc.parse(Path(MARIO).read_text(), filename=MARIO)
+    interpreted = TreePolicy(btc.Interpreter(module, vocabularies=[vocabulary]))
+    compiled = TreePolicy(module)
+    env = PlatformerEnv(TESTBEDS[2])
+    observation, _ = env.reset()
+    for policy in (interpreted, compiled):
+        policy.reset()
+    done = False
+    while not done:
+        keys = interpreted.keys(observation)
+        assert compiled.keys(observation) == keys
+        observation, _, terminated, truncated, _ = env.step(keys_to_action(keys))
+        done = terminated or truncated
+    assert env.result().status == "win"
+
+
 def test_memory_nodes_restart_with_reset():
     # sequence* remembers its running child across ticks: reset() makes episodes equal.
     source = "import platformer\ntree main: sequence*(repeat(30) right, repeat(20) jump)\n"
