@@ -115,11 +115,14 @@ def action_to_keys(action: Any, kind: str = "multibinary") -> int:
             raise BTError(f"action {keys} is outside Discrete(32) (0 to 31)", key="action")
         return keys
     # One dict lookup for the 32 legal actions (bools and numpy integers hash as the ints).
-    if isinstance(action, np.ndarray):
-        keys = _KEYS.get(tuple(action.tolist())) if action.dtype.kind in "biu" else None
-    elif isinstance(action, list | tuple):
-        keys = _KEYS.get(tuple(action))
-    else:
+    keys = None
+    try:
+        if isinstance(action, np.ndarray):
+            if action.dtype.kind in "biu":
+                keys = _KEYS.get(tuple(action.tolist()))
+        elif isinstance(action, list | tuple):
+            keys = _KEYS.get(tuple(action))
+    except TypeError:  # unhashable entries: nested lists, a 2-d array
         keys = None
     if keys is None:
         raise BTError(
@@ -136,24 +139,29 @@ _KEYS = {tuple(keys >> i & 1 for i in range(len(BUTTONS))): keys for keys in ran
 class _Levels:
     """Where the env's levels come from: one fixed level, or the generator's level of a seed."""
 
+    #: Generated levels kept by seed (a training set of seeds is generated once).
+    CACHE = 256
+
     def __init__(self, level: Any) -> None:
         self.fixed: Level | None = None
-        self.path: str | None = None  # a level.yaml with generate:, reloaded with each seed
-        self.options: dict[str, Any] | None = None  # generator options (level=None or a mapping)
+        self.template = Level(name="generated", rows=("-", "X"))  # settings of generated ones
+        self.options: dict[str, Any] = {}  # generator options, without the seed
+        self._cache: dict[int, Level] = {}
         if level is None:
-            self.options = {}
+            pass
         elif isinstance(level, Level):
             self.fixed = level
         elif isinstance(level, Mapping):
             self.options = _generator_options(level)
             if "seed" in self.options:  # one level of the generator, as gen.yaml@N
-                self.fixed = self._generated(self.options.pop("seed"))
+                self.fixed = self.level(self.options.pop("seed"))
         elif isinstance(level, str | os.PathLike):
             spec = os.fspath(level)
             self.fixed = load_spec(spec)  # validates the file (errors name it)
-            if _is_generator_yaml(spec):
-                self.path = spec
-                self.fixed = None
+            options = _generate_options_of(spec)
+            if options is not None:
+                # As load_level(path, seed=s) makes it, without reading the yaml every reset.
+                self.template, self.options, self.fixed = self.fixed, options, None
         else:
             raise BTError(
                 f"level must be a path, a btc Level or a mapping of generator options, not "
@@ -168,13 +176,14 @@ class _Levels:
     def level(self, seed: int) -> Level:
         if self.fixed is not None:
             return self.fixed
-        if self.path is not None:
-            return load_spec(f"{self.path}@{seed}")
-        return self._generated(seed)
-
-    def _generated(self, seed: int) -> Level:
-        rows = generator.generate(seed=seed, **(self.options or {}))
-        return Level(name=f"generated@{seed}", rows=tuple(rows), source=None)
+        level = self._cache.get(seed)
+        if level is None:
+            rows = tuple(generator.generate(seed=seed, **self.options))
+            level = self.template.replace(name=f"{self.template.name}@{seed}", rows=rows)
+            if len(self._cache) >= self.CACHE:
+                self._cache.pop(next(iter(self._cache)))  # the oldest
+            self._cache[seed] = level
+        return level
 
 
 def _generator_options(level: Mapping[Any, Any]) -> dict[str, Any]:
@@ -219,19 +228,22 @@ def _check_int(value: Any, path: str, low: int | None, high: int | None) -> int:
     return int(value)
 
 
-def _is_generator_yaml(spec: str) -> bool:
-    """A level.yaml whose map comes from ``generate:``, named without an ``@seed``."""
+def _generate_options_of(spec: str) -> dict[str, Any] | None:
+    """The ``generate:`` options (without the seed) of a level.yaml named without ``@seed``;
+    None for any other level file."""
     from btc.stdlib.platformer.levels import split_seed
 
     path, seed = split_seed(spec)
     if seed is not None or not path.lower().endswith((".yaml", ".yml")):
-        return False
+        return None
     import yaml
 
     from btc.files import read_text
 
     data = yaml.safe_load(read_text(path))  # load_spec has already validated the file
-    return isinstance(data, dict) and "generate" in data
+    if not isinstance(data, dict) or "generate" not in data:
+        return None
+    return {k: v for k, v in data["generate"].items() if k != "seed"}
 
 
 class PlatformerEnv(gymnasium.Env):

@@ -187,7 +187,7 @@ def test_reset_with_a_seed_plays_the_generators_level_of_that_seed():
     env = PlatformerEnv(NOTCHLIKE)
     for seed in (0, 7, 123):
         _, info = env.reset(seed=seed)
-        assert env.level.rows == load_spec(f"{NOTCHLIKE}@{seed}").rows
+        assert env.level == load_spec(f"{NOTCHLIKE}@{seed}")  # rows and every setting
         assert info["level"] == f"notchlike@{seed}" and info["level_seed"] == seed
 
 
@@ -448,7 +448,15 @@ def test_bad_steps_are_bt_errors():
     with pytest.raises(btc.BTError, match="call reset"):
         env.step(keys_to_action(0))
     env.reset()
-    for bad in ([1, 0, 1], [0, 2, 0, 0, 0], np.array([0.0, 1.0, 0.0, 0.0, 0.0]), "right", 3):
+    for bad in (
+        [1, 0, 1],
+        [0, 2, 0, 0, 0],
+        np.array([0.0, 1.0, 0.0, 0.0, 0.0]),
+        np.zeros((1, 5), dtype=np.int8),
+        [[0, 1, 0, 0, 0]],
+        "right",
+        3,
+    ):
         with pytest.raises(btc.BTError, match="action"):
             env.step(bad)
     play(env, lambda _: keys_to_action(2))
