@@ -17,8 +17,9 @@ simulated, wall time, tree size, and where it is stuck.
 20 more seeds, then played on ``--unseen`` seeds it never saw (1000-...).
 
 ``harder``: the paper's greedy + GP learner against the pure-GP baseline on the harder
-generated families (``notchlike``), same episode budget, ``--seeds`` learner seeds: win rate and
-episodes to win.
+testbeds (``examples/testbed4.yaml``, ``testbed5.yaml``: notch-like generated maps; and real
+sample levels, ``--harder-real``, default ore/lvl-1 and notch/lvl-902), same episode budget,
+``--seeds`` learner seeds, ``--jobs`` runs at once: win rate and episodes to win.
 
 ``demo`` (issue 10): per testbed kind, the ``--agent`` (default the planning agent) plays the
 ``--train`` training seeds with ``btc play --record``; one tree is learned from those
@@ -257,25 +258,35 @@ def part_demo(args) -> None:
 
 def part_harder(args) -> None:
     tmp = Path(tempfile.mkdtemp(prefix="btc-learn-harder-"))
+    levels = list(args.harder)
+    if args.harder_real and SHARED.is_dir():
+        levels += [str(SHARED / name) for name in args.harder_real]
     print(f"\nGreedy + GP vs pure GP, same budget ({args.budget} episodes), learner seeds "
-          f"1..{args.seeds}\n")  # fmt: skip
+          f"1..{args.seeds}, {args.jobs} runs at once\n")  # fmt: skip
     print("| level | method | won | median episodes to win (lost: budget) | median fitness |")
     print("|---|---|---|---|---|")
-    for level in args.harder:
+
+    def one(job: tuple[str, str, int]) -> dict:
+        level, method, seed = job
+        out = tmp / f"{Path(level).parent.name}-{Path(level).stem}-{method}-{seed}.bt"
+        row = learn([level], out, args.budget, args.workers, seed,
+                    extra=["--method", method, "--no-antibloat"])  # fmt: skip
+        result = play(out, level)
+        row["won"] = result["status"] == "win"
+        row["fitness"] = result["fitness"]
+        return row
+
+    jobs = [(lv, m, s) for lv in levels for m in ("greedy", "gp") for s in range(1, args.seeds + 1)]
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        rows = dict(zip(jobs, pool.map(one, jobs), strict=True))
+    for level in levels:
+        name = level if not level.startswith(str(SHARED)) else str(Path(level).relative_to(SHARED))
         for method in ("greedy", "gp"):
-            rows = []
-            for seed in range(1, args.seeds + 1):
-                out = tmp / f"{Path(level).stem}-{method}-{seed}.bt"
-                row = learn([level], out, args.budget, args.workers, seed,
-                            extra=["--method", method, "--no-antibloat"])  # fmt: skip
-                result = play(out, level.split("@")[0] if "@" not in level else level)
-                row["won"] = result["status"] == "win"
-                row["fitness"] = result["fitness"]
-                rows.append(row)
-            won = sum(r["won"] for r in rows)
-            eps = statistics.median(r["episodes"] if r["won"] else int(args.budget) for r in rows)
-            fit = statistics.median(r["fitness"] for r in rows)
-            print(f"| {level} | {method} | {won}/{len(rows)} | {eps:.0f} | {fit:.3f} |", flush=True)
+            runs = [rows[(level, method, s)] for s in range(1, args.seeds + 1)]
+            won = sum(r["won"] for r in runs)
+            eps = statistics.median(r["episodes"] if r["won"] else int(args.budget) for r in runs)
+            fit = statistics.median(r["fitness"] for r in runs)
+            print(f"| {name} | {method} | {won}/{len(runs)} | {eps:.0f} | {fit:.3f} |")
 
 
 def main() -> None:
@@ -296,6 +307,12 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument(
         "--harder", nargs="*", default=["examples/testbed4.yaml", "examples/testbed5.yaml"]
+    )
+    parser.add_argument(
+        "--harder-real",
+        nargs="*",
+        default=["ore/lvl-1.txt", "notch/lvl-902.txt"],
+        help="harder: real sample levels too (paths under --levels' folder), when it exists",
     )
     parser.add_argument("--quick", action="store_true", help="a short look (make bench)")
     args = parser.parse_args()
