@@ -37,9 +37,11 @@ def main() -> int:
     bad = [o for o in outcomes if o.problems]
     print(
         f"random trees, btc -> XML -> BehaviorTree.CPP, {harness.TICKS} ticks each: "
-        f"{count - len(bad)}/{count} agree (interpreter and compiled tree: ticks, order, "
+        f"{count - len(bad)}/{count} agree (interpreter and compiled tree: ticks, halts, order, "
         "root status)"
     )
+    halts = sum(o.halts for o in outcomes)
+    print(f"  {halts} halts compared, in {sum(o.halts > 0 for o in outcomes)} of the trees")
     per_form = collections.Counter(f for o in outcomes for f in o.forms)
     bad_form = collections.Counter(f for o in bad for f in o.forms)
     for form in harness.FORMS:
@@ -62,7 +64,8 @@ def main() -> int:
     )
     print(
         f"  of these, btc runs {len(ran)} (the rest use nodes btc has no word for): "
-        f"{len(ran) - len(ran_bad)}/{len(ran)} agree with BehaviorTree.CPP"
+        f"{len(ran) - len(ran_bad)}/{len(ran)} agree with BehaviorTree.CPP (ticks, halts, order, "
+        f"root status; {sum(o.halts for o in ran)} halts in {sum(o.halts > 0 for o in ran)} files)"
     )
     for o in bad:
         print("  ", o.name, "|", "; ".join(p.splitlines()[0] for p in o.problems))

@@ -2,9 +2,10 @@
 
 Every leaf, on both sides, answers from the same deterministic function of (leaf name, tick
 number, how often that leaf was ticked before): :func:`leaf_status` here, ``leafStatus`` in
-``driver.cpp``.  A run is 20 root ticks; what is compared is, per tick, the leaves ticked in
-order and the root's status.  The driver also records halts of running actions, for the day
-btc has halts to compare.
+``driver.cpp``.  A run is 20 root ticks; what is compared is, per tick, the leaves ticked and
+the actions halted, in one sequence in the order they happened, and the root's status.  Every
+action is halted only while RUNNING on both sides (BehaviorTree.CPP's ``haltChild``; btc's
+runtime, docs/semantics.md "Who halts whom").
 
 BehaviorTree.CPP itself is not built here: point ``BTCPP_PREFIX`` at an installed
 BehaviorTree.CPP 4 (a CMake install prefix holding ``include/behaviortree_cpp`` and
@@ -177,11 +178,10 @@ def run_driver(driver: Path, jobs: Sequence[Job]) -> list[dict]:
     return results
 
 
-def ticks_only(result: dict) -> list[tuple[str, tuple[str, ...]]]:
-    """What is compared now: per tick, the root status and the leaves ticked, in order."""
-    return [
-        (t["status"], tuple(e[1] for e in t["events"] if e[0] == "tick")) for t in result["ticks"]
-    ]
+def events(result: dict) -> Run:
+    """What is compared: per tick, the root status and the leaves ticked and halted, in
+    order (``("tick", "a0")``, ``("halt", "a1")``)."""
+    return [(t["status"], tuple((e[0], e[1]) for e in t["events"])) for t in result["ticks"]]
 
 
 # -- running the same in btc -----------------------------------------------------------------------
@@ -192,42 +192,68 @@ class Ctx:
         self.seed = seed
         self.tick = 0
         self.counts: dict[str, int] = {}
-        self.log: list[str] = []
+        self.log: list[tuple[str, str]] = []  # ("tick", leaf) and ("halt", leaf), in order
 
 
-def _leaf_function(name: str, kind: str, types: Sequence[type]):
-    condition = kind == "condition"
-
-    def leaf(ctx: Ctx, *_args: Any):
-        count = ctx.counts.get(name, 0)
-        ctx.counts[name] = count + 1
-        ctx.log.append(name)
-        status = leaf_status(name, condition, ctx.tick, count, ctx.seed)
-        return status is SUCCESS if condition else status
-
-    # A signature with one positional parameter per port, so btc's checker types the arguments.
-    params = [inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+def _signature(types: Sequence[type], first: Sequence[str]) -> inspect.Signature:
+    # One positional parameter per port, so btc's checker types the arguments.
+    params = [inspect.Parameter(n, inspect.Parameter.POSITIONAL_OR_KEYWORD) for n in first]
     params += [
         inspect.Parameter(f"p{i}", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=t)
         for i, t in enumerate(types)
     ]
-    leaf.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
-    leaf.__annotations__ = {f"p{i}": t for i, t in enumerate(types)}
-    leaf.__name__ = "leaf"
-    return leaf
+    return inspect.Signature(params)
+
+
+def _leaf_function(name: str, kind: str, types: Sequence[type]):
+    """A condition function, or a stateful action whose ``halt`` is logged as the driver's
+    ``Action::halt`` logs it (btc calls it only on a RUNNING action, as BehaviorTree.CPP's
+    ``haltChild`` does)."""
+    condition = kind == "condition"
+
+    def answer(ctx: Ctx) -> Status:
+        count = ctx.counts.get(name, 0)
+        ctx.counts[name] = count + 1
+        ctx.log.append(("tick", name))
+        return leaf_status(name, condition, ctx.tick, count, ctx.seed)
+
+    annotations = {f"p{i}": t for i, t in enumerate(types)}
+    if condition:
+
+        def leaf(ctx: Ctx, *_args: Any) -> bool:
+            return answer(ctx) is SUCCESS
+
+        leaf.__signature__ = _signature(types, ["ctx"])  # type: ignore[attr-defined]
+        leaf.__annotations__ = annotations
+        leaf.__name__ = "leaf"
+        return leaf
+
+    def tick(self, ctx: Ctx, *_args: Any) -> Status:
+        return answer(ctx)
+
+    def halt(self, ctx: Ctx) -> None:
+        ctx.log.append(("halt", name))
+
+    tick.__signature__ = _signature(types, ["self", "ctx"])  # type: ignore[attr-defined]
+    tick.__annotations__ = annotations
+    return type("leaf", (), {"tick": tick, "halt": halt})
 
 
 def vocabulary(leaves: dict[str, tuple[str, Sequence[type]]]) -> Vocabulary:
-    """A vocabulary whose leaves answer :func:`leaf_status` and log their names."""
+    """A vocabulary whose leaves answer :func:`leaf_status` and log their ticks and halts."""
     vocab = Vocabulary("btcpp_diff")
     for name, (kind, types) in leaves.items():
         vocab.add(kind, _leaf_function(name, kind, types), name=name)
     return vocab
 
 
+Run = list[tuple[str, tuple[tuple[str, str], ...]]]
+
+
 def btc_run(
     module: ast.Module, vocab: Vocabulary, *, compiled: bool, ticks: int = TICKS, seed: int = 0
-) -> list[tuple[str, tuple[str, ...]]]:
+) -> Run:
+    """Per root tick: the root status and the leaves ticked and halted, in order."""
     tree = btc.compile(module, [vocab]) if compiled else btc.Interpreter(module, [vocab])
     ctx = Ctx(seed)
     out = []
@@ -307,6 +333,7 @@ class Outcome:
     name: str
     problems: list[str] = field(default_factory=list)
     forms: set[str] = field(default_factory=set)
+    halts: int = 0  # halt events BehaviorTree.CPP recorded (each compared)
 
 
 def forms_of(module: ast.Module) -> set[str]:
@@ -322,10 +349,14 @@ def forms_of(module: ast.Module) -> set[str]:
     return found
 
 
+def _show(log: Iterable[tuple[str, str]]) -> str:
+    return "[" + ", ".join(n if e == "tick" else f"halt {n}" for e, n in log) + "]"
+
+
 def _first_difference(a, b) -> str:
     for t, (x, y) in enumerate(zip(a, b, strict=True), 1):
         if x != y:
-            return f"tick {t}: {x[0]} {list(x[1])} vs {y[0]} {list(y[1])}"
+            return f"tick {t}: {x[0]} {_show(x[1])} vs {y[0]} {_show(y[1])}"
     return "same"
 
 
@@ -353,7 +384,8 @@ def random_trees(count: int, driver: Path, first_seed: int = 0) -> list[Outcome]
         if "error" in result:
             out.problems.append(f"BehaviorTree.CPP: {result['error']}")
         else:
-            cpp = ticks_only(result)
+            cpp = events(result)
+            out.halts = sum(1 for _, log in cpp for e, _ in log if e == "halt")
             if interp != cpp:
                 out.problems.append("interpreter: " + _first_difference(interp, cpp))
             if comp != cpp:
@@ -480,6 +512,7 @@ def source_files(source: Path, driver: Path) -> tuple[list[Outcome], int]:
             loaded, back_jobs, modules, problems, strict=True
         ):
             out = Outcome(name)
+            out.halts = sum(1 for _, log in events(original) for e, _ in log if e == "halt")
             if job is None:
                 out.problems.append("btc import/export: " + problem)
                 outcomes.append(out)
@@ -489,12 +522,12 @@ def source_files(source: Path, driver: Path) -> tuple[list[Outcome], int]:
                 out.problems.append("re-exported XML: " + back["error"])
             elif back != original:
                 out.problems.append(
-                    "re-exported XML: " + _first_difference(ticks_only(back), ticks_only(original))
+                    "re-exported XML: " + _first_difference(events(back), events(original))
                 )
             out.forms = forms_of(module)
             runnable = _btc_runnable(module, spec)
             if runnable is not None:
-                cpp = ticks_only(original)
+                cpp = events(original)
                 for compiled in (False, True):
                     mine = btc_run(module, runnable, compiled=compiled)
                     if mine != cpp:
