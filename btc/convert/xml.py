@@ -40,7 +40,7 @@ import json
 import os
 import re
 import warnings
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Generator, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.parsers import expat
@@ -59,12 +59,10 @@ from btc.ast import (
     Sequence,
     TreeDef,
     Value,
-    depth,
 )
 from btc.errors import BTError
 from btc.files import read_text
 from btc.kinds import leaf_kinds, vocabulary_entries
-from btc.recursion import deep_call
 from btc.vocabulary import Vocabulary
 
 __all__ = [
@@ -80,6 +78,10 @@ __all__ = [
     "bt_name",
     "xml_id",
 ]
+
+
+#: Nesting levels that are indented in exported XML; deeper levels stay at this indentation.
+_MAX_INDENT = 100
 
 
 class BTXMLError(BTError):
@@ -553,6 +555,7 @@ class _Importer:
         self.main: str | None = None
         self.loading: list[str] = []
         self.usage: dict[str, list[_Element]] = {}  # tag -> instances, for kinds and ports
+        self.child_counts: dict[str, set[int]] = {}  # tag -> child counts of its instances (0-2)
         self.max_depth = 0
         self.imports: list[Import] = []
         self.hidden: set[str] = set()  # trees btc exported from an imported .bt file
@@ -666,7 +669,11 @@ class _Importer:
         stack = [element]
         while stack:
             e = stack.pop()
-            self.usage.setdefault(self.type_of(e), []).append(e)
+            name = self.type_of(e)
+            self.usage.setdefault(name, []).append(e)
+            # how many children its instances have, for kind_of (kept per name, so telling
+            # the kind of every node is linear in the file, issue 13)
+            self.child_counts.setdefault(name, set()).add(min(len(e.children), 2))
             stack.extend(e.children)
 
     @staticmethod
@@ -688,7 +695,7 @@ class _Importer:
             return "decorator"
         if name in _BUILTIN_KINDS:
             return _BUILTIN_KINDS[name]
-        counts = {len(e.children) for e in self.usage.get(name, ())}
+        counts = self.child_counts.get(name, set())
         if any(c >= 2 for c in counts):
             return "control"
         if 1 in counts:
@@ -827,12 +834,35 @@ class _Importer:
         return tuple(args)
 
     def node(self, e: _Element, source: _Source) -> Node:
+        """The btc node of element ``e``.  Iterative: :meth:`build_node` yields each child
+        element and is sent its node back, so no depth overflows the stack."""
+        stack = [self.build_node(e, source)]
+        value: Node | None = None
+        while True:
+            try:
+                child = stack[-1].send(value)
+            except StopIteration as done:
+                stack.pop()
+                if not stack:
+                    return done.value
+                value = done.value
+                continue
+            stack.append(self.build_node(child, source))
+            value = None
+
+    def children_of(self, e: _Element) -> Generator[_Element, Node, list[Node]]:
+        children = []
+        for c in e.children:
+            children.append((yield c))
+        return children
+
+    def build_node(self, e: _Element, source: _Source) -> _Build:
         reserved = [(k, v) for k, v in e.attrs.items() if k.startswith("_")]
         if reserved:
             # <X _skipIf="c"> is the decorator _skipIf("c") over X: kept, never a port, and
             # written back as the attribute (the checker refuses what btc cannot run).
             plain = {k: v for k, v in e.attrs.items() if not k.startswith("_")}
-            node = self.node(_Element(e.tag, plain, e.line, e.column, e.children), source)
+            node = yield _Element(e.tag, plain, e.line, e.column, e.children)
             for k, v in reversed(reserved):
                 # BehaviorTree.CPP 3's __autoremap is 4's _autoremap (btc writes format 4)
                 k = "_autoremap" if k == "__autoremap" else k
@@ -847,8 +877,8 @@ class _Importer:
             if name in (_NATIVE_MAPPED | {"Parallel"}) and tag == builtin_kind:
                 tag = name  # <Control ID="Sequence">: the explicit form of a built-in
             else:
-                return self.foreign(e, name, source)
-        children = [self.node(c, source) for c in e.children]
+                return (yield from self.foreign(e, name, source))
+        children = yield from self.children_of(e)
         if tag in ("SubTree", "SubTreePlus"):
             if children:
                 raise source.error(f"<{tag}> cannot have child nodes", e)
@@ -862,12 +892,12 @@ class _Importer:
             m = _as_int(e.attrs.get("success_count", ""))
             if m is not None and set(e.attrs) <= {"success_count", "name"}:
                 return Parallel(m, children)
-            return self.foreign(e, tag, source)
+            return self.foreign_built(e, tag, source, children)
         if tag == "Parallel":
             parallel = self.parallel(e, children, source)
             if parallel is not None:
                 return parallel
-            return self.foreign(e, tag, source)
+            return self.foreign_built(e, tag, source, children)
         if tag in _DECORATOR_MAP:
             btc_name, count_port = _DECORATOR_MAP[tag]
             if len(children) != 1:
@@ -880,9 +910,10 @@ class _Importer:
             count = _as_int(e.attrs.get(count_port, ""))
             # -1 is "forever" in BehaviorTree.CPP's Repeat and RetryUntilSuccessful only
             if count is None or count < 1 and not (count == -1 and btc_name.endswith("*")):
-                return self.foreign(e, tag, source)  # e.g. num_cycles="{n}": keep the port
+                # e.g. num_cycles="{n}": keep the port
+                return self.foreign_built(e, tag, source, children)
             return Decorator(btc_name, (count,), children[0])
-        return self.foreign(e, tag, source)
+        return self.foreign_built(e, tag, source, children)
 
     def parallel(self, e: _Element, children: list[Node], source: _Source) -> Parallel | None:
         n = len(children)
@@ -904,26 +935,43 @@ class _Importer:
             return None
         return Parallel(m, children, memory=True)
 
-    def foreign(self, e: _Element, name: str, source: _Source) -> Node:
+    def foreign(self, e: _Element, name: str, source: _Source) -> _Build:
         """A node type btc has no word for, kept with its name and ports."""
+        explicit = e.tag if e.tag != name else None
+        kind = self.kind_of(name, explicit)
+        if kind == "decorator" and len(e.children) != 1:
+            raise source.error(
+                f"the decorator <{name}> must have exactly one child, it has {len(e.children)}",
+                e,
+            )
+        if kind not in ("control", "decorator") and e.children:
+            raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
+        children = yield from self.children_of(e)
+        return self.foreign_built(e, name, source, children)
+
+    def foreign_built(self, e: _Element, name: str, source: _Source, children: list[Node]) -> Node:
+        """:meth:`foreign` once the children are built."""
         explicit = e.tag if e.tag != name else None
         kind = self.kind_of(name, explicit)
         args = self.args_of(e, name, source)
         self.foreign_names.add(name)
         btc_name = bt_name(name)
         if kind == "control":
-            return Decorator(btc_name, args, Sequence([self.node(c, source) for c in e.children]))
+            return Decorator(btc_name, args, Sequence(children))
         if kind == "decorator":
-            if len(e.children) != 1:
+            if len(children) != 1:
                 raise source.error(
-                    f"the decorator <{name}> must have exactly one child, it has {len(e.children)}",
+                    f"the decorator <{name}> must have exactly one child, it has {len(children)}",
                     e,
                 )
-            return Decorator(btc_name, args, self.node(e.children[0], source))
-        if e.children:
+            return Decorator(btc_name, args, children[0])
+        if children:
             raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
         return Leaf(btc_name, args)
 
+
+#: What :meth:`_Importer.build_node` is: it yields child elements and is sent their nodes.
+_Build = Generator[_Element, Node, Node]
 
 _DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
     "Inverter": ("not", None),
@@ -997,7 +1045,7 @@ def from_xml(
     if filename:
         importer.loading.append(os.path.abspath(filename))
     importer.load_text(text, filename, folder, top=True)
-    module = deep_call(importer.build, depth=importer.max_depth)
+    module = importer.build()  # iterative: any depth
     return Module(module.imports, module.trees, comments=module.comments, filename=filename)
 
 
@@ -1066,7 +1114,18 @@ class _Exporter:
         text, self.pending = self.pending, ""
         return text
 
-    def write(self, node: Node, out: list[str], indent: str) -> None:
+    def write_tree(self, body: Node, out: list[str]) -> None:
+        """Write ``body`` at tree level.  Iterative: :meth:`write` yields each child to write
+        (with its indentation) instead of calling itself, so no depth overflows the stack."""
+        stack = [self.write(body, out, "    ")]
+        while stack:
+            step = next(stack[-1], None)
+            if step is None:
+                stack.pop()
+            else:
+                stack.append(self.write(step[0], out, step[1]))
+
+    def write(self, node: Node, out: list[str], indent: str) -> Iterator[tuple[Node, str]]:
         pad = indent
         if (
             isinstance(node, Decorator)
@@ -1075,46 +1134,51 @@ class _Exporter:
             and not isinstance(node.args[0], Ref)
         ):
             self.pending += f" {xml_id(node.name)}={_attr(port_text(node.args[0]))}"
-            self.write(node.child, out, indent)
+            yield node.child, indent
             return
         if isinstance(node, Sequence | Fallback):
             tag = "Sequence" if isinstance(node, Sequence) else "Fallback"
             tag = tag if node.memory else "Reactive" + tag
-            self.block(tag, "", node.children, out, pad)
+            yield from self.block(tag, "", node.children, out, pad)
         elif isinstance(node, Parallel) and node.memory:
             n = len(node.children)
             attrs = f' success_count="{node.threshold}" failure_count="{n - node.threshold + 1}"'
-            self.block("Parallel", attrs, node.children, out, pad)
+            yield from self.block("Parallel", attrs, node.children, out, pad)
         elif isinstance(node, Parallel):
             # BehaviorTree.CPP's Parallel skips finished children: btc's parallel is not it.
             self.own("parallel", "BtcParallel", "control")
             attrs = f' success_count="{node.threshold}"'
-            self.block("BtcParallel", attrs, node.children, out, pad)
+            yield from self.block("BtcParallel", attrs, node.children, out, pad)
         elif isinstance(node, Decorator):
-            self.decorator(node, out, pad)
+            yield from self.decorator(node, out, pad)
         elif isinstance(node, Leaf):
             self.leaf(node, out, pad)
         else:
             raise TypeError(f"a {type(node).__name__} cannot stand inside a tree")
 
-    def block(self, tag: str, attrs: str, children, out: list[str], pad: str) -> None:
+    def block(
+        self, tag: str, attrs: str, children, out: list[str], pad: str
+    ) -> Iterator[tuple[Node, str]]:
         attrs += self.take_attributes()
         if not children:
             out.append(f"{pad}<{tag}{attrs}/>")
             return
         out.append(f"{pad}<{tag}{attrs}>")
+        # Indentation stops growing at _MAX_INDENT levels: indenting every level would make
+        # the text of a tree n deep O(n^2) (800 MB for 20,000 levels, issue 13).
+        inner = pad + "  " if len(pad) < 2 * _MAX_INDENT else pad
         for c in children:
-            self.write(c, out, pad + "  ")
+            yield c, inner
         out.append(f"{pad}</{tag}>")
 
-    def decorator(self, node: Decorator, out: list[str], pad: str) -> None:
+    def decorator(self, node: Decorator, out: list[str], pad: str) -> Iterator[tuple[Node, str]]:
         builtin = _EXPORT_DECORATORS.get(node.name)
         if builtin is not None and len(node.args) == (0 if builtin[1] is None else 1):
             tag, port = builtin
             if tag in _BTC_NODES:
                 self.own(node.name, tag, "decorator")
             attrs = f" {port}={_attr(port_text(node.args[0]))}" if port else ""
-            self.block(tag, attrs, (node.child,), out, pad)
+            yield from self.block(tag, attrs, (node.child,), out, pad)
             return
         model = self.directives.get(node.name)
         kind = "control" if model is not None and model.kind == "control" else "decorator"
@@ -1129,9 +1193,9 @@ class _Exporter:
             # A decorator named like a built-in node type (the explicit form keeps it ours),
             # or whose ID is no XML tag name.
             tag = kind.capitalize()
-            self.block(tag, f" ID={_attr(name)}{attrs}", children, out, pad)
+            yield from self.block(tag, f" ID={_attr(name)}{attrs}", children, out, pad)
         else:
-            self.block(name, attrs, children, out, pad)
+            yield from self.block(name, attrs, children, out, pad)
 
     def leaf(self, node: Leaf, out: list[str], pad: str) -> None:
         kind = self.kind(node.name)
@@ -1258,12 +1322,12 @@ class _Exporter:
                     f"tree '{t.name}' has parameters, which BehaviorTree.CPP XML cannot carry yet"
                 )
             out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
-            deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
+            self.write_tree(t.body, out)
             out.append("  </BehaviorTree>")
         for path, t in self.imported_trees():
             out.append(f"  <!-- btc from {_comment_safe(_json_string(path))} -->")
             out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
-            deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
+            self.write_tree(t.body, out)
             out.append("  </BehaviorTree>")
         out.append("  <TreeNodesModel>")
         out.extend(self.model_xml())
