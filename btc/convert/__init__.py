@@ -64,6 +64,9 @@ def dumps(
     base_path: str | os.PathLike | None = None,
 ) -> str:
     """The text of ``module`` in format ``fmt`` (``"bt"``, ``"xml"`` or ``"json"``)."""
+    if not module.trees:
+        # an empty file would silently replace the output (issue 13)
+        raise BTError("there is no tree to write", filename=module.filename)
     if fmt == "bt":
         from btc.convert.xml import directive_lines, parse_directives
         from btc.formatter import format as format_source

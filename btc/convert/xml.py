@@ -37,8 +37,10 @@ document type declarations with entities are refused, and external entities are 
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
+import stat
 import warnings
 from collections.abc import Callable, Generator, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -242,7 +244,10 @@ def port_text(value: Value) -> str:
         return "true" if value else "false"
     if isinstance(value, float):
         return repr(value)
-    text = str(value)
+    try:
+        text = str(value)
+    except ValueError:  # an int longer than Python writes (sys.get_int_max_str_digits)
+        raise BTXMLError(f"an integer of {value.bit_length()} bits is too long to write") from None
     if _PORT_REF.match(text):
         raise BTXMLError(
             f"the string {text!r} would read back as a blackboard port in BehaviorTree.CPP"
@@ -270,6 +275,18 @@ def _json_string(text: str) -> str:
     return json.dumps(text, ensure_ascii=False)
 
 
+def _comment_string(body: str) -> str | None:
+    """The string of a JSON string body from a ``btc import`` / ``btc from`` comment, or None
+    when it is no JSON string or holds a control character."""
+    try:
+        text = json.loads(f'"{body}"')
+    except ValueError:
+        return None
+    if not text or any(not ch.isprintable() for ch in text):
+        return None
+    return text
+
+
 def _comment_safe(text: str) -> str:
     # "--" cannot appear inside an XML comment.
     if "--" in text or _NOT_XML.search(text):
@@ -277,18 +294,28 @@ def _comment_safe(text: str) -> str:
     return text
 
 
+#: Digits of the longest integer read as an int (Python refuses to convert more than 4,300 by
+#: default, sys.get_int_max_str_digits; longer digit strings stay strings).
+MAX_INT_DIGITS = 4000
+
+
 def _as_int(text: str) -> int | None:
     # Only the text btc itself writes ("-0" and "007" stay strings).
-    return int(text) if _INT_TEXT.match(text) and text != "-0" else None
+    if len(text) > MAX_INT_DIGITS or not _INT_TEXT.match(text) or text == "-0":
+        return None
+    return int(text)
 
 
 def _as_float(text: str) -> float | None:
+    if len(text) > 40:  # longer than any repr of a float
+        return None
     try:
         value = float(text)
     except ValueError:
         return None
-    # Only the text btc itself writes, so other spellings ("1.50", "nan") stay strings.
-    return value if repr(value) == text else None
+    # Only the text btc itself writes, so other spellings ("1.50") stay strings; "nan" and
+    # "inf" too, as .bt has no literal for them (they stay the strings BehaviorTree.CPP parses).
+    return value if repr(value) == text and math.isfinite(value) else None
 
 
 def _as_bool(text: str) -> bool | None:
@@ -435,6 +462,31 @@ def parse_directives(comments: Iterable[Comment | str]) -> dict[str, NodeModel]:
     return models
 
 
+#: A port name that survives a ``# xml`` directive and is one for BehaviorTree.CPP (its first
+#: character a letter or ``_``: BehaviorTree.CPP 4's IsAllowedPortName).
+_PORT_NAME = re.compile(r"[^\W\d][\w.-]*\Z")
+#: A C++ type name as TreeNodesModel writes one (``std::vector<std::string>``).
+_PORT_TYPE = re.compile(r"[\w:<>,.*&\[\]() ]+\Z")
+
+
+def _port_problem(port: Port) -> str | None:
+    """Why ``port`` cannot be kept in a ``# xml`` directive (None when it can): every name and
+    type from XML is checked, so no text of it can break out of the comment line (issue 13)."""
+    if not _PORT_NAME.match(port.name):
+        return f"the port name {_shown(port.name)!r} is no name (letters, digits, _ . -)"
+    if port.type is not None:
+        if not _PORT_TYPE.match(port.type) or port.type != port.type.strip():
+            return (
+                f"the port type {_shown(port.type)!r} is no C++ type name (letters, digits,"
+                " spaces and _ : < > , . * & [ ] ( ))"
+            )
+        line = directive_lines({"x": NodeModel("action", [port])})
+        back = parse_directives(line)["x"].ports
+        if back != [Port(port.name, port.direction, port.type)]:
+            return f"the port type {_shown(port.type)!r} cannot be kept in a .bt comment"
+    return None
+
+
 def directive_lines(models: Mapping[str, NodeModel]) -> list[str]:
     """``# xml ...`` comment lines for ``models`` (the inverse of :func:`parse_directives`)."""
     lines = []
@@ -460,14 +512,22 @@ class _Element:
     line: int
     column: int
     children: list[_Element] = field(default_factory=list)
+    source: _Source | None = None  # the file it is in (set for the nodes of trees)
 
 
 class _Source:
     """One XML file: its name, text and the errors that point into it."""
 
-    def __init__(self, text: str, filename: str | None) -> None:
+    def __init__(self, text: str, filename: str | None, *, show: bool = True) -> None:
         self.text = text
         self.filename = filename
+        # Whether errors may quote the text: not for an included file until it is known to be
+        # a BehaviorTree.CPP document (<include path="/etc/shadow"/> must not print a line).
+        self.show = show
+
+    @property
+    def excerpt_source(self) -> str | None:
+        return self.text if self.show else None
 
     def error(self, message: str, element: _Element | None = None) -> BTXMLError:
         return BTXMLError(
@@ -475,7 +535,7 @@ class _Source:
             filename=self.filename,
             line=element.line if element else None,
             column=element.column if element else None,
-            source=self.text,
+            source=self.excerpt_source,
         )
 
     def parse(self) -> tuple[_Element, int, list[tuple[int, str]]]:
@@ -522,7 +582,7 @@ class _Source:
                 filename=self.filename,
                 line=e.lineno,
                 column=e.offset + 1,
-                source=self.text,
+                source=self.excerpt_source,
             ) from None
         if not roots:
             raise self.error("no XML element found")
@@ -534,12 +594,50 @@ class _Source:
             filename=self.filename,
             line=parser.CurrentLineNumber,
             column=parser.CurrentColumnNumber + 1,
-            source=self.text,
+            source=self.excerpt_source,
         )
 
 
 # ---------------------------------------------------------------------------------------------
 # Import
+
+#: The largest file ``<include>`` reads (BehaviorTree.CPP's biggest own file is 20 KB).
+MAX_INCLUDE_BYTES = 16 * 1024 * 1024
+
+
+def _read_include(path: Path) -> str:
+    """The text of an included file: a regular file (a FIFO or device would block or never
+    end, issue 13) of at most MAX_INCLUDE_BYTES, as UTF-8; errors never quote it."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise BTError("no such file") from None
+    except OSError as e:
+        raise BTError(f"cannot read it: {e.strerror or e}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise BTError("not a regular file")
+        if info.st_size > MAX_INCLUDE_BYTES:
+            raise BTError(f"larger than {MAX_INCLUDE_BYTES // (1024 * 1024)} MB")
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            data = f.read(MAX_INCLUDE_BYTES + 1)
+    except OSError as e:
+        raise BTError(f"cannot read it: {e.strerror or e}") from None
+    finally:
+        os.close(fd)
+    if len(data) > MAX_INCLUDE_BYTES:
+        raise BTError(f"larger than {MAX_INCLUDE_BYTES // (1024 * 1024)} MB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise BTError(f"not UTF-8 text (at byte {e.start})") from None
+
+
+def _shown(text: str, limit: int = 60) -> str:
+    """``text`` for an error message: printable, at most ``limit`` characters."""
+    text = "".join(ch if ch.isprintable() else "?" for ch in text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 @dataclass
@@ -564,11 +662,12 @@ class _Importer:
     # -- files ---------------------------------------------------------------------------------
 
     def load_text(self, text: str, filename: str | None, folder: Path | None, top: bool) -> None:
-        source = _Source(text, filename)
+        source = _Source(text, filename, show=top)
         root, tree_depth, comments = source.parse()
         self.max_depth = max(self.max_depth, tree_depth)
         if root.tag != "root":
-            raise source.error(f"expected a <root> element, found <{root.tag}>", root)
+            raise source.error(f"expected a <root> element, found <{_shown(root.tag)}>", root)
+        source.show = True
         version = root.attrs.get("BTCPP_format", "3")
         if version not in ("3", "4"):
             raise source.error(f'BTCPP_format="{version}" is not supported (3 or 4)', root)
@@ -585,7 +684,14 @@ class _Importer:
                 if m is not None:
                     name, path = m.groups()
                     if path is not None:
-                        self.imports.append(Import(json.loads(f'"{path}"'), True))
+                        target = _comment_string(path)
+                        if target is None:
+                            raise source.error(
+                                f"the comment 'btc import \"{_shown(path)}\"' holds no file name"
+                                " (a JSON string without control characters)",
+                                root,
+                            )
+                        self.imports.append(Import(target, True))
                     else:
                         self.imports.append(Import(name))
         unnamed = [e for e in root.children if e.tag == "BehaviorTree" and "ID" not in e.attrs]
@@ -619,7 +725,7 @@ class _Importer:
                 f"{path} includes itself (through {' -> '.join(self.loading)})", element
             )
         try:
-            text = read_text(full)
+            text = _read_include(full)
         except BTError as e:
             raise source.error(f"cannot include {path}: {e.message}", element) from None
         self.loading.append(key)
@@ -643,7 +749,7 @@ class _Importer:
                 element,
             )
         self.trees[name] = _TreeSource(element, source)
-        self.collect_usage(element.children[0])
+        self.collect_usage(element.children[0], source)
 
     def read_model(self, element: _Element, source: _Source) -> None:
         for node in element.children:
@@ -660,21 +766,29 @@ class _Importer:
                     continue  # <description>, <metadata>: not ports
                 if "name" not in p.attrs:
                     raise source.error(f'<{p.tag}> needs a name="..." attribute', p)
-                ports.append(
-                    Port(p.attrs["name"], direction, p.attrs.get("type"), p.attrs.get("default"))
-                )
+                port = Port(p.attrs["name"], direction, p.attrs.get("type"), p.attrs.get("default"))
+                problem = _port_problem(port)
+                if problem is not None:
+                    raise source.error(problem, p)
+                ports.append(port)
             self.models[node_id] = NodeModel(kind, ports)
 
-    def collect_usage(self, element: _Element) -> None:
+    def collect_usage(self, element: _Element, source: _Source) -> None:
         stack = [element]
         while stack:
             e = stack.pop()
+            e.source = source
             name = self.type_of(e)
             self.usage.setdefault(name, []).append(e)
             # how many children its instances have, for kind_of (kept per name, so telling
             # the kind of every node is linear in the file, issue 13)
             self.child_counts.setdefault(name, set()).add(min(len(e.children), 2))
             stack.extend(e.children)
+
+    def source_of(self, e: _Element) -> _Source:
+        if e.source is not None:
+            return e.source
+        return next(iter(self.trees.values())).source
 
     @staticmethod
     def type_of(e: _Element) -> str:
@@ -709,6 +823,9 @@ class _Importer:
         for e in self.usage.get(name, ()):
             for attr in e.attrs:
                 if _is_port(attr) and attr not in known:
+                    problem = _port_problem(Port(attr))
+                    if problem is not None:
+                        raise self.source_of(e).error(problem, e)
                     ports.append(Port(attr))
                     known.add(attr)
         return ports
@@ -735,6 +852,10 @@ class _Importer:
                 if declared is not None and declared.kind == "subtree":
                     out.setdefault(tree, NodeModel("subtree", list(declared.ports)))
                 ports = [Port(a) for a in e.attrs if _is_port(a)]
+                for port in ports:
+                    problem = _port_problem(port)
+                    if problem is not None:
+                        raise self.source_of(e).error(problem, e)
                 if ports and tree not in out:
                     out[tree] = NodeModel("subtree", ports)
                 elif ports:
@@ -749,8 +870,17 @@ class _Importer:
             raise BTXMLError("the file has no <BehaviorTree>")
         self.models_for_args = self.used_models()
         self.check_references()
-        names = [n for n in self.trees if n not in self.hidden]
         main = self.main
+        # The tree to execute is the file's own, whatever comment precedes it.
+        self.hidden.discard(main)
+        names = [n for n in self.trees if n not in self.hidden]
+        if not names:
+            first = next(iter(self.trees.values()))
+            raise first.source.error(
+                "every <BehaviorTree> here follows a <!-- btc from ... --> comment (trees btc"
+                " exported from imported .bt files): there is no tree of this file to convert",
+                first.element,
+            )
         if main is not None:
             if main not in self.trees:
                 first = next(iter(self.trees.values()))
@@ -870,8 +1000,8 @@ class _Importer:
             return node
         tag = e.tag
         if tag in ("Action", "Condition", "Control", "Decorator"):
-            if "ID" not in e.attrs:
-                raise source.error(f'<{tag}> needs an ID="..." attribute', e)
+            if not e.attrs.get("ID"):
+                raise source.error(f'<{tag}> needs an ID="..." attribute (not empty)', e)
             name = e.attrs["ID"]
             builtin_kind = "Decorator" if name in _DECORATOR_MAP else "Control"
             if name in (_NATIVE_MAPPED | {"Parallel"}) and tag == builtin_kind:
