@@ -299,9 +299,10 @@ class _Checker:
         self.diagnostics.sort(key=_position)
         program = None
         if not any(d.severity == "error" for d in self.diagnostics):
+            trees = {name: _without_metadata(t) for name, t in self.trees.items()}
             program = Program(
-                root,
-                dict(self.trees),
+                trees[root.name] if trees.get(root.name) is not None else root,
+                trees,
                 dict(self.entries),
                 self.module,
                 self.vocabs,
@@ -409,6 +410,11 @@ class _Checker:
         if entry is None or entry.kind != "decorator":
             if entry is not None:
                 self.report(f"'{name}' is an {entry.kind}, not a decorator", node, module)
+                return
+            if name in METADATA_DECORATORS:
+                problem = _metadata_problem(node, self.trees)
+                if problem:
+                    self.report(problem, node, module)
                 return
             if _reserved_attribute(name):
                 self.report(_reserved_attribute(name), node, module)
@@ -604,6 +610,73 @@ def _suggest(name: str, candidates: Iterable[str]) -> str:
 
 _PRE_CONDITIONS = ("_skipIf", "_successIf", "_failureIf", "_while")
 _POST_CONDITIONS = ("_onSuccess", "_onFailure", "_onHalted", "_post")
+
+
+#: BehaviorTree.CPP attributes kept from XML that btc runs (docs/formats.md): ``_description``
+#: is metadata; ``_autoremap`` over a tree reference shares the caller's keys, which is what
+#: btc does with every key that is no parameter.  Both tick their child unchanged and are
+#: left out of the program (the source keeps them, and XML export writes them back).
+METADATA_DECORATORS = ("_description", "_autoremap")
+
+
+def _metadata_problem(node: ast.Decorator, trees: dict[str, ast.TreeDef]) -> str | None:
+    if len(node.args) != 1 or not isinstance(node.args[0], str):
+        return f"'{node.name}' takes one string, as its XML attribute does"
+    if node.name == "_description":
+        return None
+    child = node.child
+    while isinstance(child, ast.Decorator) and child.name in METADATA_DECORATORS:
+        child = child.child
+    if not isinstance(child, ast.Leaf) or child.name not in trees:
+        return "'_autoremap' applies to a tree reference (a SubTree in XML)"
+    value = node.args[0]
+    if value not in ("true", "false", "1", "0"):
+        return f'\'_autoremap("{value}")\': the value must be "true" or "false"'
+    if value in ("false", "0"):
+        tree = trees[child.name]
+        own = sorted(
+            {
+                a.key
+                for n in ast.walk(tree.body)
+                for a in getattr(n, "args", ())
+                if isinstance(a, ast.Ref) and a.key not in tree.params
+            }
+            if tree.body is not None
+            else ()
+        )
+        if own:
+            return (
+                f"'_autoremap(\"{value}\")': BehaviorTree.CPP gives this SubTree its own keys"
+                f" ({', '.join(own)}), btc shares every key that is no parameter with the caller;"
+                " make them parameters of the tree"
+            )
+    return None
+
+
+def _without_metadata(tree: ast.TreeDef) -> ast.TreeDef:
+    """``tree`` without its METADATA_DECORATORS (the same object when it has none)."""
+    if not any(
+        isinstance(n, ast.Decorator) and n.name in METADATA_DECORATORS for n in ast.walk(tree.body)
+    ):
+        return tree
+    # rebuilt bottom-up without recursion (trees can be 100,000 deep)
+    order: list[ast.Node] = []
+    stack = [tree.body]
+    while stack:
+        n = stack.pop()
+        order.append(n)
+        stack.extend(n.children)
+    built: dict[int, ast.Node] = {}
+    for n in reversed(order):
+        if isinstance(n, ast.Decorator) and n.name in METADATA_DECORATORS:
+            built[id(n)] = built[id(n.child)]
+        elif n.children:
+            kids = [built[id(c)] for c in n.children]
+            same = all(k is c for k, c in zip(kids, n.children, strict=True))
+            built[id(n)] = n if same else n.with_children(kids)
+        else:
+            built[id(n)] = n
+    return ast.TreeDef(tree.name, built[id(tree.body)], tree.params, span=tree.span)
 
 
 def _reserved_attribute(name: str) -> str | None:

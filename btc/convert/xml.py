@@ -61,6 +61,7 @@ from btc.ast import (
     Sequence,
     TreeDef,
     Value,
+    walk,
 )
 from btc.errors import BTError
 from btc.files import read_text
@@ -896,7 +897,7 @@ class _Importer:
         for name in names:
             ts = self.trees[name]
             body = self.node(ts.element.children[0], ts.source)
-            trees.append(TreeDef(bt_name(name), body))
+            trees.append(TreeDef(bt_name(name), body, self.params_of(name)))
         kept = {
             bt_name(name): model
             for name, model in self.models_for_args.items()
@@ -905,6 +906,15 @@ class _Importer:
         lines = directive_lines(kept)
         comments = [Comment(i + 1, 1, line) for i, line in enumerate(lines)]
         return Module(self.imports, trees, comments=comments)
+
+    def params_of(self, tree: str) -> list[str]:
+        """The parameters of tree ``tree``: the ports its SubTrees remap (and TreeNodesModel
+        declares), in order; BehaviorTree.CPP's SubTree remapping is btc's tree parameters
+        (docs/language.md, "Blackboard and ports")."""
+        model = self.models_for_args.get(tree)
+        if model is None or model.kind != "subtree" or tree == self.main:
+            return []
+        return [bt_name(p.name) for p in model.ports]
 
     def check_references(self) -> None:
         """Every SubTree names a tree, and no tree reaches itself (BehaviorTree.CPP would
@@ -956,11 +966,20 @@ class _Importer:
         if not present:
             return ()
         args: list[Value] = []
+        subtree = model is not None and model.kind == "subtree"
+        if subtree:
+            present = [len(ports) - 1]  # a reference binds every parameter of its tree
         for p in ports[: present[-1] + 1]:
             if p.name in e.attrs:
                 args.append(port_value(e.attrs[p.name], p.type))
-            else:  # positional arguments cannot skip a port: fill in its default
-                args.append(port_value(p.default, p.type) if p.default is not None else "")
+            elif p.default is not None:  # positional arguments cannot skip a port
+                args.append(port_value(p.default, p.type))
+            elif subtree and _BT_NAME.match(p.name):
+                # a port this SubTree does not remap: the caller's key of that name, which
+                # is what BehaviorTree.CPP's _autoremap does (btc shares unremapped keys)
+                args.append(Ref(p.name))
+            else:
+                args.append("")
         return tuple(args)
 
     def node(self, e: _Element, source: _Source) -> Node:
@@ -1210,10 +1229,19 @@ class _Exporter:
         self.btc_nodes: dict[str, str] = {}  # BtcParallel, ... used: their kinds
         self.pending = ""  # "_" attributes for the next element (take_attributes)
         self.warn = warn
+        self.imported = self.imported_trees()
+        # tree -> its parameters, which a SubTree remaps as ports of the same names
+        self.tree_params = {t.name: t.params for _, t in self.imported}
+        self.tree_params.update({t.name: t.params for t in module.trees})
+        self.tree_bodies = {t.name: t.body for _, t in self.imported}
+        self.tree_bodies.update({t.name: t.body for t in module.trees})
+        self.warned_isolation: set[str] = set()
 
     def port_names(self, name: str, count: int) -> list[str]:
         names: list[str] = []
-        if name in self.directives:
+        if self.tree_params.get(name):
+            names = [xml_id(p) for p in self.tree_params[name]]
+        elif name in self.directives:
             names = self.directives[name].port_names()
         elif name in self.entries:
             names = [p.name for p in self.entries[name].params]
@@ -1334,6 +1362,8 @@ class _Exporter:
             attrs = self.ports(node.name, node.args)
             if node.args:
                 self.note(node.name, "subtree", node.args)
+            if " _autoremap=" not in self.pending:
+                self.isolation_warning(node.name)
             attrs += self.take_attributes()
             out.append(f"{pad}<SubTree ID={_attr(xml_id(node.name))}{attrs}/>")
             return
@@ -1349,6 +1379,34 @@ class _Exporter:
             out.append(f"{pad}<{kind.capitalize()} ID={_attr(name)}{attrs}/>")
         else:
             out.append(f"{pad}<{name}{attrs}/>")
+
+    def isolation_warning(self, tree: str) -> None:
+        """Warn (once per tree) when a SubTree without ``_autoremap`` names a tree that uses
+        keys which are not its parameters: btc shares them with the caller, BehaviorTree.CPP
+        gives the SubTree a blackboard of its own (docs/formats.md)."""
+        if tree in self.warned_isolation:
+            return
+        self.warned_isolation.add(tree)
+        body = self.tree_bodies.get(tree)
+        params = set(self.tree_params.get(tree, ()))
+        if body is None:
+            return
+        own = sorted(
+            {
+                a.key
+                for n in walk(body)
+                for a in getattr(n, "args", ())
+                if isinstance(a, Ref) and a.key not in params
+            }
+        )
+        if own:
+            keys = ", ".join("{" + k + "}" for k in own)
+            self.warn(
+                f"tree '{tree}' uses {keys}, which are not its parameters: btc shares them with"
+                f' the caller, BehaviorTree.CPP gives <SubTree ID="{xml_id(tree)}"> its own'
+                ' blackboard; write _autoremap("true") before the reference, or make them'
+                " parameters"
+            )
 
     def own(self, word: str, tag: str, kind: str) -> None:
         """Note a btc node BehaviorTree.CPP has no node for: written as the custom node ``tag``
@@ -1445,16 +1503,10 @@ class _Exporter:
             target = _json_string(imp.target) if imp.is_file else imp.target
             out.append(f"  <!-- btc import {_comment_safe(target)} -->")
         for t in self.module.trees:
-            if getattr(t, "params", ()):
-                # BehaviorTree.CPP remaps SubTree ports by name; btc's tree parameters have
-                # no XML form yet (docs/language.md).
-                raise BTXMLError(
-                    f"tree '{t.name}' has parameters, which BehaviorTree.CPP XML cannot carry yet"
-                )
             out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
             self.write_tree(t.body, out)
             out.append("  </BehaviorTree>")
-        for path, t in self.imported_trees():
+        for path, t in self.imported:
             out.append(f"  <!-- btc from {_comment_safe(_json_string(path))} -->")
             out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
             self.write_tree(t.body, out)

@@ -135,7 +135,7 @@ def test_a_bt_attribute_decorator_exports_as_the_attribute_of_its_child():
 
 @pytest.mark.parametrize(
     ("attribute", "what"),
-    [("_skipIf", "pre-condition"), ("_onHalted", "post-condition"), ("_description", "attribute")],
+    [("_skipIf", "pre-condition"), ("_onHalted", "post-condition"), ("_private", "attribute")],
 )
 def test_btc_refuses_to_run_a_reserved_attribute_instead_of_dropping_it(attribute, what):
     module = from_xml(tree_xml(f'<Inverter {attribute}="true"><AlwaysSuccess/></Inverter>'))
