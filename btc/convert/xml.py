@@ -963,12 +963,12 @@ class _Importer:
         model = self.models_for_args.get(name)
         ports = model.ports if model is not None else [Port(a) for a in e.attrs if _is_port(a)]
         present = [i for i, p in enumerate(ports) if p.name in e.attrs]
+        subtree = model is not None and model.kind == "subtree"
+        if subtree and ports:
+            present = [len(ports) - 1]  # a reference binds every parameter of its tree
         if not present:
             return ()
         args: list[Value] = []
-        subtree = model is not None and model.kind == "subtree"
-        if subtree:
-            present = [len(ports) - 1]  # a reference binds every parameter of its tree
         for p in ports[: present[-1] + 1]:
             if p.name in e.attrs:
                 args.append(port_value(e.attrs[p.name], p.type))
