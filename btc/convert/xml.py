@@ -65,8 +65,8 @@ from btc.ast import (
 )
 from btc.errors import BTError
 from btc.files import read_text
-from btc.kinds import leaf_kinds, vocabulary_entries
-from btc.vocabulary import Vocabulary
+from btc.kinds import vocabulary_entries
+from btc.vocabulary import Entry, Vocabulary
 
 __all__ = [
     "BTXMLError",
@@ -1217,8 +1217,8 @@ class _Exporter:
     ) -> None:
         self.module = module
         self.trees = {t.name for t in module.trees}
-        self.kind = leaf_kinds(module, vocabularies, base_path)
-        self.entries = vocabulary_entries(module, vocabularies)
+        self.vocabularies = tuple(vocabularies)
+        self.entries = vocabulary_entries(module, self.vocabularies)
         self.directives = parse_directives(module.comments)
         if module.filename:
             self.folder = os.path.dirname(module.filename) or "."
@@ -1236,6 +1236,19 @@ class _Exporter:
         self.tree_bodies = {t.name: t.body for _, t in self.imported}
         self.tree_bodies.update({t.name: t.body for t in module.trees})
         self.warned_isolation: set[str] = set()
+        # the vocabularies of imported .bt files name leaves of their trees too
+        self.imported_entries: dict[str, Entry] = {}
+        for imported in reversed(self.imported_modules):
+            self.imported_entries.update(vocabulary_entries(imported, self.vocabularies))
+
+    def kind(self, name: str) -> str | None:
+        """What the leaf ``name`` is: "tree", a vocabulary kind, or None (unknown: exported
+        as an action).  The checker's answer (btc.kinds.leaf_kinds) without checking every
+        leaf, so a 100,000-leaf file exports in linear time."""
+        if name in self.tree_params:
+            return "tree"
+        entry = self.entries.get(name) or self.imported_entries.get(name)
+        return entry.kind if entry is not None else None
 
     def port_names(self, name: str, count: int) -> list[str]:
         names: list[str] = []
@@ -1426,6 +1439,7 @@ class _Exporter:
         from btc.parser import parse_file
 
         found: list[tuple[str, TreeDef]] = []
+        self.imported_modules: list[Module] = []
         names = set(self.trees)
         seen: set[str] = set()
         todo = [(self.module, self.folder)]
@@ -1443,6 +1457,7 @@ class _Exporter:
                     imported = parse_file(path)
                 except BTError:
                     continue
+                self.imported_modules.append(imported)
                 for t in imported.trees:
                     if t.name not in names:
                         names.add(t.name)
