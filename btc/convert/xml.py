@@ -13,7 +13,9 @@ btc                         BehaviorTree.CPP
 ``not``, ``force_success``  ``Inverter``, ``ForceSuccess``, ``ForceFailure``
 ``repeat*(n)``, ``retry*(n)`` ``Repeat num_cycles``, ``RetryUntilSuccessful num_attempts``
 ``repeat(n)``, ``retry(n)`` ``BtcRepeat``, ``BtcRetry`` (custom, declared, with a warning)
-tree reference              ``SubTree ID`` (v3 ``SubTreePlus``)
+tree reference              ``SubTree ID`` (v3 ``SubTreePlus``); tree parameters are its ports
+                            (``tree visit(place)`` / ``visit({goal})`` is
+                            ``<SubTree ID="visit" place="{goal}"/>``)
 leaf ``enemy(1, 0)``         ``<enemy dx="1" dy="0"/>``, ports named after the vocabulary's
                             parameters, else ``arg0``, ``arg1``, ...
 ==========================  ===========================================================
@@ -28,10 +30,13 @@ port names, directions and types -- is written as directive comments at the top 
 file (``# xml ComputePathToPose: action(goal: geometry_msgs::msg::PoseStamped, out path)``) and
 read back on export.  BehaviorTree.CPP's ``_`` attributes (``_skipIf``, ``_onSuccess``,
 ``_autoremap``, ...) become the decorator ``_skipIf("text")`` over their node and are written
-back as attributes; IDs that are no ``.bt`` names are mangled reversibly (:func:`bt_name`).
+back as attributes (``_description`` and ``_autoremap`` run in btc, docs/formats.md); IDs that
+are no ``.bt`` names are mangled reversibly (:func:`bt_name`).  Names, types and strings from
+XML are checked or escaped before they reach ``.bt`` text (issue 13).
 
 The reader uses :mod:`xml.parsers.expat` directly, so every element knows its line and column;
 document type declarations with entities are refused, and external entities are never loaded.
+Import and export are iterative (any depth) and linear in the size of the file.
 """
 
 from __future__ import annotations
