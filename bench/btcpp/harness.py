@@ -284,17 +284,30 @@ FORMS = [
     "retry",
     "repeat*",
     "retry*",
+    "_description",
 ]
+#: The forms reported (and required in the slow test): FORMS and the _autoremap references.
+REPORTED_FORMS = [*FORMS, "_autoremap"]
 
 
 def random_node(rng: random.Random, budget: list[int], depth: int, refs: list[str]) -> ast.Node:
     if budget[0] <= 0 or depth > 5 or rng.random() < 0.3:
         budget[0] -= 1
         if refs and rng.random() < 0.1:
-            return ast.Leaf(rng.choice(refs))
+            ref = ast.Leaf(rng.choice(refs))
+            # half the references as BehaviorTree.CPP's <SubTree _autoremap="true">
+            return ast.Decorator("_autoremap", ("true",), ref) if rng.random() < 0.5 else ref
         return ast.Leaf(rng.choice(ACTIONS if rng.random() < 0.65 else CONDITIONS))
     form = rng.choice(FORMS)
     budget[0] -= 1
+    if form == "_description":  # metadata: the attribute on its child's element
+        child = random_node(rng, budget, depth + 1, refs)
+        inner = child
+        while isinstance(inner, ast.Decorator) and inner.name.startswith("_"):
+            if inner.name == form:  # an element carries an attribute once
+                return child
+            inner = inner.child
+        return ast.Decorator(form, (f"d{budget[0]}",), child)
     if form in ("not", "force_success", "force_failure"):
         return ast.Decorator(form, (), random_node(rng, budget, depth + 1, refs))
     if form in ("repeat", "retry", "repeat*", "retry*"):

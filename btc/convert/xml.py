@@ -468,8 +468,8 @@ def parse_directives(comments: Iterable[Comment | str]) -> dict[str, NodeModel]:
     return models
 
 
-#: A port name that survives a ``# xml`` directive and is one for BehaviorTree.CPP (its first
-#: character a letter or ``_``: BehaviorTree.CPP 4's IsAllowedPortName).
+#: A port name that survives a ``# xml`` directive (a little looser than BehaviorTree.CPP 4's
+#: IsAllowedPortName, src/basic_types.cpp, which wants a letter first and refuses ".").
 _PORT_NAME = re.compile(r"[^\W\d][\w.-]*\Z")
 #: A C++ type name as TreeNodesModel writes one (``std::vector<std::string>``).
 _PORT_TYPE = re.compile(r"[\w:<>,.*&\[\]() ]+\Z")
@@ -867,6 +867,10 @@ class _Importer:
                 elif ports:
                     known = {p.name for p in out[tree].ports}
                     out[tree].ports.extend(p for p in ports if p.name not in known)
+        for name, declared in self.models.items():
+            # a declared SubTree model names a tree's ports even when no SubTree refers to it
+            if declared.kind == "subtree" and name in self.trees and declared.ports:
+                out.setdefault(name, NodeModel("subtree", list(declared.ports)))
         return dict(sorted(out.items()))
 
     # -- elements to nodes ---------------------------------------------------------------------
@@ -975,7 +979,11 @@ class _Importer:
             return ()
         args: list[Value] = []
         for p in ports[: present[-1] + 1]:
-            if p.name in e.attrs:
+            if subtree and e.attrs.get(p.name) == "{=}" and _BT_NAME.match(p.name):
+                # BehaviorTree.CPP's shorthand for the caller's key of the port's name
+                # (src/xml_parsing.cpp: "{=}" -> "{port}")
+                args.append(Ref(p.name))
+            elif p.name in e.attrs:
                 args.append(port_value(e.attrs[p.name], p.type))
             elif p.default is not None:  # positional arguments cannot skip a port
                 args.append(port_value(p.default, p.type))
@@ -1309,7 +1317,14 @@ class _Exporter:
             and len(node.args) == 1
             and not isinstance(node.args[0], Ref)
         ):
-            self.pending += f" {xml_id(node.name)}={_attr(port_text(node.args[0]))}"
+            attribute = xml_id(node.name)
+            if f" {attribute}=" in self.pending:
+                # one XML element cannot carry an attribute twice (XML 1.0, 3.1)
+                raise BTXMLError(
+                    f"two {attribute} on one node: its XML element can carry the attribute once",
+                    filename=self.module.filename,
+                )
+            self.pending += f" {attribute}={_attr(port_text(node.args[0]))}"
             yield node.child, indent
             return
         if isinstance(node, Sequence | Fallback):
@@ -1531,6 +1546,10 @@ class _Exporter:
             out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
             self.write_tree(t.body, out)
             out.append("  </BehaviorTree>")
+        for t in self.module.trees:
+            if t.params and t.name not in self.used:
+                # declared even when nothing refers to it, so the parameters come back
+                self.used[t.name] = ("subtree", [[] for _ in t.params])
         out.append("  <TreeNodesModel>")
         out.extend(self.model_xml())
         out.append("  </TreeNodesModel>")

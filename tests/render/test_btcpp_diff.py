@@ -57,7 +57,7 @@ def test_random_trees_tick_the_same_in_behaviortree_cpp(driver):
     # halts took part (the comparison covers them, docs/semantics.md "Who halts whom")
     assert sum(o.halts for o in outcomes) > 100
     # every form btc exports took part
-    assert set(harness.FORMS) <= set().union(*(o.forms for o in outcomes))
+    assert set(harness.REPORTED_FORMS) <= set().union(*(o.forms for o in outcomes))
 
 
 @pytest.mark.slow

@@ -29,8 +29,17 @@ def xml_can_carry(module: Module) -> bool:
     kinds = defaultdict(set)
     types = defaultdict(set)
     ambiguous = set()
-    if any(t.params for t in module.trees):
-        return False  # tree parameters have no XML form yet
+    params = {t.name: t.params for t in module.trees}
+    if module.root.params:
+        return False  # the root takes no parameters (the checker says so)
+    for node in walk(module):
+        if isinstance(node, Leaf) and node.name in params:
+            # a tree's parameters are its SubTree ports: a reference that does not bind each
+            # of them (the checker refuses it) comes back binding them all
+            if len(node.args) != len(params[node.name]) or module.root.name == node.name:
+                return False
+            if params[node.name] and not node.args:
+                return False
     for node in walk(module):
         if isinstance(node, Leaf | Decorator):
             kinds[node.name].add(type(node))

@@ -262,3 +262,13 @@ def test_an_empty_id_is_an_error_at_its_line():
     with pytest.raises(BTXMLError, match="needs an ID") as e:
         from_xml(one_tree('\n<Action ID=""/>'), "t.xml")
     assert e.value.line == 2
+
+
+def test_the_same_attribute_decorator_twice_on_one_node_is_refused():
+    # found by the differential test: the XML would carry the attribute twice (malformed)
+    module = btc.parse('tree main: _description("a") not _description("b") _description("c") x\n')
+    with pytest.raises(BTXMLError, match="two _description on one node"):
+        to_xml(module)
+    assert '<Inverter _description="a">' in to_xml(
+        btc.parse('tree main: _description("a") not x\n')
+    )

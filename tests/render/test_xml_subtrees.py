@@ -227,3 +227,14 @@ def test_the_nav2_style_tree_ticks_the_same_in_behaviortree_cpp(driver, tmp_path
             assert mine == cpp, (seed, compiled, harness._first_difference(mine, cpp))
         halts += sum(1 for _, log in cpp for e, _ in log if e == "halt")
     assert halts > 0  # preemption took part
+
+
+def test_the_equals_shorthand_remaps_the_key_of_the_ports_name():
+    text = (
+        '<root BTCPP_format="4" main_tree_to_execute="main"><BehaviorTree ID="main">'
+        '<SubTree ID="s" goal="{=}"/></BehaviorTree>'
+        '<BehaviorTree ID="s"><go to="{goal}"/></BehaviorTree></root>'
+    )
+    module = from_xml(text)
+    assert module.trees[0].body == Leaf("s", (Ref("goal"),))
+    assert '<SubTree ID="s" goal="{goal}"/>' in to_xml(module)
