@@ -672,7 +672,9 @@ class _Importer:
         root, tree_depth, comments = source.parse()
         self.max_depth = max(self.max_depth, tree_depth)
         if root.tag != "root":
-            raise source.error(f"expected a <root> element, found <{_shown(root.tag)}>", root)
+            # an included file that is no tree file is not quoted, not even its tag
+            found = f", found <{_shown(root.tag)}>" if top else ""
+            raise source.error(f"expected a <root> element{found}", root)
         source.show = True
         version = root.attrs.get("BTCPP_format", "3")
         if version not in ("3", "4"):

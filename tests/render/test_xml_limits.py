@@ -228,7 +228,8 @@ def test_including_an_xml_file_that_is_not_a_tree_never_quotes_it(tmp_path):
     )
     with pytest.raises(BTXMLError) as e:
         convert(main_xml, tmp_path / "o.bt")
-    assert "expected a <root>" in e.value.message and "SECRET" not in e.value.render()
+    assert "expected a <root>" in e.value.message
+    assert "SECRET" not in e.value.render() and "config" not in e.value.render()
 
 
 def test_an_oversized_include_is_refused(tmp_path, monkeypatch):
