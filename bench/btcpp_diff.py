@@ -45,7 +45,7 @@ def main() -> int:
     per_form = collections.Counter(f for o in outcomes for f in o.forms)
     bad_form = collections.Counter(f for o in bad for f in o.forms)
     for form in harness.REPORTED_FORMS:
-        print(f"  {form:14} in {per_form[form]:4} trees, {bad_form[form]} disagreeing")
+        print(f"  {form:16} in {per_form[form]:4} trees, {bad_form[form]} disagreeing")
     for o in bad[:10]:
         print("  ", o.name, "|", "; ".join(o.problems))
     failed |= bool(bad)

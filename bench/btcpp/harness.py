@@ -33,6 +33,7 @@ from typing import Any
 
 import btc
 from btc import ast
+from btc.ast import Ref
 from btc.convert.xml import to_xml
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
@@ -255,6 +256,7 @@ def btc_run(
 ) -> Run:
     """Per root tick: the root status and the leaves ticked and halted, in order."""
     tree = btc.compile(module, [vocab]) if compiled else btc.Interpreter(module, [vocab])
+    tree.blackboard["x"] = "X"  # the key random trees pass through ports
     ctx = Ctx(seed)
     out = []
     for t in range(1, ticks + 1):
@@ -287,21 +289,38 @@ FORMS = [
     "_description",
 ]
 #: The forms reported (and required in the slow test): FORMS and the _autoremap references.
-REPORTED_FORMS = [*FORMS, "_autoremap"]
+REPORTED_FORMS = [*FORMS, "_autoremap", "tree parameters"]
 
 
-def random_node(rng: random.Random, budget: list[int], depth: int, refs: list[str]) -> ast.Node:
+#: An action with one string port (``p0``), so trees pass keys and literals through ports.
+KEYED = "k0"
+
+
+def random_node(
+    rng: random.Random, budget: list[int], depth: int, refs: list[tuple[str, int]], key: str = "x"
+) -> ast.Node:
+    """A random subtree; ``refs`` are the trees it may refer to (name, parameter count) and
+    ``key`` the blackboard key its keyed leaves use."""
+
+    def again() -> ast.Node:
+        return random_node(rng, budget, depth + 1, refs, key)
+
     if budget[0] <= 0 or depth > 5 or rng.random() < 0.3:
         budget[0] -= 1
         if refs and rng.random() < 0.1:
-            ref = ast.Leaf(rng.choice(refs))
+            name, count = rng.choice(refs)
+            # a parameter bound to the caller's key or to a literal (SubTree remapping)
+            args = [Ref(key) if rng.random() < 0.5 else "lit" for _ in range(count)]
+            ref = ast.Leaf(name, tuple(args))
             # half the references as BehaviorTree.CPP's <SubTree _autoremap="true">
             return ast.Decorator("_autoremap", ("true",), ref) if rng.random() < 0.5 else ref
+        if rng.random() < 0.1:
+            return ast.Leaf(KEYED, (Ref(key) if rng.random() < 0.7 else "lit",))
         return ast.Leaf(rng.choice(ACTIONS if rng.random() < 0.65 else CONDITIONS))
     form = rng.choice(FORMS)
     budget[0] -= 1
     if form == "_description":  # metadata: the attribute on its child's element
-        child = random_node(rng, budget, depth + 1, refs)
+        child = again()
         inner = child
         while isinstance(inner, ast.Decorator) and inner.name.startswith("_"):
             if inner.name == form:  # an element carries an attribute once
@@ -309,12 +328,12 @@ def random_node(rng: random.Random, budget: list[int], depth: int, refs: list[st
             inner = inner.child
         return ast.Decorator(form, (f"d{budget[0]}",), child)
     if form in ("not", "force_success", "force_failure"):
-        return ast.Decorator(form, (), random_node(rng, budget, depth + 1, refs))
+        return ast.Decorator(form, (), again())
     if form in ("repeat", "retry", "repeat*", "retry*"):
         counts = [1, 2, 3, 4] + ([-1] if form.endswith("*") else [])
-        child = random_node(rng, budget, depth + 1, refs)
+        child = again()
         return ast.Decorator(form, (rng.choice(counts),), child)
-    children = [random_node(rng, budget, depth + 1, refs) for _ in range(rng.randint(1, 4))]
+    children = [again() for _ in range(rng.randint(1, 4))]
     if form.startswith("parallel"):
         return ast.Parallel(rng.randint(1, len(children)), children, form == "parallel*")
     cls = ast.Sequence if form.startswith("sequence") else ast.Fallback
@@ -322,21 +341,38 @@ def random_node(rng: random.Random, budget: list[int], depth: int, refs: list[st
 
 
 def random_module(seed: int) -> ast.Module:
-    """A random file: ``main`` and, one time in three, a tree ``sub`` that main refers to."""
+    """A random file: ``main`` and, one time in three, a tree ``sub`` that main refers to;
+    half the time ``sub(p)`` has a parameter, which its first leaf reads (``k0({p})``)."""
     rng = random.Random(seed)
     trees = []
-    refs: list[str] = []
+    refs: list[tuple[str, int]] = []
     if rng.random() < 0.33:
-        trees.append(ast.TreeDef("sub", random_node(rng, [6], 1, [])))
-        refs = ["sub"]
+        if rng.random() < 0.5:
+            body = random_node(rng, [6], 1, [], key="p")
+            body = ast.Sequence([ast.Leaf(KEYED, (Ref("p"),)), body], rng.random() < 0.5)
+            trees.append(ast.TreeDef("sub", body, ("p",)))
+            refs = [("sub", 1)]
+        else:
+            trees.append(ast.TreeDef("sub", random_node(rng, [6], 1, [])))
+            refs = [("sub", 0)]
     main = ast.TreeDef("main", random_node(rng, [rng.randint(3, 16)], 0, refs))
     return ast.Module((), [main, *trees])
 
 
 def random_vocabulary() -> Vocabulary:
     return vocabulary(
-        {**{a: ("action", ()) for a in ACTIONS}, **{c: ("condition", ()) for c in CONDITIONS}}
+        {
+            **{a: ("action", ()) for a in ACTIONS},
+            **{c: ("condition", ()) for c in CONDITIONS},
+            KEYED: ("action", (str,)),
+        }
     )
+
+
+def random_leaves() -> dict[str, tuple[str, list[str]]]:
+    """The leaves the driver registers for random trees (``p0``: the port of KEYED)."""
+    leaves = {a: ("action", []) for a in ACTIONS} | {c: ("condition", []) for c in CONDITIONS}
+    return leaves | {KEYED: ("action", ["p0"])}
 
 
 @dataclass
@@ -359,6 +395,8 @@ def forms_of(module: ast.Module) -> set[str]:
                 found.add(n.keyword + ("*" if n.memory else ""))
             elif isinstance(n, ast.Decorator):
                 found.add(n.name)
+        if t.params:
+            found.add("tree parameters")
     return found
 
 
@@ -376,7 +414,7 @@ def _first_difference(a, b) -> str:
 def random_trees(count: int, driver: Path, first_seed: int = 0) -> list[Outcome]:
     """btc → XML → BehaviorTree.CPP against btc's interpreter and compiled tree."""
     vocab = random_vocabulary()
-    leaves = {a: ("action", []) for a in ACTIONS} | {c: ("condition", []) for c in CONDITIONS}
+    leaves = random_leaves()
     outcomes, jobs, runs = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(first_seed, first_seed + count):
