@@ -299,10 +299,9 @@ class _Checker:
         self.diagnostics.sort(key=_position)
         program = None
         if not any(d.severity == "error" for d in self.diagnostics):
-            trees = {name: _without_metadata(t) for name, t in self.trees.items()}
             program = Program(
-                trees[root.name] if trees.get(root.name) is not None else root,
-                trees,
+                root,
+                dict(self.trees),
                 dict(self.entries),
                 self.module,
                 self.vocabs,
@@ -407,6 +406,8 @@ class _Checker:
                     )
             return
         entry = self.entries.get(name)
+        if entry is not None and entry is _METADATA.get(name):
+            entry = None  # checked again at every use
         if entry is None or entry.kind != "decorator":
             if entry is not None:
                 self.report(f"'{name}' is an {entry.kind}, not a decorator", node, module)
@@ -415,6 +416,11 @@ class _Checker:
                 problem = _metadata_problem(node, self.trees)
                 if problem:
                     self.report(problem, node, module)
+                    return
+                # runs as a decorator that ticks its child unchanged (node addresses of
+                # traces stay those of the source)
+                self.entries[name] = _metadata_entry(name)
+                self.kinds[name] = "decorator"
                 return
             if _reserved_attribute(name):
                 self.report(_reserved_attribute(name), node, module)
@@ -614,8 +620,8 @@ _POST_CONDITIONS = ("_onSuccess", "_onFailure", "_onHalted", "_post")
 
 #: BehaviorTree.CPP attributes kept from XML that btc runs (docs/formats.md): ``_description``
 #: is metadata; ``_autoremap`` over a tree reference shares the caller's keys, which is what
-#: btc does with every key that is no parameter.  Both tick their child unchanged and are
-#: left out of the program (the source keeps them, and XML export writes them back).
+#: btc does with every key that is no parameter.  Both tick their child unchanged (the source
+#: keeps them, and XML export writes them back).
 METADATA_DECORATORS = ("_description", "_autoremap")
 
 
@@ -653,30 +659,24 @@ def _metadata_problem(node: ast.Decorator, trees: dict[str, ast.TreeDef]) -> str
     return None
 
 
-def _without_metadata(tree: ast.TreeDef) -> ast.TreeDef:
-    """``tree`` without its METADATA_DECORATORS (the same object when it has none)."""
-    if not any(
-        isinstance(n, ast.Decorator) and n.name in METADATA_DECORATORS for n in ast.walk(tree.body)
-    ):
-        return tree
-    # rebuilt bottom-up without recursion (trees can be 100,000 deep)
-    order: list[ast.Node] = []
-    stack = [tree.body]
-    while stack:
-        n = stack.pop()
-        order.append(n)
-        stack.extend(n.children)
-    built: dict[int, ast.Node] = {}
-    for n in reversed(order):
-        if isinstance(n, ast.Decorator) and n.name in METADATA_DECORATORS:
-            built[id(n)] = built[id(n.child)]
-        elif n.children:
-            kids = [built[id(c)] for c in n.children]
-            same = all(k is c for k, c in zip(kids, n.children, strict=True))
-            built[id(n)] = n if same else n.with_children(kids)
-        else:
-            built[id(n)] = n
-    return ast.TreeDef(tree.name, built[id(tree.body)], tree.params, span=tree.span)
+def _metadata_entry(name: str) -> Entry:
+    """The vocabulary entry ``name`` (one of METADATA_DECORATORS) runs as: a decorator that
+    returns its child's status.  Transparent in btc's semantics: it never halts its child (the
+    child is RUNNING only when the decorator is), and halting it halts the child."""
+    entry = _METADATA.get(name)
+    if entry is None:
+
+        def passthrough(ctx, child, state, text: str):
+            return child()
+
+        vocab = Vocabulary("btcpp_attributes")
+        entry = _METADATA[name] = vocab.add(
+            "decorator", passthrough, name=name, doc=f"BehaviorTree.CPP's {name} attribute"
+        )
+    return entry
+
+
+_METADATA: dict[str, Entry] = {}
 
 
 def _reserved_attribute(name: str) -> str | None:

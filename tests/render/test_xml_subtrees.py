@@ -196,8 +196,50 @@ def test_description_and_autoremap_are_checked():
     for source, message in bad:
         report = btc.check(btc.parse(source), [vocab])
         assert any(message in d.message for d in report.errors), (source, report.errors)
+    twice = btc.parse(
+        'tree main: sequence(_autoremap("true") s, _autoremap("true") go)\ntree s: go\n'
+    )
+    report = btc.check(twice, [vocab])
+    assert [d.message for d in report.errors] == [
+        "'_autoremap' applies to a tree reference (a SubTree in XML)"
+    ]
     ok = btc.parse('tree main: _description("d") _autoremap("false") s\ntree s: go\n')
     assert btc.compile(ok, [vocab]).tick(None) is btc.SUCCESS
+    assert btc.Interpreter(ok, [vocab]).tick(None) is btc.SUCCESS
+
+
+def test_metadata_decorators_are_nodes_of_the_running_tree_so_traces_match_the_source():
+    vocab = btc.Vocabulary("v")
+
+    @vocab.action
+    class go(btc.StatefulAction):  # noqa: N801 - a leaf name
+        def tick(self, ctx) -> btc.Status:
+            ctx.append("tick")
+            return btc.RUNNING if len(ctx) == 1 else btc.SUCCESS
+
+        def halt(self, ctx) -> None:
+            ctx.append("halt")
+
+    source = 'tree main: fallback(c, _description("d") go)\n'
+
+    @vocab.condition
+    def c(ctx) -> bool:
+        return len(ctx) >= 1
+
+    for compiled in (False, True):
+        module = btc.parse(source)
+        tree = (
+            btc.compile(module, [vocab], trace=True)
+            if compiled
+            else btc.Interpreter(module, [vocab])
+        )
+        records = []
+        tree.observe(records.append)
+        log: list[str] = []
+        assert tree.tick(log) is btc.RUNNING
+        assert tree.tick(log) is btc.SUCCESS  # c succeeds: go is halted through the decorator
+        assert log == ["tick", "halt"]
+        assert "main:1" in records[0].statuses  # the decorator, at its source address
 
 
 @pytest.fixture(scope="module")
