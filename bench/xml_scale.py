@@ -1,12 +1,15 @@
 """How ``btc convert`` scales with BehaviorTree.CPP XML: deep and wide trees, both ways.
 
-    python bench/xml_scale.py [--quick]
+    python bench/xml_scale.py [--quick] [--baseline DIR]
 
 Each conversion runs ``btc convert`` in a fresh process (so the figures include starting
 Python and importing btc) and prints its wall time and peak memory (the child's maxrss).
 Issue 13's targets: a 10,000-deep and a 100,000-wide tree convert both ways in < 10 s each,
 memory linear (the deep tree is also converted 100,000 deep: no recursion limit); a 1 KB XML
-input in < 1 s and < 100 MB.  ``--quick`` uses a tenth of the sizes.
+input in < 1 s and < 100 MB.  ``--quick`` uses a tenth of the sizes.  ``--baseline DIR`` runs
+every conversion a second time, side by side, with the btc of another source tree (e.g.
+``git archive main | tar -x -C /tmp/btc-main``) and prints the ratios; a baseline run that
+fails or takes more than 60 s is shown as such.
 """
 
 from __future__ import annotations
@@ -15,15 +18,26 @@ import argparse
 import os
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import time
 from pathlib import Path
 
 _RUN = """
-import resource, sys
+import importlib.util, os, resource, sys
+import btc
+if len(sys.argv) > 3:  # a source tree: map btc.grammar and btc.stdlib as pyproject.toml does
+    for sub in ("grammar", "stdlib"):
+        folder = os.path.join(sys.argv[3], sub)
+        spec = importlib.util.spec_from_file_location(
+            "btc." + sub, os.path.join(folder, "__init__.py"), submodule_search_locations=[folder]
+        )
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["btc." + sub] = module
+        spec.loader.exec_module(module)
 from btc.convert import convert
 convert(sys.argv[1], sys.argv[2])
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+print(btc.__file__, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 """
 
 
@@ -81,21 +95,59 @@ def small_xml() -> str:
 """
 
 
-def run(source: Path, target: Path) -> tuple[float, float]:
-    """Seconds and peak MB of ``btc convert source -o target`` in a fresh process."""
+def run(source: Path, target: Path, btc_dir: str | None = None) -> tuple[float, float] | str:
+    """Seconds and peak MB of ``btc convert source -o target`` in a fresh process (with the
+    btc of ``btc_dir`` when given: then a failure or a timeout is returned as text)."""
+    env = dict(os.environ)
+    flags = []
+    if btc_dir is not None:
+        # -S: no .pth files, so the editable install of this btc cannot shadow the other one;
+        # the dependencies (lark) still come from this environment's site-packages
+        flags = ["-S"]
+        env["PYTHONPATH"] = os.pathsep.join([btc_dir, sysconfig.get_paths()["purelib"]])
     start = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-c", _RUN, str(source), str(target)], capture_output=True, text=True
-    )
+    try:
+        done = subprocess.run(
+            [
+                sys.executable,
+                *flags,
+                "-c",
+                _RUN,
+                str(source),
+                str(target),
+                *([btc_dir] * bool(flags)),
+            ],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=source.parent,  # not this source tree ("python -c" puts the cwd on sys.path)
+            timeout=60 if btc_dir is not None else None,
+        )
+    except subprocess.TimeoutExpired:
+        return "> 60 s"
     seconds = time.perf_counter() - start
     if done.returncode != 0:
+        last = (done.stderr.strip().splitlines() or ["?"])[-1][:60]
+        if btc_dir is not None:
+            return f"failed ({last})"
         raise SystemExit(f"{source.name} -> {target.name} failed:\n{done.stderr[-2000:]}")
-    return seconds, int(done.stdout.split()[-1]) / 1024
+    where, rss = done.stdout.split()[-2:]
+    expected = Path(btc_dir or Path(__file__).resolve().parents[1]).resolve()
+    if not Path(where).resolve().is_relative_to(expected):
+        raise SystemExit(f"ran the btc of {where}, not of {expected}")
+    return seconds, int(rss) / 1024
+
+
+def shown(result: tuple[float, float] | str) -> str:
+    if isinstance(result, str):
+        return f"{result:>18}"
+    return f"{result[0]:6.2f} s {result[1]:6.0f} MB"
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a tenth of the sizes")
+    parser.add_argument("--baseline", metavar="DIR", help="also run the btc of this source tree")
     args = parser.parse_args()
     scale = 10 if args.quick else 1
     cases = [
@@ -110,11 +162,23 @@ def main() -> int:
             xml = Path(tmp) / "in.xml"
             xml.write_text(text, encoding="utf-8")
             bt, back = Path(tmp) / "out.bt", Path(tmp) / "back.xml"
-            s1, m1 = run(xml, bt)
-            s2, m2 = run(bt, back)
+            first = run(xml, bt)
+            second = run(bt, back)
             size = os.path.getsize(xml) / 1024
             label = f"{name} ({size:,.0f} KB)"
-            print(f"{label:40} {s1:6.2f} s {m1:6.0f} MB   {s2:6.2f} s {m2:6.0f} MB")
+            print(f"{label:40} {shown(first)}   {shown(second)}")
+            if args.baseline:
+                # the baseline reads the same inputs (its own .bt output might differ)
+                old = [run(xml, Path(tmp) / "old.bt", args.baseline)]
+                old.append(run(bt, Path(tmp) / "old.xml", args.baseline))
+                ratios = []
+                for new, was in zip((first, second), old, strict=True):
+                    if isinstance(was, str):
+                        ratios.append("")
+                    else:
+                        ratios.append(f"x{was[0] / new[0]:.1f} time, x{was[1] / new[1]:.1f} MB")
+                print(f"{'  baseline':40} {shown(old[0])}   {shown(old[1])}")
+                print(f"{'  baseline / this':40} {ratios[0]:>18}   {ratios[1]:>18}")
     return 0
 
 
