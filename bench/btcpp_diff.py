@@ -4,8 +4,9 @@
 
 Needs an installed BehaviorTree.CPP 4 (``BTCPP_PREFIX``, else ``~/.cache/btc/btcpp/*/install``)
 and g++; its source tree (``BTCPP_SOURCE``) for the second part.  Prints the agreement figures
-recorded in bench/README.md (issue 12); exits 0 when it cannot run (saying why), 1 on any
-disagreement.  How the comparison works: bench/btcpp/harness.py.
+recorded in bench/README.md (issue 12: per tick the leaves ticked and the actions halted, in
+order, and the root status); exits 0 when it cannot run (saying why), 1 on any disagreement.
+How the comparison works: bench/btcpp/harness.py.
 """
 
 from __future__ import annotations
