@@ -4,8 +4,9 @@
 
 Needs an installed BehaviorTree.CPP 4 (``BTCPP_PREFIX``, else ``~/.cache/btc/btcpp/*/install``)
 and g++; its source tree (``BTCPP_SOURCE``) for the second part.  Prints the agreement figures
-recorded in bench/README.md (issue 12); exits 0 when it cannot run (saying why), 1 on any
-disagreement.  How the comparison works: bench/btcpp/harness.py.
+recorded in bench/README.md (issue 12: per tick the leaves ticked and the actions halted, in
+order, and the root status); exits 0 when it cannot run (saying why), 1 on any disagreement.
+How the comparison works: bench/btcpp/harness.py.
 """
 
 from __future__ import annotations
@@ -37,13 +38,15 @@ def main() -> int:
     bad = [o for o in outcomes if o.problems]
     print(
         f"random trees, btc -> XML -> BehaviorTree.CPP, {harness.TICKS} ticks each: "
-        f"{count - len(bad)}/{count} agree (interpreter and compiled tree: ticks, order, "
+        f"{count - len(bad)}/{count} agree (interpreter and compiled tree: ticks, halts, order, "
         "root status)"
     )
+    halts = sum(o.halts for o in outcomes)
+    print(f"  {halts} halts compared, in {sum(o.halts > 0 for o in outcomes)} of the trees")
     per_form = collections.Counter(f for o in outcomes for f in o.forms)
     bad_form = collections.Counter(f for o in bad for f in o.forms)
-    for form in harness.FORMS:
-        print(f"  {form:14} in {per_form[form]:4} trees, {bad_form[form]} disagreeing")
+    for form in harness.REPORTED_FORMS:
+        print(f"  {form:16} in {per_form[form]:4} trees, {bad_form[form]} disagreeing")
     for o in bad[:10]:
         print("  ", o.name, "|", "; ".join(o.problems))
     failed |= bool(bad)
@@ -62,7 +65,8 @@ def main() -> int:
     )
     print(
         f"  of these, btc runs {len(ran)} (the rest use nodes btc has no word for): "
-        f"{len(ran) - len(ran_bad)}/{len(ran)} agree with BehaviorTree.CPP"
+        f"{len(ran) - len(ran_bad)}/{len(ran)} agree with BehaviorTree.CPP (ticks, halts, order, "
+        f"root status; {sum(o.halts for o in ran)} halts in {sum(o.halts > 0 for o in ran)} files)"
     )
     for o in bad:
         print("  ", o.name, "|", "; ".join(p.splitlines()[0] for p in o.problems))

@@ -406,9 +406,21 @@ class _Checker:
                     )
             return
         entry = self.entries.get(name)
+        if entry is not None and entry is _METADATA.get(name):
+            entry = None  # checked again at every use
         if entry is None or entry.kind != "decorator":
             if entry is not None:
                 self.report(f"'{name}' is an {entry.kind}, not a decorator", node, module)
+                return
+            if name in METADATA_DECORATORS:
+                problem = _metadata_problem(node, self.trees)
+                if problem:
+                    self.report(problem, node, module)
+                    return
+                # runs as a decorator that ticks its child unchanged (node addresses of
+                # traces stay those of the source)
+                self.entries[name] = _metadata_entry(name)
+                self.kinds[name] = "decorator"
                 return
             if _reserved_attribute(name):
                 self.report(_reserved_attribute(name), node, module)
@@ -604,6 +616,67 @@ def _suggest(name: str, candidates: Iterable[str]) -> str:
 
 _PRE_CONDITIONS = ("_skipIf", "_successIf", "_failureIf", "_while")
 _POST_CONDITIONS = ("_onSuccess", "_onFailure", "_onHalted", "_post")
+
+
+#: BehaviorTree.CPP attributes kept from XML that btc runs (docs/formats.md): ``_description``
+#: is metadata; ``_autoremap`` over a tree reference shares the caller's keys, which is what
+#: btc does with every key that is no parameter.  Both tick their child unchanged (the source
+#: keeps them, and XML export writes them back).
+METADATA_DECORATORS = ("_description", "_autoremap")
+
+
+def _metadata_problem(node: ast.Decorator, trees: dict[str, ast.TreeDef]) -> str | None:
+    if len(node.args) != 1 or not isinstance(node.args[0], str):
+        return f"'{node.name}' takes one string, as its XML attribute does"
+    if node.name == "_description":
+        return None
+    child = node.child
+    while isinstance(child, ast.Decorator) and child.name in METADATA_DECORATORS:
+        child = child.child
+    if not isinstance(child, ast.Leaf) or child.name not in trees:
+        return "'_autoremap' applies to a tree reference (a SubTree in XML)"
+    value = node.args[0]
+    if value not in ("true", "false", "1", "0"):
+        return f'\'_autoremap("{value}")\': the value must be "true" or "false"'
+    if value in ("false", "0"):
+        tree = trees[child.name]
+        own = sorted(
+            {
+                a.key
+                for n in ast.walk(tree.body)
+                for a in getattr(n, "args", ())
+                if isinstance(a, ast.Ref) and a.key not in tree.params
+            }
+            if tree.body is not None
+            else ()
+        )
+        if own:
+            return (
+                f"'_autoremap(\"{value}\")': BehaviorTree.CPP gives this SubTree its own keys"
+                f" ({', '.join(own)}), btc shares every key that is no parameter with the caller;"
+                " make them parameters of the tree"
+            )
+    return None
+
+
+def _metadata_entry(name: str) -> Entry:
+    """The vocabulary entry ``name`` (one of METADATA_DECORATORS) runs as: a decorator that
+    returns its child's status.  Transparent in btc's semantics: it never halts its child (the
+    child is RUNNING only when the decorator is), and halting it halts the child."""
+    entry = _METADATA.get(name)
+    if entry is None:
+
+        def passthrough(ctx, child, state, text: str):
+            return child()
+
+        vocab = Vocabulary("btcpp_attributes")
+        entry = _METADATA[name] = vocab.add(
+            "decorator", passthrough, name=name, doc=f"BehaviorTree.CPP's {name} attribute"
+        )
+    return entry
+
+
+_METADATA: dict[str, Entry] = {}
 
 
 def _reserved_attribute(name: str) -> str | None:

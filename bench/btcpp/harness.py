@@ -2,9 +2,10 @@
 
 Every leaf, on both sides, answers from the same deterministic function of (leaf name, tick
 number, how often that leaf was ticked before): :func:`leaf_status` here, ``leafStatus`` in
-``driver.cpp``.  A run is 20 root ticks; what is compared is, per tick, the leaves ticked in
-order and the root's status.  The driver also records halts of running actions, for the day
-btc has halts to compare.
+``driver.cpp``.  A run is 20 root ticks; what is compared is, per tick, the leaves ticked and
+the actions halted, in one sequence in the order they happened, and the root's status.  Every
+action is halted only while RUNNING on both sides (BehaviorTree.CPP's ``haltChild``; btc's
+runtime, docs/semantics.md "Who halts whom").
 
 BehaviorTree.CPP itself is not built here: point ``BTCPP_PREFIX`` at an installed
 BehaviorTree.CPP 4 (a CMake install prefix holding ``include/behaviortree_cpp`` and
@@ -32,6 +33,7 @@ from typing import Any
 
 import btc
 from btc import ast
+from btc.ast import Ref
 from btc.convert.xml import to_xml
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
@@ -177,11 +179,10 @@ def run_driver(driver: Path, jobs: Sequence[Job]) -> list[dict]:
     return results
 
 
-def ticks_only(result: dict) -> list[tuple[str, tuple[str, ...]]]:
-    """What is compared now: per tick, the root status and the leaves ticked, in order."""
-    return [
-        (t["status"], tuple(e[1] for e in t["events"] if e[0] == "tick")) for t in result["ticks"]
-    ]
+def events(result: dict) -> Run:
+    """What is compared: per tick, the root status and the leaves ticked and halted, in
+    order (``("tick", "a0")``, ``("halt", "a1")``)."""
+    return [(t["status"], tuple((e[0], e[1]) for e in t["events"])) for t in result["ticks"]]
 
 
 # -- running the same in btc -----------------------------------------------------------------------
@@ -192,43 +193,70 @@ class Ctx:
         self.seed = seed
         self.tick = 0
         self.counts: dict[str, int] = {}
-        self.log: list[str] = []
+        self.log: list[tuple[str, str]] = []  # ("tick", leaf) and ("halt", leaf), in order
 
 
-def _leaf_function(name: str, kind: str, types: Sequence[type]):
-    condition = kind == "condition"
-
-    def leaf(ctx: Ctx, *_args: Any):
-        count = ctx.counts.get(name, 0)
-        ctx.counts[name] = count + 1
-        ctx.log.append(name)
-        status = leaf_status(name, condition, ctx.tick, count, ctx.seed)
-        return status is SUCCESS if condition else status
-
-    # A signature with one positional parameter per port, so btc's checker types the arguments.
-    params = [inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+def _signature(types: Sequence[type], first: Sequence[str]) -> inspect.Signature:
+    # One positional parameter per port, so btc's checker types the arguments.
+    params = [inspect.Parameter(n, inspect.Parameter.POSITIONAL_OR_KEYWORD) for n in first]
     params += [
         inspect.Parameter(f"p{i}", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=t)
         for i, t in enumerate(types)
     ]
-    leaf.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
-    leaf.__annotations__ = {f"p{i}": t for i, t in enumerate(types)}
-    leaf.__name__ = "leaf"
-    return leaf
+    return inspect.Signature(params)
+
+
+def _leaf_function(name: str, kind: str, types: Sequence[type]):
+    """A condition function, or a stateful action whose ``halt`` is logged as the driver's
+    ``Action::halt`` logs it (btc calls it only on a RUNNING action, as BehaviorTree.CPP's
+    ``haltChild`` does)."""
+    condition = kind == "condition"
+
+    def answer(ctx: Ctx) -> Status:
+        count = ctx.counts.get(name, 0)
+        ctx.counts[name] = count + 1
+        ctx.log.append(("tick", name))
+        return leaf_status(name, condition, ctx.tick, count, ctx.seed)
+
+    annotations = {f"p{i}": t for i, t in enumerate(types)}
+    if condition:
+
+        def leaf(ctx: Ctx, *_args: Any) -> bool:
+            return answer(ctx) is SUCCESS
+
+        leaf.__signature__ = _signature(types, ["ctx"])  # type: ignore[attr-defined]
+        leaf.__annotations__ = annotations
+        leaf.__name__ = "leaf"
+        return leaf
+
+    def tick(self, ctx: Ctx, *_args: Any) -> Status:
+        return answer(ctx)
+
+    def halt(self, ctx: Ctx) -> None:
+        ctx.log.append(("halt", name))
+
+    tick.__signature__ = _signature(types, ["self", "ctx"])  # type: ignore[attr-defined]
+    tick.__annotations__ = annotations
+    return type("leaf", (), {"tick": tick, "halt": halt})
 
 
 def vocabulary(leaves: dict[str, tuple[str, Sequence[type]]]) -> Vocabulary:
-    """A vocabulary whose leaves answer :func:`leaf_status` and log their names."""
+    """A vocabulary whose leaves answer :func:`leaf_status` and log their ticks and halts."""
     vocab = Vocabulary("btcpp_diff")
     for name, (kind, types) in leaves.items():
         vocab.add(kind, _leaf_function(name, kind, types), name=name)
     return vocab
 
 
+Run = list[tuple[str, tuple[tuple[str, str], ...]]]
+
+
 def btc_run(
     module: ast.Module, vocab: Vocabulary, *, compiled: bool, ticks: int = TICKS, seed: int = 0
-) -> list[tuple[str, tuple[str, ...]]]:
+) -> Run:
+    """Per root tick: the root status and the leaves ticked and halted, in order."""
     tree = btc.compile(module, [vocab]) if compiled else btc.Interpreter(module, [vocab])
+    tree.blackboard["x"] = "X"  # the key random trees pass through ports
     ctx = Ctx(seed)
     out = []
     for t in range(1, ticks + 1):
@@ -258,24 +286,54 @@ FORMS = [
     "retry",
     "repeat*",
     "retry*",
+    "_description",
 ]
+#: The forms reported (and required in the slow test): FORMS and the _autoremap references.
+REPORTED_FORMS = [*FORMS, "_autoremap", "tree parameters"]
 
 
-def random_node(rng: random.Random, budget: list[int], depth: int, refs: list[str]) -> ast.Node:
+#: An action with one string port (``p0``), so trees pass keys and literals through ports.
+KEYED = "k0"
+
+
+def random_node(
+    rng: random.Random, budget: list[int], depth: int, refs: list[tuple[str, int]], key: str = "x"
+) -> ast.Node:
+    """A random subtree; ``refs`` are the trees it may refer to (name, parameter count) and
+    ``key`` the blackboard key its keyed leaves use."""
+
+    def again() -> ast.Node:
+        return random_node(rng, budget, depth + 1, refs, key)
+
     if budget[0] <= 0 or depth > 5 or rng.random() < 0.3:
         budget[0] -= 1
         if refs and rng.random() < 0.1:
-            return ast.Leaf(rng.choice(refs))
+            name, count = rng.choice(refs)
+            # a parameter bound to the caller's key or to a literal (SubTree remapping)
+            args = [Ref(key) if rng.random() < 0.5 else "lit" for _ in range(count)]
+            ref = ast.Leaf(name, tuple(args))
+            # half the references as BehaviorTree.CPP's <SubTree _autoremap="true">
+            return ast.Decorator("_autoremap", ("true",), ref) if rng.random() < 0.5 else ref
+        if rng.random() < 0.1:
+            return ast.Leaf(KEYED, (Ref(key) if rng.random() < 0.7 else "lit",))
         return ast.Leaf(rng.choice(ACTIONS if rng.random() < 0.65 else CONDITIONS))
     form = rng.choice(FORMS)
     budget[0] -= 1
+    if form == "_description":  # metadata: the attribute on its child's element
+        child = again()
+        inner = child
+        while isinstance(inner, ast.Decorator) and inner.name.startswith("_"):
+            if inner.name == form:  # an element carries an attribute once
+                return child
+            inner = inner.child
+        return ast.Decorator(form, (f"d{budget[0]}",), child)
     if form in ("not", "force_success", "force_failure"):
-        return ast.Decorator(form, (), random_node(rng, budget, depth + 1, refs))
+        return ast.Decorator(form, (), again())
     if form in ("repeat", "retry", "repeat*", "retry*"):
         counts = [1, 2, 3, 4] + ([-1] if form.endswith("*") else [])
-        child = random_node(rng, budget, depth + 1, refs)
+        child = again()
         return ast.Decorator(form, (rng.choice(counts),), child)
-    children = [random_node(rng, budget, depth + 1, refs) for _ in range(rng.randint(1, 4))]
+    children = [again() for _ in range(rng.randint(1, 4))]
     if form.startswith("parallel"):
         return ast.Parallel(rng.randint(1, len(children)), children, form == "parallel*")
     cls = ast.Sequence if form.startswith("sequence") else ast.Fallback
@@ -283,21 +341,38 @@ def random_node(rng: random.Random, budget: list[int], depth: int, refs: list[st
 
 
 def random_module(seed: int) -> ast.Module:
-    """A random file: ``main`` and, one time in three, a tree ``sub`` that main refers to."""
+    """A random file: ``main`` and, one time in three, a tree ``sub`` that main refers to;
+    half the time ``sub(p)`` has a parameter, which its first leaf reads (``k0({p})``)."""
     rng = random.Random(seed)
     trees = []
-    refs: list[str] = []
+    refs: list[tuple[str, int]] = []
     if rng.random() < 0.33:
-        trees.append(ast.TreeDef("sub", random_node(rng, [6], 1, [])))
-        refs = ["sub"]
+        if rng.random() < 0.5:
+            body = random_node(rng, [6], 1, [], key="p")
+            body = ast.Sequence([ast.Leaf(KEYED, (Ref("p"),)), body], rng.random() < 0.5)
+            trees.append(ast.TreeDef("sub", body, ("p",)))
+            refs = [("sub", 1)]
+        else:
+            trees.append(ast.TreeDef("sub", random_node(rng, [6], 1, [])))
+            refs = [("sub", 0)]
     main = ast.TreeDef("main", random_node(rng, [rng.randint(3, 16)], 0, refs))
     return ast.Module((), [main, *trees])
 
 
 def random_vocabulary() -> Vocabulary:
     return vocabulary(
-        {**{a: ("action", ()) for a in ACTIONS}, **{c: ("condition", ()) for c in CONDITIONS}}
+        {
+            **{a: ("action", ()) for a in ACTIONS},
+            **{c: ("condition", ()) for c in CONDITIONS},
+            KEYED: ("action", (str,)),
+        }
     )
+
+
+def random_leaves() -> dict[str, tuple[str, list[str]]]:
+    """The leaves the driver registers for random trees (``p0``: the port of KEYED)."""
+    leaves = {a: ("action", []) for a in ACTIONS} | {c: ("condition", []) for c in CONDITIONS}
+    return leaves | {KEYED: ("action", ["p0"])}
 
 
 @dataclass
@@ -307,6 +382,7 @@ class Outcome:
     name: str
     problems: list[str] = field(default_factory=list)
     forms: set[str] = field(default_factory=set)
+    halts: int = 0  # halt events BehaviorTree.CPP recorded (each compared)
 
 
 def forms_of(module: ast.Module) -> set[str]:
@@ -319,20 +395,26 @@ def forms_of(module: ast.Module) -> set[str]:
                 found.add(n.keyword + ("*" if n.memory else ""))
             elif isinstance(n, ast.Decorator):
                 found.add(n.name)
+        if t.params:
+            found.add("tree parameters")
     return found
+
+
+def _show(log: Iterable[tuple[str, str]]) -> str:
+    return "[" + ", ".join(n if e == "tick" else f"halt {n}" for e, n in log) + "]"
 
 
 def _first_difference(a, b) -> str:
     for t, (x, y) in enumerate(zip(a, b, strict=True), 1):
         if x != y:
-            return f"tick {t}: {x[0]} {list(x[1])} vs {y[0]} {list(y[1])}"
+            return f"tick {t}: {x[0]} {_show(x[1])} vs {y[0]} {_show(y[1])}"
     return "same"
 
 
 def random_trees(count: int, driver: Path, first_seed: int = 0) -> list[Outcome]:
     """btc → XML → BehaviorTree.CPP against btc's interpreter and compiled tree."""
     vocab = random_vocabulary()
-    leaves = {a: ("action", []) for a in ACTIONS} | {c: ("condition", []) for c in CONDITIONS}
+    leaves = random_leaves()
     outcomes, jobs, runs = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(first_seed, first_seed + count):
@@ -353,7 +435,8 @@ def random_trees(count: int, driver: Path, first_seed: int = 0) -> list[Outcome]
         if "error" in result:
             out.problems.append(f"BehaviorTree.CPP: {result['error']}")
         else:
-            cpp = ticks_only(result)
+            cpp = events(result)
+            out.halts = sum(1 for _, log in cpp for e, _ in log if e == "halt")
             if interp != cpp:
                 out.problems.append("interpreter: " + _first_difference(interp, cpp))
             if comp != cpp:
@@ -480,6 +563,7 @@ def source_files(source: Path, driver: Path) -> tuple[list[Outcome], int]:
             loaded, back_jobs, modules, problems, strict=True
         ):
             out = Outcome(name)
+            out.halts = sum(1 for _, log in events(original) for e, _ in log if e == "halt")
             if job is None:
                 out.problems.append("btc import/export: " + problem)
                 outcomes.append(out)
@@ -489,12 +573,12 @@ def source_files(source: Path, driver: Path) -> tuple[list[Outcome], int]:
                 out.problems.append("re-exported XML: " + back["error"])
             elif back != original:
                 out.problems.append(
-                    "re-exported XML: " + _first_difference(ticks_only(back), ticks_only(original))
+                    "re-exported XML: " + _first_difference(events(back), events(original))
                 )
             out.forms = forms_of(module)
             runnable = _btc_runnable(module, spec)
             if runnable is not None:
-                cpp = ticks_only(original)
+                cpp = events(original)
                 for compiled in (False, True):
                     mine = btc_run(module, runnable, compiled=compiled)
                     if mine != cpp:

@@ -13,7 +13,9 @@ btc                         BehaviorTree.CPP
 ``not``, ``force_success``  ``Inverter``, ``ForceSuccess``, ``ForceFailure``
 ``repeat*(n)``, ``retry*(n)`` ``Repeat num_cycles``, ``RetryUntilSuccessful num_attempts``
 ``repeat(n)``, ``retry(n)`` ``BtcRepeat``, ``BtcRetry`` (custom, declared, with a warning)
-tree reference              ``SubTree ID`` (v3 ``SubTreePlus``)
+tree reference              ``SubTree ID`` (v3 ``SubTreePlus``); tree parameters are its ports
+                            (``tree visit(place)`` / ``visit({goal})`` is
+                            ``<SubTree ID="visit" place="{goal}"/>``)
 leaf ``enemy(1, 0)``         ``<enemy dx="1" dy="0"/>``, ports named after the vocabulary's
                             parameters, else ``arg0``, ``arg1``, ...
 ==========================  ===========================================================
@@ -28,19 +30,24 @@ port names, directions and types -- is written as directive comments at the top 
 file (``# xml ComputePathToPose: action(goal: geometry_msgs::msg::PoseStamped, out path)``) and
 read back on export.  BehaviorTree.CPP's ``_`` attributes (``_skipIf``, ``_onSuccess``,
 ``_autoremap``, ...) become the decorator ``_skipIf("text")`` over their node and are written
-back as attributes; IDs that are no ``.bt`` names are mangled reversibly (:func:`bt_name`).
+back as attributes (``_description`` and ``_autoremap`` run in btc, docs/formats.md); IDs that
+are no ``.bt`` names are mangled reversibly (:func:`bt_name`).  Names, types and strings from
+XML are checked or escaped before they reach ``.bt`` text (issue 13).
 
 The reader uses :mod:`xml.parsers.expat` directly, so every element knows its line and column;
 document type declarations with entities are refused, and external entities are never loaded.
+Import and export are iterative (any depth) and linear in the size of the file.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
+import stat
 import warnings
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Generator, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.parsers import expat
@@ -59,13 +66,12 @@ from btc.ast import (
     Sequence,
     TreeDef,
     Value,
-    depth,
+    walk,
 )
 from btc.errors import BTError
 from btc.files import read_text
-from btc.kinds import leaf_kinds, vocabulary_entries
-from btc.recursion import deep_call
-from btc.vocabulary import Vocabulary
+from btc.kinds import vocabulary_entries
+from btc.vocabulary import Entry, Vocabulary
 
 __all__ = [
     "BTXMLError",
@@ -80,6 +86,10 @@ __all__ = [
     "bt_name",
     "xml_id",
 ]
+
+
+#: Nesting levels that are indented in exported XML; deeper levels stay at this indentation.
+_MAX_INDENT = 100
 
 
 class BTXMLError(BTError):
@@ -240,7 +250,10 @@ def port_text(value: Value) -> str:
         return "true" if value else "false"
     if isinstance(value, float):
         return repr(value)
-    text = str(value)
+    try:
+        text = str(value)
+    except ValueError:  # an int longer than Python writes (sys.get_int_max_str_digits)
+        raise BTXMLError(f"an integer of {value.bit_length()} bits is too long to write") from None
     if _PORT_REF.match(text):
         raise BTXMLError(
             f"the string {text!r} would read back as a blackboard port in BehaviorTree.CPP"
@@ -268,6 +281,18 @@ def _json_string(text: str) -> str:
     return json.dumps(text, ensure_ascii=False)
 
 
+def _comment_string(body: str) -> str | None:
+    """The string of a JSON string body from a ``btc import`` / ``btc from`` comment, or None
+    when it is no JSON string or holds a control character."""
+    try:
+        text = json.loads(f'"{body}"')
+    except ValueError:
+        return None
+    if not text or any(not ch.isprintable() for ch in text):
+        return None
+    return text
+
+
 def _comment_safe(text: str) -> str:
     # "--" cannot appear inside an XML comment.
     if "--" in text or _NOT_XML.search(text):
@@ -275,18 +300,28 @@ def _comment_safe(text: str) -> str:
     return text
 
 
+#: Digits of the longest integer read as an int (Python refuses to convert more than 4,300 by
+#: default, sys.get_int_max_str_digits; longer digit strings stay strings).
+MAX_INT_DIGITS = 4000
+
+
 def _as_int(text: str) -> int | None:
     # Only the text btc itself writes ("-0" and "007" stay strings).
-    return int(text) if _INT_TEXT.match(text) and text != "-0" else None
+    if len(text) > MAX_INT_DIGITS or not _INT_TEXT.match(text) or text == "-0":
+        return None
+    return int(text)
 
 
 def _as_float(text: str) -> float | None:
+    if len(text) > 40:  # longer than any repr of a float
+        return None
     try:
         value = float(text)
     except ValueError:
         return None
-    # Only the text btc itself writes, so other spellings ("1.50", "nan") stay strings.
-    return value if repr(value) == text else None
+    # Only the text btc itself writes, so other spellings ("1.50") stay strings; "nan" and
+    # "inf" too, as .bt has no literal for them (they stay the strings BehaviorTree.CPP parses).
+    return value if repr(value) == text and math.isfinite(value) else None
 
 
 def _as_bool(text: str) -> bool | None:
@@ -433,6 +468,31 @@ def parse_directives(comments: Iterable[Comment | str]) -> dict[str, NodeModel]:
     return models
 
 
+#: A port name that survives a ``# xml`` directive (a little looser than BehaviorTree.CPP 4's
+#: IsAllowedPortName, src/basic_types.cpp, which wants a letter first and refuses ".").
+_PORT_NAME = re.compile(r"[^\W\d][\w.-]*\Z")
+#: A C++ type name as TreeNodesModel writes one (``std::vector<std::string>``).
+_PORT_TYPE = re.compile(r"[\w:<>,.*&\[\]() ]+\Z")
+
+
+def _port_problem(port: Port) -> str | None:
+    """Why ``port`` cannot be kept in a ``# xml`` directive (None when it can): every name and
+    type from XML is checked, so no text of it can break out of the comment line (issue 13)."""
+    if not _PORT_NAME.match(port.name):
+        return f"the port name {_shown(port.name)!r} is no name (letters, digits, _ . -)"
+    if port.type is not None:
+        if not _PORT_TYPE.match(port.type) or port.type != port.type.strip():
+            return (
+                f"the port type {_shown(port.type)!r} is no C++ type name (letters, digits,"
+                " spaces and _ : < > , . * & [ ] ( ))"
+            )
+        line = directive_lines({"x": NodeModel("action", [port])})
+        back = parse_directives(line)["x"].ports
+        if back != [Port(port.name, port.direction, port.type)]:
+            return f"the port type {_shown(port.type)!r} cannot be kept in a .bt comment"
+    return None
+
+
 def directive_lines(models: Mapping[str, NodeModel]) -> list[str]:
     """``# xml ...`` comment lines for ``models`` (the inverse of :func:`parse_directives`)."""
     lines = []
@@ -458,14 +518,22 @@ class _Element:
     line: int
     column: int
     children: list[_Element] = field(default_factory=list)
+    source: _Source | None = None  # the file it is in (set for the nodes of trees)
 
 
 class _Source:
     """One XML file: its name, text and the errors that point into it."""
 
-    def __init__(self, text: str, filename: str | None) -> None:
+    def __init__(self, text: str, filename: str | None, *, show: bool = True) -> None:
         self.text = text
         self.filename = filename
+        # Whether errors may quote the text: not for an included file until it is known to be
+        # a BehaviorTree.CPP document (<include path="/etc/shadow"/> must not print a line).
+        self.show = show
+
+    @property
+    def excerpt_source(self) -> str | None:
+        return self.text if self.show else None
 
     def error(self, message: str, element: _Element | None = None) -> BTXMLError:
         return BTXMLError(
@@ -473,7 +541,7 @@ class _Source:
             filename=self.filename,
             line=element.line if element else None,
             column=element.column if element else None,
-            source=self.text,
+            source=self.excerpt_source,
         )
 
     def parse(self) -> tuple[_Element, int, list[tuple[int, str]]]:
@@ -520,7 +588,7 @@ class _Source:
                 filename=self.filename,
                 line=e.lineno,
                 column=e.offset + 1,
-                source=self.text,
+                source=self.excerpt_source,
             ) from None
         if not roots:
             raise self.error("no XML element found")
@@ -532,12 +600,50 @@ class _Source:
             filename=self.filename,
             line=parser.CurrentLineNumber,
             column=parser.CurrentColumnNumber + 1,
-            source=self.text,
+            source=self.excerpt_source,
         )
 
 
 # ---------------------------------------------------------------------------------------------
 # Import
+
+#: The largest file ``<include>`` reads (BehaviorTree.CPP's biggest own file is 20 KB).
+MAX_INCLUDE_BYTES = 16 * 1024 * 1024
+
+
+def _read_include(path: Path) -> str:
+    """The text of an included file: a regular file (a FIFO or device would block or never
+    end, issue 13) of at most MAX_INCLUDE_BYTES, as UTF-8; errors never quote it."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise BTError("no such file") from None
+    except OSError as e:
+        raise BTError(f"cannot read it: {e.strerror or e}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise BTError("not a regular file")
+        if info.st_size > MAX_INCLUDE_BYTES:
+            raise BTError(f"larger than {MAX_INCLUDE_BYTES // (1024 * 1024)} MB")
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            data = f.read(MAX_INCLUDE_BYTES + 1)
+    except OSError as e:
+        raise BTError(f"cannot read it: {e.strerror or e}") from None
+    finally:
+        os.close(fd)
+    if len(data) > MAX_INCLUDE_BYTES:
+        raise BTError(f"larger than {MAX_INCLUDE_BYTES // (1024 * 1024)} MB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise BTError(f"not UTF-8 text (at byte {e.start})") from None
+
+
+def _shown(text: str, limit: int = 60) -> str:
+    """``text`` for an error message: printable, at most ``limit`` characters."""
+    text = "".join(ch if ch.isprintable() else "?" for ch in text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 @dataclass
@@ -553,6 +659,7 @@ class _Importer:
         self.main: str | None = None
         self.loading: list[str] = []
         self.usage: dict[str, list[_Element]] = {}  # tag -> instances, for kinds and ports
+        self.child_counts: dict[str, set[int]] = {}  # tag -> child counts of its instances (0-2)
         self.max_depth = 0
         self.imports: list[Import] = []
         self.hidden: set[str] = set()  # trees btc exported from an imported .bt file
@@ -561,11 +668,14 @@ class _Importer:
     # -- files ---------------------------------------------------------------------------------
 
     def load_text(self, text: str, filename: str | None, folder: Path | None, top: bool) -> None:
-        source = _Source(text, filename)
+        source = _Source(text, filename, show=top)
         root, tree_depth, comments = source.parse()
         self.max_depth = max(self.max_depth, tree_depth)
         if root.tag != "root":
-            raise source.error(f"expected a <root> element, found <{root.tag}>", root)
+            # an included file that is no tree file is not quoted, not even its tag
+            found = f", found <{_shown(root.tag)}>" if top else ""
+            raise source.error(f"expected a <root> element{found}", root)
+        source.show = True
         version = root.attrs.get("BTCPP_format", "3")
         if version not in ("3", "4"):
             raise source.error(f'BTCPP_format="{version}" is not supported (3 or 4)', root)
@@ -582,7 +692,14 @@ class _Importer:
                 if m is not None:
                     name, path = m.groups()
                     if path is not None:
-                        self.imports.append(Import(json.loads(f'"{path}"'), True))
+                        target = _comment_string(path)
+                        if target is None:
+                            raise source.error(
+                                f"the comment 'btc import \"{_shown(path)}\"' holds no file name"
+                                " (a JSON string without control characters)",
+                                root,
+                            )
+                        self.imports.append(Import(target, True))
                     else:
                         self.imports.append(Import(name))
         unnamed = [e for e in root.children if e.tag == "BehaviorTree" and "ID" not in e.attrs]
@@ -616,7 +733,7 @@ class _Importer:
                 f"{path} includes itself (through {' -> '.join(self.loading)})", element
             )
         try:
-            text = read_text(full)
+            text = _read_include(full)
         except BTError as e:
             raise source.error(f"cannot include {path}: {e.message}", element) from None
         self.loading.append(key)
@@ -640,7 +757,7 @@ class _Importer:
                 element,
             )
         self.trees[name] = _TreeSource(element, source)
-        self.collect_usage(element.children[0])
+        self.collect_usage(element.children[0], source)
 
     def read_model(self, element: _Element, source: _Source) -> None:
         for node in element.children:
@@ -657,17 +774,29 @@ class _Importer:
                     continue  # <description>, <metadata>: not ports
                 if "name" not in p.attrs:
                     raise source.error(f'<{p.tag}> needs a name="..." attribute', p)
-                ports.append(
-                    Port(p.attrs["name"], direction, p.attrs.get("type"), p.attrs.get("default"))
-                )
+                port = Port(p.attrs["name"], direction, p.attrs.get("type"), p.attrs.get("default"))
+                problem = _port_problem(port)
+                if problem is not None:
+                    raise source.error(problem, p)
+                ports.append(port)
             self.models[node_id] = NodeModel(kind, ports)
 
-    def collect_usage(self, element: _Element) -> None:
+    def collect_usage(self, element: _Element, source: _Source) -> None:
         stack = [element]
         while stack:
             e = stack.pop()
-            self.usage.setdefault(self.type_of(e), []).append(e)
+            e.source = source
+            name = self.type_of(e)
+            self.usage.setdefault(name, []).append(e)
+            # how many children its instances have, for kind_of (kept per name, so telling
+            # the kind of every node is linear in the file, issue 13)
+            self.child_counts.setdefault(name, set()).add(min(len(e.children), 2))
             stack.extend(e.children)
+
+    def source_of(self, e: _Element) -> _Source:
+        if e.source is not None:
+            return e.source
+        return next(iter(self.trees.values())).source
 
     @staticmethod
     def type_of(e: _Element) -> str:
@@ -688,7 +817,7 @@ class _Importer:
             return "decorator"
         if name in _BUILTIN_KINDS:
             return _BUILTIN_KINDS[name]
-        counts = {len(e.children) for e in self.usage.get(name, ())}
+        counts = self.child_counts.get(name, set())
         if any(c >= 2 for c in counts):
             return "control"
         if 1 in counts:
@@ -702,6 +831,9 @@ class _Importer:
         for e in self.usage.get(name, ()):
             for attr in e.attrs:
                 if _is_port(attr) and attr not in known:
+                    problem = _port_problem(Port(attr))
+                    if problem is not None:
+                        raise self.source_of(e).error(problem, e)
                     ports.append(Port(attr))
                     known.add(attr)
         return ports
@@ -728,11 +860,19 @@ class _Importer:
                 if declared is not None and declared.kind == "subtree":
                     out.setdefault(tree, NodeModel("subtree", list(declared.ports)))
                 ports = [Port(a) for a in e.attrs if _is_port(a)]
+                for port in ports:
+                    problem = _port_problem(port)
+                    if problem is not None:
+                        raise self.source_of(e).error(problem, e)
                 if ports and tree not in out:
                     out[tree] = NodeModel("subtree", ports)
                 elif ports:
                     known = {p.name for p in out[tree].ports}
                     out[tree].ports.extend(p for p in ports if p.name not in known)
+        for name, declared in self.models.items():
+            # a declared SubTree model names a tree's ports even when no SubTree refers to it
+            if declared.kind == "subtree" and name in self.trees and declared.ports:
+                out.setdefault(name, NodeModel("subtree", list(declared.ports)))
         return dict(sorted(out.items()))
 
     # -- elements to nodes ---------------------------------------------------------------------
@@ -742,8 +882,17 @@ class _Importer:
             raise BTXMLError("the file has no <BehaviorTree>")
         self.models_for_args = self.used_models()
         self.check_references()
-        names = [n for n in self.trees if n not in self.hidden]
         main = self.main
+        # The tree to execute is the file's own, whatever comment precedes it.
+        self.hidden.discard(main)
+        names = [n for n in self.trees if n not in self.hidden]
+        if not names:
+            first = next(iter(self.trees.values()))
+            raise first.source.error(
+                "every <BehaviorTree> here follows a <!-- btc from ... --> comment (trees btc"
+                " exported from imported .bt files): there is no tree of this file to convert",
+                first.element,
+            )
         if main is not None:
             if main not in self.trees:
                 first = next(iter(self.trees.values()))
@@ -759,7 +908,7 @@ class _Importer:
         for name in names:
             ts = self.trees[name]
             body = self.node(ts.element.children[0], ts.source)
-            trees.append(TreeDef(bt_name(name), body))
+            trees.append(TreeDef(bt_name(name), body, self.params_of(name)))
         kept = {
             bt_name(name): model
             for name, model in self.models_for_args.items()
@@ -768,6 +917,15 @@ class _Importer:
         lines = directive_lines(kept)
         comments = [Comment(i + 1, 1, line) for i, line in enumerate(lines)]
         return Module(self.imports, trees, comments=comments)
+
+    def params_of(self, tree: str) -> list[str]:
+        """The parameters of tree ``tree``: the ports its SubTrees remap (and TreeNodesModel
+        declares), in order; BehaviorTree.CPP's SubTree remapping is btc's tree parameters
+        (docs/language.md, "Blackboard and ports")."""
+        model = self.models_for_args.get(tree)
+        if model is None or model.kind != "subtree" or tree == self.main:
+            return []
+        return [bt_name(p.name) for p in model.ports]
 
     def check_references(self) -> None:
         """Every SubTree names a tree, and no tree reaches itself (BehaviorTree.CPP would
@@ -816,23 +974,59 @@ class _Importer:
         model = self.models_for_args.get(name)
         ports = model.ports if model is not None else [Port(a) for a in e.attrs if _is_port(a)]
         present = [i for i, p in enumerate(ports) if p.name in e.attrs]
+        subtree = model is not None and model.kind == "subtree"
+        if subtree and ports:
+            present = [len(ports) - 1]  # a reference binds every parameter of its tree
         if not present:
             return ()
         args: list[Value] = []
         for p in ports[: present[-1] + 1]:
-            if p.name in e.attrs:
+            if subtree and e.attrs.get(p.name) == "{=}" and _BT_NAME.match(p.name):
+                # BehaviorTree.CPP's shorthand for the caller's key of the port's name
+                # (src/xml_parsing.cpp: "{=}" -> "{port}")
+                args.append(Ref(p.name))
+            elif p.name in e.attrs:
                 args.append(port_value(e.attrs[p.name], p.type))
-            else:  # positional arguments cannot skip a port: fill in its default
-                args.append(port_value(p.default, p.type) if p.default is not None else "")
+            elif p.default is not None:  # positional arguments cannot skip a port
+                args.append(port_value(p.default, p.type))
+            elif subtree and _BT_NAME.match(p.name):
+                # a port this SubTree does not remap: the caller's key of that name, which
+                # is what BehaviorTree.CPP's _autoremap does (btc shares unremapped keys)
+                args.append(Ref(p.name))
+            else:
+                args.append("")
         return tuple(args)
 
     def node(self, e: _Element, source: _Source) -> Node:
+        """The btc node of element ``e``.  Iterative: :meth:`build_node` yields each child
+        element and is sent its node back, so no depth overflows the stack."""
+        stack = [self.build_node(e, source)]
+        value: Node | None = None
+        while True:
+            try:
+                child = stack[-1].send(value)
+            except StopIteration as done:
+                stack.pop()
+                if not stack:
+                    return done.value
+                value = done.value
+                continue
+            stack.append(self.build_node(child, source))
+            value = None
+
+    def children_of(self, e: _Element) -> Generator[_Element, Node, list[Node]]:
+        children = []
+        for c in e.children:
+            children.append((yield c))
+        return children
+
+    def build_node(self, e: _Element, source: _Source) -> _Build:
         reserved = [(k, v) for k, v in e.attrs.items() if k.startswith("_")]
         if reserved:
             # <X _skipIf="c"> is the decorator _skipIf("c") over X: kept, never a port, and
             # written back as the attribute (the checker refuses what btc cannot run).
             plain = {k: v for k, v in e.attrs.items() if not k.startswith("_")}
-            node = self.node(_Element(e.tag, plain, e.line, e.column, e.children), source)
+            node = yield _Element(e.tag, plain, e.line, e.column, e.children)
             for k, v in reversed(reserved):
                 # BehaviorTree.CPP 3's __autoremap is 4's _autoremap (btc writes format 4)
                 k = "_autoremap" if k == "__autoremap" else k
@@ -840,15 +1034,15 @@ class _Importer:
             return node
         tag = e.tag
         if tag in ("Action", "Condition", "Control", "Decorator"):
-            if "ID" not in e.attrs:
-                raise source.error(f'<{tag}> needs an ID="..." attribute', e)
+            if not e.attrs.get("ID"):
+                raise source.error(f'<{tag}> needs an ID="..." attribute (not empty)', e)
             name = e.attrs["ID"]
             builtin_kind = "Decorator" if name in _DECORATOR_MAP else "Control"
             if name in (_NATIVE_MAPPED | {"Parallel"}) and tag == builtin_kind:
                 tag = name  # <Control ID="Sequence">: the explicit form of a built-in
             else:
-                return self.foreign(e, name, source)
-        children = [self.node(c, source) for c in e.children]
+                return (yield from self.foreign(e, name, source))
+        children = yield from self.children_of(e)
         if tag in ("SubTree", "SubTreePlus"):
             if children:
                 raise source.error(f"<{tag}> cannot have child nodes", e)
@@ -862,12 +1056,12 @@ class _Importer:
             m = _as_int(e.attrs.get("success_count", ""))
             if m is not None and set(e.attrs) <= {"success_count", "name"}:
                 return Parallel(m, children)
-            return self.foreign(e, tag, source)
+            return self.foreign_built(e, tag, source, children)
         if tag == "Parallel":
             parallel = self.parallel(e, children, source)
             if parallel is not None:
                 return parallel
-            return self.foreign(e, tag, source)
+            return self.foreign_built(e, tag, source, children)
         if tag in _DECORATOR_MAP:
             btc_name, count_port = _DECORATOR_MAP[tag]
             if len(children) != 1:
@@ -880,9 +1074,10 @@ class _Importer:
             count = _as_int(e.attrs.get(count_port, ""))
             # -1 is "forever" in BehaviorTree.CPP's Repeat and RetryUntilSuccessful only
             if count is None or count < 1 and not (count == -1 and btc_name.endswith("*")):
-                return self.foreign(e, tag, source)  # e.g. num_cycles="{n}": keep the port
+                # e.g. num_cycles="{n}": keep the port
+                return self.foreign_built(e, tag, source, children)
             return Decorator(btc_name, (count,), children[0])
-        return self.foreign(e, tag, source)
+        return self.foreign_built(e, tag, source, children)
 
     def parallel(self, e: _Element, children: list[Node], source: _Source) -> Parallel | None:
         n = len(children)
@@ -904,26 +1099,43 @@ class _Importer:
             return None
         return Parallel(m, children, memory=True)
 
-    def foreign(self, e: _Element, name: str, source: _Source) -> Node:
+    def foreign(self, e: _Element, name: str, source: _Source) -> _Build:
         """A node type btc has no word for, kept with its name and ports."""
+        explicit = e.tag if e.tag != name else None
+        kind = self.kind_of(name, explicit)
+        if kind == "decorator" and len(e.children) != 1:
+            raise source.error(
+                f"the decorator <{name}> must have exactly one child, it has {len(e.children)}",
+                e,
+            )
+        if kind not in ("control", "decorator") and e.children:
+            raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
+        children = yield from self.children_of(e)
+        return self.foreign_built(e, name, source, children)
+
+    def foreign_built(self, e: _Element, name: str, source: _Source, children: list[Node]) -> Node:
+        """:meth:`foreign` once the children are built."""
         explicit = e.tag if e.tag != name else None
         kind = self.kind_of(name, explicit)
         args = self.args_of(e, name, source)
         self.foreign_names.add(name)
         btc_name = bt_name(name)
         if kind == "control":
-            return Decorator(btc_name, args, Sequence([self.node(c, source) for c in e.children]))
+            return Decorator(btc_name, args, Sequence(children))
         if kind == "decorator":
-            if len(e.children) != 1:
+            if len(children) != 1:
                 raise source.error(
-                    f"the decorator <{name}> must have exactly one child, it has {len(e.children)}",
+                    f"the decorator <{name}> must have exactly one child, it has {len(children)}",
                     e,
                 )
-            return Decorator(btc_name, args, self.node(e.children[0], source))
-        if e.children:
+            return Decorator(btc_name, args, children[0])
+        if children:
             raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
         return Leaf(btc_name, args)
 
+
+#: What :meth:`_Importer.build_node` is: it yields child elements and is sent their nodes.
+_Build = Generator[_Element, Node, Node]
 
 _DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
     "Inverter": ("not", None),
@@ -997,7 +1209,7 @@ def from_xml(
     if filename:
         importer.loading.append(os.path.abspath(filename))
     importer.load_text(text, filename, folder, top=True)
-    module = deep_call(importer.build, depth=importer.max_depth)
+    module = importer.build()  # iterative: any depth
     return Module(module.imports, module.trees, comments=module.comments, filename=filename)
 
 
@@ -1020,8 +1232,8 @@ class _Exporter:
     ) -> None:
         self.module = module
         self.trees = {t.name for t in module.trees}
-        self.kind = leaf_kinds(module, vocabularies, base_path)
-        self.entries = vocabulary_entries(module, vocabularies)
+        self.vocabularies = tuple(vocabularies)
+        self.entries = vocabulary_entries(module, self.vocabularies)
         self.directives = parse_directives(module.comments)
         if module.filename:
             self.folder = os.path.dirname(module.filename) or "."
@@ -1032,10 +1244,32 @@ class _Exporter:
         self.btc_nodes: dict[str, str] = {}  # BtcParallel, ... used: their kinds
         self.pending = ""  # "_" attributes for the next element (take_attributes)
         self.warn = warn
+        self.imported = self.imported_trees()
+        # tree -> its parameters, which a SubTree remaps as ports of the same names
+        self.tree_params = {t.name: t.params for _, t in self.imported}
+        self.tree_params.update({t.name: t.params for t in module.trees})
+        self.tree_bodies = {t.name: t.body for _, t in self.imported}
+        self.tree_bodies.update({t.name: t.body for t in module.trees})
+        self.warned_isolation: set[str] = set()
+        # the vocabularies of imported .bt files name leaves of their trees too
+        self.imported_entries: dict[str, Entry] = {}
+        for imported in reversed(self.imported_modules):
+            self.imported_entries.update(vocabulary_entries(imported, self.vocabularies))
+
+    def kind(self, name: str) -> str | None:
+        """What the leaf ``name`` is: "tree", a vocabulary kind, or None (unknown: exported
+        as an action).  The checker's answer (btc.kinds.leaf_kinds) without checking every
+        leaf, so a 100,000-leaf file exports in linear time."""
+        if name in self.tree_params:
+            return "tree"
+        entry = self.entries.get(name) or self.imported_entries.get(name)
+        return entry.kind if entry is not None else None
 
     def port_names(self, name: str, count: int) -> list[str]:
         names: list[str] = []
-        if name in self.directives:
+        if self.tree_params.get(name):
+            names = [xml_id(p) for p in self.tree_params[name]]
+        elif name in self.directives:
             names = self.directives[name].port_names()
         elif name in self.entries:
             names = [p.name for p in self.entries[name].params]
@@ -1066,7 +1300,18 @@ class _Exporter:
         text, self.pending = self.pending, ""
         return text
 
-    def write(self, node: Node, out: list[str], indent: str) -> None:
+    def write_tree(self, body: Node, out: list[str]) -> None:
+        """Write ``body`` at tree level.  Iterative: :meth:`write` yields each child to write
+        (with its indentation) instead of calling itself, so no depth overflows the stack."""
+        stack = [self.write(body, out, "    ")]
+        while stack:
+            step = next(stack[-1], None)
+            if step is None:
+                stack.pop()
+            else:
+                stack.append(self.write(step[0], out, step[1]))
+
+    def write(self, node: Node, out: list[str], indent: str) -> Iterator[tuple[Node, str]]:
         pad = indent
         if (
             isinstance(node, Decorator)
@@ -1074,47 +1319,59 @@ class _Exporter:
             and len(node.args) == 1
             and not isinstance(node.args[0], Ref)
         ):
-            self.pending += f" {xml_id(node.name)}={_attr(port_text(node.args[0]))}"
-            self.write(node.child, out, indent)
+            attribute = xml_id(node.name)
+            if f" {attribute}=" in self.pending:
+                # one XML element cannot carry an attribute twice (XML 1.0, 3.1)
+                raise BTXMLError(
+                    f"two {attribute} on one node: its XML element can carry the attribute once",
+                    filename=self.module.filename,
+                )
+            self.pending += f" {attribute}={_attr(port_text(node.args[0]))}"
+            yield node.child, indent
             return
         if isinstance(node, Sequence | Fallback):
             tag = "Sequence" if isinstance(node, Sequence) else "Fallback"
             tag = tag if node.memory else "Reactive" + tag
-            self.block(tag, "", node.children, out, pad)
+            yield from self.block(tag, "", node.children, out, pad)
         elif isinstance(node, Parallel) and node.memory:
             n = len(node.children)
             attrs = f' success_count="{node.threshold}" failure_count="{n - node.threshold + 1}"'
-            self.block("Parallel", attrs, node.children, out, pad)
+            yield from self.block("Parallel", attrs, node.children, out, pad)
         elif isinstance(node, Parallel):
             # BehaviorTree.CPP's Parallel skips finished children: btc's parallel is not it.
             self.own("parallel", "BtcParallel", "control")
             attrs = f' success_count="{node.threshold}"'
-            self.block("BtcParallel", attrs, node.children, out, pad)
+            yield from self.block("BtcParallel", attrs, node.children, out, pad)
         elif isinstance(node, Decorator):
-            self.decorator(node, out, pad)
+            yield from self.decorator(node, out, pad)
         elif isinstance(node, Leaf):
             self.leaf(node, out, pad)
         else:
             raise TypeError(f"a {type(node).__name__} cannot stand inside a tree")
 
-    def block(self, tag: str, attrs: str, children, out: list[str], pad: str) -> None:
+    def block(
+        self, tag: str, attrs: str, children, out: list[str], pad: str
+    ) -> Iterator[tuple[Node, str]]:
         attrs += self.take_attributes()
         if not children:
             out.append(f"{pad}<{tag}{attrs}/>")
             return
         out.append(f"{pad}<{tag}{attrs}>")
+        # Indentation stops growing at _MAX_INDENT levels: indenting every level would make
+        # the text of a tree n deep O(n^2) (800 MB for 20,000 levels, issue 13).
+        inner = pad + "  " if len(pad) < 2 * _MAX_INDENT else pad
         for c in children:
-            self.write(c, out, pad + "  ")
+            yield c, inner
         out.append(f"{pad}</{tag}>")
 
-    def decorator(self, node: Decorator, out: list[str], pad: str) -> None:
+    def decorator(self, node: Decorator, out: list[str], pad: str) -> Iterator[tuple[Node, str]]:
         builtin = _EXPORT_DECORATORS.get(node.name)
         if builtin is not None and len(node.args) == (0 if builtin[1] is None else 1):
             tag, port = builtin
             if tag in _BTC_NODES:
                 self.own(node.name, tag, "decorator")
             attrs = f" {port}={_attr(port_text(node.args[0]))}" if port else ""
-            self.block(tag, attrs, (node.child,), out, pad)
+            yield from self.block(tag, attrs, (node.child,), out, pad)
             return
         model = self.directives.get(node.name)
         kind = "control" if model is not None and model.kind == "control" else "decorator"
@@ -1129,9 +1386,9 @@ class _Exporter:
             # A decorator named like a built-in node type (the explicit form keeps it ours),
             # or whose ID is no XML tag name.
             tag = kind.capitalize()
-            self.block(tag, f" ID={_attr(name)}{attrs}", children, out, pad)
+            yield from self.block(tag, f" ID={_attr(name)}{attrs}", children, out, pad)
         else:
-            self.block(name, attrs, children, out, pad)
+            yield from self.block(name, attrs, children, out, pad)
 
     def leaf(self, node: Leaf, out: list[str], pad: str) -> None:
         kind = self.kind(node.name)
@@ -1140,6 +1397,8 @@ class _Exporter:
             attrs = self.ports(node.name, node.args)
             if node.args:
                 self.note(node.name, "subtree", node.args)
+            if " _autoremap=" not in self.pending:
+                self.isolation_warning(node.name)
             attrs += self.take_attributes()
             out.append(f"{pad}<SubTree ID={_attr(xml_id(node.name))}{attrs}/>")
             return
@@ -1155,6 +1414,34 @@ class _Exporter:
             out.append(f"{pad}<{kind.capitalize()} ID={_attr(name)}{attrs}/>")
         else:
             out.append(f"{pad}<{name}{attrs}/>")
+
+    def isolation_warning(self, tree: str) -> None:
+        """Warn (once per tree) when a SubTree without ``_autoremap`` names a tree that uses
+        keys which are not its parameters: btc shares them with the caller, BehaviorTree.CPP
+        gives the SubTree a blackboard of its own (docs/formats.md)."""
+        if tree in self.warned_isolation:
+            return
+        self.warned_isolation.add(tree)
+        body = self.tree_bodies.get(tree)
+        params = set(self.tree_params.get(tree, ()))
+        if body is None:
+            return
+        own = sorted(
+            {
+                a.key
+                for n in walk(body)
+                for a in getattr(n, "args", ())
+                if isinstance(a, Ref) and a.key not in params
+            }
+        )
+        if own:
+            keys = ", ".join("{" + k + "}" for k in own)
+            self.warn(
+                f"tree '{tree}' uses {keys}, which are not its parameters: btc shares them with"
+                f' the caller, BehaviorTree.CPP gives <SubTree ID="{xml_id(tree)}"> its own'
+                ' blackboard; write _autoremap("true") before the reference, or make them'
+                " parameters"
+            )
 
     def own(self, word: str, tag: str, kind: str) -> None:
         """Note a btc node BehaviorTree.CPP has no node for: written as the custom node ``tag``
@@ -1174,6 +1461,7 @@ class _Exporter:
         from btc.parser import parse_file
 
         found: list[tuple[str, TreeDef]] = []
+        self.imported_modules: list[Module] = []
         names = set(self.trees)
         seen: set[str] = set()
         todo = [(self.module, self.folder)]
@@ -1191,6 +1479,7 @@ class _Exporter:
                     imported = parse_file(path)
                 except BTError:
                     continue
+                self.imported_modules.append(imported)
                 for t in imported.trees:
                     if t.name not in names:
                         names.add(t.name)
@@ -1251,20 +1540,18 @@ class _Exporter:
             target = _json_string(imp.target) if imp.is_file else imp.target
             out.append(f"  <!-- btc import {_comment_safe(target)} -->")
         for t in self.module.trees:
-            if getattr(t, "params", ()):
-                # BehaviorTree.CPP remaps SubTree ports by name; btc's tree parameters have
-                # no XML form yet (docs/language.md).
-                raise BTXMLError(
-                    f"tree '{t.name}' has parameters, which BehaviorTree.CPP XML cannot carry yet"
-                )
             out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
-            deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
+            self.write_tree(t.body, out)
             out.append("  </BehaviorTree>")
-        for path, t in self.imported_trees():
+        for path, t in self.imported:
             out.append(f"  <!-- btc from {_comment_safe(_json_string(path))} -->")
             out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
-            deep_call(self.write, t.body, out, "    ", depth=depth(t.body))
+            self.write_tree(t.body, out)
             out.append("  </BehaviorTree>")
+        for t in self.module.trees:
+            if t.params and t.name not in self.used:
+                # declared even when nothing refers to it, so the parameters come back
+                self.used[t.name] = ("subtree", [[] for _ in t.params])
         out.append("  <TreeNodesModel>")
         out.extend(self.model_xml())
         out.append("  </TreeNodesModel>")
