@@ -30,6 +30,7 @@ from btc.errors import BTError
 from btc.files import check_writable, write_atomic
 
 from . import checkpoint
+from .cluster import CONNECT_TIMEOUT
 from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
 from .gp_search import SELECTIONS, GPSettings
 from .learner import Learner, Result, Settings
@@ -262,6 +263,20 @@ def configure(parser: argparse.ArgumentParser) -> None:
         type=_positive_int,
         default=None,
         help="parallel evaluation processes (default: all cores); never changes the result",
+    )
+    parser.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        help="evaluate on a Dask cluster instead: tcp://HOST:PORT or tls://HOST:PORT of its "
+        "scheduler, or local:N for N local worker processes (needs btc[cluster]); never "
+        "changes the result",
+    )
+    parser.add_argument(
+        "--cluster-timeout",
+        type=float,
+        default=CONNECT_TIMEOUT,
+        metavar="SECONDS",
+        help=f"give up on an unreachable scheduler after this long (default {CONNECT_TIMEOUT:g})",
     )
     parser.add_argument("--log", metavar="RUN.jsonl", help="one JSON object per evaluation batch")
     parser.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint every so often")
@@ -518,6 +533,10 @@ def execute(args: argparse.Namespace) -> int:
     )
     if held_out is not None:
         _ = held_out.levels
+    if args.cluster and args.workers:
+        raise LearnError("--workers and --cluster exclude each other (local:N sets the workers)")
+    if not args.cluster_timeout > 0:
+        raise LearnError("--cluster-timeout must be a positive number of seconds")
     workers = args.workers or os.cpu_count() or 1
     command = _command(options, options["level_args"] or levels, args.output)
     # Every output is checked before learning starts: no run is lost to a bad path.
@@ -530,9 +549,25 @@ def execute(args: argparse.Namespace) -> int:
     except OSError as e:
         raise LearnError(f"cannot write the log: {e.strerror or e}", filename=args.log) from None
     progress = Progress(None if args.quiet else sys.stderr, log)
-    evaluator = Evaluator(task, workers=workers, budget=budget, elapsed_offset=elapsed_offset)
+    resources = contextlib.ExitStack()
+    backends: list[Any] = [None, None]
+    if args.cluster:
+        from .cluster import Cluster
+
+        try:
+            cluster = resources.enter_context(Cluster(args.cluster, timeout=args.cluster_timeout))
+        except BaseException:
+            if log is not None:
+                log.close()
+            raise
+        backends = [cluster.backend(task), cluster.backend(held_out) if held_out else None]
+    evaluator = Evaluator(
+        task, workers=workers, budget=budget, elapsed_offset=elapsed_offset, backend=backends[0]
+    )
     evaluator.preload(entries)
-    validator = Evaluator(held_out, workers=workers) if held_out is not None else None
+    validator = (
+        Evaluator(held_out, workers=workers, backend=backends[1]) if held_out is not None else None
+    )
     learner = Learner(
         evaluator,
         settings,
@@ -558,10 +593,12 @@ def execute(args: argparse.Namespace) -> int:
 
     learner.observer = observe
     try:
-        with evaluator, validator or contextlib.nullcontext():
+        with resources, evaluator, validator or contextlib.nullcontext():
             try:
                 result = learner.run()
             except KeyboardInterrupt:
+                # Ctrl-C reaches a local cluster's workers too: the last tree is played here.
+                evaluator.backend = None
                 progress.done()
                 _write_best(args, learner, evaluator, command, options, levels)
                 save_checkpoint()

@@ -14,7 +14,8 @@ by replaying the level from the start):
   episode once Mario's best x has not improved for N ticks (:data:`DEFAULT_STALL_TICKS`);
 * **parallel workers** (``multiprocessing``, ``forkserver`` context where available, else
   ``spawn``): each batch of cache misses is submitted in order and the results are collected in
-  submission order, so the number of workers never changes a result.
+  submission order, so the number of workers never changes a result.  A ``backend``
+  (:class:`~.cluster.Backend`, e.g. a Dask cluster's) replaces the pool, on the same terms.
 
 Several levels are aggregated by the **mean γ** over the levels.  Every level's γ is below 1
 unless the level is won, so the mean is 1 exactly when every level is won.
@@ -507,8 +508,11 @@ class Evaluator:
         budget: Budget | None = None,
         clock: Any = time.monotonic,
         elapsed_offset: float = 0.0,
+        backend: Any = None,
     ) -> None:
         self.task = task
+        #: Plays the batches instead of the process pool (a :class:`~.cluster.Backend`).
+        self.backend = backend
         self.workers = max(1, int(workers))
         self.budget = budget or Budget()
         self.cache: dict[tuple[Node | None, int], Outcome] = {}
@@ -546,6 +550,8 @@ class Evaluator:
         self.close()
 
     def close(self) -> None:
+        if self.backend is not None:
+            self.backend.close()
         if self._pool is not None:
             self._pool.terminate()
             self._pool.join()
@@ -617,6 +623,8 @@ class Evaluator:
                 self._bases_counted.add((hint[0], level))
                 base = self.cache.get((self.key(hint[0]), level))
                 self.ticks += base.ticks if base is not None else 0
+        if self.backend is not None and len(jobs) > 1:
+            return self.backend.map("record" if record else "trace" if trace else "run", hinted)
         if self.workers > 1 and len(jobs) > 1:
             chunk = max(1, len(jobs) // (4 * self.workers))
             worker = _worker_record if record else _worker_trace if trace else _worker_run
