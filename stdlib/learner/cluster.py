@@ -307,7 +307,7 @@ class Cluster:
                 n_workers=int(count),
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address=":0",  # any free port: 8787 may be another cluster's
                 silence_logs=logging.ERROR,
             )
             self._target: Any = self.local.scheduler_address
@@ -401,7 +401,7 @@ class DaskBackend:
         task: Task,
         *,
         tasks_per_worker: int = 2,
-        on_submit: Callable[[int], None] | None = None,
+        on_submit: Callable[[int, list[Any]], None] | None = None,
     ) -> None:
         self.cluster = cluster
         self.task = shippable(task)
@@ -410,8 +410,8 @@ class DaskBackend:
         self.batches = 0
         self.chunks = 0
         self.resubmitted = 0
-        #: Called with the attempt number once a batch's chunks are submitted (tests use it
-        #: to hurt the cluster mid-batch).
+        #: Called with the attempt number and the chunks' futures once a batch is submitted
+        #: (tests use it to hurt the cluster mid-batch).
         self.on_submit = on_submit
         self._data: Any = None
 
@@ -444,7 +444,7 @@ class DaskBackend:
                         )
                         futures[future] = i
                 if self.on_submit is not None:
-                    self.on_submit(attempt)
+                    self.on_submit(attempt, list(futures))
                 for future in distributed.as_completed(list(futures), loop=client.loop):
                     i = futures[future]
                     done[i] = self._records(kind, future.result(), len(chunks[i]))

@@ -135,3 +135,25 @@ class ToyTask:
     def trace(self, node: Node | None, level: int) -> Trace:
         outcome, xs, masks, died, pressed = self._play(node, level)
         return Trace(tuple(xs), tuple(masks), tuple(CONDITIONS), died, outcome, tuple(pressed))
+
+
+class SlowToyTask(ToyTask):
+    """The toy game with ``delay`` seconds of wall time per episode, so that a batch is still
+    running when a test hurts the cluster (a worker process must import it: it lives here)."""
+
+    def __init__(self, maps: list[str], delay: float = 0.02, **kw) -> None:
+        super().__init__(maps, **kw)
+        self.delay = delay
+
+    def _play(self, node, level, usage=None):
+        import time
+
+        time.sleep(self.delay)
+        return super()._play(node, level, usage)
+
+
+class BrokenToyTask(ToyTask):
+    """An episode that raises (a bug in a task, not a fault of the cluster)."""
+
+    def run(self, node, level):
+        raise ValueError(f"level {level} is broken")
