@@ -303,13 +303,19 @@ class Cluster:
                     f"bad --cluster {address!r}: local:N wants a number of workers N ≥ 1",
                     key="--cluster",
                 )
-            self.local = distributed.LocalCluster(
-                n_workers=int(count),
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=":0",  # any free port: 8787 may be another cluster's
-                silence_logs=logging.ERROR,
-            )
+            import dask
+
+            # The workers' statistical profiler samples every 10 ms: CPU the episodes need.
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self.local = distributed.LocalCluster(
+                    n_workers=int(count),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",  # any free port: 8787 may be another cluster's
+                    silence_logs=logging.ERROR,
+                )
+            # Its shutdown is logged at INFO after silence_logs is undone: not the user's news.
+            logging.getLogger("distributed").setLevel(logging.ERROR)
             self._target: Any = self.local.scheduler_address
         elif "://" in address or ":" in address:
             self._target = address
@@ -428,7 +434,7 @@ class DaskBackend:
         chunks: list[list[Job]] = []
         last = ""
         for attempt in range(self.cluster.retries + 1):
-            futures: dict[Any, int] = {}
+            futures: list[Any] = []
             try:
                 threads = self.cluster.workers()
                 if not chunks:
@@ -436,19 +442,33 @@ class DaskBackend:
                     chunks = [jobs[i : i + size] for i in range(0, len(jobs), size)]
                 data = self._scattered()
                 client = self.cluster.client
-                for i, chunk in enumerate(chunks):
-                    if i not in done:
-                        key = f"btc-{kind}-{self.token}-{self.batches}-{i}-{attempt}"
-                        future = client.submit(
-                            play_chunk, data, self.token, kind, chunk, key=key, pure=False
-                        )
-                        futures[future] = i
+                todo = [i for i in range(len(chunks)) if i not in done]
+                # One graph update for the whole batch, one gather for its results: a round
+                # trip per chunk would cost more than its episodes (bench/cluster_scaling.py).
+                futures = client.map(
+                    play_chunk,
+                    [data] * len(todo),
+                    [self.token] * len(todo),
+                    [kind] * len(todo),
+                    [chunks[i] for i in todo],
+                    key=[f"btc-{kind}-{self.token}-{self.batches}-{i}-{attempt}" for i in todo],
+                    pure=False,
+                )
                 if self.on_submit is not None:
                     self.on_submit(attempt, list(futures))
-                for future in distributed.as_completed(list(futures), loop=client.loop):
-                    i = futures[future]
-                    done[i] = self._records(kind, future.result(), len(chunks[i]))
+                for _ in distributed.as_completed(futures, loop=client.loop):
+                    pass  # finished, failed or cancelled: Dask reruns a dead worker's chunks
+                finished = [
+                    (i, f) for i, f in zip(todo, futures, strict=True) if f.status == "finished"
+                ]
+                texts = client.gather([f for _, f in finished]) if finished else []
+                for (i, _), text in zip(finished, texts, strict=True):
+                    done[i] = self._records(kind, text, len(chunks[i]))
                     self.chunks += 1
+                for future in futures:
+                    if future.status != "finished":
+                        future.result()  # raises what became of it
+                        raise RuntimeError(f"a chunk ended {future.status}")
                 break
             except (ClusterError, EpisodeFailed):
                 raise

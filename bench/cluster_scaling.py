@@ -1,0 +1,185 @@
+"""Evaluation throughput: the local process pool against a Dask cluster, side by side.
+
+One batch is what the learner sends at a GP generation of a curriculum: ``--batch`` distinct
+candidate trees, each on every level of ``--levels`` (``examples/generated/testbed1..3.yaml``
+with seeds 1, 2, ...), the results back in submission order.  A
+candidate is a random tree (``btc.gp.generate`` over the platformer vocabulary, at most 7 nodes)
+tried before a T that runs right, ``fallback(candidate, sequence(right, shoot))``, the shape of
+the learner's rule candidates; every repetition uses fresh trees (each worker compiles every
+candidate, as in a run).  Backends, measured in turn on the same batches:
+
+- **inline**: one process, no pool (the Evaluator with ``--workers 1``);
+- **pool N**: the Evaluator's ``multiprocessing`` pool of N processes (``pool.map``, its chunk
+  size);
+- **dask N**: :class:`~btc.stdlib.learner.cluster.DaskBackend` on a ``LocalCluster`` of N
+  single-threaded worker processes (results as plain records, rebuilt and checked here).
+
+Figures: episodes per second of wall time (the best of ``--reps``), and the **per-batch
+overhead**: the wall time of a batch of 2N empty-tree episodes on one tiny level (the work is
+about 0.1 ms), i.e. what a batch costs beyond its episodes; and what one more Dask task adds to
+a batch (100 one-episode tasks against 4).  Start-up (pool, cluster) is left out.
+
+    python bench/cluster_scaling.py [--batch 150] [--reps 3] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import random
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from btc.stdlib.learner.cluster import Cluster
+from btc.stdlib.learner.fitness import PlatformerTask, _worker_init, _worker_run
+from btc.stdlib.platformer import vocabulary
+
+from btc import gp
+from btc.ast import Fallback, Leaf, Sequence
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def level_set(n: int) -> list[str]:
+    """A curriculum-like level set: the generator settings of testbeds 1-3, seeds 1, 2, ..."""
+    return [
+        str(ROOT / "examples" / "generated" / f"testbed{1 + i % 3}.yaml") + f"@{1 + i // 3}"
+        for i in range(n)
+    ]
+
+
+TINY = """\
+name: tiny
+generate: {seed: 1, length: 40, difficulty: 1, enemies: none, gaps: false}
+time_limit: 100
+"""
+
+
+def candidates(rng: random.Random, n: int) -> list:
+    prims = gp.primitives(vocabulary)
+    base = Sequence([Leaf("right"), Leaf("shoot")])
+    seen: set = set()
+    out = []
+    while len(out) < n:
+        tree = Fallback([gp.generate(prims, rng, max_depth=3, max_size=7), base])
+        if tree not in seen:
+            seen.add(tree)
+            out.append(tree)
+    return out
+
+
+class Pool:
+    def __init__(self, task: PlatformerTask, workers: int) -> None:
+        ctx = multiprocessing.get_context(
+            "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+        )
+        self.workers = workers
+        self.pool = ctx.Pool(workers, initializer=_worker_init, initargs=(task,))
+
+    def map(self, kind: str, jobs: list) -> list:
+        chunk = max(1, len(jobs) // (4 * self.workers))  # as Evaluator._simulate
+        return self.pool.map(_worker_run, jobs, chunksize=chunk)
+
+    def close(self) -> None:
+        self.pool.terminate()
+        self.pool.join()
+
+
+class Inline:
+    def __init__(self, task: PlatformerTask) -> None:
+        self.task = task
+
+    def map(self, kind: str, jobs: list) -> list:
+        return [self.task.run(node, level) for node, level, _ in jobs]
+
+    def close(self) -> None:
+        pass
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--batch", type=int, default=50, help="candidates per batch")
+    parser.add_argument("--levels", type=int, default=60, help="levels in the set")
+    parser.add_argument("--reps", type=int, default=3, help="batches per backend (best kept)")
+    parser.add_argument("--quick", action="store_true", help="a short run (make bench)")
+    args = parser.parse_args()
+    if args.quick:
+        args.batch, args.levels, args.reps = 20, 12, 2
+    levels = level_set(args.levels)
+    task = PlatformerTask(levels)
+    _ = task.levels
+    with tempfile.TemporaryDirectory() as tmp:
+        tiny_path = Path(tmp) / "tiny.yaml"
+        tiny_path.write_text(TINY)
+        tiny = PlatformerTask([str(tiny_path)])
+        _ = tiny.levels
+        rng = random.Random(1)
+        batches = [candidates(rng, args.batch) for _ in range(args.reps + 1)]  # +1: warm-up
+        started = time.perf_counter()
+        clusters = {n: Cluster(f"local:{n}") for n in (1, 2)}
+        print(f"two LocalClusters started in {time.perf_counter() - started:.1f} s")
+        backends = {
+            "inline": (Inline(task), Inline(tiny), 1),
+            "pool 1": (Pool(task, 1), Pool(tiny, 1), 1),
+            "pool 2": (Pool(task, 2), Pool(tiny, 2), 2),
+            "dask 1": (clusters[1].backend(task), clusters[1].backend(tiny), 1),
+            "dask 2": (clusters[2].backend(task), clusters[2].backend(tiny), 2),
+        }
+        rates: dict[str, list[float]] = {name: [] for name in backends}
+        overheads: dict[str, list[float]] = {name: [] for name in backends}
+        reference = None
+        try:
+            for rep, trees in enumerate(batches):
+                jobs = [(t, level, None) for t in trees for level in range(len(levels))]
+                for name, (backend, small, workers) in backends.items():
+                    start = time.perf_counter()
+                    results = backend.map("run", jobs)
+                    seconds = time.perf_counter() - start
+                    if name == "inline":
+                        reference = results
+                    elif results != reference:
+                        raise SystemExit(f"{name} gave other results than inline")
+                    empty = [(None, 0, None)] * (2 * workers)
+                    start = time.perf_counter()
+                    small.map("run", empty)
+                    overhead = time.perf_counter() - start
+                    if rep > 0:  # the first batch warms the workers up (imports, levels)
+                        rates[name].append(len(jobs) / seconds)
+                        overheads[name].append(overhead)
+            # What a task costs the scheduler: 100 one-episode tasks against 4 (dask 2).
+            small = backends["dask 2"][1]
+            per_task = []
+            for _ in range(3):
+                timed = []
+                for tasks in (4, 100):
+                    small.tasks_per_worker = tasks // 2
+                    start = time.perf_counter()
+                    small.map("run", [(None, 0, None)] * tasks)
+                    timed.append(time.perf_counter() - start)
+                per_task.append((timed[1] - timed[0]) / 96)
+        finally:
+            for backend, small, _ in backends.values():
+                backend.close()
+                small.close()
+            for cluster in clusters.values():
+                cluster.close()
+    episodes = len(batches[0]) * len(levels)
+    ticks = sum(o.ticks for o in reference) / len(reference)
+    print(
+        f"batch: {args.batch} candidates x {len(levels)} levels = {episodes} episodes "
+        f"(mean {ticks:.0f} ticks); best of {args.reps}"
+    )
+    print(f"{'backend':<8} {'episodes/s':>11} {'vs pool N':>10} {'batch overhead ms':>18}")
+    for name in backends:
+        best = max(rates[name])
+        pool = max(rates["pool " + name.split()[-1]]) if name != "inline" else best
+        ratio = f"{best / pool:.2f}" if name.startswith("dask") else ""
+        over = statistics.median(overheads[name]) * 1000
+        print(f"{name:<8} {best:>11.0f} {ratio:>10} {over:>18.1f}")
+    print(f"dask 2: {statistics.median(per_task) * 1000:.2f} ms more per task (100 tasks vs 4)")
+
+
+if __name__ == "__main__":
+    main()
