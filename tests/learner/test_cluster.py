@@ -6,6 +6,8 @@ from __future__ import annotations
 import os
 import signal
 import socket
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -177,6 +179,47 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def test_a_scheduler_restart_mid_batch_is_survived(_workers_import_the_toy_task):
+    """The scheduler (a `dask scheduler` process) is killed while a batch runs and a new one
+    starts on the same port with a new worker: the client reconnects, the task is scattered
+    again and the unfinished chunks go again."""
+    address = f"tcp://127.0.0.1:{free_port()}"
+    port = address.rpartition(":")[2]
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs: list[subprocess.Popen] = []
+
+    def scheduler() -> None:
+        cli = [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1"]
+        procs.append(subprocess.Popen([*cli, "--port", port, "--dashboard-address", ":0"], **quiet))
+
+    def worker() -> None:
+        cli = [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1"]
+        procs.append(subprocess.Popen([*cli, "--no-nanny", "--dashboard-address", ":0"], **quiet))
+
+    def restart(attempt: int, futures) -> None:
+        if attempt == 0:
+            time.sleep(0.3)
+            procs[0].kill()
+            procs[0].wait()
+            scheduler()
+            worker()
+
+    try:
+        scheduler()
+        worker()
+        with Cluster(address, timeout=30) as cluster:
+            backend = cluster.backend(SlowToyTask(MAPS, delay=0.05), on_submit=restart)
+            jobs = [(t, lv, None) for t in TREES for lv in range(len(MAPS))]
+            results = backend.map("run", jobs)
+            assert backend.resubmitted > 0
+    finally:
+        for proc in procs:
+            proc.kill()
+            proc.wait()
+    task = ToyTask(MAPS)
+    assert results == [task.run(t, lv) for t, lv, _ in jobs]
 
 
 def test_an_unreachable_scheduler_is_a_clear_error_within_the_timeout():
