@@ -341,6 +341,11 @@ class Cluster:
                 f"cannot reach the Dask scheduler at {self.address} within {self.timeout:g} s"
                 f" ({type(e).__name__}: {e})"
             ) from None
+        except (TypeError, ValueError) as e:  # Dask's word for tls:// without TLS settings
+            raise ClusterError(
+                f"cannot connect to the Dask scheduler at {self.address}: {e} (tls:// needs "
+                "the TLS settings of the Dask configuration, docs/learning.md)"
+            ) from None
 
     def reconnect(self) -> None:
         """Wait for a lost scheduler to come back (the client's own reconnection, else a new

@@ -4,6 +4,7 @@ results and counts as one process, faults survived, an unreachable scheduler rep
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -155,6 +156,13 @@ def test_workers_that_join_late_take_the_batch(_workers_import_the_toy_task):
         with Evaluator(ToyTask(MAPS), backend=backend) as evaluator:
             second = evaluate(evaluator)
     assert first == second == reference()
+
+
+def test_a_scheduler_without_workers_is_a_clear_error_after_the_wait():
+    with local_cluster(0) as local, Cluster(local.scheduler_address, worker_timeout=1) as cluster:
+        backend = cluster.backend(ToyTask(MAPS))
+        with pytest.raises(ClusterError, match="no Dask worker joined"):
+            backend.map("run", [(Leaf("right"), 0, None), (Leaf("left"), 1, None)])
 
 
 def test_a_lost_batch_is_submitted_again(shared, monkeypatch):
@@ -347,3 +355,55 @@ def test_learn_refuses_workers_with_a_cluster(level, tmp_path, capsys):
     code = learn(level, "-o", str(tmp_path / "t.bt"), "--workers", "2", "--cluster", "local:2")
     assert code == 2
     assert "exclude each other" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="needs openssl to make certificates")
+def test_tls_as_docs_learning_md_sets_it_up(tmp_path):
+    """A TLS scheduler and worker with certificates of a private CA; the client's settings
+    from the Dask configuration, as docs/learning.md describes; without them a clear error."""
+
+    def run(command: str) -> None:
+        subprocess.run(["openssl", *command.split()], cwd=tmp_path, check=True, capture_output=True)
+
+    (tmp_path / "ext.cnf").write_text("subjectAltName=IP:127.0.0.1,DNS:localhost\n")
+    new_key = "-newkey rsa:2048 -nodes -keyout"
+    run(f"req -x509 {new_key} ca.key -out ca.pem -days 1 -subj /CN=btc-test-ca")
+    for name in ("node", "client"):
+        run(f"req {new_key} {name}.key -out {name}.csr -subj /CN=localhost")
+        run(
+            f"x509 -req -in {name}.csr -CA ca.pem -CAkey ca.key -CAcreateserial -out {name}.pem "
+            "-days 1 -extfile ext.cnf"
+        )
+    files = {n: str(tmp_path / n) for n in ("ca.pem", "node.pem", "node.key", "client.pem")}
+    tls = ["--tls-ca-file", files["ca.pem"], "--tls-cert", files["node.pem"]]
+    tls += ["--tls-key", files["node.key"], "--dashboard-address", ":0"]
+    port = str(free_port())
+    address = f"tls://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    scheduler = ["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", port]
+    worker = ["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny"]
+    procs = [
+        subprocess.Popen([sys.executable, "-m", *scheduler, "--protocol", "tls", *tls], **quiet),
+        subprocess.Popen([sys.executable, "-m", *worker, *tls], **quiet),
+    ]
+    try:
+        with pytest.raises(ClusterError, match="needs the TLS settings"):
+            Cluster(address, timeout=10)
+        import dask
+
+        settings = {
+            "distributed.comm.require-encryption": True,
+            "distributed.comm.tls.ca-file": files["ca.pem"],
+            "distributed.comm.tls.client.cert": files["client.pem"],
+            "distributed.comm.tls.client.key": str(tmp_path / "client.key"),
+        }
+        with dask.config.set(settings), Cluster(address, timeout=20) as cluster:
+            backend = cluster.backend(ToyTask(MAPS))
+            jobs = [(t, lv, None) for t in TREES for lv in range(len(MAPS))]
+            results = backend.map("run", jobs)
+    finally:
+        for proc in procs:
+            proc.kill()
+            proc.wait()
+    task = ToyTask(MAPS)
+    assert results == [task.run(t, lv) for t, lv, _ in jobs]
