@@ -597,7 +597,7 @@ def execute(args: argparse.Namespace) -> int:
             try:
                 result = learner.run()
             except KeyboardInterrupt:
-                # Ctrl-C reaches a local cluster's workers too: the last tree is played here.
+                # The best tree is played here: Ctrl-C may be the way out of a lost cluster.
                 evaluator.backend = None
                 progress.done()
                 _write_best(args, learner, evaluator, command, options, levels)

@@ -25,15 +25,17 @@ messages as pickles (docs/learning.md, "Learning on a Dask cluster").
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
 import pickle
+import signal
 import threading
 import time
 import traceback
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, Protocol
 
 from btc.ast import Leaf, Node
@@ -277,6 +279,19 @@ def shippable(task: Task) -> Task:
 # -- client side --------------------------------------------------------------------------------
 
 
+@contextlib.contextmanager
+def _no_sigint() -> Iterator[None]:
+    """Ignore SIGINT while processes are started (a disposition that survives exec)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 class Cluster:
     """A client of a Dask scheduler: ``tcp://HOST:PORT``, ``tls://HOST:PORT`` (TLS settings
     from the Dask configuration, ``distributed.comm.tls``), or ``local:N`` for a
@@ -306,7 +321,9 @@ class Cluster:
             import dask
 
             # The workers' statistical profiler samples every 10 ms: CPU the episodes need.
-            with dask.config.set({"distributed.worker.profile.enabled": False}):
+            # Ctrl-C is the client's business (it writes the best tree, as with the pool):
+            # worker processes started while SIGINT is ignored keep ignoring it.
+            with dask.config.set({"distributed.worker.profile.enabled": False}), _no_sigint():
                 self.local = distributed.LocalCluster(
                     n_workers=int(count),
                     threads_per_worker=1,
