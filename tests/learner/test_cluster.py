@@ -158,6 +158,18 @@ def test_workers_that_join_late_take_the_batch(_workers_import_the_toy_task):
     assert first == second == reference()
 
 
+def test_local_workers_ignore_ctrl_c():
+    """Ctrl-C reaches the whole process group; the client handles it (writes the best tree)."""
+    with Cluster("local:1") as cluster:
+        (pid,) = cluster.client.run(os.getpid).values()
+        os.kill(pid, signal.SIGINT)
+        time.sleep(1.0)
+        assert list(cluster.client.run(os.getpid).values()) == [pid]
+        backend = cluster.backend(ToyTask(MAPS))
+        jobs = [(Leaf("right"), 0, None), (Leaf("jump"), 1, None)]
+        assert backend.map("run", jobs) == [ToyTask(MAPS).run(n, lv) for n, lv, _ in jobs]
+
+
 def test_a_scheduler_without_workers_is_a_clear_error_after_the_wait():
     with local_cluster(0) as local, Cluster(local.scheduler_address, worker_timeout=1) as cluster:
         backend = cluster.backend(ToyTask(MAPS))
