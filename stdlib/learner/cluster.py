@@ -311,6 +311,8 @@ class Cluster:
         self.retries = retries
         self.worker_timeout = worker_timeout
         self.local: Any = None
+        self._threads = 0  # worker threads, as last asked (see workers())
+        self._asked = 0.0
         if address.startswith("local:"):
             count = address.partition(":")[2]
             if not count.isdigit() or int(count) < 1:
@@ -372,6 +374,7 @@ class Cluster:
             if time.monotonic() > deadline:
                 break
             time.sleep(0.1)
+        self._threads = 0  # ask again
         if self.client.status == "running":
             return
         try:
@@ -387,18 +390,47 @@ class Cluster:
                     raise
 
     def workers(self) -> int:
-        """Worker threads now connected (waiting for a first one if there are none)."""
+        """Worker threads connected (waiting for a first one if there are none); asked of the
+        scheduler at most once a second, a round trip that costs a few ms of every batch."""
+        now = time.monotonic()
+        if self._threads and now - self._asked < 1.0:
+            return self._threads
         threads = sum(self.client.nthreads().values())
         if threads == 0:
             try:
                 self.client.wait_for_workers(1, timeout=self.worker_timeout)
             except (TimeoutError, OSError):
-                raise ClusterError(
-                    f"no Dask worker joined the scheduler at {self.address} within "
-                    f"{self.worker_timeout:g} s (start one with `dask worker {self.address}`)"
-                ) from None
+                raise self._no_worker() from None
             threads = sum(self.client.nthreads().values())
-        return max(1, threads)
+        self._threads, self._asked = max(1, threads), time.monotonic()
+        return self._threads
+
+    def _no_worker(self) -> ClusterError:
+        return ClusterError(
+            f"no Dask worker joined the scheduler at {self.address} within "
+            f"{self.worker_timeout:g} s (start one with `dask worker {self.address}`)"
+        )
+
+    def wait(self, futures: list[Any]) -> None:
+        """Wait until every future is finished, failed or cancelled (Dask reruns a dead
+        worker's chunks meanwhile), or raise once no worker has been there for
+        ``worker_timeout`` seconds (rather than wait for ever)."""
+        distributed = _distributed()
+        alone_since: float | None = None
+        pending = list(futures)
+        while pending:
+            try:
+                for _ in distributed.as_completed(pending, loop=self.client.loop, timeout=1.0):
+                    pass
+                return
+            except TimeoutError:
+                pending = [f for f in futures if f.status == "pending"]
+                if self.client.nthreads():
+                    alone_since = None
+                elif alone_since is None:
+                    alone_since = time.monotonic()
+                elif time.monotonic() - alone_since > self.worker_timeout:
+                    raise self._no_worker() from None
 
     def backend(self, task: Task, **options: Any) -> DaskBackend:
         return DaskBackend(self, task, **options)
@@ -450,7 +482,6 @@ class DaskBackend:
 
     def map(self, kind: str, jobs: list[Job]) -> list[Any]:
         """The results of ``jobs`` in submission order."""
-        distributed = _distributed()
         self.batches += 1
         done: dict[int, list[Any]] = {}
         chunks: list[list[Job]] = []
@@ -478,8 +509,7 @@ class DaskBackend:
                 )
                 if self.on_submit is not None:
                     self.on_submit(attempt, list(futures))
-                for _ in distributed.as_completed(futures, loop=client.loop):
-                    pass  # finished, failed or cancelled: Dask reruns a dead worker's chunks
+                self.cluster.wait(futures)
                 finished = [
                     (i, f) for i, f in zip(todo, futures, strict=True) if f.status == "finished"
                 ]

@@ -242,6 +242,35 @@ def test_a_scheduler_restart_mid_batch_is_survived(_workers_import_the_toy_task)
     assert results == [task.run(t, lv) for t, lv, _ in jobs]
 
 
+def test_a_batch_whose_last_worker_died_is_a_clear_error_not_a_hang():
+    """The only worker (no nanny to restart it) is killed mid-batch and none joins."""
+    address = f"tcp://127.0.0.1:{free_port()}"
+    port = address.rpartition(":")[2]
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    scheduler = ["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", port]
+    worker = ["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny"]
+    procs = [
+        subprocess.Popen([sys.executable, "-m", *scheduler, "--dashboard-address", ":0"], **quiet),
+        subprocess.Popen([sys.executable, "-m", *worker, "--dashboard-address", ":0"], **quiet),
+    ]
+
+    def kill_worker(attempt: int, futures) -> None:
+        time.sleep(0.3)
+        procs[1].kill()
+
+    try:
+        with Cluster(address, timeout=30, worker_timeout=2) as cluster:
+            cluster.workers()  # wait for the worker
+            backend = cluster.backend(SlowToyTask(MAPS, delay=0.1), on_submit=kill_worker)
+            jobs = [(t, lv, None) for t in TREES for lv in range(len(MAPS))]
+            with pytest.raises(ClusterError, match="no Dask worker"):
+                backend.map("run", jobs)
+    finally:
+        for proc in procs:
+            proc.kill()
+            proc.wait()
+
+
 def test_an_unreachable_scheduler_is_a_clear_error_within_the_timeout():
     address = f"tcp://127.0.0.1:{free_port()}"
     start = time.monotonic()
