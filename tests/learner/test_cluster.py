@@ -201,13 +201,14 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_a_scheduler_restart_mid_batch_is_survived(_workers_import_the_toy_task):
+def test_a_scheduler_restart_mid_batch_is_survived(_workers_import_the_toy_task, tmp_path):
     """The scheduler (a `dask scheduler` process) is killed while a batch runs and a new one
     starts on the same port with a new worker: the client reconnects, the task is scattered
     again and the unfinished chunks go again."""
     address = f"tcp://127.0.0.1:{free_port()}"
     port = address.rpartition(":")[2]
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    # Not in the checkout: its btc/ directory would shadow the installed package.
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "cwd": tmp_path}
     procs: list[subprocess.Popen] = []
 
     def scheduler() -> None:
@@ -242,11 +243,12 @@ def test_a_scheduler_restart_mid_batch_is_survived(_workers_import_the_toy_task)
     assert results == [task.run(t, lv) for t, lv, _ in jobs]
 
 
-def test_a_batch_whose_last_worker_died_is_a_clear_error_not_a_hang():
+def test_a_batch_whose_last_worker_died_is_a_clear_error_not_a_hang(tmp_path):
     """The only worker (no nanny to restart it) is killed mid-batch and none joins."""
     address = f"tcp://127.0.0.1:{free_port()}"
     port = address.rpartition(":")[2]
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    # Not in the checkout: its btc/ directory would shadow the installed package.
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "cwd": tmp_path}
     scheduler = ["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", port]
     worker = ["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny"]
     procs = [
@@ -420,7 +422,8 @@ def test_tls_as_docs_learning_md_sets_it_up(tmp_path):
     tls += ["--tls-key", files["node.key"], "--dashboard-address", ":0"]
     port = str(free_port())
     address = f"tls://127.0.0.1:{port}"
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    # Not in the checkout: its btc/ directory would shadow the installed package.
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "cwd": tmp_path}
     scheduler = ["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", port]
     worker = ["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny"]
     procs = [
