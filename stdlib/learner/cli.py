@@ -30,6 +30,7 @@ from btc.errors import BTError
 from btc.files import check_writable, write_atomic
 
 from . import checkpoint
+from .cluster import CONNECT_TIMEOUT
 from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
 from .gp_search import SELECTIONS, GPSettings
 from .imitation import Example, Imitation, accuracy, imitate
@@ -273,6 +274,20 @@ def configure(parser: argparse.ArgumentParser) -> None:
         type=_positive_int,
         default=None,
         help="parallel evaluation processes (default: all cores); never changes the result",
+    )
+    parser.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        help="evaluate on a Dask cluster instead: tcp://HOST:PORT or tls://HOST:PORT of its "
+        "scheduler, or local:N for N local worker processes (needs btc[cluster]); never "
+        "changes the result",
+    )
+    parser.add_argument(
+        "--cluster-timeout",
+        type=float,
+        default=CONNECT_TIMEOUT,
+        metavar="SECONDS",
+        help=f"give up on an unreachable scheduler after this long (default {CONNECT_TIMEOUT:g})",
     )
     parser.add_argument("--log", metavar="RUN.jsonl", help="one JSON object per evaluation batch")
     parser.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint every so often")
@@ -542,6 +557,10 @@ def execute(args: argparse.Namespace) -> int:
     )
     if held_out is not None:
         _ = held_out.levels
+    if args.cluster and args.workers:
+        raise LearnError("--workers and --cluster exclude each other (local:N sets the workers)")
+    if not args.cluster_timeout > 0:
+        raise LearnError("--cluster-timeout must be a positive number of seconds")
     workers = args.workers or os.cpu_count() or 1
     level_words = options["level_args"] if demos else options["level_args"] or levels
     command = _command(options, level_words, args.output)
@@ -555,9 +574,25 @@ def execute(args: argparse.Namespace) -> int:
     except OSError as e:
         raise LearnError(f"cannot write the log: {e.strerror or e}", filename=args.log) from None
     progress = Progress(None if args.quiet else sys.stderr, log)
-    evaluator = Evaluator(task, workers=workers, budget=budget, elapsed_offset=elapsed_offset)
+    resources = contextlib.ExitStack()
+    backends: list[Any] = [None, None]
+    if args.cluster:
+        from .cluster import Cluster
+
+        try:
+            cluster = resources.enter_context(Cluster(args.cluster, timeout=args.cluster_timeout))
+        except BaseException:
+            if log is not None:
+                log.close()
+            raise
+        backends = [cluster.backend(task), cluster.backend(held_out) if held_out else None]
+    evaluator = Evaluator(
+        task, workers=workers, budget=budget, elapsed_offset=elapsed_offset, backend=backends[0]
+    )
     evaluator.preload(entries)
-    validator = Evaluator(held_out, workers=workers) if held_out is not None else None
+    validator = (
+        Evaluator(held_out, workers=workers, backend=backends[1]) if held_out is not None else None
+    )
     learner = Learner(
         evaluator,
         settings,
@@ -584,7 +619,7 @@ def execute(args: argparse.Namespace) -> int:
 
     learner.observer = observe
     try:
-        with evaluator, validator or contextlib.nullcontext():
+        with resources, evaluator, validator or contextlib.nullcontext():
             demo_lines: list[str] = []
             if examples:
                 learner.phase = "imitation"
@@ -599,6 +634,8 @@ def execute(args: argparse.Namespace) -> int:
             try:
                 result = learner.run()
             except KeyboardInterrupt:
+                # The best tree is played here: Ctrl-C may be the way out of a lost cluster.
+                evaluator.backend = None
                 progress.done()
                 _write_best(args, learner, evaluator, command, options, levels)
                 save_checkpoint()
