@@ -216,6 +216,9 @@ class _Checker:
                 f'import "{imp.target}": only .bt files can be imported by path', imp, module
             )
             return
+        if "\0" in imp.target:
+            self.report(f"import {imp.target!r}: a file name cannot contain NUL", imp, module)
+            return
         base = self.base
         if module.filename and module.filename not in ("<string>", "<stdin>"):
             base = os.path.dirname(module.filename)

@@ -13,7 +13,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 import btc
@@ -58,8 +60,46 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(SystemExit):
+    """SIGTERM, raised as an exception so that ``finally`` blocks (temporary files) run."""
+
+
+def _on_term(signum, frame) -> None:
+    raise _Terminated(128 + signum)
+
+
+def _install_signals() -> list[tuple[int, object]]:
+    """SIGTERM unwinds like Ctrl-C (temporary files are removed); SIGXFSZ (a file size limit)
+    is ignored so that the write fails with EFBIG and becomes a BTError instead of killing the
+    process.  Returns the old handlers, restored when ``main`` returns."""
+    old = []
+    if threading.current_thread() is not threading.main_thread():
+        return old
+    for name, handler in (("SIGTERM", _on_term), ("SIGXFSZ", signal.SIG_IGN)):
+        signum = getattr(signal, name, None)
+        if signum is None:
+            continue
+        try:
+            old.append((signum, signal.signal(signum, handler)))
+        except (ValueError, OSError):
+            pass
+    return old
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    old_handlers = _install_signals()
+    try:
+        return _main(argv)
+    finally:
+        for signum, handler in old_handlers:
+            try:
+                signal.signal(signum, handler)
+            except (ValueError, OSError, TypeError):
+                pass
+
+
+def _main(argv: list[str]) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

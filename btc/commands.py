@@ -2,7 +2,7 @@
 
 ``btc check FILE...`` parses and checks every file and prints each problem as
 ``FILE:LINE:COL: error: MESSAGE`` with the line and a caret; exit 0 when clean, 1 when problems
-were found (``--strict`` counts warnings too), 2 when a file cannot be read.
+were found (``--strict`` counts warnings too), 2 when a file cannot be read or does not parse.
 
 ``btc fmt FILE...`` prints the canonical formatting; ``-i`` rewrites the files in place
 (atomically, only those that change), ``--check`` changes nothing and exits 1 if any file would
@@ -15,8 +15,8 @@ import argparse
 import difflib
 import sys
 
-from btc.errors import BTError, BTSyntaxError
-from btc.files import read_text, write_atomic
+from btc.errors import BTError
+from btc.files import MAX_INPUT_BYTES, read_text, write_atomic
 from btc.vocabulary import add_vocab_option, vocabularies_from
 
 __all__ = ["configure_check", "execute_check", "configure_fmt", "execute_fmt"]
@@ -24,7 +24,20 @@ __all__ = ["configure_check", "execute_check", "configure_fmt", "execute_fmt"]
 
 def _read(path: str) -> str:
     if path == "-":
-        return sys.stdin.read()
+        stream = getattr(sys.stdin, "buffer", None)
+        if stream is None:  # a text stream put in place of stdin (tests, embedding)
+            return sys.stdin.read(MAX_INPUT_BYTES)
+        data = stream.read(MAX_INPUT_BYTES + 1)
+        if len(data) > MAX_INPUT_BYTES:
+            raise BTError(
+                f"is over the input limit of {MAX_INPUT_BYTES:,} bytes", filename="<stdin>"
+            )
+        try:
+            return data.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise BTError(
+                f"not UTF-8 text (byte 0x{data[e.start]:02x})", filename="<stdin>"
+            ) from None
     return read_text(path)
 
 
@@ -53,9 +66,9 @@ def execute_check(args: argparse.Namespace) -> int:
             continue
         try:
             module = parse(text, filename=name)
-        except BTSyntaxError as e:
+        except BTError as e:  # malformed: unreadable input, exit 2 (docs/cli.md)
             print(e.render(), file=sys.stderr)
-            problems += 1
+            unreadable += 1
             continue
         report = check(module, vocabularies, tree=args.tree)
         for d in report.diagnostics:
@@ -112,7 +125,11 @@ def execute_fmt(args: argparse.Namespace) -> int:
             )
         elif args.in_place and path != "-":
             if formatted != text:
-                write_atomic(path, formatted)
+                try:
+                    write_atomic(path, formatted)
+                except BTError as e:  # report it and go on with the other files
+                    print(e.render(), file=sys.stderr)
+                    failed += 1
         else:
             sys.stdout.write(formatted)
     if failed:

@@ -68,7 +68,7 @@ class BTError(Exception):
         head = f"{where}: {self.severity}: "
         if self.key is not None and self.line is None and self.key not in self.message:
             head += f"key '{self.key}': "
-        text = head + self.message
+        text = head + _bounded(self.message)
         snippet = self._snippet()
         return text + ("\n" + snippet if snippet else "")
 
@@ -92,7 +92,18 @@ class BTError(Exception):
         return f"    {prefix}{shown}\n    {' ' * (len(prefix) + caret_at)}{'^' * max(1, width)}"
 
     def __str__(self) -> str:
-        return f"{self.location()}: {self.message}"
+        return f"{self.location()}: {_bounded(self.message)}"
+
+
+#: Longest message printed: a message that quotes input (a name, a value) must not echo a
+#: 200 kB string back.
+MAX_MESSAGE = 600
+
+
+def _bounded(message: str) -> str:
+    if len(message) <= MAX_MESSAGE:
+        return message
+    return message[: MAX_MESSAGE - 60] + f"... [{len(message):,} characters in all]"
 
 
 class BTSyntaxError(BTError):

@@ -26,7 +26,7 @@ from typing import Any
 
 from btc.ast import Control, Decorator, Leaf, Module, Node, Parallel, Sequence, TreeDef
 from btc.errors import BTError
-from btc.files import read_text, write_atomic
+from btc.files import check_writable, read_text, write_atomic
 from btc.formatter import format_value
 from btc.kinds import leaf_kinds
 from btc.status import Status
@@ -495,6 +495,7 @@ def execute(args: argparse.Namespace) -> int:
 
     if args.tick is not None and args.highlight is None:
         raise BTError("--tick needs --highlight RUN.json")
+    check_writable(args.output)
     module = load(args.file)
     statuses = None
     if args.highlight is not None:

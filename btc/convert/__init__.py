@@ -20,7 +20,7 @@ from pathlib import Path
 
 from btc.ast import Module
 from btc.errors import BTError
-from btc.files import read_text, write_atomic
+from btc.files import check_writable, read_text, write_atomic
 from btc.kinds import vocabulary_entries
 from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
 
@@ -109,11 +109,34 @@ def convert(
 ) -> Module:
     """Convert the file ``source`` to ``target``, formats by extension; returns the module."""
     _format_of(target, "output")  # before reading: a bad target is reported first
+    check_writable(target)
     module = load(source)
     fmt = _format_of(target, "output")
+    if not module.trees:
+        # An empty output would replace the user's file with one that does not parse.
+        raise BTError(
+            f"{os.fspath(source)} holds no tree; nothing written", filename=os.fspath(target)
+        )
     text = dumps(module, fmt, vocabularies, base_path=Path(source).parent)
+    if fmt == "bt":
+        _verify_bt(text, os.fspath(target))
     write_atomic(target, text)
     return module
+
+
+def _verify_bt(text: str, target: str) -> None:
+    """Generated ``.bt`` text must parse: names and strings coming from another format are
+    validated or escaped on the way, and this is the last guard against a line that would
+    change the meaning of the file (or make it unreadable)."""
+    from btc.parser import parse
+
+    try:
+        parse(text, filename=target)
+    except BTError as e:
+        raise BTError(
+            f"the converted tree would not be valid .bt source ({e.message}); nothing written",
+            filename=target,
+        ) from None
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

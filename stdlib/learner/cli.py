@@ -521,7 +521,7 @@ def execute(args: argparse.Namespace) -> int:
     workers = args.workers or os.cpu_count() or 1
     command = _command(options, options["level_args"] or levels, args.output)
     # Every output is checked before learning starts: no run is lost to a bad path.
-    for path in (args.output, args.checkpoint):
+    for path in (args.output, args.checkpoint, args.log):
         if path:
             check_writable(path)
 

@@ -15,7 +15,7 @@ import os
 from typing import Any
 
 from btc.errors import BTError
-from btc.files import read_text, write_atomic
+from btc.files import check_writable, read_text, write_atomic
 
 __all__ = ["configure", "execute", "read_log", "draw_curve"]
 
@@ -134,6 +134,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     if not str(args.output).lower().endswith(".png"):
         raise PlotError("the output must be a .png file", filename=args.output)
+    check_writable(args.output)
     events = read_log(args.log)
     title = args.title or f"learning curve: {os.path.basename(args.log)}"
     write_atomic(args.output, draw_curve(events, title))

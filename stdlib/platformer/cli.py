@@ -17,8 +17,7 @@ import os
 import sys
 from typing import Any
 
-from btc.errors import BTError
-from btc.files import read_text
+from btc.files import check_writable, read_text
 
 __all__ = ["configure", "execute"]
 
@@ -80,9 +79,7 @@ def execute(args: argparse.Namespace) -> int:
     if changes:
         level = level.replace(**changes)
     if args.gif:
-        folder = os.path.dirname(os.path.abspath(args.gif))
-        if not os.path.isdir(folder):
-            raise BTError("the folder of the --gif file does not exist", filename=args.gif)
+        check_writable(args.gif)  # before the episode: no run is lost to a bad path
 
     tree = _load_tree(args.tree, record=args.trace)
 

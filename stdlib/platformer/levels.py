@@ -285,7 +285,7 @@ class _YamlLevel:
         self.filename = filename
         self.text = text
         self.seed = seed
-        self.loader = yaml.SafeLoader(text)
+        self.loader: yaml.SafeLoader | None = None
 
     # -- errors --------------------------------------------------------------------------------
 
@@ -299,6 +299,8 @@ class _YamlLevel:
 
     def load(self) -> Level:
         try:
+            # The reader checks the characters when it is made: inside the try.
+            self.loader = yaml.SafeLoader(self.text)
             root = self.loader.get_single_node()
         except yaml.MarkedYAMLError as e:
             mark = e.problem_mark or e.context_mark
@@ -308,9 +310,17 @@ class _YamlLevel:
                 f"malformed YAML: {problem}", filename=self.filename, source=self.text, **where
             ) from None
         except yaml.YAMLError as e:
-            raise LevelError(f"malformed YAML: {e}", filename=self.filename) from None
+            raise LevelError(
+                f"malformed YAML: {_excerpt(str(e))}", filename=self.filename
+            ) from None
+        except RecursionError:
+            # PyYAML composes nested collections recursively.
+            raise LevelError(
+                "malformed YAML: nested too deeply for a level file", filename=self.filename
+            ) from None
         finally:
-            self.loader.dispose()
+            if self.loader is not None:
+                self.loader.dispose()
         if root is None:
             raise LevelError("the level file is empty", filename=self.filename)
         top = self.mapping(root, "", _TOP_KEYS)
@@ -392,7 +402,21 @@ class _YamlLevel:
         return out
 
     def value(self, node: yaml.Node) -> Any:
-        return self.loader.construct_object(node, deep=True)
+        """The Python value of a scalar node.  No key of a level takes a list or a mapping, so
+        those are never constructed (constructing and printing nested aliases is exponential:
+        a 428-byte file of nested aliases would expand to gigabytes); an unknown tag or a tagged
+        value that does not parse (``!!int "abc"``) is an error at the node."""
+        if isinstance(node, yaml.SequenceNode):
+            return _Structure("a list")
+        if isinstance(node, yaml.MappingNode):
+            return _Structure("a mapping")
+        try:
+            return self.loader.construct_object(node, deep=False)
+        except yaml.constructor.ConstructorError as e:
+            problem = e.problem or "cannot be read"
+            raise self.error(f"{_excerpt(problem)}", node) from None
+        except (ValueError, TypeError, OverflowError) as e:
+            raise self.error(f"{node.tag} value cannot be read: {_excerpt(str(e))}", node) from None
 
     def string(self, node: yaml.Node, path: str) -> str:
         value = self.value(node)
@@ -431,7 +455,9 @@ class _YamlLevel:
         value = self.value(node)
         if not isinstance(value, str) or value not in choices:
             raise self.error(
-                f"'{path}' must be one of {', '.join(choices)}, not {value!r}", node, key=path
+                f"'{path}' must be one of {', '.join(choices)}, not {_excerpt(repr(value))}",
+                node,
+                key=path,
             )
         return value
 
@@ -442,7 +468,7 @@ class _YamlLevel:
         if isinstance(value, int) and not isinstance(value, bool) and value in MODE_NAMES:
             return value
         raise self.error(
-            f"'mario.mode' must be small, large or fire (or 0, 1, 2), not {value!r}",
+            f"'mario.mode' must be small, large or fire (or 0, 1, 2), not {_excerpt(repr(value))}",
             node,
             key="mario.mode",
         )
@@ -525,7 +551,26 @@ class _YamlLevel:
         return tuple(generator.generate(**options))
 
 
+class _Structure:
+    """A list or mapping value where a key takes a scalar: named in errors, never expanded."""
+
+    __slots__ = ("kind",)
+
+    def __init__(self, kind: str) -> None:
+        self.kind = kind
+
+    def __repr__(self) -> str:
+        return self.kind
+
+
+def _excerpt(text: str, limit: int = 200) -> str:
+    """At most ``limit`` characters of ``text`` for an error message."""
+    return text if len(text) <= limit else text[:limit] + f"... ({len(text)} characters)"
+
+
 def _kind(value: Any) -> str:
+    if isinstance(value, _Structure):
+        return value.kind
     if value is None:
         return "nothing (null)"
     return {
