@@ -49,6 +49,10 @@ class Program:
     #: The type of each blackboard key, from the ports that use it.
     key_types: dict[str, type] = field(default_factory=dict)
 
+    #: The root tree with every reference expanded in place: (nodes, stateful nodes, depth).
+    #: Ticking costs up to ``nodes`` leaf calls; the compiler sizes its stacks by ``depth``.
+    expanded: tuple[int, int, int] = (0, 0, 0)
+
     #: bodies of parameterised trees with a reference's arguments bound, by reference
     bound: dict[tuple, ast.Node] = field(default_factory=dict, repr=False)
 
@@ -141,6 +145,7 @@ class _Checker:
         #: parameters of the tree being checked, and (tree, parameter) -> (type, direction)
         self.params: tuple[str, ...] = ()
         self.tree_name = ""
+        self.root_name: str | None = None
         self.param_uses: dict[tuple[str, str], tuple[type, str]] = {}
 
     # -- reporting -----------------------------------------------------------------------------
@@ -288,7 +293,11 @@ class _Checker:
             )
             return Report(self.diagnostics, None, self.kinds)
 
+        recursive = len(self.diagnostics)
         self.check_recursion(references)
+        expanded = (0, 0, 0)
+        if len(self.diagnostics) == recursive:  # a recursive reference expands forever
+            expanded = self.check_expansion(root, references)
         reachable = self.reachable(root.name, references)
         if tree_name is None:
             for tree in self.module.trees:
@@ -310,13 +319,16 @@ class _Checker:
                 self.vocabs,
                 dict(self.tree_module),
                 {key: kind for key, (kind, _, _) in self.keys.items()},
+                expanded=expanded,
             )
         return Report(self.diagnostics, program, self.kinds)
 
     def check_tree(self, tree: ast.TreeDef, module: ast.Module) -> list[tuple[str, ast.Leaf]]:
         refs: list[tuple[str, ast.Leaf]] = []
         self.params, self.tree_name = tree.params, tree.name
-        if tree.name == self.module.root.name and tree.params and module is self.module:
+        if self.root_name is None:  # Module.root scans the trees: once, not once per tree
+            self.root_name = self.module.root.name
+        if tree.name == self.root_name and tree.params and module is self.module:
             self.report(
                 f"the root tree '{tree.name}' cannot have parameters (nothing passes them)",
                 tree,
@@ -576,6 +588,68 @@ class _Checker:
                     stack.append((target, iter(references[target])))
                     path.append(target)
 
+    def check_expansion(
+        self, root: ast.TreeDef, references: dict[str, list[tuple[str, ast.Leaf]]]
+    ) -> tuple[int, int, int]:
+        """The size of the root with references expanded, and an error when it is out of all
+        proportion to the source (``tree t_i: sequence(t_{i+1}, t_{i+1})`` doubles per line: 500
+        bytes would tick millions of leaves per tick).  Trees are measured once each, in
+        post-order over the reference graph (acyclic: check_recursion ran), so this is linear."""
+        measured: dict[str, tuple[int, int, int]] = {}
+        order: list[str] = []
+        seen = {root.name}
+        stack = [(root.name, iter(references.get(root.name, ())))]
+        while stack:
+            name, it = stack[-1]
+            step = next(it, None)
+            if step is None:
+                stack.pop()
+                order.append(name)
+                continue
+            target = step[0]
+            if target in self.trees and target not in seen:
+                seen.add(target)
+                stack.append((target, iter(references.get(target, ()))))
+        source = 0
+        for name in order:
+            body = self.trees[name].body
+            nodes = stateful = 0
+            deepest = 0
+            todo = [(body, 1)]
+            while todo:
+                node, d = todo.pop()
+                source += 1
+                if isinstance(node, ast.Leaf) and node.name in measured:
+                    n, s, sub_depth = measured[node.name]
+                    nodes, stateful = nodes + n, stateful + s
+                    deepest = max(deepest, d + sub_depth)  # entering a tree is a level
+                    continue
+                nodes += 1
+                deepest = max(deepest, d)
+                if _stateful_node(node, self.entries):
+                    stateful += 1
+                todo.extend((c, d + 1) for c in node.children)
+            measured[name] = (nodes, stateful, deepest)
+        nodes, stateful, deepest = measured[root.name]
+        node_limit = max(EXPANSION_FACTOR * source, EXPANDED_NODES)
+        state_limit = max(STATEFUL_FACTOR * source, EXPANDED_STATEFUL)
+        problem = None
+        if nodes > node_limit:
+            problem = f"{nodes:,} nodes (at most {node_limit:,} for a source of {source:,})"
+        elif stateful > state_limit:
+            problem = (
+                f"{stateful:,} nodes with state, each an instance of its own "
+                f"(at most {state_limit:,} for a source of {source:,})"
+            )
+        if problem is not None:
+            self.report(
+                f"tree '{root.name}' expands to {problem}: references to trees are expanded "
+                "at every use; share less, or write the repetition as repeat(n)",
+                root,
+                self.module,
+            )
+        return measured[root.name]
+
     @staticmethod
     def reachable(root: str, references: dict[str, list[tuple[str, ast.Leaf]]]) -> set[str]:
         seen = {root}
@@ -586,6 +660,28 @@ class _Checker:
                     seen.add(target)
                     todo.append(target)
         return seen
+
+
+#: Limits of the expanded root (every reference in place), relative to the source size with a
+#: floor: a tree may use a library tree many times, but not exponentially many.  The floors keep
+#: the cost of a 1 KB file under a second (compiling a stateful instance costs about 0.5 ms,
+#: bench/hostile.py); 100,000-node source files get proportionally more.
+EXPANSION_FACTOR = 16
+EXPANDED_NODES = 100_000
+STATEFUL_FACTOR = 4
+EXPANDED_STATEFUL = 1_024
+
+
+def _stateful_node(node: ast.Node, entries: dict[str, Entry]) -> bool:
+    """Nodes that keep state per instance (compiled as an instance of their own)."""
+    if isinstance(node, ast.Sequence | ast.Fallback | ast.Parallel):
+        return node.memory
+    if isinstance(node, ast.Decorator):
+        return node.name not in ("not", "force_success", "force_failure")
+    if isinstance(node, ast.Leaf):
+        entry = entries.get(node.name)
+        return entry is not None and entry.stateful
+    return False
 
 
 def _position(d: Diagnostic) -> tuple:

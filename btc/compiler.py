@@ -61,6 +61,9 @@ __all__ = ["compile", "Tree", "Blueprint", "compile_program"]
 MAX_LEVEL = 30
 #: Deepest boolean expression (parentheses) generated inline.
 MAX_EXPR_DEPTH = 24
+#: Expanded depth past which ticks and halts run on a big stack (btc.recursion.deep_call); the
+#: calling thread keeps ~800 frames of Python's default limit of 1,000 for the caller.
+DEEP_TICK = 150
 #: Most leaves in one inline boolean expression.
 MAX_EXPR_LEAVES = 4000
 
@@ -999,8 +1002,13 @@ class Blueprint:
         self.program = program
         self.traced = trace
         gen = _TracedGenerator(program) if trace else _Generator(program, inline)
-        depth = max(ast.depth(t.body) for t in program.trees.values())
-        self.source = deep_call(gen.generate, depth=depth // 4)
+        # The depth with references expanded (a chain of 10,000 one-node trees is 10,000 deep);
+        # generating costs several Python frames per level, ticking about one.
+        depth = max([program.expanded[2]] + [ast.depth(t.body) for t in program.trees.values()])
+        self.depth = depth
+        #: Ticks recurse about once per level: past this they run on a big stack.
+        self.deep = depth > DEEP_TICK
+        self.source = deep_call(gen.generate, depth=depth * 8)
         self.slots = gen.slots
         self.descriptions = gen.descriptions
         self.names = gen.names
@@ -1109,6 +1117,14 @@ class Tree:
         self.last_record: Any = None
         # The generated function itself: no wrapper between the caller and the tree.
         self.tick: Callable[[Any], Status] = self._ns["_tick"]
+        self._raw_tick = self._ns["_tick"]
+        self._raw_halt = self._ns["_halt"]
+        if blueprint.deep:
+            # A tree thousands of levels deep: its generated functions nest about once per
+            # level, beyond the recursion limit of the calling thread.
+            raw_tick, raw_halt = self._raw_tick, self._raw_halt
+            self._raw_tick = self.tick = lambda ctx: deep_call(raw_tick, ctx)
+            self._raw_halt = lambda ctx: deep_call(raw_halt, ctx)
         if blueprint.traced:
             self.tick = self._traced_tick
 
@@ -1134,7 +1150,7 @@ class Tree:
         ns = self._ns
         ns["_rec"] = statuses = {}
         ns["_halted"] = halted = []
-        status = ns["_tick"](ctx)
+        status = self._raw_tick(ctx)
         self._ticks += 1
         self.last_record = record = TickRecord(self._ticks, status, statuses, halted)
         for observer in self._observers:
@@ -1166,12 +1182,12 @@ class Tree:
     def halt(self, ctx: Any = None) -> None:
         """Halt the nodes that are RUNNING, as a parent halts a child it stops ticking."""
         if not self.blueprint.traced:
-            self._ns["_halt"](ctx)
+            self._raw_halt(ctx)
             return
         from btc.trace import TickRecord
 
         self._ns["_halted"] = halted = []
-        self._ns["_halt"](ctx)
+        self._raw_halt(ctx)
         record = TickRecord(self._ticks, None, {}, halted)
         for observer in self._observers:
             observer(record)

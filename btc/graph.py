@@ -37,7 +37,6 @@ from btc.ast import (
     Sequence,
     TreeDef,
     depth,
-    size,
 )
 from btc.kinds import leaf_kinds
 from btc.render import control_label, leaf_label, node_id
@@ -125,100 +124,183 @@ def _compact(node: Node) -> str:
     return format_source(node, width=10**9)
 
 
-def _expanded_depth(graph: nx.DiGraph, start: str) -> int | None:
-    """Depth of ``start`` with references replaced by the trees they name; None if recursive."""
+def _walk_module(module: Module, kind) -> dict[str, Any]:
+    """One iterative pass over every tree: nodes as integers (parent, child index, tree), so a
+    10,000-deep tree costs 10,000 steps and no address strings are built (docstring of
+    :func:`stats`)."""
+    nodes: list[Node] = []
+    parent: list[int] = []
+    index: list[int] = []
+    tree_of: list[str] = []
+    kinds: list[str] = []
+    for t in module.trees:
+        stack: list[tuple[Node, int, int]] = [(t.body, -1, 0)]
+        while stack:
+            node, up, i = stack.pop()
+            nodes.append(node)
+            parent.append(up)
+            index.append(i)
+            tree_of.append(t.name)
+            kinds.append(_kind_of(node, kind))
+            me = len(nodes) - 1
+            kids = node.children
+            for j in range(len(kids) - 1, -1, -1):
+                stack.append((kids[j], me, j))
+    return {"nodes": nodes, "parent": parent, "index": index, "tree": tree_of, "kind": kinds}
+
+
+def _address_id(walk: dict[str, Any], i: int) -> str:
+    """The render id (``main:0.1``) of node ``i``: built only for the nodes a report names."""
+    path = []
+    parent, index = walk["parent"], walk["index"]
+    while parent[i] >= 0:
+        path.append(index[i])
+        i = parent[i]
+    return node_id(walk["tree"][i], reversed(path))
+
+
+def _expanded_depth(module: Module, kind, root: str) -> int | None:
+    """Depth of ``root`` with references replaced by the trees they name (a reference counts as
+    its tree's depth); None if references are recursive.  Each tree is measured once."""
+    trees = {t.name: t for t in module.trees}
     memo: dict[str, int | None] = {}
     on_path: set[str] = set()
+    # Iterative depth-first search over the reference graph, post-order.
+    stack: list[tuple[str, list[str]]] = []
 
-    def body_depth(top: str) -> int | None:
-        if top in memo:
-            return memo[top]
-        if top in on_path:
-            return None
-        on_path.add(top)
-        # depth of each node = 1 + max over children; references add their tree's depth - 1
-        order = list(nx.dfs_preorder_nodes(graph, top))
-        depth_of: dict[str, int | None] = {}
-        for n in reversed(order):
-            target = graph.nodes[n].get("target")
-            if target is not None:
-                inner = body_depth(target)
-                depth_of[n] = None if inner is None else inner
+    def refs(name: str) -> list[str]:
+        return [
+            n.name
+            for n in walk_nodes(trees[name].body)
+            if isinstance(n, Leaf) and n.name in trees and kind(n.name) == "tree"
+        ]
+
+    stack.append((root, refs(root)))
+    on_path.add(root)
+    while stack:
+        name, todo = stack[-1]
+        if todo:
+            target = todo.pop()
+            if target in memo:
                 continue
-            kids = list(graph.successors(n))
-            values = [depth_of[c] for c in kids]
-            depth_of[n] = None if any(v is None for v in values) else 1 + max(values, default=0)
-        best = depth_of[top]
-        on_path.discard(top)
-        memo[top] = best
-        return best
+            if target in on_path:
+                return None
+            on_path.add(target)
+            stack.append((target, refs(target)))
+            continue
+        stack.pop()
+        on_path.discard(name)
+        best = 0
+        work = [(trees[name].body, 1)]
+        while work:
+            node, d = work.pop()
+            if isinstance(node, Leaf) and node.name in memo and kind(node.name) == "tree":
+                inner = memo[node.name]
+                if inner is None:
+                    best = None
+                    break
+                best = max(best, d - 1 + inner)
+                continue
+            best = max(best, d)
+            work.extend((c, d + 1) for c in node.children)
+        memo[name] = best
+    return memo[root]
 
-    return body_depth(start)
+
+def walk_nodes(node: Node) -> Iterable[Node]:
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        yield n
+        stack.extend(n.children)
 
 
 def stats(obj: Any, vocabularies: Iterable[Vocabulary] = (), *, base_path=None) -> dict[str, Any]:
-    """Node counts by kind, depths, leaves used, repeated subtrees and tree references."""
+    """Node counts by kind, depths, leaves used, repeated subtrees and tree references.
+
+    Linear in the size of the module: nodes are numbered in one iterative pass and ids are
+    written only for the nodes the report names (issue 13: address strings per node made a
+    10,000-deep tree cost 23 s and 788 MB)."""
     module = _as_module(obj)
-    graph = to_networkx(module, vocabularies, base_path=base_path)
-    by_kind = Counter(d["kind"] for _, d in graph.nodes(data=True))
-    leaves = Counter(
-        d["label"] for _, d in graph.nodes(data=True) if d["kind"] in ("action", "condition")
-    )
-    leaf_names = Counter(
-        d["name"] for _, d in graph.nodes(data=True) if d["kind"] in ("action", "condition")
-    )
+    kind = leaf_kinds(module, vocabularies, base_path)
+    walk = _walk_module(module, kind)
+    nodes, kinds = walk["nodes"], walk["kind"]
+    by_kind = Counter(kinds)
+    leaves: Counter = Counter()
+    leaf_names: Counter = Counter()
+    for node, k in zip(nodes, kinds, strict=True):
+        if k in ("action", "condition"):
+            leaves[leaf_label(node.name, node.args)] += 1
+            leaf_names[node.name] += 1
     depths = {t.name: depth(t.body) for t in module.trees}
     root = module.root.name if module.trees else None
-    expanded = _expanded_depth(graph, node_id(root, ())) if root is not None else None
+    expanded = _expanded_depth(module, kind, root) if root is not None else None
+
+    # Sizes in post-order: children are numbered after their parent.
+    sizes = [1] * len(nodes)
+    parent = walk["parent"]
+    for i in range(len(nodes) - 1, -1, -1):
+        if parent[i] >= 0:
+            sizes[parent[i]] += sizes[i]
+    kids_of: dict[int, list[int]] = {}
+    for i, up in enumerate(parent):
+        if up >= 0:
+            kids_of.setdefault(up, []).append(i)
 
     # Identical subtrees (two nodes or more) that occur more than once; only the largest ones,
     # not the pieces of a repeated subtree that repeat only because it does.
-    occurrences: dict[Node, list[str]] = {}
-    for t in module.trees:
-        stack: list[tuple[Node, tuple[int, ...]]] = [(t.body, ())]
-        while stack:
-            node, address = stack.pop()
-            if node.children:
-                occurrences.setdefault(node, []).append(node_id(t.name, address))
-            for i, c in enumerate(node.children):
-                stack.append((c, address + (i,)))
+    occurrences: dict[Node, list[int]] = {}
+    for i, node in enumerate(nodes):
+        if node.children:
+            occurrences.setdefault(node, []).append(i)
+    groups = [(n, ids) for n, ids in occurrences.items() if len(ids) > 1]
+    named = {i: _address_id(walk, i) for _, ids in groups for i in ids}
     repeated = sorted(
-        ((n, sorted(ids)) for n, ids in occurrences.items() if len(ids) > 1),
-        key=lambda item: (-size(item[0]), item[1]),
+        ((n, sorted(ids, key=named.__getitem__)) for n, ids in groups),
+        key=lambda item: (-sizes[item[1][0]], [named[i] for i in item[1]]),
     )
-    covered: set[str] = set()
+    covered = [False] * len(nodes)
     reuse = []
     for node, ids in repeated:
-        free = [i for i in ids if not _inside(i, covered)]
+        free = [i for i in ids if not covered[i]]
         if len(free) > 1:
             reuse.append(
-                {"subtree": _compact(node), "nodes": size(node), "count": len(ids), "at": ids}
+                {
+                    "subtree": _compact(node),
+                    "nodes": sizes[ids[0]],
+                    "count": len(ids),
+                    "at": [named[i] for i in ids],
+                }
             )
-            covered.update(free)
+            for i in free:  # cover the subtree: each node is marked once in all
+                todo = [i]
+                while todo:
+                    j = todo.pop()
+                    if covered[j]:
+                        continue
+                    covered[j] = True
+                    todo.extend(kids_of.get(j, ()))
 
     references: dict[str, list[str]] = {t.name: [] for t in module.trees}
-    for n, d in graph.nodes(data=True):
-        if d["kind"] == "tree":
-            references.setdefault(d["name"], []).append(n)
+    calls: dict[str, list[str]] = {t.name: [] for t in module.trees}
+    for i, (node, k) in enumerate(zip(nodes, kinds, strict=True)):
+        if k == "tree":
+            references.setdefault(node.name, []).append(_address_id(walk, i))
+            calls[walk["tree"][i]].append(node.name)
     reached = set()
     if root is not None:
         todo = [root]
         while todo:
             name = todo.pop()
-            if name in reached or name not in graph.graph["trees"]:
+            if name in reached or name not in calls:
                 continue
             reached.add(name)
-            top = graph.graph["trees"][name]
-            todo.extend(
-                graph.nodes[n]["name"]
-                for n in nx.dfs_preorder_nodes(graph, top)
-                if graph.nodes[n]["kind"] == "tree"
-            )
+            todo.extend(calls[name])
     return {
         "file": module.filename,
         "trees": len(module.trees),
         "root": root,
-        "nodes": graph.number_of_nodes(),
+        "nodes": len(nodes),
         "by_kind": dict(sorted(by_kind.items())),
         "depth": depths,
         "expanded_depth": expanded,
@@ -228,15 +310,6 @@ def stats(obj: Any, vocabularies: Iterable[Vocabulary] = (), *, base_path=None) 
         "references": {name: sorted(ids) for name, ids in sorted(references.items())},
         "unused_trees": [t.name for t in module.trees if t.name not in reached],
     }
-
-
-def _inside(node: str, covered: set[str]) -> bool:
-    tree, _, address = node.partition(":")
-    parts = address.split(".") if address else []
-    for k in range(len(parts), -1, -1):
-        if f"{tree}:{'.'.join(parts[:k])}" in covered:
-            return True
-    return False
 
 
 def format_stats(s: dict[str, Any]) -> str:

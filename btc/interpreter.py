@@ -90,8 +90,8 @@ class Interpreter:
         self._halted: list[str] = []
         #: the :class:`btc.trace.TickRecord` of the last tick (when observed or recording)
         self.last_record: Any = None
-        depth = max(ast.depth(t.body) for t in program.trees.values())
-        self._depth = depth * max(1, len(program.trees))
+        depth = max([program.expanded[2]] + [ast.depth(t.body) for t in program.trees.values()])
+        self._depth = depth * 4  # a few frames per level
 
     @property
     def module(self) -> ast.Module:

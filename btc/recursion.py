@@ -21,17 +21,19 @@ SHALLOW = 200
 
 _STACK_BYTES = 512 * 1024 * 1024
 _lock = threading.Lock()
+_local = threading.local()
 
 
 def deep_call(fn: Callable[..., T], *args, depth: int | None = None, **kwargs) -> T:
     """``fn(*args, **kwargs)``, on a big stack when ``depth`` is unknown or above SHALLOW."""
-    if depth is not None and depth < SHALLOW:
-        return fn(*args, **kwargs)
+    if (depth is not None and depth < SHALLOW) or getattr(_local, "deep", False):
+        return fn(*args, **kwargs)  # shallow, or already on a big stack
     result: list = []
     error: list[BaseException] = []
 
     def target() -> None:
         old = sys.getrecursionlimit()
+        _local.deep = True
         try:
             sys.setrecursionlimit(max(old, 200_000))
             result.append(fn(*args, **kwargs))

@@ -9,7 +9,9 @@ box linked to that tree's cluster, or, with ``expand=True``, the referenced body
 
 Node ids are ``TREE:ADDRESS`` (the address is the child indices joined by ``.``, empty for the
 tree's body), the ids ``btc run --json --trace`` uses, so a trace colours a picture directly and
-the DOT text is the same on every run (the golden tests rely on it).
+the DOT text is the same on every run (the golden tests rely on it).  Nodes deeper than
+:data:`MAX_ADDRESS` levels get serial ids (``~17``), so that a 10,000-deep tree draws in linear
+time and space; --highlight does not colour them.
 
     btc render mario.bt -o mario.svg --highlight run.json --tick 120
 """
@@ -102,6 +104,12 @@ def _quote(text: str) -> str:
     # backslash escapes (\n, \l, \N, ...) in labels, so a literal backslash is doubled.
     text = text.replace("\\", "\\\\").replace('"', '\\"')
     return '"' + text.replace("\n", "\\n").replace("\r", "\\r") + '"'
+
+
+#: Nodes deeper than this in their tree, or whose id would be longer than MAX_ID characters,
+#: get serial ids (``~17``) instead of address ids: they are not coloured by --highlight.
+MAX_ADDRESS = 100
+MAX_ID = 400
 
 
 def node_id(tree: str, address: Iterable[int]) -> str:
@@ -239,6 +247,11 @@ class _DotWriter:
         self.expand = expand
         self.clustered = clustered  # trees drawn as clusters (reference targets)
         self.links: list[str] = []  # cross-cluster edges, written after all clusters
+        self.serial = 0  # serial ids of nodes too deep for an address id
+
+    def _serial(self) -> str:
+        self.serial += 1
+        return f"~{self.serial}"
 
     def _style(self, base: str, *ids: str) -> str:
         """Style attributes: ``base`` is the node's own style (``""``, ``"rounded,dashed"``);
@@ -272,6 +285,8 @@ class _DotWriter:
                 # local ids for statuses, and a prefix keeps their DOT ids unique.
                 inner = node.name
                 inner_top = f"{nid}>{node_id(inner, ())}"
+                if len(inner_top) > MAX_ID:  # a long chain of expansions: keep ids short
+                    inner_top = self._serial()
                 stack.append(
                     (
                         self.trees[inner].body,
@@ -288,15 +303,24 @@ class _DotWriter:
             lines.append(indent + self._node_statement(node, nid, sids, chain))
             if parent is not None:
                 lines.append(f"{indent}{_quote(parent)} -> {_quote(nid)};")
-            prefix = nid[: len(nid) - len(sids[0])]
+            prefix = nid[: len(nid) - len(sids[0])] if nid.endswith(sids[0]) else None
             children = node.children
             for i in range(len(children) - 1, -1, -1):
-                child_address = address + (i,)
-                child_sid = node_id(local_tree, child_address)
+                if address is not None and len(address) < MAX_ADDRESS and prefix is not None:
+                    child_address: tuple[int, ...] | None = address + (i,)
+                    child_sid = node_id(local_tree, child_address)
+                    child_nid = prefix + child_sid
+                    if len(child_nid) > MAX_ID:
+                        child_nid = child_sid = self._serial()
+                else:
+                    # Deeper than MAX_ADDRESS: a serial id, so that the picture stays linear in
+                    # the size of the tree (address ids of a 10,000-deep tree add up to 100 MB).
+                    child_address = None
+                    child_nid = child_sid = self._serial()
                 stack.append(
                     (
                         children[i],
-                        prefix + child_sid,
+                        child_nid,
                         (child_sid,),
                         child_address,
                         nid,
