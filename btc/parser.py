@@ -49,12 +49,22 @@ from btc.ast import (
 from btc.errors import BTSyntaxError
 from btc.files import read_text
 
-__all__ = ["parse", "parse_file", "parse_expr", "KEYWORDS", "CONTROL_KEYWORDS"]
+__all__ = ["parse", "parse_file", "parse_expr", "is_name", "KEYWORDS", "CONTROL_KEYWORDS"]
 
 #: Words that cannot be names.
 KEYWORDS = frozenset(
     {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
 )
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+
+def is_name(text: str) -> bool:
+    """True when ``text`` can stand as a name in ``.bt`` source (grammar/bt.lark, ``NAME``; not
+    a keyword).  Converters check every name they read with it, so that generated source never
+    carries a name the parser would read differently (issue 13: ``"ñ"``, ``"tree"``)."""
+    return bool(_NAME.match(text)) and text not in KEYWORDS
+
+
 #: The keywords that introduce control nodes (for "did you mean" hints).
 CONTROL_KEYWORDS = ("sequence", "fallback", "selector", "parallel")
 

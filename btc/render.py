@@ -221,13 +221,23 @@ def _reachable(module: Module, start: str, kind: Callable[[str], str | None]) ->
     """Trees reachable from ``start`` by references, ``start`` first, in discovery order."""
     trees = {t.name: t for t in module.trees}
     seen = [start]
+    known = {start}
     i = 0
     while i < len(seen):
         for name in _references(trees[seen[i]].body, kind):
-            if name in trees and name not in seen:
+            if name in trees and name not in known:
                 seen.append(name)
+                known.add(name)
         i += 1
     return seen
+
+
+def _chain(chain: tuple | None) -> Iterable[tuple[str, str]]:
+    """The (tree, top DOT id) pairs of an expansion chain, innermost first.  A chain is a linked
+    list ``(tree, top, outer)``, so entering a tree costs O(1), not a copy of the chain."""
+    while chain is not None:
+        yield chain[0], chain[1]
+        chain = chain[2]
 
 
 class _DotWriter:
@@ -248,6 +258,26 @@ class _DotWriter:
         self.clustered = clustered  # trees drawn as clusters (reference targets)
         self.links: list[str] = []  # cross-cluster edges, written after all clusters
         self.serial = 0  # serial ids of nodes too deep for an address id
+        self._recursive: set[str] | None = None
+
+    def recursive(self) -> set[str]:
+        """Trees on a cycle of references (only those can meet themselves while expanding)."""
+        if self._recursive is None:
+            import networkx as nx
+
+            graph = nx.DiGraph()
+            for name, t in self.trees.items():
+                graph.add_node(name)
+                for target in _references(t.body, self.kind):
+                    if target in self.trees:
+                        graph.add_edge(name, target)
+            self._recursive = {
+                n
+                for component in nx.strongly_connected_components(graph)
+                for n in component
+                if len(component) > 1 or graph.has_edge(n, n)
+            }
+        return self._recursive
 
     def _serial(self) -> str:
         self.serial += 1
@@ -271,7 +301,7 @@ class _DotWriter:
         # Each entry: node, DOT id, status ids (the tree-local id first), address in its own
         # tree, parent's DOT id, expansion chain ((tree, top DOT id), ...), its own tree.
         stack: list[tuple[Node, str, tuple[str, ...], tuple[int, ...], str | None, tuple, str]]
-        stack = [(body, top, (top,), (), None, ((tree_name, top),), tree_name)]
+        stack = [(body, top, (top,), (), None, (tree_name, top, None), tree_name)]
         while stack:
             node, nid, sids, address, parent, chain, local_tree = stack.pop()
             if (
@@ -279,7 +309,9 @@ class _DotWriter:
                 and isinstance(node, Leaf)
                 and self.kind(node.name) == "tree"
                 and node.name in self.trees
-                and node.name not in {name for name, _ in chain}
+                and not (
+                    node.name in self.recursive() and any(n == node.name for n, _ in _chain(chain))
+                )
             ):
                 # Draw the referenced body in place; its nodes take the referenced tree's
                 # local ids for statuses, and a prefix keeps their DOT ids unique.
@@ -295,7 +327,7 @@ class _DotWriter:
                         (node_id(inner, ()), *sids),
                         (),
                         parent,
-                        chain + ((inner, inner_top),),
+                        (inner, inner_top, chain),
                         inner,
                     )
                 )
@@ -356,7 +388,7 @@ class _DotWriter:
         raise TypeError(f"cannot draw a {type(node).__name__} inside a tree")
 
     def _link(self, name: str, nid: str, chain: tuple) -> None:
-        for tree_name, top in chain:
+        for tree_name, top in _chain(chain) if name in self.recursive() else ():
             if tree_name == name:  # a recursive reference met while expanding: point back
                 self.links.append(
                     f"  {_quote(nid)} -> {_quote(top)} [style=dashed, arrowhead=vee,"

@@ -36,6 +36,7 @@ from btc.ast import (
     TreeDef,
 )
 from btc.errors import BTError
+from btc.recursion import deep_call
 
 __all__ = ["FORMAT", "VERSION", "to_json", "from_json", "module_to_data", "data_to_module"]
 
@@ -106,10 +107,13 @@ def to_json(module: Module | Node, *, indent: int | None = 2) -> str:
         body = module if not isinstance(module, TreeDef) else module.body
         name = module.name if isinstance(module, TreeDef) else "main"
         module = Module((), (TreeDef(name, body),))
-    return (
-        json.dumps(module_to_data(module), indent=indent, ensure_ascii=False, allow_nan=False)
-        + "\n"
-    )
+    data = module_to_data(module)
+    # json.dumps recurses once per level: deep trees are written on a big stack.
+    try:
+        text = deep_call(json.dumps, data, indent=indent, ensure_ascii=False, allow_nan=False)
+    except RecursionError:
+        raise BTJSONError("the tree is nested too deeply to write as JSON") from None
+    return text + "\n"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -139,12 +143,22 @@ class _Reader:
     def string(self, value: Any, path: str) -> str:
         if not isinstance(value, str):
             raise self.fail(path, f"expected a string, found {_json_type(value)}")
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:  # a lone surrogate (\\ud800): no file can hold it
+            raise self.fail(path, "the string holds a lone surrogate (not Unicode text)") from None
         return value
 
     def name(self, value: Any, path: str) -> str:
+        from btc.parser import is_name
+
         text = self.string(value, path)
-        if not text.isidentifier():
-            raise self.fail(path, f"{text!r} is not a valid name")
+        if not is_name(text):
+            shown = text if len(text) <= 60 else text[:60] + "..."
+            raise self.fail(
+                path,
+                f"{shown!r} is not a valid name (letters A-Z, digits and _, not a keyword)",
+            )
         return text
 
     def boolean(self, value: Any, path: str) -> bool:
@@ -176,6 +190,8 @@ class _Reader:
                     f"{path}[{i}]",
                     f"an argument must be a number, string or boolean, found {_json_type(a)}",
                 )
+            if isinstance(a, str):
+                self.string(a, f"{path}[{i}]")
             out.append(a)
         return tuple(out)
 
@@ -298,7 +314,8 @@ def data_to_module(data: Any, filename: str | None = None) -> Module:
 def from_json(text: str, filename: str | None = None) -> Module:
     """The module of a JSON text; malformed JSON and wrong shapes are :class:`BTError`\\ s."""
     try:
-        data = json.loads(text, parse_constant=_reject_constant)
+        # The decoder recurses once per level: on a big stack, so 10,000-deep trees read.
+        data = deep_call(json.loads, text, parse_constant=_reject_constant)
     except json.JSONDecodeError as e:
         raise BTJSONError(
             f"not valid JSON: {e.msg}",
