@@ -34,6 +34,7 @@ from btc.ast import (
     Ref,
     Sequence,
     TreeDef,
+    depth,
 )
 from btc.errors import BTError
 from btc.recursion import deep_call
@@ -101,6 +102,10 @@ def module_to_data(module: Module) -> dict[str, Any]:
     return {"format": FORMAT, "version": VERSION, "imports": imports, "trees": trees}
 
 
+#: Trees deeper than this are written on one line (indentation is quadratic in depth).
+MAX_INDENTED_DEPTH = 100
+
+
 def to_json(module: Module | Node, *, indent: int | None = 2) -> str:
     """The JSON text of a module (a lone tree or node is wrapped as a one-tree module)."""
     if not isinstance(module, Module):
@@ -108,6 +113,9 @@ def to_json(module: Module | Node, *, indent: int | None = 2) -> str:
         name = module.name if isinstance(module, TreeDef) else "main"
         module = Module((), (TreeDef(name, body),))
     data = module_to_data(module)
+    if indent is not None and any(depth(t.body) > MAX_INDENTED_DEPTH for t in module.trees):
+        # Indentation grows with depth: a 10,000-deep tree would be ~100 MB of spaces.
+        indent = None
     # json.dumps recurses once per level: deep trees are written on a big stack.
     try:
         text = deep_call(json.dumps, data, indent=indent, ensure_ascii=False, allow_nan=False)

@@ -21,6 +21,8 @@ from typing import Any
 from btc.ast import Decorator, Fallback, Leaf, Node, Parallel, Sequence
 from btc.errors import BTError
 from btc.files import read_text, write_atomic
+from btc.parser import is_name
+from btc.recursion import deep_call
 
 from .fitness import Outcome
 
@@ -55,6 +57,8 @@ def node_from_data(data: Any) -> Node | None:
     if data is None:
         return None
     kind = data[0]
+    if kind in ("leaf", "decorator") and not (isinstance(data[1], str) and is_name(data[1])):
+        raise ValueError(f"{data[1]!r} is not a name")
     if kind == "leaf":
         return Leaf(data[1], data[2])
     if kind == "decorator":
@@ -110,11 +114,15 @@ def load(
     name = os.fspath(path)
     text = read_text(path)
     try:
-        data = json.loads(text)
+        data = deep_call(json.loads, text)  # nesting follows the trees: a big stack
+    except RecursionError:
+        raise CheckpointError("not a checkpoint (nested too deeply)", filename=name) from None
     except json.JSONDecodeError as e:
         raise CheckpointError(
             f"not a checkpoint (bad JSON: {e.msg})", filename=name, line=e.lineno, column=e.colno
         ) from None
+    except ValueError as e:  # an integer beyond Python's 4,300-digit limit
+        raise CheckpointError(f"not a checkpoint ({e})", filename=name) from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise CheckpointError("not a btc learn checkpoint", filename=name)
     if data.get("version") != VERSION:
@@ -127,12 +135,13 @@ def load(
         entries = []
         for i, row in enumerate(data["entries"]):
             node, level, fitness, won, ticks, status, distance, *rest = row
+            node = deep_call(node_from_data, node) if node is not None else None
             simulated = int(rest[0]) if rest else -1
             if not isinstance(level, int) or isinstance(level, bool):
                 raise ValueError(f"entry {i}: bad level index")
             entries.append(
                 (
-                    node_from_data(node),
+                    node,
                     level,
                     Outcome(
                         float(fitness),
@@ -144,6 +153,10 @@ def load(
                     ),
                 )
             )
-    except (KeyError, TypeError, ValueError, IndexError) as e:
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as e:
         raise CheckpointError(f"damaged checkpoint: {e}", filename=name) from None
+    except RecursionError:
+        raise CheckpointError(
+            "damaged checkpoint: a tree nested too deeply", filename=name
+        ) from None
     return settings, entries, elapsed

@@ -304,6 +304,27 @@ _SETTING_KEYS = (
 )
 
 
+def _check_types(saved: dict[str, Any], fresh: dict[str, Any], filename: str) -> None:
+    """Each setting of a checkpoint has the type the command line would give it (a damaged or
+    edited checkpoint is a CheckpointError naming the key, not a crash later in the run)."""
+    for key, value in saved.items():
+        expected = fresh.get(key)
+        if expected is None:
+            ok = value is None or isinstance(value, int | float | str)
+        elif isinstance(expected, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(expected, int):
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        elif isinstance(expected, float):
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, type(expected))
+        if not ok:
+            raise checkpoint.CheckpointError(
+                f"damaged checkpoint: setting {key!r} has the wrong type", filename=filename
+            )
+
+
 def _settings_of(options: dict[str, Any]) -> Settings:
     base = Settings()
     slot, full = base.slot_gp, base.full_gp
@@ -489,10 +510,14 @@ def execute(args: argparse.Namespace) -> int:
     elapsed_offset = 0.0
     if args.resume:
         saved, entries, elapsed_offset = checkpoint.load(args.resume)
+        from_command_line = options
         try:
             levels = list(saved["levels"])
             given = saved["options"]
             options = {key: given[key] for key in (*_SETTING_KEYS, "budget") if key in given}
+            _check_types(options, from_command_line, args.resume)
+            if not all(isinstance(level, str) for level in levels):
+                raise TypeError("levels")
             options.setdefault("min_gain", 0.002)
             options.setdefault("curriculum", 0)
             options.setdefault("guard", False)

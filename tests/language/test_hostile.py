@@ -235,3 +235,141 @@ def test_an_empty_json_does_not_replace_a_bt_file(capsys, tmp_path):
     code, _, err = run(capsys, "convert", str(src), "-o", str(out))
     assert_user_error(code, err)
     assert out.read_text() == FORMATTED
+
+
+# -- deep, wide and exponential trees -----------------------------------------------------------
+
+
+def chain(n: int) -> str:
+    lines = ["import platformer"] + [f"tree t{i}: t{i + 1}" for i in range(n)]
+    return "\n".join(lines + [f"tree t{n}: right"]) + "\n"
+
+
+def doubling(n: int, control: str) -> str:
+    lines = ["import platformer"]
+    lines += [f"tree t{i}: {control}(t{i + 1}, t{i + 1})" for i in range(n)]
+    return "\n".join(lines + [f"tree t{n}: right"]) + "\n"
+
+
+def nested(n: int, opener: str, closer: str = "") -> str:
+    return "import platformer\ntree t: " + opener * n + "right" + closer * n + "\n"
+
+
+class Ctx:
+    """The few platformer calls the trees below make."""
+
+    def __init__(self) -> None:
+        self.presses = 0
+
+    def press(self, key) -> object:
+        from btc.status import SUCCESS
+
+        self.presses += 1
+        return SUCCESS
+
+
+def tick(source: str, ctx=None):
+    from btc.stdlib.platformer import vocabulary
+
+    import btc
+
+    tree = btc.compile(source, [vocabulary])
+    return tree, tree.tick(ctx if ctx is not None else Ctx())
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        chain(300),
+        nested(300, "repeat(2) "),
+        nested(300, "sequence*(", ")"),
+        nested(300, "retry(2) not "),
+    ],
+    ids=["chain-300", "repeat-300", "sequence*-300", "retry-not-300"],
+)
+def test_a_few_hundred_levels_compile_and_tick(source):
+    from btc.status import RUNNING, SUCCESS
+
+    ctx = Ctx()
+    tree, status = tick(source, ctx)
+    # repeat(2) over a leaf that succeeds at once is RUNNING until its second success
+    assert status in (SUCCESS, RUNNING) and ctx.presses >= 1
+    tree.halt(Ctx())
+
+
+def test_ten_thousand_nested_memory_sequences_tick():
+    from btc.status import SUCCESS
+
+    ctx = Ctx()
+    tree, status = tick(nested(10_000, "sequence*(", ")"), ctx)
+    assert status is SUCCESS and ctx.presses == 1
+    assert tree.tick(ctx) is SUCCESS and ctx.presses == 2
+
+
+def test_a_long_chain_of_references_checks_and_compiles():
+    from btc.status import SUCCESS
+
+    _, status = tick(chain(5_000))
+    assert status is SUCCESS
+
+
+@pytest.mark.parametrize("control", ["sequence", "sequence*"])
+def test_exponential_expansion_is_a_check_error(capsys, tmp_path, control):
+    path = tmp_path / "dup.bt"
+    path.write_text(doubling(16, control))
+    assert len(path.read_bytes()) < 600
+    code, _, err = run(capsys, "check", str(path))
+    assert code == 1 and "expands to" in err, err
+    level = tmp_path / "l.yaml"
+    level.write_text(MAP)
+    code, _, err = run(capsys, "run", str(path), str(level), "--max-ticks", "2")
+    assert code == 2 and "expands to" in err, err
+
+
+def test_modest_sharing_is_allowed():
+    from btc.status import SUCCESS
+
+    _, status = tick(doubling(8, "sequence*"))  # 255 instances of state
+    assert status is SUCCESS
+
+
+@pytest.mark.parametrize("fmt", ["json", "bt"])
+def test_ten_thousand_deep_trees_convert_both_ways(tmp_path, fmt, capsys):
+    src = tmp_path / "deep.bt"
+    src.write_text(nested(10_000, "sequence(", ")"))
+    out = tmp_path / "deep.json"
+    code, _, err = run(capsys, "convert", str(src), "-o", str(out))
+    assert code == 0, err
+    back = tmp_path / f"back.{fmt}"
+    code, _, err = run(capsys, "convert", str(out), "-o", str(back))
+    assert code == 0, err
+
+
+def test_stats_and_render_of_a_deep_tree_are_linear(tmp_path, capsys):
+    src = tmp_path / "deep.bt"
+    src.write_text(nested(10_000, "sequence(", ")"))
+    code, out, err = run(capsys, "stats", str(src), "--json")
+    assert code == 0, err
+    import json
+
+    assert json.loads(out)["nodes"] == 10_001
+    dot = tmp_path / "deep.dot"
+    code, _, err = run(capsys, "render", str(src), "-o", str(dot))
+    assert code == 0, err
+    # Address ids would make this ~100 MB (the sum of 10,000 depths); serial ids keep it small.
+    assert dot.stat().st_size < 2_000_000
+
+
+def test_render_expand_of_a_long_chain(tmp_path, capsys):
+    src = tmp_path / "chain.bt"
+    src.write_text(chain(3_000))
+    dot = tmp_path / "chain.dot"
+    code, _, err = run(capsys, "render", str(src), "--expand", "-o", str(dot))
+    assert code == 0, err
+
+
+def test_a_long_string_literal_parses(tmp_path, capsys):
+    src = tmp_path / "s.bt"
+    src.write_text('tree main: say("' + "a" * 1_000_000 + '")\n')
+    code, out, err = run(capsys, "fmt", str(src))
+    assert code == 0 and len(out) > 1_000_000, err

@@ -1,0 +1,125 @@
+"""Hostile and huge inputs through every command: seconds and peak memory (issue 13).
+
+Each row runs one ``btc`` command in a fresh process (``python -m btc``) on one input and
+prints its wall time, peak resident memory (``ru_maxrss`` of the child) and exit code.  Inputs:
+
+- 1 KB hostile files of each format: an exponentially shared tree (refused by check), a YAML
+  level of nested aliases, a deeply nested JSON, a checkpoint of nested lists; the targets are
+  < 1 s and < 100 MB each;
+- a 10,000-deep tree (``sequence*`` nested), a chain of 10,000 tree references and a
+  100,000-wide tree; the target is < 10 s each, memory linear in size.
+
+    python bench/hostile.py [--quick]      # --quick: the 1 KB rows and the 10,000-deep rows
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+LEVEL = ROOT / "examples" / "testbed1.yaml"
+
+
+def doubling(n: int) -> str:
+    lines = ["import platformer"]
+    lines += [f"tree t{i}: sequence*(t{i + 1}, t{i + 1})" for i in range(n)]
+    return "\n".join(lines + [f"tree t{n}: right"]) + "\n"
+
+
+def nested(n: int, opener: str = "sequence*(", closer: str = ")") -> str:
+    return "import platformer\ntree t: " + opener * n + "right" + closer * n + "\n"
+
+
+def chain(n: int) -> str:
+    lines = ["import platformer"] + [f"tree t{i}: t{i + 1}" for i in range(n)]
+    return "\n".join(lines + [f"tree t{n}: right"]) + "\n"
+
+
+def wide(n: int) -> str:
+    return "import platformer\ntree t: sequence(" + ", ".join(["right"] * n) + ")\n"
+
+
+def aliases() -> str:
+    parts = ["&a1 [" + ", ".join(["x"] * 9) + "]"]
+    parts += [f"&a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(2, 10)]
+    return "map_text: |\n  ---\n  M-F\n  XXX\nmario:\n  mode: [" + ", ".join(parts) + "]\n"
+
+
+def child_run(argv: list[str]) -> tuple[float, float, int]:
+    """(seconds, peak MB, exit code) of ``python -m btc ARGV`` in a fresh process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    start = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "btc", *argv], capture_output=True, text=True, timeout=600
+    )
+    seconds = time.perf_counter() - start
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    # ru_maxrss of children is the largest child so far: a row smaller than an earlier one
+    # shows the earlier peak, so rows run smallest first within each group.
+    if "internal error" in done.stderr or "Traceback" in done.stderr:
+        print(done.stderr[-2000:], file=sys.stderr)
+    return seconds, max(peak, before) / 1024, done.returncode
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="1 KB rows and 10,000-deep rows")
+    args = parser.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="btc-hostile-"))
+    files = {
+        "1KB dup.bt": ("dup.bt", doubling(16)),
+        "1KB aliases.yaml": ("aliases.yaml", aliases()),
+        "1KB deep.json": ("deep.json", '{"format":"btc","trees":' + "[" * 500 + "]" * 500 + "}"),
+        "10k deep.bt": ("deep.bt", nested(10_000)),
+        "10k chain.bt": ("chain.bt", chain(10_000)),
+    }
+    if not args.quick:
+        files["100k wide.bt"] = ("wide.bt", wide(100_000))
+    for _, (name, text) in files.items():
+        (tmp / name).write_text(text)
+    out = str(tmp / "out")
+    rows: list[tuple[str, list[str]]] = [
+        ("1KB dup.bt", ["check", "dup.bt"]),
+        ("1KB dup.bt", ["run", "dup.bt", str(LEVEL), "--max-ticks", "5"]),
+        ("1KB dup.bt", ["stats", "dup.bt"]),
+        ("1KB dup.bt", ["render", "dup.bt", "--expand", "-o", out + ".dot"]),
+        ("1KB aliases.yaml", ["run", "dup.bt", "aliases.yaml"]),
+        ("1KB deep.json", ["convert", "deep.json", "-o", out + ".bt"]),
+    ]
+    for label in [k for k in files if not k.startswith("1KB")]:
+        name = files[label][0]
+        rows += [
+            (label, ["check", name]),
+            (label, ["fmt", name]),
+            (label, ["stats", name]),
+            (label, ["render", name, "-o", out + ".dot"]),
+            (label, ["convert", name, "-o", out + ".json"]),
+            (label, ["convert", out + ".json", "-o", out + ".bt"]),
+            (label, ["run", name, str(LEVEL), "--max-ticks", "20"]),
+        ]
+    print(f"{'input':18} {'command':34} {'s':>7} {'peak MB':>8} {'exit':>4}  target")
+    os.chdir(tmp)
+    worst = {}
+    for label, argv in rows:
+        seconds, mb, code = child_run(argv)
+        target = (1.0, 100.0) if label.startswith("1KB") else (10.0, None)
+        ok = seconds < target[0] and (target[1] is None or mb < target[1])
+        shown = " ".join(a if not a.startswith(str(tmp)) else Path(a).name for a in argv)
+        shown = shown.replace(str(LEVEL), "testbed1.yaml")
+        verdict = "ok" if ok else "MISSED"
+        print(f"{label:18} {shown[:34]:34} {seconds:7.2f} {mb:8.0f} {code:4}  {verdict}")
+        worst[label] = max(worst.get(label, 0.0), seconds)
+    print(json.dumps({"worst_seconds": {k: round(v, 2) for k, v in worst.items()}}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
