@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -53,20 +52,24 @@ def aliases() -> str:
     return "map_text: |\n  ---\n  M-F\n  XXX\nmario:\n  mode: [" + ", ".join(parts) + "]\n"
 
 
-def child_run(argv: list[str]) -> tuple[float, float, int]:
-    """(seconds, peak MB, exit code) of ``python -m btc ARGV`` in a fresh process."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+def child_run(argv: list[str]) -> tuple[float, float, float, int]:
+    """(wall seconds, CPU seconds, peak MB, exit code) of ``python -m btc ARGV`` in a fresh
+    process; os.wait4 gives the resource use of that one child (the machine is shared, so CPU
+    time is the steadier figure)."""
     start = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-m", "btc", *argv], capture_output=True, text=True, timeout=600
-    )
-    seconds = time.perf_counter() - start
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    # ru_maxrss of children is the largest child so far: a row smaller than an earlier one
-    # shows the earlier peak, so rows run smallest first within each group.
-    if "internal error" in done.stderr or "Traceback" in done.stderr:
-        print(done.stderr[-2000:], file=sys.stderr)
-    return seconds, max(peak, before) / 1024, done.returncode
+    with tempfile.TemporaryFile() as err:
+        child = subprocess.Popen(
+            [sys.executable, "-m", "btc", *argv], stdout=subprocess.DEVNULL, stderr=err
+        )
+        _, status, usage = os.wait4(child.pid, 0)
+        child.returncode = os.waitstatus_to_exitcode(status)
+        seconds = time.perf_counter() - start
+        err.seek(0)
+        text = err.read().decode("utf-8", "replace")
+    if "internal error" in text or "Traceback" in text:
+        print(text[-2000:], file=sys.stderr)
+    cpu = usage.ru_utime + usage.ru_stime
+    return seconds, cpu, usage.ru_maxrss / 1024, child.returncode
 
 
 def main() -> int:
@@ -105,19 +108,21 @@ def main() -> int:
             (label, ["convert", out + ".json", "-o", out + ".bt"]),
             (label, ["run", name, str(LEVEL), "--max-ticks", "20"]),
         ]
-    print(f"{'input':18} {'command':34} {'s':>7} {'peak MB':>8} {'exit':>4}  target")
+    print(
+        f"{'input':18} {'command':34} {'wall s':>7} {'CPU s':>6} {'peak MB':>8} {'exit':>4}  target"
+    )
     os.chdir(tmp)
     worst = {}
     for label, argv in rows:
-        seconds, mb, code = child_run(argv)
+        seconds, cpu, mb, code = child_run(argv)
         target = (1.0, 100.0) if label.startswith("1KB") else (10.0, None)
-        ok = seconds < target[0] and (target[1] is None or mb < target[1])
+        ok = cpu < target[0] and (target[1] is None or mb < target[1])
         shown = " ".join(a if not a.startswith(str(tmp)) else Path(a).name for a in argv)
         shown = shown.replace(str(LEVEL), "testbed1.yaml")
         verdict = "ok" if ok else "MISSED"
-        print(f"{label:18} {shown[:34]:34} {seconds:7.2f} {mb:8.0f} {code:4}  {verdict}")
-        worst[label] = max(worst.get(label, 0.0), seconds)
-    print(json.dumps({"worst_seconds": {k: round(v, 2) for k, v in worst.items()}}))
+        print(f"{label:18} {shown[:34]:34} {seconds:7.2f} {cpu:6.2f} {mb:8.0f} {code:4}  {verdict}")
+        worst[label] = max(worst.get(label, 0.0), cpu)
+    print(json.dumps({"worst_cpu_seconds": {k: round(v, 2) for k, v in worst.items()}}))
     return 0
 
 

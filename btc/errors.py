@@ -75,7 +75,7 @@ class BTError(Exception):
     def _snippet(self) -> str:
         if self.source is None or self.line is None:
             return ""
-        lines = self.source.splitlines()
+        lines = _lines_of(self.source)
         if not 1 <= self.line <= len(lines):
             return ""
         raw = lines[self.line - 1]
@@ -104,6 +104,20 @@ def _bounded(message: str) -> str:
     if len(message) <= MAX_MESSAGE:
         return message
     return message[: MAX_MESSAGE - 60] + f"... [{len(message):,} characters in all]"
+
+
+_last_split: tuple = (None, ())
+
+
+def _lines_of(source: str) -> list[str] | tuple:
+    """``source.splitlines()``, kept for the last source: 20,000 warnings of one file split it
+    once, not 20,000 times (issue 13: 23 s)."""
+    global _last_split
+    cached, lines = _last_split  # one read: another thread may replace the pair
+    if cached is not source:
+        lines = source.splitlines()
+        _last_split = (source, lines)
+    return lines
 
 
 class BTSyntaxError(BTError):

@@ -26,7 +26,7 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from btc.ast import Control, Decorator, Leaf, Module, Node, Parallel, Sequence, TreeDef
+from btc.ast import Control, Decorator, Leaf, Module, Node, Parallel, Sequence, TreeDef, size
 from btc.errors import BTError
 from btc.files import check_writable, read_text, write_atomic
 from btc.formatter import format_value
@@ -109,6 +109,9 @@ def _quote(text: str) -> str:
 #: Nodes deeper than this in their tree, or whose id would be longer than MAX_ID characters,
 #: get serial ids (``~17``) instead of address ids: they are not coloured by --highlight.
 MAX_ADDRESS = 100
+#: ``--expand`` draws at most max(EXPAND_FACTOR x the nodes of the file, EXPAND_FLOOR) nodes.
+EXPAND_FACTOR = 4
+EXPAND_FLOOR = 10_000
 MAX_ID = 400
 
 
@@ -259,6 +262,10 @@ class _DotWriter:
         self.links: list[str] = []  # cross-cluster edges, written after all clusters
         self.serial = 0  # serial ids of nodes too deep for an address id
         self._recursive: set[str] | None = None
+        #: most nodes drawn (expanding references can multiply a file's size exponentially)
+        self.limit: int | None = None
+        self.filename: str | None = None
+        self.count = 0
 
     def recursive(self) -> set[str]:
         """Trees on a cycle of references (only those can meet themselves while expanding)."""
@@ -332,6 +339,13 @@ class _DotWriter:
                     )
                 )
                 continue
+            self.count += 1
+            if self.limit is not None and self.count > self.limit:
+                raise BTError(
+                    f"--expand would draw more than {self.limit:,} nodes (references expanded "
+                    "at every use); draw without --expand, or one tree with --tree",
+                    filename=self.filename,
+                )
             lines.append(indent + self._node_statement(node, nid, sids, chain))
             if parent is not None:
                 lines.append(f"{indent}{_quote(parent)} -> {_quote(nid)};")
@@ -460,6 +474,10 @@ def to_dot(
         drawn = [first] + [t.name for t in module.trees if t.name != first]
     clustered = set() if expand else set(drawn)
     writer = _DotWriter(kind, trees, norm_statuses, expand, clustered)
+    if expand:
+        source = sum(size(t.body) for t in module.trees)
+        writer.limit = max(EXPAND_FACTOR * source, EXPAND_FLOOR)
+        writer.filename = module.filename
     for name in drawn:
         lines.append(f"  subgraph {_quote('cluster_' + name)} {{")
         lines.append(

@@ -132,8 +132,8 @@ class _Reader:
     def __init__(self, filename: str | None) -> None:
         self.filename = filename
 
-    def fail(self, path: str, message: str) -> BTJSONError:
-        return BTJSONError(message, filename=self.filename, key=path or "(top)")
+    def fail(self, path: _Path | str, message: str) -> BTJSONError:
+        return BTJSONError(message, filename=self.filename, key=str(path) or "(top)")
 
     def obj(self, value: Any, path: str, required: set[str], optional: Iterable[str] = ()) -> dict:
         optional = set(optional)
@@ -188,18 +188,21 @@ class _Reader:
         out = []
         for i, a in enumerate(self.array(value, path)):
             if isinstance(a, dict):
-                key = self.name(self.obj(a, f"{path}[{i}]", {"ref"})["ref"], f"{path}[{i}].ref")
+                key = self.name(
+                    self.obj(a, _Path(path, f"[{i}]"), {"ref"})["ref"],
+                    _Path(_Path(path, f"[{i}]"), ".ref"),
+                )
                 out.append(Ref(key))
                 continue
             if isinstance(a, float) and not math.isfinite(a):
-                raise self.fail(f"{path}[{i}]", "arguments must be finite numbers")
+                raise self.fail(_Path(path, f"[{i}]"), "arguments must be finite numbers")
             if not isinstance(a, bool | int | float | str):
                 raise self.fail(
-                    f"{path}[{i}]",
+                    _Path(path, f"[{i}]"),
                     f"an argument must be a number, string or boolean, found {_json_type(a)}",
                 )
             if isinstance(a, str):
-                self.string(a, f"{path}[{i}]")
+                self.string(a, _Path(path, f"[{i}]"))
             out.append(a)
         return tuple(out)
 
@@ -225,7 +228,7 @@ class _Reader:
             if "children" in required:
                 children = self.array(data["children"], _join(p, "children"))
                 for i, c in enumerate(children):
-                    stack.append((c, f"{_join(p, 'children')}[{i}]"))
+                    stack.append((c, _Path(_join(p, "children"), f"[{i}]")))
             elif "child" in required:
                 stack.append((data["child"], _join(p, "child")))
         built: dict[int, Node] = {}
@@ -273,7 +276,7 @@ class _Reader:
             self.obj(item, p, {"name", "root"}, {"params"})
             name = self.name(item["name"], _join(p, "name"))
             params = tuple(
-                self.name(x, f"{_join(p, 'params')}[{j}]")
+                self.name(x, _Path(_join(p, "params"), f"[{j}]"))
                 for j, x in enumerate(self.array(item.get("params", []), _join(p, "params")))
             )
             if name in seen:
@@ -292,7 +295,32 @@ _NODE_KEYS: dict[str, tuple[set[str], set[str]]] = {
 }
 
 
-def _join(path: str, key: str) -> str:
+class _Path:
+    """A JSON path as a linked list, written out only for an error: building the string of
+    every node's path costs the sum of all depths (a 10,000-deep tree: 580 MB, issue 13)."""
+
+    __slots__ = ("parent", "segment")
+
+    def __init__(self, parent: _Path | str, segment: str) -> None:
+        self.parent = parent
+        self.segment = segment
+
+    def __str__(self) -> str:
+        parts = []
+        p: _Path | str = self
+        while isinstance(p, _Path):
+            parts.append(p.segment)
+            p = p.parent
+        parts.append(p)
+        return "".join(reversed(parts))
+
+    def __bool__(self) -> bool:
+        return True
+
+
+def _join(path: _Path | str, key: str) -> _Path | str:
+    if isinstance(path, _Path):
+        return _Path(path, "." + key)
     return f"{path}.{key}" if path else key
 
 
