@@ -79,6 +79,7 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="btc-hostile-"))
     files = {
         "1KB dup.bt": ("dup.bt", doubling(16)),
+        "plain tree": ("ok.bt", "import platformer\ntree main: right\n"),
         "1KB aliases.yaml": ("aliases.yaml", aliases()),
         "1KB deep.json": ("deep.json", '{"format":"btc","trees":' + "[" * 500 + "]" * 500 + "}"),
         "10k deep.bt": ("deep.bt", nested(10_000)),
@@ -94,10 +95,10 @@ def main() -> int:
         ("1KB dup.bt", ["run", "dup.bt", str(LEVEL), "--max-ticks", "5"]),
         ("1KB dup.bt", ["stats", "dup.bt"]),
         ("1KB dup.bt", ["render", "dup.bt", "--expand", "-o", out + ".dot"]),
-        ("1KB aliases.yaml", ["run", "dup.bt", "aliases.yaml"]),
+        ("1KB aliases.yaml", ["run", "ok.bt", "aliases.yaml"]),
         ("1KB deep.json", ["convert", "deep.json", "-o", out + ".bt"]),
     ]
-    for label in [k for k in files if not k.startswith("1KB")]:
+    for label in [k for k in files if not k.startswith(("1KB", "plain"))]:
         name = files[label][0]
         rows += [
             (label, ["check", name]),
