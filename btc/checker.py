@@ -233,7 +233,8 @@ class _Checker:
             return  # already loaded (diamond or cycle of imports): trees are not doubled
         seen.add(key)
         if not path.is_file():
-            self.report(f'import "{imp.target}": no such file ({path})', imp, module)
+            what = "not a regular file" if path.exists() else "no such file"
+            self.report(f'import "{imp.target}": {what} ({path})', imp, module)
             return
         try:
             imported = parse_file(path)

@@ -30,6 +30,7 @@ code at all, so plain-function trees tick as fast as before lifecycles existed.
 
 from __future__ import annotations
 
+import ast as pyast
 import builtins
 import itertools
 import linecache
@@ -1018,7 +1019,7 @@ class Blueprint:
         filename = f"<btc {program.module.filename or 'string'}:{program.root.name}{traced}>"
         self.filename = filename
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
-        self.code = deep_call(builtins.compile, self.source, filename, "exec")
+        self.codes = deep_call(_compile_source, self.source, filename)
 
     def locate(self, error: BaseException) -> tuple[Place, Any] | None:
         """The leaf an exception raised in this tree's code came from, found from where the
@@ -1096,7 +1097,8 @@ class Blueprint:
         ns.update(self.names)
         for name, factory in self.factories.items():
             ns[name] = factory(blackboard) if name.startswith("_P") else factory()
-        exec(self.code, ns)
+        for code in self.codes:
+            exec(code, ns)
         return ns
 
 
@@ -1221,6 +1223,32 @@ def program_svg(program: Program) -> str | None:
         return to_svg(program.module, kinds=program.kind)
     except Exception:  # no dot binary: Jupyter falls back to repr
         return None
+
+
+#: Generated sources longer than this many lines are compiled a piece at a time: CPython's
+#: compiler holds the whole module's AST and symbol tables at once (a 10,000-deep tree's 150,000
+#: lines peaked at 546 MB), and smaller modules also compile faster.
+CHUNK_LINES = 4_000
+
+
+def _compile_source(source: str, filename: str) -> list[Any]:
+    """Code objects that, executed in order in one namespace, define the generated functions.
+    Pieces are cut before top-level lines and keep their line numbers (tracebacks locate
+    leaves by line, :meth:`Blueprint.locate`)."""
+    lines = source.splitlines(True)
+    if len(lines) <= CHUNK_LINES:
+        return [builtins.compile(source, filename, "exec")]
+    codes = []
+    start = 0
+    while start < len(lines):
+        end = min(start + CHUNK_LINES, len(lines))
+        while end < len(lines) and not lines[end].startswith("def "):
+            end += 1
+        tree = pyast.parse("".join(lines[start:end]), filename)
+        pyast.increment_lineno(tree, start)
+        codes.append(builtins.compile(tree, filename, "exec"))
+        start = end
+    return codes
 
 
 def _segment(source: str, tb: Any) -> str:

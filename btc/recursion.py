@@ -46,7 +46,8 @@ def deep_call(fn: Callable[..., T], *args, depth: int | None = None, **kwargs) -
         old_size = threading.stack_size()
         threading.stack_size(_STACK_BYTES)
         try:
-            thread = threading.Thread(target=target, name="btc-deep")
+            # daemon: Ctrl-C or SIGTERM in the caller must not wait for the work to finish
+            thread = threading.Thread(target=target, name="btc-deep", daemon=True)
             thread.start()
         finally:
             threading.stack_size(old_size)

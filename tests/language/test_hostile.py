@@ -373,3 +373,24 @@ def test_a_long_string_literal_parses(tmp_path, capsys):
     src.write_text('tree main: say("' + "a" * 1_000_000 + '")\n')
     code, out, err = run(capsys, "fmt", str(src))
     assert code == 0 and len(out) > 1_000_000, err
+
+
+def test_big_generated_sources_compile_in_pieces_and_still_locate_errors():
+    import btc
+
+    v = btc.Vocabulary("v")
+
+    @v.action
+    def ok(ctx) -> btc.Status:
+        return btc.SUCCESS
+
+    @v.action
+    def boom(ctx) -> btc.Status:
+        raise ValueError("kaboom")
+
+    src = "tree main:\n    sequence:\n" + "        ok\n" * 6000 + "        boom\n"
+    tree = btc.compile(src, [v])
+    assert len(tree.blueprint.codes) > 1
+    with pytest.raises(btc.BTRuntimeError, match="boom") as info:
+        tree.tick(None)
+    assert (info.value.line, info.value.column) == (6003, 9)
