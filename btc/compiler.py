@@ -30,7 +30,6 @@ code at all, so plain-function trees tick as fast as before lifecycles existed.
 
 from __future__ import annotations
 
-import ast as pyast
 import builtins
 import itertools
 import linecache
@@ -1238,15 +1237,17 @@ def _compile_source(source: str, filename: str) -> list[Any]:
     lines = source.splitlines(True)
     if len(lines) <= CHUNK_LINES:
         return [builtins.compile(source, filename, "exec")]
+    # At most ~20 pieces, each padded with the newlines before it (the tokenizer skips them
+    # fast; going through ast.parse + increment_lineno instead is 4x slower than one compile).
+    size = max(CHUNK_LINES, len(lines) // 20)
     codes = []
     start = 0
     while start < len(lines):
-        end = min(start + CHUNK_LINES, len(lines))
+        end = min(start + size, len(lines))
         while end < len(lines) and not lines[end].startswith("def "):
             end += 1
-        tree = pyast.parse("".join(lines[start:end]), filename)
-        pyast.increment_lineno(tree, start)
-        codes.append(builtins.compile(tree, filename, "exec"))
+        piece = "\n" * start + "".join(lines[start:end])
+        codes.append(builtins.compile(piece, filename, "exec"))
         start = end
     return codes
 
