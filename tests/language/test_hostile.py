@@ -394,3 +394,29 @@ def test_big_generated_sources_compile_in_pieces_and_still_locate_errors():
     with pytest.raises(btc.BTRuntimeError, match="boom") as info:
         tree.tick(None)
     assert (info.value.line, info.value.column) == (6003, 9)
+
+
+@pytest.mark.parametrize("flag", ["--log", "--checkpoint", "-o"])
+def test_learn_checks_every_output_before_learning(capsys, tmp_path, flag):
+    level = tmp_path / "l.yaml"
+    level.write_text(MAP)
+    paths = {"-o": str(tmp_path / "out.bt")}
+    paths[flag] = str(tmp_path / "missing" / "x")
+    argv = ["learn", str(level), "--budget", "50", "--workers", "1", "-q"]
+    for key, value in paths.items():
+        argv += [key, value]
+    code, _, err = run(capsys, *argv)
+    assert_user_error(code, err)
+    assert "folder does not exist" in err
+    assert not (tmp_path / "out.bt").exists()
+
+
+def test_run_checks_the_gif_path_first(capsys, tmp_path):
+    level = tmp_path / "l.yaml"
+    level.write_text(MAP)
+    tree = tmp_path / "t.bt"
+    tree.write_text("import platformer\ntree main: right\n")
+    (tmp_path / "g.gif").mkdir()
+    code, _, err = run(capsys, "run", str(tree), str(level), "--gif", str(tmp_path / "g.gif"))
+    assert_user_error(code, err)
+    assert "directory" in err
