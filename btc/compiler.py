@@ -61,6 +61,9 @@ __all__ = ["compile", "Tree", "Blueprint", "compile_program"]
 MAX_LEVEL = 30
 #: Deepest boolean expression (parentheses) generated inline.
 MAX_EXPR_DEPTH = 24
+#: Expanded depth past which ticks and halts run on a big stack (btc.recursion.deep_call); the
+#: calling thread keeps ~800 frames of Python's default limit of 1,000 for the caller.
+DEEP_TICK = 150
 #: Most leaves in one inline boolean expression.
 MAX_EXPR_LEAVES = 4000
 
@@ -999,8 +1002,13 @@ class Blueprint:
         self.program = program
         self.traced = trace
         gen = _TracedGenerator(program) if trace else _Generator(program, inline)
-        depth = max(ast.depth(t.body) for t in program.trees.values())
-        self.source = deep_call(gen.generate, depth=depth // 4)
+        # The depth with references expanded (a chain of 10,000 one-node trees is 10,000 deep);
+        # generating costs several Python frames per level, ticking about one.
+        depth = max([program.expanded[2]] + [ast.depth(t.body) for t in program.trees.values()])
+        self.depth = depth
+        #: Ticks recurse about once per level: past this they run on a big stack.
+        self.deep = depth > DEEP_TICK
+        self.source = deep_call(gen.generate, depth=depth * 8)
         self.slots = gen.slots
         self.descriptions = gen.descriptions
         self.names = gen.names
@@ -1010,7 +1018,7 @@ class Blueprint:
         filename = f"<btc {program.module.filename or 'string'}:{program.root.name}{traced}>"
         self.filename = filename
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
-        self.code = deep_call(builtins.compile, self.source, filename, "exec")
+        self.codes = deep_call(_compile_source, self.source, filename)
 
     def locate(self, error: BaseException) -> tuple[Place, Any] | None:
         """The leaf an exception raised in this tree's code came from, found from where the
@@ -1088,7 +1096,8 @@ class Blueprint:
         ns.update(self.names)
         for name, factory in self.factories.items():
             ns[name] = factory(blackboard) if name.startswith("_P") else factory()
-        exec(self.code, ns)
+        for code in self.codes:
+            exec(code, ns)
         return ns
 
 
@@ -1109,6 +1118,14 @@ class Tree:
         self.last_record: Any = None
         # The generated function itself: no wrapper between the caller and the tree.
         self.tick: Callable[[Any], Status] = self._ns["_tick"]
+        self._raw_tick = self._ns["_tick"]
+        self._raw_halt = self._ns["_halt"]
+        if blueprint.deep:
+            # A tree thousands of levels deep: its generated functions nest about once per
+            # level, beyond the recursion limit of the calling thread.
+            raw_tick, raw_halt = self._raw_tick, self._raw_halt
+            self._raw_tick = self.tick = lambda ctx: deep_call(raw_tick, ctx)
+            self._raw_halt = lambda ctx: deep_call(raw_halt, ctx)
         if blueprint.traced:
             self.tick = self._traced_tick
 
@@ -1134,7 +1151,7 @@ class Tree:
         ns = self._ns
         ns["_rec"] = statuses = {}
         ns["_halted"] = halted = []
-        status = ns["_tick"](ctx)
+        status = self._raw_tick(ctx)
         self._ticks += 1
         self.last_record = record = TickRecord(self._ticks, status, statuses, halted)
         for observer in self._observers:
@@ -1166,12 +1183,12 @@ class Tree:
     def halt(self, ctx: Any = None) -> None:
         """Halt the nodes that are RUNNING, as a parent halts a child it stops ticking."""
         if not self.blueprint.traced:
-            self._ns["_halt"](ctx)
+            self._raw_halt(ctx)
             return
         from btc.trace import TickRecord
 
         self._ns["_halted"] = halted = []
-        self._ns["_halt"](ctx)
+        self._raw_halt(ctx)
         record = TickRecord(self._ticks, None, {}, halted)
         for observer in self._observers:
             observer(record)
@@ -1205,6 +1222,34 @@ def program_svg(program: Program) -> str | None:
         return to_svg(program.module, kinds=program.kind)
     except Exception:  # no dot binary: Jupyter falls back to repr
         return None
+
+
+#: Generated sources longer than this many lines are compiled a piece at a time: CPython's
+#: compiler holds the whole module's AST and symbol tables at once (a 10,000-deep tree's 150,000
+#: lines peaked at 546 MB), and smaller modules also compile faster.
+CHUNK_LINES = 4_000
+
+
+def _compile_source(source: str, filename: str) -> list[Any]:
+    """Code objects that, executed in order in one namespace, define the generated functions.
+    Pieces are cut before top-level lines and keep their line numbers (tracebacks locate
+    leaves by line, :meth:`Blueprint.locate`)."""
+    lines = source.splitlines(True)
+    if len(lines) <= CHUNK_LINES:
+        return [builtins.compile(source, filename, "exec")]
+    # At most ~20 pieces, each padded with the newlines before it (the tokenizer skips them
+    # fast; going through ast.parse + increment_lineno instead is 4x slower than one compile).
+    size = max(CHUNK_LINES, len(lines) // 20)
+    codes = []
+    start = 0
+    while start < len(lines):
+        end = min(start + size, len(lines))
+        while end < len(lines) and not lines[end].startswith("def "):
+            end += 1
+        piece = "\n" * start + "".join(lines[start:end])
+        codes.append(builtins.compile(piece, filename, "exec"))
+        start = end
+    return codes
 
 
 def _segment(source: str, tb: Any) -> str:

@@ -68,14 +68,14 @@ class BTError(Exception):
         head = f"{where}: {self.severity}: "
         if self.key is not None and self.line is None and self.key not in self.message:
             head += f"key '{self.key}': "
-        text = head + self.message
+        text = head + _bounded(self.message)
         snippet = self._snippet()
         return text + ("\n" + snippet if snippet else "")
 
     def _snippet(self) -> str:
         if self.source is None or self.line is None:
             return ""
-        lines = self.source.splitlines()
+        lines = _lines_of(self.source)
         if not 1 <= self.line <= len(lines):
             return ""
         raw = lines[self.line - 1]
@@ -92,7 +92,32 @@ class BTError(Exception):
         return f"    {prefix}{shown}\n    {' ' * (len(prefix) + caret_at)}{'^' * max(1, width)}"
 
     def __str__(self) -> str:
-        return f"{self.location()}: {self.message}"
+        return f"{self.location()}: {_bounded(self.message)}"
+
+
+#: Longest message printed: a message that quotes input (a name, a value) must not echo a
+#: 200 kB string back.
+MAX_MESSAGE = 600
+
+
+def _bounded(message: str) -> str:
+    if len(message) <= MAX_MESSAGE:
+        return message
+    return message[: MAX_MESSAGE - 60] + f"... [{len(message):,} characters in all]"
+
+
+_last_split: tuple = (None, ())
+
+
+def _lines_of(source: str) -> list[str] | tuple:
+    """``source.splitlines()``, kept for the last source: 20,000 warnings of one file split it
+    once, not 20,000 times (issue 13: 23 s)."""
+    global _last_split
+    cached, lines = _last_split  # one read: another thread may replace the pair
+    if cached is not source:
+        lines = source.splitlines()
+        _last_split = (source, lines)
+    return lines
 
 
 class BTSyntaxError(BTError):

@@ -9,7 +9,9 @@ box linked to that tree's cluster, or, with ``expand=True``, the referenced body
 
 Node ids are ``TREE:ADDRESS`` (the address is the child indices joined by ``.``, empty for the
 tree's body), the ids ``btc run --json --trace`` uses, so a trace colours a picture directly and
-the DOT text is the same on every run (the golden tests rely on it).
+the DOT text is the same on every run (the golden tests rely on it).  Nodes deeper than
+:data:`MAX_ADDRESS` levels get serial ids (``~17``), so that a 10,000-deep tree draws in linear
+time and space; --highlight does not colour them.
 
     btc render mario.bt -o mario.svg --highlight run.json --tick 120
 """
@@ -24,9 +26,9 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from btc.ast import Control, Decorator, Leaf, Module, Node, Parallel, Sequence, TreeDef
+from btc.ast import Control, Decorator, Leaf, Module, Node, Parallel, Sequence, TreeDef, size
 from btc.errors import BTError
-from btc.files import read_text, write_atomic
+from btc.files import check_writable, read_text, write_atomic
 from btc.formatter import format_value
 from btc.kinds import leaf_kinds
 from btc.status import Status
@@ -102,6 +104,15 @@ def _quote(text: str) -> str:
     # backslash escapes (\n, \l, \N, ...) in labels, so a literal backslash is doubled.
     text = text.replace("\\", "\\\\").replace('"', '\\"')
     return '"' + text.replace("\n", "\\n").replace("\r", "\\r") + '"'
+
+
+#: Nodes deeper than this in their tree, or whose id would be longer than MAX_ID characters,
+#: get serial ids (``~17``) instead of address ids: they are not coloured by --highlight.
+MAX_ADDRESS = 100
+#: ``--expand`` draws at most max(EXPAND_FACTOR x the nodes of the file, EXPAND_FLOOR) nodes.
+EXPAND_FACTOR = 4
+EXPAND_FLOOR = 10_000
+MAX_ID = 400
 
 
 def node_id(tree: str, address: Iterable[int]) -> str:
@@ -213,13 +224,23 @@ def _reachable(module: Module, start: str, kind: Callable[[str], str | None]) ->
     """Trees reachable from ``start`` by references, ``start`` first, in discovery order."""
     trees = {t.name: t for t in module.trees}
     seen = [start]
+    known = {start}
     i = 0
     while i < len(seen):
         for name in _references(trees[seen[i]].body, kind):
-            if name in trees and name not in seen:
+            if name in trees and name not in known:
                 seen.append(name)
+                known.add(name)
         i += 1
     return seen
+
+
+def _chain(chain: tuple | None) -> Iterable[tuple[str, str]]:
+    """The (tree, top DOT id) pairs of an expansion chain, innermost first.  A chain is a linked
+    list ``(tree, top, outer)``, so entering a tree costs O(1), not a copy of the chain."""
+    while chain is not None:
+        yield chain[0], chain[1]
+        chain = chain[2]
 
 
 class _DotWriter:
@@ -239,6 +260,35 @@ class _DotWriter:
         self.expand = expand
         self.clustered = clustered  # trees drawn as clusters (reference targets)
         self.links: list[str] = []  # cross-cluster edges, written after all clusters
+        self.serial = 0  # serial ids of nodes too deep for an address id
+        self._recursive: set[str] | None = None
+        #: most nodes drawn (expanding references can multiply a file's size exponentially)
+        self.limit: int | None = None
+        self.filename: str | None = None
+        self.count = 0
+
+    def recursive(self) -> set[str]:
+        """Trees on a cycle of references (only those can meet themselves while expanding)."""
+        if self._recursive is None:
+            import networkx as nx
+
+            graph = nx.DiGraph()
+            for name, t in self.trees.items():
+                graph.add_node(name)
+                for target in _references(t.body, self.kind):
+                    if target in self.trees:
+                        graph.add_edge(name, target)
+            self._recursive = {
+                n
+                for component in nx.strongly_connected_components(graph)
+                for n in component
+                if len(component) > 1 or graph.has_edge(n, n)
+            }
+        return self._recursive
+
+    def _serial(self) -> str:
+        self.serial += 1
+        return f"~{self.serial}"
 
     def _style(self, base: str, *ids: str) -> str:
         """Style attributes: ``base`` is the node's own style (``""``, ``"rounded,dashed"``);
@@ -258,7 +308,7 @@ class _DotWriter:
         # Each entry: node, DOT id, status ids (the tree-local id first), address in its own
         # tree, parent's DOT id, expansion chain ((tree, top DOT id), ...), its own tree.
         stack: list[tuple[Node, str, tuple[str, ...], tuple[int, ...], str | None, tuple, str]]
-        stack = [(body, top, (top,), (), None, ((tree_name, top),), tree_name)]
+        stack = [(body, top, (top,), (), None, (tree_name, top, None), tree_name)]
         while stack:
             node, nid, sids, address, parent, chain, local_tree = stack.pop()
             if (
@@ -266,12 +316,16 @@ class _DotWriter:
                 and isinstance(node, Leaf)
                 and self.kind(node.name) == "tree"
                 and node.name in self.trees
-                and node.name not in {name for name, _ in chain}
+                and not (
+                    node.name in self.recursive() and any(n == node.name for n, _ in _chain(chain))
+                )
             ):
                 # Draw the referenced body in place; its nodes take the referenced tree's
                 # local ids for statuses, and a prefix keeps their DOT ids unique.
                 inner = node.name
                 inner_top = f"{nid}>{node_id(inner, ())}"
+                if len(inner_top) > MAX_ID:  # a long chain of expansions: keep ids short
+                    inner_top = self._serial()
                 stack.append(
                     (
                         self.trees[inner].body,
@@ -280,23 +334,39 @@ class _DotWriter:
                         (node_id(inner, ()), *sids),
                         (),
                         parent,
-                        chain + ((inner, inner_top),),
+                        (inner, inner_top, chain),
                         inner,
                     )
                 )
                 continue
+            self.count += 1
+            if self.limit is not None and self.count > self.limit:
+                raise BTError(
+                    f"--expand would draw more than {self.limit:,} nodes (references expanded "
+                    "at every use); draw without --expand, or one tree with --tree",
+                    filename=self.filename,
+                )
             lines.append(indent + self._node_statement(node, nid, sids, chain))
             if parent is not None:
                 lines.append(f"{indent}{_quote(parent)} -> {_quote(nid)};")
-            prefix = nid[: len(nid) - len(sids[0])]
+            prefix = nid[: len(nid) - len(sids[0])] if nid.endswith(sids[0]) else None
             children = node.children
             for i in range(len(children) - 1, -1, -1):
-                child_address = address + (i,)
-                child_sid = node_id(local_tree, child_address)
+                if address is not None and len(address) < MAX_ADDRESS and prefix is not None:
+                    child_address: tuple[int, ...] | None = address + (i,)
+                    child_sid = node_id(local_tree, child_address)
+                    child_nid = prefix + child_sid
+                    if len(child_nid) > MAX_ID:
+                        child_nid = child_sid = self._serial()
+                else:
+                    # Deeper than MAX_ADDRESS: a serial id, so that the picture stays linear in
+                    # the size of the tree (address ids of a 10,000-deep tree add up to 100 MB).
+                    child_address = None
+                    child_nid = child_sid = self._serial()
                 stack.append(
                     (
                         children[i],
-                        prefix + child_sid,
+                        child_nid,
                         (child_sid,),
                         child_address,
                         nid,
@@ -332,7 +402,7 @@ class _DotWriter:
         raise TypeError(f"cannot draw a {type(node).__name__} inside a tree")
 
     def _link(self, name: str, nid: str, chain: tuple) -> None:
-        for tree_name, top in chain:
+        for tree_name, top in _chain(chain) if name in self.recursive() else ():
             if tree_name == name:  # a recursive reference met while expanding: point back
                 self.links.append(
                     f"  {_quote(nid)} -> {_quote(top)} [style=dashed, arrowhead=vee,"
@@ -404,6 +474,10 @@ def to_dot(
         drawn = [first] + [t.name for t in module.trees if t.name != first]
     clustered = set() if expand else set(drawn)
     writer = _DotWriter(kind, trees, norm_statuses, expand, clustered)
+    if expand:
+        source = sum(size(t.body) for t in module.trees)
+        writer.limit = max(EXPAND_FACTOR * source, EXPAND_FLOOR)
+        writer.filename = module.filename
     for name in drawn:
         lines.append(f"  subgraph {_quote('cluster_' + name)} {{")
         lines.append(
@@ -495,6 +569,7 @@ def execute(args: argparse.Namespace) -> int:
 
     if args.tick is not None and args.highlight is None:
         raise BTError("--tick needs --highlight RUN.json")
+    check_writable(args.output)
     module = load(args.file)
     statuses = None
     if args.highlight is not None:

@@ -34,8 +34,10 @@ from btc.ast import (
     Ref,
     Sequence,
     TreeDef,
+    depth,
 )
 from btc.errors import BTError
+from btc.recursion import deep_call
 
 __all__ = ["FORMAT", "VERSION", "to_json", "from_json", "module_to_data", "data_to_module"]
 
@@ -100,16 +102,26 @@ def module_to_data(module: Module) -> dict[str, Any]:
     return {"format": FORMAT, "version": VERSION, "imports": imports, "trees": trees}
 
 
+#: Trees deeper than this are written on one line (indentation is quadratic in depth).
+MAX_INDENTED_DEPTH = 100
+
+
 def to_json(module: Module | Node, *, indent: int | None = 2) -> str:
     """The JSON text of a module (a lone tree or node is wrapped as a one-tree module)."""
     if not isinstance(module, Module):
         body = module if not isinstance(module, TreeDef) else module.body
         name = module.name if isinstance(module, TreeDef) else "main"
         module = Module((), (TreeDef(name, body),))
-    return (
-        json.dumps(module_to_data(module), indent=indent, ensure_ascii=False, allow_nan=False)
-        + "\n"
-    )
+    data = module_to_data(module)
+    if indent is not None and any(depth(t.body) > MAX_INDENTED_DEPTH for t in module.trees):
+        # Indentation grows with depth: a 10,000-deep tree would be ~100 MB of spaces.
+        indent = None
+    # json.dumps recurses once per level: deep trees are written on a big stack.
+    try:
+        text = deep_call(json.dumps, data, indent=indent, ensure_ascii=False, allow_nan=False)
+    except RecursionError:
+        raise BTJSONError("the tree is nested too deeply to write as JSON") from None
+    return text + "\n"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -120,8 +132,8 @@ class _Reader:
     def __init__(self, filename: str | None) -> None:
         self.filename = filename
 
-    def fail(self, path: str, message: str) -> BTJSONError:
-        return BTJSONError(message, filename=self.filename, key=path or "(top)")
+    def fail(self, path: _Path | str, message: str) -> BTJSONError:
+        return BTJSONError(message, filename=self.filename, key=str(path) or "(top)")
 
     def obj(self, value: Any, path: str, required: set[str], optional: Iterable[str] = ()) -> dict:
         optional = set(optional)
@@ -139,12 +151,22 @@ class _Reader:
     def string(self, value: Any, path: str) -> str:
         if not isinstance(value, str):
             raise self.fail(path, f"expected a string, found {_json_type(value)}")
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:  # a lone surrogate (\\ud800): no file can hold it
+            raise self.fail(path, "the string holds a lone surrogate (not Unicode text)") from None
         return value
 
     def name(self, value: Any, path: str) -> str:
+        from btc.parser import is_name
+
         text = self.string(value, path)
-        if not text.isidentifier():
-            raise self.fail(path, f"{text!r} is not a valid name")
+        if not is_name(text):
+            shown = text if len(text) <= 60 else text[:60] + "..."
+            raise self.fail(
+                path,
+                f"{shown!r} is not a valid name (letters A-Z, digits and _, not a keyword)",
+            )
         return text
 
     def boolean(self, value: Any, path: str) -> bool:
@@ -166,16 +188,21 @@ class _Reader:
         out = []
         for i, a in enumerate(self.array(value, path)):
             if isinstance(a, dict):
-                key = self.name(self.obj(a, f"{path}[{i}]", {"ref"})["ref"], f"{path}[{i}].ref")
+                key = self.name(
+                    self.obj(a, _Path(path, f"[{i}]"), {"ref"})["ref"],
+                    _Path(_Path(path, f"[{i}]"), ".ref"),
+                )
                 out.append(Ref(key))
                 continue
             if isinstance(a, float) and not math.isfinite(a):
-                raise self.fail(f"{path}[{i}]", "arguments must be finite numbers")
+                raise self.fail(_Path(path, f"[{i}]"), "arguments must be finite numbers")
             if not isinstance(a, bool | int | float | str):
                 raise self.fail(
-                    f"{path}[{i}]",
+                    _Path(path, f"[{i}]"),
                     f"an argument must be a number, string or boolean, found {_json_type(a)}",
                 )
+            if isinstance(a, str):
+                self.string(a, _Path(path, f"[{i}]"))
             out.append(a)
         return tuple(out)
 
@@ -201,7 +228,7 @@ class _Reader:
             if "children" in required:
                 children = self.array(data["children"], _join(p, "children"))
                 for i, c in enumerate(children):
-                    stack.append((c, f"{_join(p, 'children')}[{i}]"))
+                    stack.append((c, _Path(_join(p, "children"), f"[{i}]")))
             elif "child" in required:
                 stack.append((data["child"], _join(p, "child")))
         built: dict[int, Node] = {}
@@ -249,7 +276,7 @@ class _Reader:
             self.obj(item, p, {"name", "root"}, {"params"})
             name = self.name(item["name"], _join(p, "name"))
             params = tuple(
-                self.name(x, f"{_join(p, 'params')}[{j}]")
+                self.name(x, _Path(_join(p, "params"), f"[{j}]"))
                 for j, x in enumerate(self.array(item.get("params", []), _join(p, "params")))
             )
             if name in seen:
@@ -268,7 +295,32 @@ _NODE_KEYS: dict[str, tuple[set[str], set[str]]] = {
 }
 
 
-def _join(path: str, key: str) -> str:
+class _Path:
+    """A JSON path as a linked list, written out only for an error: building the string of
+    every node's path costs the sum of all depths (a 10,000-deep tree: 580 MB, issue 13)."""
+
+    __slots__ = ("parent", "segment")
+
+    def __init__(self, parent: _Path | str, segment: str) -> None:
+        self.parent = parent
+        self.segment = segment
+
+    def __str__(self) -> str:
+        parts = []
+        p: _Path | str = self
+        while isinstance(p, _Path):
+            parts.append(p.segment)
+            p = p.parent
+        parts.append(p)
+        return "".join(reversed(parts))
+
+    def __bool__(self) -> bool:
+        return True
+
+
+def _join(path: _Path | str, key: str) -> _Path | str:
+    if isinstance(path, _Path):
+        return _Path(path, "." + key)
     return f"{path}.{key}" if path else key
 
 
@@ -298,7 +350,8 @@ def data_to_module(data: Any, filename: str | None = None) -> Module:
 def from_json(text: str, filename: str | None = None) -> Module:
     """The module of a JSON text; malformed JSON and wrong shapes are :class:`BTError`\\ s."""
     try:
-        data = json.loads(text, parse_constant=_reject_constant)
+        # The decoder recurses once per level: on a big stack, so 10,000-deep trees read.
+        data = deep_call(json.loads, text, parse_constant=_reject_constant)
     except json.JSONDecodeError as e:
         raise BTJSONError(
             f"not valid JSON: {e.msg}",
