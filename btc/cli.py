@@ -27,6 +27,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "convert": ("btc.convert", "convert between .bt, BehaviorTree.CPP .xml and .json"),
     "stats": ("btc.graph", "node counts, depth, leaves used and subtree reuse of a .bt file"),
     "run": ("btc.stdlib.platformer.cli", "play a platformer level with a tree"),
+    "play": (
+        "btc.stdlib.platformer.play",
+        "play a platformer level with any agent (planner, key script, tree, keyboard), record it",
+    ),
     "learn": ("btc.stdlib.learner.cli", "learn a tree from play (the paper's greedy + GP method)"),
     "plot": ("btc.stdlib.learner.plot", "draw a learning curve from a --log file"),
 }

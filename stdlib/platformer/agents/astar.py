@@ -1,0 +1,362 @@
+"""A planning agent: A* over key combinations with the forward model.
+
+A port of Robin Baumgarten's A* agent, the winner of the 2009 Mario AI competition, as the
+Mario AI Framework ships it (``src/agents/robinBaumgarten/{AStarTree,SearchNode,Helper}.java``),
+with one deliberate change: the search is bounded by a **node budget** (world simulations per
+tick) instead of the Java agent's 40 ms of wall-clock time, so a run is the same on every
+machine and every run.
+
+The search, as in the Java agent:
+
+- A node is a key combination held for ``repetitions`` (2) ticks after its parent's state.
+  Its state is computed lazily: a node enters the open list with an *estimated* cost, and when
+  it is picked its parent's world is copied (``World.__deepcopy__``, the forward model) and
+  stepped; a node that turns out worse than estimated by more than 0.1 goes back into the list.
+- Cost: the time Mario would still need to reach x = 100000 px at his top speed
+  (``calc_remaining_time``, from his x and horizontal speed), plus ``damage * (1e6 - 100 *
+  depth)`` for getting hurt (1), dying (2) or falling out of the level (5); the open list is
+  ordered by ``cost + 0.9 * ticks elapsed`` (a slight bias to the furthest positions).
+- Children: 10 of the 32 combinations (right / left, with or without speed, with or without
+  jump; jump and speed-jump in place), the jumping ones only where a jump can start or go on
+  (``may_jump`` or ``jump_time > 0``, at the node or its parent).
+- Visited states: a state within 2 px in x and y and 0–4 ticks after an expanded one costs a
+  1500 penalty (the Java linear list, kept here in a grid of 1-px cells).
+- Re-planning: every ``plan_ahead`` (2) ticks the best plan so far is extracted, the real world
+  is simulated ``plan_ahead`` ticks ahead along it, and a new search starts from there; the
+  search goes on between re-plannings, ``budget`` simulations per tick, and stops early once the
+  best node is ``max_right`` (176) px ahead of the search's start.
+
+Ties in the open list are broken by insertion order (the Java agent takes the first of equal
+costs), which makes the whole agent a deterministic function of the level and the budget.
+"""
+
+from __future__ import annotations
+
+import gc
+import heapq
+from typing import Any
+
+from btc.stdlib.platformer.engine import JUMP, LEFT, RIGHT, SPEED
+
+__all__ = ["AStarAgent", "DEFAULT_BUDGET"]
+
+#: Simulated nodes per tick.  Chosen by bench/planner.py (bench/README.md, "Planning agent"): the
+#: largest budget that keeps the agent above 100 ticks of play per second on this machine.
+DEFAULT_BUDGET = 200
+
+_VISITED_PENALTY = 1500.0  # Helper.visitedListPenalty
+_MAX_SPEED = 10.9090909  # Helper.maxMarioSpeed: px/tick at full run (0.6 * 2 / (1 - 0.89))
+_DAMAGE_COST = 1000000.0  # SearchNode.simulatePos
+_DEPTH_DISCOUNT = 100.0
+_ELAPSED_WEIGHT = 0.90  # AStarTree.pickBestPos
+_WORSE_MARGIN = 0.1  # AStarTree.search: "not as good as anticipated"
+_COLLECT_EVERY = 4000  # simulations between two garbage collections (see AStarAgent.act)
+_POW = 0.89**1001  # maxForwardMovement(speed, 1000): 0.89 ** (ticks + 1)
+
+# Helper.createPossibleActions, in its order: (keys, needs a possible jump)
+_ACTIONS = (
+    (JUMP, True),
+    (JUMP | SPEED, True),
+    (RIGHT | SPEED, False),
+    (RIGHT | JUMP | SPEED, True),
+    (RIGHT, False),
+    (RIGHT | JUMP, True),
+    (LEFT, False),
+    (LEFT | JUMP, True),
+    (LEFT | SPEED, False),
+    (LEFT | JUMP | SPEED, True),
+)
+
+
+def _calc_remaining_time(x: float, xa: float) -> float:
+    """SearchNode.calcRemainingTime: ticks to reach x = 100000 at top speed, less 1000."""
+    forward = (
+        99.17355373 * _POW
+        - 9.090909091 * xa * _POW
+        + 10.90909091 * 1000
+        - 88.26446282
+        + 9.090909091 * xa
+    )
+    return (100000.0 - (forward + x)) / _MAX_SPEED - 1000.0
+
+
+def _estimate_forward(xa: float, keys: int, ticks: int) -> tuple[float, float]:
+    """Helper.estimateMaximumForwardMovement: (distance, speed) holding ``keys`` on flat ground."""
+    run = 1.2 if keys & SPEED else 0.6
+    direction = 1 if keys & RIGHT else -1 if keys & LEFT else 0
+    # Java tests LEFT then RIGHT: RIGHT wins when both are held.
+    dist = 0.0
+    for _ in range(ticks):
+        xa += run * direction
+        dist += xa
+        xa *= 0.89
+    return dist, xa
+
+
+class _Node:
+    __slots__ = (
+        "parent",
+        "keys",
+        "repetitions",
+        "world",
+        "elapsed",
+        "depth",
+        "estimated",
+        "remaining",
+        "hurt",
+        "in_visited",
+        "x",
+        "base",
+    )
+
+    def __init__(self, parent: _Node | None, keys: int, repetitions: int) -> None:
+        self.parent = parent
+        self.keys = keys
+        self.repetitions = repetitions
+        self.world: Any = None
+        self.remaining = 0.0
+        self.hurt = False
+        self.in_visited = False
+        self.x = 0.0
+        self.base = 0.0  # the cost of the simulated state, without the visited penalty
+        if parent is not None:
+            pw = parent.world
+            dist, speed = _estimate_forward(pw.mario.xa, keys, repetitions)
+            self.estimated = _calc_remaining_time(pw.mario.x + dist, speed)
+            self.depth = parent.depth + 1
+            self.elapsed = parent.elapsed + repetitions
+        else:
+            self.estimated = 0.0
+            self.depth = 0
+            self.elapsed = 0
+
+    def cost(self) -> float:
+        """SearchNode.getRemainingTime."""
+        return self.remaining if self.remaining > 0 else self.estimated
+
+    def simulate(self) -> bool:
+        """SearchNode.simulatePos: play the node from a copy of its parent's world.
+
+        The Java agent simulates a node again each time it is picked; the engine being
+        deterministic, the second simulation is the first one's state, so it is kept instead
+        (``False``: nothing new was simulated)."""
+        if self.world is not None:
+            remaining = self.base
+            if self.in_visited:
+                remaining += _VISITED_PENALTY
+            self.remaining = remaining
+            return False
+        parent = self.parent
+        assert parent is not None
+        before = parent.world
+        world = before.__deepcopy__({})
+        keys = self.keys
+        for _ in range(self.repetitions):
+            world.step(keys)
+        self.world = world
+        mario = world.mario
+        damage = 0
+        if before.mario.mode > mario.mode:
+            damage += 1
+        if world.status == "LOSE":
+            damage += 5 if mario.y > world.height * 16 - 20 else 2
+        remaining = _calc_remaining_time(mario.x, mario.xa)
+        if damage:
+            remaining += damage * (_DAMAGE_COST - _DEPTH_DISCOUNT * self.depth)
+        self.base = remaining
+        if self.in_visited:
+            remaining += _VISITED_PENALTY
+        self.remaining = remaining
+        self.hurt = damage != 0
+        self.x = mario.x
+        return True
+
+    def can_jump_higher(self, check_parent: bool) -> bool:
+        """Helper.canJumpHigher."""
+        parent = self.parent
+        if check_parent and parent is not None and parent.can_jump_higher(False):
+            return True
+        mario = self.world.mario
+        return mario.may_jump or mario.jump_time > 0
+
+    def children(self) -> list[_Node]:
+        """SearchNode.generateChildren: none once the game is over."""
+        if self.world.status != "RUNNING":
+            return []
+        jump = self.can_jump_higher(True)
+        reps = self.repetitions
+        return [_Node(self, keys, reps) for keys, needs in _ACTIONS if jump or not needs]
+
+
+class AStarAgent:
+    """The planning agent: ``agent(ctx)`` sets ``ctx.keys`` for the world's current tick.
+
+    ``budget`` is the number of node simulations per tick (each copies a world and plays
+    ``repetitions`` ticks); ``plan_ahead`` how many ticks a plan is followed before re-planning.
+    ``nodes`` counts the simulations of the episode so far (bench/planner.py reports it).
+    """
+
+    def __init__(
+        self,
+        budget: int = DEFAULT_BUDGET,
+        *,
+        plan_ahead: int = 2,
+        repetitions: int = 2,
+        max_right: float = 176.0,
+    ) -> None:
+        if budget < 1:
+            raise ValueError("the node budget must be at least 1")
+        self.budget = budget
+        self.plan_ahead = plan_ahead
+        self.repetitions = repetitions
+        self.max_right = max_right
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the plan and the search (a new episode)."""
+        self.plan: list[int] = []
+        self.ticks_before_replanning = 0
+        self.best: _Node | None = None
+        self.furthest: _Node | None = None
+        self.pool: list[tuple[float, int, _Node]] = []
+        self.counter = 0
+        self.visited: dict[tuple[int, int], list[int]] = {}
+        self.start_x = 0.0
+        self.nodes = 0
+        self._collected = 0  # self.nodes at the last garbage collection
+
+    # -- the agent -----------------------------------------------------------------------------
+
+    def __call__(self, ctx: Any) -> None:
+        ctx.keys = self.act(ctx.world)
+
+    def act(self, world: Any) -> int:
+        """AStarTree.optimise: the keys for this tick; ``world`` is not changed."""
+        if world.status != "RUNNING":
+            return 0
+        # The search makes thousands of short-lived world copies, each a small cycle of objects
+        # (the world and its sprites point at each other) that only the cycle collector frees.
+        # Left to its allocation thresholds, the collector runs during the search, over the
+        # live search tree, and doubles the cost of a node; so it is paused while the agent
+        # searches, and everything is collected once every _COLLECT_EVERY simulations, which
+        # bounds the garbage to that many worlds (about 11 kB each).
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return self._act(world)
+        finally:
+            if enabled:
+                gc.enable()
+                if self.nodes - self._collected >= _COLLECT_EVERY:
+                    self._collected = self.nodes
+                    gc.collect()
+
+    def _act(self, world: Any) -> int:
+        self.ticks_before_replanning -= 1
+        if self.ticks_before_replanning <= 0 or not self.plan:
+            self.plan = self._extract_plan()
+            ahead = min(self.plan_ahead, len(self.plan))
+            model = world.__deepcopy__({})
+            for i in range(ahead):
+                model.step(self.plan[i])
+            if model.status == "LOSE":
+                # The plan runs into death within plan_ahead ticks: search from now instead.
+                model = world.__deepcopy__({})
+            self._start_search(model)
+            self.ticks_before_replanning = ahead
+        self._search(self.budget)
+        return self.plan.pop(0) if self.plan else 0
+
+    # -- the search ----------------------------------------------------------------------------
+
+    def _push(self, node: _Node) -> None:
+        self.counter += 1
+        heapq.heappush(
+            self.pool, (node.cost() + node.elapsed * _ELAPSED_WEIGHT, self.counter, node)
+        )
+
+    def _start_search(self, world: Any) -> None:
+        root = _Node(None, 0, self.repetitions)
+        root.world = world
+        root.estimated = _calc_remaining_time(world.mario.x, 0.0)
+        root.x = world.mario.x
+        self.pool = []
+        self.visited = {}
+        for child in root.children():
+            self._push(child)
+        self.start_x = world.mario.x
+        self.best = root
+        self.furthest = root
+
+    def _search(self, budget: int) -> None:
+        """AStarTree.search, ``budget`` simulations at most."""
+        best = self.best
+        furthest = self.furthest
+        assert best is not None and furthest is not None
+        current = best
+        good = False
+        pool = self.pool
+        max_right = self.max_right
+        start_x = self.start_x
+        spent = 0
+        while pool and (best.x - start_x < max_right or not good) and spent < budget:
+            current = heapq.heappop(pool)[2]
+            good = False
+            if current.simulate():
+                spent += 1
+            real = current.remaining
+            if real < 0:
+                continue
+            cx = int(current.x)
+            cy = int(current.world.mario.y)
+            if not current.in_visited and self._is_visited(cx, cy, current.elapsed):
+                real += _VISITED_PENALTY
+                current.in_visited = True
+                current.remaining = real
+                current.estimated = real
+                self._push(current)
+            elif real - current.estimated > _WORSE_MARGIN:
+                current.estimated = real
+                self._push(current)
+            else:
+                good = True
+                self._visit(cx, cy, current.elapsed)
+                for child in current.children():
+                    self._push(child)
+            if good:
+                if best.cost() > current.cost():
+                    best = current
+                if current.x > furthest.x:
+                    furthest = current
+        self.nodes += spent
+        if current.x - start_x < max_right and furthest.x > best.x + 20:
+            best = furthest  # could not plan to the end of the screen: take the furthest
+        self.best = best
+        self.furthest = furthest
+
+    def _extract_plan(self) -> list[int]:
+        """AStarTree.extractPlan: the keys from the search's root to its best node."""
+        node = self.best
+        if node is None:
+            return [RIGHT | SPEED] * 10  # no search yet: run right
+        plan: list[int] = []
+        while node.parent is not None:
+            plan.extend([node.keys] * node.repetitions)
+            node = node.parent
+        plan.reverse()
+        return plan
+
+    def _visit(self, x: int, y: int, t: int) -> None:
+        self.visited.setdefault((x, y), []).append(t)
+
+    def _is_visited(self, x: int, y: int, t: int) -> bool:
+        """AStarTree.isInVisited: |dx| < 2, |dy| < 2 and 0 <= t - t' < 5."""
+        visited = self.visited
+        for vx in (x - 1, x, x + 1):
+            for vy in (y - 1, y, y + 1):
+                times = visited.get((vx, vy))
+                if times:
+                    for vt in times:
+                        if 0 <= t - vt < 5:
+                            return True
+        return False
