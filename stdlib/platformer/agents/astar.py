@@ -42,7 +42,7 @@ __all__ = ["AStarAgent", "DEFAULT_BUDGET"]
 
 #: Simulated nodes per tick.  Chosen by bench/planner.py (bench/README.md, "Planning agent"): the
 #: largest budget that keeps the agent above 100 ticks of play per second on this machine.
-DEFAULT_BUDGET = 200
+DEFAULT_BUDGET = 1000
 
 _VISITED_PENALTY = 1500.0  # Helper.visitedListPenalty
 _MAX_SPEED = 10.9090909  # Helper.maxMarioSpeed: px/tick at full run (0.6 * 2 / (1 - 0.89))
