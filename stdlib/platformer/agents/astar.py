@@ -32,7 +32,6 @@ costs), which makes the whole agent a deterministic function of the level and th
 
 from __future__ import annotations
 
-import gc
 import heapq
 from typing import Any
 
@@ -50,7 +49,6 @@ _DAMAGE_COST = 1000000.0  # SearchNode.simulatePos
 _DEPTH_DISCOUNT = 100.0
 _ELAPSED_WEIGHT = 0.90  # AStarTree.pickBestPos
 _WORSE_MARGIN = 0.1  # AStarTree.search: "not as good as anticipated"
-_COLLECT_EVERY = 4000  # simulations between two garbage collections (see AStarAgent.act)
 _POW = 0.89**1001  # maxForwardMovement(speed, 1000): 0.89 ** (ticks + 1)
 
 # Helper.createPossibleActions, in its order: (keys, needs a possible jump)
@@ -223,7 +221,6 @@ class AStarAgent:
         self.visited: dict[tuple[int, int], list[int]] = {}
         self.start_x = 0.0
         self.nodes = 0
-        self._collected = 0  # self.nodes at the last garbage collection
 
     # -- the agent -----------------------------------------------------------------------------
 
@@ -234,24 +231,6 @@ class AStarAgent:
         """AStarTree.optimise: the keys for this tick; ``world`` is not changed."""
         if world.status != "RUNNING":
             return 0
-        # The search makes thousands of short-lived world copies, each a small cycle of objects
-        # (the world and its sprites point at each other) that only the cycle collector frees.
-        # Left to its allocation thresholds, the collector runs during the search, over the
-        # live search tree, and doubles the cost of a node; so it is paused while the agent
-        # searches, and everything is collected once every _COLLECT_EVERY simulations, which
-        # bounds the garbage to that many worlds (about 11 kB each).
-        enabled = gc.isenabled()
-        gc.disable()
-        try:
-            return self._act(world)
-        finally:
-            if enabled:
-                gc.enable()
-                if self.nodes - self._collected >= _COLLECT_EVERY:
-                    self._collected = self.nodes
-                    gc.collect()
-
-    def _act(self, world: Any) -> int:
         self.ticks_before_replanning -= 1
         if self.ticks_before_replanning <= 0 or not self.plan:
             self.plan = self._extract_plan()
