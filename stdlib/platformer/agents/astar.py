@@ -35,7 +35,7 @@ from __future__ import annotations
 import heapq
 from typing import Any
 
-from btc.stdlib.platformer.engine import JUMP, LEFT, RIGHT, SPEED
+from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED
 
 __all__ = ["AStarAgent", "DEFAULT_BUDGET"]
 
@@ -105,6 +105,7 @@ class _Node:
         "in_visited",
         "x",
         "base",
+        "doomed",
     )
 
     def __init__(self, parent: _Node | None, keys: int, repetitions: int) -> None:
@@ -117,6 +118,7 @@ class _Node:
         self.in_visited = False
         self.x = 0.0
         self.base = 0.0  # the cost of the simulated state, without the visited penalty
+        self.doomed = False  # fallen below the map
         if parent is not None:
             pw = parent.world
             dist, speed = _estimate_forward(pw.mario.xa, keys, repetitions)
@@ -158,6 +160,12 @@ class _Node:
             damage += 1
         if world.status == "LOSE":
             damage += 5 if mario.y > world.height * 16 - 20 else 2
+        elif mario.y > world.height * 16:
+            # Not in the Java agent: below the bottom row nothing can hold Mario (rows outside
+            # the map are empty), so the fall is counted as the death it will be ~2 ticks
+            # later, and the branch is not searched on.
+            damage += 5
+            self.doomed = True
         remaining = _calc_remaining_time(mario.x, mario.xa)
         if damage:
             remaining += damage * (_DAMAGE_COST - _DEPTH_DISCOUNT * self.depth)
@@ -179,11 +187,17 @@ class _Node:
 
     def children(self) -> list[_Node]:
         """SearchNode.generateChildren: none once the game is over."""
-        if self.world.status != "RUNNING":
+        if self.world.status != "RUNNING" or self.doomed:
             return []
         jump = self.can_jump_higher(True)
         reps = self.repetitions
-        return [_Node(self, keys, reps) for keys, needs in _ACTIONS if jump or not needs]
+        out = [_Node(self, keys, reps) for keys, needs in _ACTIONS if jump or not needs]
+        mario = self.world.mario
+        if mario.is_large and mario.on_ground:
+            # Not in the Java agent: ducking, so that a large Mario slides under a 1-tile-high
+            # passage on his momentum (ducking ignores LEFT/RIGHT, Mario.java).
+            out.append(_Node(self, DOWN, reps))
+        return out
 
 
 class AStarAgent:
