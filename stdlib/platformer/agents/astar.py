@@ -18,7 +18,11 @@ The search, as in the Java agent:
   ordered by ``cost + 0.9 * ticks elapsed`` (a slight bias to the furthest positions).
 - Children: 10 of the 32 combinations (right / left, with or without speed, with or without
   jump; jump and speed-jump in place), the jumping ones only where a jump can start or go on
-  (``may_jump`` or ``jump_time > 0``, at the node or its parent).
+  (``may_jump`` or ``jump_time > 0``, at the node or its parent); **added here**, DOWN alone
+  for a large Mario on the ground (the Java agent never ducks, and so cannot slide under a
+  passage one tile high, as original/lvl-2 asks).
+- **Added here:** a Mario fallen below the map's bottom row is counted as dead at once (the
+  Java agent waits for the engine's LOSE, ~2 ticks later, searching the fall on meanwhile).
 - Visited states: a state within 2 px in x and y and 0–4 ticks after an expanded one costs a
   1500 penalty (the Java linear list, kept here in a grid of 1-px cells).
 - Re-planning: every ``plan_ahead`` (2) ticks the best plan so far is extracted, the real world
