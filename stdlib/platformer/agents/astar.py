@@ -18,9 +18,9 @@ The search, as in the Java agent:
   ordered by ``cost + 0.9 * ticks elapsed`` (a slight bias to the furthest positions).
 - Children: 10 of the 32 combinations (right / left, with or without speed, with or without
   jump; jump and speed-jump in place), the jumping ones only where a jump can start or go on
-  (``may_jump`` or ``jump_time > 0``, at the node or its parent); **added here**, DOWN alone
-  for a large Mario on the ground (the Java agent never ducks, and so cannot slide under a
-  passage one tile high, as original/lvl-2 asks).
+  (``may_jump`` or ``jump_time > 0``, at the node or its parent).  Never DOWN: a ducking
+  child was tried (a large Mario sliding under a passage one tile high wins original/lvl-2)
+  and left out, as it kept the search stuck in place on ore/lvl-1 (bench/README.md).
 - **Added here:** a Mario fallen below the map's bottom row is counted as dead at once (the
   Java agent waits for the engine's LOSE, ~2 ticks later, searching the fall on meanwhile).
 - Visited states: a state within 2 px in x and y and 0–4 ticks after an expanded one costs a
@@ -39,7 +39,7 @@ from __future__ import annotations
 import heapq
 from typing import Any
 
-from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED
+from btc.stdlib.platformer.engine import JUMP, LEFT, RIGHT, SPEED
 
 __all__ = ["AStarAgent", "DEFAULT_BUDGET"]
 
@@ -195,13 +195,7 @@ class _Node:
             return []
         jump = self.can_jump_higher(True)
         reps = self.repetitions
-        out = [_Node(self, keys, reps) for keys, needs in _ACTIONS if jump or not needs]
-        mario = self.world.mario
-        if mario.is_large and mario.on_ground:
-            # Not in the Java agent: ducking, so that a large Mario slides under a 1-tile-high
-            # passage on his momentum (ducking ignores LEFT/RIGHT, Mario.java).
-            out.append(_Node(self, DOWN, reps))
-        return out
+        return [_Node(self, keys, reps) for keys, needs in _ACTIONS if jump or not needs]
 
 
 class AStarAgent:
