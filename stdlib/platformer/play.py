@@ -277,7 +277,10 @@ def execute(args: argparse.Namespace) -> int:
     else:
         from btc.stdlib.platformer.cli import _summary
 
-        print(_summary(result, level.name))
+        summary = _summary(result, level.name)
+        if human and agent.controls.quit:
+            summary = summary.replace("stopped at --max-ticks", "stopped: the player quit")
+        print(summary)
         rate = result.ticks / seconds if seconds > 0 else 0.0
         print(f"  agent {name}, {rate:.0f} ticks/s")
         if args.gif:

@@ -353,3 +353,23 @@ def test_terminal_keys_refuse_a_file(tmp_path):
     with open(tmp_path / "f", "w+") as f, pytest.raises(BTError, match="needs a terminal"):
         with TerminalKeys(f):
             pass
+
+
+def test_play_human_on_a_terminal_quits_and_records(capsys, monkeypatch, tmp_path):
+    pty = pytest.importorskip("pty")
+    leader, follower = pty.openpty()
+    try:
+        with open(follower, closefd=False) as stdin:
+            monkeypatch.setattr("sys.stdin", stdin)
+            os.write(leader, b"q")
+            demo_path = tmp_path / "me.jsonl"
+            code, out, _ = cli(
+                capsys, TESTBED1, "--agent", "human", "--tick-ms", "1", "--record", str(demo_path)
+            )
+    finally:
+        os.close(leader)
+        os.close(follower)
+    assert code == 0
+    assert "the player quit" in out
+    demo = load_demo(demo_path)
+    assert demo.agent == "human" and len(demo) == 0 and demo.result["status"] == "timeout"

@@ -136,7 +136,7 @@ class TerminalKeys:
 
         self.fd = fd
         self._saved = termios.tcgetattr(fd)
-        tty.setcbreak(fd)
+        tty.setcbreak(fd, termios.TCSANOW)  # keep keys typed ahead (TCSAFLUSH drops them)
         return self
 
     def __exit__(self, *exc: object) -> None:
