@@ -2,6 +2,7 @@
 
     python bench/planner.py                       # the 16 sample levels, twice
     python bench/planner.py --set heldout --java  # the held-out levels, and the Java A* agent
+    python bench/planner.py --quick               # three sample levels (make bench)
 
 Plays every level of the set with ``AStarAgent(budget)`` in fire mode (the levels' defaults:
 3000 ticks), ``--repeat`` times (default 2), and prints per level the outcome, ticks, nodes
@@ -47,6 +48,8 @@ CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "btc" /
 HELDOUT = [f"original/lvl-{i}.txt" for i in (1, 2, 3, *range(6, 16))] + [
     f"patternCount/lvl-{i}.txt" for i in range(1, 6)
 ]
+#: --quick: three short sample levels.
+QUICK = ("ge/lvl-2.txt", "hopper/lvl-2.txt", "notch/lvl-903.txt")
 JAVA_SECONDS = 90  # 3000 ticks of 30 ms: the levels' default clock (levels.DEFAULTS)
 
 
@@ -117,11 +120,17 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=DEFAULT_BUDGET)
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--java", action="store_true", help="also play the Java A* agent")
+    parser.add_argument(
+        "--quick", action="store_true", help=f"three levels of the set only ({', '.join(QUICK)})"
+    )
     parser.add_argument("--framework", type=Path, default=DEFAULT_FRAMEWORK)
     parser.add_argument("--classes", type=Path, default=DEFAULT_CLASSES)
     args = parser.parse_args()
 
     levels = level_set(args.set, args.framework)
+    if args.quick:
+        quick = [(name, path) for name, path in levels if name in QUICK]
+        levels = quick or levels[:3]
     java: dict | str | None = None
     if args.java:
         java = play_java([p for _, p in levels], args.classes)
