@@ -43,8 +43,8 @@ from btc.stdlib.platformer.engine import JUMP, LEFT, RIGHT, SPEED
 
 __all__ = ["AStarAgent", "DEFAULT_BUDGET"]
 
-#: Simulated nodes per tick.  Chosen by bench/planner.py (bench/README.md, "Planning agent"): the
-#: largest budget that keeps the agent above 100 ticks of play per second on this machine.
+#: Simulated nodes per tick.  Chosen with bench/planner.py (bench/README.md, "Planning agent"):
+#: 200 won 5 of the 16 sample levels, 1000 wins 14 of them at 151 ticks of play per second.
 DEFAULT_BUDGET = 1000
 
 _VISITED_PENALTY = 1500.0  # Helper.visitedListPenalty
