@@ -44,7 +44,7 @@ from btc.stdlib.platformer.engine import JUMP, LEFT, RIGHT, SPEED
 __all__ = ["AStarAgent", "DEFAULT_BUDGET"]
 
 #: Simulated nodes per tick.  Chosen with bench/planner.py (bench/README.md, "Planning agent"):
-#: 200 won 5 of the 16 sample levels, 1000 wins 14 of them at 151 ticks of play per second.
+#: 200 won 5 of the 14 sample levels it was tried on, 1000 wins 14 of 16 at 151 ticks/s of play.
 DEFAULT_BUDGET = 1000
 
 _VISITED_PENALTY = 1500.0  # Helper.visitedListPenalty
