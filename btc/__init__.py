@@ -10,6 +10,9 @@ README.md has a tour; docs/ has the references.
 from __future__ import annotations
 
 import importlib
+import importlib.util
+import os
+import sys
 from typing import Any
 
 from btc import ast
@@ -23,6 +26,45 @@ from btc.errors import (
 )
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Output, Vocabulary, register
+
+# -- a checkout imports as an install does -------------------------------------------------------
+# pyproject.toml installs grammar/ as btc.grammar and stdlib/ as btc.stdlib (package-dir), but in a
+# checkout they sit beside btc/, not inside it.  Run from the repository root (`python -m btc`,
+# `python -c "import btc"`, the docs' examples), Python imports this btc/ ahead of any install, and
+# btc.stdlib and btc.grammar would not be found.  This finder gives them the installed names, as
+# setuptools' editable finder does; an installed btc has both inside and never adds it.
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+#: The installed package name of each top-level folder of a checkout (pyproject.toml's package-dir).
+_CHECKOUT_PACKAGES = {
+    "btc.grammar": os.path.join(_ROOT, "grammar"),
+    "btc.stdlib": os.path.join(_ROOT, "stdlib"),
+}
+
+
+class _CheckoutFinder:
+    """Finds ``btc.grammar`` and ``btc.stdlib`` in a checkout's top-level folders."""
+
+    @staticmethod
+    def find_spec(fullname: str, path: Any = None, target: Any = None) -> Any:
+        folder = _CHECKOUT_PACKAGES.get(fullname)
+        if folder is None:
+            return None
+        return importlib.util.spec_from_file_location(
+            fullname, os.path.join(folder, "__init__.py"), submodule_search_locations=[folder]
+        )
+
+
+def _is_checkout() -> bool:
+    here = os.path.dirname(os.path.abspath(__file__))
+    return not os.path.isdir(os.path.join(here, "stdlib")) and all(
+        os.path.isfile(os.path.join(folder, "__init__.py"))
+        for folder in _CHECKOUT_PACKAGES.values()
+    )
+
+
+# Last on sys.meta_path: the ordinary finders (and an editable install's) are asked first.
+if _is_checkout() and not any(type(f).__name__ == "_CheckoutFinder" for f in sys.meta_path):
+    sys.meta_path.append(_CheckoutFinder())
 
 __version__ = "0.1.0"
 
