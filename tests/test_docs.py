@@ -321,4 +321,6 @@ def test_the_code_blocks_of_the_page_run(page: str, tmp_path: Path):
             runner.run(block)
         except (AssertionError, Exception) as error:  # report every block of the page
             failures.append(f"{block.where} ({block.language}): {error}")
+    if failures and shutil.which("dot") is None and any("graphviz" in f for f in failures):
+        pytest.skip(f"{page} draws pictures, and graphviz's dot is missing (make test installs it)")
     assert not failures, "\n\n".join(failures)
