@@ -32,6 +32,10 @@ from .sprites import (
     Mushroom,
     Shell,
     Sprite,
+    snap_left,
+    snap_onto,
+    snap_right,
+    snap_under,
     spawn_enemy,
 )
 from .tiles import (
@@ -45,8 +49,10 @@ from .tiles import (
     FEATURES,
     IS_PICKABLE,
     LIFE,
+    MOVE_STEP,
     PICKABLE,
     SPECIAL,
+    TILES_PER_PX,
     Level,
     SpawnCell,
 )
@@ -266,14 +272,14 @@ class Mario(Sprite):
 
     def _move_x(self, xa: float) -> bool:
         """move(xa, 0): False (snapped to the wall, xa zeroed) when blocked."""
-        while xa > 8:
-            if not self._move_x(8.0):
+        while xa > MOVE_STEP:
+            if not self._move_x(MOVE_STEP):
                 return False
-            xa -= 8
-        while xa < -8:
-            if not self._move_x(-8.0):
+            xa -= MOVE_STEP
+        while xa < -MOVE_STEP:
+            if not self._move_x(-MOVE_STEP):
                 return False
-            xa += 8
+            xa += MOVE_STEP
         if xa == 0:
             return True
         x = self.x
@@ -284,13 +290,13 @@ class Mario(Sprite):
         rows = level.tile_height
         cols = level.tile_width
         tiles = level.tiles
-        xt = int((x + xa + w if xa > 0 else x + xa - w) * 0.0625)
+        xt = int((x + xa + w if xa > 0 else x + xa - w) * TILES_PER_PX)
         base = ((xt if xt < cols else cols - 1) if xt >= 0 else 0) * rows
-        own = xt == int(x * 0.0625)
-        own_y = int(y * 0.0625)
+        own = xt == int(x * TILES_PER_PX)
+        own_y = int(y * TILES_PER_PX)
         collide = False
         # All three probes (head, middle, feet) are evaluated, each may collect a coin.
-        yt = int((y - h) * 0.0625)
+        yt = int((y - h) * TILES_PER_PX)
         if 0 <= yt < rows and not (own and yt == own_y):
             t = tiles[base + yt]
             if t:
@@ -298,7 +304,7 @@ class Mario(Sprite):
                     self._collect_tile(xt, yt, t)
                 if BLOCKS_LEVEL[t]:
                     collide = True
-        yt = int((y - h // 2) * 0.0625)
+        yt = int((y - h // 2) * TILES_PER_PX)
         if 0 <= yt < rows and not (own and yt == own_y):
             t = tiles[base + yt]
             if t:
@@ -306,7 +312,7 @@ class Mario(Sprite):
                     self._collect_tile(xt, yt, t)
                 if BLOCKS_LEVEL[t]:
                     collide = True
-        yt = int(y * 0.0625)
+        yt = int(y * TILES_PER_PX)
         if 0 <= yt < rows and not (own and yt == own_y):
             t = tiles[base + yt]
             if t:
@@ -316,9 +322,9 @@ class Mario(Sprite):
                     collide = True
         if collide:
             if xa < 0:
-                self.x = float(int((x - w) * 0.0625) * 16 + w)
+                self.x = snap_left(x, w)
             else:
-                self.x = float(int((x + w) * 0.0625 + 1) * 16 - w - 1)
+                self.x = snap_right(x, w)
             self.xa = 0.0
             return False
         self.x = x + xa
@@ -327,14 +333,14 @@ class Mario(Sprite):
     def _move_y(self, ya: float) -> bool:
         """move(0, ya): False when blocked (snapped; landing sets on_ground, a head bump
         zeroes ya and jump_time)."""
-        while ya > 8:
-            if not self._move_y(8.0):
+        while ya > MOVE_STEP:
+            if not self._move_y(MOVE_STEP):
                 return False
-            ya -= 8
-        while ya < -8:
-            if not self._move_y(-8.0):
+            ya -= MOVE_STEP
+        while ya < -MOVE_STEP:
+            if not self._move_y(-MOVE_STEP):
                 return False
-            ya += 8
+            ya += MOVE_STEP
         if ya == 0:
             return True
         x = self.x
@@ -344,16 +350,16 @@ class Mario(Sprite):
         rows = level.tile_height
         cols = level.tile_width
         tiles = level.tiles
-        own_x = int(x * 0.0625)
-        own_y = int(y * 0.0625)
-        xl = int((x - w) * 0.0625)
-        xr = int((x + w) * 0.0625)
+        own_x = int(x * TILES_PER_PX)
+        own_y = int(y * TILES_PER_PX)
+        xl = int((x - w) * TILES_PER_PX)
+        xr = int((x + w) * TILES_PER_PX)
         bl = ((xl if xl < cols else cols - 1) if xl >= 0 else 0) * rows
         br = ((xr if xr < cols else cols - 1) if xr >= 0 else 0) * rows
         if ya > 0:
             # Feet: at y + ya only solid tiles block, at y + ya + 1 platforms too; the first
             # blocking probe ends the test (each one evaluated may collect a coin).
-            yt = int((y + ya) * 0.0625)
+            yt = int((y + ya) * TILES_PER_PX)
             if 0 <= yt < rows:
                 if not (xl == own_x and yt == own_y):
                     t = tiles[bl + yt]
@@ -369,7 +375,7 @@ class Mario(Sprite):
                             self._collect_tile(xr, yt, t)
                         if BLOCKS_LEVEL[t]:
                             return self._land(y)
-            yt = int((y + ya + 1) * 0.0625)
+            yt = int((y + ya + 1) * TILES_PER_PX)
             if 0 <= yt < rows:
                 if not (xl == own_x and yt == own_y):
                     t = tiles[bl + yt]
@@ -387,7 +393,7 @@ class Mario(Sprite):
                             return self._land(y)
         else:
             h = self.height
-            yt = int((y + ya - h) * 0.0625)
+            yt = int((y + ya - h) * TILES_PER_PX)
             if 0 <= yt < rows:
                 # Head: the middle column, then the left and right edges.
                 if yt != own_y:
@@ -416,14 +422,14 @@ class Mario(Sprite):
         return True
 
     def _land(self, y: float) -> bool:
-        self.y = float(int((y - 1) * 0.0625 + 1) * 16 - 1)
+        self.y = snap_onto(y - 1)
         self.on_ground = True
         return False
 
     def _head_bump(self, xt: int, yt: int, t: int, y: float, h: int) -> bool:
         if FEATURES[t] & (BUMPABLE | BREAKABLE):
             self.world.bump(xt, yt, self.is_large)
-        self.y = float(int((y - h) * 0.0625) * 16 + h)
+        self.y = snap_under(y, h)
         self.jump_time = 0
         self.ya = 0.0
         return False
@@ -437,9 +443,9 @@ class Mario(Sprite):
     def _blocking(self, px: float, py: float, xa: float, ya: float) -> bool:
         """Mario.isBlocking: is the tile under (px, py) solid for this motion?  Touching a coin
         collects it; a solid tile hit while rising is bumped."""
-        xt = int(px * 0.0625)
-        yt = int(py * 0.0625)
-        if xt == int(self.x * 0.0625) and yt == int(self.y * 0.0625):
+        xt = int(px * TILES_PER_PX)
+        yt = int(py * TILES_PER_PX)
+        if xt == int(self.x * TILES_PER_PX) and yt == int(self.y * TILES_PER_PX):
             return False
         level = self.world.level
         h = level.tile_height

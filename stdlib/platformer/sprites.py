@@ -14,7 +14,15 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, ClassVar, Final, cast
 
-from .tiles import BLOCKS_FALLING, BLOCKS_LEVEL, BLOCKS_RISING, SPRITE_VALUES
+from .tiles import (
+    BLOCKS_FALLING,
+    BLOCKS_LEVEL,
+    BLOCKS_RISING,
+    MOVE_STEP,
+    SPRITE_VALUES,
+    TILE_SIZE,
+    TILES_PER_PX,
+)
 
 if TYPE_CHECKING:
     from .engine import World
@@ -30,9 +38,38 @@ __all__ = [
     "FireFlower",
     "LifeMushroom",
     "spawn_enemy",
+    "snap_left",
+    "snap_right",
+    "snap_under",
+    "snap_onto",
 ]
 
 _INERTIA: Final = 0.89  # GROUND_INERTIA == AIR_INERTIA in every sprite class
+
+
+# -- snapping to a tile edge, shared with Mario (engine.py) ------------------------------------
+# The framework's move() (MarioSprite subclasses and Mario.java) puts a blocked sprite against
+# the tile edge it hit with these formulas; the +1 / -1 keep it just outside the tile.
+
+
+def snap_left(x: float, w: int) -> float:
+    """x after a blocked move to the left: the box's left edge on the wall's right side."""
+    return float(int((x - w) * TILES_PER_PX) * TILE_SIZE + w)
+
+
+def snap_right(x: float, w: int) -> float:
+    """x after a blocked move to the right: the box's right edge just left of the wall."""
+    return float(int((x + w) * TILES_PER_PX + 1) * TILE_SIZE - w - 1)
+
+
+def snap_under(y: float, h: int) -> float:
+    """y after a blocked move up: the box's top on the ceiling tile's bottom edge."""
+    return float(int((y - h) * TILES_PER_PX) * TILE_SIZE + h)
+
+
+def snap_onto(y: float) -> float:
+    """y after a blocked move down: the feet on the last pixel row above the floor tile."""
+    return float(int(y * TILES_PER_PX + 1) * TILE_SIZE - 1)
 
 
 class Sprite:
@@ -142,14 +179,14 @@ class Sprite:
 
     def _move_x(self, xa: float) -> bool:
         """move(xa, 0): False (and snapped to the wall, xa zeroed) when blocked."""
-        while xa > 8:
-            if not self._move_x(8.0):
+        while xa > MOVE_STEP:
+            if not self._move_x(MOVE_STEP):
                 return False
-            xa -= 8
-        while xa < -8:
-            if not self._move_x(-8.0):
+            xa -= MOVE_STEP
+        while xa < -MOVE_STEP:
+            if not self._move_x(-MOVE_STEP):
                 return False
-            xa += 8
+            xa += MOVE_STEP
         if xa == 0:
             return True
         x = self.x
@@ -160,34 +197,34 @@ class Sprite:
         rows = level.tile_height
         cols = level.tile_width
         tiles = level.tiles
-        xt = int((x + xa + w if xa > 0 else x + xa - w) * 0.0625)
+        xt = int((x + xa + w if xa > 0 else x + xa - w) * TILES_PER_PX)
         col = (xt if xt < cols else cols - 1) if xt >= 0 else 0
         base = col * rows
-        own = xt == int(x * 0.0625)
-        own_y = int(y * 0.0625)
+        own = xt == int(x * TILES_PER_PX)
+        own_y = int(y * TILES_PER_PX)
         # head, middle, feet: the first blocking probe ends the test
-        yt = int((y - h) * 0.0625)
+        yt = int((y - h) * TILES_PER_PX)
         collide = 0 <= yt < rows and not (own and yt == own_y) and BLOCKS_LEVEL[tiles[base + yt]]
         if not collide:
-            yt = int((y - h // 2) * 0.0625)
+            yt = int((y - h // 2) * TILES_PER_PX)
             collide = (
                 0 <= yt < rows and not (own and yt == own_y) and BLOCKS_LEVEL[tiles[base + yt]]
             )
         if not collide:
-            yt = int(y * 0.0625)
+            yt = int(y * TILES_PER_PX)
             collide = (
                 0 <= yt < rows and not (own and yt == own_y) and BLOCKS_LEVEL[tiles[base + yt]]
             )
         if not collide and self.avoid_cliffs and self.on_ground:
             # Red koopas turn at ledges: the cell below the leading edge must block.
-            yt = int(y * 0.0625 + 1)
+            yt = int(y * TILES_PER_PX + 1)
             if not (0 <= yt < rows and BLOCKS_FALLING[tiles[base + yt]]):
                 collide = True
         if collide:
             if xa < 0:
-                self.x = float(int((x - w) * 0.0625) * 16 + w)
+                self.x = snap_left(x, w)
             else:
-                self.x = float(int((x + w) * 0.0625 + 1) * 16 - w - 1)
+                self.x = snap_right(x, w)
             self.xa = 0.0
             return False
         self.x = x + xa
@@ -195,14 +232,14 @@ class Sprite:
 
     def _move_y(self, ya: float) -> bool:
         """move(0, ya): False (and snapped, on_ground set when falling) when blocked."""
-        while ya > 8:
-            if not self._move_y(8.0):
+        while ya > MOVE_STEP:
+            if not self._move_y(MOVE_STEP):
                 return False
-            ya -= 8
-        while ya < -8:
-            if not self._move_y(-8.0):
+            ya -= MOVE_STEP
+        while ya < -MOVE_STEP:
+            if not self._move_y(-MOVE_STEP):
                 return False
-            ya += 8
+            ya += MOVE_STEP
         if ya == 0:
             return True
         x = self.x
@@ -212,32 +249,32 @@ class Sprite:
         rows = level.tile_height
         cols = level.tile_width
         tiles = level.tiles
-        own_x = int(x * 0.0625)
-        own_y = int(y * 0.0625)
-        xl = int((x - w) * 0.0625)
-        xr = int((x + w) * 0.0625)
+        own_x = int(x * TILES_PER_PX)
+        own_y = int(y * TILES_PER_PX)
+        xl = int((x - w) * TILES_PER_PX)
+        xr = int((x + w) * TILES_PER_PX)
         bl = ((xl if xl < cols else cols - 1) if xl >= 0 else 0) * rows
         br = ((xr if xr < cols else cols - 1) if xr >= 0 else 0) * rows
         if ya > 0:
             # feet probes at y + ya (solid only), then at y + ya + 1 (solid or platform)
-            yt = int((y + ya) * 0.0625)
+            yt = int((y + ya) * TILES_PER_PX)
             collide = 0 <= yt < rows and (
                 (not (xl == own_x and yt == own_y) and BLOCKS_LEVEL[tiles[bl + yt]])
                 or (not (xr == own_x and yt == own_y) and BLOCKS_LEVEL[tiles[br + yt]])
             )
             if not collide:
-                yt = int((y + ya + 1) * 0.0625)
+                yt = int((y + ya + 1) * TILES_PER_PX)
                 collide = 0 <= yt < rows and (
                     (not (xl == own_x and yt == own_y) and BLOCKS_FALLING[tiles[bl + yt]])
                     or (not (xr == own_x and yt == own_y) and BLOCKS_FALLING[tiles[br + yt]])
                 )
             if collide:
-                self.y = float(int(y * 0.0625 + 1) * 16 - 1)
+                self.y = snap_onto(y)
                 self.on_ground = True
                 return False
         else:
             h = self.height
-            yt = int((y + ya - h) * 0.0625)
+            yt = int((y + ya - h) * TILES_PER_PX)
             if 0 <= yt < rows:
                 xm = own_x
                 bm = ((xm if xm < cols else cols - 1) if xm >= 0 else 0) * rows
@@ -246,7 +283,7 @@ class Sprite:
                     or (not (xl == own_x and yt == own_y) and BLOCKS_RISING[tiles[bl + yt]])
                     or (not (xr == own_x and yt == own_y) and BLOCKS_RISING[tiles[br + yt]])
                 ):
-                    self.y = float(int((y - h) * 0.0625) * 16 + h)
+                    self.y = snap_under(y, h)
                     self.ya = 0.0
                     return False
         self.y = y + ya
@@ -371,7 +408,7 @@ class Enemy(Sprite):
         if (
             self.x + self.width > tx * 16
             and self.x - self.width < tx * 16 + 16
-            and ty == int((self.y - 1) * 0.0625)
+            and ty == int((self.y - 1) * TILES_PER_PX)
         ):
             self.xa = -self.world.mario.facing * 2.0
             self.ya = -5.0
@@ -477,14 +514,14 @@ class Shell(Sprite):
     def _move_x(self, xa: float) -> bool:
         """A sliding shell's move(xa, 0): every blocking probe also bumps that tile (so a
         shell breaks bricks and empties ?-blocks it runs into)."""
-        while xa > 8:
-            if not self._move_x(8.0):
+        while xa > MOVE_STEP:
+            if not self._move_x(MOVE_STEP):
                 return False
-            xa -= 8
-        while xa < -8:
-            if not self._move_x(-8.0):
+            xa -= MOVE_STEP
+        while xa < -MOVE_STEP:
+            if not self._move_x(-MOVE_STEP):
                 return False
-            xa += 8
+            xa += MOVE_STEP
         if xa == 0:
             return True
         x = self.x
@@ -493,12 +530,12 @@ class Shell(Sprite):
         h = self.height
         world = self.world
         level = world.level
-        xt = int((x + xa + w if xa > 0 else x + xa - w) * 0.0625)
-        own = xt == int(x * 0.0625)
-        own_y = int(y * 0.0625)
+        xt = int((x + xa + w if xa > 0 else x + xa - w) * TILES_PER_PX)
+        own = xt == int(x * TILES_PER_PX)
+        own_y = int(y * TILES_PER_PX)
         collide = False
         for py in (y - h, y - h // 2, y):  # all three probes, each may bump
-            yt = int(py * 0.0625)
+            yt = int(py * TILES_PER_PX)
             if own and yt == own_y:
                 continue
             if level.is_blocking(xt, yt, xa, 0):
@@ -506,9 +543,9 @@ class Shell(Sprite):
                 world.bump(xt, yt, True)
         if collide:
             if xa < 0:
-                self.x = float(int((x - w) * 0.0625) * 16 + w)
+                self.x = snap_left(x, w)
             else:
-                self.x = float(int((x + w) * 0.0625 + 1) * 16 - w - 1)
+                self.x = snap_right(x, w)
             self.xa = 0.0
             return False
         self.x = x + xa
@@ -557,7 +594,7 @@ class Shell(Sprite):
         if (
             self.x + self.width > tx * 16
             and self.x - self.width < tx * 16 + 16
-            and ty == int((self.y - 1) * 0.0625)
+            and ty == int((self.y - 1) * TILES_PER_PX)
         ):
             self.facing = -self.world.mario.facing
             self.ya = -10.0
@@ -725,7 +762,7 @@ class Mushroom(Sprite):
         if (
             self.x + self.width > tx * 16
             and self.x - self.width < tx * 16 + 16
-            and ty == int((self.y - 1) * 0.0625)
+            and ty == int((self.y - 1) * TILES_PER_PX)
         ):
             self.facing = -self.world.mario.facing
             self.ya = -10.0

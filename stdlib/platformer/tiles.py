@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
-from typing import ClassVar, Final, NamedTuple
+from typing import Any, ClassVar, Final, NamedTuple, cast
 
 from btc.errors import BTError
 
@@ -36,6 +36,8 @@ __all__ = [
     "ENEMY_CHARS",
     "SPRITE_VALUES",
     "TILE_SIZE",
+    "TILES_PER_PX",
+    "MOVE_STEP",
     "Level",
     "SpawnCell",
     "tile_features",
@@ -43,6 +45,13 @@ __all__ = [
 ]
 
 TILE_SIZE: Final = 16
+#: ``int(v * TILES_PER_PX)`` is the tile column or row of a coordinate v in px, the framework's
+#: ``(int) (v / 16)``: 0.0625 = 1/16 is a power of two, so the product is the exact quotient.
+TILES_PER_PX: Final = 0.0625
+#: move() splits a motion into steps of at most 8 px, so no tile is jumped over (the framework's
+#: ``while (xa > 8) { if (!move(8, 0)) return false; xa -= 8; }`` in MarioSprite subclasses and
+#: Mario.java).
+MOVE_STEP: Final = 8.0
 
 # Tile feature bits (TileFeature.java, same order).
 BLOCK_UPPER: Final = 1  # solid only to something moving up into it (invisible blocks)
@@ -132,44 +141,48 @@ class LegendEntry(NamedTuple):
 
     ``tile`` is the tile id the character writes (the base id for auto-tiled pieces: pipes
     18-21 or 52/53, platforms 43-46, cannons 3-5), ``None`` when it writes none.  ``sprite`` is
-    the enemy spawned from that cell (a SpriteType name) or ``None``.
+    the enemy spawned from that cell (a SpriteType name) or ``None``.  ``coins`` is what the
+    tile adds to the level's coin count (``MarioLevel`` counts ``Q``, ``!``, ``2``, ``C``, ``o``).
+    ``auto_tiled`` characters get their tile id from their neighbours (:func:`_auto_tile`).
     """
 
     char: str
     tile: int | None
     sprite: str | None
     meaning: str
+    coins: int = 0
+    auto_tiled: bool = False
 
 
 def _legend() -> dict[str, LegendEntry]:
-    rows = [
+    rows: list[tuple[Any, ...]] = [
         ("-", 0, None, "empty"),
         ("M", None, None, "Mario start"),
         ("F", None, None, "finish column (flag pole)"),
         ("X", 1, None, "ground"),
         ("#", 2, None, "pyramid block"),
         ("S", 6, None, "normal brick (breakable when large)"),
-        ("C", 7, None, "coin brick"),
+        ("C", 7, None, "coin brick", 1, False),
         ("U", 50, None, "mushroom brick"),
         ("L", 51, None, "1-up brick"),
         ("?", 8, None, "special ?-block (mushroom or flower)"),
         ("@", 8, None, "special ?-block (mushroom or flower)"),
-        ("Q", 11, None, "coin ?-block"),
-        ("!", 11, None, "coin ?-block"),
+        ("Q", 11, None, "coin ?-block", 1, False),
+        ("!", 11, None, "coin ?-block", 1, False),
         ("1", 48, None, "invisible 1-up block"),
-        ("2", 49, None, "invisible coin block"),
+        ("2", 49, None, "invisible coin block", 1, False),
         ("D", 14, None, "used block"),
-        ("o", 15, None, "coin"),
-        ("t", 18, None, "pipe (auto-tiled)"),
-        ("T", 18, "ENEMY_FLOWER", "pipe with a piranha plant (auto-tiled)"),
+        ("o", 15, None, "coin", 1, False),
+        ("t", 18, None, "pipe (auto-tiled)", 0, True),
+        ("T", 18, "ENEMY_FLOWER", "pipe with a piranha plant (auto-tiled)", 0, True),
         ("<", 18, None, "pipe top left"),
         (">", 19, None, "pipe top right"),
         ("[", 20, None, "pipe body left"),
         ("]", 21, None, "pipe body right"),
-        ("*", 3, None, "bullet bill cannon column (auto-tiled; the top is the head)"),
+        ("*", 3, None, "bullet bill cannon column (auto-tiled; the top is the head)", 0, True),
         ("B", 3, None, "bullet bill cannon head"),
-        ("b", 4, None, "bullet bill cannon neck/body"),
-        ("%", 43, None, "jump-through platform (auto-tiled)"),
+        ("b", 4, None, "bullet bill cannon neck/body", 0, True),
+        ("%", 43, None, "jump-through platform (auto-tiled)", 0, True),
         ("|", 47, None, "background under a platform"),
         ("g", None, "GOOMBA", "goomba"),
         ("E", None, "GOOMBA", "goomba"),
@@ -181,7 +194,7 @@ def _legend() -> dict[str, LegendEntry]:
         ("y", None, "SPIKY", "spiky"),
         ("Y", None, "SPIKY_WINGED", "winged spiky"),
     ]
-    return {c: LegendEntry(c, t, s, m) for c, t, s, m in rows}
+    return {row[0]: LegendEntry(*row) for row in rows}
 
 
 #: Every character the framework's ``MarioLevel`` gives a meaning.  Any other character is
@@ -207,6 +220,48 @@ def split_level_text(text: str) -> list[str]:
     while rows and rows[-1] == "":
         rows.pop()
     return rows
+
+
+def _char(rows: Sequence[str], x: int, y: int) -> str:
+    row = rows[y]
+    return row[x] if 0 <= x < len(row) else ""
+
+
+def _auto_tile(c: str, rows: Sequence[str], x: int, y: int, tiles: bytearray) -> int:
+    """The tile id of an auto-tiled character at (x, y), from its neighbours (MarioLevel's
+    constructor): platforms ``%`` by their left and right neighbours, cannons ``*`` and ``b`` by
+    the cells above, pipes ``t``/``T`` by the pipe left of them (already written to ``tiles``,
+    the map being read row by row) and above."""
+    row = rows[y]
+    if c == "%":
+        index = 0
+        if x > 0 and _char(rows, x - 1, y) == "%":
+            index += 2
+        if x < len(rows[0]) - 1 and _char(rows, x + 1, y) == "%":
+            index += 1
+        return 43 + index
+    if c == "*":
+        index = 0
+        if y > 0 and _char(rows, x, y - 1) == "*":
+            index += 1
+        if y > 1 and _char(rows, x, y - 2) == "*":
+            index += 1
+        return 3 + index
+    if c == "b":
+        return 5 if y > 1 and _char(rows, x, y - 2) == "B" else 4
+    # t, T: a pipe with no pipe left or right of it is a 1-wide pipe (52/53).
+    index = 0
+    single = (
+        x < len(row) - 1
+        and _char(rows, x + 1, y).lower() != "t"
+        and x > 0
+        and _char(rows, x - 1, y).lower() != "t"
+    )
+    if x > 0 and tiles[(x - 1) * len(rows) + y] in (18, 20):
+        index += 1
+    if y > 0 and _char(rows, x, y - 1).lower() == "t":
+        index += 1 if single else 2
+    return 52 + index if single else 18 + index
 
 
 class SpawnCell:
@@ -290,96 +345,26 @@ class Level:
         mario = exit_ = None
         coins = 0
 
-        def char(x: int, y: int) -> str:
-            row = rows[y]
-            return row[x] if 0 <= x < len(row) else ""
-
         for y, row in enumerate(rows):
             for x, c in enumerate(row):
-                i = x * h + y
+                entry = LEGEND.get(c)
+                if entry is None:
+                    continue  # MarioLevel reads an unknown character as empty
                 if c == "M":
                     mario = (x, y)
                 elif c == "F":
                     exit_ = (x, y)
-                elif c in ENEMY_CHARS:
-                    sprites[x, y] = ENEMY_CHARS[c]
-                elif c == "X":
-                    tiles[i] = 1
-                elif c == "#":
-                    tiles[i] = 2
-                elif c == "%":
-                    index = 0
-                    if x > 0 and char(x - 1, y) == "%":
-                        index += 2
-                    if x < w - 1 and char(x + 1, y) == "%":
-                        index += 1
-                    tiles[i] = 43 + index
-                elif c == "|":
-                    tiles[i] = 47
-                elif c == "*":
-                    index = 0
-                    if y > 0 and char(x, y - 1) == "*":
-                        index += 1
-                    if y > 1 and char(x, y - 2) == "*":
-                        index += 1
-                    tiles[i] = 3 + index
-                elif c == "B":
-                    tiles[i] = 3
-                elif c == "b":
-                    tiles[i] = 5 if y > 1 and char(x, y - 2) == "B" else 4
-                elif c in "?@":
-                    tiles[i] = 8
-                elif c in "Q!":
-                    coins += 1
-                    tiles[i] = 11
-                elif c == "1":
-                    tiles[i] = 48
-                elif c == "2":
-                    coins += 1
-                    tiles[i] = 49
-                elif c == "D":
-                    tiles[i] = 14
-                elif c == "S":
-                    tiles[i] = 6
-                elif c == "C":
-                    coins += 1
-                    tiles[i] = 7
-                elif c == "U":
-                    tiles[i] = 50
-                elif c == "L":
-                    tiles[i] = 51
-                elif c == "o":
-                    coins += 1
-                    tiles[i] = 15
-                elif c in "tT":
-                    # Pipes are auto-tiled from their neighbours; a pipe with no pipe left or
-                    # right of it is a 1-wide pipe (52/53).  The piranha of 'T' lives in the
-                    # top-left cell of a 2-wide pipe only.
-                    index = 0
-                    single = (
-                        x < len(row) - 1
-                        and char(x + 1, y).lower() != "t"
-                        and x > 0
-                        and char(x - 1, y).lower() != "t"
-                    )
-                    if x > 0 and tiles[i - h] in (18, 20):
-                        index += 1
-                    if y > 0 and char(x, y - 1).lower() == "t":
-                        index += 1 if single else 2
-                    if single:
-                        tiles[i] = 52 + index
-                    else:
-                        if c == "T" and index == 0:
+                elif entry.tile is None:  # an enemy's spawn cell
+                    sprites[x, y] = cast(str, entry.sprite)
+                else:
+                    coins += entry.coins
+                    tile = entry.tile
+                    if entry.auto_tiled:
+                        tile = _auto_tile(c, rows, x, y, tiles)
+                        if c == "T" and tile == 18:
+                            # the piranha lives in the top-left cell of a 2-wide pipe only
                             sprites[x, y] = "ENEMY_FLOWER"
-                        tiles[i] = 18 + index
-                elif c == "<":
-                    tiles[i] = 18
-                elif c == ">":
-                    tiles[i] = 19
-                elif c == "[":
-                    tiles[i] = 20
-                elif c == "]":
-                    tiles[i] = 21
+                    tiles[x * h + y] = tile
 
         if mario is None:
             mario = (0, self._first_floor(rows, 0))
