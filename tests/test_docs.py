@@ -38,18 +38,23 @@ An HTML comment on the line before a fence qualifies the block:
     still checked.
 ``<!-- check: ARGS -->``
     extra ``btc check`` arguments for a ``bt`` block (``--vocab FILE.py:vocabulary``).
+``<!-- requires: MODULE -->``
+    run only where MODULE can be imported (an optional extra, e.g. ``gymnasium``); skipped with
+    a warning elsewhere.
 ``<!-- no-run: REASON -->``
     not run, for what cannot run in a test (an interactive player, a long install); say why.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import re
 import shutil
 import subprocess
 import sys
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -62,7 +67,7 @@ PAGES = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").
 #: The info strings a block may have, and what happens to it (the module docstring).
 LANGUAGES = {"python", "output", "console", "sh", "bash", "bt", "json", "yaml", "toml", "text"}
 #: The markers a block may carry.
-MARKERS = {"file", "excerpt", "check", "no-run"}
+MARKERS = {"file", "excerpt", "check", "requires", "no-run"}
 #: Seconds one block may take; the docs keep their examples small.
 TIMEOUT = 300
 
@@ -200,6 +205,10 @@ class Page:
 
     def run(self, block: Block) -> None:
         if "no-run" in block.markers:
+            return
+        required = block.markers.get("requires")
+        if required and importlib.util.find_spec(required) is None:
+            warnings.warn(f"{block.where} not run: {required} is not installed", stacklevel=1)
             return
         if "excerpt" in block.markers:
             self.excerpt(block)
