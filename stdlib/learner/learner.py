@@ -328,7 +328,10 @@ class Learner:
 
     def finish(self, tree: Node | None, fitness: float, stopped_by: str) -> Result:
         """Prune ``tree`` (the anti-bloat pass) and sum up the run, over every level."""
-        if len(self.evaluator.active) != self.evaluator.task.n_levels:
+        # Every level, in the task's order: the curriculum's active list is ordered easiest
+        # first, so "all levels active" is not enough (the figures would be matched to the
+        # wrong level names).
+        if list(self.evaluator.active) != list(range(self.evaluator.task.n_levels)):
             self.evaluator.set_active(range(self.evaluator.task.n_levels))
             if tree is not None:
                 fitness = self.evaluate([tree], enforce_budget=False)[0]

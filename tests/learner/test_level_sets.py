@@ -121,3 +121,20 @@ def test_the_progress_line_counts_equal_the_header_counts(gen, tmp_path, capsys)
     (line,) = header(out.read_text(), "episodes")
     assert line.startswith(f"{episodes} (cache hits {hits},")
     assert not log.exists()
+
+
+def test_with_a_curriculum_each_level_line_is_that_levels_own_figure(tmp_path):
+    """The curriculum orders levels easiest first; the header's per-level fitness must still be
+    matched to the right level name (it once was not: figures of two levels swapped)."""
+    out = tmp_path / "c.bt"
+    levels = "examples/generated/testbed3.yaml@100-103"
+    main(["learn", "-q", levels, "-o", str(out), "--workers", "1", "--budget", "3000",
+          "--curriculum", "2", "--no-timing"])  # fmt: skip
+    text = out.read_text()
+    tree = btc.compile(text, vocabularies=[vocabulary])
+    lines = re.findall(r"^# fitness: ([0-9.]+) on (\S+)", text, re.M)
+    assert len(lines) == 4
+    fitnesses = [float(f) for f, _ in lines]
+    assert len(set(fitnesses)) > 1  # the levels differ, so a permutation would show
+    for claimed, spec in lines:
+        assert run_episode(tree, load_spec(spec)).fitness == pytest.approx(float(claimed), abs=1e-6)
