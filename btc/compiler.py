@@ -365,8 +365,11 @@ class _Generator:
                 lines += ["else:"] + _body(code)
             else:
                 lines += [f"{keyword} s is {_STATUS_NAME[st]}:"] + _body(code)
-        if not empty and check is not None:
-            lines += ["else:", f"    _bad(s, {check})"]
+        if check is not None:
+            if not empty:
+                lines += ["else:", f"    _bad(s, {check})"]
+            else:  # the status that goes on (no code) must still be a Status
+                lines += ["elif s.__class__ is not _Status:", f"    _bad(s, {check})"]
         return lines
 
     def gen_bool(self, expr: str, cs: Code, cf: Code) -> list[str]:

@@ -149,3 +149,16 @@ def test_interrupts_pass_through_unchanged(make):
     tree = tree or Interpreter("tree main: stop\n", [w])
     with pytest.raises(KeyboardInterrupt):
         tree.tick(None)
+
+
+@pytest.mark.parametrize("make", BOTH)
+@pytest.mark.parametrize(
+    "body",
+    ["sequence*(near(0), go)", "fallback*(not near(0), go)", "parallel(1, go, near(0))"],
+)
+def test_a_non_status_is_caught_in_memory_controls_and_parallel_too(make, body):
+    # These paths branch on FAILURE / RUNNING and let anything else pass as SUCCESS: the
+    # compiled tree once did, without an error.
+    e = error_of(make, f"tree main: {body}\n", {"near": [True], "go": 1})
+    assert "action 'go' returned 1" in e.message
+    assert e.filename == "robot.bt" and e.line == 1
