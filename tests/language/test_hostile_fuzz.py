@@ -163,3 +163,46 @@ def test_fuzz_long_profile(text):
         from_json(text)
     except BTError:
         pass
+
+
+XML_PIECES = [
+    "<", ">", "/>", "</", '"', "'", "&", "&#10;", "&lt;", "<!DOCTYPE x [<!ENTITY a 'b'>]>",
+    "<!--", "-->", '<SubTree ID="x"/>', 'ID=""', '_skipIf="', "{key}", "{=}",
+    ' num_attempts="-1"', '<include path="/dev/zero"/>', "<Sequence>", "</Sequence>",
+    '<BehaviorTree ID="a b">', "\u00e9", "\x00", "9" * 5000, "nan",
+]  # fmt: skip
+
+
+def xml_seeds() -> list[str]:
+    seeds = [p.read_text() for p in sorted((ROOT / "tests" / "render" / "xml").glob("*.xml"))]
+    return seeds + [(ROOT / "examples" / "nav.xml").read_text()]
+
+
+@st.composite
+def mutated_xml(draw) -> str:
+    text = draw(st.sampled_from(xml_seeds()))
+    for _ in range(draw(st.integers(1, 6))):
+        where = draw(st.integers(0, max(0, len(text) - 1)))
+        piece = draw(st.sampled_from(XML_PIECES + PIECES))
+        if draw(st.booleans()):
+            text = text[:where] + piece + text[where:]
+        else:
+            text = text[:where] + text[where + draw(st.integers(1, 12)) :]
+    return text
+
+
+@FUZZ
+@given(mutated_xml())
+def test_fuzz_xml(tmp_path_factory, text):
+    """BehaviorTree.CPP XML: a BTError or a module whose .bt text parses back to it."""
+    from btc.convert.xml import from_xml
+
+    folder = tmp_path_factory.mktemp("xml")
+    try:
+        module = from_xml(text, str(folder / "fuzz.xml"))
+    except BTError as e:
+        assert len(e.render()) < 5_000
+        return
+    if module.trees:
+        source = btc.format(module)
+        assert parse(source).trees == module.trees
