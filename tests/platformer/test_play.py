@@ -57,6 +57,25 @@ def test_astar_is_deterministic():
     assert keys_of(agent, level, max_ticks=80) == first
 
 
+def test_astar_a_winning_node_is_the_best_there_is(tmp_path):
+    """A win clamps x to the exit and zeroes xa; by the Java cost alone a node still running a
+    tile short of the exit looked closer (original/lvl-9 was lost in front of the flag)."""
+    from btc.stdlib.platformer.agents import astar
+
+    rows = ["-" * 40] * 12 + ["-" * 35 + "F" + "-" * 4, "--M" + "-" * 32 + "#" + "-" * 4]
+    path = tmp_path / "flag.txt"
+    path.write_text("\n".join(rows + ["X" * 40] * 2) + "\n")
+    world = load_level(path).world()
+    while world.mario.x < 30 * 16:  # run right up to the block under the flag
+        world.step(RIGHT | SPEED)
+    agent = AStarAgent(budget=4000)
+    agent._start_search(world.__deepcopy__({}))
+    agent._search(4000)
+    assert agent.best.world.status == "WIN"
+    assert agent.best.cost() == astar._WIN_COST
+    assert all(n.cost() > astar._WIN_COST for _, _, n in agent.pool if n.world is not None)
+
+
 def test_astar_does_not_change_the_world_it_plans_in():
     level = load_level(TESTBED1)
     world = level.world()

@@ -23,6 +23,9 @@ The search, as in the Java agent:
   and left out, as it kept the search stuck in place on ore/lvl-1 (bench/README.md).
 - **Added here:** a Mario fallen below the map's bottom row is counted as dead at once (the
   Java agent waits for the engine's LOSE, ~2 ticks later, searching the fall on meanwhile).
+- **Added here:** a node that wins the level costs (almost) nothing: the Java cost reads a
+  win's clamped x and zeroed speed as further from the goal than a fast node short of the exit
+  (docs/agents.md).
 - Visited states: a state within 2 px in x and y and 0–4 ticks after an expanded one costs a
   1500 penalty (the Java linear list, kept here in a grid of 1-px cells).
 - Re-planning: every ``plan_ahead`` (2) ticks the best plan so far is extracted, the real world
@@ -68,6 +71,10 @@ _ACTIONS = (
     (LEFT | SPEED, False),
     (LEFT | JUMP | SPEED, True),
 )
+
+
+#: The cost of a node that wins the level (positive: ``cost()`` reads 0 as "not simulated").
+_WIN_COST = 1e-6
 
 
 def _calc_remaining_time(x: float, xa: float) -> float:
@@ -146,7 +153,7 @@ class _Node:
         (``False``: nothing new was simulated)."""
         if self.world is not None:
             remaining = self.base
-            if self.in_visited:
+            if self.in_visited and self.world.status != "WIN":
                 remaining += _VISITED_PENALTY
             self.remaining = remaining
             return False
@@ -173,8 +180,15 @@ class _Node:
         remaining = _calc_remaining_time(mario.x, mario.xa)
         if damage:
             remaining += damage * (_DAMAGE_COST - _DEPTH_DISCOUNT * self.depth)
+        if world.status == "WIN":
+            # Not in the Java agent: a win clamps x to the exit and zeroes xa, so by the cost
+            # alone a node still running at speed short of the exit looked closer (its xa
+            # counts as distance still to come), and the search could walk back and forth in
+            # front of the flag (original/lvl-9). Winning is the goal: nothing costs less
+            # (not even a visited state's penalty applies).
+            remaining = _WIN_COST
         self.base = remaining
-        if self.in_visited:
+        if self.in_visited and world.status != "WIN":
             remaining += _VISITED_PENALTY
         self.remaining = remaining
         self.hurt = damage != 0
@@ -300,7 +314,8 @@ class AStarAgent:
                 continue
             cx = int(current.x)
             cy = int(current.world.mario.y)
-            if not current.in_visited and self._is_visited(cx, cy, current.elapsed):
+            won = current.world.status == "WIN"
+            if not current.in_visited and not won and self._is_visited(cx, cy, current.elapsed):
                 real += _VISITED_PENALTY
                 current.in_visited = True
                 current.remaining = real
