@@ -198,7 +198,9 @@ def configure_fmt(parser: argparse.ArgumentParser) -> None:
         "-i", "--in-place", action="store_true", help="rewrite the files ('-': print to stdout)"
     )
     parser.add_argument(
-        "--check", action="store_true", help="change nothing; exit 1 if a file would change"
+        "--check",
+        action="store_true",
+        help="change nothing; exit 1 if a file would change (with --diff: and show it)",
     )
     mode.add_argument("--diff", action="store_true", help="print a diff of what would change")
     parser.add_argument(
