@@ -66,10 +66,21 @@ MAX_EXPR_DEPTH = 24
 DEEP_TICK = 150
 #: Most leaves in one inline boolean expression.
 MAX_EXPR_LEAVES = 4000
+#: Children past which a sequence or fallback ticks runs of plain actions in a loop over a
+#: table built at compile time instead of one ``if`` block each (issue 13: 100,000 unrolled
+#: children made 300,000 lines and 22 s of CPython compiling).  Trees this wide are not hand
+#: written, so the unrolled code of ordinary trees is unchanged.
+WIDE_CHILDREN = 2000
+#: Shortest run of plain actions worth a loop in a wide node.
+WIDE_RUN = 8
+#: The call a wide run's loop makes; Blueprint.locate names the leaf from the loop's ``_k``.
+WIDE_CALL = "_f(ctx, *_a)"
 
 _STATUS_NAME = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", RUNNING: "RUNNING"}
 #: Names of the generated namespace that exist before the code runs (safe to bind as defaults).
-_BINDABLE = re.compile(r"\b(_[LADP]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos|_fail|_Exc|_rd)\b")
+_BINDABLE = re.compile(
+    r"\b(_[LADPW]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos|_fail|_Exc|_rd)\b"
+)
 
 
 class Code:
@@ -463,11 +474,18 @@ class _Generator:
             return cached[1]
         out: list[list[str]] = [[] for _ in prepared]
         acc: list[str] = []
+        wide = len(prepared) > WIDE_CHILDREN
         for i in range(len(prepared) - 1, -1, -1):
             out[i] = acc
             p = prepared[i]
             if p and p[1]:
                 acc = p[1] + acc
+                if wide:
+                    # One function per stateful child, halting it and calling the next one's:
+                    # copies of every later halt at every child would be quadratic.
+                    name = f"_n{next(self.counter)}_halt"
+                    self.define(name, lambda lines=acc: list(lines))
+                    acc = [f"{name}(ctx)"]
         self.later[key] = (prepared, out)
         return out
 
@@ -546,6 +564,24 @@ class _Generator:
             return Code(halt + list(code.lines), code.exits, code.small and len(halt) <= 2)
 
         while True:
+            if n > WIDE_CHILDREN:
+                j = self.wide_run(children, i, prepared)
+                if j - i >= WIDE_RUN:
+                    lines += self.wide_loop(children[i:j], go)
+                    if j == n:
+                        return lines + self.dispatch_var(cs, cf, cr)
+                    stop_j, cr_j = halted(stop_code, j - 1), halted(cr, j - 1)
+                    if stop_code.exits and cr.exits:
+                        st = (EMPTY, stop_j) if is_seq else (stop_j, EMPTY)
+                        lines += self.dispatch_var(*st, cr_j)
+                        i = j
+                        continue
+                    rest_lines = self.gen_chain(
+                        children, j, is_seq, cs, cf, cr, level + 1, prepared
+                    )
+                    rest = Code(rest_lines, exits=False, small=False)
+                    st = (rest, stop_j) if is_seq else (stop_j, rest)
+                    return lines + self.dispatch_var(*st, cr_j)
             child = children[i]
             p = prepared[i]
             if i == n - 1:
@@ -599,6 +635,55 @@ class _Generator:
             if is_seq:
                 return lines + self.gen_child(child, p, rest, stop_i, cr_i, level + 1)
             return lines + self.gen_child(child, p, stop_i, rest, cr_i, level + 1)
+
+    def loopable(self, node: ast.Node) -> str | None:
+        """``"action"`` or ``"condition"`` for a plain leaf: no state, literal arguments only,
+        so it is called as ``function(ctx, *args)`` with nothing made per tree instance."""
+        if not isinstance(node, ast.Leaf) or node.name in self.program.trees:
+            return None
+        kind = self.kind(node)
+        if kind not in ("action", "condition") or self.program.entries[node.name].stateful:
+            return None
+        return None if any(isinstance(a, ast.Ref) for a in node.args) else kind
+
+    def wide_run(self, children, start: int, prepared: list) -> int:
+        """The end of the run of plain leaves of one kind from ``start`` (``start`` if none)."""
+        kind = self.loopable(children[start]) if prepared[start] is None else None
+        j = start
+        if kind is not None:
+            while j < len(children) and prepared[j] is None and self.loopable(children[j]) == kind:
+                j += 1
+        return j
+
+    def wide_loop(self, run: list[ast.Node], go: Status) -> list[str]:
+        """Tick ``run`` (plain leaves of one kind) in order until one returns other than
+        ``go``; leaves that status in ``s``.  An action's status is checked to be a Status
+        like every unrolled call's; a condition's truth value decides as in ``if``."""
+        table = []
+        for leaf in run:
+            entry = self.program.entries[leaf.name]
+            table.append((entry.function, tuple(leaf.args), self.describe(leaf)))
+        name = self.ref(tuple(table), "W")
+        go_name = _STATUS_NAME[go]
+        if self.kind(run[0]) == "condition":
+            stop = "FAILURE" if go is SUCCESS else "SUCCESS"
+            test = f"not {WIDE_CALL}" if go is SUCCESS else WIDE_CALL
+            return [
+                f"for _f, _a, _k in {name}:",
+                f"    if {test}:",
+                f"        s = {stop}",
+                "        break",
+                "else:",
+                f"    s = {go_name}",
+            ]
+        return [
+            f"for _f, _a, _k in {name}:",
+            f"    s = {WIDE_CALL}",
+            f"    if s is not {go_name}:",
+            "        if s.__class__ is not _Status:",
+            "            _bad(s, _k)",
+            "        break",
+        ]
 
     def gen_parallel(self, node: ast.Parallel, cs, cf, cr, level) -> list[str]:
         """Every child is ticked; when the node completes, the children still RUNNING are
@@ -1042,6 +1127,9 @@ class Blueprint:
         truth = None
         if callee is not None and callee.f_code is Status.__bool__.__code__:
             truth = callee.f_locals.get("self")
+        if WIDE_CALL in segment:  # a leaf of a wide node's loop: its description index
+            index = here.tb_frame.f_locals.get("_k")
+            return (self.descriptions[index], truth) if isinstance(index, int) else None
         candidates = [t for t in self.call_places if segment and t in segment]
         if callee is not None and truth is None:
             named = [

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import random
 import shutil
 
 import pytest
@@ -10,7 +11,7 @@ from hypothesis import strategies as st
 from treegen import KEYS, Ctx, contexts, nodes, vocab
 
 import btc
-from btc import ast
+from btc import ast, compiler
 from btc.compiler import MAX_LEVEL, compile
 from btc.interpreter import Interpreter
 from btc.status import FAILURE, RUNNING, SUCCESS
@@ -191,6 +192,82 @@ def test_hundred_thousand_wide_fallback_compiles_and_ticks():
     ctx = Ctx([False, False, False], [RUNNING])
     assert tree.tick(ctx) is RUNNING
     assert len(ctx.log) == 100_001
+
+
+@given(nodes(), st.integers(0, 2**32 - 1))
+def test_wide_loops_agree_with_interpreter_on_small_trees(node, seed):
+    # Every sequence and fallback as if it were wide: runs of plain actions become loops.
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(compiler, "WIDE_CHILDREN", 0)
+        mp.setattr(compiler, "WIDE_RUN", 1)
+        run_both(node, contexts(seed, 12))
+
+
+def wide_children(n: int, seed: int) -> list[ast.Node]:
+    """``n`` children, mostly plain actions, with a condition, a stateful action and a
+    sequence among them every few hundred (so loops alternate with unrolled code)."""
+    rng = random.Random(seed)
+    children: list[ast.Node] = []
+    for i in range(n):
+        roll = rng.random()
+        if roll < 0.002:
+            children.append(L("w", (i % 4,)))
+        elif roll < 0.004:
+            children.append(L("c", (i % 4,)))
+        elif roll < 0.005:
+            children.append(ast.Sequence([L("a", (0,)), L("w", (1,))]))
+        else:
+            children.append(L("a", (i % 4,)))
+    return children
+
+
+@pytest.mark.parametrize("kind", [ast.Fallback, pytest.param(ast.Sequence, marks=pytest.mark.slow)])
+def test_hundred_thousand_wide_node_ticks_like_the_interpreter(kind):
+    node = kind(wide_children(100_000, 13))
+    tree, _ = run_both(node, contexts(5, 6))
+    assert tree.source.count("\n") < 20_000  # loops, not 300,000 unrolled lines
+    # outcomes that let the tick reach the end, so every child is ticked
+    go = FAILURE if kind is ast.Fallback else SUCCESS
+    run_both(
+        node, [Ctx([go is SUCCESS] * 4, [go] * 4), Ctx([True, False] * 2, [go] * 3 + [RUNNING])]
+    )
+
+
+@pytest.mark.parametrize("leaf", ["ok", "no"])
+def test_wide_loop_names_the_leaf_that_failed(leaf):
+    bad = btc.Vocabulary("bad")
+
+    @bad.action
+    def ok(ctx) -> btc.Status:
+        return FAILURE
+
+    @bad.action
+    def odd(ctx, i: int) -> btc.Status:
+        if i == 2:
+            raise ValueError("two")
+        return 7 if i == 1 else FAILURE
+
+    @bad.condition
+    def no(ctx) -> bool:
+        return False
+
+    @bad.condition
+    def weird(ctx, i: int) -> bool:
+        if i == 2:
+            raise ValueError("two")
+        return SUCCESS if i == 1 else False
+
+    body = ", ".join([leaf] * (max(compiler.WIDE_CHILDREN, compiler.MAX_EXPR_LEAVES) + 5))
+    odd_one = "odd" if leaf == "ok" else "weird"
+    kind = "action" if leaf == "ok" else "condition"
+    wrong = "returned 7" if leaf == "ok" else "returned Status.SUCCESS"
+    for i, text in [(1, f"{kind} '{odd_one}' {wrong}"), (2, f"'{odd_one}' raised ValueError: two")]:
+        tree = compile(f"tree main: fallback({body}, {odd_one}({i}), {leaf})\n", [bad])
+        assert "for _f" in tree.source
+        with pytest.raises(btc.BTRuntimeError) as info:
+            tree.tick(None)
+        assert text in info.value.message
+        assert info.value.column == len("tree main: fallback(") + len(body) + 3
 
 
 def test_deep_nesting_is_split_into_functions():

@@ -375,8 +375,12 @@ def test_a_long_string_literal_parses(tmp_path, capsys):
     assert code == 0 and len(out) > 1_000_000, err
 
 
-def test_big_generated_sources_compile_in_pieces_and_still_locate_errors():
+def test_big_generated_sources_compile_in_pieces_and_still_locate_errors(monkeypatch):
     import btc
+    from btc import compiler
+
+    # Unrolled code (no loops for wide nodes), so that the source is big.
+    monkeypatch.setattr(compiler, "WIDE_CHILDREN", 10_000)
 
     v = btc.Vocabulary("v")
 
