@@ -6,10 +6,11 @@ prints its wall time, peak resident memory (``ru_maxrss`` of the child) and exit
 - 1 KB hostile files of each format: an exponentially shared tree (refused by check), a YAML
   level of nested aliases, a deeply nested JSON, a checkpoint of nested lists; the targets are
   < 1 s and < 100 MB each;
-- a 10,000-deep tree (``sequence*`` nested), a chain of 10,000 tree references and a
-  100,000-wide tree; the target is < 10 s each, memory linear in size.
+- a 10,000-deep tree (``sequence*`` nested), a chain of 10,000 tree references and
+  100,000-wide trees (a sequence of actions, a fallback of conditions); the target is < 10 s
+  each, memory linear in size.
 
-    python bench/hostile.py [--quick]      # --quick: the 1 KB rows and the 10,000-deep rows
+    python bench/hostile.py [--quick | --wide]   # --quick: no 100,000-wide rows; --wide: only them
 """
 
 from __future__ import annotations
@@ -46,6 +47,11 @@ def wide(n: int) -> str:
     return "import platformer\ntree t: sequence(" + ", ".join(["right"] * n) + ")\n"
 
 
+def wide_conditions(n: int) -> str:
+    leaves = ", ".join(f"enemy({i % 5 - 2}, {i // 5 % 5 - 2})" for i in range(n))
+    return "import platformer\ntree t: fallback(" + leaves + ", right)\n"
+
+
 def aliases() -> str:
     parts = ["&a1 [" + ", ".join(["x"] * 9) + "]"]
     parts += [f"&a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(2, 10)]
@@ -74,7 +80,9 @@ def child_run(argv: list[str]) -> tuple[float, float, float, int]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="1 KB rows and 10,000-deep rows")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--quick", action="store_true", help="1 KB rows and 10,000-deep rows")
+    group.add_argument("--wide", action="store_true", help="only the 100,000-wide rows")
     args = parser.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="btc-hostile-"))
     files = {
@@ -87,6 +95,7 @@ def main() -> int:
     }
     if not args.quick:
         files["100k wide.bt"] = ("wide.bt", wide(100_000))
+        files["100k wide cond.bt"] = ("widec.bt", wide_conditions(100_000))
     for _, (name, text) in files.items():
         (tmp / name).write_text(text)
     out = str(tmp / "out")
@@ -98,7 +107,11 @@ def main() -> int:
         ("1KB aliases.yaml", ["run", "ok.bt", "aliases.yaml"]),
         ("1KB deep.json", ["convert", "deep.json", "-o", out + ".bt"]),
     ]
+    if args.wide:
+        rows = []
     for label in [k for k in files if not k.startswith(("1KB", "plain"))]:
+        if args.wide and not label.startswith("100k"):
+            continue
         name = files[label][0]
         rows += [
             (label, ["check", name]),
