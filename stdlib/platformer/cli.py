@@ -32,15 +32,9 @@ def _positive(text: str) -> int:
     return value
 
 
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("tree", metavar="TREE", help="a .bt file (it says 'import platformer')")
-    parser.add_argument("level", metavar="LEVEL", help="a level.yaml or a framework .txt map")
-    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    parser.add_argument(
-        "--trace",
-        action="store_true",
-        help="add per-tick records (x, y, keys, node statuses) to the JSON output",
-    )
+def add_episode_options(parser: argparse.ArgumentParser) -> None:
+    """The options of an episode that ``btc run`` and ``btc play`` share: pictures, the tick
+    limit, Mario's mode and the clock."""
     parser.add_argument("--gif", metavar="OUT.gif", help="write an animation of the episode")
     parser.add_argument("--ascii", action="store_true", help="print frames in the terminal")
     parser.add_argument(
@@ -57,6 +51,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--time-limit", type=_positive, metavar="TICKS", help="the game clock, in ticks"
     )
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("tree", metavar="TREE", help="a .bt file (it says 'import platformer')")
+    parser.add_argument("level", metavar="LEVEL", help="a level.yaml or a framework .txt map")
+    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    parser.add_argument(
+        "--trace",
+        action="store_true",
+        help="add per-tick records (x, y, keys, node statuses) to the JSON output",
+    )
+    add_episode_options(parser)
     parser.add_argument(
         "--stall-ticks",
         type=_positive,

@@ -138,14 +138,18 @@ def fitness(
     return _scorer(weights, length)(distance, hurts, kills, won, dead)
 
 
-def _scorer(weights: FitnessWeights, length: float) -> Callable[..., float]:
-    """``score(distance, hurts, kills, won, dead)``: :func:`fitness` for one level, with its
-    constants bound (the trace scores every tick; context.Scorer holds the formula)."""
+def _make_scorer(weights: FitnessWeights, length: float) -> _Scorer:
+    """:func:`fitness` for one level of ``length`` px, its constants bound (context.Scorer
+    holds the formula; the compiled episode loop takes the object)."""
     inverse = 1.0 / length if length > 0 else 0.0
     scale = 1.0 - weights.epsilon
-    return _Scorer(
-        inverse, weights.hurt_penalty, weights.death_penalty, weights.kill_bonus, scale
-    ).score
+    return _Scorer(inverse, weights.hurt_penalty, weights.death_penalty, weights.kill_bonus, scale)
+
+
+def _scorer(weights: FitnessWeights, length: float) -> Callable[..., float]:
+    """``score(distance, hurts, kills, won, dead)``: :func:`fitness` for one level (the trace
+    scores every tick)."""
+    return _make_scorer(weights, length).score
 
 
 @dataclass(frozen=True)
@@ -202,15 +206,7 @@ def run_episode(
         best_x, best_tick = start.best_x, start.best_tick
     ctx = PlatformerContext(world)
     start_x = world.start_x
-    weights = level.fitness
-    length = world.exit_x - start_x
-    scorer = _Scorer(
-        1.0 / length if length > 0 else 0.0,
-        weights.hurt_penalty,
-        weights.death_penalty,
-        weights.kill_bonus,
-        1.0 - weights.epsilon,
-    )
+    scorer = _make_scorer(level.fitness, world.exit_x - start_x)
     score = scorer.score
     # masks, keys, xs, ys, gammas: filled in by the loop (compiled with the engine)
     recorded_lists: list[Any] | None = [[], bytearray(), [], [], []] if trace else None
@@ -237,18 +233,30 @@ def run_episode(
         every,
     )
 
-    status = _STATUS[world.status]
-    distance = best_x - start_x
-    gamma = score(distance, world.hits, world.kills, status == "win", status == "dead")
     recorded = None
     if recorded_lists is not None:
         masks, keys_seen, xs, ys, gammas = recorded_lists
         recorded = Trace(
             level.conditions, tuple(masks), bytes(keys_seen), tuple(xs), tuple(ys), tuple(gammas)
         )
+    return episode_result(world, best_x - start_x, score, stalled=stalled, trace=recorded)
+
+
+def episode_result(
+    world: Any,
+    distance: float,
+    score: Callable[..., float],
+    *,
+    stalled: bool = False,
+    trace: Trace | None = None,
+) -> EpisodeResult:
+    """The :class:`EpisodeResult` of ``world`` as it stands, Mario having got ``distance`` px
+    past the start at best; ``score`` is the level's :func:`_scorer` (every way of playing an
+    episode — :func:`run_episode`, ``btc play``, the Gymnasium env — reports through this)."""
+    status = _STATUS[world.status]
     return EpisodeResult(
         status=status,
-        fitness=gamma,
+        fitness=score(distance, world.hits, world.kills, status == "win", status == "dead"),
         distance=distance,
         ticks=world.tick,
         kills=world.kills,
@@ -258,5 +266,5 @@ def run_episode(
         time_left=max(0, world.time_left_ms) // 30,
         stalled=stalled,
         coins=world.coins,
-        trace=recorded,
+        trace=trace,
     )

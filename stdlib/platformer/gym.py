@@ -58,7 +58,7 @@ except ImportError as error:  # the optional extra
 
 from btc.stdlib.platformer import generator
 from btc.stdlib.platformer.context import observe
-from btc.stdlib.platformer.episode import _STATUS, EpisodeResult, _scorer
+from btc.stdlib.platformer.episode import _STATUS, EpisodeResult, _scorer, episode_result
 from btc.stdlib.platformer.levels import MAX_RADIUS, MODE_NAMES, MODES, Level, load_spec
 from btc.stdlib.platformer.snapshot import snapshot
 from btc.stdlib.platformer.vocabulary import PlatformerContext
@@ -464,18 +464,8 @@ class PlatformerEnv(gymnasium.Env):
         world = self.world
         if world is None:
             raise BTError("result() needs an episode: call reset() first", key="result")
-        return EpisodeResult(
-            status=_STATUS[world.status],
-            fitness=self._gamma,
-            distance=self._best_x - self._start_x,
-            ticks=world.tick,
-            kills=world.kills,
-            kills_by=dict(world.kills_by),
-            hurts=world.hits,
-            mode=MODE_NAMES[world.mario.mode],
-            time_left=max(0, world.time_left_ms) // 30,
-            stalled=self._stalled,
-            coins=world.coins,
+        return episode_result(
+            world, self._best_x - self._start_x, self._score, stalled=self._stalled
         )
 
     def _fitness(self) -> float:

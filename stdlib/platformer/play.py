@@ -21,6 +21,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from btc.stdlib.platformer.cli import _positive, add_episode_options
+
 from btc.errors import BTError
 from btc.files import check_writable, read_text
 
@@ -49,9 +51,8 @@ def play(
     (a time-out).
     """
     from btc.stdlib.platformer.agents.human import QuitGame
-    from btc.stdlib.platformer.context import Scorer, observe
-    from btc.stdlib.platformer.episode import _STATUS, EpisodeResult, Trace
-    from btc.stdlib.platformer.levels import MODE_NAMES
+    from btc.stdlib.platformer.context import observe
+    from btc.stdlib.platformer.episode import Trace, _scorer, episode_result
     from btc.stdlib.platformer.vocabulary import PlatformerContext
 
     if hasattr(agent, "reset"):
@@ -61,15 +62,7 @@ def play(
     ctx = PlatformerContext(world)
     start_x = world.start_x
     best_x = world.mario.x
-    weights = level.fitness
-    length = world.exit_x - start_x
-    scorer = Scorer(
-        1.0 / length if length > 0 else 0.0,
-        weights.hurt_penalty,
-        weights.death_penalty,
-        weights.kill_bonus,
-        1.0 - weights.epsilon,
-    )
+    score = _scorer(level.fitness, world.exit_x - start_x)
     masks: list[int] = []
     keys_seen = bytearray()
     xs: list[float] = []
@@ -95,32 +88,16 @@ def play(
             ys.append(world.mario.y)
             status = world.status
             gammas.append(
-                scorer.score(
-                    best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE"
-                )
+                score(best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE")
             )
         if on_tick is not None:
             on_tick(world, ctx)
-    status = _STATUS[world.status]
-    distance = best_x - start_x
     trace = None
     if record:
         trace = Trace(
             level.conditions, tuple(masks), bytes(keys_seen), tuple(xs), tuple(ys), tuple(gammas)
         )
-    return EpisodeResult(
-        status=status,
-        fitness=scorer.score(distance, world.hits, world.kills, status == "win", status == "dead"),
-        distance=distance,
-        ticks=world.tick,
-        kills=world.kills,
-        kills_by=dict(world.kills_by),
-        hurts=world.hits,
-        mode=MODE_NAMES[world.mario.mode],
-        time_left=max(0, world.time_left_ms) // 30,
-        coins=world.coins,
-        trace=trace,
-    )
+    return episode_result(world, best_x - start_x, score, trace=trace)
 
 
 def make_agent(spec: str, *, tick_seconds: float = 0.04, out: Any = None) -> tuple[Any, str]:
@@ -161,16 +138,6 @@ def make_agent(spec: str, *, tick_seconds: float = 0.04, out: Any = None) -> tup
     raise BTError(f"unknown agent {spec!r}; expected {AGENT_HELP}", key="--agent")
 
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number of at least 1, got {value}")
-    return value
-
-
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "level", metavar="LEVEL", help="a level.yaml, a framework .txt map, or GEN.yaml@SEED"
@@ -182,22 +149,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--record", metavar="DEMO.jsonl", help="write a demo file of the episode (docs/demos.md)"
     )
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    parser.add_argument("--gif", metavar="OUT.gif", help="write an animation of the episode")
-    parser.add_argument("--ascii", action="store_true", help="print frames in the terminal")
-    parser.add_argument(
-        "--frame-step",
-        type=_positive,
-        default=2,
-        metavar="N",
-        help="draw one frame every N ticks for --gif and --ascii (default 2)",
-    )
-    parser.add_argument("--max-ticks", type=_positive, metavar="N", help="stop after N ticks")
-    parser.add_argument(
-        "--mode", choices=("small", "large", "fire"), help="Mario's starting mode (overrides)"
-    )
-    parser.add_argument(
-        "--time-limit", type=_positive, metavar="TICKS", help="the game clock, in ticks"
-    )
+    add_episode_options(parser)
     parser.add_argument(
         "--tick-ms",
         type=_positive,
