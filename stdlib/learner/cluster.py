@@ -347,6 +347,17 @@ class Cluster:
 
     def _connect(self) -> Any:
         distributed = _distributed()
+        if isinstance(self._target, str) and self._target.startswith("tls://"):
+            import dask
+
+            if not dask.config.get("distributed.comm.tls.ca-file", None):
+                # Refused before a Client exists: a Client that fails in its constructor
+                # leaves its event-loop thread behind, and the next Client of the process
+                # could then fail to start its own (seen under load).
+                raise ClusterError(
+                    f"cannot connect to the Dask scheduler at {self.address}: no TLS CA file "
+                    "(tls:// needs the TLS settings of the Dask configuration, docs/learning.md)"
+                )
         try:
             # Results are JSON text: the client needs no deserializer but msgpack for them.
             return distributed.Client(
