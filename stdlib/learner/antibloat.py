@@ -214,10 +214,15 @@ def anti_bloat(
     recorded: Callable[[], Iterable[tuple[Node, Usage]]] | None = None,
     same_as: Callable[[Node, Node], None] | None = None,
     on_step: Callable[[Node, float], None] | None = None,
+    at_least: Callable[[Node, float], float] | None = None,
 ) -> tuple[Node, float]:
     """Prune ``tree``; return the pruned tree and its fitness (never below the original's).
 
-    ``fitness_of`` evaluates a batch of trees; ``fitness`` is the tree's known fitness.  With
+    ``fitness_of`` evaluates a batch of trees; ``fitness`` is the tree's known fitness.
+    ``at_least(candidate, f)``, when given, evaluates a candidate that only needs to be
+    compared with ``f``: its fitness if it is at least ``f``, else any value below ``f``
+    (:meth:`~.fitness.Evaluator.fitness_at_least` stops playing levels once the candidate
+    cannot reach ``f``) — the pass only ever asks whether a removal lowers the fitness.  With
     ``usage_of`` (the recorded usage of a tree over all levels, simulating if need be) and
     ``effectful``, the free removals of :func:`prune_unused` are made without evaluation —
     first, and again after every accepted evaluated removal.  With ``recorded`` (the trees whose
@@ -254,7 +259,10 @@ def anti_bloat(
             if same_as is not None:
                 same_as(chunk[i], tree_)
         rest = [c for i, c in enumerate(chunk) if i not in like]
-        scores = iter(fitness_of(rest) if rest else [])
+        if at_least is not None:
+            scores = iter([at_least(c, best) for c in rest])
+        else:
+            scores = iter(fitness_of(rest) if rest else [])
         known_scores = fitness_of(list(like.values())) if like else []
         by_like = dict(zip(like, known_scores, strict=True))
         return [by_like[i] if i in by_like else next(scores) for i in range(len(chunk))]

@@ -537,6 +537,8 @@ class Evaluator:
         #: them, and outcomes lists are in this order.  All levels unless :meth:`set_active`.
         self.active: list[int] = list(range(task.n_levels))
         self._bases_counted: set[tuple[Node, int]] = set()
+        #: The level that refuted the last :meth:`fitness_at_least` (it is tried first).
+        self._refuter: int | None = None
         self._clock = clock
         self._start = clock() - elapsed_offset
         self._pool: Any = None
@@ -668,8 +670,10 @@ class Evaluator:
         enforce_budget: bool = True,
         record: bool = False,
         trace: bool = False,
+        levels: Sequence[int] | None = None,
     ):
-        """Per node, the list of its outcomes on every active level (simulating cache misses).
+        """Per node, the list of its outcomes on every active level, or on ``levels``
+        (simulating cache misses).
 
         With ``record``, cache misses are simulated by :meth:`Task.record` and their usage is
         kept; a preloaded outcome is then simulated again at its first use (counted once, as
@@ -678,7 +682,8 @@ class Evaluator:
         resimulate = record or trace
         if enforce_budget:
             self.check_budget()
-        levels = self.active
+        if levels is None:
+            levels = self.active
         jobs: list[tuple[Node | None, int]] = []
         queued: set[tuple[Node | None, int]] = set()
         for node in nodes:
@@ -720,6 +725,39 @@ class Evaluator:
                 nodes, enforce_budget=enforce_budget, record=record, trace=trace
             )
         ]
+
+    def fitness_at_least(
+        self, node: Node | None, threshold: float, *, record: bool = False
+    ) -> float:
+        """``node``'s fitness when it is at least ``threshold``; otherwise a value below
+        ``threshold`` (an upper bound of the fitness), found without playing every level.
+
+        γ is at most 1 on a level (:func:`aggregate`), so once the levels played leave the mean
+        below ``threshold`` even if every level left were won, the rest are not played: a
+        branch-and-bound cut, exact for any test ``fitness >= threshold``.  The levels go in
+        groups of 1, 2, 4, ... (fixed sizes, so the episodes played never depend on the
+        workers), and the level that refuted the last candidate goes first (the "killer"
+        heuristic of game-tree search: the next candidate is most often refuted where the last
+        one was).  What is played is cached like any evaluation."""
+        levels = self.active
+        order = sorted(levels, key=lambda lv: lv != self._refuter)
+        total, done, group = 0.0, 0, 1
+        while done < len(order):
+            chunk = order[done : done + group]
+            outcomes = self.outcomes([node], record=record, levels=chunk)[0]
+            done += len(chunk)
+            total += sum(o.fitness for o in outcomes)
+            bound = (total + (len(order) - done)) / len(order)
+            # The margin keeps the cut conservative against rounding (the exact figure below
+            # sums in another order): a candidate that ties is always played out.
+            if bound < threshold - 1e-9:
+                self._refuter = min(
+                    chunk, key=lambda lv: (self.cache[(self.key(node), lv)].fitness, lv)
+                )
+                return bound
+            group *= 2
+        key = self.key(node)
+        return aggregate([self.cache[(key, lv)] for lv in levels])  # the exact figure
 
     def _complete_usage(self, node: Node) -> None:
         if node in self._recorded:

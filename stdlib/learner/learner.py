@@ -245,6 +245,15 @@ class Learner:
         self._emit(scores)
         return scores
 
+    def evaluate_at_least(self, tree: Node, threshold: float, *, record: bool = False) -> float:
+        """``tree``'s fitness if it is at least ``threshold``, else a bound below it
+        (:meth:`~.fitness.Evaluator.fitness_at_least`)."""
+        score = self.evaluator.fitness_at_least(tree, threshold, record=record)
+        if score > self.best_fitness:
+            self.best, self.best_fitness = tree, score
+        self._emit([score])
+        return score
+
     def _emit(self, scores: Sequence[float]) -> None:
         if self.observer is None:
             return
@@ -520,6 +529,7 @@ class Learner:
             recorded=ev.recorded if recording else None,
             same_as=ev.same_as,
             on_step=on_step,
+            at_least=lambda candidate, f: self.evaluate_at_least(candidate, f, record=recording),
         )
 
     def _search(self, tree: Node, fitness: float, effort: int) -> tuple[Node, float] | None:

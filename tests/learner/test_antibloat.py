@@ -226,3 +226,55 @@ def test_platformer_usage_from_the_interpreter_prunes_without_changing_the_episo
         return result.status, result.fitness, result.trace
 
     assert episode(pruned) == episode(tree)
+
+
+MANY = ToyTask(
+    ["...#....E...#...", "..E..#.....#..E.", ".....#..E.....#.", "..#...E...#....."]
+    + ["....E....#..E...", ".#.....#...E...."]
+)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 1.0))
+def test_fitness_at_least_answers_the_comparison_exactly(seed, threshold):
+    tree = gp.generate(PRIMS, random.Random(seed), "full", max_depth=4, max_size=20)
+    exact = Evaluator(MANY).fitness([tree])[0]
+    bounded = Evaluator(MANY)
+    value = bounded.fitness_at_least(tree, threshold)
+    if exact >= threshold:
+        assert value == exact
+    else:
+        assert exact <= value < threshold  # an upper bound, below the threshold
+    assert bounded.episodes <= MANY.n_levels
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_bounded_anti_bloat_keeps_the_same_tree_in_fewer_episodes(seed):
+    tree = gp.generate(PRIMS, random.Random(seed), "full", max_depth=4, max_size=24)
+    plain = Evaluator(MANY)
+    plain_tree, plain_fitness = anti_bloat(tree, plain.fitness)
+    bounded = Evaluator(MANY)
+    bounded_tree, bounded_fitness = anti_bloat(
+        tree, bounded.fitness, at_least=bounded.fitness_at_least
+    )
+    assert (bounded_tree, bounded_fitness) == (plain_tree, plain_fitness)
+    assert bounded.episodes <= plain.episodes
+
+
+def test_bounded_anti_bloat_stops_a_refuted_candidate_early():
+    useful = [
+        Sequence([Leaf("enemy", (1,)), Leaf("shoot")]),
+        Sequence([Leaf("wall", (1,)), Leaf("jump"), Leaf("right")]),
+        Leaf("right"),
+    ]
+    tree = Fallback(useful)
+    plain = Evaluator(MANY)
+    assert plain.fitness([tree])[0] == 1.0
+    _, fitness = anti_bloat(tree, plain.fitness, fitness=1.0)
+    bounded = Evaluator(MANY)
+    bounded.fitness([tree])
+    _, same = anti_bloat(tree, bounded.fitness, fitness=1.0, at_least=bounded.fitness_at_least)
+    assert same == fitness == 1.0
+    # Every removal loses a level; the plain pass plays each candidate on all six levels.
+    assert bounded.episodes - MANY.n_levels < (plain.episodes - MANY.n_levels) / 2
