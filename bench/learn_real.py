@@ -5,6 +5,8 @@ trees win levels they never saw?
     python bench/learn_real.py general [--train 10] [--unseen 100] [--budget 10m]
     python bench/learn_real.py harder  [--budget 5000] [--seeds 3]
     python bench/learn_real.py demo    [--agent astar] [--train 10] [--unseen 100] [--budget 5m]
+                                       [--guard]
+    python bench/learn_real.py field   [--unseen 100]
 
 ``real``: every sample level of the Mario AI Framework in ``../shared/platformer/levels/``
 (``--levels DIR``), learned alone with ``btc learn LEVEL --budget B`` (a real CLI run, so the
@@ -24,9 +26,15 @@ sample levels, ``--harder-real``, default ore/lvl-1 and notch/lvl-902), same epi
 ``demo`` (issue 10): per testbed kind, the ``--agent`` (default the planning agent) plays the
 ``--train`` training seeds with ``btc play --record``; one tree is learned from those
 demonstrations (``btc learn --demo``) and one from scratch on the same levels, same budget;
-both are played on the ``--unseen`` seeds.  "episodes to F" is where each run's ``--log`` first
+both are played on the ``--unseen`` seeds (``--guard``: both runs validate on seeds 500-519
+with ``btc learn --guard``).  "episodes to F" is where each run's ``--log`` first
 reached F, the lower of the two runs' final training fitness: the cost of reaching the same
 fitness.
+
+``field``: hand-written trees (examples/mario.bt, bench/trees/testbed3-field*.bt) on the
+testbed-3 family seen through the paper's 5x5 field and through a 7x7 one (the family's
+``observation: {radius: 3}``): how much of the family any reactive tree over the field's
+conditions can be expected to win.
 
 Each part prints a Markdown table (bench/README.md keeps a copy).  The machines are shared and
 noisy: the wall times are what one run measured; the episode counts are exact.
@@ -230,6 +238,8 @@ def part_demo(args) -> None:
         for how in ("demo", "scratch"):
             out, log = tmp / f"{kind}-{how}.bt", tmp / f"{kind}-{how}.jsonl"
             extra = ["--log", str(log)]
+            if args.guard:
+                extra += ["--validate", f"{gen}@500-519", "--guard"]
             levels = [f"{gen}@100-{99 + args.train}"]
             if how == "demo":
                 extra += ["--demo", *map(str, demos)]
@@ -250,6 +260,47 @@ def part_demo(args) -> None:
             print(f"| {kind} | {shown}/{args.train} | {how} | {acc} | "
                   f"{r['h']['training'].removeprefix('won ')} | {r['unseen']}/{args.unseen} | "
                   f"{r['size']} | {r['episodes']} | {episodes_to(r['log'], target)} |",
+                  flush=True)  # fmt: skip
+
+
+# -- what the receptive field allows -------------------------------------------------------------
+
+FIELD_TREES = (
+    "examples/mario.bt",
+    "bench/trees/testbed3-field5.bt",
+    "bench/trees/testbed3-field7.bt",
+)
+
+
+def part_field(args) -> None:
+    """Hand-written trees on the testbed-3 family seen through a 5x5 and a 7x7 field: how much
+    of the family a reactive tree over the field's conditions can win at all."""
+    tmp = Path(tempfile.mkdtemp(prefix="btc-field-"))
+    base = (ROOT / "examples/generated/testbed3.yaml").read_text(encoding="utf-8")
+    assert "observation: {radius: 2}" in base
+    print("\nHand-written trees on the testbed-3 family, by receptive field (seeds 100-199 and "
+          "the unseen 1000-1099)\n")  # fmt: skip
+    print("| tree | field | won @100-199 | won @1000-1099 |")
+    print("|---|---|---|---|")
+    for radius in (2, 3):
+        family = tmp / f"testbed3-r{radius}.yaml"
+        family.write_text(
+            base.replace("observation: {radius: 2}", f"observation: {{radius: {radius}}}")
+        )
+        side = 2 * radius + 1
+        for tree in FIELD_TREES:
+            if tree.endswith("field7.bt") and radius < 3:
+                continue  # reads a cell three tiles below Mario
+            won = [
+                sum(
+                    r["status"] == "win"
+                    for r in play_many(
+                        ROOT / tree, [f"{family}@{s}" for s in range(lo, lo + args.unseen)]
+                    )
+                )  # fmt: skip
+                for lo in (100, 1000)
+            ]
+            print(f"| {tree} | {side}x{side} | {won[0]}/{args.unseen} | {won[1]}/{args.unseen} |",
                   flush=True)  # fmt: skip
 
 
@@ -292,9 +343,14 @@ def part_harder(args) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
-        "part", nargs="?", default="real", choices=("real", "general", "harder", "demo")
+        "part", nargs="?", default="real", choices=("real", "general", "harder", "demo", "field")
     )
     parser.add_argument("--agent", default="astar", help="demo: who plays the demonstrations")
+    parser.add_argument(
+        "--guard",
+        action="store_true",
+        help="demo: both runs validate on seeds 500-519 with --guard",
+    )
     parser.add_argument("--budget", default=None)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--workers", type=int, default=1)
@@ -329,6 +385,8 @@ def main() -> None:
     elif args.part == "demo":
         args.budget = args.budget or "5m"
         part_demo(args)
+    elif args.part == "field":
+        part_field(args)
     else:
         args.budget = args.budget or "5000"
         part_harder(args)
