@@ -61,10 +61,12 @@ class BTError(Exception):
                 parts.append(str(self.column))
         return ":".join(parts)
 
-    def render(self) -> str:
-        """The message as the CLI prints it: location, severity, message, source line, caret."""
-        # No file: a problem with the command line itself (a flag's value), as argparse says it.
-        where = self.location() if self.filename is not None else "btc"
+    def render(self, prog: str = "btc") -> str:
+        """The message as the CLI prints it: location, severity, message, source line, caret.
+
+        An error without a file is a problem with the command line itself (a flag's value): it
+        is headed by ``prog``, as argparse heads a usage error (the CLI passes ``btc VERB``)."""
+        where = self.location() if self.filename is not None else prog
         head = f"{where}: {self.severity}: "
         if self.key is not None and self.line is None and self.key not in self.message:
             head += f"key '{self.key}': "

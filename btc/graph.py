@@ -1,4 +1,4 @@
-"""Trees as networkx graphs, and ``btc stats``.
+"""Trees as networkx graphs, and the figures of ``btc stats`` (its command: btc.cli.stats).
 
 :func:`to_networkx` gives a :class:`networkx.DiGraph` with one node per AST node, ids as in
 :mod:`btc.render` (``main:`` for the body of ``main``, ``main:0.1`` below it), and edges from
@@ -15,13 +15,9 @@ body id and ``graph.graph["trees"]`` maps tree names to body ids.
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
-import sys
 from collections import Counter
 from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
 
 import networkx as nx
@@ -40,9 +36,9 @@ from btc.ast import (
 )
 from btc.kinds import leaf_kinds
 from btc.render import control_label, leaf_label, node_id
-from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
+from btc.vocabulary import Vocabulary
 
-__all__ = ["to_networkx", "children", "stats", "format_stats", "configure", "execute"]
+__all__ = ["to_networkx", "children", "stats", "format_stats"]
 
 
 def _as_module(obj: Any) -> Module:
@@ -349,22 +345,3 @@ def format_stats(s: dict[str, Any]) -> str:
     if s["unused_trees"]:
         lines.append(f"trees the root never uses: {', '.join(s['unused_trees'])}")
     return "\n".join(lines) + "\n"
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", help="a .bt file (or BehaviorTree.CPP .xml, btc .json)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    add_vocab_option(parser)
-
-
-def execute(args: argparse.Namespace) -> int:
-    from btc.convert import load
-
-    module = load(args.file)
-    result = stats(module, vocabularies_from(args), base_path=Path(args.file).parent)
-    result["file"] = os.fspath(args.file)
-    if args.json:
-        sys.stdout.write(json.dumps(result, indent=2, ensure_ascii=False) + "\n")
-    else:
-        sys.stdout.write(format_stats(result))
-    return 0

@@ -18,7 +18,6 @@ time and space; --highlight does not colour them.
 
 from __future__ import annotations
 
-import argparse
 import os
 import shutil
 import subprocess
@@ -28,11 +27,11 @@ from typing import Any
 
 from btc.ast import Control, Decorator, Leaf, Module, Node, Parallel, Sequence, TreeDef, size
 from btc.errors import BTError
-from btc.files import check_writable, read_text, write_atomic
+from btc.files import write_atomic
 from btc.formatter import format_value
 from btc.kinds import leaf_kinds
 from btc.status import Status
-from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
+from btc.vocabulary import Vocabulary
 
 __all__ = [
     "to_dot",
@@ -45,8 +44,6 @@ __all__ = [
     "node_id",
     "FORMATS",
     "STATUS_COLOURS",
-    "configure",
-    "execute",
 ]
 
 #: Output formats by file extension; ``dot`` is written by btc itself, the others by graphviz.
@@ -537,52 +534,3 @@ def render(obj: Any, path: str | os.PathLike, **options: Any) -> None:
         write_atomic(path, text)
     else:
         write_atomic(path, run_dot(text, fmt))
-
-
-# ---------------------------------------------------------------------------------------------
-# btc render
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", help="a .bt file (or BehaviorTree.CPP .xml, btc .json)")
-    parser.add_argument(
-        "-o", "--output", required=True, help="the picture: OUT.dot, OUT.svg, OUT.png or OUT.pdf"
-    )
-    parser.add_argument("--tree", metavar="NAME", help="draw this tree (and the trees it uses)")
-    parser.add_argument(
-        "--expand", action="store_true", help="draw referenced trees in place instead of linking"
-    )
-    parser.add_argument(
-        "--highlight",
-        metavar="RUN.json",
-        help="colour nodes by the status they returned: a replay file (btc.trace.Recorder) or"
-        " the output of 'btc run --json --trace'",
-    )
-    parser.add_argument(
-        "--tick", type=int, metavar="K", help="the tick to show with --highlight (default: last)"
-    )
-    add_vocab_option(parser)
-
-
-def execute(args: argparse.Namespace) -> int:
-    from btc.convert import load
-
-    if args.tick is not None and args.highlight is None:
-        raise BTError("--tick needs --highlight RUN.json")
-    check_writable(args.output)
-    module = load(args.file)
-    statuses = None
-    if args.highlight is not None:
-        statuses = load_statuses(
-            read_text(args.highlight), args.tick, filename=os.fspath(args.highlight)
-        )
-    render(
-        module,
-        args.output,
-        tree=args.tree,
-        expand=args.expand,
-        statuses=statuses,
-        base_path=Path(args.file).parent,
-        vocabularies=vocabularies_from(args),
-    )
-    return 0

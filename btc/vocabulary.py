@@ -63,8 +63,6 @@ __all__ = [
     "resolve",
     "available",
     "load_spec",
-    "add_vocab_option",
-    "vocabularies_from",
     "KINDS",
     "LITERAL_TYPES",
     "RESERVED",
@@ -400,7 +398,7 @@ def available() -> list[str]:
 
 
 # ---------------------------------------------------------------------------------------------
-# --vocab MODULE:ATTR (every CLI verb that resolves names)
+# --vocab MODULE:ATTR (every CLI verb that resolves names; the option is btc.cli.common's)
 
 
 def load_spec(spec: str) -> list[Vocabulary]:
@@ -446,20 +444,3 @@ def load_spec(spec: str) -> list[Vocabulary]:
                 f"(it is a {type(value).__name__})"
             )
     return found
-
-
-def add_vocab_option(parser: Any) -> None:
-    """Add ``--vocab MODULE:ATTR`` (repeatable) to an argparse parser; read it back with
-    :func:`vocabularies_from`."""
-    parser.add_argument(
-        "--vocab",
-        action="append",
-        default=[],
-        metavar="MODULE:ATTR",
-        help="a Python vocabulary to use (e.g. robot.vocab:vocabulary or path/to/robot.py:vocab);"
-        " repeatable",
-    )
-
-
-def vocabularies_from(args: Any) -> list[Vocabulary]:
-    return [v for spec in getattr(args, "vocab", None) or () for v in load_spec(spec)]

@@ -13,7 +13,6 @@ The format is picked by the file extension (DESIGN.md section 5)::
 
 from __future__ import annotations
 
-import argparse
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -22,15 +21,17 @@ from btc.ast import Module
 from btc.errors import BTError
 from btc.files import check_writable, read_text, write_atomic
 from btc.kinds import vocabulary_entries
-from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
+from btc.vocabulary import Vocabulary
 
-__all__ = ["FORMATS", "load", "dump", "dumps", "convert", "configure", "execute"]
+__all__ = ["FORMATS", "load", "loads", "dump", "dumps", "converted", "convert", "format_of"]
 
 #: Extensions btc converts between.
 FORMATS = ("bt", "xml", "json")
 
 
-def _format_of(path: str | os.PathLike, role: str) -> str:
+def format_of(path: str | os.PathLike, role: str) -> str:
+    """The format (``"bt"``, ``"xml"``, ``"json"``) the extension of ``path`` names; ``role``
+    (``"input"``, ``"output"``) words the error for any other extension."""
     ext = Path(path).suffix.lower().lstrip(".")
     if ext not in FORMATS:
         shown = f".{ext}" if ext else "no extension"
@@ -43,7 +44,7 @@ def _format_of(path: str | os.PathLike, role: str) -> str:
 
 def load(path: str | os.PathLike) -> Module:
     """The module in a ``.bt``, ``.xml`` or ``.json`` file."""
-    fmt = _format_of(path, "input")
+    fmt = format_of(path, "input")
     if fmt == "bt":
         from btc.parser import parse_file
 
@@ -55,6 +56,31 @@ def load(path: str | os.PathLike) -> Module:
     from btc.convert.json import from_json
 
     return from_json(read_text(path), os.fspath(path))
+
+
+def loads(
+    text: str,
+    fmt: str,
+    filename: str | None = None,
+    *,
+    base_path: str | os.PathLike | None = None,
+) -> Module:
+    """The module in ``text``, in format ``fmt`` (``"bt"``, ``"xml"`` or ``"json"``): what
+    :func:`load` gives for a file, for text from elsewhere (standard input).  ``base_path`` is
+    where an XML ``<include>`` is found (default: the folder of ``filename``)."""
+    if fmt == "bt":
+        from btc.parser import parse
+
+        return parse(text, filename=filename or "<string>")
+    if fmt == "xml":
+        from btc.convert.xml import from_xml
+
+        return from_xml(text, filename, base_path=base_path)
+    if fmt == "json":
+        from btc.convert.json import from_json
+
+        return from_json(text, filename)
+    raise ValueError(f"unknown format {fmt!r}; expected one of {FORMATS}")
 
 
 def dumps(
@@ -103,26 +129,46 @@ def _explained(model, entry) -> bool:
 
 def dump(module: Module, path: str | os.PathLike, vocabularies: Iterable[Vocabulary] = ()) -> None:
     """Write ``module`` to ``path`` in the format its extension names (atomically)."""
-    fmt = _format_of(path, "output")
+    fmt = format_of(path, "output")
     write_atomic(path, dumps(module, fmt, vocabularies, base_path=Path(path).parent))
+
+
+def converted(
+    module: Module,
+    fmt: str,
+    vocabularies: Iterable[Vocabulary] = (),
+    *,
+    source: str | None = None,
+    target: str | None = None,
+    base_path: str | os.PathLike | None = None,
+) -> str:
+    """The text of ``module`` in format ``fmt``, as ``btc convert`` writes it: a module without
+    trees is refused (the output would replace a file with one that does not parse), and
+    generated ``.bt`` text is parsed again before it is returned.  ``source`` and ``target``
+    name the files in errors."""
+    if not module.trees:
+        raise BTError(f"{source or 'the input'} holds no tree; nothing written", filename=target)
+    text = dumps(module, fmt, vocabularies, base_path=base_path)
+    if fmt == "bt":
+        _verify_bt(text, target or "<output>")
+    return text
 
 
 def convert(
     source: str | os.PathLike, target: str | os.PathLike, vocabularies: Iterable[Vocabulary] = ()
 ) -> Module:
     """Convert the file ``source`` to ``target``, formats by extension; returns the module."""
-    _format_of(target, "output")  # before reading: a bad target is reported first
+    fmt = format_of(target, "output")  # before reading: a bad target is reported first
     check_writable(target)
     module = load(source)
-    fmt = _format_of(target, "output")
-    if not module.trees:
-        # An empty output would replace the user's file with one that does not parse.
-        raise BTError(
-            f"{os.fspath(source)} holds no tree; nothing written", filename=os.fspath(target)
-        )
-    text = dumps(module, fmt, vocabularies, base_path=Path(source).parent)
-    if fmt == "bt":
-        _verify_bt(text, os.fspath(target))
+    text = converted(
+        module,
+        fmt,
+        vocabularies,
+        source=os.fspath(source),
+        target=os.fspath(target),
+        base_path=Path(source).parent,
+    )
     write_atomic(target, text)
     return module
 
@@ -140,28 +186,3 @@ def _verify_bt(text: str, target: str) -> None:
             f"the converted tree would not be valid .bt source ({e.message}); nothing written",
             filename=target,
         ) from None
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("input", help="the file to read: IN.bt, IN.xml or IN.json")
-    parser.add_argument(
-        "-o", "--output", required=True, help="the file to write: OUT.bt, OUT.xml or OUT.json"
-    )
-    add_vocab_option(parser)
-
-
-def execute(args: argparse.Namespace) -> int:
-    import sys
-    import warnings
-
-    from btc.convert.xml import BTXMLWarning
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", BTXMLWarning)
-        convert(args.input, args.output, vocabularies_from(args))
-    for w in caught:
-        if issubclass(w.category, BTXMLWarning):
-            print(f"btc: warning: {w.message}", file=sys.stderr)
-        else:  # not ours: hand it on as it came
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return 0

@@ -1,4 +1,5 @@
-"""``btc plot run.jsonl -o curve.png``: the learning curve of a ``btc learn --log`` file.
+"""The learning curve of a ``btc learn --log`` file (``btc plot``; its command is
+:mod:`btc.stdlib.learner.cli.plot`).
 
 Best fitness so far and mean fitness of each evaluation batch against episodes (real
 simulations), drawn with Pillow: axes with ticks and labels, a legend, and the phase changes of
@@ -7,7 +8,6 @@ the learner (rules) as faint vertical lines.
 
 from __future__ import annotations
 
-import argparse
 import io
 import json
 import math
@@ -15,9 +15,9 @@ import os
 from typing import Any
 
 from btc.errors import BTError
-from btc.files import check_writable, read_text, write_atomic
+from btc.files import read_text
 
-__all__ = ["configure", "execute", "read_log", "draw_curve"]
+__all__ = ["read_log", "draw_curve", "PlotError"]
 
 WIDTH, HEIGHT = 800, 500
 MARGIN_LEFT, MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM = 70, 20, 40, 60
@@ -123,19 +123,3 @@ def draw_curve(events: list[dict[str, Any]], title: str = "learning curve") -> b
     buffer = io.BytesIO()
     image.save(buffer, format="PNG")
     return buffer.getvalue()
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("log", metavar="RUN.jsonl", help="a `btc learn --log` file")
-    parser.add_argument("-o", "--output", required=True, metavar="CURVE.png", help="the picture")
-    parser.add_argument("--title", default=None, help="title (default: the log's name)")
-
-
-def execute(args: argparse.Namespace) -> int:
-    if not str(args.output).lower().endswith(".png"):
-        raise PlotError("the output must be a .png file", filename=args.output)
-    check_writable(args.output)
-    events = read_log(args.log)
-    title = args.title or f"learning curve: {os.path.basename(args.log)}"
-    write_atomic(args.output, draw_curve(events, title))
-    return 0

@@ -1,4 +1,5 @@
-"""``btc play LEVEL --agent AGENT``: play a level with any agent, and record what it did.
+"""Playing a level with any agent, and recording what it did (``btc play``; its command is
+:mod:`btc.stdlib.platformer.cli.play`).
 
     btc play lvl-4.txt --agent astar                        # the planning agent
     btc play lvl-4.txt --agent astar:2000 --gif out.gif     # ... with a node budget of 2000
@@ -14,19 +15,15 @@ what the agent does.  Exit 0 when the episode was played, whatever its outcome; 
 
 from __future__ import annotations
 
-import argparse
-import json
+import os
 import sys
-import time
 from collections.abc import Callable
 from typing import Any
 
-from btc.stdlib.platformer.cli import _positive, add_episode_options
-
 from btc.errors import BTError
-from btc.files import check_writable, read_text
+from btc.files import read_text
 
-__all__ = ["configure", "execute", "play", "make_agent", "AGENT_HELP"]
+__all__ = ["play", "make_agent", "load_tree", "summary", "AGENT_HELP"]
 
 AGENT_HELP = (
     "astar[:BUDGET] (the planning agent, BUDGET node simulations per tick), keys:SCRIPT or "
@@ -126,9 +123,7 @@ def make_agent(spec: str, *, tick_seconds: float = 0.04, out: Any = None) -> tup
             return ScriptAgent(parse_script(" ".join(text.split()), filename=path)), spec
         return ScriptAgent(parse_script(arg, filename="--agent keys:")), spec
     if kind == "tree" and colon and arg:
-        from btc.stdlib.platformer.cli import _load_tree
-
-        return _load_tree(arg, record=False), spec
+        return load_tree(arg, record=False), spec
     if spec == "human":
         from btc.stdlib.platformer.agents.human import HumanAgent, TerminalKeys
 
@@ -138,105 +133,34 @@ def make_agent(spec: str, *, tick_seconds: float = 0.04, out: Any = None) -> tup
     raise BTError(f"unknown agent {spec!r}; expected {AGENT_HELP}", key="--agent")
 
 
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "level", metavar="LEVEL", help="a level.yaml, a framework .txt map, or GEN.yaml@SEED"
+def load_tree(path: str, *, record: bool):
+    """The compiled tree of the ``.bt`` file ``path``, which imports ``platformer`` (or, with
+    ``record``, the interpreter that records every node's status, for ``btc run --trace``)."""
+    from btc.stdlib.platformer.vocabulary import vocabulary
+
+    import btc
+
+    text = read_text(path)
+    module = btc.parse(text, filename=path)
+    base = os.path.dirname(os.path.abspath(path))
+    if record:
+        from btc.interpreter import Interpreter
+
+        return Interpreter(module, vocabularies=[vocabulary], base_path=base, record=True)
+    return btc.compile(module, vocabularies=[vocabulary], filename=path, base_path=base)
+
+
+def summary(result, name: str) -> str:
+    """The human summary ``btc run`` and ``btc play`` print of an episode result."""
+    outcome = {"win": "finished", "dead": "died", "timeout": "ran out of time"}[result.status]
+    if result.stalled:
+        outcome = "stalled (no progress for --stall-ticks)"
+    elif result.status == "timeout" and result.time_left > 0:
+        outcome = "stopped at --max-ticks"
+    by = ", ".join(f"{k} {v}" for k, v in result.kills_by.items() if v)
+    kills = f"{result.kills}" + (f" ({by})" if by else "")
+    return (
+        f"{name}: {outcome} after {result.ticks} ticks, fitness {result.fitness:.4f}\n"
+        f"  distance {result.distance:.1f} px, kills {kills}, hurts {result.hurts}, "
+        f"mode {result.mode}, time left {result.time_left} ticks, coins {result.coins}"
     )
-    parser.add_argument(
-        "--agent", default="astar", metavar="AGENT", help=f"who plays (default astar): {AGENT_HELP}"
-    )
-    parser.add_argument(
-        "--record", metavar="DEMO.jsonl", help="write a demo file of the episode (docs/demos.md)"
-    )
-    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    add_episode_options(parser)
-    parser.add_argument(
-        "--tick-ms",
-        type=_positive,
-        default=40,
-        metavar="MS",
-        help="--agent human: milliseconds per tick (default 40, 25 ticks a second)",
-    )
-
-
-def execute(args: argparse.Namespace) -> int:
-    from btc.stdlib.platformer.demo import write_demo
-    from btc.stdlib.platformer.frames import FrameRecorder
-    from btc.stdlib.platformer.levels import MODES, load_level, split_seed
-
-    level_path, seed = split_seed(args.level)
-    level = load_level(level_path, seed=seed)
-    changes: dict[str, Any] = {}
-    if args.mode is not None:
-        changes["mode"] = MODES[args.mode]
-    if args.time_limit is not None:
-        changes["time_limit"] = args.time_limit
-    if changes:
-        level = level.replace(**changes)
-    for path in (args.gif, args.record):
-        if path:
-            check_writable(path)
-    human = args.agent == "human"
-    # The human player's view goes to the terminal; the summary after it.
-    agent, name = make_agent(args.agent, tick_seconds=args.tick_ms / 1000.0)
-
-    ascii_out = None
-    if args.ascii and not human:
-        ascii_out = sys.stderr if args.json else sys.stdout
-    recorder = FrameRecorder(gif=bool(args.gif), ascii_out=ascii_out, step=args.frame_step)
-    watching = recorder.gif or recorder.ascii_out is not None
-
-    started = time.perf_counter()
-    if human:
-        with agent.reader:  # the terminal in cbreak mode, restored after
-            result = play(
-                agent,
-                level,
-                record=bool(args.record),
-                max_ticks=args.max_ticks,
-                on_tick=recorder if watching else None,
-            )
-    else:
-        result = play(
-            agent,
-            level,
-            record=bool(args.record),
-            max_ticks=args.max_ticks,
-            on_tick=recorder if watching else None,
-        )
-    seconds = time.perf_counter() - started
-
-    if args.gif:
-        recorder.save(args.gif)
-    if args.record:
-        write_demo(
-            args.record,
-            level=level,
-            level_path=level_path,
-            seed=seed,
-            agent=name,
-            trace=result.trace,
-            result=result,
-        )
-    if args.json:
-        data = result.to_json()
-        data["level"] = level.name
-        data["agent"] = name
-        nodes = getattr(agent, "nodes", None)
-        if nodes is not None:
-            data["nodes"] = nodes
-        print(json.dumps(data))
-    else:
-        from btc.stdlib.platformer.cli import _summary
-
-        summary = _summary(result, level.name)
-        if human and agent.controls.quit:
-            summary = summary.replace("stopped at --max-ticks", "stopped: the player quit")
-        print(summary)
-        rate = result.ticks / seconds if seconds > 0 else 0.0
-        print(f"  agent {name}, {rate:.0f} ticks/s")
-        if args.gif:
-            print(f"wrote {args.gif} ({len(recorder.frames)} frames)")
-        if args.record:
-            print(f"wrote {args.record} ({result.ticks} ticks)")
-    return 0

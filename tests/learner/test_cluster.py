@@ -17,7 +17,7 @@ import pytest
 
 distributed = pytest.importorskip("distributed", reason="needs the cluster extra (btc[cluster])")
 
-from btc.stdlib.learner import cli as learn_cli  # noqa: E402
+from btc.stdlib.learner.cli import learn as learn_cli  # noqa: E402
 from btc.stdlib.learner.cluster import (  # noqa: E402
     Cluster,
     ClusterError,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from btc.stdlib.learner import cli as learn_cli
+from btc.stdlib.learner.cli import learn as learn_cli
 from btc.stdlib.platformer import load_level, run_episode, vocabulary
 
 import btc

@@ -119,10 +119,10 @@ def test_astar_jumps_the_gap_that_running_right_falls_into(tmp_path):
 
 
 def test_play_of_a_tree_is_run_episode():
-    from btc.stdlib.platformer.cli import _load_tree
+    from btc.stdlib.platformer.play import load_tree
 
     level = load_spec(f"{GEN2}@2")
-    tree = _load_tree(MARIO, record=False)
+    tree = load_tree(MARIO, record=False)
     ours = play(tree, level, record=True)
     theirs = run_episode(tree, level, trace=True)
     assert ours == theirs

@@ -13,44 +13,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from typing import Any
 
-from btc.files import check_writable, read_text
+from btc.stdlib.platformer.cli.options import add_episode_options
+from btc.stdlib.platformer.play import load_tree, summary
+
+from btc.cli.common import ExitCode, positive_int
+from btc.files import check_writable
 
 __all__ = ["configure", "execute"]
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number of at least 1, got {value}")
-    return value
-
-
-def add_episode_options(parser: argparse.ArgumentParser) -> None:
-    """The options of an episode that ``btc run`` and ``btc play`` share: pictures, the tick
-    limit, Mario's mode and the clock."""
-    parser.add_argument("--gif", metavar="OUT.gif", help="write an animation of the episode")
-    parser.add_argument("--ascii", action="store_true", help="print frames in the terminal")
-    parser.add_argument(
-        "--frame-step",
-        type=_positive,
-        default=2,
-        metavar="N",
-        help="draw one frame every N ticks for --gif and --ascii (default 2)",
-    )
-    parser.add_argument("--max-ticks", type=_positive, metavar="N", help="stop after N ticks")
-    parser.add_argument(
-        "--mode", choices=("small", "large", "fire"), help="Mario's starting mode (overrides)"
-    )
-    parser.add_argument(
-        "--time-limit", type=_positive, metavar="TICKS", help="the game clock, in ticks"
-    )
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -65,7 +37,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_episode_options(parser)
     parser.add_argument(
         "--stall-ticks",
-        type=_positive,
+        type=positive_int,
         metavar="N",
         help="end the episode when Mario has not advanced for N ticks",
     )
@@ -87,7 +59,7 @@ def execute(args: argparse.Namespace) -> int:
     if args.gif:
         check_writable(args.gif)  # before the episode: no run is lost to a bad path
 
-    tree = _load_tree(args.tree, record=args.trace)
+    tree = load_tree(args.tree, record=args.trace)
 
     records: list[dict[str, Any]] = []
     ascii_out = (sys.stderr if args.json or args.trace else sys.stdout) if args.ascii else None
@@ -127,38 +99,7 @@ def execute(args: argparse.Namespace) -> int:
             data["trace"] = records
         print(json.dumps(data))
     else:
-        print(_summary(result, level.name))
+        print(summary(result, level.name))
         if args.gif:
             print(f"wrote {args.gif} ({len(recorder.frames)} frames)")
-    return 0
-
-
-def _load_tree(path: str, *, record: bool):
-    """The compiled tree of ``path`` (or the recording interpreter, for ``--trace``)."""
-    from btc.stdlib.platformer.vocabulary import vocabulary
-
-    import btc
-
-    text = read_text(path)
-    module = btc.parse(text, filename=path)
-    base = os.path.dirname(os.path.abspath(path))
-    if record:
-        from btc.interpreter import Interpreter
-
-        return Interpreter(module, vocabularies=[vocabulary], base_path=base, record=True)
-    return btc.compile(module, vocabularies=[vocabulary], filename=path, base_path=base)
-
-
-def _summary(result, name: str) -> str:
-    outcome = {"win": "finished", "dead": "died", "timeout": "ran out of time"}[result.status]
-    if result.stalled:
-        outcome = "stalled (no progress for --stall-ticks)"
-    elif result.status == "timeout" and result.time_left > 0:
-        outcome = "stopped at --max-ticks"
-    by = ", ".join(f"{k} {v}" for k, v in result.kills_by.items() if v)
-    kills = f"{result.kills}" + (f" ({by})" if by else "")
-    return (
-        f"{name}: {outcome} after {result.ticks} ticks, fitness {result.fitness:.4f}\n"
-        f"  distance {result.distance:.1f} px, kills {kills}, hurts {result.hurts}, "
-        f"mode {result.mode}, time left {result.time_left} ticks, coins {result.coins}"
-    )
+    return ExitCode.OK

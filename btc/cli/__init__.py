@@ -1,11 +1,16 @@
 """The ``btc`` command line: one verb per job, stable exit codes.
 
-Exit codes: 0 ok; 1 the command ran and found problems; 2 bad usage or unreadable input;
-130 interrupted.  Errors print as ``FILE:LINE:COL: error: MESSAGE`` with the source line and a
-caret, never as a traceback.
+Exit codes are :class:`btc.cli.common.ExitCode`: 0 ok; 1 the command ran and found problems;
+2 bad usage or unreadable input; 130 interrupted.  Errors print as ``FILE:LINE:COL: error:
+MESSAGE`` with the source line and a caret, or ``btc VERB: error: MESSAGE`` when no file is
+concerned (argparse's form for usage errors), never as a traceback.
 
-Each verb lives in the module that does its job and offers two functions there:
-``configure(parser)`` adds its arguments and ``execute(args) -> int`` runs it.
+Each verb is one module, the only place its argparse code lives: ``btc.cli.check``,
+``btc.cli.fmt``, ``btc.cli.render``, ``btc.cli.convert``, ``btc.cli.stats``, and the standard
+library's ``btc.stdlib.platformer.cli.run`` / ``.play`` and ``btc.stdlib.learner.cli.learn`` /
+``.plot`` (named here by string only: the core does not import the standard library, DESIGN.md).
+A verb module offers ``configure(parser)``, which adds its arguments, and ``execute(args) ->
+int``, which runs it by calling the library's plain functions.
 """
 
 from __future__ import annotations
@@ -19,31 +24,33 @@ import threading
 from collections.abc import Sequence
 
 import btc
+from btc.cli.common import ExitCode, running
 from btc.errors import BTError
+
+__all__ = ["main", "build_parser", "COMMANDS", "ExitCode"]
 
 #: verb -> (module, one-line help).  Modules are imported only when needed.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "check": ("btc.commands", "parse and check .bt files (exit 1 if problems are found)"),
-    "fmt": ("btc.commands", "format .bt files canonically"),
-    "render": ("btc.render", "draw a tree as .dot, .svg, .png or .pdf (graphviz)"),
-    "convert": ("btc.convert", "convert between .bt, BehaviorTree.CPP .xml and .json"),
-    "stats": ("btc.graph", "node counts, depth, leaves used and subtree reuse of a .bt file"),
-    "run": ("btc.stdlib.platformer.cli", "play a platformer level with a tree"),
+    "check": ("btc.cli.check", "parse and check .bt files (exit 1 if problems are found)"),
+    "fmt": ("btc.cli.fmt", "format .bt files canonically"),
+    "render": ("btc.cli.render", "draw trees as .dot, .svg, .png or .pdf (graphviz)"),
+    "convert": ("btc.cli.convert", "convert between .bt, BehaviorTree.CPP .xml and .json"),
+    "stats": ("btc.cli.stats", "node counts, depth, leaves used and subtree reuse of trees"),
+    "run": ("btc.stdlib.platformer.cli.run", "play a platformer level with a tree"),
     "play": (
-        "btc.stdlib.platformer.play",
+        "btc.stdlib.platformer.cli.play",
         "play a platformer level with any agent (planner, key script, tree, keyboard), record it",
     ),
-    "learn": ("btc.stdlib.learner.cli", "learn a tree from play (the paper's greedy + GP method)"),
-    "plot": ("btc.stdlib.learner.plot", "draw a learning curve from a --log file"),
+    "learn": (
+        "btc.stdlib.learner.cli.learn",
+        "learn a tree from play (the paper's greedy + GP method)",
+    ),
+    "plot": ("btc.stdlib.learner.cli.plot", "draw a learning curve from a --log file"),
 }
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse, with usage errors that exit 2 and name the verb (argparse's own behaviour)."""
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = argparse.ArgumentParser(
         prog="btc",
         description="A language and toolkit for behavior trees.",
         epilog="Run 'btc VERB --help' for the options of one verb.",
@@ -54,12 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
         try:
             module = importlib.import_module(module_name)
         except ModuleNotFoundError as e:
-            if e.name != module_name:
-                raise
+            if e.name is None or not (module_name + ".").startswith(e.name + "."):
+                raise  # a module the verb imports is missing: a real error
             continue  # a verb whose module is not part of this build
         p = sub.add_parser(name, help=help_text, description=help_text)
-        configure = getattr(module, f"configure_{name}", None) or module.configure
-        configure(p)
+        module.configure(p)
         p.set_defaults(_module=module_name)
     return parser
 
@@ -104,39 +110,47 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: list[str]) -> int:
+    verb: list[str] = []  # the verb, once known: it heads every message (btc.cli.common.prog)
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help(sys.stderr)
-            return 2
-        module = importlib.import_module(args._module)
-        execute = getattr(module, f"execute_{args.command}", None) or module.execute
-        return int(execute(args) or 0)
+            return ExitCode.ERROR
+        verb.append(args.command)
+        with running(args.command):
+            module = importlib.import_module(args._module)
+            return int(module.execute(args) or ExitCode.OK)
     except BTError as e:
-        print(e.render(), file=sys.stderr)
-        return 2
+        print(e.render(_head(verb)), file=sys.stderr)
+        return ExitCode.ERROR
     except KeyboardInterrupt:
-        print("btc: interrupted", file=sys.stderr)
-        return 130
+        print(f"{_head(verb)}: interrupted", file=sys.stderr)
+        return ExitCode.INTERRUPTED
     except BrokenPipeError:
         # `btc ... | head`: the reader went away; that is not an error of ours.
         try:
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115
         except OSError:
             pass
-        return 0
+        return ExitCode.OK
     except SystemExit:
         raise
     except Exception as e:  # an internal error: say so plainly, no traceback unless asked
         if os.environ.get("BTC_DEBUG"):
             raise
+        head = _head(verb)
         print(
-            f"btc: internal error: {type(e).__name__}: {e}\n"
-            "btc: this is a bug in btc; set BTC_DEBUG=1 to see the traceback",
+            f"{head}: internal error: {type(e).__name__}: {e}\n"
+            f"{head}: this is a bug in btc; set BTC_DEBUG=1 to see the traceback",
             file=sys.stderr,
         )
-        return 2
+        return ExitCode.ERROR
+
+
+def _head(verb: list[str]) -> str:
+    """``btc VERB`` (or ``btc`` before the verb is known): the head of the CLI's own messages."""
+    return f"btc {verb[0]}" if verb else "btc"
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -26,15 +26,16 @@ from typing import Any, TextIO
 
 from btc import ast
 from btc.ast import Node
+from btc.cli.common import ExitCode, note
 from btc.errors import BTError
 from btc.files import check_writable, write_atomic
 
-from . import checkpoint
-from .cluster import CONNECT_TIMEOUT
-from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
-from .gp_search import SELECTIONS, GPSettings
-from .imitation import Example, Imitation, accuracy, imitate
-from .learner import Learner, Result, Settings
+from .. import checkpoint
+from ..cluster import CONNECT_TIMEOUT
+from ..fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
+from ..gp_search import SELECTIONS, GPSettings
+from ..imitation import Example, Imitation, accuracy, imitate
+from ..learner import Learner, Result, Settings
 
 __all__ = ["configure", "execute", "parse_budget", "default_level"]
 
@@ -602,7 +603,7 @@ def execute(args: argparse.Namespace) -> int:
     resources = contextlib.ExitStack()
     backends: list[Any] = [None, None]
     if args.cluster:
-        from .cluster import Cluster
+        from ..cluster import Cluster
 
         try:
             cluster = resources.enter_context(Cluster(args.cluster, timeout=args.cluster_timeout))
@@ -664,12 +665,8 @@ def execute(args: argparse.Namespace) -> int:
                 progress.done()
                 _write_best(args, learner, evaluator, command, options, levels)
                 save_checkpoint()
-                print(
-                    "btc learn: interrupted; best tree so far written to",
-                    args.output,
-                    file=sys.stderr,
-                )
-                return 130
+                note(f"interrupted; best tree so far written to {args.output}")
+                return ExitCode.INTERRUPTED
             save_checkpoint()
             tree = result.tree if result.tree is not None else task.actions()[0]
             outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
@@ -702,18 +699,14 @@ def execute(args: argparse.Namespace) -> int:
     summary = f" ({', '.join(f'{f:.4f}' for f in shown)})" if shown else ""
     if not args.quiet:
         line = (
-            f"btc learn: fitness {result.fitness:.4f}{summary}; won {wins} of {len(outcomes)}"
-            f" training levels"
+            f"fitness {result.fitness:.4f}{summary}; won {wins} of {len(outcomes)} training levels"
         )
         if held is not None:
             line += f", {sum(o.won for o in held)} of {len(held)} validation levels"
-        print(
-            f"{line}; {evaluator.episodes} episodes; {size} nodes; wrote {args.output}",
-            file=sys.stderr,
-        )
+        note(f"{line}; {evaluator.episodes} episodes; {size} nodes; wrote {args.output}")
         for text_line in result.stuck:
-            print(f"btc learn: stuck on {text_line}", file=sys.stderr)
-    return 0 if result.fitness >= 1.0 else 1
+            note(f"stuck on {text_line}")
+    return ExitCode.OK if result.fitness >= 1.0 else ExitCode.PROBLEMS
 
 
 def learner_event(learner: Learner) -> dict[str, Any]:

@@ -1,0 +1,88 @@
+"""``btc stats PATH... [--json]``: node counts, depth, leaves used and subtree reuse
+(:func:`btc.graph.stats` computes them).
+
+    btc stats mario.bt
+    btc stats examples/ --json       # a JSON list, one object per .bt file
+
+One input prints one report (``--json``: one object); several inputs, or a folder, print one
+report each, separated by a blank line (``--json``: a list of objects), and a summary line on
+stderr (issue 14).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from btc.cli.common import (
+    ExitCode,
+    add_vocab_option,
+    expand_inputs,
+    plural,
+    print_error,
+    read_input,
+    several_inputs,
+    vocabularies_from,
+)
+from btc.errors import BTError
+from btc.graph import format_stats, stats
+
+__all__ = ["configure", "execute"]
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "files",
+        nargs="+",
+        metavar="PATH",
+        help="a .bt file (or BehaviorTree.CPP .xml, btc .json), several, or folders of .bt files;"
+        " '-' reads .bt source from stdin",
+    )
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object (a list of them for several inputs)",
+    )
+    add_vocab_option(parser)
+
+
+def execute(args: argparse.Namespace) -> int:
+    from btc.convert import load, loads
+
+    several = several_inputs(args.files)
+    inputs = expand_inputs(args.files)
+    vocabularies = vocabularies_from(args)
+    results = []
+    failed = 0
+    for item in inputs:
+        try:
+            if item.path == "-":
+                module = loads(read_input("-"), "bt", "<stdin>")
+                base = Path.cwd()
+            else:
+                module = load(item.path)
+                base = Path(item.path).parent
+            result = stats(module, vocabularies, base_path=base)
+        except BTError as e:
+            if not several:
+                raise
+            print_error(e)  # report it and go on with the other files
+            failed += 1
+            continue
+        result["file"] = item.shown
+        if not args.json:
+            if results:
+                sys.stdout.write("\n")
+            sys.stdout.write(format_stats(result))
+        results.append(result)
+    if args.json:
+        document = results if several else results[0]
+        sys.stdout.write(json.dumps(document, indent=2, ensure_ascii=False) + "\n")
+    if several:
+        summary = f"{plural(len(results), 'file')} reported"
+        if failed:
+            summary += f", {failed} could not be read"
+        print(summary, file=sys.stderr)
+    return ExitCode.ERROR if failed else ExitCode.OK

@@ -1,0 +1,30 @@
+"""Options that ``btc run`` and ``btc play`` share."""
+
+from __future__ import annotations
+
+import argparse
+
+from btc.cli.common import positive_int
+
+__all__ = ["add_episode_options"]
+
+
+def add_episode_options(parser: argparse.ArgumentParser) -> None:
+    """The options of an episode that ``btc run`` and ``btc play`` share: pictures, the tick
+    limit, Mario's mode and the clock."""
+    parser.add_argument("--gif", metavar="OUT.gif", help="write an animation of the episode")
+    parser.add_argument("--ascii", action="store_true", help="print frames in the terminal")
+    parser.add_argument(
+        "--frame-step",
+        type=positive_int,
+        default=2,
+        metavar="N",
+        help="draw one frame every N ticks for --gif and --ascii (default 2)",
+    )
+    parser.add_argument("--max-ticks", type=positive_int, metavar="N", help="stop after N ticks")
+    parser.add_argument(
+        "--mode", choices=("small", "large", "fire"), help="Mario's starting mode (overrides)"
+    )
+    parser.add_argument(
+        "--time-limit", type=positive_int, metavar="TICKS", help="the game clock, in ticks"
+    )
