@@ -30,11 +30,10 @@ from btc.cli.common import (
     read_input,
     several_inputs,
     vocabularies_from,
-    warn,
     write_stdout,
 )
 from btc.convert import FORMATS, converted, format_of, load, loads
-from btc.errors import BTError
+from btc.errors import BTError, Diagnostic
 from btc.files import check_writable, write_atomic
 
 __all__ = ["configure", "execute"]
@@ -104,7 +103,7 @@ def execute(args: argparse.Namespace) -> int:
                 try:
                     _convert_one(item.path, target, fmt, args.from_, vocabularies)
                 finally:
-                    _hand_on(caught, BTXMLWarning)
+                    _hand_on(caught, BTXMLWarning, item.shown)
         except BTError as e:
             if not several:
                 raise
@@ -134,10 +133,12 @@ def _convert_one(path: str, target: str, fmt: str, stdin_format: str, vocabulari
         write_atomic(target, text)
 
 
-def _hand_on(caught: list[warnings.WarningMessage], ours: type[Warning]) -> None:
-    """Print the converter's warnings the CLI way; hand any other warning on as it came."""
+def _hand_on(caught: list[warnings.WarningMessage], ours: type[Warning], filename: str) -> None:
+    """Print the converter's warnings as the checker prints its own, headed by the file they
+    concern (``FILE: warning: ...``); hand any other warning on as it came."""
     for w in caught:
         if issubclass(w.category, ours):
-            warn(str(w.message))
+            warning = Diagnostic(str(w.message), severity="warning", filename=filename)
+            print(warning.render(), file=sys.stderr)
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
