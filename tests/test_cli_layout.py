@@ -67,8 +67,9 @@ def test_the_exit_codes_are_those_of_docs_cli_md():
         ("INTERRUPTED", 130),
     ]
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
-    assert "**Exit codes:** 0 ok; 1 the command ran and found problems" in text
-    assert "130 interrupted" in text
+    words = " ".join(text.split())  # the page's lines are wrapped anywhere
+    assert "ran and found problems" in words and "130 interrupted" in words
+    assert "(`btc.cli.common.ExitCode`, in the manner of ruff's and black's): 0 ok;" in words
 
 
 @pytest.mark.parametrize(
