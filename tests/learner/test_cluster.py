@@ -17,7 +17,7 @@ import pytest
 
 distributed = pytest.importorskip("distributed", reason="needs the cluster extra (btc[cluster])")
 
-from btc.stdlib.learner.cli import learn as learn_cli  # noqa: E402
+from btc.stdlib.learner import session  # noqa: E402
 from btc.stdlib.learner.cluster import (  # noqa: E402
     Cluster,
     ClusterError,
@@ -377,7 +377,7 @@ def test_learn_resumes_on_a_cluster_a_run_checkpointed_on_one_process(
             raise KeyboardInterrupt
 
     with monkeypatch.context() as m:
-        m.setattr(learn_cli.Progress, "__call__", interrupt)
+        m.setattr(session.Progress, "__call__", interrupt)
         assert learn(level, *common, "--workers", "1", "--checkpoint", str(ckpt)) == 130
     assert learn("--resume", str(ckpt), *common, "--cluster", shared.address) == 0
     assert out.read_bytes() == uninterrupted

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from btc.stdlib.learner.cli import learn as learn_cli
+from btc.stdlib.learner import session
 from btc.stdlib.platformer import load_level, run_episode, vocabulary
 
 import btc
@@ -78,7 +78,7 @@ def _interrupt_after(n: int):
 
 def test_ctrl_c_writes_the_best_tree_so_far_and_exits_130(level, tmp_path, monkeypatch):
     out = tmp_path / "t.bt"
-    monkeypatch.setattr(learn_cli.Progress, "__call__", _interrupt_after(5))
+    monkeypatch.setattr(session.Progress, "__call__", _interrupt_after(5))
     assert learn(level, "-o", str(out), "--workers", "1") == 130
     text = out.read_text()
     assert "interrupted" in text
@@ -96,7 +96,7 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_output(level, tmp_
     batches = len(log.read_text().splitlines())
     assert batches >= 4
     with monkeypatch.context() as m:
-        m.setattr(learn_cli.Progress, "__call__", _interrupt_after(batches // 2))
+        m.setattr(session.Progress, "__call__", _interrupt_after(batches // 2))
         assert learn(level, *common, "--checkpoint", str(ckpt)) == 130
     assert ckpt.exists()
     assert learn("--resume", str(ckpt), *common) == 0
@@ -116,7 +116,7 @@ def test_resume_after_an_interruption_in_anti_bloat_gives_the_uninterrupted_outp
     pruning = [i for i, phase in enumerate(phases) if phase == "anti-bloat"]
     assert len(pruning) >= 2
     with monkeypatch.context() as m:
-        m.setattr(learn_cli.Progress, "__call__", _interrupt_after(pruning[1]))
+        m.setattr(session.Progress, "__call__", _interrupt_after(pruning[1]))
         assert learn(level, *common, "--checkpoint", str(ckpt)) == 130
     assert learn("--resume", str(ckpt), *common) == 0
     assert out.read_bytes() == uninterrupted
@@ -170,11 +170,11 @@ def test_a_bad_log_is_a_clear_plot_error(tmp_path, capsys):
 
 
 def test_budget_parsing():
-    assert learn_cli.parse_budget(["500"]).episodes == 500
-    both = learn_cli.parse_budget(["2000", "90s"])
+    assert session.parse_budget(["500"]).episodes == 500
+    both = session.parse_budget(["2000", "90s"])
     assert (both.episodes, both.seconds) == (2000, 90.0)
-    assert learn_cli.parse_budget(["2m"]).seconds == 120.0
-    assert learn_cli.parse_budget(None).episodes == learn_cli.DEFAULT_BUDGET_EPISODES
+    assert session.parse_budget(["2m"]).seconds == 120.0
+    assert session.parse_budget(None).episodes == session.DEFAULT_BUDGET_EPISODES
 
 
 def test_an_unwritable_log_is_a_clear_error(level, tmp_path, capsys):

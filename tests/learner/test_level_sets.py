@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from btc.stdlib.learner.cli.learn import LearnError, expand_levels, parse_seeds
+from btc.stdlib.learner.session import LearnError, expand_levels, parse_seeds
 from btc.stdlib.platformer import run_episode, vocabulary
 from btc.stdlib.platformer.levels import LevelError, load_level, load_spec
 
