@@ -64,7 +64,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--from",
         dest="from_",
         choices=FORMATS,
-        default="bt",
         metavar="FORMAT",
         help="the format of standard input: bt (default), xml or json",
     )
@@ -86,6 +85,9 @@ def execute(args: argparse.Namespace) -> int:
             raise UsageError(
                 f"--to {args.to} and -o {output} disagree; the extension of -o FILE is the format"
             )
+    if args.from_ is not None and "-" not in args.files:
+        # A file's format is its extension; an option that would silently do nothing is refused.
+        raise UsageError("--from is the format of standard input; it needs '-' among the inputs")
     several = several_inputs(args.files)
     inputs = expand_inputs(args.files)
     targets = output_paths(inputs, output, fmt, several=several)
@@ -101,7 +103,7 @@ def execute(args: argparse.Namespace) -> int:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", BTXMLWarning)
                 try:
-                    _convert_one(item.path, target, fmt, args.from_, vocabularies)
+                    _convert_one(item.path, target, fmt, args.from_ or "bt", vocabularies)
                 finally:
                     _hand_on(caught, BTXMLWarning, item.shown)
         except BTError as e:

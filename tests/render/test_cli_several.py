@@ -180,3 +180,9 @@ def test_stats_of_stdin(capsys, monkeypatch):
     monkeypatch.setattr("sys.stdin", io.StringIO(B))
     code, out, _ = run(capsys, "stats", "-")
     assert code == 0 and out.startswith("<stdin>: 1 tree, 3 nodes")
+
+
+def test_convert_from_needs_stdin(capsys, src, tmp_path):
+    code, _, err = run(capsys, "convert", src / "a.bt", "--from", "xml", "-o", tmp_path / "a.json")
+    assert code == 2 and "needs '-' among the inputs" in err
+    assert not (tmp_path / "a.json").exists()
