@@ -52,6 +52,17 @@ def test_library_modules_do_not_import_the_cli():
     assert users == []
 
 
+def test_the_core_names_the_standard_library_by_string_only():
+    """DESIGN.md: btc/ (its CLI included) finds the stdlib's verbs and vocabularies through
+    registry strings, and never imports it."""
+    users = [
+        str(p.relative_to(ROOT))
+        for p in sorted((ROOT / "btc").rglob("*.py"))
+        if any(name == "btc.stdlib" or name.startswith("btc.stdlib.") for name in _imports(p))
+    ]
+    assert users == []
+
+
 def test_every_verb_is_a_module_of_a_cli_package():
     for verb, (module, _) in COMMANDS.items():
         package, _, name = module.rpartition(".")
