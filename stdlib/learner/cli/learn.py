@@ -1,0 +1,428 @@
+"""``btc learn``: learn a tree from play and write it as readable source.
+
+    btc learn examples/testbed1.yaml -o mario.bt --seed 3
+    btc learn a.yaml b.yaml c.yaml -o all.bt --budget 20000 --budget 10m
+    btc learn --resume run.ckpt -o mario.bt
+
+Progress goes to stderr (one line, rewritten in place on a terminal).  The output starts with a
+comment block (command, seed, levels, fitness per level, episodes, wall time, tree size before
+and after anti-bloat) and is written atomically.  Ctrl-C writes the best tree so far and exits
+130.  docs/learning.md is the user documentation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import sys
+from collections.abc import Callable
+from typing import Any
+
+from btc import ast
+from btc.cli.common import ExitCode, note
+from btc.files import check_writable, write_atomic
+
+from .. import checkpoint
+from ..cluster import CONNECT_TIMEOUT
+from ..fitness import DEFAULT_STALL_TICKS, Evaluator, PlatformerTask
+from ..gp_search import SELECTIONS
+from ..imitation import imitate
+from ..learner import Learner
+from ..session import (
+    DEFAULT_BUDGET_EPISODES,
+    SETTING_KEYS,
+    LearnError,
+    Progress,
+    check_types,
+    default_level,
+    demo_header,
+    demo_level,
+    examples_of,
+    expand_levels,
+    learner_event,
+    load_demos,
+    parse_budget,
+    render_output,
+    reproducing_command,
+    settings_of,
+    written_imitation,
+)
+
+__all__ = ["configure", "execute"]
+
+#: Seconds between checkpoints (--checkpoint-every).
+DEFAULT_CHECKPOINT_EVERY = 30.0
+
+
+def _whole(low: int) -> Callable[[str], int]:
+    """An argparse type: a whole number of at least ``low``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected at least {low}, got {value}")
+        return value
+
+    return parse
+
+
+def _fraction(low_open: bool) -> Callable[[str], float]:
+    """An argparse type: a number in (0, 1] (``low_open``) or in [0, 1)."""
+    shown = "(0, 1]" if low_open else "[0, 1)"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not (0 < value <= 1 if low_open else 0 <= value < 1):
+            raise argparse.ArgumentTypeError(f"expected a number in {shown}, got {value}")
+        return value
+
+    return parse
+
+
+_positive_int = _whole(1)
+_count = _whole(0)
+_probability = _fraction(True)
+_gain = _fraction(False)
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "levels",
+        nargs="*",
+        metavar="LEVEL",
+        help="level files (.yaml or framework .txt), globs, or GEN.yaml@SEEDS (a generator "
+        "level with each seed, e.g. gen.yaml@100-149); one tree is learned for all of them "
+        "(default: examples/testbed1.yaml)",
+    )
+    parser.add_argument(
+        "--seeds",
+        metavar="SEEDS",
+        help="generator seeds (100-149, 1,3,5) for every LEVEL .yaml given without @SEEDS",
+    )
+    parser.add_argument(
+        "--validate",
+        action="append",
+        metavar="LEVEL",
+        help="held-out validation levels (same forms as LEVEL; may be repeated): every tree "
+        "the learner adopts is played there and the one best on validation is written",
+    )
+    parser.add_argument(
+        "--guard",
+        action="store_true",
+        help="with --validate: a new rule must not lower the validation fitness either",
+    )
+    parser.add_argument(
+        "--curriculum",
+        type=_count,
+        default=0,
+        metavar="K",
+        help="start with the K easiest levels and add K more whenever those are won or the "
+        "search on them is stuck (default 0: all levels at once)",
+    )
+    parser.add_argument(
+        "--demo",
+        action="extend",
+        nargs="+",
+        metavar="DEMO.jsonl",
+        help="learn from demonstrations (btc play --record; one or more files, give LEVELs "
+        "before --demo): start from a "
+        "tree that imitates them, one subtree per key, then refine it on fitness; without "
+        "LEVEL the demos' levels are the training levels",
+    )
+    parser.add_argument("-o", "--output", required=True, metavar="OUT.bt", help="the tree file")
+    parser.add_argument(
+        "--method",
+        choices=("greedy", "gp"),
+        default="greedy",
+        help="the paper's greedy + GP learner (default) or the pure-GP baseline",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument(
+        "--budget",
+        action="append",
+        metavar="N|Ts",
+        help="stop after N episodes and/or T seconds (90s, 10m); may be repeated "
+        f"(default {DEFAULT_BUDGET_EPISODES} episodes)",
+    )
+    parser.add_argument(
+        "--tau", type=_positive_int, default=10, help="the τ window in ticks (default 10)"
+    )
+    parser.add_argument("--population", type=_positive_int, default=None, help="GP population size")
+    parser.add_argument(
+        "--generations", type=_positive_int, default=None, help="GP generations per search"
+    )
+    parser.add_argument(
+        "--selection", choices=SELECTIONS, default="rank", help="GP selection (default rank)"
+    )
+    parser.add_argument(
+        "--p-c", type=_probability, default=0.5, help="P_c of rank selection (default 0.5)"
+    )
+    parser.add_argument(
+        "--stall-ticks",
+        type=_positive_int,
+        default=DEFAULT_STALL_TICKS,
+        help=f"end an episode after this many ticks without progress (default "
+        f"{DEFAULT_STALL_TICKS})",
+    )
+    parser.add_argument(
+        "--max-rules",
+        type=_count,
+        default=0,
+        help="most rules to add (default 0: no limit; learning stops on success or the budget)",
+    )
+    parser.add_argument(
+        "--min-gain",
+        type=_gain,
+        default=0.002,
+        help="smallest fitness gain a new rule must bring to be kept (default 0.002)",
+    )
+    parser.add_argument("--no-antibloat", action="store_true", help="skip the anti-bloat pass")
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="parallel evaluation processes (default: all cores); never changes the result",
+    )
+    parser.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        help="evaluate on a Dask cluster instead: tcp://HOST:PORT or tls://HOST:PORT of its "
+        "scheduler, or local:N for N local worker processes (needs btc[cluster]); never "
+        "changes the result",
+    )
+    parser.add_argument(
+        "--cluster-timeout",
+        type=float,
+        default=CONNECT_TIMEOUT,
+        metavar="SECONDS",
+        help=f"give up on an unreachable scheduler after this long (default {CONNECT_TIMEOUT:g})",
+    )
+    parser.add_argument("--log", metavar="RUN.jsonl", help="one JSON object per evaluation batch")
+    parser.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint every so often")
+    parser.add_argument(
+        "--checkpoint-every",
+        type=float,
+        default=DEFAULT_CHECKPOINT_EVERY,
+        metavar="SECONDS",
+        help=f"seconds between checkpoints (default {DEFAULT_CHECKPOINT_EVERY:g})",
+    )
+    parser.add_argument(
+        "--resume",
+        metavar="FILE",
+        help="continue the run saved in this checkpoint (its levels and settings are used)",
+    )
+    parser.add_argument(
+        "--no-timing",
+        action="store_true",
+        help="leave the wall time out of the output header (byte-reproducible files)",
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress line")
+
+
+def execute(args: argparse.Namespace) -> int:
+    options = {key: getattr(args, key) for key in SETTING_KEYS}
+    options["budget"] = args.budget
+    levels = expand_levels(list(args.levels), args.seeds)
+    validation = expand_levels(list(args.validate or []), None, key="--validate")
+    options["validate"] = validation
+    options["validate_args"] = list(args.validate or [])
+    options["level_args"] = [*args.levels, *(["--seeds", args.seeds] if args.seeds else [])]
+    options["demo"] = list(args.demo or [])
+    entries: list = []
+    elapsed_offset = 0.0
+    if args.resume:
+        saved, entries, elapsed_offset = checkpoint.load(args.resume)
+        from_command_line = options
+        try:
+            levels = list(saved["levels"])
+            given = saved["options"]
+            options = {key: given[key] for key in (*SETTING_KEYS, "budget") if key in given}
+            check_types(options, from_command_line, args.resume)
+            if not all(isinstance(level, str) for level in levels):
+                raise TypeError("levels")
+            options.setdefault("min_gain", 0.002)
+            options.setdefault("curriculum", 0)
+            options.setdefault("guard", False)
+            validation = list(given.get("validate", []))
+            options["validate"] = validation
+            options["validate_args"] = list(given.get("validate_args", validation))
+            options["level_args"] = list(given.get("level_args", levels))
+            options["demo"] = list(given.get("demo", []))
+        except (KeyError, TypeError):
+            raise checkpoint.CheckpointError(
+                "damaged checkpoint: no settings", filename=args.resume
+            ) from None
+    demos = load_demos(options["demo"])
+    if demos and options["method"] == "gp":
+        raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
+                         "go with --method gp", key="--demo")  # fmt: skip
+    if not levels and demos:
+        levels = list(dict.fromkeys(demo_level(d) for d in demos))
+        options["level_args"] = []
+    if not levels:
+        levels = [default_level()]
+    budget = parse_budget(options["budget"])
+    try:
+        settings = settings_of(options)
+    except ValueError as e:
+        raise LearnError(str(e)) from None
+    task = PlatformerTask(levels, stall_ticks=options["stall_ticks"])
+    _ = task.levels  # load (and validate) every level before anything starts
+    held_out = (
+        PlatformerTask(validation, stall_ticks=options["stall_ticks"]) if validation else None
+    )
+    if held_out is not None:
+        _ = held_out.levels
+    if args.cluster and args.workers:
+        raise LearnError("--workers and --cluster exclude each other (local:N sets the workers)")
+    if not args.cluster_timeout > 0:
+        raise LearnError("--cluster-timeout must be a positive number of seconds")
+    workers = args.workers or os.cpu_count() or 1
+    level_words = options["level_args"] if demos else options["level_args"] or levels
+    command = reproducing_command(options, level_words, args.output)
+    # Every output is checked before learning starts: no run is lost to a bad path.
+    for path in (args.output, args.checkpoint, args.log):
+        if path:
+            check_writable(path)
+
+    try:
+        log = open(args.log, "w", encoding="utf-8") if args.log else None  # noqa: SIM115
+    except OSError as e:
+        raise LearnError(f"cannot write the log: {e.strerror or e}", filename=args.log) from None
+    progress = Progress(None if args.quiet else sys.stderr, log)
+    resources = contextlib.ExitStack()
+    backends: list[Any] = [None, None]
+    if args.cluster:
+        from ..cluster import Cluster
+
+        try:
+            cluster = resources.enter_context(Cluster(args.cluster, timeout=args.cluster_timeout))
+        except BaseException:
+            if log is not None:
+                log.close()
+            raise
+        backends = [cluster.backend(task), cluster.backend(held_out) if held_out else None]
+    evaluator = Evaluator(
+        task, workers=workers, budget=budget, elapsed_offset=elapsed_offset, backend=backends[0]
+    )
+    evaluator.preload(entries)
+    validator = (
+        Evaluator(held_out, workers=workers, backend=backends[1]) if held_out is not None else None
+    )
+    learner = Learner(
+        evaluator,
+        settings,
+        observer=progress,
+        validate=(lambda tree: validator.fitness([tree])[0]) if validator is not None else None,
+    )
+    examples = examples_of(demos, task) if demos else []
+    last_checkpoint = [evaluator.elapsed]
+
+    def save_checkpoint() -> None:
+        if args.checkpoint:
+            checkpoint.save(
+                args.checkpoint,
+                settings={"levels": levels, "options": options},
+                entries=evaluator.entries(),
+                elapsed=evaluator.elapsed,
+            )
+            last_checkpoint[0] = evaluator.elapsed
+
+    def observe(event: dict[str, Any]) -> None:
+        progress(event)
+        if args.checkpoint and event["elapsed"] - last_checkpoint[0] >= args.checkpoint_every:
+            save_checkpoint()
+
+    learner.observer = observe
+    try:
+        with resources, evaluator, validator or contextlib.nullcontext():
+            demo_lines: list[str] = []
+            if examples:
+                learner.phase = "imitation"
+                start, imitation, tried = imitate(
+                    examples,
+                    task.conditions(),
+                    task.actions(),
+                    lambda trees: learner.evaluate(trees, enforce_budget=False),
+                )
+                learner.start = start
+                demo_lines = demo_header(demos, imitation, tried)
+            try:
+                result = learner.run()
+            except KeyboardInterrupt:
+                # The best tree is played here: Ctrl-C may be the way out of a lost cluster.
+                evaluator.backend = None
+                progress.done()
+                _write_best(args, learner, evaluator, command, options, levels)
+                save_checkpoint()
+                note(f"interrupted; best tree so far written to {args.output}")
+                return ExitCode.INTERRUPTED
+            save_checkpoint()
+            tree = result.tree if result.tree is not None else task.actions()[0]
+            outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
+            held = validator.outcomes([tree])[0] if validator is not None else None
+            progress.show(learner_event(learner))  # the same counts as the header's
+            progress.done()
+            size = ast.size(tree)
+            text = render_output(
+                tree,
+                result,
+                command=command,
+                seed=options["seed"],
+                levels=levels,
+                per_level=[o.fitness for o in outcomes],
+                won=[o.won for o in outcomes],
+                evaluator=evaluator,
+                size_before=result.size_before if result.tree is not None else size,
+                size_after=size,
+                timing=not args.no_timing,
+                method=options["method"],
+                validation=(validation, held, validator) if held is not None else None,
+                demo_lines=demo_lines + written_imitation(tree, examples, task),
+            )
+            write_atomic(args.output, text)
+    finally:
+        if log is not None:
+            log.close()
+    wins = sum(o.won for o in outcomes)
+    shown = result.per_level if len(result.per_level) <= 8 else []
+    summary = f" ({', '.join(f'{f:.4f}' for f in shown)})" if shown else ""
+    if not args.quiet:
+        line = (
+            f"fitness {result.fitness:.4f}{summary}; won {wins} of {len(outcomes)} training levels"
+        )
+        if held is not None:
+            line += f", {sum(o.won for o in held)} of {len(held)} validation levels"
+        note(f"{line}; {evaluator.episodes} episodes; {size} nodes; wrote {args.output}")
+        for text_line in result.stuck:
+            note(f"stuck on {text_line}")
+    return ExitCode.OK if result.fitness >= 1.0 else ExitCode.PROBLEMS
+
+
+def _write_best(args, learner: Learner, evaluator: Evaluator, command, options, levels) -> None:
+    tree = learner.best if learner.best is not None else evaluator.task.actions()[0]
+    outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
+    size = ast.size(tree)
+    text = render_output(
+        tree,
+        None,
+        command=command,
+        seed=options["seed"],
+        levels=levels,
+        per_level=[o.fitness for o in outcomes],
+        won=[o.won for o in outcomes],
+        evaluator=evaluator,
+        size_before=size,
+        size_after=size,
+        timing=not args.no_timing,
+        note="interrupted: the best tree so far, before anti-bloat",
+        method=options["method"],
+    )
+    write_atomic(args.output, text)
