@@ -83,14 +83,14 @@ def level_file(folder: Path, testbed: int, seed: int) -> Path:
 
 
 def generalisation(testbed: int, workers: int, budget: int, folder: Path):
-    from btc.stdlib.learner.fitness import as_module
+    from btc.stdlib.learner.fitness import module_importing
     from btc.stdlib.platformer import load_level, run_episode, vocabulary
 
     import btc
 
     train = [level_file(folder, testbed, s) for s in range(100, 105)]
     run = learn(train, "greedy", 0, workers, budget)
-    tree = btc.compile(as_module(run["tree"]), vocabularies=[vocabulary])
+    tree = btc.compile(module_importing(run["tree"]), vocabularies=[vocabulary])
     wins = 0
     for s in range(200, 220):
         result = run_episode(tree, load_level(level_file(folder, testbed, s)))

@@ -37,6 +37,10 @@ __all__ = [
     "Ref",
     "DECORATOR_ALIASES",
     "BUILTIN_DECORATORS",
+    "STATELESS_DECORATORS",
+    "STARRED_DECORATORS",
+    "keeps_state",
+    "is_stateless",
     "walk",
     "breadth_first",
     "get",
@@ -76,6 +80,14 @@ BUILTIN_DECORATORS: dict[str, tuple[type, ...]] = {
     "repeat*": (int,),
     "retry*": (int,),
 }
+
+#: The built-in decorators that keep no state between ticks: each maps its child's status
+#: (docs/semantics.md).  ``repeat`` and ``retry`` (and their starred forms) count, and a
+#: vocabulary decorator may keep state, so every other decorator is an instance of its own.
+STATELESS_DECORATORS = frozenset({"not", "force_success", "force_failure"})
+
+#: The built-in decorators whose names end in ``*`` (BehaviorTree.CPP's forms): not names.
+STARRED_DECORATORS = frozenset(name for name in BUILTIN_DECORATORS if name.endswith("*"))
 
 
 class Span(NamedTuple):
@@ -584,18 +596,52 @@ def depth(node: Node) -> int:
     return best
 
 
+def keeps_state(node: Node) -> bool:
+    """Whether ``node`` itself (not its children) keeps state between ticks by its kind: a
+    memory control (``sequence*``, ``fallback*``, ``parallel*``) or a decorator other than
+    :data:`STATELESS_DECORATORS`.  A leaf keeps state when its vocabulary entry is a class
+    (``Entry.stateful``), and a tree reference when the referenced tree does: the checker knows
+    those, this module does not."""
+    if isinstance(node, Control):
+        return bool(getattr(node, "memory", False))
+    if isinstance(node, Decorator):
+        return node.name not in STATELESS_DECORATORS
+    return False
+
+
+def is_stateless(node: Node, stateful_leaf: Callable[[Leaf], bool] | None = None) -> bool:
+    """Whether no node of the subtree keeps state between ticks (:func:`keeps_state`; leaves
+    keep state when ``stateful_leaf(leaf)`` says so, by default never).  Iterative."""
+    for n in walk(node):
+        if keeps_state(n):
+            return False
+        if stateful_leaf is not None and isinstance(n, Leaf) and stateful_leaf(n):
+            return False
+    return True
+
+
 # ---------------------------------------------------------------------------------------------
 # Visitors, in the manner of ast.NodeVisitor / ast.NodeTransformer.  They recurse; for very deep
-# trees run them inside btc.recursion.deep_stack().
+# trees call them through btc.recursion.deep_call (btc.formatter does).
 
 
 class NodeVisitor:
-    """Calls ``visit_<ClassName>`` for each node; :meth:`generic_visit` visits the children."""
+    """Calls ``visit_<ClassName>`` for each node; :meth:`generic_visit` visits the children.
+
+    The method for each node class is looked up once per visitor object and kept (a visitor
+    that writes 100,000 nodes dispatches 100,000 times)."""
+
+    _methods: dict[type, Callable[[Node], Any]]
 
     def visit(self, node: Node) -> Any:
-        method: Callable[[Node], Any] = getattr(
-            self, "visit_" + type(node).__name__, self.generic_visit
-        )
+        cls = type(node)
+        try:
+            methods = self._methods
+        except AttributeError:
+            methods = self._methods = {}
+        method = methods.get(cls)
+        if method is None:
+            method = methods[cls] = getattr(self, "visit_" + cls.__name__, self.generic_visit)
         return method(node)
 
     def generic_visit(self, node: Node) -> Any:

@@ -687,10 +687,8 @@ EXPANDED_STATEFUL = 1_024
 
 def _stateful_node(node: ast.Node, entries: dict[str, Entry]) -> bool:
     """Nodes that keep state per instance (compiled as an instance of their own)."""
-    if isinstance(node, ast.Sequence | ast.Fallback | ast.Parallel):
-        return node.memory
-    if isinstance(node, ast.Decorator):
-        return node.name not in ("not", "force_success", "force_failure")
+    if ast.keeps_state(node):
+        return True
     if isinstance(node, ast.Leaf):
         entry = entries.get(node.name)
         return entry is not None and entry.stateful

@@ -38,9 +38,10 @@ import re
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from btc import ast
+from btc import ast, names
 from btc.checker import Program, check
 from btc.errors import BTError
+from btc.parser import as_module
 from btc.recursion import deep_call
 from btc.runtime import (
     ActionRunner,
@@ -209,13 +210,7 @@ class _Generator:
             order.append(n)
             stack.extend(n.children)
         for n in reversed(order):
-            if isinstance(n, ast.Sequence | ast.Fallback | ast.Parallel) and n.memory:
-                value = True
-            elif isinstance(n, ast.Decorator) and n.name not in (
-                "not",
-                "force_success",
-                "force_failure",
-            ):
+            if ast.keeps_state(n):
                 value = True
             elif isinstance(n, ast.Leaf) and n.name in self.program.trees:
                 value = self.stateful(self.program.body_of(n))
@@ -280,7 +275,7 @@ class _Generator:
                     self.modules.pop()
             return None
         if isinstance(node, ast.Decorator):
-            if node.name not in ("not", "force_success", "force_failure"):
+            if node.name not in ast.STATELESS_DECORATORS:
                 return None
             if node.name == "not" and isinstance(node.child, ast.Decorator):
                 if node.child.name == "not":  # not not x is x for nodes that never run
@@ -452,11 +447,7 @@ class _Generator:
     def is_atom(self, node: ast.Node) -> bool:
         """Nodes with state or hooks of their own: memory nodes, the stateful decorators,
         stateful leaves, and references (a referenced tree is an instance of its own)."""
-        if isinstance(node, ast.Sequence | ast.Fallback | ast.Parallel):
-            return node.memory
-        if isinstance(node, ast.Decorator):
-            return node.name not in ("not", "force_success", "force_failure")
-        return isinstance(node, ast.Leaf)
+        return ast.keeps_state(node) or isinstance(node, ast.Leaf)
 
     def prepare_children(self, children) -> list[tuple[str, list[str]] | None]:
         """For each child that can be halted, the expression ticking it and its halt lines;
@@ -916,7 +907,7 @@ class _TracedGenerator(_Generator):
     def node_fn(self, node: ast.Node, tree: str, path: tuple) -> tuple[str, str | None]:
         """(name of the function ticking ``node``, name of the function halting it or None)."""
         name = f"_n{next(self.counter)}"
-        node_id = f"{tree}:{'.'.join(map(str, path))}"
+        node_id = names.node_id(tree, path)
         lines, halt = self.node_body(node, tree, path, node_id)
         self.define(f"{name}_body", lambda: lines)
         self.define(name, lambda: [f"s = {name}_body(ctx)", f"_rec[{node_id!r}] = s", "return s"])
@@ -1024,7 +1015,7 @@ class _TracedGenerator(_Generator):
         assert isinstance(node, ast.Decorator)
         ((fn, child_halt),) = self.children_fns(node, tree, path)
         halt = [f"{child_halt}(ctx)"] if child_halt else []
-        if node.name in ("not", "force_success", "force_failure"):
+        if node.name in ast.STATELESS_DECORATORS:
             lines = [f"s = {fn}(ctx)", "if s is RUNNING:", "    return s"]
             if node.name == "not":
                 return lines + ["return FAILURE if s is SUCCESS else SUCCESS"], halt
@@ -1389,18 +1380,3 @@ def compile(
     module = as_module(source, filename)
     program = check(module, vocabularies, base_path=base_path, tree=tree).raise_for_errors()
     return compile_program(program, inline=inline, trace=trace)
-
-
-def as_module(source: str | ast.Module | ast.Node, filename: str | None = None) -> ast.Module:
-    """``source`` as a Module: parse text, wrap a bare node or tree definition."""
-    if isinstance(source, str):
-        from btc.parser import parse
-
-        return parse(source, filename=filename or "<string>")
-    if isinstance(source, ast.Module):
-        return source
-    if isinstance(source, ast.TreeDef):
-        return ast.Module((), (source,), filename=filename)
-    if isinstance(source, ast.Node):
-        return ast.Module((), (ast.TreeDef("main", source),), filename=filename)
-    raise TypeError("compile() takes .bt text, a btc.ast.Module or a btc.ast node")

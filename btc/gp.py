@@ -54,13 +54,13 @@ __all__ = [
 #: Control-node kinds the generator and mutation may use.  ``*`` marks the memory variants.
 CONTROL_KINDS = ("sequence", "fallback", "sequence*", "fallback*", "parallel")
 
-#: Domains used for the built-in decorators' integer argument (repeat(n), retry(n)).
+#: The argument tuples the built-in decorators may take: none for the stateless ones, a count
+#: of 2 to 5 for repeat(n) and retry(n).  The starred forms (BehaviorTree.CPP's, which repeat
+#: within one tick) are left out; pass them in ``decorators`` to use them.
 DEFAULT_DECORATOR_DOMAINS: dict[str, tuple[tuple, ...]] = {
-    "not": ((),),
-    "force_success": ((),),
-    "force_failure": ((),),
-    "repeat": tuple((n,) for n in range(2, 6)),
-    "retry": tuple((n,) for n in range(2, 6)),
+    name: ((),) if not params else tuple((n,) for n in range(2, 6))
+    for name, params in ast.BUILTIN_DECORATORS.items()
+    if name not in ast.STARRED_DECORATORS
 }
 
 

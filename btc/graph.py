@@ -35,27 +35,15 @@ from btc.ast import (
     Node,
     Parallel,
     Sequence,
-    TreeDef,
     depth,
 )
 from btc.kinds import leaf_kinds
-from btc.render import control_label, leaf_label, node_id
+from btc.names import node_id
+from btc.parser import as_module
+from btc.render import control_label, leaf_label
 from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
 
 __all__ = ["to_networkx", "children", "stats", "format_stats", "configure", "execute"]
-
-
-def _as_module(obj: Any) -> Module:
-    if isinstance(obj, Module):
-        return obj
-    if isinstance(obj, TreeDef):
-        return Module((), (obj,))
-    if isinstance(obj, Node):
-        return Module((), (TreeDef("main", obj),))
-    module = getattr(obj, "module", None)
-    if isinstance(module, Module):
-        return module
-    raise TypeError(f"expected a btc node, module or compiled tree, not {type(obj).__name__}")
 
 
 def _kind_of(node: Node, kind) -> str:
@@ -79,7 +67,7 @@ def to_networkx(
     base_path: str | os.PathLike | None = None,
 ) -> nx.DiGraph:
     """A DiGraph of every tree of a module (or of one node, as the tree ``main``)."""
-    module = _as_module(obj)
+    module = as_module(obj)
     kind = leaf_kinds(module, vocabularies, base_path)
     graph = nx.DiGraph()
     names = {t.name for t in module.trees}
@@ -221,7 +209,7 @@ def stats(obj: Any, vocabularies: Iterable[Vocabulary] = (), *, base_path=None) 
     Linear in the size of the module: nodes are numbered in one iterative pass and ids are
     written only for the nodes the report names (issue 13: address strings per node made a
     10,000-deep tree cost 23 s and 788 MB)."""
-    module = _as_module(obj)
+    module = as_module(obj)
     kind = leaf_kinds(module, vocabularies, base_path)
     walk = _walk_module(module, kind)
     nodes, kinds = walk["nodes"], walk["kind"]

@@ -33,6 +33,8 @@ from typing import Any
 from btc import ast
 from btc.checker import Program, check
 from btc.errors import BTRuntimeError
+from btc.names import node_id
+from btc.parser import as_module
 from btc.recursion import deep_call
 from btc.runtime import (
     ActionRunner,
@@ -67,8 +69,6 @@ class Interpreter:
         if isinstance(source, Program):
             program = source
         else:
-            from btc.compiler import as_module
-
             module = as_module(source, filename)
             program = check(module, vocabularies, base_path=base_path, tree=tree).raise_for_errors()
         self.program = program
@@ -196,7 +196,7 @@ class Interpreter:
 
     def _node_id(self) -> str:
         name, start = self._trees[-1]
-        return f"{name}:{'.'.join(map(str, self._path[start:]))}"
+        return node_id(name, self._path[start:])
 
     def _child(self, node: ast.Node, i: int, ctx: Any) -> Status:
         self._path.append(i)
@@ -319,7 +319,7 @@ class Interpreter:
 
         if isinstance(node, ast.Decorator):
             name = node.name
-            if name in ("not", "force_success", "force_failure"):
+            if name in ast.STATELESS_DECORATORS:
                 status = self._child(node, 0, ctx)
                 if status is RUNNING:
                     return RUNNING

@@ -48,25 +48,17 @@ from btc.ast import (
 )
 from btc.errors import BTSyntaxError
 from btc.files import read_text
+from btc.names import CONTROL_KEYWORDS, KEYWORDS, is_name
 
-__all__ = ["parse", "parse_file", "parse_expr", "is_name", "KEYWORDS", "CONTROL_KEYWORDS"]
-
-#: Words that cannot be names.
-KEYWORDS = frozenset(
-    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
-)
-_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-
-
-def is_name(text: str) -> bool:
-    """True when ``text`` can stand as a name in ``.bt`` source (grammar/bt.lark, ``NAME``; not
-    a keyword).  Converters check every name they read with it, so that generated source never
-    carries a name the parser would read differently (issue 13: ``"ñ"``, ``"tree"``)."""
-    return bool(_NAME.match(text)) and text not in KEYWORDS
-
-
-#: The keywords that introduce control nodes (for "did you mean" hints).
-CONTROL_KEYWORDS = ("sequence", "fallback", "selector", "parallel")
+__all__ = [
+    "parse",
+    "parse_file",
+    "parse_expr",
+    "as_module",
+    "is_name",
+    "KEYWORDS",
+    "CONTROL_KEYWORDS",
+]
 
 
 class _Error(Exception):
@@ -453,6 +445,28 @@ def parse(text: str, filename: str = "<string>") -> Module:
 def parse_file(path: str | os.PathLike) -> Module:
     """Read (:func:`btc.files.read_text`) and parse a ``.bt`` file."""
     return parse(read_text(path), filename=os.fspath(path))
+
+
+def as_module(obj: object, filename: str | None = None) -> Module:
+    """``obj`` as a :class:`~btc.ast.Module`: ``.bt`` text parsed, a module as it is, a tree
+    definition or a bare node wrapped (a bare node as the tree ``main``), and a checked
+    :class:`~btc.checker.Program`, a compiled :class:`~btc.Tree` or an interpreter (anything
+    with a ``module``) by its module.  ``filename`` names the text, or the wrapped module."""
+    if isinstance(obj, str):
+        return parse(obj, filename=filename or "<string>")
+    if isinstance(obj, Module):
+        return obj
+    if isinstance(obj, TreeDef):
+        return Module((), (obj,), filename=filename)
+    if isinstance(obj, Node):
+        return Module((), (TreeDef("main", obj),), filename=filename)
+    module = getattr(obj, "module", None)
+    if isinstance(module, Module):
+        return module
+    raise TypeError(
+        "expected .bt text, a btc.ast node or module, or a checked or compiled tree,"
+        f" not {type(obj).__name__}"
+    )
 
 
 def parse_expr(text: str, filename: str = "<string>") -> Node:

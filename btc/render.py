@@ -31,6 +31,8 @@ from btc.errors import BTError
 from btc.files import check_writable, read_text, write_atomic
 from btc.formatter import format_value
 from btc.kinds import leaf_kinds
+from btc.names import node_id
+from btc.parser import as_module
 from btc.status import Status
 from btc.vocabulary import Vocabulary, add_vocab_option, vocabularies_from
 
@@ -42,7 +44,7 @@ __all__ = [
     "load_statuses",
     "leaf_label",
     "control_label",
-    "node_id",
+    "node_id",  # btc.names.node_id, re-exported
     "FORMATS",
     "STATUS_COLOURS",
     "configure",
@@ -115,18 +117,13 @@ EXPAND_FLOOR = 10_000
 MAX_ID = 400
 
 
-def node_id(tree: str, address: Iterable[int]) -> str:
-    """The id of a node: ``main:`` for the body of ``main``, ``main:0.1`` below it."""
-    return f"{tree}:{'.'.join(str(i) for i in address)}"
-
-
 # ---------------------------------------------------------------------------------------------
 # Statuses (--highlight)
 
 
 def _status_name(value: Any) -> str | None:
     if isinstance(value, Status):
-        return value.name.lower()
+        return value.value
     if isinstance(value, str) and value.lower() in STATUS_COLOURS:
         return value.lower()
     return None
@@ -196,17 +193,11 @@ def load_statuses(
 
 
 def _module_of(obj: Any) -> tuple[Module | None, Node | None]:
-    """(module, bare node): a module to draw tree by tree, or a lone node."""
-    if isinstance(obj, Module):
-        return obj, None
-    if isinstance(obj, TreeDef):
-        return Module((), (obj,)), None
-    if isinstance(obj, Node):
+    """(module, bare node): a module to draw tree by tree (:func:`btc.parser.as_module`), or a
+    lone node, drawn under the root without a tree around it."""
+    if isinstance(obj, Node) and not isinstance(obj, Module | TreeDef):
         return None, obj
-    module = getattr(obj, "module", None)
-    if isinstance(module, Module):
-        return module, None
-    raise TypeError(f"cannot draw a {type(obj).__name__}: expected a btc node, module or tree")
+    return as_module(obj), None
 
 
 def _references(body: Node, kind: Callable[[str], str | None]) -> list[str]:

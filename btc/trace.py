@@ -27,6 +27,8 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any, NamedTuple
 
 from btc import ast
+from btc.names import node_id
+from btc.parser import as_module
 from btc.status import Status
 
 __all__ = ["TickRecord", "Recorder", "status_text", "read_replay", "node_label"]
@@ -167,7 +169,7 @@ def status_text(
         trees = program.trees
         root = program.root
     else:
-        module = obj if isinstance(obj, ast.Module) else ast.Module((), (ast.TreeDef("main", obj),))
+        module = as_module(obj)
         trees = {t.name: t for t in module.trees}
         root = module.root
     lines = [f"tree {root.name}"]
@@ -175,9 +177,9 @@ def status_text(
     stack = [(root.body, root.name, (), "", True)]
     while stack:
         node, tree, path, prefix, last = stack.pop()
-        node_id = f"{tree}:{'.'.join(map(str, path))}"
-        mark = _MARK.get(names.get(node_id, ""), "-")
-        note = " (halted)" if node_id in stopped else ""
+        nid = node_id(tree, path)
+        mark = _MARK.get(names.get(nid, ""), "-")
+        note = " (halted)" if nid in stopped else ""
         lines.append(f"{prefix}{'└─ ' if last else '├─ '}{node_label(node)}  {mark}{note}")
         inner = prefix + ("   " if last else "│  ")
         if isinstance(node, ast.Leaf) and node.name in trees:

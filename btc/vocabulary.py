@@ -53,6 +53,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, NamedTuple
 
 from btc.ast import BUILTIN_DECORATORS, DECORATOR_ALIASES, Leaf
+from btc.names import KEYWORDS
 
 __all__ = [
     "Param",
@@ -73,11 +74,7 @@ __all__ = [
 KINDS = ("action", "condition", "decorator")
 LITERAL_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool}
 #: Names no vocabulary may define: keywords and the built-in decorators.
-RESERVED = frozenset(
-    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
-    | set(BUILTIN_DECORATORS)
-    | set(DECORATOR_ALIASES)
-)
+RESERVED = KEYWORDS | set(BUILTIN_DECORATORS) | set(DECORATOR_ALIASES)
 
 _EMPTY = inspect.Parameter.empty
 

@@ -37,6 +37,8 @@ from btc.ast import (
     depth,
 )
 from btc.errors import BTError
+from btc.names import is_name
+from btc.parser import as_module
 from btc.recursion import deep_call
 
 __all__ = ["FORMAT", "VERSION", "to_json", "from_json", "module_to_data", "data_to_module"]
@@ -107,11 +109,9 @@ MAX_INDENTED_DEPTH = 100
 
 
 def to_json(module: Module | Node, *, indent: int | None = 2) -> str:
-    """The JSON text of a module (a lone tree or node is wrapped as a one-tree module)."""
-    if not isinstance(module, Module):
-        body = module if not isinstance(module, TreeDef) else module.body
-        name = module.name if isinstance(module, TreeDef) else "main"
-        module = Module((), (TreeDef(name, body),))
+    """The JSON text of a module (anything :func:`btc.parser.as_module` takes: a lone tree or
+    node is wrapped as a one-tree module)."""
+    module = as_module(module)
     data = module_to_data(module)
     if indent is not None and any(depth(t.body) > MAX_INDENTED_DEPTH for t in module.trees):
         # Indentation grows with depth: a 10,000-deep tree would be ~100 MB of spaces.
@@ -158,8 +158,6 @@ class _Reader:
         return value
 
     def name(self, value: Any, path: str) -> str:
-        from btc.parser import is_name
-
         text = self.string(value, path)
         if not is_name(text):
             shown = text if len(text) <= 60 else text[:60] + "..."

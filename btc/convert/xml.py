@@ -71,6 +71,7 @@ from btc.ast import (
 from btc.errors import BTError
 from btc.files import read_text
 from btc.kinds import vocabulary_entries
+from btc.names import MANGLE_PREFIX, NAME_PATTERN, bt_name, xml_id  # noqa: F401 (re-exported)
 from btc.vocabulary import Entry, Vocabulary
 
 __all__ = [
@@ -355,60 +356,7 @@ def port_value(text: str, cpp_type: str | None) -> Value:
 
 
 # ---------------------------------------------------------------------------------------------
-# Names: any XML ID as a .bt name, and back
-
-# The .bt name rule (grammar/bt.lark, NAME) and its keywords (btc/formatter.py).
-_BT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-_BT_KEYWORDS = frozenset(
-    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
-)
-#: Mangled names start with this; an XML ID that starts with it is mangled too, so that
-#: every .bt name reads back as one XML ID.
-MANGLE_PREFIX = "__x"
-_ESCAPE = re.compile(r"_(_|[0-9a-f]+_)")
-
-
-def bt_name(xml_id: str) -> str:
-    """The .bt name of the XML ID ``xml_id``: itself when it is a .bt name (grammar/bt.lark)
-    that is no keyword and does not start with ``__x``; else ``__x`` followed by the ID with
-    ``_`` doubled and every character other than an ASCII letter or digit written as ``_``,
-    its code point in lower-case hex, ``_`` (``Main Tree`` -> ``__xMain_20_Tree``, ``''`` ->
-    ``__x``).  :func:`xml_id` undoes it."""
-    if (
-        _BT_NAME.match(xml_id)
-        and xml_id not in _BT_KEYWORDS
-        and not xml_id.startswith(MANGLE_PREFIX)
-    ):
-        return xml_id
-    body = []
-    for ch in xml_id:
-        if ch == "_":
-            body.append("__")
-        elif ch.isascii() and ch.isalnum():
-            body.append(ch)
-        else:
-            body.append(f"_{ord(ch):x}_")
-    return MANGLE_PREFIX + "".join(body)
-
-
-def xml_id(name: str) -> str:
-    """The XML ID of the .bt name ``name`` (the inverse of :func:`bt_name`)."""
-    if not name.startswith(MANGLE_PREFIX):
-        return name
-    body = name[len(MANGLE_PREFIX) :]
-    out, i = [], 0
-    while i < len(body):
-        if body[i] != "_":
-            out.append(body[i])
-            i += 1
-            continue
-        m = _ESCAPE.match(body, i)
-        if m is None:  # not written by bt_name: keep it as it is
-            return name
-        out.append("_" if m.group(1) == "_" else chr(int(m.group(1)[:-1], 16)))
-        i = m.end()
-    return "".join(out)
-
+# Names: any XML ID as a .bt name, and back (btc.names.bt_name / xml_id)
 
 # XML 1.0 names (a simplification that is never too loose: letters, digits, _ . - and
 # non-ASCII word characters, not starting with a digit, '.' or '-'); other IDs are written in
@@ -981,7 +929,7 @@ class _Importer:
             return ()
         args: list[Value] = []
         for p in ports[: present[-1] + 1]:
-            if subtree and e.attrs.get(p.name) == "{=}" and _BT_NAME.match(p.name):
+            if subtree and e.attrs.get(p.name) == "{=}" and NAME_PATTERN.match(p.name):
                 # BehaviorTree.CPP's shorthand for the caller's key of the port's name
                 # (src/xml_parsing.cpp: "{=}" -> "{port}")
                 args.append(Ref(p.name))
@@ -989,7 +937,7 @@ class _Importer:
                 args.append(port_value(e.attrs[p.name], p.type))
             elif p.default is not None:  # positional arguments cannot skip a port
                 args.append(port_value(p.default, p.type))
-            elif subtree and _BT_NAME.match(p.name):
+            elif subtree and NAME_PATTERN.match(p.name):
                 # a port this SubTree does not remap: the caller's key of that name, which
                 # is what BehaviorTree.CPP's _autoremap does (btc shares unremapped keys)
                 args.append(Ref(p.name))
@@ -1137,16 +1085,6 @@ class _Importer:
 #: What :meth:`_Importer.build_node` is: it yields child elements and is sent their nodes.
 _Build = Generator[_Element, Node, Node]
 
-_DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
-    "Inverter": ("not", None),
-    "ForceSuccess": ("force_success", None),
-    "ForceFailure": ("force_failure", None),
-    "Repeat": ("repeat*", "num_cycles"),
-    "RetryUntilSuccessful": ("retry*", "num_attempts"),
-    "RetryUntilSuccesful": ("retry*", "num_attempts"),  # BehaviorTree.CPP 3's spelling
-    "BtcRepeat": ("repeat", "num_cycles"),  # btc's own repeat and retry, as btc writes them
-    "BtcRetry": ("retry", "num_attempts"),
-}
 # btc decorators -> (XML tag, count port).  The starred forms are BehaviorTree.CPP's own nodes;
 # btc's repeat and retry tick their child once per tick, which no BehaviorTree.CPP node does, so
 # they are written as the custom nodes of _BTC_NODES.
@@ -1159,6 +1097,12 @@ _EXPORT_DECORATORS: dict[str, tuple[str, str | None]] = {
     "repeat": ("BtcRepeat", "num_cycles"),
     "retry": ("BtcRetry", "num_attempts"),
 }
+#: XML tag -> (btc decorator, count port): the inverse of _EXPORT_DECORATORS, and
+#: BehaviorTree.CPP 3's spelling ``RetryUntilSuccesful``, read as its 4's.
+_DECORATOR_MAP: dict[str, tuple[str, str | None]] = {
+    tag: (name, port) for name, (tag, port) in _EXPORT_DECORATORS.items()
+}
+_DECORATOR_MAP["RetryUntilSuccesful"] = _DECORATOR_MAP["RetryUntilSuccessful"]
 #: btc's own nodes as custom BehaviorTree.CPP nodes -> their one (int) port.  A reference
 #: implementation of each is in bench/btcpp/driver.cpp.
 _BTC_NODES = {"BtcParallel": "success_count", "BtcRepeat": "num_cycles", "BtcRetry": "num_attempts"}

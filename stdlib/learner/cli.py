@@ -480,7 +480,7 @@ def render_output(
 ) -> str:
     """The .bt file: the header comment block, then the formatted module.  Every figure in
     it is of the tree written below it."""
-    from btc.stdlib.learner.fitness import as_module
+    from btc.stdlib.learner.fitness import module_importing
 
     import btc
 
@@ -514,7 +514,7 @@ def render_output(
         lines.append(f"# rules added: {result.rules}; stopped: {result.stopped_by}")
         for where in result.stuck:
             lines.append(f"# stuck: {where}")
-    return "\n".join(lines) + "\n\n" + btc.format(as_module(tree))
+    return "\n".join(lines) + "\n\n" + btc.format(module_importing(tree))
 
 
 def _level_lines(

@@ -42,6 +42,7 @@ from typing import Any, Protocol
 
 from btc import ast
 from btc.ast import Control, Decorator, Fallback, Import, Leaf, Module, Node, TreeDef
+from btc.names import parse_node_id
 
 from .antibloat import FAILURE_BIT, RUNNING_BIT, SUCCESS_BIT, simplify
 
@@ -54,7 +55,7 @@ __all__ = [
     "BudgetSpent",
     "Budget",
     "Evaluator",
-    "as_module",
+    "module_importing",
 ]
 
 #: Ticks without progress after which an episode is cut short: 1.8 s of game time (the
@@ -131,12 +132,13 @@ def action_keys() -> dict[str, int]:
     return {"right": RIGHT, "left": LEFT, "crouch": DOWN, "shoot": SPEED, "jump": JUMP}
 
 
-#: Decorators whose own tick has no side effect (their child's may).
-PURE_DECORATORS = frozenset({"not", "force_success", "force_failure", "repeat", "retry"})
+#: Decorators whose own tick has no side effect (their child's may): the built-in ones.
+PURE_DECORATORS = frozenset(ast.BUILTIN_DECORATORS)
 
 
-def as_module(node: Node, vocabulary: str = "platformer") -> Module:
-    """Wrap a bare node as a one-tree module that imports ``vocabulary``."""
+def module_importing(node: Node, vocabulary: str = "platformer") -> Module:
+    """A bare node as the tree ``main`` of a module that imports ``vocabulary`` (what
+    :func:`btc.parser.as_module` does, plus the ``import``, so the module checks on its own)."""
     return Module(imports=[Import(vocabulary)], trees=[TreeDef("main", node)])
 
 
@@ -201,7 +203,7 @@ class PlatformerTask:
 
             import btc
 
-            tree = btc.compile(as_module(node), vocabularies=[vocabulary])
+            tree = btc.compile(module_importing(node), vocabularies=[vocabulary])
             if len(self._compiled) > 4096:  # the learner's working set is small; bound memory
                 self._compiled.clear()
             self._compiled[node] = tree
@@ -283,7 +285,7 @@ class PlatformerTask:
 
         if node is None:
             return self.run(None, level), {}
-        interpreter = Interpreter(as_module(node), [vocabulary], record=True)
+        interpreter = Interpreter(module_importing(node), [vocabulary], record=True)
         seen: dict[str, int] = {}
 
         def on_tick(world: Any, ctx: Any) -> None:
@@ -295,8 +297,7 @@ class PlatformerTask:
         )
         usage = {}
         for name, bits in seen.items():
-            path = name.partition(":")[2]  # "main:0.1" -> (0, 1); "main:" is the root
-            usage[tuple(int(i) for i in path.split(".")) if path else ()] = bits
+            usage[parse_node_id(name)[1]] = bits
         return self._outcome(result), usage
 
     def effectful(self, node: Node) -> bool:

@@ -265,9 +265,9 @@ def accuracy(tree: Node, examples: Sequence[Example], conditions: Sequence[Leaf]
 
     import btc
 
-    from .fitness import as_module
+    from .fitness import module_importing
 
-    compiled = btc.compile(as_module(tree), vocabularies=[vocabulary])
+    compiled = btc.compile(module_importing(tree), vocabularies=[vocabulary])
     ctx = _Replay(conditions)
     keys = action_keys()
     agree = Counter[str]()

@@ -541,7 +541,9 @@ class Learner:
             self._keep = []
             effect = getattr(self.evaluator.task, "effect", None)
             self._basis = (
-                (tree, level, trace) if trace.effects and effect and _stateless(tree) else None
+                (tree, level, trace)
+                if trace.effects and effect and ast.is_stateless(tree)
+                else None
             )
             found = self._new_rule(self._windows(trace, effort), tree, fitness, effort)
             if found is not None:
@@ -897,18 +899,3 @@ def where_stuck(trace: Trace) -> str:
         "timeout": "ran out of time",
     }.get(trace.outcome.status, trace.outcome.status or "no progress")
     return f"x {x:.0f} (tile {int(x) // 16}), tick {tick}: {cause}"
-
-
-def _stateless(tree: Node) -> bool:
-    """No node of ``tree`` keeps state between ticks (memory controls, repeat, retry, or a
-    vocabulary decorator, which may)."""
-    for node in ast.walk(tree):
-        if isinstance(node, Seq | Fallback) and node.memory:
-            return False
-        if isinstance(node, Decorator) and node.name not in (
-            "not",
-            "force_success",
-            "force_failure",
-        ):
-            return False
-    return True

@@ -6,7 +6,7 @@ import random
 from collections import Counter
 
 import pytest
-from btc.stdlib.learner.fitness import as_module
+from btc.stdlib.learner.fitness import module_importing
 from btc.stdlib.platformer import vocabulary as platformer
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -320,5 +320,5 @@ def test_generated_crossed_and_mutated_trees_pass_the_checker(tree_seed, seed):
     c, d = gp.crossover(a, b, random.Random(seed))
     m = gp.mutate(c, random.Random(seed), 3, PLATFORMER)
     for tree in (a, b, c, d, m):
-        report = check(as_module(tree), [platformer])
+        report = check(module_importing(tree), [platformer])
         assert report.ok, [x.render() for x in report.diagnostics]

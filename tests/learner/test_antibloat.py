@@ -199,7 +199,7 @@ def test_free_removals_save_episodes_and_reach_the_same_fitness():
 
 
 def test_platformer_usage_from_the_interpreter_prunes_without_changing_the_episode(tmp_path):
-    from btc.stdlib.learner.fitness import PlatformerTask, as_module
+    from btc.stdlib.learner.fitness import PlatformerTask, module_importing
     from btc.stdlib.platformer import load_level, run_episode, vocabulary
 
     import btc
@@ -221,7 +221,7 @@ def test_platformer_usage_from_the_interpreter_prunes_without_changing_the_episo
     assert "left" not in btc.format(pruned)  # behind `right`, never ticked
 
     def episode(node):
-        compiled = btc.compile(as_module(node), vocabularies=[vocabulary])
+        compiled = btc.compile(module_importing(node), vocabularies=[vocabulary])
         result = run_episode(compiled, load_level(str(path)), trace=True)
         return result.status, result.fitness, result.trace
 

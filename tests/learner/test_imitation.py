@@ -7,7 +7,7 @@ import random
 import re
 
 import pytest
-from btc.stdlib.learner.fitness import action_keys, as_module
+from btc.stdlib.learner.fitness import action_keys, module_importing
 from btc.stdlib.learner.imitation import Example, accuracy, imitate, induce
 from btc.stdlib.platformer import load_level, run_episode, vocabulary
 from btc.stdlib.platformer.demo import write_demo
@@ -19,7 +19,8 @@ CONDITIONS = load_level("examples/testbed1.yaml").conditions
 ACTIONS = vocabulary.instances("action")
 KEYS = action_keys()
 INDEX = {
-    btc.format(as_module(c)).splitlines()[-1].split(": ", 1)[1]: i for i, c in enumerate(CONDITIONS)
+    btc.format(module_importing(c)).splitlines()[-1].split(": ", 1)[1]: i
+    for i, c in enumerate(CONDITIONS)
 }
 
 
@@ -51,7 +52,7 @@ def test_induce_recovers_a_dnf_per_key_and_the_common_literal_is_tested_once():
 
     examples = synthetic(demo)
     tree = induce(examples, CONDITIONS, ACTIONS, max_terms=2, max_literals=2)
-    text = btc.format(as_module(tree))
+    text = btc.format(module_importing(tree))
     assert "can_jump" in text and text.count("can_jump") == 1  # hoisted out of both terms
     assert "jump" in text and "right" in text
     assert "shoot" not in text and "left" not in text  # never pressed: no subtree
@@ -77,7 +78,8 @@ def test_a_key_pressed_on_most_ticks_is_learned_as_its_exceptions():
     examples = [Example(e.mask, 0 if e.mask & wall else KEYS["right"]) for e in examples]
     tree = induce(examples, CONDITIONS, ACTIONS)
     assert (
-        btc.format(as_module(tree)).splitlines()[-1] == "tree main: fallback(obstacle(1, 0), right)"
+        btc.format(module_importing(tree)).splitlines()[-1]
+        == "tree main: fallback(obstacle(1, 0), right)"
     )
 
 
