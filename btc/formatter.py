@@ -27,22 +27,26 @@ comment is written at the next place that has one, or at the end of the file).
 from __future__ import annotations
 
 import math
-import re
+from collections.abc import Callable
 
 from btc.ast import (
+    STARRED_DECORATORS,
     Comment,
     Control,
     Decorator,
+    Fallback,
     Import,
     Leaf,
     Module,
     Node,
+    NodeVisitor,
     Parallel,
     Ref,
     Sequence,
     TreeDef,
     Value,
 )
+from btc.names import is_name
 from btc.recursion import deep_call
 
 __all__ = ["format", "format_value", "INDENT", "WIDTH"]
@@ -52,12 +56,6 @@ INDENT = 4
 #: Default line width (black's default).
 WIDTH = 88
 
-_KEYWORDS = frozenset(
-    {"tree", "import", "sequence", "fallback", "selector", "parallel", "true", "false"}
-)
-_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
-#: The decorators whose names end in ``*`` (BehaviorTree.CPP's forms, docs/semantics.md).
-_STARRED = frozenset({"repeat*", "retry*"})
 _SHORT_ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r"}
 _INFINITY = (1 << 62, 0)  # a position after every comment
 
@@ -112,11 +110,9 @@ def _quote(text: str) -> str:
     return '"' + "".join(out) + '"'
 
 
-def _keyword(node: Control) -> str:
-    if isinstance(node, Parallel):
-        return "parallel*" if node.memory else "parallel"
-    base = "sequence" if isinstance(node, Sequence) else "fallback"
-    return base + "*" if node.memory else base
+def _keyword(node: Sequence | Fallback | Parallel) -> str:
+    """``sequence``, ``fallback*``, ``parallel``, ...: the class's keyword, starred for memory."""
+    return node.keyword + "*" if node.memory else node.keyword
 
 
 def _core(node: Node) -> Node:
@@ -154,8 +150,67 @@ def _pos(comment: Comment) -> tuple[int, int]:
     return (comment.line, comment.column)
 
 
-class _Writer:
-    """Writes one node; holds the output lines and the comments not yet placed."""
+class _Pieces(NodeVisitor):
+    """The compact form of one node as text pieces and child nodes, left to right
+    (``sequence(a, b)`` is ``["sequence(", a, ", ", b, ")"]``): measuring adds up the pieces'
+    lengths, writing expands the children in place, both with an explicit stack, so neither
+    recurses.  Modules, trees and imports have no compact form (``None``)."""
+
+    def __init__(self, call: Callable[[str, tuple[Value, ...]], str]) -> None:
+        self.call = call  # the text of ``name(args)``, names checked (_Writer._call)
+
+    def generic_visit(self, node: Node) -> None:
+        return None
+
+    def visit_Leaf(self, node: Leaf) -> list[str | Node]:
+        return [self.call(node.name, node.args)]
+
+    def visit_Decorator(self, node: Decorator) -> list[str | Node]:
+        return [self.call(node.name, node.args) + " ", node.child]
+
+    def visit_Sequence(self, node: Sequence) -> list[str | Node]:
+        return self._control(node, _keyword(node) + "(")
+
+    visit_Fallback = visit_Sequence
+
+    def visit_Parallel(self, node: Parallel) -> list[str | Node]:
+        opening = _keyword(node) + "(" + str(node.threshold) + (", " if node.children else "")
+        return self._control(node, opening)
+
+    @staticmethod
+    def _control(node: Control, opening: str) -> list[str | Node]:
+        out: list[str | Node] = [opening]
+        for i, child in enumerate(node.children):
+            if i:
+                out.append(", ")
+            out.append(child)
+        out.append(")")
+        return out
+
+
+class _Head(NodeVisitor):
+    """The keyword part of a control node's block header: ``sequence*:``, ``parallel(2):``."""
+
+    def visit_Sequence(self, node: Sequence) -> str:
+        return _keyword(node) + ":"
+
+    visit_Fallback = visit_Sequence
+
+    def visit_Parallel(self, node: Parallel) -> str:
+        return f"{_keyword(node)}({node.threshold}):"
+
+    def generic_visit(self, node: Node) -> str:
+        raise TypeError(f"{type(node).__name__} has no block form")
+
+
+_HEAD = _Head()
+
+
+class _Writer(NodeVisitor):
+    """Writes one node; holds the output lines and the comments not yet placed.
+
+    As a visitor it writes whole statements: a module, a tree definition, an import, and any
+    other node as a statement at indentation 0 (:meth:`generic_visit`)."""
 
     def __init__(self, width: int, comments: tuple[Comment, ...]) -> None:
         self.width = width
@@ -164,6 +219,7 @@ class _Writer:
         self.next_comment = 0  # index of the first comment not yet written
         self.lengths: dict[int, int] = {}  # id(node) -> length of its compact form
         self.names: set[str] = set()  # names already checked
+        self.pieces = _Pieces(self._call)
 
     # measuring --------------------------------------------------------------------------
 
@@ -186,31 +242,26 @@ class _Writer:
         return max(deepest, 1)
 
     def _length(self, node: Node) -> int:
+        pieces = self.pieces.visit(node)
+        if pieces is None:
+            return 0  # modules, trees and imports are never printed compact
         lengths = self.lengths
-        if isinstance(node, Leaf):
-            return len(self._call(node.name, node.args))
-        if isinstance(node, Decorator):
-            return len(self._call(node.name, node.args)) + 1 + lengths[id(node.child)]
-        if isinstance(node, Control):
-            children = node.children
-            total = len(_keyword(node)) + 2 + sum(lengths[id(c)] for c in children)
-            total += 2 * max(0, len(children) - 1)
-            if isinstance(node, Parallel):
-                total += len(str(node.threshold)) + (2 if children else 0)
-            return total
-        return 0  # modules, trees and imports are never printed compact
+        total = 0
+        for p in pieces:
+            total += len(p) if type(p) is str else lengths[id(p)]
+        return total
 
     # text pieces ------------------------------------------------------------------------
 
     def _name(self, name: str) -> str:
         if name not in self.names:
-            if not isinstance(name, str) or not _NAME.fullmatch(name) or name in _KEYWORDS:
+            if not is_name(name):
                 raise ValueError(f"{name!r} is not a valid .bt name")
             self.names.add(name)
         return name
 
     def _call(self, name: str, args: tuple[Value, ...]) -> str:
-        if name not in _STARRED:
+        if name not in STARRED_DECORATORS:
             name = self._name(name)
         if not args:
             return name
@@ -219,28 +270,16 @@ class _Writer:
     def compact(self, node: Node) -> str:
         """The one-line form of ``node``, built without recursion."""
         out: list[str] = []
-        stack: list[Node | str] = [node]
+        stack: list[str | Node] = [node]
         while stack:
             item = stack.pop()
             if isinstance(item, str):
                 out.append(item)
-            elif isinstance(item, Leaf):
-                out.append(self._call(item.name, item.args))
-            elif isinstance(item, Decorator):
-                out.append(self._call(item.name, item.args) + " ")
-                stack.append(item.child)
-            elif isinstance(item, Control):
-                out.append(_keyword(item) + "(")
-                children = item.children
-                if isinstance(item, Parallel):
-                    out.append(str(item.threshold) + (", " if children else ""))
-                stack.append(")")
-                for i in range(len(children) - 1, -1, -1):
-                    stack.append(children[i])
-                    if i:
-                        stack.append(", ")
-            else:
+                continue
+            pieces = self.pieces.visit(item)
+            if pieces is None:
                 raise TypeError(f"{type(item).__name__} has no compact form")
+            stack.extend(reversed(pieces))
         return "".join(out)
 
     def header(self, node: Node) -> str:
@@ -249,9 +288,7 @@ class _Writer:
         while isinstance(node, Decorator):
             prefix.append(self._call(node.name, node.args) + " ")
             node = node.child
-        if isinstance(node, Parallel):
-            return "".join(prefix) + f"{_keyword(node)}({node.threshold}):"
-        return "".join(prefix) + _keyword(node) + ":"
+        return "".join(prefix) + _HEAD.visit(node)
 
     # comments ---------------------------------------------------------------------------
 
@@ -355,16 +392,26 @@ class _Writer:
     # writing ----------------------------------------------------------------------------
 
     def write(self, node: Node) -> str:
-        if isinstance(node, Module):
-            self.module(node)
-            return "\n".join(self.lines) + "\n"
-        if isinstance(node, TreeDef):
-            self.tree(node, _INFINITY)
-        elif isinstance(node, Import):
-            self.import_(node)
-        else:
-            self.statement(node, 0, _INFINITY)
-        return "\n".join(self.lines)
+        end = self.visit(node)
+        return "\n".join(self.lines) + end
+
+    # Each visit writes its lines and returns what ends the text: only a file ends in a newline.
+
+    def visit_Module(self, module: Module) -> str:
+        self.module(module)
+        return "\n"
+
+    def visit_TreeDef(self, tree: TreeDef) -> str:
+        self.tree(tree, _INFINITY)
+        return ""
+
+    def visit_Import(self, imp: Import) -> str:
+        self.import_(imp)
+        return ""
+
+    def generic_visit(self, node: Node) -> str:
+        self.statement(node, 0, _INFINITY)
+        return ""
 
     def module(self, module: Module) -> None:
         statements = module.imports + module.trees
