@@ -15,7 +15,7 @@ import os
 import sys
 from typing import Any
 
-from btc import ast
+from btc import ast, display
 from btc.errors import (
     BTCheckError,
     BTError,
@@ -67,6 +67,16 @@ if _is_checkout() and not any(type(f).__name__ == "_CheckoutFinder" for f in sys
     sys.meta_path.append(_CheckoutFinder())
 
 __version__ = "0.1.0"
+
+
+def _to_svg(obj: Any, **options: Any) -> str:
+    # Jupyter pictures (btc.display): the renderer is imported on the first picture only.
+    from btc.render import to_svg
+
+    return to_svg(obj, **options)
+
+
+display.register_svg(_to_svg)
 
 # The rest of the API is loaded on first use, so `import btc` stays cheap.
 _LAZY = {

@@ -20,6 +20,8 @@ from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, ClassVar, NamedTuple, Union
 
+from btc.display import svg
+
 __all__ = [
     "Span",
     "Comment",
@@ -203,15 +205,8 @@ class Node:
         args = ", ".join(f"{f}={getattr(self, f)!r}" for f in self._fields)
         return f"{type(self).__name__}({args})"
 
-    def _repr_svg_(self) -> str | None:  # Jupyter
-        try:
-            from btc.render import to_svg
-        except ImportError:  # pragma: no cover - render not installed
-            return None
-        try:
-            return to_svg(self)
-        except Exception:  # no dot binary: let Jupyter fall back to repr
-            return None
+    def _repr_svg_(self) -> str | None:  # Jupyter (btc.display: the renderer is layers above)
+        return svg(self)
 
 
 def _rebuild(cls: type[Node], values: tuple, span: Span | None) -> Node:

@@ -28,6 +28,8 @@ from pathlib import Path
 
 from btc import ast
 from btc.errors import BTError, Diagnostic
+from btc.names import xml_id
+from btc.parser import parse_file
 from btc.vocabulary import Entry, Vocabulary, available, resolve
 
 __all__ = ["check", "Report", "Program", "BUILTIN_DECORATORS"]
@@ -214,8 +216,6 @@ class _Checker:
             self.tree_module[tree.name] = module
 
     def load_file(self, imp: ast.Import, module: ast.Module, seen: set[str]) -> None:
-        from btc.parser import parse_file
-
         if not imp.target.endswith(".bt"):
             self.report(
                 f'import "{imp.target}": only .bt files can be imported by path', imp, module
@@ -780,8 +780,6 @@ _METADATA: dict[str, Entry] = {}
 def _reserved_attribute(name: str) -> str | None:
     """Why the decorator ``name`` cannot run when it is a BehaviorTree.CPP ``_`` attribute
     kept from XML (docs/formats.md), else None."""
-    from btc.convert.xml import xml_id
-
     attribute = xml_id(name)
     if not attribute.startswith("_"):
         return None

@@ -40,6 +40,7 @@ from typing import Any
 
 from btc import ast, names
 from btc.checker import Program, check
+from btc.display import svg
 from btc.errors import BTError
 from btc.parser import as_module
 from btc.recursion import deep_call
@@ -1298,13 +1299,9 @@ class Tree:
 
 def program_svg(program: Program) -> str | None:
     """The picture of a checked program, its leaves drawn as what the checker resolved them
-    to (with the vocabularies the tree was compiled with), or None without graphviz."""
-    try:
-        from btc.render import to_svg
-
-        return to_svg(program.module, kinds=program.kind)
-    except Exception:  # no dot binary: Jupyter falls back to repr
-        return None
+    to (with the vocabularies the tree was compiled with), or None without graphviz
+    (:mod:`btc.display`)."""
+    return svg(program.module, kinds=program.kind)
 
 
 #: Generated sources longer than this many lines are compiled a piece at a time: CPython's

@@ -32,6 +32,7 @@ from typing import Any
 
 from btc import ast
 from btc.checker import Program, check
+from btc.display import svg
 from btc.errors import BTRuntimeError
 from btc.names import node_id
 from btc.parser import as_module
@@ -102,9 +103,7 @@ class Interpreter:
         return self.program.root
 
     def _repr_svg_(self) -> str | None:  # Jupyter: the picture of the whole program
-        from btc.compiler import program_svg
-
-        return program_svg(self.program)
+        return svg(self.program.module, kinds=self.program.kind)
 
     def __repr__(self) -> str:
         return f"<btc.Interpreter {self.program.root.name!r} of {ast.size(self.root.body)} nodes>"

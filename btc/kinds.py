@@ -14,6 +14,7 @@ import os
 from collections.abc import Callable, Iterable
 
 from btc.ast import Module
+from btc.checker import Report, check
 from btc.errors import BTError
 from btc.vocabulary import Entry, Vocabulary, resolve
 
@@ -69,11 +70,7 @@ def leaf_kinds(
     return kind
 
 
-def _checker_report(module: Module, vocabularies: tuple, base_path) -> object | None:
-    try:
-        from btc.checker import check
-    except ImportError:  # the checker is optional for drawing
-        return None
+def _checker_report(module: Module, vocabularies: tuple, base_path) -> Report | None:
     try:
         return check(module, vocabularies=vocabularies, base_path=base_path)
     except BTError:

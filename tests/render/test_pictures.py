@@ -71,6 +71,26 @@ def test_ast_nodes_show_as_svg_in_jupyter():
     assert "<svg" in node._repr_svg_()
 
 
+@needs_dot
+def test_an_interpreter_shows_its_program_with_the_leaves_it_resolved():
+    # btc.display: the interpreter (layer 4) draws through the renderer btc/__init__ registered
+    vocab = btc.Vocabulary("pics")
+    vocab.condition(lambda ctx: True, name="ready")
+    vocab.action(lambda ctx: btc.SUCCESS, name="go")
+    interpreter = btc.Interpreter("tree main: sequence(ready, go)", [vocab])
+    svg = interpreter._repr_svg_()
+    assert "<svg" in svg and svg.count("<ellipse") == 1  # ready drawn as a condition
+
+
+def test_without_a_registered_renderer_there_is_no_picture(monkeypatch):
+    from btc import display
+
+    monkeypatch.setattr(display, "_renderer", None)
+    assert btc.parse("tree main: a").trees[0].body._repr_svg_() is None
+    monkeypatch.setattr(display, "_renderer", lambda obj, **options: 1 / 0)
+    assert display.svg(btc.parse("tree main: a")) is None  # a failing renderer: Jupyter's repr
+
+
 def test_dot_output_works_without_graphviz(tmp_path, monkeypatch):
     monkeypatch.setattr(shutil, "which", lambda name: None)
     out = tmp_path / "tree.dot"
