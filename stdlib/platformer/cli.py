@@ -150,10 +150,12 @@ def _load_tree(path: str, *, record: bool):
 
 
 def _summary(result, name: str) -> str:
-    outcome = {"win": "finished", "dead": "died", "timeout": "ran out of time"}[result.status]
+    from btc.stdlib.platformer.episode import DEAD, TIMEOUT, WIN
+
+    outcome = {WIN: "finished", DEAD: "died", TIMEOUT: "ran out of time"}[result.status]
     if result.stalled:
         outcome = "stalled (no progress for --stall-ticks)"
-    elif result.status == "timeout" and result.time_left > 0:
+    elif result.status == TIMEOUT and result.time_left > 0:
         outcome = "stopped at --max-ticks"
     by = ", ".join(f"{k} {v}" for k, v in result.kills_by.items() if v)
     kills = f"{result.kills}" + (f" ({by})" if by else "")

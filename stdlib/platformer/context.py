@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, Final
 
-from btc.stdlib.platformer.engine import World
+from btc.stdlib.platformer.engine import GAME_LOSE, GAME_RUNNING, GAME_WIN, World
 from btc.stdlib.platformer.tiles import BLOCK_ALL, BLOCK_LOWER, FEATURES
 from mypy_extensions import mypyc_attr
 
@@ -267,7 +267,7 @@ def play_episode(
     ys: list[float] = trace[3] if trace is not None else []
     gammas: list[float] = trace[4] if trace is not None else []
     recording = trace is not None
-    while world.status == "RUNNING" and world.tick != limit:
+    while world.status == GAME_RUNNING and world.tick != limit:
         if checkpoint is not None and world.tick % every == 0:
             checkpoint(world, best_x, best_tick)
         ctx.keys = 0
@@ -287,12 +287,16 @@ def play_episode(
             status = world.status
             gammas.append(
                 scorer.score(
-                    best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE"
+                    best_x - start_x,
+                    world.hits,
+                    world.kills,
+                    status == GAME_WIN,
+                    status == GAME_LOSE,
                 )
             )
         if on_tick is not None:
             on_tick(world, ctx)
         if stall_ticks is not None and world.tick - best_tick >= stall_ticks:
-            if world.status == "RUNNING":
+            if world.status == GAME_RUNNING:
                 return best_x, True
     return best_x, False

@@ -14,6 +14,8 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
+from btc.stdlib.platformer.episode import OUTCOMES
+
 from btc.errors import BTError
 from btc.files import read_text, write_atomic
 
@@ -33,7 +35,7 @@ DEMO_FORMAT = "btc-demo"
 DEMO_VERSION = 1
 #: The key letters in bit order (LEFT 1, RIGHT 2, DOWN 4, SPEED 8, JUMP 16; episode.KEY_LETTERS).
 KEY_ORDER = ("L", "R", "D", "S", "J")
-_STATUSES = ("win", "dead", "timeout")
+_STATUSES = OUTCOMES
 _MODES = ("small", "large", "fire")
 _HEADER_FIELDS = ("format", "version", "level", "agent", "mode", "vocabulary", "keys", "conditions")
 _LEVEL_FIELDS = ("path", "seed", "name", "time_limit", "radius", "digest")

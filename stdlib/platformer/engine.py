@@ -57,7 +57,20 @@ from .tiles import (
     SpawnCell,
 )
 
-__all__ = ["World", "Mario", "LEFT", "RIGHT", "DOWN", "SPEED", "JUMP", "keys_to_action"]
+__all__ = [
+    "World",
+    "Mario",
+    "LEFT",
+    "RIGHT",
+    "DOWN",
+    "SPEED",
+    "JUMP",
+    "keys_to_action",
+    "GAME_RUNNING",
+    "GAME_WIN",
+    "GAME_LOSE",
+    "GAME_TIME_OUT",
+]
 
 # Buttons as bits (the framework's boolean[5] is LEFT 0, RIGHT 1, DOWN 2, SPEED 3, JUMP 4).
 LEFT: Final = 1
@@ -65,6 +78,13 @@ RIGHT: Final = 2
 DOWN: Final = 4
 SPEED: Final = 8
 JUMP: Final = 16
+
+# World.status: the framework's GameStatus (engine/helper/GameStatus.java), spelled as its
+# constants.  An episode's outcome ("win", "dead", "timeout") is another thing: episode.py's.
+GAME_RUNNING: Final = "RUNNING"
+GAME_WIN: Final = "WIN"
+GAME_LOSE: Final = "LOSE"
+GAME_TIME_OUT: Final = "TIME_OUT"
 
 SCREEN_WIDTH: Final = 256  # MarioGame.width
 SCREEN_HEIGHT: Final = 256  # MarioGame.height
@@ -601,7 +621,7 @@ class World:
         self.width = level.tile_width
         self.height = level.tile_height
         self.exit_x = level.exit_tile[0] * 16
-        self.status = "RUNNING"
+        self.status = GAME_RUNNING
         self.pause_timer = 0
         self.fireballs_on_screen = 0
         self.time_left_ms = int(timer_ms)
@@ -697,7 +717,7 @@ class World:
         starts a pause is counted again on each of the 9 pause ticks).  Once the game is over
         this does nothing.
         """
-        if self.status != "RUNNING":
+        if self.status != GAME_RUNNING:
             return
         self._cells = None
         self.serial = _next_serial()
@@ -858,15 +878,15 @@ class World:
 
     def _win(self) -> None:
         self.add_event("WIN", 0)
-        self.status = "WIN"
+        self.status = GAME_WIN
 
     def _lose(self) -> None:
         self.add_event("LOSE", 0)
-        self.status = "LOSE"
+        self.status = GAME_LOSE
         self.mario.alive = False
 
     def _timeout(self) -> None:
-        self.status = "TIME_OUT"
+        self.status = GAME_TIME_OUT
         self.mario.alive = False
 
     def _spawn_and_fire(
@@ -917,7 +937,7 @@ class World:
 
     def _update(self, keys: int) -> None:
         """MarioWorld.update, step by step."""
-        if self.status != "RUNNING":
+        if self.status != GAME_RUNNING:
             return
         if self.pause_timer > 0:
             # Frozen: nothing moves and lastFrameEvents is not cleared.

@@ -35,6 +35,7 @@ from typing import Any
 
 from btc.stdlib.platformer.context import Scorer as _Scorer
 from btc.stdlib.platformer.context import play_episode
+from btc.stdlib.platformer.engine import GAME_LOSE, GAME_RUNNING, GAME_TIME_OUT, GAME_WIN
 from btc.stdlib.platformer.levels import MODE_NAMES, FitnessWeights, Level
 from btc.stdlib.platformer.snapshot import snapshot
 from btc.stdlib.platformer.vocabulary import PlatformerContext
@@ -52,7 +53,15 @@ __all__ = [
 #: The trace script's key letters (LEFT, RIGHT, DOWN, SPEED, JUMP = bits 1, 2, 4, 8, 16).
 KEY_LETTERS = "LRDSJ"
 
-_STATUS = {"WIN": "win", "LOSE": "dead", "TIME_OUT": "timeout", "RUNNING": "timeout"}
+#: An episode's outcome (EpisodeResult.status): Mario reached the exit, died, or the time (or
+#: the tick limit) ran out.  Not a tree's status (btc.Status), nor the world's (engine.GAME_*).
+WIN = "win"
+DEAD = "dead"
+TIMEOUT = "timeout"
+OUTCOMES = (WIN, DEAD, TIMEOUT)
+
+#: The outcome of an episode the world's status ended (or a tick limit stopped: RUNNING).
+_STATUS = {GAME_WIN: WIN, GAME_LOSE: DEAD, GAME_TIME_OUT: TIMEOUT, GAME_RUNNING: TIMEOUT}
 
 
 def key_letters(keys: int) -> str:
@@ -93,7 +102,7 @@ def _leaf_text(leaf) -> str:
 class EpisodeResult:
     """The outcome of one episode (MECHANICS.md section 8's measures, and gamma)."""
 
-    status: str  # "win" | "dead" | "timeout"
+    status: str  # one of OUTCOMES
     fitness: float
     distance: float  # px: best x - start x
     ticks: int
@@ -256,7 +265,7 @@ def episode_result(
     status = _STATUS[world.status]
     return EpisodeResult(
         status=status,
-        fitness=score(distance, world.hits, world.kills, status == "win", status == "dead"),
+        fitness=score(distance, world.hits, world.kills, status == WIN, status == DEAD),
         distance=distance,
         ticks=world.tick,
         kills=world.kills,

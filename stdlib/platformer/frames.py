@@ -12,6 +12,7 @@ from __future__ import annotations
 import io
 import os
 
+from btc.stdlib.platformer.engine import GAME_RUNNING
 from btc.stdlib.platformer.tiles import TILE_SIZE
 
 from btc.files import write_atomic
@@ -275,7 +276,7 @@ class FrameRecorder:
         self.frames: list = []
 
     def __call__(self, world, ctx) -> None:
-        if world.tick % self.step and world.status == "RUNNING":
+        if world.tick % self.step and world.status == GAME_RUNNING:
             return
         if self.gif:
             self.frames.append(draw_frame(world, ctx.keys))

@@ -58,6 +58,7 @@ except ImportError as error:  # the optional extra
 
 from btc.stdlib.platformer import generator
 from btc.stdlib.platformer.context import observe
+from btc.stdlib.platformer.engine import GAME_LOSE, GAME_RUNNING, GAME_WIN
 from btc.stdlib.platformer.episode import _STATUS, EpisodeResult, _scorer, episode_result
 from btc.stdlib.platformer.levels import MAX_RADIUS, MODE_NAMES, MODES, Level, load_spec
 from btc.stdlib.platformer.snapshot import snapshot
@@ -370,7 +371,7 @@ class PlatformerEnv(gymnasium.Env):
         self._stalled = False
         self._keys = 0
         self._gamma = self._fitness()
-        self._over = world.status != "RUNNING"
+        self._over = world.status != GAME_RUNNING
         return self._observation(), self._info()
 
     def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
@@ -391,7 +392,7 @@ class PlatformerEnv(gymnasium.Env):
             self._best_tick = world.tick
         before = self._gamma
         self._gamma = self._fitness()
-        terminated = world.status != "RUNNING"
+        terminated = world.status != GAME_RUNNING
         truncated = False
         if (
             not terminated
@@ -453,7 +454,7 @@ class PlatformerEnv(gymnasium.Env):
         self._gamma = state.fitness
         self._stalled = state.stalled
         self._keys = state.keys
-        self._over = state.stalled or world.status != "RUNNING"
+        self._over = state.stalled or world.status != GAME_RUNNING
         return self._observation()
 
     # -- what an episode gives ---------------------------------------------------------------
@@ -472,7 +473,11 @@ class PlatformerEnv(gymnasium.Env):
         world = self.world
         status = world.status
         return self._score(
-            self._best_x - self._start_x, world.hits, world.kills, status == "WIN", status == "LOSE"
+            self._best_x - self._start_x,
+            world.hits,
+            world.kills,
+            status == GAME_WIN,
+            status == GAME_LOSE,
         )
 
     def _observation(self) -> dict[str, Any]:
@@ -527,7 +532,7 @@ class PlatformerEnv(gymnasium.Env):
         world = self.world
         status = world.status
         return {
-            "status": "running" if status == "RUNNING" else _STATUS[status],
+            "status": "running" if status == GAME_RUNNING else _STATUS[status],
             "fitness": self._gamma,
             "distance": self._best_x - self._start_x,
             "ticks": world.tick,

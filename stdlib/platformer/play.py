@@ -22,6 +22,7 @@ from collections.abc import Callable
 from typing import Any
 
 from btc.stdlib.platformer.cli import _positive, add_episode_options
+from btc.stdlib.platformer.engine import GAME_LOSE, GAME_RUNNING, GAME_WIN
 
 from btc.errors import BTError
 from btc.files import check_writable, read_text
@@ -70,7 +71,7 @@ def play(
     gammas: list[float] = []
     radius = level.radius
     limit = -1 if max_ticks is None else max_ticks
-    while world.status == "RUNNING" and world.tick != limit:
+    while world.status == GAME_RUNNING and world.tick != limit:
         ctx.keys = 0
         mask = observe(ctx, radius) if record else 0
         try:
@@ -88,7 +89,13 @@ def play(
             ys.append(world.mario.y)
             status = world.status
             gammas.append(
-                score(best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE")
+                score(
+                    best_x - start_x,
+                    world.hits,
+                    world.kills,
+                    status == GAME_WIN,
+                    status == GAME_LOSE,
+                )
             )
         if on_tick is not None:
             on_tick(world, ctx)

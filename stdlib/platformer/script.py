@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from btc.errors import BTError
 from btc.files import read_text
 
-from .engine import DOWN, JUMP, LEFT, RIGHT, SPEED, World
+from .engine import DOWN, GAME_RUNNING, JUMP, LEFT, RIGHT, SPEED, World
 from .tiles import split_level_text
 
 __all__ = ["parse_script", "play_script", "format_script", "BTScriptError"]
@@ -139,7 +139,7 @@ def play_script(
     world = World(rows, mode=mode, timer_ms=timer_ms, filename=filename)
     states = [world.state()]
     for k in keys:
-        if world.status != "RUNNING":
+        if world.status != GAME_RUNNING:
             break
         world.step(k)
         states.append(world.state())

@@ -42,7 +42,7 @@ from __future__ import annotations
 import heapq
 from typing import Any
 
-from btc.stdlib.platformer.engine import JUMP, LEFT, RIGHT, SPEED
+from btc.stdlib.platformer.engine import GAME_LOSE, GAME_RUNNING, GAME_WIN, JUMP, LEFT, RIGHT, SPEED
 
 __all__ = ["AStarAgent", "DEFAULT_BUDGET"]
 
@@ -153,7 +153,7 @@ class _Node:
         (``False``: nothing new was simulated)."""
         if self.world is not None:
             remaining = self.base
-            if self.in_visited and self.world.status != "WIN":
+            if self.in_visited and self.world.status != GAME_WIN:
                 remaining += _VISITED_PENALTY
             self.remaining = remaining
             return False
@@ -169,7 +169,7 @@ class _Node:
         damage = 0
         if before.mario.mode > mario.mode:
             damage += 1
-        if world.status == "LOSE":
+        if world.status == GAME_LOSE:
             damage += 5 if mario.y > world.height * 16 - 20 else 2
         elif mario.y > world.height * 16:
             # Not in the Java agent: below the bottom row nothing can hold Mario (rows outside
@@ -180,7 +180,7 @@ class _Node:
         remaining = _calc_remaining_time(mario.x, mario.xa)
         if damage:
             remaining += damage * (_DAMAGE_COST - _DEPTH_DISCOUNT * self.depth)
-        if world.status == "WIN":
+        if world.status == GAME_WIN:
             # Not in the Java agent: a win clamps x to the exit and zeroes xa, so by the cost
             # alone a node still running at speed short of the exit looked closer (its xa
             # counts as distance still to come), and the search could walk back and forth in
@@ -188,7 +188,7 @@ class _Node:
             # (not even a visited state's penalty applies).
             remaining = _WIN_COST
         self.base = remaining
-        if self.in_visited and world.status != "WIN":
+        if self.in_visited and world.status != GAME_WIN:
             remaining += _VISITED_PENALTY
         self.remaining = remaining
         self.hurt = damage != 0
@@ -205,7 +205,7 @@ class _Node:
 
     def children(self) -> list[_Node]:
         """SearchNode.generateChildren: none once the game is over."""
-        if self.world.status != "RUNNING" or self.doomed:
+        if self.world.status != GAME_RUNNING or self.doomed:
             return []
         jump = self.can_jump_higher(True)
         reps = self.repetitions
@@ -255,7 +255,7 @@ class AStarAgent:
 
     def act(self, world: Any) -> int:
         """AStarTree.optimise: the keys for this tick; ``world`` is not changed."""
-        if world.status != "RUNNING":
+        if world.status != GAME_RUNNING:
             return 0
         self.ticks_before_replanning -= 1
         if self.ticks_before_replanning <= 0 or not self.plan:
@@ -264,7 +264,7 @@ class AStarAgent:
             model = world.__deepcopy__({})
             for i in range(ahead):
                 model.step(self.plan[i])
-            if model.status == "LOSE":
+            if model.status == GAME_LOSE:
                 # The plan runs into death within plan_ahead ticks: search from now instead.
                 model = world.__deepcopy__({})
             self._start_search(model)
@@ -314,7 +314,7 @@ class AStarAgent:
                 continue
             cx = int(current.x)
             cy = int(current.world.mario.y)
-            won = current.world.status == "WIN"
+            won = current.world.status == GAME_WIN
             if not current.in_visited and not won and self._is_visited(cx, cy, current.elapsed):
                 real += _VISITED_PENALTY
                 current.in_visited = True
