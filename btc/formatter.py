@@ -158,15 +158,23 @@ class _Pieces(NodeVisitor):
 
     def __init__(self, call: Callable[[str, tuple[Value, ...]], str]) -> None:
         self.call = call  # the text of ``name(args)``, names checked (_Writer._call)
+        #: id(node) -> the text of a leaf or decorator: measured once, then written
+        self.texts: dict[int, str] = {}
 
     def generic_visit(self, node: Node) -> None:
         return None
 
+    def _text(self, node: Leaf | Decorator) -> str:
+        text = self.texts.get(id(node))
+        if text is None:
+            text = self.texts[id(node)] = self.call(node.name, node.args)
+        return text
+
     def visit_Leaf(self, node: Leaf) -> list[str | Node]:
-        return [self.call(node.name, node.args)]
+        return [self._text(node)]
 
     def visit_Decorator(self, node: Decorator) -> list[str | Node]:
-        return [self.call(node.name, node.args) + " ", node.child]
+        return [self._text(node) + " ", node.child]
 
     def visit_Sequence(self, node: Sequence) -> list[str | Node]:
         return self._control(node, _keyword(node) + "(")
