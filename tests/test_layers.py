@@ -88,6 +88,8 @@ def test_the_page_lists_layers_and_modules():
     assert {"btc.ast", "btc.parser", "btc.checker", "btc.compiler", "btc.render", "btc"} <= set(
         table
     )
+    stale = [name for name in table if not is_module(name)]
+    assert not stale, f"docs/architecture.md lists modules that do not exist: {stale}"
 
 
 def violations(path: Path, name: str, table: dict[str, tuple[int, str]]) -> list[str]:

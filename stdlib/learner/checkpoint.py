@@ -21,7 +21,7 @@ from typing import Any
 from btc.ast import Decorator, Fallback, Leaf, Node, Parallel, Sequence
 from btc.errors import BTError
 from btc.files import read_text, write_atomic
-from btc.parser import is_name
+from btc.names import is_name
 from btc.recursion import deep_call
 
 from .fitness import Outcome
