@@ -623,8 +623,10 @@ def is_stateless(node: Node, stateful_leaf: Callable[[Leaf], bool] | None = None
 class NodeVisitor:
     """Calls ``visit_<ClassName>`` for each node; :meth:`generic_visit` visits the children.
 
-    The method for each node class is looked up once per visitor object and kept (a visitor
-    that writes 100,000 nodes dispatches 100,000 times)."""
+    A node of a subclass goes to the method of its nearest class that has one (``visit_Control``
+    takes the sequences, fallbacks and parallels a visitor has no method of their own for).  The
+    method for each node class is looked up once per visitor object and kept (a visitor that
+    writes 100,000 nodes dispatches 100,000 times)."""
 
     _methods: dict[type, Callable[[Node], Any]]
 
@@ -636,7 +638,13 @@ class NodeVisitor:
             methods = self._methods = {}
         method = methods.get(cls)
         if method is None:
-            method = methods[cls] = getattr(self, "visit_" + cls.__name__, self.generic_visit)
+            method = self.generic_visit
+            for klass in cls.__mro__:
+                found = getattr(self, "visit_" + klass.__name__, None)
+                if found is not None:
+                    method = found
+                    break
+            methods[cls] = method
         return method(node)
 
     def generic_visit(self, node: Node) -> Any:

@@ -174,3 +174,41 @@ def test_the_xml_decorator_tags_read_back_as_they_are_written():
         assert xml._DECORATOR_MAP[tag] == (name, port)
     extra = set(xml._DECORATOR_MAP) - {tag for tag, _ in written.values()}
     assert extra == {"RetryUntilSuccesful"}  # BehaviorTree.CPP 3's spelling, read only
+
+
+# -- visitors ------------------------------------------------------------------------------------
+
+
+def test_a_visitor_dispatches_by_class_and_visits_children_generically():
+    class Names(ast.NodeVisitor):
+        def __init__(self):
+            self.seen = []
+
+        def visit_Leaf(self, node):
+            self.seen.append(node.name)
+
+        def visit_Control(self, node):  # sequences, fallbacks, parallels
+            self.seen.append(node.keyword)
+            self.generic_visit(node)
+
+    visitor = Names()
+    visitor.visit(parse("tree main: fallback(sequence(a, not b), parallel(1, c))\n"))
+    assert visitor.seen == ["fallback", "sequence", "a", "b", "parallel", "c"]
+
+
+def test_a_transformer_rebuilds_only_what_changed():
+    class Rename(ast.NodeTransformer):
+        def visit_Leaf(self, node):
+            return Leaf("z", node.args) if node.name == "b" else node
+
+    class Drop(ast.NodeTransformer):
+        def visit_Leaf(self, node):
+            return None if node.name == "b" else node
+
+    tree = btc.parse_expr("fallback(sequence(a, b), c)")
+    renamed = Rename().visit(tree)
+    assert renamed == btc.parse_expr("fallback(sequence(a, z), c)")
+    assert renamed.children[1] is tree.children[1]  # c, untouched, is shared
+    assert Drop().visit(tree) == btc.parse_expr("fallback(sequence(a), c)")
+    untouched = btc.parse_expr("sequence(a, c)")
+    assert Drop().visit(untouched) is untouched
