@@ -625,32 +625,42 @@ class NodeVisitor:
 
     A node of a subclass goes to the method of its nearest class that has one (``visit_Control``
     takes the sequences, fallbacks and parallels a visitor has no method of their own for).  The
-    method for each node class is looked up once per visitor object and kept (a visitor that
-    writes 100,000 nodes dispatches 100,000 times)."""
-
-    _methods: dict[type, Callable[[Node], Any]]
+    method is looked up once per visitor class and node class and kept (a visitor that writes
+    100,000 nodes dispatches 100,000 times): define ``visit_`` methods on the class, not on an
+    object."""
 
     def visit(self, node: Node) -> Any:
-        cls = type(node)
         try:
-            methods = self._methods
+            table = self._visit_table
         except AttributeError:
-            methods = self._methods = {}
-        method = methods.get(cls)
+            table = self._visit_table = _visit_table(type(self))
+        method = table.get(type(node))
         if method is None:
-            method = self.generic_visit
-            for klass in cls.__mro__:
-                found = getattr(self, "visit_" + klass.__name__, None)
-                if found is not None:
-                    method = found
-                    break
-            methods[cls] = method
-        return method(node)
+            method = table[type(node)] = _visit_method(type(self), type(node))
+        return method(self, node)
 
     def generic_visit(self, node: Node) -> Any:
         for child in node.children:
             self.visit(child)
         return None
+
+
+def _visit_table(visitor: type) -> dict[type, Callable[[Any, Node], Any]]:
+    """Node class -> method, kept on each visitor class itself (not inherited: a subclass may
+    define other methods), so that it lives as long as the class and its objects share it."""
+    table = visitor.__dict__.get("_visit_methods")
+    if table is None:
+        table = {}
+        type.__setattr__(visitor, "_visit_methods", table)
+    return table
+
+
+def _visit_method(visitor: type, node: type) -> Callable[[Any, Node], Any]:
+    for klass in node.__mro__:
+        method = getattr(visitor, "visit_" + klass.__name__, None)
+        if method is not None:
+            return method
+    return visitor.generic_visit
 
 
 class NodeTransformer(NodeVisitor):
