@@ -20,6 +20,8 @@ from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, ClassVar, NamedTuple, Union
 
+from btc.display import svg
+
 __all__ = [
     "Span",
     "Comment",
@@ -37,6 +39,10 @@ __all__ = [
     "Ref",
     "DECORATOR_ALIASES",
     "BUILTIN_DECORATORS",
+    "STATELESS_DECORATORS",
+    "STARRED_DECORATORS",
+    "keeps_state",
+    "is_stateless",
     "walk",
     "breadth_first",
     "get",
@@ -76,6 +82,14 @@ BUILTIN_DECORATORS: dict[str, tuple[type, ...]] = {
     "repeat*": (int,),
     "retry*": (int,),
 }
+
+#: The built-in decorators that keep no state between ticks: each maps its child's status
+#: (docs/semantics.md).  ``repeat`` and ``retry`` (and their starred forms) count, and a
+#: vocabulary decorator may keep state, so every other decorator is an instance of its own.
+STATELESS_DECORATORS = frozenset({"not", "force_success", "force_failure"})
+
+#: The built-in decorators whose names end in ``*`` (BehaviorTree.CPP's forms): not names.
+STARRED_DECORATORS = frozenset(name for name in BUILTIN_DECORATORS if name.endswith("*"))
 
 
 class Span(NamedTuple):
@@ -191,15 +205,8 @@ class Node:
         args = ", ".join(f"{f}={getattr(self, f)!r}" for f in self._fields)
         return f"{type(self).__name__}({args})"
 
-    def _repr_svg_(self) -> str | None:  # Jupyter
-        try:
-            from btc.render import to_svg
-        except ImportError:  # pragma: no cover - render not installed
-            return None
-        try:
-            return to_svg(self)
-        except Exception:  # no dot binary: let Jupyter fall back to repr
-            return None
+    def _repr_svg_(self) -> str | None:  # Jupyter (btc.display: the renderer is layers above)
+        return svg(self)
 
 
 def _rebuild(cls: type[Node], values: tuple, span: Span | None) -> Node:
@@ -584,24 +591,76 @@ def depth(node: Node) -> int:
     return best
 
 
+def keeps_state(node: Node) -> bool:
+    """Whether ``node`` itself (not its children) keeps state between ticks by its kind: a
+    memory control (``sequence*``, ``fallback*``, ``parallel*``) or a decorator other than
+    :data:`STATELESS_DECORATORS`.  A leaf keeps state when its vocabulary entry is a class
+    (``Entry.stateful``), and a tree reference when the referenced tree does: the checker knows
+    those, this module does not."""
+    if isinstance(node, Control):
+        return bool(getattr(node, "memory", False))
+    if isinstance(node, Decorator):
+        return node.name not in STATELESS_DECORATORS
+    return False
+
+
+def is_stateless(node: Node, stateful_leaf: Callable[[Leaf], bool] | None = None) -> bool:
+    """Whether no node of the subtree keeps state between ticks (:func:`keeps_state`; leaves
+    keep state when ``stateful_leaf(leaf)`` says so, by default never).  Iterative."""
+    for n in walk(node):
+        if keeps_state(n):
+            return False
+        if stateful_leaf is not None and isinstance(n, Leaf) and stateful_leaf(n):
+            return False
+    return True
+
+
 # ---------------------------------------------------------------------------------------------
 # Visitors, in the manner of ast.NodeVisitor / ast.NodeTransformer.  They recurse; for very deep
-# trees run them inside btc.recursion.deep_stack().
+# trees call them through btc.recursion.deep_call (btc.formatter does).
 
 
 class NodeVisitor:
-    """Calls ``visit_<ClassName>`` for each node; :meth:`generic_visit` visits the children."""
+    """Calls ``visit_<ClassName>`` for each node; :meth:`generic_visit` visits the children.
+
+    A node of a subclass goes to the method of its nearest class that has one (``visit_Control``
+    takes the sequences, fallbacks and parallels a visitor has no method of their own for).  The
+    method is looked up once per visitor class and node class and kept (a visitor that writes
+    100,000 nodes dispatches 100,000 times): define ``visit_`` methods on the class, not on an
+    object."""
 
     def visit(self, node: Node) -> Any:
-        method: Callable[[Node], Any] = getattr(
-            self, "visit_" + type(node).__name__, self.generic_visit
-        )
-        return method(node)
+        try:
+            table = self._visit_table
+        except AttributeError:
+            table = self._visit_table = _visit_table(type(self))
+        method = table.get(type(node))
+        if method is None:
+            method = table[type(node)] = _visit_method(type(self), type(node))
+        return method(self, node)
 
     def generic_visit(self, node: Node) -> Any:
         for child in node.children:
             self.visit(child)
         return None
+
+
+def _visit_table(visitor: type) -> dict[type, Callable[[Any, Node], Any]]:
+    """Node class -> method, kept on each visitor class itself (not inherited: a subclass may
+    define other methods), so that it lives as long as the class and its objects share it."""
+    table = visitor.__dict__.get("_visit_methods")
+    if table is None:
+        table = {}
+        type.__setattr__(visitor, "_visit_methods", table)
+    return table
+
+
+def _visit_method(visitor: type, node: type) -> Callable[[Any, Node], Any]:
+    for klass in node.__mro__:
+        method = getattr(visitor, "visit_" + klass.__name__, None)
+        if method is not None:
+            return method
+    return visitor.generic_visit
 
 
 class NodeTransformer(NodeVisitor):

@@ -32,7 +32,10 @@ from typing import Any
 
 from btc import ast
 from btc.checker import Program, check
+from btc.display import svg
 from btc.errors import BTRuntimeError
+from btc.names import node_id
+from btc.parser import as_module
 from btc.recursion import deep_call
 from btc.runtime import (
     ActionRunner,
@@ -67,8 +70,6 @@ class Interpreter:
         if isinstance(source, Program):
             program = source
         else:
-            from btc.compiler import as_module
-
             module = as_module(source, filename)
             program = check(module, vocabularies, base_path=base_path, tree=tree).raise_for_errors()
         self.program = program
@@ -102,9 +103,7 @@ class Interpreter:
         return self.program.root
 
     def _repr_svg_(self) -> str | None:  # Jupyter: the picture of the whole program
-        from btc.compiler import program_svg
-
-        return program_svg(self.program)
+        return svg(self.program.module, kinds=self.program.kind)
 
     def __repr__(self) -> str:
         return f"<btc.Interpreter {self.program.root.name!r} of {ast.size(self.root.body)} nodes>"
@@ -196,7 +195,7 @@ class Interpreter:
 
     def _node_id(self) -> str:
         name, start = self._trees[-1]
-        return f"{name}:{'.'.join(map(str, self._path[start:]))}"
+        return node_id(name, self._path[start:])
 
     def _child(self, node: ast.Node, i: int, ctx: Any) -> Status:
         self._path.append(i)
@@ -319,7 +318,7 @@ class Interpreter:
 
         if isinstance(node, ast.Decorator):
             name = node.name
-            if name in ("not", "force_success", "force_failure"):
+            if name in ast.STATELESS_DECORATORS:
                 status = self._child(node, 0, ctx)
                 if status is RUNNING:
                     return RUNNING

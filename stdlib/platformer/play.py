@@ -20,6 +20,8 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
+from btc.stdlib.platformer.engine import GAME_LOSE, GAME_RUNNING, GAME_WIN
+
 from btc.errors import BTError
 from btc.files import read_text
 
@@ -67,7 +69,7 @@ def play(
     gammas: list[float] = []
     radius = level.radius
     limit = -1 if max_ticks is None else max_ticks
-    while world.status == "RUNNING" and world.tick != limit:
+    while world.status == GAME_RUNNING and world.tick != limit:
         ctx.keys = 0
         mask = observe(ctx, radius) if record else 0
         try:
@@ -85,7 +87,13 @@ def play(
             ys.append(world.mario.y)
             status = world.status
             gammas.append(
-                score(best_x - start_x, world.hits, world.kills, status == "WIN", status == "LOSE")
+                score(
+                    best_x - start_x,
+                    world.hits,
+                    world.kills,
+                    status == GAME_WIN,
+                    status == GAME_LOSE,
+                )
             )
         if on_tick is not None:
             on_tick(world, ctx)
@@ -152,10 +160,12 @@ def load_tree(path: str, *, record: bool):
 
 def summary(result, name: str) -> str:
     """The human summary ``btc run`` and ``btc play`` print of an episode result."""
-    outcome = {"win": "finished", "dead": "died", "timeout": "ran out of time"}[result.status]
+    from btc.stdlib.platformer.episode import DEAD, TIMEOUT, WIN
+
+    outcome = {WIN: "finished", DEAD: "died", TIMEOUT: "ran out of time"}[result.status]
     if result.stalled:
         outcome = "stalled (no progress for --stall-ticks)"
-    elif result.status == "timeout" and result.time_left > 0:
+    elif result.status == TIMEOUT and result.time_left > 0:
         outcome = "stopped at --max-ticks"
     by = ", ".join(f"{k} {v}" for k, v in result.kills_by.items() if v)
     kills = f"{result.kills}" + (f" ({by})" if by else "")
