@@ -62,8 +62,11 @@ __all__ = ["compile", "Tree", "Blueprint", "compile_program"]
 MAX_LEVEL = 30
 #: Deepest boolean expression (parentheses) generated inline.
 MAX_EXPR_DEPTH = 24
-#: Expanded depth past which ticks and halts run on a big stack (btc.recursion.deep_call); the
-#: calling thread keeps ~800 frames of Python's default limit of 1,000 for the caller.
+#: Expanded depth past which a compiled tree ticks on the reference interpreter's explicit-stack
+#: evaluator instead of generated code (issue 13: no recursion proportional to depth at tick
+#: time).  Generated functions call each other about once per level, so deeper code would need
+#: more than the ~800 frames of Python's default limit of 1,000 that the caller should keep;
+#: trees this deep are generated or hostile, not hand written (the learner's are at most 6).
 DEEP_TICK = 150
 #: Most leaves in one inline boolean expression.
 MAX_EXPR_LEAVES = 4000
@@ -1090,22 +1093,32 @@ class Blueprint:
     def __init__(self, program: Program, inline: bool = True, trace: bool = False) -> None:
         self.program = program
         self.traced = trace
-        gen = _TracedGenerator(program) if trace else _Generator(program, inline)
         # The depth with references expanded (a chain of 10,000 one-node trees is 10,000 deep);
         # generating costs several Python frames per level, ticking about one.
         depth = max([program.expanded[2]] + [ast.depth(t.body) for t in program.trees.values()])
         self.depth = depth
-        #: Ticks recurse about once per level: past this they run on a big stack.
+        #: Generated code would recurse about once per level: past DEEP_TICK levels the tree
+        #: ticks on btc.interpreter's explicit-stack evaluator and no code is generated.
         self.deep = depth > DEEP_TICK
+        filename = f"<btc {program.module.filename or 'string'}:{program.root.name}"
+        self.filename = filename + (" traced>" if trace else ">")
+        if self.deep:
+            self.source: str | None = None
+            self.slots = 0
+            self.descriptions: list[Place] = []
+            self.names: dict[str, Any] = {}
+            self.factories: dict[str, Callable[[], Any]] = {}
+            self.call_places: dict[str, list[Place]] = {}
+            self.codes: list[Any] = []
+            return
+        gen = _TracedGenerator(program) if trace else _Generator(program, inline)
         self.source = deep_call(gen.generate, depth=depth * 8)
         self.slots = gen.slots
         self.descriptions = gen.descriptions
         self.names = gen.names
         self.factories = gen.factories
         self.call_places = gen.call_places
-        traced = " traced" if trace else ""
-        filename = f"<btc {program.module.filename or 'string'}:{program.root.name}{traced}>"
-        self.filename = filename
+        filename = self.filename
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
         self.codes = deep_call(_compile_source, self.source, filename)
 
@@ -1199,25 +1212,34 @@ class Tree:
     ``tree.tick(ctx)`` ticks the root once and returns its status; ``tree.halt(ctx)`` halts
     every node that is RUNNING (their ``halt`` hooks run, docs/semantics.md gives the order);
     ``tree.reset()`` forgets all state (memory nodes, counters, stateful nodes' objects) without
-    running hooks."""
+    running hooks.
+
+    A tree more than ``DEEP_TICK`` levels deep (references expanded) has no generated code: it
+    ticks on the reference interpreter's explicit-stack evaluator (btc.interpreter), which
+    needs no recursion proportional to depth; ``source`` is None then."""
 
     def __init__(self, blueprint: Blueprint) -> None:
         self.blueprint = blueprint
-        self._ns = blueprint.instantiate()
         self._observers: list[Callable[[Any], Any]] = []
         self._ticks = 0
         #: the :class:`btc.trace.TickRecord` of the last tick (traced trees only)
         self.last_record: Any = None
+        #: the evaluator a deep tree ticks on (None: the tree runs generated code)
+        self._evaluator: Any = None
+        if blueprint.deep:
+            from btc.interpreter import Interpreter
+
+            self._evaluator = evaluator = Interpreter(blueprint.program, record=blueprint.traced)
+            self.tick: Callable[[Any], Status] = evaluator.tick
+            self._raw_halt = evaluator.halt
+            if blueprint.traced:
+                self.tick = self._evaluated_tick
+            return
+        self._ns = blueprint.instantiate()
         # The generated function itself: no wrapper between the caller and the tree.
-        self.tick: Callable[[Any], Status] = self._ns["_tick"]
+        self.tick = self._ns["_tick"]
         self._raw_tick = self._ns["_tick"]
         self._raw_halt = self._ns["_halt"]
-        if blueprint.deep:
-            # A tree thousands of levels deep: its generated functions nest about once per
-            # level, beyond the recursion limit of the calling thread.
-            raw_tick, raw_halt = self._raw_tick, self._raw_halt
-            self._raw_tick = self.tick = lambda ctx: deep_call(raw_tick, ctx)
-            self._raw_halt = lambda ctx: deep_call(raw_halt, ctx)
         if blueprint.traced:
             self.tick = self._traced_tick
 
@@ -1229,6 +1251,8 @@ class Tree:
                 "observe() needs a traced tree: btc.compile(..., trace=True) (the fast code "
                 "records nothing, so that plain trees tick at full speed)"
             )
+        if self._evaluator is not None:
+            return self._evaluator.observe(observer)
         self._observers.append(observer)
         return observer
 
@@ -1250,6 +1274,11 @@ class Tree:
             observer(record)
         return status
 
+    def _evaluated_tick(self, ctx: Any) -> Status:
+        status = self._evaluator.tick(ctx)
+        self.last_record = self._evaluator.last_record
+        return status
+
     @property
     def program(self) -> Program:
         return self.blueprint.program
@@ -1263,18 +1292,21 @@ class Tree:
         return self.blueprint.program.root
 
     @property
-    def source(self) -> str:
-        """The generated Python source (for reading; it is already compiled)."""
+    def source(self) -> str | None:
+        """The generated Python source (for reading; it is already compiled); None for a tree
+        past ``DEEP_TICK`` levels, which ticks on the explicit-stack evaluator."""
         return self.blueprint.source
 
     @property
     def blackboard(self) -> Blackboard:
         """This tree's blackboard (what its ``{key}`` ports read and write)."""
+        if self._evaluator is not None:
+            return self._evaluator.blackboard
         return self._ns["_bb"]
 
     def halt(self, ctx: Any = None) -> None:
         """Halt the nodes that are RUNNING, as a parent halts a child it stops ticking."""
-        if not self.blueprint.traced:
+        if not self.blueprint.traced or self._evaluator is not None:
             self._raw_halt(ctx)
             return
         from btc.trace import TickRecord
@@ -1288,6 +1320,9 @@ class Tree:
     def reset(self) -> None:
         self._ticks = 0
         self.last_record = None
+        if self._evaluator is not None:
+            self._evaluator.reset()
+            return
         ns = self._ns
         ns["_pos"][:] = [0] * self.blueprint.slots
         for name in self.blueprint.factories:

@@ -23,11 +23,30 @@ Semantics (DESIGN.md section 3, and for the stateful nodes, what the compiler do
   the children after it; a parallel that completes halts its children; a vocabulary decorator
   that completes halts its child; ``halt()`` halts the whole tree.  Only RUNNING nodes are
   halted, children before parents, left to right.
+
+How it walks (issue 13: no recursion proportional to the tree's depth).  A tick is a loop over
+an explicit stack.  Each control node and decorator is ticked by a generator method named after
+its class, ``visit_<ClassName>`` as in :class:`ast.NodeVisitor`: it yields a child to tick and
+receives that child's status, and its frame keeps what the recursive form kept on the call
+stack (the child index reached, a parallel's counts).  The loop in :meth:`Interpreter._run`
+holds the generators of the nodes being ticked, innermost last, and only ever resumes the top
+one, so the Python stack stays a few frames deep however deep the tree is.  Leaves are called
+directly by their visitor.  A vocabulary decorator is the one exception: its Python function
+calls its child itself, so ticking that child starts a nested loop; the Python stack grows with
+the number of vocabulary decorators nested on one path (not with depth), and past
+``NESTED_DECORATORS`` of them the rest runs on a big stack (btc.recursion).
+
+Each node instance (a node at one place of the expanded tree: a tree referenced twice has two)
+gets an integer key the first time it is ticked; per key the interpreter keeps the keys of its
+children, the status it last returned, and for stateful nodes their counters and runners.  A
+node's descendants can only be RUNNING if the node itself last returned RUNNING (every node that
+completes has completed or halted everything below it), so halting walks down the RUNNING keys
+only, children before parents, left to right.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Generator, Iterable
 from typing import Any
 
 from btc import ast
@@ -48,7 +67,17 @@ from btc.runtime import (
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
 
-__all__ = ["Interpreter", "interpret"]
+__all__ = ["Interpreter", "interpret", "NESTED_DECORATORS"]
+
+#: Vocabulary decorators nested on one path (each one's Python function calls its child, a few
+#: Python frames a level) past which their children tick on a big stack (btc.recursion).
+NESTED_DECORATORS = 30
+
+#: What a visitor gives the loop: a status, or the generator of a node that ticks children
+#: (it yields ``(child, key)`` and is sent the child's status; it returns its own status).
+Visit = Status | Generator[tuple[ast.Node, int], Status, Status]
+
+_REF = -1  # the step of a referenced tree's body below its leaf (the leaf's only "child")
 
 
 class Interpreter:
@@ -74,24 +103,31 @@ class Interpreter:
         self.program = program
         self.record = record
         self.last_statuses: dict[str, Status] = {}
-        # State of the stateful nodes, by path: counters and positions ([value]), and the
-        # runners of stateful leaves and vocabulary decorators.
-        self._state: dict[tuple, list[int]] = {}
-        self._runners: dict[tuple, Any] = {}
-        #: paths of the stateful nodes that returned RUNNING and were not halted since
-        self._active: set[tuple] = set()
-        self._ids: dict[tuple, str] = {}
+        # Node instances by integer key (0: the root tree's body), allocated on first tick: the
+        # parent's key, the step from it (child index, or _REF), the tree the node is written
+        # in, the children's keys, and the status the node last returned.
+        self._parent: list[int] = [-1]
+        self._step: list[int] = [0]
+        self._tree: list[str] = [program.root.name]
+        self._kids: list[list[int] | None] = [None]
+        self._last: list[Status | None] = [None]
+        # State of the stateful nodes by key: counters and positions, and the runners of
+        # stateful leaves and vocabulary decorators.
+        self._state: dict[int, list[int]] = {}
+        self._runners: dict[int, Any] = {}
+        #: keys of the stateful nodes that returned RUNNING and were not halted since
+        self._active: set[int] = set()
+        #: node ids (``"<tree>:<path>"``) by key, built once per instance when first asked for
+        self._ids: dict[int, str] = {0: f"{program.root.name}:"}
         #: what the tree's ``{key}`` ports read and write
         self.blackboard = Blackboard(program.key_types)
-        self._path: list = []
-        self._trees: list[tuple[str, int]] = [(program.root.name, 0)]
         self._observers: list[Any] = []
         self._ticks = 0
         self._halted: list[str] = []
+        self._nested = 0  # vocabulary decorators whose function is ticking its child now
         #: the :class:`btc.trace.TickRecord` of the last tick (when observed or recording)
         self.last_record: Any = None
-        depth = max([program.expanded[2]] + [ast.depth(t.body) for t in program.trees.values()])
-        self._depth = depth * 4  # a few frames per level
+        self._visitors: dict[type, Callable[[Any, int, Any], Visit]] = {}
 
     @property
     def module(self) -> ast.Module:
@@ -114,6 +150,7 @@ class Interpreter:
             runner.reset()
         self._state.clear()
         self._active.clear()
+        self._last[:] = [None] * len(self._last)
         self.last_statuses = {}
         self.last_record = None
         self._ticks = 0
@@ -128,12 +165,7 @@ class Interpreter:
         if self.record:
             self.last_statuses = {}
         self._halted = []
-        root = self.program.root
-        # The path of child indices from the root ("ref" marks entering a referenced tree), and
-        # for each tree entered, its name and where its part of the path starts.
-        self._path = []
-        self._trees = [(root.name, 0)]
-        status = deep_call(self._tick, root.body, ctx, depth=self._depth)
+        status = self._run(self.program.root.body, 0, ctx)
         self._ticks += 1
         if self.record:
             from btc.trace import TickRecord
@@ -146,7 +178,8 @@ class Interpreter:
     def halt(self, ctx: Any = None) -> None:
         """Halt every node that is RUNNING (children before parents, left to right)."""
         self._halted = []
-        self._halt_under((), ctx)
+        if self._last[0] is RUNNING:
+            self._halt_at(0, ctx)
         if self._observers:
             from btc.trace import TickRecord
 
@@ -154,80 +187,163 @@ class Interpreter:
             for observer in self._observers:
                 observer(record)
 
+    # -- the loop ------------------------------------------------------------------------------
+
+    def _run(self, node: ast.Node, key: int, ctx: Any) -> Status:
+        """Tick ``node`` (instance ``key``) and everything it ticks, on an explicit stack."""
+        visitors = self._visitors
+        last = self._last
+        record = self.record
+        #: generators of the nodes waiting for a child's status, with their keys
+        stack: list[tuple[Generator, int]] = []
+        visit = visitors.get(node.__class__) or self._visitor(node.__class__)
+        result = visit(node, key, ctx)
+        try:
+            while True:
+                if result.__class__ is Status:  # the node at `key` is done
+                    last[key] = result
+                    if record:
+                        self.last_statuses[self._id(key)] = result
+                    if not stack:
+                        return result  # type: ignore[return-value]
+                    sent: Status | None = result  # type: ignore[assignment]
+                else:  # a node that ticks children: its generator asks for the first one
+                    stack.append((result, key))  # type: ignore[arg-type]
+                    sent = None
+                gen, key = stack[-1]
+                try:
+                    node, key = gen.send(sent)
+                except StopIteration as done:  # the generator returned its node's status
+                    stack.pop()
+                    result = done.value
+                    continue
+                visit = visitors.get(node.__class__) or self._visitor(node.__class__)
+                result = visit(node, key, ctx)
+        except BaseException:
+            # Ticking stopped half way: the nodes still being ticked may have RUNNING nodes
+            # below them now, so that halt() finds those, they count as RUNNING.
+            for _, waiting in stack:
+                last[waiting] = RUNNING
+            raise
+
+    def _visitor(self, cls: type) -> Callable[[Any, int, Any], Visit]:
+        """The ``visit_<ClassName>`` method for a node class (or its nearest base's)."""
+        for base in cls.__mro__:
+            method = getattr(self, "visit_" + base.__name__, None)
+            if method is not None:
+                self._visitors[cls] = method
+                return method
+        raise TypeError(f"cannot interpret {cls.__name__}")
+
+    def _kids_of(self, key: int, count: int, tree: str | None = None) -> list[int]:
+        """The keys of the ``count`` children of instance ``key`` (allocated the first time);
+        ``tree``: the one child is the body of that referenced tree."""
+        kids = self._kids[key]
+        if kids is None:
+            first = len(self._parent)
+            kids = self._kids[key] = list(range(first, first + count))
+            self._parent.extend([key] * count)
+            if tree is None:
+                self._step.extend(range(count))
+                self._tree.extend([self._tree[key]] * count)
+            else:
+                self._step.append(_REF)
+                self._tree.append(tree)
+            self._kids.extend([None] * count)
+            self._last.extend([None] * count)
+        return kids
+
+    def _id(self, key: int) -> str:
+        """``"<tree>:<i>.<j>..."``: the tree the node is written in, and the path of child
+        indices from that tree's body."""
+        ids = self._ids
+        text = ids.get(key)
+        if text is not None:
+            return text
+        pending = []
+        while key not in ids:  # up to the nearest instance whose id is known
+            pending.append(key)
+            key = self._parent[key]
+        text = ids[key]
+        for key in reversed(pending):
+            step = self._step[key]
+            if step == _REF:
+                text = f"{self._tree[key]}:"
+            elif text[-1] == ":":
+                text = f"{text}{step}"
+            else:
+                text = f"{text}.{step}"
+            ids[key] = text
+        return text
+
     # -- halting -------------------------------------------------------------------------------
 
-    def _halt_under(self, prefix: tuple, ctx: Any) -> None:
-        """Halt the RUNNING stateful nodes at or below ``prefix``, in post-order (a node's
-        children, left to right, before the node itself: docs/semantics.md)."""
-        n = len(prefix)
-        doomed = [key for key in self._active if key[:n] == prefix]
-        doomed.sort(key=_post_order)
-        for key in doomed:
-            self._active.discard(key)
-            runner = self._runners.get(key)
-            if runner is not None and runner.halt(ctx):
-                self._halted.append(self._ids[key])
-            state = self._state.get(key)
-            if state is not None:
-                state[:] = [0] * len(state)
+    def _halt_at(self, top: int, ctx: Any) -> None:
+        """Halt the RUNNING stateful nodes at or below instance ``top``, in post-order (a
+        node's children, left to right, before the node itself: docs/semantics.md).  Only
+        nodes that last returned RUNNING can have RUNNING nodes below them."""
+        last, kids_of = self._last, self._kids
+        stack = [(top, 0)]
+        while stack:
+            key, j = stack.pop()
+            kids = kids_of[key]
+            if kids is not None:
+                n = len(kids)
+                while j < n and last[kids[j]] is not RUNNING:
+                    j += 1
+                if j < n:
+                    stack.append((key, j + 1))
+                    stack.append((kids[j], 0))
+                    continue
+            last[key] = None
+            if key in self._active:
+                self._active.discard(key)
+                runner = self._runners.get(key)
+                if runner is not None and runner.halt(ctx):
+                    self._halted.append(self._id(key))
+                state = self._state.get(key)
+                if state is not None:
+                    state[:] = [0] * len(state)
 
-    def _halt_children(self, node: ast.Node, first: int, ctx: Any) -> None:
+    def _halt_kids(self, kids: list[int], first: int, ctx: Any) -> None:
+        """Halt the children ``first, first + 1, ...`` (their RUNNING nodes)."""
         if not self._active:
             return
-        for j in range(first, len(node.children)):
-            self._halt_under((*self._path, j), ctx)
+        last = self._last
+        for j in range(first, len(kids)):
+            if last[kids[j]] is RUNNING:
+                self._halt_at(kids[j], ctx)
 
-    def _done(self, status: Status) -> Status:
-        """Record whether the stateful node at the current path is RUNNING."""
-        key = tuple(self._path)
+    def _done(self, key: int, status: Status) -> Status:
+        """Record whether the stateful node ``key`` is RUNNING."""
         if status is RUNNING:
             self._active.add(key)
         else:
             self._active.discard(key)
         return status
 
-    # -- ticking -------------------------------------------------------------------------------
+    # -- node state ----------------------------------------------------------------------------
 
-    def _tick(self, node: ast.Node, ctx: Any) -> Status:
-        status = self._evaluate(node, ctx)
-        if self.record:
-            self.last_statuses[self._node_id()] = status
-        return status
-
-    def _node_id(self) -> str:
-        name, start = self._trees[-1]
-        return f"{name}:{'.'.join(map(str, self._path[start:]))}"
-
-    def _child(self, node: ast.Node, i: int, ctx: Any) -> Status:
-        self._path.append(i)
-        try:
-            return self._tick(node.children[i], ctx)
-        finally:
-            self._path.pop()
-
-    def _counter(self, size: int = 1) -> list[int]:
-        key = tuple(self._path)
+    def _counter(self, key: int, size: int = 1) -> list[int]:
         state = self._state.get(key)
         if state is None:
             state = self._state[key] = [0] * size
         return state
 
-    def _place(self, node: ast.Leaf | ast.Decorator, kind: str) -> Place:
-        return Place.of(node, kind, self.program.module_of(self._trees[-1][0]))
+    def _place(self, node: ast.Leaf | ast.Decorator, kind: str, key: int) -> Place:
+        return Place.of(node, kind, self.program.module_of(self._tree[key]))
 
-    def _runner(self, make: Any) -> Any:
-        key = tuple(self._path)
+    def _runner(self, key: int, make: Any) -> Any:
         runner = self._runners.get(key)
         if runner is None:
             runner = self._runners[key] = make()
-            self._ids[key] = self._node_id()
         return runner
 
-    def _args(self, node: ast.Leaf | ast.Decorator, entry: Any, kind: str) -> tuple:
+    def _args(self, node: ast.Leaf | ast.Decorator, entry: Any, kind: str, key: int) -> tuple:
         """The arguments to call with: literals, the values of input ports, output ports."""
         if not any(isinstance(a, ast.Ref) for a in node.args):
             return node.args
-        place = self._place(node, kind)
+        place = self._place(node, kind, key)
         out = []
         for param, value in zip(entry.params, node.args, strict=False):
             if not isinstance(value, ast.Ref):
@@ -238,136 +354,159 @@ class Interpreter:
                 out.append(read_port(self.blackboard, value.key, place))
         return tuple(out)
 
-    def _evaluate(self, node: ast.Node, ctx: Any) -> Status:
-        if isinstance(node, ast.Leaf):
-            kind = self.program.kind(node.name)
-            if kind == "tree":
-                body = self.program.body_of(node)
-                self._path.append("ref")
-                self._trees.append((node.name, len(self._path)))
-                try:
-                    return self._tick(body, ctx)
-                finally:
-                    self._trees.pop()
-                    self._path.pop()
-            entry = self.program.entries[node.name]
-            if entry.stateful:
-                place = self._place(node, "action")
-                runner = self._runner(lambda: ActionRunner(entry.function, place))
-                return self._done(runner(ctx, *self._args(node, entry, "action")))
-            args = self._args(node, entry, kind)
-            try:
-                result = entry.function(ctx, *args)
-            except BTRuntimeError:
-                raise
-            except Exception as e:
-                raise runtime_error(
-                    self._place(node, kind), f"raised {type(e).__name__}: {e}"
-                ) from e
-            if kind == "condition":
-                if isinstance(result, Status):
-                    raise bad_status(self._place(node, kind), result)
-                return SUCCESS if result else FAILURE
-            if not isinstance(result, Status):
-                raise bad_status(self._place(node, kind), result)
-            return result
+    # -- the visitors: one per node class ------------------------------------------------------
 
-        if isinstance(node, ast.Sequence | ast.Fallback):
-            go = SUCCESS if isinstance(node, ast.Sequence) else FAILURE
-            n = len(node.children)
-            if not node.memory:
-                for i in range(n):
-                    status = self._child(node, i, ctx)
-                    if status is not go:
-                        self._halt_children(node, i + 1, ctx)
-                        return status
-                return go
-            # Only the child at the remembered position can be RUNNING, and it is ticked
-            # first: a memory node never halts a child while ticking.
-            state = self._counter()
-            for i in range(state[0], n):
-                status = self._child(node, i, ctx)
-                if status is RUNNING:
-                    state[0] = i
-                    return self._done(RUNNING)
-                if status is not go:
-                    state[0] = 0
-                    return self._done(status)
-            state[0] = 0
-            return self._done(go)
+    def visit_Leaf(self, node: ast.Leaf, key: int, ctx: Any) -> Visit:
+        kind = self.program.kind(node.name)
+        if kind == "tree":
+            body = self.program.body_of(node)
+            return _tick_one(body, self._kids_of(key, 1, node.name)[0])
+        entry = self.program.entries[node.name]
+        if entry.stateful:
+            place = self._place(node, "action", key)
+            runner = self._runner(key, lambda: ActionRunner(entry.function, place))
+            return self._done(key, runner(ctx, *self._args(node, entry, "action", key)))
+        args = self._args(node, entry, kind, key)
+        try:
+            result = entry.function(ctx, *args)
+        except BTRuntimeError:
+            raise
+        except Exception as e:
+            raise runtime_error(
+                self._place(node, kind, key), f"raised {type(e).__name__}: {e}"
+            ) from e
+        if kind == "condition":
+            if isinstance(result, Status):
+                raise bad_status(self._place(node, kind, key), result)
+            return SUCCESS if result else FAILURE
+        if not isinstance(result, Status):
+            raise bad_status(self._place(node, kind, key), result)
+        return result
 
-        if isinstance(node, ast.Parallel) and node.memory:
-            return self._parallel_memory(node, ctx)
-
-        if isinstance(node, ast.Parallel):
-            n = len(node.children)
-            ok = ko = 0
+    def visit_Sequence(self, node: ast.Sequence | ast.Fallback, key: int, ctx: Any) -> Visit:
+        go = SUCCESS if isinstance(node, ast.Sequence) else FAILURE
+        children = node.children
+        n = len(children)
+        kids = self._kids_of(key, n)
+        if not node.memory:
             for i in range(n):
-                status = self._child(node, i, ctx)
-                if status is SUCCESS:
-                    ok += 1
-                elif status is FAILURE:
-                    ko += 1
-            result = RUNNING
-            if ok >= node.threshold:
-                result = SUCCESS
-            elif ko > n - node.threshold:
-                result = FAILURE
-            if result is not RUNNING:
-                self._halt_children(node, 0, ctx)
-            return result
+                status = yield children[i], kids[i]
+                if status is not go:
+                    self._halt_kids(kids, i + 1, ctx)
+                    return status
+            return go
+        # Only the child at the remembered position can be RUNNING, and it is ticked
+        # first: a memory node never halts a child while ticking.
+        state = self._counter(key)
+        for i in range(state[0], n):
+            status = yield children[i], kids[i]
+            if status is RUNNING:
+                state[0] = i
+                return self._done(key, RUNNING)
+            if status is not go:
+                state[0] = 0
+                return self._done(key, status)
+        state[0] = 0
+        return self._done(key, go)
 
-        if isinstance(node, ast.Decorator):
-            name = node.name
-            if name in ("not", "force_success", "force_failure"):
-                status = self._child(node, 0, ctx)
-                if status is RUNNING:
-                    return RUNNING
-                if name == "not":
-                    return FAILURE if status is SUCCESS else SUCCESS
-                return SUCCESS if name == "force_success" else FAILURE
-            if name in ("repeat*", "retry*"):
-                return self._repeat_same_tick(node, ctx)
-            if name in ("repeat", "retry"):
-                state = self._counter()
-                status = self._child(node, 0, ctx)
-                win, lose = (SUCCESS, FAILURE) if name == "repeat" else (FAILURE, SUCCESS)
-                if status is win:
-                    state[0] += 1
-                    if state[0] >= node.args[0]:
-                        state[0] = 0
-                        return self._done(win)
-                    return self._done(RUNNING)
-                if status is lose:
-                    state[0] = 0
-                return self._done(status)
-            entry = self.program.entries[name]
-            place = self._place(node, "decorator")
-            if entry.stateful:
-                runner = self._runner(lambda: DecoratorRunner(entry.function, place))
-            else:
-                runner = self._runner(lambda: FunctionDecoratorRunner(entry.function, place))
-            args = self._args(node, entry, "decorator")
-            status = runner(ctx, lambda: self._child(node, 0, ctx), *args)
-            if status is not RUNNING:
-                self._halt_children(node, 0, ctx)
-            return self._done(status)
+    visit_Fallback = visit_Sequence
 
-        raise TypeError(f"cannot interpret {type(node).__name__}")
+    def visit_Parallel(self, node: ast.Parallel, key: int, ctx: Any) -> Visit:
+        if node.memory:
+            return self._parallel_memory(node, key, ctx)
+        return self._parallel(node, key, ctx)
+
+    def _parallel(self, node: ast.Parallel, key: int, ctx: Any) -> Visit:
+        children = node.children
+        n = len(children)
+        kids = self._kids_of(key, n)
+        ok = ko = 0
+        for i in range(n):
+            status = yield children[i], kids[i]
+            if status is SUCCESS:
+                ok += 1
+            elif status is FAILURE:
+                ko += 1
+        result = RUNNING
+        if ok >= node.threshold:
+            result = SUCCESS
+        elif ko > n - node.threshold:
+            result = FAILURE
+        if result is not RUNNING:
+            self._halt_kids(kids, 0, ctx)
+        return result
+
+    def visit_Decorator(self, node: ast.Decorator, key: int, ctx: Any) -> Visit:
+        name = node.name
+        if name in ("not", "force_success", "force_failure"):
+            return self._invert(node, key)
+        if name in ("repeat*", "retry*"):
+            return self._repeat_same_tick(node, key)
+        if name in ("repeat", "retry"):
+            return self._repeat(node, key)
+        entry = self.program.entries[name]
+        place = self._place(node, "decorator", key)
+        if entry.stateful:
+            runner = self._runner(key, lambda: DecoratorRunner(entry.function, place))
+        else:
+            runner = self._runner(key, lambda: FunctionDecoratorRunner(entry.function, place))
+        args = self._args(node, entry, "decorator", key)
+        kids = self._kids_of(key, 1)
+        child, kid = node.child, kids[0]
+        # The decorator's function calls its child when it wants: a nested loop ticks it.
+        status = runner(ctx, lambda: self._run_nested(child, kid, ctx), *args)
+        if status is not RUNNING:
+            self._halt_kids(kids, 0, ctx)
+        return self._done(key, status)
+
+    def _run_nested(self, node: ast.Node, key: int, ctx: Any) -> Status:
+        self._nested += 1
+        try:
+            if self._nested > NESTED_DECORATORS:
+                return deep_call(self._run, node, key, ctx)
+            return self._run(node, key, ctx)
+        finally:
+            self._nested -= 1
+
+    def _invert(self, node: ast.Decorator, key: int) -> Visit:
+        """``not`` / ``force_success`` / ``force_failure``: RUNNING passes through."""
+        status = yield node.child, self._kids_of(key, 1)[0]
+        if status is RUNNING:
+            return RUNNING
+        if node.name == "not":
+            return FAILURE if status is SUCCESS else SUCCESS
+        return SUCCESS if node.name == "force_success" else FAILURE
+
+    def _repeat(self, node: ast.Decorator, key: int) -> Visit:
+        """``repeat(n)`` / ``retry(n)``: one child tick per tick, counting wins."""
+        state = self._counter(key)
+        status = yield node.child, self._kids_of(key, 1)[0]
+        win, lose = (SUCCESS, FAILURE) if node.name == "repeat" else (FAILURE, SUCCESS)
+        if status is win:
+            state[0] += 1
+            if state[0] >= node.args[0]:
+                state[0] = 0
+                return self._done(key, win)
+            return self._done(key, RUNNING)
+        if status is lose:
+            state[0] = 0
+        return self._done(key, status)
 
     # BehaviorTree.CPP's forms (docs/semantics.md, "BehaviorTree.CPP's forms").
 
-    def _parallel_memory(self, node: ast.Parallel, ctx: Any) -> Status:
+    def _parallel_memory(self, node: ast.Parallel, key: int, ctx: Any) -> Visit:
         """``parallel*``: BehaviorTree.CPP 4's ``ParallelNode::tick`` (src/controls/
         parallel_node.cpp) with success_count m and failure_count N - m + 1.  Its state is
         [bit mask of the finished children, successes, failures], zeroed when it is halted."""
-        n = len(node.children)
+        children = node.children
+        n = len(children)
         m = node.threshold
-        state = self._counter(3)
+        kids = self._kids_of(key, n)
+        state = self._counter(key, 3)
         for i in range(n):
             bit = 1 << i
             if not state[0] & bit:
-                status = self._child(node, i, ctx)
+                status = yield children[i], kids[i]
                 if status is SUCCESS:
                     state[0] |= bit
                     state[1] += 1
@@ -383,42 +522,42 @@ class Interpreter:
                 state[:] = [0, 0, 0]
                 if self._active:
                     for j in range(n):
-                        if not mask & (1 << j):
-                            self._halt_under((*self._path, j), ctx)
-                return self._done(decided)
-        return self._done(RUNNING)
+                        if not mask & (1 << j) and self._last[kids[j]] is RUNNING:
+                            self._halt_at(kids[j], ctx)
+                return self._done(key, decided)
+        return self._done(key, RUNNING)
 
-    def _repeat_same_tick(self, node: ast.Decorator, ctx: Any) -> Status:
+    def _repeat_same_tick(self, node: ast.Decorator, key: int) -> Visit:
         """``repeat*(n)`` / ``retry*(n)``: BehaviorTree.CPP 4's ``RepeatNode`` / ``RetryNode``
         (src/decorators/repeat_node.cpp, retry_node.cpp): a child that completes after being
         RUNNING is ticked again in the same tick; one that completes at once yields RUNNING.
         Its state is [count, 1 if the child is RUNNING], zeroed when it is halted."""
         win, lose = (SUCCESS, FAILURE) if node.name == "repeat*" else (FAILURE, SUCCESS)
         limit = node.args[0]
-        state = self._counter(2)
+        state = self._counter(key, 2)
+        child, kid = node.child, self._kids_of(key, 1)[0]
         while True:
             was_running = state[1]
-            status = self._child(node, 0, ctx)
+            status = yield child, kid
             if status is RUNNING:
                 state[1] = 1
-                return self._done(RUNNING)
+                return self._done(key, RUNNING)
             state[1] = 0  # resetChild: the child is IDLE again
             if status is lose:
                 state[0] = 0
-                return self._done(lose)
+                return self._done(key, lose)
             state[0] += 1
             if limit != -1 and state[0] >= limit:
                 state[0] = 0
-                return self._done(win)
+                return self._done(key, win)
             if not was_running:
                 # BehaviorTree.CPP yields after a child that completed at once
-                return self._done(RUNNING)
+                return self._done(key, RUNNING)
 
 
-def _post_order(key: tuple) -> tuple:
-    # Children before their parent, siblings left to right; "ref" (entering a referenced
-    # tree) is the only child of its leaf.
-    return (*(-1 if step == "ref" else step for step in key), float("inf"))
+def _tick_one(node: ast.Node, key: int) -> Generator[tuple[ast.Node, int], Status, Status]:
+    """A node whose status is its one child's: a tree reference ticking the tree's body."""
+    return (yield node, key)
 
 
 def interpret(

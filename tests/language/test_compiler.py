@@ -271,7 +271,7 @@ def test_wide_loop_names_the_leaf_that_failed(leaf):
 
 
 def test_deep_nesting_is_split_into_functions():
-    node = chain(5 * MAX_LEVEL, deep_first=True)
+    node = chain(4 * MAX_LEVEL, deep_first=True)  # under DEEP_TICK: generated code
     tree = compile(node, [vocab])
     assert tree.source.count("\ndef ") > 1
     run_both(node, contexts(5, 20))

@@ -256,16 +256,28 @@ def nested(n: int, opener: str, closer: str = "") -> str:
 
 
 class Ctx:
-    """The few platformer calls the trees below make."""
+    """The few platformer calls the trees below make: ``press`` (the actions' inline form, in
+    generated code) or ``keys |=`` (the actions' functions, which trees past
+    compiler.DEEP_TICK levels call)."""
 
     def __init__(self) -> None:
         self.presses = 0
+        self._keys = 0
 
     def press(self, key) -> object:
         from btc.status import SUCCESS
 
         self.presses += 1
         return SUCCESS
+
+    @property
+    def keys(self) -> int:
+        return self._keys
+
+    @keys.setter
+    def keys(self, value: int) -> None:
+        self.presses += 1
+        self._keys = value
 
 
 def tick(source: str, ctx=None):
