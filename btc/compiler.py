@@ -17,10 +17,14 @@ status variable instead.
 
 Limits of Python are respected: when nesting would get deep, or a node has state, the subtree
 becomes a function of its own, and a node of more than ``WIDE_CHILDREN`` children ticks its runs
-of plain leaves in a loop over a table instead of unrolling them; so trees 10,000 levels deep
-and 100,000 nodes wide compile and tick.  Leaf functions are reached through generated
-identifiers (``_L3``), never through their names, and literal arguments are written with
-``repr`` after the checker has typed them, so nothing in a ``.bt`` file can inject code.
+of plain leaves in a loop over a table instead of unrolling them; so trees 100,000 nodes wide
+compile and tick.  Generated functions call each other about once per level, so a tree more
+than ``DEEP_TICK`` levels deep gets no generated code: it ticks on the reference interpreter's
+explicit-stack evaluator (docs/semantics.md, "Very deep trees tick without recursion"), and
+trees 10,000 levels deep tick and halt at Python's default recursion limit.  Leaf functions
+are reached through generated identifiers (``_L3``), never through their names, and literal
+arguments are written with ``repr`` after the checker has typed them, so nothing in a ``.bt``
+file can inject code.
 
 Stateful nodes (``sequence*``, ``fallback*``, ``repeat``, ``retry``, vocabulary decorators,
 stateful actions) keep per-instance state and are reached through functions or runner objects
