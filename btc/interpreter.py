@@ -221,9 +221,11 @@ class Interpreter:
                 result = visit(node, key, ctx)
         except BaseException:
             # Ticking stopped half way: the nodes still being ticked may have RUNNING nodes
-            # below them now, so that halt() finds those, they count as RUNNING.
+            # below them now; so that halt() finds those, they count as RUNNING (a node marked
+            # RUNNING that is not only makes halting look under it).
             for _, waiting in stack:
                 last[waiting] = RUNNING
+            last[key] = RUNNING
             raise
 
     def _visitor(self, cls: type) -> Callable[[Any, int, Any], Visit]:
