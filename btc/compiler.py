@@ -18,10 +18,11 @@ status variable instead.
 Limits of Python are respected: when nesting would get deep, or a node has state, the subtree
 becomes a function of its own, and a node of more than ``WIDE_CHILDREN`` children ticks its runs
 of plain leaves in a loop over a table instead of unrolling them; so trees 100,000 nodes wide
-compile and tick.  Generated functions call each other about once per level, so a tree more
-than ``DEEP_TICK`` levels deep gets no generated code: it ticks on the reference interpreter's
-explicit-stack evaluator (docs/semantics.md, "Very deep trees tick without recursion"), and
-trees 10,000 levels deep tick and halt at Python's default recursion limit.  Leaf functions
+compile and tick.  Generated functions call each other (at least once per stateful node on a
+path), so a tree whose generated functions would nest more than ``DEEP_TICK`` deep gets no
+generated code: it ticks on the reference interpreter's explicit-stack evaluator
+(docs/semantics.md, "Very deep trees tick without recursion"), and trees 10,000 levels deep
+tick and halt at Python's default recursion limit.  Leaf functions
 are reached through generated identifiers (``_L3``), never through their names, and literal
 arguments are written with ``repr`` after the checker has typed them, so nothing in a ``.bt``
 file can inject code.
@@ -66,11 +67,11 @@ __all__ = ["compile", "Tree", "Blueprint", "compile_program"]
 MAX_LEVEL = 30
 #: Deepest boolean expression (parentheses) generated inline.
 MAX_EXPR_DEPTH = 24
-#: Expanded depth past which a compiled tree ticks on the reference interpreter's explicit-stack
-#: evaluator instead of generated code (issue 13: no recursion proportional to depth at tick
-#: time).  Generated functions call each other about once per level, so deeper code would need
-#: more than the ~800 frames of Python's default limit of 1,000 that the caller should keep;
-#: trees this deep are generated or hostile, not hand written (the learner's are at most 6).
+#: Nesting of generated functions (and expanded depth) past which a compiled tree ticks on the
+#: reference interpreter's explicit-stack evaluator instead of generated code (issue 13: no
+#: recursion proportional to depth at tick time): deeper code would take more than the ~800
+#: frames of Python's default limit of 1,000 that the caller should keep.  Trees this deep are
+#: generated or hostile, not hand written (the learner's are at most 6 levels).
 DEEP_TICK = 150
 #: Most leaves in one inline boolean expression.
 MAX_EXPR_LEAVES = 4000
@@ -1101,11 +1102,19 @@ class Blueprint:
         # generating costs several Python frames per level, ticking about one.
         depth = max([program.expanded[2]] + [ast.depth(t.body) for t in program.trees.values()])
         self.depth = depth
-        #: Generated code would recurse about once per level: past DEEP_TICK levels the tree
-        #: ticks on btc.interpreter's explicit-stack evaluator and no code is generated.
-        self.deep = depth > DEEP_TICK
+        #: Whether the tree ticks on btc.interpreter's explicit-stack evaluator instead of
+        #: generated code: when the generated functions would call each other more than
+        #: DEEP_TICK deep.  Every stateful node is a function called from its stateful
+        #: ancestor's, so a path of more than DEEP_TICK of them is decided without generating;
+        #: other trees that deep are generated and their calls measured (a chain of references
+        #: to a plain tree is inlined into one function).
+        self.deep = depth > DEEP_TICK and _state_depth(program) > DEEP_TICK
         filename = f"<btc {program.module.filename or 'string'}:{program.root.name}"
         self.filename = filename + (" traced>" if trace else ">")
+        if not self.deep:
+            gen = _TracedGenerator(program) if trace else _Generator(program, inline)
+            source = deep_call(gen.generate, depth=depth * 8)
+            self.deep = depth > DEEP_TICK and _call_depth(gen.functions) > DEEP_TICK
         if self.deep:
             self.source: str | None = None
             self.slots = 0
@@ -1115,8 +1124,7 @@ class Blueprint:
             self.call_places: dict[str, list[Place]] = {}
             self.codes: list[Any] = []
             return
-        gen = _TracedGenerator(program) if trace else _Generator(program, inline)
-        self.source = deep_call(gen.generate, depth=depth * 8)
+        self.source = source
         self.slots = gen.slots
         self.descriptions = gen.descriptions
         self.names = gen.names
@@ -1218,9 +1226,10 @@ class Tree:
     ``tree.reset()`` forgets all state (memory nodes, counters, stateful nodes' objects) without
     running hooks.
 
-    A tree more than ``DEEP_TICK`` levels deep (references expanded) has no generated code: it
-    ticks on the reference interpreter's explicit-stack evaluator (btc.interpreter), which
-    needs no recursion proportional to depth; ``source`` is None then."""
+    A tree whose generated functions would call each other more than ``DEEP_TICK`` deep has no
+    generated code: it ticks on the reference interpreter's explicit-stack evaluator
+    (btc.interpreter), which needs no recursion proportional to depth; ``source`` is None
+    then."""
 
     def __init__(self, blueprint: Blueprint) -> None:
         self.blueprint = blueprint
@@ -1298,7 +1307,7 @@ class Tree:
     @property
     def source(self) -> str | None:
         """The generated Python source (for reading; it is already compiled); None for a tree
-        past ``DEEP_TICK`` levels, which ticks on the explicit-stack evaluator."""
+        whose code would nest past ``DEEP_TICK``, which ticks on the explicit-stack evaluator."""
         return self.blueprint.source
 
     @property
@@ -1353,6 +1362,82 @@ def program_svg(program: Program) -> str | None:
         return to_svg(program.module, kinds=program.kind)
     except Exception:  # no dot binary: Jupyter falls back to repr
         return None
+
+
+def _state_depth(program: Program) -> int:
+    """The most stateful nodes on one path from the root, references expanded (each of them
+    is a generated function called from its stateful ancestor's; a memory node over children
+    that are never RUNNING is a boolean expression, and does not count)."""
+    memo: dict[int, int] = {}
+    runs: dict[int, bool] = {}  # whether the node can return RUNNING
+    keep = []  # the bodies of references stay alive while their ids are keys
+    root = program.root.body
+    stack: list[tuple[ast.Node, bool]] = [(root, False)]
+    while stack:
+        node, ready = stack.pop()
+        if id(node) in memo:
+            continue
+        if isinstance(node, ast.Leaf) and node.name in program.trees:
+            kids: tuple[ast.Node, ...] = (program.body_of(node),)
+            keep.append(kids[0])
+        else:
+            kids = node.children
+        if not ready:
+            stack.append((node, True))
+            stack.extend((kid, False) for kid in kids if id(kid) not in memo)
+            continue
+        running = any(runs[id(kid)] for kid in kids)
+        if isinstance(node, ast.Sequence | ast.Fallback | ast.Parallel):
+            own = node.memory and running
+        elif isinstance(node, ast.Decorator):
+            own = node.name not in ("not", "force_success", "force_failure")
+            running = running or own
+        elif kids:  # a reference
+            own = False
+        else:
+            entry = program.entries.get(node.name)
+            own = entry is not None and entry.stateful
+            running = entry is not None and entry.kind == "action"
+        runs[id(node)] = running
+        memo[id(node)] = int(own) + max((memo[id(kid)] for kid in kids), default=0)
+    return memo[id(root)]
+
+
+_CALLED = re.compile(r"\b(_\w+)\(")
+
+
+def _call_depth(functions: list[list[str]]) -> int:
+    """The most generated functions running at once, over every chain of calls among them
+    (a call inside a ``lambda``, which a vocabulary decorator's runner makes, counts 3: the
+    runner's and the decorator's own frames).  A name inside a string literal may add a call
+    that is not one, which can only make the figure larger."""
+    calls: dict[str, list[tuple[str, int]]] = {}
+    for lines in functions:
+        calls[lines[0][4 : lines[0].index("(")]] = []
+    for lines in functions:
+        edges = calls[lines[0][4 : lines[0].index("(")]]
+        for line in lines[1:]:
+            for callee in _CALLED.findall(line):
+                if callee in calls:
+                    edges.append((callee, 3 if "lambda" in line else 1))
+    depth: dict[str, int] = {}
+    for start in calls:
+        if start in depth:
+            continue
+        open_: set[str] = set()  # on the current path: an edge back to one is ignored
+        stack = [(start, False)]
+        while stack:
+            name, ready = stack.pop()
+            if not ready:
+                if name in depth or name in open_:
+                    continue
+                open_.add(name)
+                stack.append((name, True))
+                stack.extend((c, False) for c, _ in calls[name] if c not in depth)
+                continue
+            open_.discard(name)
+            depth[name] = max((w + depth[c] for c, w in calls[name] if c in depth), default=1)
+    return max(depth.values(), default=0)
 
 
 #: Generated sources longer than this many lines are compiled a piece at a time: CPython's

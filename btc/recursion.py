@@ -5,7 +5,7 @@ Python's default recursion limit.  :func:`deep_call` runs a function in a helper
 large stack and a raised recursion limit when the tree is deep, and directly otherwise.
 
 Ticking does not use it (issue 13): the interpreter ticks and halts on an explicit stack, and a
-compiled tree too deep for its generated code ticks on that interpreter
+compiled tree whose generated code would nest too deep ticks on that interpreter
 (btc.compiler.DEEP_TICK).  The one exception is a path of more than
 btc.interpreter.NESTED_DECORATORS vocabulary decorators, each of whose Python functions calls
 its child.

@@ -4,10 +4,11 @@ Trees 10,000 levels deep (nested ``sequence*``, nested ``repeat``, a chain of tr
 tick and halt from a thread with a 256 KiB stack and Python's default recursion limit of 1,000,
 with btc.recursion's big-stack helper disabled: any recursion per level would overflow.  The
 statuses, logs and halt ids expected are what the recursive code gave before (checked with
-main's code on a big stack when these tests were written).  A compiled tree past
-``compiler.DEEP_TICK`` levels ticks on the interpreter's explicit-stack evaluator; the property
-test at the end lowers the threshold so that random trees cross it, and compares them with
-generated code, tick by tick, halt by halt, record by record.
+main's code on a big stack when these tests were written).  A compiled tree whose generated
+functions would nest more than ``compiler.DEEP_TICK`` deep ticks on the interpreter's
+explicit-stack evaluator; the property test at the end lowers the threshold to 0, so that every
+random tree crosses it, and compares them with generated code, tick by tick, halt by halt,
+record by record.
 """
 
 from __future__ import annotations
@@ -92,7 +93,8 @@ def script(tree, steps, conditions=(False,)):
 
 
 def both(source):
-    """The interpreter and the compiled tree (past DEEP_TICK: the evaluator) of ``source``."""
+    """The interpreter and the compiled tree of ``source`` (the evaluator, or generated code
+    when that does not nest deep: a chain of references to a plain tree)."""
     return Interpreter(source, [vocab]), btc.compile(source, [vocab])
 
 
@@ -160,15 +162,49 @@ def test_a_chain_of_ten_thousand_references_ticks_and_halts_on_a_small_stack():
     assert records[0].statuses["t0:"] is RUNNING and len(records[0].statuses) == DEEP + 2
 
 
-def test_a_deep_compiled_tree_ticks_on_the_evaluator():
-    deep = btc.compile(
-        nested(compiler.DEEP_TICK + 1, lambda n: ast.Decorator("not", (), n)), [vocab]
-    )
-    shallow = btc.compile(
-        nested(compiler.DEEP_TICK - 1, lambda n: ast.Decorator("not", (), n)), [vocab]
-    )
-    assert deep.source is None and isinstance(deep._evaluator, Interpreter)
-    assert shallow.source is not None and shallow._evaluator is None
+def test_what_ticks_on_the_evaluator_is_code_that_would_nest_past_the_threshold():
+    limit = compiler.DEEP_TICK
+
+    def alternating(depth):  # stateless over w: two generated functions a level
+        node: ast.Node = L("w", (0,))
+        for _ in range(depth):
+            node = ast.Sequence([L("a", (1,)), ast.Fallback([node, L("a", (0,))])])
+        return node
+
+    evaluated = {
+        "memory sequences past the limit": nested(limit + 1, lambda n: ast.Sequence([n], True)),
+        "repeats past the limit": nested(limit + 1, lambda n: ast.Decorator("repeat", (2,), n)),
+        "stateless, calls past the limit": alternating(limit),
+    }
+    generated = {
+        "memory sequences at the limit": nested(limit - 1, lambda n: ast.Sequence([n], True)),
+        "stateless, calls under the limit": alternating(limit // 2 - 1),
+        # not only swaps statuses: no nesting in the generated code however deep
+        "10,000 nested not": nested(DEEP, lambda n: ast.Decorator("not", (), n)),
+        # a chain of references to a plain tree is inlined into one function
+        "10,000 references": chain(DEEP, ast.Sequence([L("w", (0,)), L("a", (1,))])),
+    }
+    for name, source in evaluated.items():
+        tree = btc.compile(source, [vocab])
+        assert tree.source is None and isinstance(tree._evaluator, Interpreter), name
+    for name, source in generated.items():
+        tree = btc.compile(source, [vocab])
+        assert tree.source is not None and tree._evaluator is None, name
+        steps = [RUN * 2, "halt", OK * 2]
+        assert on_small_stack(lambda t=tree, s=steps: script(t, s)) == script(
+            Interpreter(source, [vocab]), steps
+        ), name
+
+
+def test_call_depth_of_generated_code_counts_runner_calls_and_survives_cycles():
+    functions = [
+        ["def _tick(ctx):", "    return _D0(ctx, lambda: _n1(ctx))"],
+        ["def _n1(ctx):", "    return _n2(ctx) or _L0(ctx)"],
+        # a string literal naming a function is no call, and may even close a cycle
+        ["def _n2(ctx):", "    return _L1(ctx, '_n1(')"],
+        ["def _halt(ctx):", "    return None"],
+    ]
+    assert compiler._call_depth(functions) == 3 + 1 + 1  # _tick, the runner's frames, _n1, _n2
 
 
 def test_nested_vocabulary_decorators_go_to_a_big_stack_past_the_limit(monkeypatch):
@@ -201,9 +237,9 @@ def prepared(*trees):
 def test_trees_past_the_threshold_tick_as_generated_code_does(node, seed, cut, traced):
     generated = btc.compile(node, [vocab], trace=traced)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(compiler, "DEEP_TICK", 1)  # every tree of more than one level
+        mp.setattr(compiler, "DEEP_TICK", 0)  # every tree's code would be too deep
         evaluated = btc.compile(node, [vocab], trace=traced)
-    assert (evaluated.source is None) == (ast.depth(node) > 1)
+    assert evaluated.source is None
     trees = prepared(generated, evaluated)
     records: list[list] = [[], []]
     if traced:
