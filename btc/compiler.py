@@ -1106,8 +1106,8 @@ class Blueprint:
         #: generated code: when the generated functions would call each other more than
         #: DEEP_TICK deep.  Every stateful node is a function called from its stateful
         #: ancestor's, so a path of more than DEEP_TICK of them is decided without generating;
-        #: other trees that deep are generated and their calls measured (a chain of references
-        #: to a plain tree is inlined into one function).
+        #: other trees that deep are generated and their calls measured (10,000 nested `not` are
+        #: one function; a chain of references calls one function per tree).
         self.deep = depth > DEEP_TICK and _state_depth(program) > DEEP_TICK
         filename = f"<btc {program.module.filename or 'string'}:{program.root.name}"
         self.filename = filename + (" traced>" if trace else ">")

@@ -94,7 +94,7 @@ def script(tree, steps, conditions=(False,)):
 
 def both(source):
     """The interpreter and the compiled tree of ``source`` (the evaluator, or generated code
-    when that does not nest deep: a chain of references to a plain tree)."""
+    when that does not nest deep)."""
     return Interpreter(source, [vocab]), btc.compile(source, [vocab])
 
 
@@ -175,13 +175,15 @@ def test_what_ticks_on_the_evaluator_is_code_that_would_nest_past_the_threshold(
         "memory sequences past the limit": nested(limit + 1, lambda n: ast.Sequence([n], True)),
         "repeats past the limit": nested(limit + 1, lambda n: ast.Decorator("repeat", (2,), n)),
         "stateless, calls past the limit": alternating(limit),
+        # references to a tree without state: a function per reference, calling the next
+        "10,000 references to a plain action": chain(DEEP, L("a", (0,))),
     }
     generated = {
         "memory sequences at the limit": nested(limit - 1, lambda n: ast.Sequence([n], True)),
         "stateless, calls under the limit": alternating(limit // 2 - 1),
         # not only swaps statuses: no nesting in the generated code however deep
         "10,000 nested not": nested(DEEP, lambda n: ast.Decorator("not", (), n)),
-        # a chain of references to a plain tree is inlined into one function
+        # references to a tree with state: its body is one function, called from _tick
         "10,000 references": chain(DEEP, ast.Sequence([L("w", (0,)), L("a", (1,))])),
     }
     for name, source in evaluated.items():
