@@ -22,10 +22,9 @@ compile and tick.  Generated functions call each other (at least once per statef
 path), so a tree whose generated functions would nest more than ``DEEP_TICK`` deep gets no
 generated code: it ticks on the reference interpreter's explicit-stack evaluator
 (docs/semantics.md, "Very deep trees tick without recursion"), and trees 10,000 levels deep
-tick and halt at Python's default recursion limit.  Leaf functions
-are reached through generated identifiers (``_L3``), never through their names, and literal
-arguments are written with ``repr`` after the checker has typed them, so nothing in a ``.bt``
-file can inject code.
+tick and halt at Python's default recursion limit.  Leaf functions are reached through
+generated identifiers (``_L3``), never through their names, and literal arguments are written
+with ``repr`` after the checker has typed them, so nothing in a ``.bt`` file can inject code.
 
 Stateful nodes (``sequence*``, ``fallback*``, ``repeat``, ``retry``, vocabulary decorators,
 stateful actions) keep per-instance state and are reached through functions or runner objects

@@ -209,6 +209,18 @@ def test_call_depth_of_generated_code_counts_runner_calls_and_survives_cycles():
     assert compiler._call_depth(functions) == 3 + 1 + 1  # _tick, the runner's frames, _n1, _n2
 
 
+@given(nodes(max_leaves=20), st.booleans())
+def test_stateful_nodes_on_a_path_never_exceed_the_nesting_of_generated_code(node, traced):
+    # Why a path of more than DEEP_TICK stateful nodes may skip generating and measuring.
+    from btc.checker import check
+    from btc.recursion import deep_call
+
+    program = check(compiler.as_module(node), [vocab]).raise_for_errors()
+    gen = compiler._TracedGenerator(program) if traced else compiler._Generator(program)
+    deep_call(gen.generate)
+    assert compiler._state_depth(program) <= compiler._call_depth(gen.functions)
+
+
 def test_nested_vocabulary_decorators_go_to_a_big_stack_past_the_limit(monkeypatch):
     monkeypatch.undo()  # this one may (and must) use the big stack
     depth = interpreter.NESTED_DECORATORS * 3
