@@ -17,10 +17,14 @@ status variable instead.
 
 Limits of Python are respected: when nesting would get deep, or a node has state, the subtree
 becomes a function of its own, and a node of more than ``WIDE_CHILDREN`` children ticks its runs
-of plain leaves in a loop over a table instead of unrolling them; so trees 10,000 levels deep
-and 100,000 nodes wide compile and tick.  Leaf functions are reached through generated
-identifiers (``_L3``), never through their names, and literal arguments are written with
-``repr`` after the checker has typed them, so nothing in a ``.bt`` file can inject code.
+of plain leaves in a loop over a table instead of unrolling them; so trees 100,000 nodes wide
+compile and tick.  Generated functions call each other (at least once per stateful node on a
+path), so a tree whose generated functions would nest more than ``DEEP_TICK`` deep gets no
+generated code: it ticks on the reference interpreter's explicit-stack evaluator
+(docs/semantics.md, "Very deep trees tick without recursion"), and trees 10,000 levels deep
+tick and halt at Python's default recursion limit.  Leaf functions are reached through
+generated identifiers (``_L3``), never through their names, and literal arguments are written
+with ``repr`` after the checker has typed them, so nothing in a ``.bt`` file can inject code.
 
 Stateful nodes (``sequence*``, ``fallback*``, ``repeat``, ``retry``, vocabulary decorators,
 stateful actions) keep per-instance state and are reached through functions or runner objects
@@ -64,8 +68,11 @@ __all__ = ["compile", "Tree", "Blueprint", "compile_program"]
 MAX_LEVEL = 30
 #: Deepest boolean expression (parentheses) generated inline.
 MAX_EXPR_DEPTH = 24
-#: Expanded depth past which ticks and halts run on a big stack (btc.recursion.deep_call); the
-#: calling thread keeps ~800 frames of Python's default limit of 1,000 for the caller.
+#: Nesting of generated functions (and expanded depth) past which a compiled tree ticks on the
+#: reference interpreter's explicit-stack evaluator instead of generated code (issue 13: no
+#: recursion proportional to depth at tick time): deeper code would take more than the ~800
+#: frames of Python's default limit of 1,000 that the caller should keep.  Trees this deep are
+#: generated or hostile, not hand written (the learner's are at most 6 levels).
 DEEP_TICK = 150
 #: Most leaves in one inline boolean expression.
 MAX_EXPR_LEAVES = 4000
@@ -1082,22 +1089,39 @@ class Blueprint:
     def __init__(self, program: Program, inline: bool = True, trace: bool = False) -> None:
         self.program = program
         self.traced = trace
-        gen = _TracedGenerator(program) if trace else _Generator(program, inline)
         # The depth with references expanded (a chain of 10,000 one-node trees is 10,000 deep);
         # generating costs several Python frames per level, ticking about one.
         depth = max([program.expanded[2]] + [ast.depth(t.body) for t in program.trees.values()])
         self.depth = depth
-        #: Ticks recurse about once per level: past this they run on a big stack.
-        self.deep = depth > DEEP_TICK
-        self.source = deep_call(gen.generate, depth=depth * 8)
+        #: Whether the tree ticks on btc.interpreter's explicit-stack evaluator instead of
+        #: generated code: when the generated functions would call each other more than
+        #: DEEP_TICK deep.  Every stateful node is a function called from its stateful
+        #: ancestor's, so a path of more than DEEP_TICK of them is decided without generating;
+        #: other trees that deep are generated and their calls measured (10,000 nested `not` are
+        #: one function; a chain of references calls one function per tree).
+        self.deep = depth > DEEP_TICK and _state_depth(program) > DEEP_TICK
+        filename = f"<btc {program.module.filename or 'string'}:{program.root.name}"
+        self.filename = filename + (" traced>" if trace else ">")
+        if not self.deep:
+            gen = _TracedGenerator(program) if trace else _Generator(program, inline)
+            source = deep_call(gen.generate, depth=depth * 8)
+            self.deep = depth > DEEP_TICK and _call_depth(gen.functions) > DEEP_TICK
+        if self.deep:
+            self.source: str | None = None
+            self.slots = 0
+            self.descriptions: list[Place] = []
+            self.names: dict[str, Any] = {}
+            self.factories: dict[str, Callable[[], Any]] = {}
+            self.call_places: dict[str, list[Place]] = {}
+            self.codes: list[Any] = []
+            return
+        self.source = source
         self.slots = gen.slots
         self.descriptions = gen.descriptions
         self.names = gen.names
         self.factories = gen.factories
         self.call_places = gen.call_places
-        traced = " traced" if trace else ""
-        filename = f"<btc {program.module.filename or 'string'}:{program.root.name}{traced}>"
-        self.filename = filename
+        filename = self.filename
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
         self.codes = deep_call(_compile_source, self.source, filename)
 
@@ -1191,25 +1215,35 @@ class Tree:
     ``tree.tick(ctx)`` ticks the root once and returns its status; ``tree.halt(ctx)`` halts
     every node that is RUNNING (their ``halt`` hooks run, docs/semantics.md gives the order);
     ``tree.reset()`` forgets all state (memory nodes, counters, stateful nodes' objects) without
-    running hooks."""
+    running hooks.
+
+    A tree whose generated functions would call each other more than ``DEEP_TICK`` deep has no
+    generated code: it ticks on the reference interpreter's explicit-stack evaluator
+    (btc.interpreter), which needs no recursion proportional to depth; ``source`` is None
+    then."""
 
     def __init__(self, blueprint: Blueprint) -> None:
         self.blueprint = blueprint
-        self._ns = blueprint.instantiate()
         self._observers: list[Callable[[Any], Any]] = []
         self._ticks = 0
         #: the :class:`btc.trace.TickRecord` of the last tick (traced trees only)
         self.last_record: Any = None
+        #: the evaluator a deep tree ticks on (None: the tree runs generated code)
+        self._evaluator: Any = None
+        if blueprint.deep:
+            from btc.interpreter import Interpreter
+
+            self._evaluator = evaluator = Interpreter(blueprint.program, record=blueprint.traced)
+            self.tick: Callable[[Any], Status] = evaluator.tick
+            self._raw_halt = evaluator.halt
+            if blueprint.traced:
+                self.tick = self._evaluated_tick
+            return
+        self._ns = blueprint.instantiate()
         # The generated function itself: no wrapper between the caller and the tree.
-        self.tick: Callable[[Any], Status] = self._ns["_tick"]
+        self.tick = self._ns["_tick"]
         self._raw_tick = self._ns["_tick"]
         self._raw_halt = self._ns["_halt"]
-        if blueprint.deep:
-            # A tree thousands of levels deep: its generated functions nest about once per
-            # level, beyond the recursion limit of the calling thread.
-            raw_tick, raw_halt = self._raw_tick, self._raw_halt
-            self._raw_tick = self.tick = lambda ctx: deep_call(raw_tick, ctx)
-            self._raw_halt = lambda ctx: deep_call(raw_halt, ctx)
         if blueprint.traced:
             self.tick = self._traced_tick
 
@@ -1221,6 +1255,8 @@ class Tree:
                 "observe() needs a traced tree: btc.compile(..., trace=True) (the fast code "
                 "records nothing, so that plain trees tick at full speed)"
             )
+        if self._evaluator is not None:
+            return self._evaluator.observe(observer)
         self._observers.append(observer)
         return observer
 
@@ -1242,6 +1278,11 @@ class Tree:
             observer(record)
         return status
 
+    def _evaluated_tick(self, ctx: Any) -> Status:
+        status = self._evaluator.tick(ctx)
+        self.last_record = self._evaluator.last_record
+        return status
+
     @property
     def program(self) -> Program:
         return self.blueprint.program
@@ -1255,18 +1296,21 @@ class Tree:
         return self.blueprint.program.root
 
     @property
-    def source(self) -> str:
-        """The generated Python source (for reading; it is already compiled)."""
+    def source(self) -> str | None:
+        """The generated Python source (for reading; it is already compiled); None for a tree
+        whose code would nest past ``DEEP_TICK``, which ticks on the explicit-stack evaluator."""
         return self.blueprint.source
 
     @property
     def blackboard(self) -> Blackboard:
         """This tree's blackboard (what its ``{key}`` ports read and write)."""
+        if self._evaluator is not None:
+            return self._evaluator.blackboard
         return self._ns["_bb"]
 
     def halt(self, ctx: Any = None) -> None:
         """Halt the nodes that are RUNNING, as a parent halts a child it stops ticking."""
-        if not self.blueprint.traced:
+        if not self.blueprint.traced or self._evaluator is not None:
             self._raw_halt(ctx)
             return
         from btc.trace import TickRecord
@@ -1280,6 +1324,9 @@ class Tree:
     def reset(self) -> None:
         self._ticks = 0
         self.last_record = None
+        if self._evaluator is not None:
+            self._evaluator.reset()
+            return
         ns = self._ns
         ns["_pos"][:] = [0] * self.blueprint.slots
         for name in self.blueprint.factories:
@@ -1302,6 +1349,82 @@ def program_svg(program: Program) -> str | None:
     to (with the vocabularies the tree was compiled with), or None without graphviz
     (:mod:`btc.display`)."""
     return svg(program.module, kinds=program.kind)
+
+
+def _state_depth(program: Program) -> int:
+    """The most stateful nodes on one path from the root, references expanded (each of them
+    is a generated function called from its stateful ancestor's; a memory node over children
+    that are never RUNNING is a boolean expression, and does not count)."""
+    memo: dict[int, int] = {}
+    runs: dict[int, bool] = {}  # whether the node can return RUNNING
+    keep = []  # the bodies of references stay alive while their ids are keys
+    root = program.root.body
+    stack: list[tuple[ast.Node, bool]] = [(root, False)]
+    while stack:
+        node, ready = stack.pop()
+        if id(node) in memo:
+            continue
+        if isinstance(node, ast.Leaf) and node.name in program.trees:
+            kids: tuple[ast.Node, ...] = (program.body_of(node),)
+            keep.append(kids[0])
+        else:
+            kids = node.children
+        if not ready:
+            stack.append((node, True))
+            stack.extend((kid, False) for kid in kids if id(kid) not in memo)
+            continue
+        running = any(runs[id(kid)] for kid in kids)
+        if isinstance(node, ast.Sequence | ast.Fallback | ast.Parallel):
+            own = node.memory and running
+        elif isinstance(node, ast.Decorator):
+            own = node.name not in ast.STATELESS_DECORATORS
+            running = running or own
+        elif kids:  # a reference
+            own = False
+        else:
+            entry = program.entries.get(node.name)
+            own = entry is not None and entry.stateful
+            running = entry is not None and entry.kind == "action"
+        runs[id(node)] = running
+        memo[id(node)] = int(own) + max((memo[id(kid)] for kid in kids), default=0)
+    return memo[id(root)]
+
+
+_CALLED = re.compile(r"\b(_\w+)\(")
+
+
+def _call_depth(functions: list[list[str]]) -> int:
+    """The most generated functions running at once, over every chain of calls among them
+    (a call inside a ``lambda``, which a vocabulary decorator's runner makes, counts 3: the
+    runner's and the decorator's own frames).  A name inside a string literal may add a call
+    that is not one, which can only make the figure larger."""
+    calls: dict[str, list[tuple[str, int]]] = {}
+    for lines in functions:
+        calls[lines[0][4 : lines[0].index("(")]] = []
+    for lines in functions:
+        edges = calls[lines[0][4 : lines[0].index("(")]]
+        for line in lines[1:]:
+            for callee in _CALLED.findall(line):
+                if callee in calls:
+                    edges.append((callee, 3 if "lambda" in line else 1))
+    depth: dict[str, int] = {}
+    for start in calls:
+        if start in depth:
+            continue
+        open_: set[str] = set()  # on the current path: an edge back to one is ignored
+        stack = [(start, False)]
+        while stack:
+            name, ready = stack.pop()
+            if not ready:
+                if name in depth or name in open_:
+                    continue
+                open_.add(name)
+                stack.append((name, True))
+                stack.extend((c, False) for c, _ in calls[name] if c not in depth)
+                continue
+            open_.discard(name)
+            depth[name] = max((w + depth[c] for c, w in calls[name] if c in depth), default=1)
+    return max(depth.values(), default=0)
 
 
 #: Generated sources longer than this many lines are compiled a piece at a time: CPython's
