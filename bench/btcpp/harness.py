@@ -512,7 +512,7 @@ def leaf_spec(text: str, builtin: Iterable[str]) -> dict[str, tuple[str, list[st
 
 
 def _builtin_names() -> set[str]:
-    from btc.convert.xml import _BUILTIN_KINDS, _NATIVE
+    from btc.convert.xml.model import _BUILTIN_KINDS, _NATIVE
 
     return set(_BUILTIN_KINDS) | set(_NATIVE) | {"BtcParallel", "BtcRepeat", "BtcRetry"}
 

@@ -13,7 +13,8 @@ import btc
 from btc.ast import Decorator, Leaf, Module, Ref, walk
 from btc.convert import dumps
 from btc.convert.json import from_json, to_json
-from btc.convert.xml import _NOT_XML, BTXMLError, from_xml, port_value, to_xml
+from btc.convert.xml import BTXMLError, from_xml, port_value, to_xml
+from btc.convert.xml.model import _NOT_XML
 
 
 @given(modules())

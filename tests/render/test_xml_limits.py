@@ -233,9 +233,9 @@ def test_including_an_xml_file_that_is_not_a_tree_never_quotes_it(tmp_path):
 
 
 def test_an_oversized_include_is_refused(tmp_path, monkeypatch):
-    import btc.convert.xml as xml
+    import btc.convert.xml.reader as reader
 
-    monkeypatch.setattr(xml, "MAX_INCLUDE_BYTES", 100)
+    monkeypatch.setattr(reader, "MAX_INCLUDE_BYTES", 100)
     big = tmp_path / "big.xml"
     big.write_text('<root BTCPP_format="4">' + " " * 200 + "</root>", encoding="utf-8")
     main_xml = tmp_path / "main.xml"
