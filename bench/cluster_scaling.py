@@ -33,8 +33,9 @@ import time
 from pathlib import Path
 
 from btc.stdlib.learner.cluster import Cluster
-from btc.stdlib.learner.fitness import PlatformerTask, _worker_init, _worker_run
+from btc.stdlib.learner.fitness import _worker_init, _worker_run
 from btc.stdlib.platformer import vocabulary
+from btc.stdlib.platformer.task import PlatformerTask
 
 from btc import gp
 from btc.ast import Fallback, Leaf, Sequence

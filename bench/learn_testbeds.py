@@ -34,8 +34,9 @@ GENERATORS = {
 
 
 def learn(paths, method, seed, workers, budget):
-    from btc.stdlib.learner.fitness import Budget, Evaluator, PlatformerTask
+    from btc.stdlib.learner.fitness import Budget, Evaluator
     from btc.stdlib.learner.learner import Learner, Settings
+    from btc.stdlib.platformer.task import PlatformerTask
 
     task = PlatformerTask([str(p) for p in paths])
     start = time.perf_counter()

@@ -22,7 +22,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from btc import ast
 from btc.ast import Node
@@ -31,10 +31,13 @@ from btc.files import check_writable, write_atomic
 
 from . import checkpoint
 from .cluster import CONNECT_TIMEOUT
-from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
+from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator
 from .gp_search import SELECTIONS, GPSettings
 from .imitation import Example, Imitation, accuracy, imitate
 from .learner import Learner, Result, Settings
+
+if TYPE_CHECKING:
+    from btc.stdlib.platformer.task import PlatformerTask
 
 __all__ = ["configure", "execute", "parse_budget", "default_level"]
 
@@ -575,6 +578,9 @@ def execute(args: argparse.Namespace) -> int:
         settings = _settings_of(options)
     except ValueError as e:
         raise LearnError(str(e)) from None
+    # The game's task, imported here: the learner's modules do not import the platformer
+    from btc.stdlib.platformer.task import PlatformerTask
+
     task = PlatformerTask(levels, stall_ticks=options["stall_ticks"])
     _ = task.levels  # load (and validate) every level before anything starts
     held_out = (

@@ -41,7 +41,7 @@ from typing import Any, Protocol
 from btc.ast import Leaf, Node
 from btc.errors import BTError
 
-from .fitness import Outcome, PlatformerTask, Task, Trace
+from .fitness import Outcome, Task, Trace
 
 __all__ = [
     "Backend",
@@ -255,25 +255,11 @@ def play_chunk(task: Task, token: str, kind: str, jobs: list[Job]) -> str:
         )
 
 
-class _ShippedPlatformerTask(PlatformerTask):
-    """A :class:`PlatformerTask` that travels with its parsed levels: a worker on another
-    machine has the learner installed but not the user's level files."""
-
-    def __getstate__(self) -> dict[str, Any]:
-        return {**super().__getstate__(), "levels": self.levels}
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        super().__setstate__(state)
-        self._levels = list(state["levels"])
-
-
 def shippable(task: Task) -> Task:
-    """``task`` as it is sent to remote workers (a PlatformerTask with its levels loaded)."""
-    if type(task) is PlatformerTask:
-        shipped = _ShippedPlatformerTask.__new__(_ShippedPlatformerTask)
-        shipped.__setstate__({**task.__getstate__(), "levels": task.levels})
-        return shipped
-    return task
+    """``task`` as it is sent to remote workers: its own ``shippable()`` copy when it has one
+    (the platformer's travels with its parsed levels), else the task itself."""
+    ship = getattr(task, "shippable", None)
+    return ship() if callable(ship) else task
 
 
 # -- client side --------------------------------------------------------------------------------

@@ -25,15 +25,14 @@ ticks of its episode): ``Task.record`` plays an episode with the reference inter
 (``btc.interpreter.Interpreter(record=True)``), which gives the same episode as the compiled tree,
 only slower.  A recorded episode is a real simulation and counts as one.
 
-A :class:`Task` says how one episode is played.  :class:`PlatformerTask` plays the
-``btc.stdlib.platformer`` engine; tests use small fake tasks with the same interface.
+A :class:`Task` says how one episode is played.  The platformer's is
+``btc.stdlib.platformer.task.PlatformerTask`` (the game's part lives with the game; this module
+never imports it); tests use small fake tasks with the same interface.
 """
 
 from __future__ import annotations
 
-import functools
 import multiprocessing
-import os
 import signal
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -41,16 +40,15 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from btc import ast
-from btc.ast import Control, Decorator, Fallback, Import, Leaf, Module, Node, TreeDef
+from btc.ast import Import, Leaf, Module, Node, TreeDef
 
-from .antibloat import FAILURE_BIT, RUNNING_BIT, SUCCESS_BIT, simplify
+from .antibloat import simplify
 
 __all__ = [
     "DEFAULT_STALL_TICKS",
     "Outcome",
     "Trace",
     "Task",
-    "PlatformerTask",
     "BudgetSpent",
     "Budget",
     "Evaluator",
@@ -120,269 +118,13 @@ class Task(Protocol):
     #   effectful(node) -> bool  -- may ticking this one node (not its children) change the world
     # Optional (lets the learner skip candidates that provably play like T):
     #   effect(node) -> hashable | None  -- what a stateless, always-SUCCESS tree does when ticked
-
-
-@functools.cache
-def action_keys() -> dict[str, int]:
-    """The key each platformer action presses (btc.stdlib.platformer.vocabulary: actions "press
-    their key (RIGHT, LEFT, DOWN, SPEED, JUMP) for this tick and return SUCCESS")."""
-    from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED
-
-    return {"right": RIGHT, "left": LEFT, "crouch": DOWN, "shoot": SPEED, "jump": JUMP}
-
-
-#: Decorators whose own tick has no side effect (their child's may).
-PURE_DECORATORS = frozenset({"not", "force_success", "force_failure", "repeat", "retry"})
+    # Optional (btc learn --cluster):
+    #   shippable() -> Task  -- the copy sent to remote workers (e.g. with its levels loaded)
 
 
 def as_module(node: Node, vocabulary: str = "platformer") -> Module:
     """Wrap a bare node as a one-tree module that imports ``vocabulary``."""
     return Module(imports=[Import(vocabulary)], trees=[TreeDef("main", node)])
-
-
-def _idle(ctx: Any) -> None:
-    """The empty tree: presses nothing."""
-
-
-class PlatformerTask:
-    """Episodes of the ``platformer`` engine on a list of level files.
-
-    ``resumable``: an episode known to play like a stateless T until some tick resumes from
-    T's checkpoints (:meth:`_play`) instead of replaying the prefix.
-
-    Levels are loaded lazily in each process from their paths (a worker receives the paths, not
-    the parsed levels).  ``stall_ticks`` is passed to ``run_episode`` (early termination).
-    """
-
-    def __init__(
-        self, paths: Sequence[str], *, stall_ticks: int | None = DEFAULT_STALL_TICKS
-    ) -> None:
-        self.paths = [os.fspath(p) for p in paths]
-        self.stall_ticks = stall_ticks
-        self.resumable = True
-        self._levels: list[Any] | None = None
-        self._compiled: dict[Node, Any] = {}
-        #: (T, level) -> (T's traced result, its checkpoints): see :meth:`_play`.
-        self._bases: dict[tuple[Node, int], tuple[Any, list[Any]]] = {}
-
-    def __getstate__(self) -> dict[str, Any]:
-        return {"paths": self.paths, "stall_ticks": self.stall_ticks}
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(state["paths"], stall_ticks=state["stall_ticks"])
-
-    @property
-    def levels(self) -> list[Any]:
-        if self._levels is None:
-            from btc.stdlib.platformer.levels import load_spec
-
-            self._levels = [load_spec(p) for p in self.paths]
-        return self._levels
-
-    @property
-    def n_levels(self) -> int:
-        return len(self.paths)
-
-    def actions(self) -> list[Leaf]:
-        from btc.stdlib.platformer import vocabulary
-
-        return vocabulary.instances("action")
-
-    def conditions(self) -> list[Leaf]:
-        """The receptive field's condition leaves (of the first level's radius)."""
-        return list(self.levels[0].conditions)
-
-    def _tree(self, node: Node | None) -> Any:
-        if node is None:
-            return _idle
-        tree = self._compiled.get(node)
-        if tree is None:
-            from btc.stdlib.platformer import vocabulary
-
-            import btc
-
-            tree = btc.compile(as_module(node), vocabularies=[vocabulary])
-            if len(self._compiled) > 4096:  # the learner's working set is small; bound memory
-                self._compiled.clear()
-            self._compiled[node] = tree
-        else:
-            tree.reset()
-        return tree
-
-    def _play(self, node: Node | None, level: int, trace: bool, resume: Any = None):
-        """Play an episode; ``resume = (T, tick)`` says that ``node`` plays exactly like the
-        stateless tree T before ``tick`` (a rule candidate before its rule first fires), so the
-        episode goes on from T's last checkpoint at or before ``tick``.  Returns the result,
-        the ticks simulated, and T's trace prefix (or None)."""
-        from btc.stdlib.platformer import run_episode
-
-        level_ = self.levels[level]
-        if resume is None:
-            result = run_episode(
-                self._tree(node), level_, trace=trace, stall_ticks=self.stall_ticks
-            )
-            return result, result.ticks, None
-        base, tick = resume
-        base_result, checkpoints = self._checkpoints(base, level)
-        start = None
-        for cp in checkpoints:
-            if cp.world.tick > tick:
-                break
-            start = cp
-        result = run_episode(
-            self._tree(node), level_, trace=trace, stall_ticks=self.stall_ticks, start=start
-        )
-        begun = start.world.tick if start is not None else 0
-        # T's checkpointed episode is counted by the Evaluator, once per T and level whatever
-        # the number of workers, so that the counts never depend on them.
-        return result, result.ticks - begun, (base_result, begun)
-
-    def _checkpoints(self, base: Node, level: int) -> tuple[Any, list[Any]]:
-        """T's checkpoints on ``level`` (played once per process and kept for the last few
-        T): ``(T's traced result, checkpoints)``."""
-        from btc.stdlib.platformer import run_episode
-
-        key = (base, level)
-        kept = self._bases.get(key)
-        if kept is not None:
-            return kept
-        checkpoints: list[Any] = []
-        result = run_episode(
-            self._tree(base),
-            self.levels[level],
-            trace=True,
-            stall_ticks=self.stall_ticks,
-            checkpoints=checkpoints,
-        )
-        if len(self._bases) >= 2 * max(1, self.n_levels):
-            self._bases.pop(next(iter(self._bases)))
-        self._bases[key] = (result, checkpoints)
-        return result, checkpoints
-
-    @staticmethod
-    def _outcome(result: Any, cost: int | None = None) -> Outcome:
-        return Outcome(
-            fitness=float(result.fitness),
-            won=result.status == "win",
-            ticks=int(result.ticks),
-            status=str(result.status),
-            distance=float(result.distance),
-            simulated=-1 if cost is None or cost == result.ticks else int(cost),
-        )
-
-    def run(self, node: Node | None, level: int, resume: Any = None) -> Outcome:
-        result, cost, _ = self._play(node, level, False, resume)
-        return self._outcome(result, cost)
-
-    def record(self, node: Node | None, level: int) -> tuple[Outcome, dict[tuple[int, ...], int]]:
-        """Play ``node`` with the reference interpreter, recording the statuses every node
-        returned on every tick (the usage the anti-bloat pass needs)."""
-        from btc.stdlib.platformer import run_episode, vocabulary
-
-        from btc.interpreter import Interpreter
-
-        if node is None:
-            return self.run(None, level), {}
-        interpreter = Interpreter(as_module(node), [vocabulary], record=True)
-        seen: dict[str, int] = {}
-
-        def on_tick(world: Any, ctx: Any) -> None:
-            for name, status in interpreter.last_statuses.items():
-                seen[name] = seen.get(name, 0) | _BITS[status.value]
-
-        result = run_episode(
-            interpreter, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
-        )
-        usage = {}
-        for name, bits in seen.items():
-            path = name.partition(":")[2]  # "main:0.1" -> (0, 1); "main:" is the root
-            usage[tuple(int(i) for i in path.split(".")) if path else ()] = bits
-        return self._outcome(result), usage
-
-    def effectful(self, node: Node) -> bool:
-        """True unless ticking ``node`` itself provably changes nothing in the world: a
-        condition (it only reads), a control node, a built-in decorator."""
-        from btc.stdlib.platformer import vocabulary
-
-        if isinstance(node, Control):
-            return False
-        if isinstance(node, Decorator):
-            return node.name not in PURE_DECORATORS
-        return not (node.name in vocabulary and vocabulary[node.name].kind == "condition")
-
-    def trace(self, node: Node | None, level: int, resume: Any = None) -> Trace:
-        result, cost, prefix = self._play(node, level, True, resume)
-        recorded = result.trace
-        xs, masks, keys = recorded.xs, recorded.conditions, recorded.keys
-        last_y = recorded.ys[-1] if recorded.ys else None
-        if prefix is not None:  # T's ticks before the checkpoint, then the resumed ones
-            base, begun = prefix
-            before = base.trace
-            xs = before.xs[:begun] + xs
-            masks = before.conditions[:begun] + masks
-            keys = before.keys[:begun] + keys
-        return Trace(
-            xs=tuple(xs),
-            masks=tuple(int(m) for m in masks),
-            conditions=tuple(self.levels[level].conditions),
-            died=result.status == "dead",
-            outcome=self._outcome(result, cost),
-            effects=tuple(keys),
-            cause=_cause(result.status, result.stalled, last_y, self.levels[level]),
-        )
-
-    def level_name(self, level: int) -> str:
-        """How the user named the level (its path, or path@seed)."""
-        return self.paths[level]
-
-    def canonical(self, node: Node) -> Node:
-        """``node`` with its action trees written as the keys they press (:func:`canonical`):
-        ``sequence(jump, right)``, ``sequence(right, jump)`` and
-        ``fallback(sequence(right, jump), left)`` are one tree to the cache."""
-        keys = action_keys()
-
-        def spell(pressed: int) -> list[Leaf]:
-            return [Leaf(name) for name, key in keys.items() if pressed & key]
-
-        return canonical(node, self.effect, spell, lambda a, b: a | b)
-
-    def effect(self, node: Node) -> int | None:
-        """The keys ``node`` presses whenever it is ticked, if it is a stateless tree of actions
-        that always returns SUCCESS; else None.
-
-        The platformer's actions press their key and return SUCCESS, nothing else
-        (``btc.stdlib.platformer.vocabulary``); a reactive or memory ``sequence`` and a
-        ``parallel`` of such trees tick every child (all succeed), a ``fallback`` only its first;
-        ``force_success`` passes its child's keys on.
-        """
-        if isinstance(node, Leaf):
-            return action_keys().get(node.name) if not node.args else None
-        effects = [self.effect(c) for c in node.children]
-        if isinstance(node, Fallback):
-            return effects[0]
-        if None in effects:
-            return None
-        if isinstance(node, ast.Sequence | ast.Parallel) or (
-            isinstance(node, Decorator) and node.name == "force_success"
-        ):
-            keys = 0
-            for e in effects:
-                keys |= e  # type: ignore[operator]
-            return keys
-        return None
-
-
-def _cause(status: str, stalled: bool, last_y: float | None, level: Any) -> str:
-    """What ended a platformer episode, in words (from its status and Mario's last y)."""
-    if status == "win":
-        return "won"
-    if status == "dead":
-        if last_y is not None and last_y > len(level.rows) * 16:
-            return "fell into a gap"
-        return "killed by an enemy"
-    if stalled:
-        return "blocked: no progress for the stall limit"
-    return "ran out of time"
 
 
 def canonical(
@@ -484,9 +226,6 @@ def _worker_trace(job: tuple[Node | None, int, Any]) -> Trace:
 def _worker_record(job: tuple[Node | None, int, Any]) -> tuple[Outcome, dict[tuple[int, ...], int]]:
     node, level, _ = job
     return _WORKER_TASK.record(node, level)
-
-
-_BITS = {"success": SUCCESS_BIT, "failure": FAILURE_BIT, "running": RUNNING_BIT}
 
 
 class Evaluator:
@@ -792,3 +531,17 @@ def aggregate(outcomes: Sequence[Outcome]) -> float:
 def tree_size(node: Node | None) -> int:
     """Nodes of a bare tree body (0 for the empty tree)."""
     return 0 if node is None else ast.size(node)
+
+
+def __getattr__(name: str) -> Any:
+    # The platformer's task lived here before it moved to the platformer package: the old
+    # names still work, imported on first use (PEP 562), so this module never imports the game.
+    if name == "PlatformerTask":
+        from btc.stdlib.platformer.task import PlatformerTask
+
+        return PlatformerTask
+    if name == "action_keys":
+        from btc.stdlib.platformer.vocabulary import ACTION_KEYS
+
+        return lambda: ACTION_KEYS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -40,8 +40,6 @@ from btc.ast import Decorator, Fallback, Leaf, Node
 from btc.ast import Sequence as Seq
 from btc.status import SUCCESS, Status
 
-from .fitness import action_keys
-
 __all__ = ["Example", "Imitation", "induce", "imitate", "accuracy", "KEY_ORDER", "SIZES"]
 
 #: The actions in the order their subtrees are ticked (jump and shoot first: they are the
@@ -192,10 +190,11 @@ def induce(
     thrown on well under 1% of ticks).  A key pressed (or released) on fewer than
     ``min_ticks`` ticks is always released (or always pressed).
     """
+    from btc.stdlib.platformer.vocabulary import ACTION_KEYS as keys
+
     if not examples:
         raise ValueError("no demonstration ticks to learn from")
     data = _Data(examples, len(conditions))
-    keys = action_keys()
     by_name = {a.name: a for a in actions}
     parts: list[Node] = []
     for name in KEY_ORDER:
@@ -262,6 +261,7 @@ def accuracy(tree: Node, examples: Sequence[Example], conditions: Sequence[Leaf]
     """Tick the compiled ``tree`` on every demonstration tick (offline: the recorded conditions,
     not a replayed world) and compare the keys it presses with the demonstrator's."""
     from btc.stdlib.platformer import vocabulary
+    from btc.stdlib.platformer.vocabulary import ACTION_KEYS as keys
 
     import btc
 
@@ -269,7 +269,6 @@ def accuracy(tree: Node, examples: Sequence[Example], conditions: Sequence[Leaf]
 
     compiled = btc.compile(as_module(tree), vocabularies=[vocabulary])
     ctx = _Replay(conditions)
-    keys = action_keys()
     agree = Counter[str]()
     exact = 0
     masks = Counter((e.mask, e.keys) for e in examples)

@@ -38,7 +38,14 @@ from btc.ast import Leaf
 from btc.status import SUCCESS, Status
 from btc.vocabulary import Vocabulary
 
-__all__ = ["vocabulary", "PlatformerContext", "receptive_field", "observe", "DEFAULT_RADIUS"]
+__all__ = [
+    "vocabulary",
+    "ACTION_KEYS",
+    "PlatformerContext",
+    "receptive_field",
+    "observe",
+    "DEFAULT_RADIUS",
+]
 
 _CELLS = range(-DEFAULT_RADIUS, DEFAULT_RADIUS + 1)
 
@@ -49,6 +56,16 @@ vocabulary = Vocabulary(
 
 
 # -- actions -----------------------------------------------------------------------------------
+
+#: The key each action presses, in the order the learner spells key sets (``PlatformerTask``'s
+#: canonical trees): the actions below press exactly these (tests/learner/test_fitness.py).
+ACTION_KEYS: dict[str, int] = {
+    "right": RIGHT,
+    "left": LEFT,
+    "crouch": DOWN,
+    "shoot": SPEED,
+    "jump": JUMP,
+}
 
 
 @vocabulary.action(inline=f"{{ctx}}.press({RIGHT})")

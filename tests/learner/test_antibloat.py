@@ -199,8 +199,9 @@ def test_free_removals_save_episodes_and_reach_the_same_fitness():
 
 
 def test_platformer_usage_from_the_interpreter_prunes_without_changing_the_episode(tmp_path):
-    from btc.stdlib.learner.fitness import PlatformerTask, as_module
+    from btc.stdlib.learner.fitness import as_module
     from btc.stdlib.platformer import load_level, run_episode, vocabulary
+    from btc.stdlib.platformer.task import PlatformerTask
 
     import btc
 

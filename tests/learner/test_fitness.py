@@ -115,8 +115,9 @@ def test_a_preloaded_result_evaluated_with_recording_is_replayed_but_counted_onc
 
 
 def test_platformer_actions_press_exactly_the_keys_effect_assumes():
-    from btc.stdlib.learner.fitness import PlatformerTask, action_keys
     from btc.stdlib.platformer import vocabulary
+    from btc.stdlib.platformer.task import PlatformerTask
+    from btc.stdlib.platformer.vocabulary import ACTION_KEYS
 
     from btc.status import SUCCESS
 
@@ -131,8 +132,8 @@ def test_platformer_actions_press_exactly_the_keys_effect_assumes():
     for leaf in vocabulary.instances("action"):
         ctx = Ctx()
         assert vocabulary[leaf.name].function(ctx) is SUCCESS
-        assert ctx.keys == action_keys()[leaf.name] == task.effect(leaf)
-    keys = action_keys()
+        assert ctx.keys == ACTION_KEYS[leaf.name] == task.effect(leaf)
+    keys = ACTION_KEYS
     jump_right = Sequence([Leaf("jump"), Fallback([Leaf("right"), Leaf("left")])])
     assert task.effect(jump_right) == keys["jump"] | keys["right"]
     assert task.effect(Sequence([Leaf("can_jump"), Leaf("jump")])) is None
@@ -154,7 +155,7 @@ def test_action_trees_with_the_same_keys_share_one_simulation():
 
 
 def test_platformer_canonical_trees_play_identically(tmp_path):
-    from btc.stdlib.learner.fitness import PlatformerTask
+    from btc.stdlib.platformer.task import PlatformerTask
 
     import btc
 
@@ -189,3 +190,15 @@ def test_cache_keys_play_like_the_trees_they_stand_for(seed):
     for level in range(task.n_levels):
         a, b = task.trace(tree, level), task.trace(key, level)
         assert (a.outcome, a.xs, a.effects) == (b.outcome, b.xs, b.effects)
+
+
+def test_the_platformer_task_keeps_its_old_import_path():
+    # It moved to the platformer package; the learner's module still names it, on first use.
+    import btc.stdlib.learner.fitness as fitness
+    from btc.stdlib.platformer.task import PlatformerTask
+    from btc.stdlib.platformer.vocabulary import ACTION_KEYS
+
+    assert fitness.PlatformerTask is PlatformerTask
+    assert fitness.action_keys() == ACTION_KEYS
+    with pytest.raises(AttributeError):
+        fitness.NoSuchTask  # noqa: B018

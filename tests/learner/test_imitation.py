@@ -7,17 +7,18 @@ import random
 import re
 
 import pytest
-from btc.stdlib.learner.fitness import action_keys, as_module
+from btc.stdlib.learner.fitness import as_module
 from btc.stdlib.learner.imitation import Example, accuracy, imitate, induce
 from btc.stdlib.platformer import load_level, run_episode, vocabulary
 from btc.stdlib.platformer.demo import write_demo
+from btc.stdlib.platformer.vocabulary import ACTION_KEYS
 
 import btc
 from btc.cli import main
 
 CONDITIONS = load_level("examples/testbed1.yaml").conditions
 ACTIONS = vocabulary.instances("action")
-KEYS = action_keys()
+KEYS = ACTION_KEYS
 INDEX = {
     btc.format(as_module(c)).splitlines()[-1].split(": ", 1)[1]: i for i, c in enumerate(CONDITIONS)
 }

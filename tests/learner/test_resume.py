@@ -6,8 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from btc.stdlib.learner.fitness import Budget, Evaluator, PlatformerTask
+from btc.stdlib.learner.fitness import Budget, Evaluator
 from btc.stdlib.learner.learner import Learner, Settings, compose
+from btc.stdlib.platformer.task import PlatformerTask
 
 from btc.ast import Leaf, Sequence
 
