@@ -25,6 +25,8 @@ from typing import Any, Final, cast
 from mypy_extensions import mypyc_attr
 
 from .sprites import (
+    FALL_DRAG,
+    INERTIA,
     BulletBill,
     Fireball,
     FireFlower,
@@ -69,7 +71,9 @@ JUMP: Final = 16
 SCREEN_WIDTH: Final = 256  # MarioGame.width
 SCREEN_HEIGHT: Final = 256  # MarioGame.height
 _POWERUP_PAUSE: Final = 9  # 3 * POWERUP_TIME
-_INERTIA: Final = 0.89  # GROUND_INERTIA == AIR_INERTIA
+#: ``ya += MARIO_GRAVITY`` per airborne tick (terminal fall 20 px/tick with FALL_DRAG,
+#: MECHANICS.md section 2); the drag and the inertia are the sprites' (sprites.py).
+MARIO_GRAVITY: Final = 3.0
 _OBS_BRICK: Final = 22  # MarioForwardModel.OBS_BRICK, the param of a brick's BUMP event
 _OBS_QUESTION_BLOCK: Final = 24  # MarioForwardModel.OBS_QUESTION_BLOCK
 
@@ -261,25 +265,20 @@ class Mario(Sprite):
             self.xa = 0.0
             world._win()
 
-        self.ya *= 0.85
-        self.xa *= _INERTIA
+        self.ya *= FALL_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 3
+            self.ya += MARIO_GRAVITY
 
     # Mario.move is only ever called as move(xa, 0) or move(0, ya): split in two, probes
-    # inlined.  Every probe that is evaluated may collect a coin; a blocking probe while rising
-    # bumps its tile.  Probe order and short-circuits are the framework's.
+    # inlined; a move longer than MOVE_STEP goes in steps (Sprite._move_x_in_steps).  Every
+    # probe that is evaluated may collect a coin; a blocking probe while rising bumps its
+    # tile.  Probe order and short-circuits are the framework's.
 
     def _move_x(self, xa: float) -> bool:
         """move(xa, 0): False (snapped to the wall, xa zeroed) when blocked."""
-        while xa > MOVE_STEP:
-            if not self._move_x(MOVE_STEP):
-                return False
-            xa -= MOVE_STEP
-        while xa < -MOVE_STEP:
-            if not self._move_x(-MOVE_STEP):
-                return False
-            xa += MOVE_STEP
+        if xa > MOVE_STEP or xa < -MOVE_STEP:
+            return self._move_x_in_steps(xa)
         if xa == 0:
             return True
         x = self.x
@@ -333,14 +332,8 @@ class Mario(Sprite):
     def _move_y(self, ya: float) -> bool:
         """move(0, ya): False when blocked (snapped; landing sets on_ground, a head bump
         zeroes ya and jump_time)."""
-        while ya > MOVE_STEP:
-            if not self._move_y(MOVE_STEP):
-                return False
-            ya -= MOVE_STEP
-        while ya < -MOVE_STEP:
-            if not self._move_y(-MOVE_STEP):
-                return False
-            ya += MOVE_STEP
+        if ya > MOVE_STEP or ya < -MOVE_STEP:
+            return self._move_y_in_steps(ya)
         if ya == 0:
             return True
         x = self.x
@@ -448,21 +441,10 @@ class Mario(Sprite):
         if xt == int(self.x * TILES_PER_PX) and yt == int(self.y * TILES_PER_PX):
             return False
         level = self.world.level
-        h = level.tile_height
-        if yt < 0 or yt >= h:
-            return False
-        cx = xt
-        if cx < 0:
-            cx = 0
-        elif cx >= level.tile_width:
-            cx = level.tile_width - 1
-        t = level.tiles[cx * h + yt]
-        if ya < 0:
-            blocking = BLOCKS_RISING[t] == 1
-        elif ya > 0:
-            blocking = BLOCKS_FALLING[t] == 1
-        else:
-            blocking = BLOCKS_LEVEL[t] == 1
+        # The level's isBlocking (the sprites' too); the tile itself for the coin: both are
+        # empty (0, not blocking) on rows outside the map.
+        blocking = level.is_blocking(xt, yt, xa, ya)
+        t = level.get_block(xt, yt)
         if IS_PICKABLE[t]:
             world = self.world
             world.add_event("COLLECT", t)

@@ -42,9 +42,29 @@ __all__ = [
     "snap_right",
     "snap_under",
     "snap_onto",
+    "INERTIA",
+    "FALL_DRAG",
+    "FLOAT_DRAG",
 ]
 
-_INERTIA: Final = 0.89  # GROUND_INERTIA == AIR_INERTIA in every sprite class
+# -- the end of a tick, shared with Mario (engine.py) ------------------------------------------
+# Every moving sprite ends its tick with ``ya *= drag``, ``xa *= INERTIA`` and, in the air,
+# ``ya += gravity`` (MECHANICS.md sections 2 and 4; the classes of engine.sprites).
+
+#: ``xa *= INERTIA`` every tick, on the ground and in the air alike: GROUND_INERTIA ==
+#: AIR_INERTIA == 0.89 in Mario.java and every sprite class (MECHANICS.md section 2).
+INERTIA: Final = 0.89
+#: ``ya *= FALL_DRAG`` every tick: Mario, walking enemies, shells and mushrooms.
+FALL_DRAG: Final = 0.85
+#: ``ya *= FLOAT_DRAG`` every tick: winged enemies and fireballs (Enemy.java, Fireball.java).
+FLOAT_DRAG: Final = 0.95
+#: ``ya += WALKER_GRAVITY`` per airborne tick: walking enemies, shells and mushrooms (terminal
+#: fall 13.3 px/tick with FALL_DRAG, MECHANICS.md section 4).
+WALKER_GRAVITY: Final = 2.0
+#: ``ya += WINGED_GRAVITY`` per airborne tick of a winged enemy (Enemy.java).
+WINGED_GRAVITY: Final = 0.6
+#: ``ya += FIREBALL_GRAVITY`` per airborne tick of a fireball (Fireball.java).
+FIREBALL_GRAVITY: Final = 1.5
 
 
 # -- snapping to a tile edge, shared with Mario (engine.py) ------------------------------------
@@ -170,6 +190,36 @@ class Sprite:
     def __repr__(self) -> str:
         return f"<{self.type} x={self.x:.2f} y={self.y:.2f} xa={self.xa:.3f} ya={self.ya:.3f}>"
 
+    # -- moves in steps, shared by every sprite and Mario ----------------------------------------
+    # The framework's move() goes at most 8 px at a time ("while (xa > 8) { if (!move(8, 0))
+    # return false; xa -= 8; }", and the same for -8 and ya), then moves the rest; a blocked
+    # step ends the move.  Each class's _move_x / _move_y tests one step of at most MOVE_STEP
+    # and hands a longer move to these, which call it once per step in the framework's order.
+
+    def _move_x_in_steps(self, xa: float) -> bool:
+        """move(xa, 0) for |xa| > MOVE_STEP: steps of MOVE_STEP, then the rest."""
+        while xa > MOVE_STEP:
+            if not self._move_x(MOVE_STEP):
+                return False
+            xa -= MOVE_STEP
+        while xa < -MOVE_STEP:
+            if not self._move_x(-MOVE_STEP):
+                return False
+            xa += MOVE_STEP
+        return self._move_x(xa)
+
+    def _move_y_in_steps(self, ya: float) -> bool:
+        """move(0, ya) for |ya| > MOVE_STEP: steps of MOVE_STEP, then the rest."""
+        while ya > MOVE_STEP:
+            if not self._move_y(MOVE_STEP):
+                return False
+            ya -= MOVE_STEP
+        while ya < -MOVE_STEP:
+            if not self._move_y(-MOVE_STEP):
+                return False
+            ya += MOVE_STEP
+        return self._move_y(ya)
+
     # -- movement shared by the walking sprites -------------------------------------------------
     # Enemy.move (and its copies in Shell, Fireball, Mushroom, LifeMushroom) is only ever called
     # as move(xa, 0) or move(0, ya), so it is split into _move_x and _move_y with the tile
@@ -179,14 +229,8 @@ class Sprite:
 
     def _move_x(self, xa: float) -> bool:
         """move(xa, 0): False (and snapped to the wall, xa zeroed) when blocked."""
-        while xa > MOVE_STEP:
-            if not self._move_x(MOVE_STEP):
-                return False
-            xa -= MOVE_STEP
-        while xa < -MOVE_STEP:
-            if not self._move_x(-MOVE_STEP):
-                return False
-            xa += MOVE_STEP
+        if xa > MOVE_STEP or xa < -MOVE_STEP:
+            return self._move_x_in_steps(xa)
         if xa == 0:
             return True
         x = self.x
@@ -232,14 +276,8 @@ class Sprite:
 
     def _move_y(self, ya: float) -> bool:
         """move(0, ya): False (and snapped, on_ground set when falling) when blocked."""
-        while ya > MOVE_STEP:
-            if not self._move_y(MOVE_STEP):
-                return False
-            ya -= MOVE_STEP
-        while ya < -MOVE_STEP:
-            if not self._move_y(-MOVE_STEP):
-                return False
-            ya += MOVE_STEP
+        if ya > MOVE_STEP or ya < -MOVE_STEP:
+            return self._move_y_in_steps(ya)
         if ya == 0:
             return True
         x = self.x
@@ -335,10 +373,10 @@ class Enemy(Sprite):
         self.on_ground = False
         self._move_y(self.ya)
         winged = self.winged
-        self.ya *= 0.95 if winged else 0.85
-        self.xa *= _INERTIA
+        self.ya *= FLOAT_DRAG if winged else FALL_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 0.6 if winged else 2
+            self.ya += WINGED_GRAVITY if winged else WALKER_GRAVITY
         elif winged:
             self.ya = -10.0
 
@@ -506,22 +544,16 @@ class Shell(Sprite):
             self.facing = -self.facing
         self.on_ground = False
         self._move_y(self.ya)
-        self.ya *= 0.85
-        self.xa *= _INERTIA
+        self.ya *= FALL_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 2
+            self.ya += WALKER_GRAVITY
 
     def _move_x(self, xa: float) -> bool:
         """A sliding shell's move(xa, 0): every blocking probe also bumps that tile (so a
         shell breaks bricks and empties ?-blocks it runs into)."""
-        while xa > MOVE_STEP:
-            if not self._move_x(MOVE_STEP):
-                return False
-            xa -= MOVE_STEP
-        while xa < -MOVE_STEP:
-            if not self._move_x(-MOVE_STEP):
-                return False
-            xa += MOVE_STEP
+        if xa > MOVE_STEP or xa < -MOVE_STEP:
+            return self._move_x_in_steps(xa)
         if xa == 0:
             return True
         x = self.x
@@ -644,10 +676,10 @@ class Fireball(Sprite):
         self._move_y(self.ya)
         if self.on_ground:
             self.ya = -10.0
-        self.ya *= 0.95
-        self.xa *= _INERTIA
+        self.ya *= FLOAT_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 1.5
+            self.ya += FIREBALL_GRAVITY
 
 
 class BulletBill(Sprite):
@@ -736,10 +768,10 @@ class Mushroom(Sprite):
             self.facing = -self.facing
         self.on_ground = False
         self._move_y(self.ya)
-        self.ya *= 0.85
-        self.xa *= _INERTIA
+        self.ya *= FALL_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 2
+            self.ya += WALKER_GRAVITY
 
     def _collect(self) -> None:
         self.world.mario.get_mushroom()
