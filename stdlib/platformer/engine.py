@@ -271,14 +271,21 @@ class Mario(Sprite):
             self.ya += MARIO_GRAVITY
 
     # Mario.move is only ever called as move(xa, 0) or move(0, ya): split in two, probes
-    # inlined; a move longer than MOVE_STEP goes in steps (Sprite._move_x_in_steps).  Every
-    # probe that is evaluated may collect a coin; a blocking probe while rising bumps its
-    # tile.  Probe order and short-circuits are the framework's.
+    # inlined.  Every probe that is evaluated may collect a coin; a blocking probe while rising
+    # bumps its tile.  Probe order and short-circuits are the framework's.  The 8 px step loop
+    # is each class's own, as in the framework: a shared one costs the pure engine a Python
+    # call per long move (bench/README.md, issue 14).
 
     def _move_x(self, xa: float) -> bool:
         """move(xa, 0): False (snapped to the wall, xa zeroed) when blocked."""
-        if xa > MOVE_STEP or xa < -MOVE_STEP:
-            return self._move_x_in_steps(xa)
+        while xa > MOVE_STEP:
+            if not self._move_x(MOVE_STEP):
+                return False
+            xa -= MOVE_STEP
+        while xa < -MOVE_STEP:
+            if not self._move_x(-MOVE_STEP):
+                return False
+            xa += MOVE_STEP
         if xa == 0:
             return True
         x = self.x
@@ -332,8 +339,14 @@ class Mario(Sprite):
     def _move_y(self, ya: float) -> bool:
         """move(0, ya): False when blocked (snapped; landing sets on_ground, a head bump
         zeroes ya and jump_time)."""
-        if ya > MOVE_STEP or ya < -MOVE_STEP:
-            return self._move_y_in_steps(ya)
+        while ya > MOVE_STEP:
+            if not self._move_y(MOVE_STEP):
+                return False
+            ya -= MOVE_STEP
+        while ya < -MOVE_STEP:
+            if not self._move_y(-MOVE_STEP):
+                return False
+            ya += MOVE_STEP
         if ya == 0:
             return True
         x = self.x

@@ -45,6 +45,9 @@ __all__ = [
     "INERTIA",
     "FALL_DRAG",
     "FLOAT_DRAG",
+    "WALKER_GRAVITY",
+    "WINGED_GRAVITY",
+    "FIREBALL_GRAVITY",
 ]
 
 # -- the end of a tick, shared with Mario (engine.py) ------------------------------------------
@@ -190,36 +193,6 @@ class Sprite:
     def __repr__(self) -> str:
         return f"<{self.type} x={self.x:.2f} y={self.y:.2f} xa={self.xa:.3f} ya={self.ya:.3f}>"
 
-    # -- moves in steps, shared by every sprite and Mario ----------------------------------------
-    # The framework's move() goes at most 8 px at a time ("while (xa > 8) { if (!move(8, 0))
-    # return false; xa -= 8; }", and the same for -8 and ya), then moves the rest; a blocked
-    # step ends the move.  Each class's _move_x / _move_y tests one step of at most MOVE_STEP
-    # and hands a longer move to these, which call it once per step in the framework's order.
-
-    def _move_x_in_steps(self, xa: float) -> bool:
-        """move(xa, 0) for |xa| > MOVE_STEP: steps of MOVE_STEP, then the rest."""
-        while xa > MOVE_STEP:
-            if not self._move_x(MOVE_STEP):
-                return False
-            xa -= MOVE_STEP
-        while xa < -MOVE_STEP:
-            if not self._move_x(-MOVE_STEP):
-                return False
-            xa += MOVE_STEP
-        return self._move_x(xa)
-
-    def _move_y_in_steps(self, ya: float) -> bool:
-        """move(0, ya) for |ya| > MOVE_STEP: steps of MOVE_STEP, then the rest."""
-        while ya > MOVE_STEP:
-            if not self._move_y(MOVE_STEP):
-                return False
-            ya -= MOVE_STEP
-        while ya < -MOVE_STEP:
-            if not self._move_y(-MOVE_STEP):
-                return False
-            ya += MOVE_STEP
-        return self._move_y(ya)
-
     # -- movement shared by the walking sprites -------------------------------------------------
     # Enemy.move (and its copies in Shell, Fireball, Mushroom, LifeMushroom) is only ever called
     # as move(xa, 0) or move(0, ya), so it is split into _move_x and _move_y with the tile
@@ -229,8 +202,14 @@ class Sprite:
 
     def _move_x(self, xa: float) -> bool:
         """move(xa, 0): False (and snapped to the wall, xa zeroed) when blocked."""
-        if xa > MOVE_STEP or xa < -MOVE_STEP:
-            return self._move_x_in_steps(xa)
+        while xa > MOVE_STEP:
+            if not self._move_x(MOVE_STEP):
+                return False
+            xa -= MOVE_STEP
+        while xa < -MOVE_STEP:
+            if not self._move_x(-MOVE_STEP):
+                return False
+            xa += MOVE_STEP
         if xa == 0:
             return True
         x = self.x
@@ -276,8 +255,14 @@ class Sprite:
 
     def _move_y(self, ya: float) -> bool:
         """move(0, ya): False (and snapped, on_ground set when falling) when blocked."""
-        if ya > MOVE_STEP or ya < -MOVE_STEP:
-            return self._move_y_in_steps(ya)
+        while ya > MOVE_STEP:
+            if not self._move_y(MOVE_STEP):
+                return False
+            ya -= MOVE_STEP
+        while ya < -MOVE_STEP:
+            if not self._move_y(-MOVE_STEP):
+                return False
+            ya += MOVE_STEP
         if ya == 0:
             return True
         x = self.x
@@ -552,8 +537,14 @@ class Shell(Sprite):
     def _move_x(self, xa: float) -> bool:
         """A sliding shell's move(xa, 0): every blocking probe also bumps that tile (so a
         shell breaks bricks and empties ?-blocks it runs into)."""
-        if xa > MOVE_STEP or xa < -MOVE_STEP:
-            return self._move_x_in_steps(xa)
+        while xa > MOVE_STEP:
+            if not self._move_x(MOVE_STEP):
+                return False
+            xa -= MOVE_STEP
+        while xa < -MOVE_STEP:
+            if not self._move_x(-MOVE_STEP):
+                return False
+            xa += MOVE_STEP
         if xa == 0:
             return True
         x = self.x
