@@ -12,17 +12,20 @@ import os
 import shlex
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from btc import ast
 from btc.ast import Node
 from btc.errors import BTError
 
 from . import checkpoint
-from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, PlatformerTask
+from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator
 from .gp_search import GPSettings
 from .imitation import Example, Imitation, accuracy
 from .learner import Learner, Result, Settings
+
+if TYPE_CHECKING:
+    from btc.stdlib.platformer.task import PlatformerTask
 
 __all__ = [
     "DEFAULT_BUDGET_EPISODES",

@@ -25,6 +25,8 @@ from typing import Any, Final, cast
 from mypy_extensions import mypyc_attr
 
 from .sprites import (
+    FALL_DRAG,
+    INERTIA,
     BulletBill,
     Fireball,
     FireFlower,
@@ -89,7 +91,9 @@ GAME_TIME_OUT: Final = "TIME_OUT"
 SCREEN_WIDTH: Final = 256  # MarioGame.width
 SCREEN_HEIGHT: Final = 256  # MarioGame.height
 _POWERUP_PAUSE: Final = 9  # 3 * POWERUP_TIME
-_INERTIA: Final = 0.89  # GROUND_INERTIA == AIR_INERTIA
+#: ``ya += MARIO_GRAVITY`` per airborne tick (terminal fall 20 px/tick with FALL_DRAG,
+#: MECHANICS.md section 2); the drag and the inertia are the sprites' (sprites.py).
+MARIO_GRAVITY: Final = 3.0
 _OBS_BRICK: Final = 22  # MarioForwardModel.OBS_BRICK, the param of a brick's BUMP event
 _OBS_QUESTION_BLOCK: Final = 24  # MarioForwardModel.OBS_QUESTION_BLOCK
 
@@ -281,14 +285,16 @@ class Mario(Sprite):
             self.xa = 0.0
             world._win()
 
-        self.ya *= 0.85
-        self.xa *= _INERTIA
+        self.ya *= FALL_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 3
+            self.ya += MARIO_GRAVITY
 
     # Mario.move is only ever called as move(xa, 0) or move(0, ya): split in two, probes
     # inlined.  Every probe that is evaluated may collect a coin; a blocking probe while rising
-    # bumps its tile.  Probe order and short-circuits are the framework's.
+    # bumps its tile.  Probe order and short-circuits are the framework's.  The 8 px step loop
+    # is each class's own, as in the framework: a shared one costs the pure engine a Python
+    # call per long move (bench/README.md, issue 14).
 
     def _move_x(self, xa: float) -> bool:
         """move(xa, 0): False (snapped to the wall, xa zeroed) when blocked."""
@@ -468,21 +474,10 @@ class Mario(Sprite):
         if xt == int(self.x * TILES_PER_PX) and yt == int(self.y * TILES_PER_PX):
             return False
         level = self.world.level
-        h = level.tile_height
-        if yt < 0 or yt >= h:
-            return False
-        cx = xt
-        if cx < 0:
-            cx = 0
-        elif cx >= level.tile_width:
-            cx = level.tile_width - 1
-        t = level.tiles[cx * h + yt]
-        if ya < 0:
-            blocking = BLOCKS_RISING[t] == 1
-        elif ya > 0:
-            blocking = BLOCKS_FALLING[t] == 1
-        else:
-            blocking = BLOCKS_LEVEL[t] == 1
+        # The level's isBlocking (the sprites' too); the tile itself for the coin: both are
+        # empty (0, not blocking) on rows outside the map.
+        blocking = level.is_blocking(xt, yt, xa, ya)
+        t = level.get_block(xt, yt)
         if IS_PICKABLE[t]:
             world = self.world
             world.add_event("COLLECT", t)

@@ -42,9 +42,32 @@ __all__ = [
     "snap_right",
     "snap_under",
     "snap_onto",
+    "INERTIA",
+    "FALL_DRAG",
+    "FLOAT_DRAG",
+    "WALKER_GRAVITY",
+    "WINGED_GRAVITY",
+    "FIREBALL_GRAVITY",
 ]
 
-_INERTIA: Final = 0.89  # GROUND_INERTIA == AIR_INERTIA in every sprite class
+# -- the end of a tick, shared with Mario (engine.py) ------------------------------------------
+# Every moving sprite ends its tick with ``ya *= drag``, ``xa *= INERTIA`` and, in the air,
+# ``ya += gravity`` (MECHANICS.md sections 2 and 4; the classes of engine.sprites).
+
+#: ``xa *= INERTIA`` every tick, on the ground and in the air alike: GROUND_INERTIA ==
+#: AIR_INERTIA == 0.89 in Mario.java and every sprite class (MECHANICS.md section 2).
+INERTIA: Final = 0.89
+#: ``ya *= FALL_DRAG`` every tick: Mario, walking enemies, shells and mushrooms.
+FALL_DRAG: Final = 0.85
+#: ``ya *= FLOAT_DRAG`` every tick: winged enemies and fireballs (Enemy.java, Fireball.java).
+FLOAT_DRAG: Final = 0.95
+#: ``ya += WALKER_GRAVITY`` per airborne tick: walking enemies, shells and mushrooms (terminal
+#: fall 13.3 px/tick with FALL_DRAG, MECHANICS.md section 4).
+WALKER_GRAVITY: Final = 2.0
+#: ``ya += WINGED_GRAVITY`` per airborne tick of a winged enemy (Enemy.java).
+WINGED_GRAVITY: Final = 0.6
+#: ``ya += FIREBALL_GRAVITY`` per airborne tick of a fireball (Fireball.java).
+FIREBALL_GRAVITY: Final = 1.5
 
 
 # -- snapping to a tile edge, shared with Mario (engine.py) ------------------------------------
@@ -335,10 +358,10 @@ class Enemy(Sprite):
         self.on_ground = False
         self._move_y(self.ya)
         winged = self.winged
-        self.ya *= 0.95 if winged else 0.85
-        self.xa *= _INERTIA
+        self.ya *= FLOAT_DRAG if winged else FALL_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 0.6 if winged else 2
+            self.ya += WINGED_GRAVITY if winged else WALKER_GRAVITY
         elif winged:
             self.ya = -10.0
 
@@ -506,10 +529,10 @@ class Shell(Sprite):
             self.facing = -self.facing
         self.on_ground = False
         self._move_y(self.ya)
-        self.ya *= 0.85
-        self.xa *= _INERTIA
+        self.ya *= FALL_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 2
+            self.ya += WALKER_GRAVITY
 
     def _move_x(self, xa: float) -> bool:
         """A sliding shell's move(xa, 0): every blocking probe also bumps that tile (so a
@@ -644,10 +667,10 @@ class Fireball(Sprite):
         self._move_y(self.ya)
         if self.on_ground:
             self.ya = -10.0
-        self.ya *= 0.95
-        self.xa *= _INERTIA
+        self.ya *= FLOAT_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 1.5
+            self.ya += FIREBALL_GRAVITY
 
 
 class BulletBill(Sprite):
@@ -736,10 +759,10 @@ class Mushroom(Sprite):
             self.facing = -self.facing
         self.on_ground = False
         self._move_y(self.ya)
-        self.ya *= 0.85
-        self.xa *= _INERTIA
+        self.ya *= FALL_DRAG
+        self.xa *= INERTIA
         if not self.on_ground:
-            self.ya += 2
+            self.ya += WALKER_GRAVITY
 
     def _collect(self) -> None:
         self.world.mario.get_mushroom()

@@ -13,8 +13,8 @@ from strategies import nodes
 import btc
 from btc import ast, names
 from btc.ast import Decorator, Fallback, Leaf, Parallel, Sequence, TreeDef
-from btc.convert import xml
 from btc.convert.json import to_json
+from btc.convert.xml import model as xml_model
 from btc.errors import BTSyntaxError
 from btc.parser import as_module, parse
 
@@ -168,11 +168,11 @@ def test_render_and_graph_take_what_as_module_takes():
 
 
 def test_the_xml_decorator_tags_read_back_as_they_are_written():
-    written = xml._EXPORT_DECORATORS
+    written = xml_model._EXPORT_DECORATORS
     assert set(written) == set(ast.BUILTIN_DECORATORS)
     for name, (tag, port) in written.items():
-        assert xml._DECORATOR_MAP[tag] == (name, port)
-    extra = set(xml._DECORATOR_MAP) - {tag for tag, _ in written.values()}
+        assert xml_model._DECORATOR_MAP[tag] == (name, port)
+    extra = set(xml_model._DECORATOR_MAP) - {tag for tag, _ in written.values()}
     assert extra == {"RetryUntilSuccesful"}  # BehaviorTree.CPP 3's spelling, read only
 
 

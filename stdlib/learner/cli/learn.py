@@ -25,7 +25,7 @@ from btc.files import check_writable, write_atomic
 
 from .. import checkpoint
 from ..cluster import CONNECT_TIMEOUT
-from ..fitness import DEFAULT_STALL_TICKS, Evaluator, PlatformerTask
+from ..fitness import DEFAULT_STALL_TICKS, Evaluator
 from ..gp_search import SELECTIONS
 from ..imitation import imitate
 from ..learner import Learner
@@ -273,6 +273,9 @@ def execute(args: argparse.Namespace) -> int:
         settings = settings_of(options)
     except ValueError as e:
         raise LearnError(str(e)) from None
+    # The game's task, imported here: the learner's modules do not import the platformer
+    from btc.stdlib.platformer.task import PlatformerTask
+
     task = PlatformerTask(levels, stall_ticks=options["stall_ticks"])
     _ = task.levels  # load (and validate) every level before anything starts
     held_out = (
