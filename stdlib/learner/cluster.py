@@ -6,25 +6,31 @@ submission order.  Without one it uses its own process pool; :class:`DaskBackend
 batch to the workers of a ``distributed.Client`` instead:
 
 * the task (the level set) is **scattered once** to every worker (``broadcast=True``; a worker
-  that joins later fetches it from a peer) and every chunk of a batch names it, so a batch ships
-  only the candidate trees;
-* a batch is cut into about ``tasks_per_worker`` chunks per worker thread (one Dask task each:
-  a task costs the scheduler a round trip, an episode a millisecond);
+  that joins later fetches it from a peer) and held there by a :class:`Player`, a Dask *actor*
+  (one per worker), so a batch ships only the candidate trees;
+* a batch is cut into about ``tasks_per_worker`` chunks per worker thread, and the client
+  **calls the players directly** (client -> worker -> client, no scheduler, no task graph:
+  a Dask task per chunk cost 20-40 ms a batch, bench/README.md), each player taking the next
+  chunk as it returns one, with :attr:`DaskBackend.PIPELINE` calls in flight so that the round
+  trip is hidden behind the chunk being played;
 * results come back as **plain records** (a JSON text of numbers, strings, lists) and are
   rebuilt into :class:`~.fitness.Outcome` / :class:`~.fitness.Trace` here, with every type
   checked; a worker's exception comes back as a message, not as a pickled object;
-* **faults**: Dask reruns the chunk of a worker that dies; when that is not enough (the chunk
-  killed ``allowed-failures`` workers, the scheduler restarted, the task data was lost) the
-  chunks not yet finished are submitted again, up to ``retries`` times.  A batch's results are
-  stored by the Evaluator only once the whole batch is back, so nothing is lost or counted
-  twice and the episode counts are those of a run on one process.
+* **faults**: the chunks of a player whose worker dies (or whose actor is lost) go back to the
+  queue and the other players take them; when no player is left (the last worker died, the
+  scheduler restarted) new players are made on the workers there are, waiting for one if
+  needed, and the chunks not yet back are sent again, up to ``retries`` times.  A batch's
+  results are stored by the Evaluator only once the whole batch is back, each chunk's once, so
+  nothing is lost or counted twice and the episode counts are those of a run on one process.
 
-The cluster must be trusted all the same: Dask itself sends the task graph and its own error
-messages as pickles (docs/learning.md, "Learning on a Dask cluster").
+The cluster must be trusted all the same: Dask itself sends the task graph (the players'
+creation, the candidates) and its own error messages as pickles (docs/learning.md, "Learning
+on a Dask cluster").
 """
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import json
 import logging
@@ -48,6 +54,7 @@ __all__ = [
     "Cluster",
     "ClusterError",
     "DaskBackend",
+    "Player",
     "EpisodeFailed",
     "CONNECT_TIMEOUT",
     "RETRIES",
@@ -311,7 +318,7 @@ class Cluster:
         self.retries = retries
         self.worker_timeout = worker_timeout
         self.local: Any = None
-        self._threads = 0  # worker threads, as last asked (see workers())
+        self._workers: dict[str, int] = {}  # as last asked (see addresses())
         self._asked = 0.0
         if address.startswith("local:"):
             count = address.partition(":")[2]
@@ -385,7 +392,7 @@ class Cluster:
             if time.monotonic() > deadline:
                 break
             time.sleep(0.1)
-        self._threads = 0  # ask again
+        self.forget_workers()
         if self.client.status == "running":
             return
         try:
@@ -400,48 +407,36 @@ class Cluster:
                 if time.monotonic() > deadline:
                     raise
 
-    def workers(self) -> int:
-        """Worker threads connected (waiting for a first one if there are none); asked of the
-        scheduler at most once a second, a round trip that costs a few ms of every batch."""
+    def addresses(self, *, fresh: bool = False) -> dict[str, int]:
+        """The connected workers' addresses and threads (waiting for a first worker if there
+        is none); asked of the scheduler at most once a second unless ``fresh``: a round trip
+        that costs a few ms of every batch."""
         now = time.monotonic()
-        if self._threads and now - self._asked < 1.0:
-            return self._threads
-        threads = sum(self.client.nthreads().values())
-        if threads == 0:
+        if self._workers and not fresh and now - self._asked < 1.0:
+            return self._workers
+        workers = dict(self.client.nthreads())
+        if not workers:
             try:
                 self.client.wait_for_workers(1, timeout=self.worker_timeout)
             except (TimeoutError, OSError):
                 raise self._no_worker() from None
-            threads = sum(self.client.nthreads().values())
-        self._threads, self._asked = max(1, threads), time.monotonic()
-        return self._threads
+            workers = dict(self.client.nthreads())
+        self._workers, self._asked = workers, time.monotonic()
+        return workers
+
+    def forget_workers(self) -> None:
+        """Ask the scheduler for the workers again at the next :meth:`addresses`."""
+        self._workers = {}
+
+    def workers(self) -> int:
+        """Worker threads connected (see :meth:`addresses`)."""
+        return max(1, sum(self.addresses().values()))
 
     def _no_worker(self) -> ClusterError:
         return ClusterError(
             f"no Dask worker joined the scheduler at {self.address} within "
             f"{self.worker_timeout:g} s (start one with `dask worker {self.address}`)"
         )
-
-    def wait(self, futures: list[Any]) -> None:
-        """Wait until every future is finished, failed or cancelled (Dask reruns a dead
-        worker's chunks meanwhile), or raise once no worker has been there for
-        ``worker_timeout`` seconds (rather than wait for ever)."""
-        distributed = _distributed()
-        alone_since: float | None = None
-        pending = list(futures)
-        while pending:
-            try:
-                for _ in distributed.as_completed(pending, loop=self.client.loop, timeout=1.0):
-                    pass
-                return
-            except TimeoutError:
-                pending = [f for f in futures if f.status == "pending"]
-                if self.client.nthreads():
-                    alone_since = None
-                elif alone_since is None:
-                    alone_since = time.monotonic()
-                elif time.monotonic() - alone_since > self.worker_timeout:
-                    raise self._no_worker() from None
 
     def backend(self, task: Task, **options: Any) -> DaskBackend:
         return DaskBackend(self, task, **options)
@@ -461,85 +456,253 @@ class Cluster:
         self.close()
 
 
+class Player:
+    """A worker's player of chunks (a Dask actor, one per worker and backend): it holds the
+    scattered task, so that a call ships only the candidate trees and its reply is text."""
+
+    def __init__(self, task: Task, token: str) -> None:
+        self.task = task
+        self.token = token
+
+    def play(self, kind: str, jobs: list[Job]) -> str:
+        return play_chunk(self.task, self.token, kind, jobs)
+
+
+class _Lost(Exception):
+    """A chunk's call failed: its player is gone (worker lost, actor released, bad reply)."""
+
+
 class DaskBackend:
     """Plays an Evaluator's batches on a :class:`Cluster` (see the module docstring).
 
-    Counters: ``batches`` sent, ``chunks`` (Dask tasks) completed, ``resubmitted`` chunks."""
+    Counters: ``batches`` sent, ``chunks`` played, ``resubmitted`` chunks (sent again after
+    their player was lost)."""
+
+    #: Chunks in flight per player: the next one waits on the worker while one plays, so the
+    #: round trip between them is hidden (bench/cluster_scaling.py).
+    PIPELINE = 2
 
     def __init__(
         self,
         cluster: Cluster,
         task: Task,
         *,
-        tasks_per_worker: int = 2,
+        tasks_per_worker: int = 4,
         on_submit: Callable[[int, list[Any]], None] | None = None,
     ) -> None:
         self.cluster = cluster
         self.task = shippable(task)
+        #: Chunks a batch is cut into per worker thread (players take the next chunk as they
+        #: finish one, so more chunks balance unequal workers, at a round trip each).
         self.tasks_per_worker = max(1, int(tasks_per_worker))
         self.token = uuid.uuid4().hex
         self.batches = 0
         self.chunks = 0
         self.resubmitted = 0
-        #: Called with the attempt number and the chunks' futures once a batch is submitted
-        #: (tests use it to hurt the cluster mid-batch).
+        #: Called with the attempt number and the players' futures once a batch's first chunks
+        #: are sent (tests use it to hurt the cluster mid-batch).
         self.on_submit = on_submit
         self._data: Any = None
+        self._client: Any = None  # the client the players below belong to
+        self._players: dict[str, Any] = {}  # worker address -> the future of its Player actor
+        self._made = 0
+
+    @property
+    def players(self) -> list[str]:
+        """The addresses of the workers that hold a Player of this backend."""
+        return sorted(self._players)
 
     def _scattered(self) -> Any:
         if self._data is None:
             self._data = self.cluster.client.scatter(self.task, broadcast=True, hash=False)
         return self._data
 
+    def _drop(self, address: str) -> None:
+        future = self._players.pop(address, None)
+        if future is not None:
+            with contextlib.suppress(Exception):  # the client may be gone already
+                future.release()
+
+    def _ready_players(self) -> dict[str, str]:
+        """A Player on every connected worker (made for the workers that have none yet: a
+        worker that joins late plays from the next batch on): worker address -> actor key."""
+        client = self.cluster.client
+        if client is not self._client:  # a new client (the scheduler was lost): start again
+            self._players, self._data, self._client = {}, None, client
+        workers = self.cluster.addresses()
+        for address in list(self._players):
+            if address not in workers or self._players[address].status != "finished":
+                self._drop(address)
+        new = [a for a in workers if a not in self._players]
+        if new:
+            data = self._scattered()
+            for address in new:
+                self._made += 1
+                self._players[address] = client.submit(
+                    Player,
+                    data,
+                    self.token,
+                    actor=True,
+                    workers=[address],
+                    allow_other_workers=False,
+                    pure=False,
+                    key=f"btc-player-{self.token}-{self._made}",
+                )
+            self._await_players(new)
+        ready = {a: f.key for a, f in self._players.items() if f.status == "finished"}
+        if not ready:
+            raise _Lost("no Player could be started on the workers")
+        return ready
+
+    def _await_players(self, new: list[str]) -> None:
+        """Wait until the new players are up, dropping those whose worker left meanwhile (a
+        Player is bound to its worker: it would wait for ever)."""
+        distributed = _distributed()
+        client = self.cluster.client
+        while True:
+            pending = [self._players[a] for a in new if a in self._players]
+            pending = [f for f in pending if f.status == "pending"]
+            if not pending:
+                return
+            try:
+                for _ in distributed.as_completed(pending, loop=client.loop, timeout=1.0):
+                    pass
+            except TimeoutError:
+                workers = self.cluster.addresses(fresh=True)
+                for address in new:
+                    if address not in workers:
+                        self._drop(address)
+
+    async def _play(
+        self,
+        players: dict[str, str],
+        kind: str,
+        chunks: list[list[Job]],
+        todo: list[int],
+        replies: dict[int, Any],
+    ) -> list[str]:
+        """Send the chunks ``todo`` to the players, each taking the next chunk as it returns
+        one, :data:`PIPELINE` in flight each; a chunk whose player is lost goes back to the
+        queue for the others.  The replies land in ``replies``; returns the lost players."""
+        import asyncio
+
+        from distributed.protocol import to_serialize
+
+        client = self.cluster.client
+        queue = collections.deque(todo)
+        lost: list[str] = []
+        in_flight = 0
+        changed = asyncio.Event()  # a call ended: a chunk may be back in the queue
+
+        async def feed(address: str, key: str) -> None:
+            nonlocal in_flight
+            rpc = client.rpc(address)
+            while True:
+                if not queue:
+                    if not in_flight:
+                        return
+                    changed.clear()
+                    await changed.wait()
+                    continue
+                i = queue.popleft()
+                in_flight += 1
+                try:
+                    reply = await rpc.actor_execute(
+                        actor=key,
+                        function="play",
+                        args=[to_serialize(kind), to_serialize(chunks[i])],
+                        kwargs={},
+                    )
+                    if not isinstance(reply, dict) or reply.get("status") != "OK":
+                        raise _Lost(f"a Player replied {str(reply)[:200]}")
+                except BaseException:  # lost worker, released actor, cancelled by watch()
+                    queue.appendleft(i)
+                    self.resubmitted += 1
+                    if address not in lost:
+                        lost.append(address)
+                    return
+                else:
+                    replies[i] = reply["result"]
+                    self.chunks += 1
+                finally:
+                    in_flight -= 1
+                    changed.set()
+
+        feeders = {
+            asyncio.ensure_future(feed(address, key)): address
+            for address, key in players.items()
+            for _ in range(self.PIPELINE)
+        }
+
+        async def watch() -> None:
+            # A worker that hangs closes no connection: stop the feeders of any worker the
+            # scheduler no longer lists, and give up when none is left for worker_timeout.
+            alone_since: float | None = None
+            while True:
+                await asyncio.sleep(1.0)
+                try:
+                    workers = await client.scheduler.ncores()
+                except Exception:  # noqa: BLE001 (the scheduler is away: the feeders decide)
+                    continue
+                for feeder, address in feeders.items():
+                    if address not in workers:
+                        feeder.cancel()
+                if workers:
+                    alone_since = None
+                elif alone_since is None:
+                    alone_since = time.monotonic()
+                elif time.monotonic() - alone_since > self.cluster.worker_timeout:
+                    for feeder in feeders:
+                        feeder.cancel()
+
+        watcher = asyncio.ensure_future(watch())
+        try:
+            await asyncio.gather(*feeders, return_exceptions=True)
+        finally:
+            watcher.cancel()
+        return lost
+
     def map(self, kind: str, jobs: list[Job]) -> list[Any]:
         """The results of ``jobs`` in submission order."""
+        import asyncio
+
         self.batches += 1
-        done: dict[int, list[Any]] = {}
+        replies: dict[int, Any] = {}
         chunks: list[list[Job]] = []
         last = ""
         for attempt in range(self.cluster.retries + 1):
-            futures: list[Any] = []
             try:
-                threads = self.cluster.workers()
+                players = self._ready_players()
                 if not chunks:
-                    size = max(1, math.ceil(len(jobs) / (self.tasks_per_worker * threads)))
+                    threads = sum(self.cluster.addresses().values())
+                    size = max(1, math.ceil(len(jobs) / (self.tasks_per_worker * max(1, threads))))
                     chunks = [jobs[i : i + size] for i in range(0, len(jobs), size)]
-                data = self._scattered()
-                client = self.cluster.client
-                todo = [i for i in range(len(chunks)) if i not in done]
-                # One graph update for the whole batch, one gather for its results: a round
-                # trip per chunk would cost more than its episodes (bench/cluster_scaling.py).
-                futures = client.map(
-                    play_chunk,
-                    [data] * len(todo),
-                    [self.token] * len(todo),
-                    [kind] * len(todo),
-                    [chunks[i] for i in todo],
-                    key=[f"btc-{kind}-{self.token}-{self.batches}-{i}-{attempt}" for i in todo],
-                    pure=False,
+                todo = [i for i in range(len(chunks)) if i not in replies]
+                # The players are called directly (client -> worker -> client, as the process
+                # pool's pipes): a Dask task per chunk would go through the scheduler both
+                # ways and cost 20-40 ms a batch (bench/README.md, issue 15).
+                running = asyncio.run_coroutine_threadsafe(
+                    self._play(players, kind, chunks, todo, replies),
+                    self.cluster.client.loop.asyncio_loop,
                 )
-                if self.on_submit is not None:
-                    self.on_submit(attempt, list(futures))
-                self.cluster.wait(futures)
-                finished = [
-                    (i, f) for i, f in zip(todo, futures, strict=True) if f.status == "finished"
-                ]
-                texts = client.gather([f for _, f in finished]) if finished else []
-                for (i, _), text in zip(finished, texts, strict=True):
-                    done[i] = self._records(kind, text, len(chunks[i]))
-                    self.chunks += 1
-                for future in futures:
-                    if future.status != "finished":
-                        future.result()  # raises what became of it
-                        raise RuntimeError(f"a chunk ended {future.status}")
-                break
+                try:
+                    if self.on_submit is not None:
+                        self.on_submit(attempt, list(self._players.values()))
+                    lost = running.result()
+                except BaseException:  # Ctrl-C: the calls not yet sent are not sent
+                    running.cancel()
+                    raise
+                for address in lost:
+                    self._drop(address)
+                if lost:
+                    self.cluster.forget_workers()  # a lost worker's address: ask again
+                if len(replies) == len(chunks):
+                    break
+                raise _Lost(f"{len(chunks) - len(replies)} chunks lost with their players")
             except (ClusterError, EpisodeFailed):
                 raise
             except Exception as e:  # noqa: BLE001 (Dask's failures: lost worker, scheduler, data)
                 last = f"{type(e).__name__}: {e}"
-                for future in futures:
-                    future.release()
-                self.resubmitted += len(chunks) - len(done)
                 self._data = None  # the scattered copy may be gone too: send it again
                 self.cluster.reconnect()
         else:
@@ -547,7 +710,11 @@ class DaskBackend:
                 f"a batch failed {self.cluster.retries + 1} times on the Dask cluster at "
                 f"{self.cluster.address} ({last})"
             )
-        return [result for i in range(len(chunks)) for result in done[i]]
+        return [
+            result
+            for i in range(len(chunks))
+            for result in self._records(kind, replies[i], len(chunks[i]))
+        ]
 
     @staticmethod
     def _records(kind: str, text: Any, expected: int) -> list[Any]:
@@ -571,6 +738,8 @@ class DaskBackend:
         return [decode(kind, record) for record in reply["ok"]]
 
     def close(self) -> None:
+        for address in list(self._players):
+            self._drop(address)
         if self._data is not None:
             try:
                 self._data.release()

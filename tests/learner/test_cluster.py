@@ -136,6 +136,7 @@ def test_a_worker_killed_mid_batch_loses_and_doubles_nothing(_workers_import_the
             plain = evaluator.outcomes(TREES)
             counts = (evaluator.episodes, evaluator.cache_hits, evaluator.ticks)
         assert killed and killed[0] not in cluster.client.run(os.getpid).values()
+        assert backend.resubmitted > 0  # the victim's chunks were played by the other worker
     with Evaluator(ToyTask(MAPS)) as one:
         assert plain == one.outcomes(TREES)
         assert counts == (one.episodes, one.cache_hits, one.ticks)
@@ -152,9 +153,11 @@ def test_workers_that_join_late_take_the_batch(_workers_import_the_toy_task):
             first = evaluate(evaluator)
         local.scale(2)
         cluster.client.wait_for_workers(2, timeout=60)
-        backend.tasks_per_worker = 4  # more chunks than the first worker holds threads for
+        cluster.forget_workers()  # else the next batch may not ask the scheduler for a second
+        backend.tasks_per_worker = 8  # more chunks than the first worker holds threads for
         with Evaluator(ToyTask(MAPS), backend=backend) as evaluator:
             second = evaluate(evaluator)
+            assert backend.players == sorted(cluster.client.nthreads())  # the late one plays
     assert first == second == reference()
 
 
@@ -178,8 +181,9 @@ def test_a_scheduler_without_workers_is_a_clear_error_after_the_wait():
 
 
 def test_a_lost_batch_is_submitted_again(shared, monkeypatch):
-    """A failure Dask does not recover from by itself (here: the batch's futures cancelled,
-    as when the scheduler goes away) makes the unfinished chunks go again, once each."""
+    """A failure Dask does not recover from by itself (here: the players cancelled mid-batch,
+    their actors gone, as when the scheduler goes away) makes new players take the unfinished
+    chunks."""
     backend = shared.backend(SlowToyTask(MAPS, delay=0.05))
 
     def cancel_all(attempt: int, futures) -> None:
