@@ -30,8 +30,10 @@ on a Dask cluster").
 
 from __future__ import annotations
 
+import asyncio
 import collections
 import contextlib
+import functools
 import json
 import logging
 import math
@@ -41,7 +43,7 @@ import threading
 import time
 import traceback
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Coroutine, Iterator
 from typing import Any, Protocol
 
 from btc.ast import Leaf, Node
@@ -319,6 +321,9 @@ class Cluster:
         self.worker_timeout = worker_timeout
         self.local: Any = None
         self._workers: dict[str, int] = {}  # as last asked (see addresses())
+        self._asking: Any = None  # the scheduler's answer to come (see addresses())
+        self._loop: asyncio.AbstractEventLoop | None = None  # the direct calls' (see run())
+        self._pool: Any = None  # their connections to the workers
         self._asked = 0.0
         if address.startswith("local:"):
             count = address.partition(":")[2]
@@ -408,11 +413,22 @@ class Cluster:
                     raise
 
     def addresses(self, *, fresh: bool = False) -> dict[str, int]:
-        """The connected workers' addresses and threads (waiting for a first worker if there
-        is none); asked of the scheduler at most once a second unless ``fresh``: a round trip
-        that costs a few ms of every batch."""
-        now = time.monotonic()
-        if self._workers and not fresh and now - self._asked < 1.0:
+        """The connected workers' addresses and threads.  Once the last answer is a second old
+        the scheduler is asked again in the background, and its answer serves the next call
+        (a round trip to the scheduler cost a few ms of every batch); the scheduler is waited
+        for only when there is no answer yet, or ``fresh``, and then for a first worker if
+        there is none."""
+        if self._asking is not None and self._asking.done():
+            asking, self._asking = self._asking, None
+            with contextlib.suppress(Exception):  # the scheduler away: the calls find out
+                answer = dict(asking.result())
+                if answer:
+                    self._workers, self._asked = answer, time.monotonic()
+        if self._workers and not fresh:
+            if self._asking is None and time.monotonic() - self._asked >= 1.0:
+                self._asking = asyncio.run_coroutine_threadsafe(
+                    self.client.scheduler.ncores(), self.client.loop.asyncio_loop
+                )
             return self._workers
         workers = dict(self.client.nthreads())
         if not workers:
@@ -425,8 +441,43 @@ class Cluster:
         return workers
 
     def forget_workers(self) -> None:
-        """Ask the scheduler for the workers again at the next :meth:`addresses`."""
-        self._workers = {}
+        """Wait for the scheduler's word on the workers at the next :meth:`addresses`."""
+        self._workers, self._asking = {}, None
+
+    def run(self, coroutine: Coroutine[Any, Any, Any]) -> Any:
+        """Run ``coroutine`` on this thread's own event loop: the direct calls to the workers
+        (:meth:`direct`) go from here, not through the client's event-loop thread (a hand-off
+        each way that cost about 2 ms of every batch, bench/README.md)."""
+        if self._loop is None:
+            self._loop = asyncio.new_event_loop()
+        task = self._loop.create_task(coroutine)
+        try:
+            return self._loop.run_until_complete(task)
+        except BaseException:  # Ctrl-C: the calls not yet sent are not sent
+            task.cancel()
+            with contextlib.suppress(BaseException):
+                self._loop.run_until_complete(asyncio.wait([task], timeout=2))
+            raise
+
+    async def direct(self, address: str) -> Any:
+        """An RPC to the worker at ``address`` from :meth:`run`'s loop (the client's TLS
+        settings; replies deserialized with msgpack only, as the client's)."""
+        if self._pool is None:
+            from distributed.core import ConnectionPool
+
+            pool = ConnectionPool(
+                deserializers=["msgpack"],
+                connection_args=self.client.connection_args,
+                timeout=self.timeout,
+            )
+            await pool.start()
+            self._pool = pool
+        return self._pool(address)
+
+    async def on_client_loop(self, coroutine: Coroutine[Any, Any, Any]) -> Any:
+        """Await, from :meth:`run`'s loop, a coroutine of the client's (scheduler RPCs)."""
+        running = asyncio.run_coroutine_threadsafe(coroutine, self.client.loop.asyncio_loop)
+        return await asyncio.wrap_future(running)
 
     def workers(self) -> int:
         """Worker threads connected (see :meth:`addresses`)."""
@@ -443,6 +494,14 @@ class Cluster:
 
     def close(self) -> None:
         try:
+            if self._loop is not None:
+                loop, self._loop = self._loop, None
+                with contextlib.suppress(Exception):
+                    if self._pool is not None:
+                        loop.run_until_complete(self._pool.close())
+                    loop.run_until_complete(loop.shutdown_default_executor())
+                self._pool = None
+                loop.close()
             self.client.close()
         finally:
             if self.local is not None:
@@ -481,6 +540,7 @@ class DaskBackend:
     #: Chunks in flight per player: the next one waits on the worker while one plays, so the
     #: round trip between them is hidden (bench/cluster_scaling.py).
     PIPELINE = 2
+    SEPARATE_THREAD = True
 
     def __init__(
         self,
@@ -580,15 +640,14 @@ class DaskBackend:
         chunks: list[list[Job]],
         todo: list[int],
         replies: dict[int, Any],
+        on_submit: Callable[[], None] | None = None,
     ) -> list[str]:
         """Send the chunks ``todo`` to the players, each taking the next chunk as it returns
         one, :data:`PIPELINE` in flight each; a chunk whose player is lost goes back to the
         queue for the others.  The replies land in ``replies``; returns the lost players."""
-        import asyncio
-
         from distributed.protocol import to_serialize
 
-        client = self.cluster.client
+        cluster = self.cluster
         queue = collections.deque(todo)
         lost: list[str] = []
         in_flight = 0
@@ -596,7 +655,6 @@ class DaskBackend:
 
         async def feed(address: str, key: str) -> None:
             nonlocal in_flight
-            rpc = client.rpc(address)
             while True:
                 if not queue:
                     if not in_flight:
@@ -604,14 +662,17 @@ class DaskBackend:
                     changed.clear()
                     await changed.wait()
                     continue
+                if address in lost:
+                    return
                 i = queue.popleft()
                 in_flight += 1
                 try:
+                    rpc = await cluster.direct(address)
                     reply = await rpc.actor_execute(
                         actor=key,
                         function="play",
                         args=[to_serialize(kind), to_serialize(chunks[i])],
-                        kwargs={},
+                        kwargs={} if self.SEPARATE_THREAD else {"separate_thread": False},
                     )
                     if not isinstance(reply, dict) or reply.get("status") != "OK":
                         raise _Lost(f"a Player replied {str(reply)[:200]}")
@@ -620,6 +681,11 @@ class DaskBackend:
                     self.resubmitted += 1
                     if address not in lost:
                         lost.append(address)
+                        # Its other feeders stop too: a new connection to a dead worker
+                        # would be retried for the connect timeout.
+                        for other, at in feeders.items():
+                            if at == address and other is not asyncio.current_task():
+                                other.cancel()
                     return
                 else:
                     replies[i] = reply["result"]
@@ -641,7 +707,7 @@ class DaskBackend:
             while True:
                 await asyncio.sleep(1.0)
                 try:
-                    workers = await client.scheduler.ncores()
+                    workers = await cluster.on_client_loop(cluster.client.scheduler.ncores())
                 except Exception:  # noqa: BLE001 (the scheduler is away: the feeders decide)
                     continue
                 for feeder, address in feeders.items():
@@ -651,21 +717,23 @@ class DaskBackend:
                     alone_since = None
                 elif alone_since is None:
                     alone_since = time.monotonic()
-                elif time.monotonic() - alone_since > self.cluster.worker_timeout:
+                elif time.monotonic() - alone_since > cluster.worker_timeout:
                     for feeder in feeders:
                         feeder.cancel()
 
         watcher = asyncio.ensure_future(watch())
         try:
+            if on_submit is not None:  # in a thread, while the chunks play
+                await asyncio.get_running_loop().run_in_executor(None, on_submit)
             await asyncio.gather(*feeders, return_exceptions=True)
         finally:
             watcher.cancel()
+            for feeder in feeders:
+                feeder.cancel()
         return lost
 
     def map(self, kind: str, jobs: list[Job]) -> list[Any]:
         """The results of ``jobs`` in submission order."""
-        import asyncio
-
         self.batches += 1
         replies: dict[int, Any] = {}
         chunks: list[list[Job]] = []
@@ -681,17 +749,10 @@ class DaskBackend:
                 # The players are called directly (client -> worker -> client, as the process
                 # pool's pipes): a Dask task per chunk would go through the scheduler both
                 # ways and cost 20-40 ms a batch (bench/README.md, issue 15).
-                running = asyncio.run_coroutine_threadsafe(
-                    self._play(players, kind, chunks, todo, replies),
-                    self.cluster.client.loop.asyncio_loop,
-                )
-                try:
-                    if self.on_submit is not None:
-                        self.on_submit(attempt, list(self._players.values()))
-                    lost = running.result()
-                except BaseException:  # Ctrl-C: the calls not yet sent are not sent
-                    running.cancel()
-                    raise
+                hook = None
+                if self.on_submit is not None:
+                    hook = functools.partial(self.on_submit, attempt, list(self._players.values()))
+                lost = self.cluster.run(self._play(players, kind, chunks, todo, replies, hook))
                 for address in lost:
                     self._drop(address)
                 if lost:
