@@ -523,8 +523,12 @@ class Player:
         self.task = task
         self.token = token
 
-    def play(self, kind: str, jobs: list[Job]) -> str:
-        return play_chunk(self.task, self.token, kind, jobs)
+    def play(self, kind: str, jobs: bytes) -> str:
+        """Play a chunk: ``jobs`` is the pickle of its list of jobs (from the client, which
+        the workers trust as Dask's own messages; one pickle, not Dask's serialization of a
+        list, which serializes every item on its own: 3 ms a chunk each way, against
+        0.1 ms)."""
+        return play_chunk(self.task, self.token, kind, pickle.loads(jobs))
 
 
 class _Lost(Exception):
@@ -645,8 +649,6 @@ class DaskBackend:
         """Send the chunks ``todo`` to the players, each taking the next chunk as it returns
         one, :data:`PIPELINE` in flight each; a chunk whose player is lost goes back to the
         queue for the others.  The replies land in ``replies``; returns the lost players."""
-        from distributed.protocol import to_serialize
-
         cluster = self.cluster
         queue = collections.deque(todo)
         lost: list[str] = []
@@ -671,7 +673,7 @@ class DaskBackend:
                     reply = await rpc.actor_execute(
                         actor=key,
                         function="play",
-                        args=[to_serialize(kind), to_serialize(chunks[i])],
+                        args=[kind, pickle.dumps(chunks[i], protocol=pickle.HIGHEST_PROTOCOL)],
                         kwargs={} if self.SEPARATE_THREAD else {"separate_thread": False},
                     )
                     if not isinstance(reply, dict) or reply.get("status") != "OK":
