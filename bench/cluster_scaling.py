@@ -12,12 +12,16 @@ candidate, as in a run).  Backends, measured in turn on the same batches:
 - **pool N**: the Evaluator's ``multiprocessing`` pool of N processes (``pool.map``, its chunk
   size);
 - **dask N**: :class:`~btc.stdlib.learner.cluster.DaskBackend` on a ``LocalCluster`` of N
-  single-threaded worker processes (results as plain records, rebuilt and checked here).
+  single-threaded worker processes (one Player actor each, called directly; results as plain
+  records, rebuilt and checked here).
 
-Figures: episodes per second of wall time (the best of ``--reps``), and the **per-batch
-overhead**: the wall time of a batch of 2N empty-tree episodes on one tiny level (the work is
-about 0.1 ms), i.e. what a batch costs beyond its episodes; and what one more Dask task adds to
-a batch (100 one-episode tasks against 4).  Start-up (pool, cluster) is left out.
+Figures: episodes per second of wall time (the best of ``--reps``); the ratio of Dask to the
+pool of as many workers, of the best batches and the median of the ratios batch by batch (the
+two are measured one after the other on the same trees, so the median pairs batches that ran
+under about the same load of the machine); and the **per-batch overhead**: the wall time of a
+batch of 2N empty-tree episodes on one tiny level (the work is about 0.1 ms), i.e. what a
+batch costs beyond its episodes; and what one more chunk (a call to a worker) adds to a batch
+(100 one-episode chunks against 4).  Start-up (pool, cluster) is left out.
 
     python bench/cluster_scaling.py [--batch 150] [--reps 3] [--quick]
 """
@@ -106,7 +110,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="a short run (make bench)")
     args = parser.parse_args()
     if args.quick:
-        args.batch, args.levels, args.reps = 20, 12, 2
+        args.batch, args.levels, args.reps = 20, 12, 8
     levels = level_set(args.levels)
     task = PlatformerTask(levels)
     _ = task.levels
@@ -148,7 +152,7 @@ def main() -> None:
                     if rep > 0:  # the first batch warms the workers up (imports, levels)
                         rates[name].append(len(jobs) / seconds)
                         overheads[name].append(overhead)
-            # What a task costs the scheduler: 100 one-episode tasks against 4 (dask 2).
+            # What a chunk costs: 100 one-episode chunks against 4 (dask 2).
             small = backends["dask 2"][1]
             per_task = []
             for _ in range(3):
@@ -171,14 +175,19 @@ def main() -> None:
         f"batch: {args.batch} candidates x {len(levels)} levels = {episodes} episodes "
         f"(mean {ticks:.0f} ticks); best of {args.reps}"
     )
-    print(f"{'backend':<8} {'episodes/s':>11} {'vs pool N':>10} {'batch overhead ms':>18}")
+    header = f"{'backend':<8} {'episodes/s':>11} {'vs pool N':>10} {'paired':>7}"
+    print(f"{header} {'batch overhead ms':>18}")
     for name in backends:
         best = max(rates[name])
-        pool = max(rates["pool " + name.split()[-1]]) if name != "inline" else best
-        ratio = f"{best / pool:.2f}" if name.startswith("dask") else ""
+        ratio = paired = ""
+        if name.startswith("dask"):
+            pool = rates["pool " + name.split()[-1]]
+            ratio = f"{best / max(pool):.2f}"
+            pairs = zip(rates[name], pool, strict=True)
+            paired = f"{statistics.median(d / p for d, p in pairs):.2f}"
         over = statistics.median(overheads[name]) * 1000
-        print(f"{name:<8} {best:>11.0f} {ratio:>10} {over:>18.1f}")
-    print(f"dask 2: {statistics.median(per_task) * 1000:.2f} ms more per task (100 tasks vs 4)")
+        print(f"{name:<8} {best:>11.0f} {ratio:>10} {paired:>7} {over:>18.1f}")
+    print(f"dask 2: {statistics.median(per_task) * 1000:.2f} ms more per chunk (100 vs 4)")
 
 
 if __name__ == "__main__":

@@ -544,7 +544,6 @@ class DaskBackend:
     #: Chunks in flight per player: the next one waits on the worker while one plays, so the
     #: round trip between them is hidden (bench/cluster_scaling.py).
     PIPELINE = 2
-    SEPARATE_THREAD = True
 
     def __init__(
         self,
@@ -674,7 +673,7 @@ class DaskBackend:
                         actor=key,
                         function="play",
                         args=[kind, pickle.dumps(chunks[i], protocol=pickle.HIGHEST_PROTOCOL)],
-                        kwargs={} if self.SEPARATE_THREAD else {"separate_thread": False},
+                        kwargs={},
                     )
                     if not isinstance(reply, dict) or reply.get("status") != "OK":
                         raise _Lost(f"a Player replied {str(reply)[:200]}")
