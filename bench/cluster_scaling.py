@@ -16,12 +16,12 @@ candidate, as in a run).  Backends, measured in turn on the same batches:
   records, rebuilt and checked here).
 
 Figures: episodes per second of wall time (the best of ``--reps``); the ratio of Dask to the
-pool of as many workers, of the best batches and the median of the ratios batch by batch (the
-two are measured one after the other on the same trees, so the median pairs batches that ran
-under about the same load of the machine); and the **per-batch overhead**: the wall time of a
-batch of 2N empty-tree episodes on one tiny level (the work is about 0.1 ms), i.e. what a
-batch costs beyond its episodes; and what one more chunk (a call to a worker) adds to a batch
-(100 one-episode chunks against 4).  Start-up (pool, cluster) is left out.
+pool of as many workers, of the best batches and the median of the ratios batch by batch
+(the two are measured one right after the other on the same trees, in turn first, so the
+median pairs batches that ran under about the same load of the machine); and the **per-batch
+overhead**: the wall time of a batch of 2N empty-tree episodes on one tiny level (the work is
+about 0.1 ms), i.e. what a batch costs beyond its episodes; and what one more chunk (a call to
+a worker) adds to a batch (100 one-episode chunks against 4).  Start-up (pool, cluster) is left out.
 
     python bench/cluster_scaling.py [--batch 150] [--reps 3] [--quick]
 """
@@ -110,7 +110,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="a short run (make bench)")
     args = parser.parse_args()
     if args.quick:
-        args.batch, args.levels, args.reps = 20, 12, 8
+        args.batch, args.levels, args.reps = 20, 12, 20
     levels = level_set(args.levels)
     task = PlatformerTask(levels)
     _ = task.levels
@@ -135,9 +135,14 @@ def main() -> None:
         overheads: dict[str, list[float]] = {name: [] for name in backends}
         reference = None
         try:
+            # Each Dask backend right beside its pool, which goes first on every other batch:
+            # the load of the shared machine drifts, and a pair sees about the same.
+            order = ["inline", "pool 1", "dask 1", "pool 2", "dask 2"]
             for rep, trees in enumerate(batches):
                 jobs = [(t, level, None) for t in trees for level in range(len(levels))]
-                for name, (backend, small, workers) in backends.items():
+                turn = order if rep % 2 else [order[0], *order[:0:-1]]
+                for name in turn:
+                    backend, small, workers = backends[name]
                     start = time.perf_counter()
                     results = backend.map("run", jobs)
                     seconds = time.perf_counter() - start
