@@ -8,11 +8,12 @@ batch to the workers of a ``distributed.Client`` instead:
 * the task (the level set) is **scattered once** to every worker (``broadcast=True``; a worker
   that joins later fetches it from a peer) and held there by a :class:`Player`, a Dask *actor*
   (one per worker), so a batch ships only the candidate trees;
-* a batch is cut into about ``tasks_per_worker`` chunks per worker thread, and the client
+* a batch is cut into about ``tasks_per_worker`` (2) chunks per worker thread, and the client
   **calls the players directly** (client -> worker -> client, no scheduler, no task graph:
-  a Dask task per chunk cost 20-40 ms a batch, bench/README.md), each player taking the next
-  chunk as it returns one, with :attr:`DaskBackend.PIPELINE` calls in flight so that the round
-  trip is hidden behind the chunk being played;
+  a Dask task per chunk cost 20-40 ms a batch, bench/README.md), from its own event loop on
+  the calling thread, each chunk as one pickle; :attr:`DaskBackend.PIPELINE` (2) calls are in
+  flight per player, so that the next chunk waits on the worker while one plays, and a player
+  takes the next chunk as it returns one;
 * results come back as **plain records** (a JSON text of numbers, strings, lists) and are
   rebuilt into :class:`~.fitness.Outcome` / :class:`~.fitness.Trace` here, with every type
   checked; a worker's exception comes back as a message, not as a pickled object;
@@ -550,13 +551,15 @@ class DaskBackend:
         cluster: Cluster,
         task: Task,
         *,
-        tasks_per_worker: int = 4,
+        tasks_per_worker: int = 2,
         on_submit: Callable[[int, list[Any]], None] | None = None,
     ) -> None:
         self.cluster = cluster
         self.task = shippable(task)
-        #: Chunks a batch is cut into per worker thread (players take the next chunk as they
-        #: finish one, so more chunks balance unequal workers, at a round trip each).
+        #: Chunks a batch is cut into per worker thread.  More would balance unequal workers
+        #: better (a player takes the next chunk as it returns one) but cost a message each:
+        #: on small batches, 4 a worker gave 0.90 of the pool's throughput, 2 gave 1.05-1.30
+        #: (bench/README.md, issue 15).
         self.tasks_per_worker = max(1, int(tasks_per_worker))
         self.token = uuid.uuid4().hex
         self.batches = 0
