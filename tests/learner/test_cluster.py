@@ -192,6 +192,9 @@ def test_a_lost_batch_is_submitted_again(shared, monkeypatch):
             shared.client.cancel(futures, force=True)
 
     backend.on_submit = cancel_all
+    # More chunks than are in flight at once: the calls sent after the cancel find no player
+    # (those already on a worker are played by the actor they found there).
+    backend.tasks_per_worker = 4
     jobs = [(t, lv, None) for t in TREES for lv in range(len(MAPS))]
     results = backend.map("run", jobs)
     assert backend.resubmitted > 0
