@@ -52,6 +52,9 @@ class Program:
     #: The root tree with every reference expanded in place: (nodes, stateful nodes, depth).
     #: Ticking costs up to ``nodes`` leaf calls; the compiler sizes its stacks by ``depth``.
     expanded: tuple[int, int, int] = (0, 0, 0)
+    #: For each tree the root reaches: (nodes, stateful nodes, depth) with its references
+    #: expanded, and the nodes one instance of it compiles to (trees without state once).
+    sizes: dict[str, tuple[int, int, int, int]] = field(default_factory=dict)
 
     #: bodies of parameterised trees with a reference's arguments bound, by reference
     bound: dict[tuple, ast.Node] = field(default_factory=dict, repr=False)
@@ -297,8 +300,9 @@ class _Checker:
         recursive = len(self.diagnostics)
         self.check_recursion(references)
         expanded = (0, 0, 0)
+        sizes: dict[str, tuple[int, int, int, int]] = {}
         if len(self.diagnostics) == recursive:  # a recursive reference expands forever
-            expanded = self.check_expansion(root, references)
+            expanded, sizes = self.check_expansion(root, references)
         reachable = self.reachable(root.name, references)
         if tree_name is None:
             for tree in self.module.trees:
@@ -321,6 +325,7 @@ class _Checker:
                 dict(self.tree_module),
                 {key: kind for key, (kind, _, _) in self.keys.items()},
                 expanded=expanded,
+                sizes=sizes,
             )
         return Report(self.diagnostics, program, self.kinds)
 
@@ -603,12 +608,21 @@ class _Checker:
 
     def check_expansion(
         self, root: ast.TreeDef, references: dict[str, list[tuple[str, ast.Leaf]]]
-    ) -> tuple[int, int, int]:
-        """The size of the root with references expanded, and an error when it is out of all
-        proportion to the source (``tree t_i: sequence(t_{i+1}, t_{i+1})`` doubles per line: 500
-        bytes would tick millions of leaves per tick).  Trees are measured once each, in
-        post-order over the reference graph (acyclic: check_recursion ran), so this is linear."""
-        measured: dict[str, tuple[int, int, int]] = {}
+    ) -> tuple[tuple[int, int, int], dict[str, tuple[int, int, int, int]]]:
+        """The size of the root with references expanded, and an error when what it compiles to
+        is out of all proportion to the source.
+
+        A tree without state is compiled once and called from every use, so a reference to it
+        costs one node however big it is: ``tree t_i: sequence(t_{i+1}, t_{i+1})`` over 25
+        lines compiles to 25 small functions.  A tree with state is an instance of its own at
+        every use (its ``sequence*``, ``repeat``, ... keep their own state, as in
+        BehaviorTree.CPP), so its nodes are counted at every use: ``sequence*`` doubling per
+        line is refused.  Trees are measured once each, in post-order over the reference graph
+        (acyclic: check_recursion ran), so this is linear.
+
+        Returns the root's (nodes, stateful nodes, depth) with every reference expanded, and
+        for each tree reached (the same, and the nodes one instance of it compiles to)."""
+        measured: dict[str, tuple[int, int, int, int]] = {}
         order: list[str] = []
         seen = {root.name}
         stack = [(root.name, iter(references.get(root.name, ())))]
@@ -624,44 +638,53 @@ class _Checker:
                 seen.add(target)
                 stack.append((target, iter(references.get(target, ()))))
         source = 0
+        compiled = 0  # the nodes of the generated code: shared trees once, instances each time
         for name in order:
             body = self.trees[name].body
-            nodes = stateful = 0
+            nodes = stateful = instance = 0
             deepest = 0
             todo = [(body, 1)]
             while todo:
                 node, d = todo.pop()
                 source += 1
                 if isinstance(node, ast.Leaf) and node.name in measured:
-                    n, s, sub_depth = measured[node.name]
+                    n, s, sub_depth, sub_instance = measured[node.name]
                     nodes, stateful = nodes + n, stateful + s
+                    instance += sub_instance if s else 1
                     deepest = max(deepest, d + sub_depth)  # entering a tree is a level
                     continue
                 nodes += 1
+                instance += 1
                 deepest = max(deepest, d)
                 if _stateful_node(node, self.entries):
                     stateful += 1
                 todo.extend((c, d + 1) for c in node.children)
-            measured[name] = (nodes, stateful, deepest)
-        nodes, stateful, deepest = measured[root.name]
+            measured[name] = (nodes, stateful, deepest, instance)
+            if not stateful or name == root.name:
+                compiled += instance
+        nodes, stateful, deepest, _ = measured[root.name]
         node_limit = max(EXPANSION_FACTOR * source, EXPANDED_NODES)
         state_limit = max(STATEFUL_FACTOR * source, EXPANDED_STATEFUL)
         problem = None
-        if nodes > node_limit:
-            problem = f"{nodes:,} nodes (at most {node_limit:,} for a source of {source:,})"
-        elif stateful > state_limit:
+        if stateful > state_limit:
             problem = (
                 f"{stateful:,} nodes with state, each an instance of its own "
                 f"(at most {state_limit:,} for a source of {source:,})"
             )
+        elif compiled > node_limit:
+            problem = (
+                f"{compiled:,} nodes to compile, trees with state counted at every use "
+                f"(at most {node_limit:,} for a source of {source:,})"
+            )
         if problem is not None:
             self.report(
-                f"tree '{root.name}' expands to {problem}: references to trees are expanded "
-                "at every use; share less, or write the repetition as repeat(n)",
+                f"tree '{root.name}' expands to {problem}: a tree with state (sequence*, "
+                "repeat, ...) is an instance of its own at every use; share less, or write the "
+                "repetition as repeat(n)",
                 root,
                 self.module,
             )
-        return measured[root.name]
+        return (nodes, stateful, deepest), measured
 
     @staticmethod
     def reachable(root: str, references: dict[str, list[tuple[str, ast.Leaf]]]) -> set[str]:

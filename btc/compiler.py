@@ -22,6 +22,11 @@ and 100,000 nodes wide compile and tick.  Leaf functions are reached through gen
 identifiers (``_L3``), never through their names, and literal arguments are written with
 ``repr`` after the checker has typed them, so nothing in a ``.bt`` file can inject code.
 
+A referenced tree without state is compiled once, as a function called from every use (only a
+small one is copied into a boolean expression), so sharing a tree exponentially often costs
+code linear in the source; a tree with state is an instance of its own at every use, which the
+checker bounds (btc.checker, ``check_expansion``).
+
 Stateful nodes (``sequence*``, ``fallback*``, ``repeat``, ``retry``, vocabulary decorators,
 stateful actions) keep per-instance state and are reached through functions or runner objects
 of their own (btc.runtime); a parent that stops ticking a RUNNING child halts it with the
@@ -32,6 +37,7 @@ code at all, so plain-function trees tick as fast as before lifecycles existed.
 from __future__ import annotations
 
 import builtins
+import functools
 import itertools
 import linecache
 import re
@@ -67,6 +73,13 @@ MAX_EXPR_DEPTH = 24
 DEEP_TICK = 150
 #: Most leaves in one inline boolean expression.
 MAX_EXPR_LEAVES = 4000
+#: Most nodes (references expanded) of a referenced tree copied into a boolean expression at
+#: each use; a bigger one is called, so that a tree shared exponentially (``tree t_i:
+#: sequence(t_{i+1}, t_{i+1})``) compiles to one small function per tree (issue 13).
+INLINE_TREE_NODES = 64
+#: Most lines of halting copied where a reactive node stops at a child; past that the halts of
+#: the later children are chained through functions (issue 13: quadratic code).
+HALT_LINES = 8
 #: Children past which a sequence or fallback ticks runs of plain actions in a loop over a
 #: table built at compile time instead of one ``if`` block each (issue 13: 100,000 unrolled
 #: children made 300,000 lines and 22 s of CPython compiling).  Trees this wide are not hand
@@ -106,6 +119,10 @@ ASSIGN = {st: Code([f"s = {name}"]) for st, name in _STATUS_NAME.items()}
 
 def _indent(lines: Iterable[str]) -> list[str]:
     return ["    " + line for line in lines]
+
+
+def _indent2(lines: Iterable[str]) -> list[str]:
+    return ["        " + line for line in lines]
 
 
 def _body(code: Code) -> list[str]:
@@ -273,6 +290,9 @@ class _Generator:
             if kind == "condition":
                 return self.call(node)
             if kind == "tree":
+                size = self.program.sizes.get(node.name)
+                if size is not None and size[0] > INLINE_TREE_NODES:
+                    return None  # called: the tree's function is shared by every use
                 self.modules.append(self.program.module_of(node.name))
                 try:
                     return self._bool_expr(self.program.body_of(node), depth + 1, leaves)
@@ -481,9 +501,10 @@ class _Generator:
             p = prepared[i]
             if p and p[1]:
                 acc = p[1] + acc
-                if wide:
-                    # One function per stateful child, halting it and calling the next one's:
-                    # copies of every later halt at every child would be quadratic.
+                if wide or len(acc) > HALT_LINES:
+                    # A function halting some children and calling the next one's: copies of
+                    # every later halt at every child would be quadratic (a fallback of 200
+                    # sequence* made 11 MB of code; wide nodes chain at every stateful child).
                     name = f"_n{next(self.counter)}_halt"
                     self.define(name, lambda lines=acc: list(lines))
                     acc = [f"{name}(ctx)"]
@@ -894,107 +915,168 @@ class _Generator:
 
 
 class _TracedGenerator(_Generator):
-    """The code of a traced tree (``btc.compile(..., trace=True)``): one function per node,
-    each recording its status under its node id (``_rec``) and each halted stateful leaf or
-    decorator (``_halted``); the same rules as the fast code and the interpreter, written as
-    plainly as the interpreter (tests compare all three)."""
+    """The code of a traced tree (``btc.compile(..., trace=True)``): the same rules as the fast
+    code and the interpreter, written as plainly as the interpreter (tests compare all three),
+    recording each node's status under its node id (``_rec``) and each halted stateful leaf or
+    decorator (``_halted``).
+
+    Each control node and decorator is a function; leaves are ticked inline in their parent's
+    function, and every status is recorded where it is known (one line), so the code is a few
+    lines per node (bench/README.md, "The traced compiler").  A referenced tree without state
+    is one function called from every use, recording under the referenced tree's name as the
+    interpreter does (btc.interpreter); a tree with state is an instance of its own per use."""
 
     def __init__(self, program: Program) -> None:
         super().__init__(program, inline=False)
+        #: (tree name, body) of a referenced tree without state -> its function
+        self.shared: dict[tuple[str, int], str] = {}
 
     def generate(self) -> str:
         root = self.program.root
-        fn, halt = self.node_fn(root.body, root.name, ())
+        fn, halt = self.function(root.body, root.name, ())
         self.define(
             "_tick",
             lambda: ["try:", f"    return {fn}(ctx)", "except _Exc as e:", "    _fail(e)"],
         )
-        self.define("_halt", lambda: [f"{halt}(ctx)"] if halt else ["return None"])
+        self.define("_halt", lambda: halt or ["return None"])
         header = ["# Generated by btc (traced) from " + repr(self.program.module.filename)]
         return "\n".join(header + [line for fn in self.functions for line in fn]) + "\n"
 
-    def node_fn(self, node: ast.Node, tree: str, path: tuple) -> tuple[str, str | None]:
-        """(name of the function ticking ``node``, name of the function halting it or None)."""
-        name = f"_n{next(self.counter)}"
-        node_id = f"{tree}:{'.'.join(map(str, path))}"
-        lines, halt = self.node_body(node, tree, path, node_id)
-        self.define(f"{name}_body", lambda: lines)
-        self.define(name, lambda: [f"s = {name}_body(ctx)", f"_rec[{node_id!r}] = s", "return s"])
-        return name, self.halt_function(name, halt)
-
-    def children_fns(self, node, tree, path):
-        return [self.node_fn(c, tree, (*path, i)) for i, c in enumerate(node.children)]
+    @staticmethod
+    def node_id(tree: str, path: tuple) -> str:
+        return f"{tree}:{'.'.join(map(str, path))}"
 
     @staticmethod
-    def halts(fns) -> list[str]:
-        return [f"{h}(ctx)" for _, h in fns if h]
+    def ret(node_id: str, value: str) -> list[str]:
+        """Record ``value`` (a status) as the node's and return it."""
+        return [f"_rec[{node_id!r}] = {value}", f"return {value}"]
 
-    def node_body(self, node, tree, path, node_id) -> tuple[list[str], list[str]]:
+    def function(self, node: ast.Node, tree: str, path: tuple) -> tuple[str, list[str]]:
+        """(name of a function ticking ``node`` and returning its status, lines halting it)."""
+        name = f"_n{next(self.counter)}"
         if isinstance(node, ast.Leaf):
-            kind = self.kind(node)
-            if kind == "tree":
+            lines, halt = self.child(node, tree, path)
+            self.define(name, lambda: [*lines, "return s"])
+            return name, halt
+        halts: list[list[str]] = []
+
+        def body() -> list[str]:
+            lines, halt = self.node_body(node, tree, path, self.node_id(tree, path))
+            halts.append(halt)
+            return lines
+
+        self.define(name, body)
+        halt_name = self.halt_function(name, halts[0])
+        return name, [f"{halt_name}(ctx)"] if halt_name else []
+
+    def child(self, node: ast.Node, tree: str, path: tuple) -> tuple[list[str], list[str]]:
+        """(lines that tick ``node``, leave its status in ``s`` and record it, lines halting
+        it).  Leaves are inline; other nodes are calls of their function."""
+        node_id = self.node_id(tree, path)
+        record = f"_rec[{node_id!r}] = s"
+        if not isinstance(node, ast.Leaf):
+            fn, halt = self.function(node, tree, path)
+            return [f"s = {fn}(ctx)"], halt
+        kind = self.kind(node)
+        if kind == "tree":
+            body = self.program.body_of(node)
+            key = (node.name, id(body))
+            fn = self.shared.get(key)
+            halt: list[str] = []
+            if fn is None:
                 self.modules.append(self.program.module_of(node.name))
                 try:
-                    fn, halt = self.node_fn(self.program.body_of(node), node.name, ())
+                    fn, halt = self.function(body, node.name, ())
                 finally:
                     self.modules.pop()
-                return [f"return {fn}(ctx)"], [f"{halt}(ctx)"] if halt else []
-            entry = self.program.entries[node.name]
-            args = self.args_text(node)
-            if entry.stateful:
-                place = self.place(node)
-                runner = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
-                halt = [f"if {runner}.halt(ctx):", f"    _halted.append({node_id!r})"]
-                return [f"return {runner}(ctx{args})"], halt
-            call = self.call(node)
-            d = self.describe(node)
-            if kind == "condition":
-                return [
-                    f"v = {call}",
-                    f"if v.__class__ is _Status: _bad(v, {d})",
-                    "return SUCCESS if v else FAILURE",
-                ], []
-            return [f"s = {call}", f"return s if s.__class__ is _Status else _bad(s, {d})"], []
+                if not self.stateful(body):  # nothing to keep per use: one function for all
+                    self.shared[key] = fn
+                    self.keep.append(body)
+            return [f"s = {fn}(ctx)", record], halt
+        entry = self.program.entries[node.name]
+        args = self.args_text(node)
+        if entry.stateful:
+            place = self.place(node)
+            runner = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
+            halt = [f"if {runner}.halt(ctx):", f"    _halted.append({node_id!r})"]
+            return [f"s = {runner}(ctx{args})", record], halt
+        call = self.call(node)
+        d = self.describe(node)
+        if kind == "condition":
+            return [
+                f"v = {call}",
+                f"if v.__class__ is _Status: _bad(v, {d})",
+                "s = SUCCESS if v else FAILURE",
+                record,
+            ], []
+        return [f"s = {call}", f"if s.__class__ is not _Status: _bad(s, {d})", record], []
+
+    def children(self, node, tree, path) -> list[tuple[list[str], list[str]]]:
+        return [self.child(c, tree, (*path, i)) for i, c in enumerate(node.children)]
+
+    @staticmethod
+    def halts(kids) -> list[str]:
+        return [line for _, h in kids for line in h]
+
+    def halts_after(self, kids) -> list[list[str]]:
+        """For each child, the lines halting the children after it; chained through functions
+        past HALT_LINES, so that a node of many stateful children is not quadratic."""
+        out: list[list[str]] = [[] for _ in kids]
+        acc: list[str] = []
+        for i in range(len(kids) - 1, -1, -1):
+            out[i] = acc
+            if kids[i][1]:
+                acc = kids[i][1] + acc
+                if len(acc) > HALT_LINES:
+                    name = f"_n{next(self.counter)}_halt"
+                    self.define(name, lambda lines=acc: list(lines))
+                    acc = [f"{name}(ctx)"]
+        return out
+
+    def node_body(self, node, tree, path, node_id) -> tuple[list[str], list[str]]:
+        """(body of the function ticking a control node or decorator, lines halting it)."""
+        ret = functools.partial(self.ret, node_id)
         if isinstance(node, ast.Sequence | ast.Fallback):
             go = "SUCCESS" if isinstance(node, ast.Sequence) else "FAILURE"
-            fns = self.children_fns(node, tree, path)
+            kids = self.children(node, tree, path)
             lines: list[str] = []
             if not node.memory:
-                for i, (fn, _) in enumerate(fns):
-                    lines += [f"s = {fn}(ctx)", f"if s is not {go}:"]
-                    lines += _indent(self.halts(fns[i + 1 :]) + ["return s"])
-                return lines + [f"return {go}"], self.halts(fns)
+                later = self.halts_after(kids)
+                for i, (tick, _) in enumerate(kids):
+                    lines += [*tick, f"if s is not {go}:"]
+                    lines += _indent(later[i] + ret("s"))
+                return lines + ret(go), self.halts(kids)
             k = self.slot()
             lines = [f"i = _pos[{k}]"]
-            for j, (fn, _) in enumerate(fns):
+            for j, (tick, _) in enumerate(kids):
                 lines += [
                     f"if i <= {j}:",
-                    f"    s = {fn}(ctx)",
+                    *_indent(tick),
                     "    if s is RUNNING:",
                     f"        _pos[{k}] = {j}",
-                    "        return s",
+                    *_indent2(ret("s")),
                     f"    if s is not {go}:",
                     f"        _pos[{k}] = 0",
-                    "        return s",
+                    *_indent2(ret("s")),
                 ]
-            return lines + [f"_pos[{k}] = 0", f"return {go}"], self.halts(fns) + [f"_pos[{k}] = 0"]
+            return lines + [f"_pos[{k}] = 0", *ret(go)], self.halts(kids) + [f"_pos[{k}] = 0"]
         if isinstance(node, ast.Parallel) and node.memory:
-            fns = self.children_fns(node, tree, path)
-            n, m = len(fns), node.threshold
+            kids = self.children(node, tree, path)
+            n, m = len(kids), node.threshold
             k = self.slot()
             self.slot()
             self.slot()
             zero = f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0"
             halt_running = [f"d = _pos[{k}]"]
-            for i, (_, h) in enumerate(fns):
+            for i, (_, h) in enumerate(kids):
                 if h:
-                    halt_running += [f"if not d & {1 << i}:", f"    {h}(ctx)"]
+                    halt_running += [f"if not d & {1 << i}:", *_indent(h)]
             lines = []
-            for i, (fn, _) in enumerate(fns):
+            for i, (tick, _) in enumerate(kids):
                 bit = 1 << i
                 lines += [
                     f"if not _pos[{k}] & {bit}:",
-                    f"    s = {fn}(ctx)",
+                    *_indent(tick),
                     "    if s is SUCCESS:",
                     f"        _pos[{k}] |= {bit}",
                     f"        _pos[{k + 1}] += 1",
@@ -1006,29 +1088,31 @@ class _TracedGenerator(_Generator):
                     " else RUNNING",
                     "if s is not RUNNING:",
                     *_indent(halt_running[:1] + [zero] + halt_running[1:]),
-                    "    return s",
+                    *_indent(ret("s")),
                 ]
-            return lines + ["return RUNNING"], halt_running + [zero]
+            return lines + ret("RUNNING"), halt_running + [zero]
         if isinstance(node, ast.Parallel):
-            fns = self.children_fns(node, tree, path)
-            n, m = len(fns), node.threshold
+            kids = self.children(node, tree, path)
+            n, m = len(kids), node.threshold
             lines = ["ok = 0", "ko = 0"]
-            for fn, _ in fns:
-                lines += [f"s = {fn}(ctx)", "if s is SUCCESS:", "    ok += 1"]
+            for tick, _ in kids:
+                lines += [*tick, "if s is SUCCESS:", "    ok += 1"]
                 lines += ["elif s is FAILURE:", "    ko += 1"]
             lines += [f"s = SUCCESS if ok >= {m} else FAILURE if ko > {n - m} else RUNNING"]
-            halt = self.halts(fns)
+            halt = self.halts(kids)
             if halt:
                 lines += ["if s is not RUNNING:"] + _indent(halt)
-            return lines + ["return s"], halt
+            return lines + ret("s"), halt
         assert isinstance(node, ast.Decorator)
-        ((fn, child_halt),) = self.children_fns(node, tree, path)
-        halt = [f"{child_halt}(ctx)"] if child_halt else []
+        ((tick, child_halt),) = self.children(node, tree, path)
+        halt = list(child_halt)
         if node.name in ("not", "force_success", "force_failure"):
-            lines = [f"s = {fn}(ctx)", "if s is RUNNING:", "    return s"]
+            lines = [*tick, "if s is not RUNNING:"]
             if node.name == "not":
-                return lines + ["return FAILURE if s is SUCCESS else SUCCESS"], halt
-            return lines + ["return " + node.name.split("_")[1].upper()], halt
+                lines.append("    s = FAILURE if s is SUCCESS else SUCCESS")
+            else:
+                lines.append("    s = " + node.name.split("_")[1].upper())
+            return lines + ret("s"), halt
         if node.name in ("repeat*", "retry*"):
             k = self.slot()
             self.slot()
@@ -1037,36 +1121,36 @@ class _TracedGenerator(_Generator):
             lines = [
                 "while True:",
                 f"    w = _pos[{k + 1}]",
-                f"    s = {fn}(ctx)",
+                *_indent(tick),
                 "    if s is RUNNING:",
                 f"        _pos[{k + 1}] = 1",
-                "        return s",
+                *_indent2(ret("s")),
                 f"    _pos[{k + 1}] = 0",
                 f"    if s is {lose}:",
                 f"        _pos[{k}] = 0",
-                "        return s",
+                *_indent2(ret("s")),
                 f"    _pos[{k}] += 1",
                 f"    if {limit} != -1 and _pos[{k}] >= {limit}:",
                 f"        _pos[{k}] = 0",
-                f"        return {win}",
+                *_indent2(ret(win)),
                 "    if not w:",
-                "        return RUNNING",
+                *_indent2(ret("RUNNING")),
             ]
             return lines, halt + [f"_pos[{k}] = _pos[{k + 1}] = 0"]
         if node.name in ("repeat", "retry"):
             k = self.slot()
             win, lose = ("SUCCESS", "FAILURE") if node.name == "repeat" else ("FAILURE", "SUCCESS")
             lines = [
-                f"s = {fn}(ctx)",
+                *tick,
                 f"if s is {win}:",
                 f"    _pos[{k}] += 1",
                 f"    if _pos[{k}] >= {node.args[0]}:",
                 f"        _pos[{k}] = 0",
-                f"        return {win}",
-                "    return RUNNING",
+                *_indent2(ret(win)),
+                *_indent(ret("RUNNING")),
                 f"if s is {lose}:",
                 f"    _pos[{k}] = 0",
-                "return s",
+                *ret("s"),
             ]
             return lines, halt + [f"_pos[{k}] = 0"]
         entry = self.program.entries[node.name]
@@ -1076,12 +1160,18 @@ class _TracedGenerator(_Generator):
         else:
             runner = self.runner("D", lambda f=entry.function: FunctionDecoratorRunner(f, place))
         args = self.args_text(node)
-        lines = [f"s = {runner}(ctx, lambda: {fn}(ctx){args})"]
+        # The child is ticked from inside the decorator: a function of its own.
+        if len(tick) == 1 and tick[0].startswith("s = _n"):
+            child_fn = tick[0][4:-5]  # a control node's function, which records itself
+        else:
+            child_fn = f"_n{next(self.counter)}"
+            self.define(child_fn, lambda: [*tick, "return s"])
+        lines = [f"s = {runner}(ctx, lambda: {child_fn}(ctx){args})"]
         if halt:
             lines += ["if s is not RUNNING:"] + _indent(halt)
         own = [f"if {runner}.active:"] + _indent(halt)
         own += [f"    if {runner}.halt(ctx):", f"        _halted.append({node_id!r})"]
-        return lines + ["return s"], own
+        return lines + ret("s"), own
 
 
 class Blueprint:

@@ -265,6 +265,63 @@ def test_traced_compiled_tree_records_what_the_interpreter_records(node, seed, c
     assert trees[1].last_statuses == trees[2].last_statuses
 
 
+def shared_module(body, sub, leafy, control):
+    """``main`` uses ``sub`` twice and ``sub`` uses ``leafy`` twice: shared references."""
+    make = ast.Sequence if control == "sequence" else ast.Fallback
+    return ast.Module(
+        (),
+        (
+            ast.TreeDef("main", make([body, L("sub"), L("c", (1,)), L("sub")])),
+            ast.TreeDef("sub", make([L("leafy"), sub, L("leafy")], memory=control == "fallback")),
+            ast.TreeDef("leafy", leafy),
+        ),
+    )
+
+
+@settings(max_examples=60)
+@given(
+    nodes(),
+    nodes(),
+    nodes(memory=False, stateful=False, max_leaves=6),
+    st.sampled_from(["sequence", "fallback"]),
+    st.integers(0, 2**32 - 1),
+    st.integers(0, 12),
+)
+def test_shared_references_record_and_tick_as_the_interpreter_does(
+    body, sub, leafy, control, seed, cut
+):
+    # leafy has no state: compiled once and called from its four uses, recording under its
+    # own name; sub may have state (an instance per use).
+    module = shared_module(body, sub, leafy, control)
+    trees = prepared(
+        compile(module, [vocab]), compile(module, [vocab], trace=True), Interpreter(module, [vocab])
+    )
+    records: list[list] = [[], []]
+    trees[1].observe(records[0].append)
+    trees[2].observe(records[1].append)
+    for i, ctx in enumerate(contexts(seed, 14)):
+        if i == cut:
+            logs = []
+            for tree in trees:
+                halt_ctx = Ctx([], [])
+                tree.halt(halt_ctx)
+                logs.append(halt_ctx.log)
+            assert logs[0] == logs[1] == logs[2]
+        tick_all(trees, ctx.conditions, ctx.actions)
+    assert records[0] == records[1]
+
+
+def test_a_shared_tree_without_state_is_one_function_in_traced_code():
+    module = shared_module(
+        L("c", (0,)), L("a", (0,)), ast.Sequence([L("c", (2,)), L("a", (3,))]), "sequence"
+    )
+    source = compile(module, [vocab], trace=True).source
+    assert source.count("_rec['leafy:0'] = s") == 1  # sub has no state either: shared too
+    tree = compile(module, [vocab], trace=True)
+    tree.tick(Ctx([True, True, True, True], [SUCCESS] * 4))
+    assert {"leafy:", "leafy:0", "leafy:1", "sub:0", "main:1"} <= set(tree.last_statuses)
+
+
 def test_records_name_every_node_ticked_and_every_halt():
     node = ast.Fallback([L("c", (0,)), ast.Sequence([L("a", (1,)), W[0]], memory=True)])
     tree = compile(node, [vocab], trace=True)

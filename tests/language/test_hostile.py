@@ -313,10 +313,9 @@ def test_a_long_chain_of_references_checks_and_compiles():
     assert status is SUCCESS
 
 
-@pytest.mark.parametrize("control", ["sequence", "sequence*"])
-def test_exponential_expansion_is_a_check_error(capsys, tmp_path, control):
+def test_exponential_expansion_of_state_is_a_check_error(capsys, tmp_path):
     path = tmp_path / "dup.bt"
-    path.write_text(doubling(16, control))
+    path.write_text(doubling(16, "sequence*"))
     assert len(path.read_bytes()) < 600
     code, _, err = run(capsys, "check", str(path))
     assert code == 1 and "expands to" in err, err
@@ -324,6 +323,30 @@ def test_exponential_expansion_is_a_check_error(capsys, tmp_path, control):
     level.write_text(MAP)
     code, _, err = run(capsys, "run", str(path), str(level), "--max-ticks", "2")
     assert code == 2 and "expands to" in err, err
+
+
+@pytest.mark.parametrize("trace", [False, True])
+def test_exponential_sharing_without_state_compiles_once(capsys, tmp_path, trace):
+    # 2^25 leaves expanded; each tree is one function, so the code is linear in the source.
+    import btc
+
+    source = doubling(25, "fallback")
+    assert len(source) < 1_000
+    tree, status = tick(source)
+    from btc.status import SUCCESS
+
+    assert status is SUCCESS and tree.blackboard is not None
+    traced = btc.compile(source, trace=trace)
+    assert len(traced.source) < 20_000, len(traced.source)
+    path = tmp_path / "dup.bt"
+    path.write_text(source)
+    code, _, err = run(capsys, "check", str(path))
+    assert code == 0, err
+    level = tmp_path / "l.yaml"
+    level.write_text(MAP)
+    args = ["run", str(path), str(level), "--max-ticks", "2"] + (["--trace"] if trace else [])
+    code, _, err = run(capsys, *args)
+    assert code == 0, err
 
 
 def test_modest_sharing_is_allowed():
