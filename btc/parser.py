@@ -26,10 +26,12 @@ import os
 import re
 import threading
 from collections.abc import Iterator
+from typing import Any
 
 from lark import Lark, Token, Transformer
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 from lark.indenter import Indenter
+from lark.lexer import BasicLexer, LexerState
 
 from btc.ast import (
     Comment,
@@ -153,6 +155,77 @@ class BTIndenter(Indenter):
             yield Token(self.DEDENT_type, indent, line=line, column=column)
         if width != levels[-1]:
             raise _Error("unindent does not match any outer indentation level", line, column)
+
+
+class _Lexer(BasicLexer):
+    """lark's basic lexer with its inner loop written out (issue 13: lexing was half of parsing
+    a 100,000-node file).  The same terminals in the same order, the same keyword and comment
+    callbacks, the same token positions; at a character no terminal matches it hands over to
+    lark's own loop, which raises the error it always raised."""
+
+    __future_interface__ = 2  # lex(state, parser_state), as lark's own lexers
+    _fast: Any = None
+
+    def _compile_fast(self) -> Any:
+        scanner = self.scanner  # also builds self.callback (keywords, comments)
+        try:
+            pattern = "|".join(f"(?P<{t.name}>{t.pattern.to_regexp()})" for t in scanner.terminals)
+            regex = self.re.compile(pattern, self.g_regex_flags)
+        except (AssertionError, OverflowError, self.re.error):  # too many groups: lark's loop
+            return False
+        if self.use_bytes:
+            return False
+        return regex
+
+    def lex(self, state: LexerState, parser_state: Any) -> Iterator[Token]:
+        if self._fast is None:
+            self._fast = self._compile_fast()
+        regex = self._fast
+        if regex is False:
+            yield from super().lex(state, parser_state)
+            return
+        ignore, newline_types, callback = self.ignore_types, self.newline_types, self.callback
+        counter = state.line_ctr
+        text = state.text
+        if isinstance(text, str):  # lark < 1.3 hands the text itself
+            end = len(text)
+        else:
+            text, end = text.text, text.end
+        pos, line, line_start = counter.char_pos, counter.line, counter.line_start_pos
+        match = regex.match
+        new = str.__new__
+        while pos < end:
+            m = match(text, pos, end)
+            if m is None:
+                break
+            kind = m.lastgroup
+            value = m.group()
+            after = m.end()
+            token = new(Token, value)
+            token.type = kind
+            token.start_pos = pos
+            token.value = value
+            token.line = line
+            token.column = pos - line_start + 1
+            if kind in newline_types:
+                newlines = value.count("\n")
+                if newlines:
+                    line += newlines
+                    line_start = pos + value.rindex("\n") + 1
+            token.end_line = line
+            token.end_column = after - line_start + 1
+            token.end_pos = after
+            pos = after
+            handle = callback.get(kind)
+            if handle is not None:
+                token = handle(token)
+            if kind not in ignore:
+                state.last_token = token
+                yield token
+        counter.char_pos, counter.line, counter.line_start_pos = pos, line, line_start
+        counter.column = pos - line_start + 1
+        if pos < end:  # no terminal matches here: lark's loop raises its error
+            yield from super().lex(state, parser_state)
 
 
 def _at(kind: str, value: str, where: Token | None) -> Token:
@@ -408,7 +481,8 @@ def _lark() -> Lark:
         _parser = Lark(
             grammar,
             parser="lalr",
-            lexer="basic",  # the contextual lexer would read keywords as names where a name fits
+            # basic, not contextual: that would read keywords as names where a name fits
+            lexer=_Lexer,
             postlex=_indenter,
             transformer=_Builder(),
             start=["start", "expr_input"],

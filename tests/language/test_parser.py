@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given
+from strategies import modules
 
 from btc import BTSyntaxError
 from btc.ast import (
@@ -265,3 +267,65 @@ def test_hundred_thousand_node_file_parses():
     leaves = ", ".join(f"a{i}" for i in range(100_000))
     module = parse(f"tree t: sequence({leaves})\n")
     assert size(module.trees[0].body) == 100_001
+
+
+# -- the lexer -------------------------------------------------------------------------------
+
+
+def _lexed(lexer_class, text: str) -> list[tuple]:
+    """Every token of ``text`` with its whole position, from a lexer of btc's grammar."""
+    from lark.lexer import LexerState
+
+    from btc.parser import _lark
+
+    lexer = lexer_class(_lark().lexer_conf)
+    try:
+        from lark.utils import TextSlice
+
+        state = LexerState(TextSlice.cast_from(text))
+    except ImportError:  # lark < 1.3 lexes the text itself
+        state = LexerState(text)
+    fields = ("type", "value", "start_pos", "line", "column", "end_line", "end_column", "end_pos")
+    return [tuple(getattr(t, f) for f in fields) for t in lexer.lex(state, None)]
+
+
+_TRICKY = [
+    'tree main:\n    sequence*(a(1, -2.5e3, "x\\"y"), {k})  # note\n\n\n    b\n',
+    "import platformer\ntree t: fallback*(repeat*(2) x, retry(3) y, parallel*(1, z))\n",
+    "tree treex: selector(sequences, tree_, true, false, -0, 1.0, 1e5)\r\n  # c\r\n",
+    'tree t: say("ñ \\u00e9 \\t")\n#last',
+]
+
+
+@pytest.mark.parametrize("text", _TRICKY)
+def test_btc_lexer_gives_lark_tokens(text):
+    from lark.lexer import BasicLexer
+
+    from btc.parser import _Lexer
+
+    assert _lexed(_Lexer, text) == _lexed(BasicLexer, text)
+
+
+@given(modules())
+def test_btc_lexer_gives_lark_tokens_on_formatted_modules(module):
+    from lark.lexer import BasicLexer
+
+    from btc.formatter import format
+    from btc.parser import _Lexer
+
+    text = format(module)
+    assert _lexed(_Lexer, text) == _lexed(BasicLexer, text)
+
+
+def test_btc_lexer_stops_where_lark_stops_and_raises_its_error():
+    from lark.exceptions import UnexpectedCharacters
+    from lark.lexer import BasicLexer
+
+    from btc.parser import _Lexer
+
+    errors = []
+    for lexer_class in (_Lexer, BasicLexer):
+        with pytest.raises(UnexpectedCharacters) as info:
+            _lexed(lexer_class, "tree t: a(1)\ntree u: b('x')\n")
+        errors.append((info.value.line, info.value.column, info.value.char))
+    assert errors[0] == errors[1] == (2, 11, "'")
