@@ -1014,6 +1014,50 @@ class _TracedGenerator(_Generator):
     def children(self, node, tree, path) -> list[tuple[list[str], list[str]]]:
         return [self.child(c, tree, (*path, i)) for i, c in enumerate(node.children)]
 
+    def wide_children(self, node, tree, path) -> list[tuple[Any, list[str]]]:
+        """As :meth:`children` for a node of more than WIDE_CHILDREN children, except that a
+        run of at least WIDE_RUN plain leaves of one kind is ``(end of the run, [])`` at its
+        first child and ``([], [])`` at the others: it is ticked by :meth:`traced_loop`."""
+        children = node.children
+        kids: list[tuple[Any, list[str]]] = []
+        i = 0
+        while i < len(children):
+            kind = self.loopable(children[i])
+            j = i
+            if kind is not None:
+                while j < len(children) and self.loopable(children[j]) == kind:
+                    j += 1
+            if j - i >= WIDE_RUN:
+                kids.append((j, []))
+                kids += [([], [])] * (j - i - 1)
+                i = j
+            else:
+                kids.append(self.child(children[i], tree, (*path, i)))
+                i += 1
+        return kids
+
+    def traced_loop(self, children, tree, path, start, end, go) -> list[str]:
+        """Tick ``children[start:end]`` (plain leaves of one kind) in a loop over a table, each
+        status recorded under the leaf's id; the loop's body ends in ``if s is not go:``,
+        under which the caller puts what stopping does (as the fast code's wide loops)."""
+        table = []
+        for i in range(start, end):
+            leaf = children[i]
+            entry = self.program.entries[leaf.name]
+            node_id = self.node_id(tree, (*path, i))
+            table.append((entry.function, tuple(leaf.args), self.describe(leaf), node_id))
+        name = self.ref(tuple(table), "W")
+        if self.kind(children[start]) == "condition":
+            tick = [
+                f"    v = {WIDE_CALL}",
+                "    if v.__class__ is _Status: _bad(v, _k)",
+                "    s = SUCCESS if v else FAILURE",
+            ]
+        else:
+            tick = [f"    s = {WIDE_CALL}", "    if s.__class__ is not _Status: _bad(s, _k)"]
+        loop = f"for _f, _a, _k, _i in {name}:"
+        return [loop, *tick, "    _rec[_i] = s", f"    if s is not {go}:"]
+
     @staticmethod
     def halts(kids) -> list[str]:
         return [line for _, h in kids for line in h]
@@ -1038,13 +1082,24 @@ class _TracedGenerator(_Generator):
         ret = functools.partial(self.ret, node_id)
         if isinstance(node, ast.Sequence | ast.Fallback):
             go = "SUCCESS" if isinstance(node, ast.Sequence) else "FAILURE"
-            kids = self.children(node, tree, path)
+            if node.memory or len(node.children) <= WIDE_CHILDREN:
+                kids = self.children(node, tree, path)
+            else:
+                kids = self.wide_children(node, tree, path)
             lines: list[str] = []
             if not node.memory:
                 later = self.halts_after(kids)
-                for i, (tick, _) in enumerate(kids):
+                i = 0
+                while i < len(kids):
+                    tick, _ = kids[i]
+                    if isinstance(tick, int):  # a run of plain leaves up to ``tick``: a loop
+                        lines += self.traced_loop(node.children, tree, path, i, tick, go)
+                        lines += _indent2(later[tick - 1] + ret("s"))
+                        i = tick
+                        continue
                     lines += [*tick, f"if s is not {go}:"]
                     lines += _indent(later[i] + ret("s"))
+                    i += 1
                 return lines + ret(go), self.halts(kids)
             k = self.slot()
             lines = [f"i = _pos[{k}]"]

@@ -233,8 +233,9 @@ def test_hundred_thousand_wide_node_ticks_like_the_interpreter(kind):
     )
 
 
+@pytest.mark.parametrize("trace", [False, True])
 @pytest.mark.parametrize("leaf", ["ok", "no"])
-def test_wide_loop_names_the_leaf_that_failed(leaf):
+def test_wide_loop_names_the_leaf_that_failed(leaf, trace):
     bad = btc.Vocabulary("bad")
 
     @bad.action
@@ -262,7 +263,7 @@ def test_wide_loop_names_the_leaf_that_failed(leaf):
     kind = "action" if leaf == "ok" else "condition"
     wrong = "returned 7" if leaf == "ok" else "returned Status.SUCCESS"
     for i, text in [(1, f"{kind} '{odd_one}' {wrong}"), (2, f"'{odd_one}' raised ValueError: two")]:
-        tree = compile(f"tree main: fallback({body}, {odd_one}({i}), {leaf})\n", [bad])
+        tree = compile(f"tree main: fallback({body}, {odd_one}({i}), {leaf})\n", [bad], trace=trace)
         assert "for _f" in tree.source
         with pytest.raises(btc.BTRuntimeError) as info:
             tree.tick(None)

@@ -265,6 +265,33 @@ def test_traced_compiled_tree_records_what_the_interpreter_records(node, seed, c
     assert trees[1].last_statuses == trees[2].last_statuses
 
 
+@settings(max_examples=60)
+@given(nodes(), st.integers(0, 2**32 - 1))
+def test_traced_wide_loops_record_what_the_interpreter_records(node, seed):
+    # Every sequence and fallback as if it were wide: runs of plain leaves become loops.
+    from btc import compiler
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(compiler, "WIDE_CHILDREN", 0)
+        mp.setattr(compiler, "WIDE_RUN", 1)
+        trees = prepared(compile(node, [vocab], trace=True), Interpreter(node, [vocab]))
+    records: list[list] = [[], []]
+    trees[0].observe(records[0].append)
+    trees[1].observe(records[1].append)
+    for ctx in contexts(seed, 10):
+        tick_all(trees, ctx.conditions, ctx.actions)
+    assert records[0] == records[1]
+
+
+def test_a_wide_traced_node_is_a_loop():
+    node = ast.Fallback([L("a", (i % 4,)) for i in range(5_000)] + [L("c", (0,))] * 3_000)
+    trees = prepared(compile(node, [vocab], trace=True), Interpreter(node, [vocab], record=True))
+    assert trees[0].source.count("\n") < 100 and "for _f" in trees[0].source
+    tick_all(trees, [False] * 4, [FAILURE] * 4)
+    assert trees[0].last_statuses == trees[1].last_statuses
+    assert len(trees[0].last_statuses) == 8_001
+
+
 def shared_module(body, sub, leafy, control):
     """``main`` uses ``sub`` twice and ``sub`` uses ``leafy`` twice: shared references."""
     make = ast.Sequence if control == "sequence" else ast.Fallback
