@@ -3,7 +3,8 @@
 Each row runs one ``btc`` command in a fresh process (``python -m btc``) on one input and
 prints its wall time, peak resident memory (``ru_maxrss`` of the child) and exit code.  Inputs:
 
-- 1 KB hostile files of each format: an exponentially shared tree (refused by check), a YAML
+- 1 KB hostile files of each format: an exponentially shared tree with state (refused by
+  check) and one without (compiled once per tree, so allowed), a YAML
   level of nested aliases, a deeply nested JSON, a checkpoint of nested lists; the targets are
   < 1 s and < 100 MB each;
 - a 10,000-deep tree (``sequence*`` nested), a chain of 10,000 tree references and
@@ -28,9 +29,9 @@ ROOT = Path(__file__).resolve().parents[1]
 LEVEL = ROOT / "examples" / "testbed1.yaml"
 
 
-def doubling(n: int) -> str:
+def doubling(n: int, control: str = "sequence*") -> str:
     lines = ["import platformer"]
-    lines += [f"tree t{i}: sequence*(t{i + 1}, t{i + 1})" for i in range(n)]
+    lines += [f"tree t{i}: {control}(t{i + 1}, t{i + 1})" for i in range(n)]
     return "\n".join(lines + [f"tree t{n}: right"]) + "\n"
 
 
@@ -87,6 +88,8 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="btc-hostile-"))
     files = {
         "1KB dup.bt": ("dup.bt", doubling(16)),
+        # no state: one function per tree, so it is not refused (2^25 leaves expanded)
+        "1KB dup plain.bt": ("dupp.bt", doubling(25, "fallback")),
         "plain tree": ("ok.bt", "import platformer\ntree main: right\n"),
         "1KB aliases.yaml": ("aliases.yaml", aliases()),
         "1KB deep.json": ("deep.json", '{"format":"btc","trees":' + "[" * 500 + "]" * 500 + "}"),
@@ -104,6 +107,11 @@ def main() -> int:
         ("1KB dup.bt", ["run", "dup.bt", str(LEVEL), "--max-ticks", "5"]),
         ("1KB dup.bt", ["stats", "dup.bt"]),
         ("1KB dup.bt", ["render", "dup.bt", "--expand", "-o", out + ".dot"]),
+        ("1KB dup plain.bt", ["check", "dupp.bt"]),
+        ("1KB dup plain.bt", ["run", "dupp.bt", str(LEVEL), "--max-ticks", "5"]),
+        ("1KB dup plain.bt", ["run", "dupp.bt", str(LEVEL), "--max-ticks", "5", "--trace"]),
+        ("1KB dup plain.bt", ["stats", "dupp.bt"]),
+        ("1KB dup plain.bt", ["convert", "dupp.bt", "-o", out + ".xml"]),
         ("1KB aliases.yaml", ["run", "ok.bt", "aliases.yaml"]),
         ("1KB deep.json", ["convert", "deep.json", "-o", out + ".bt"]),
     ]
