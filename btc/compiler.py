@@ -80,6 +80,8 @@ INLINE_TREE_NODES = 64
 #: Most lines of halting copied where a reactive node stops at a child; past that the halts of
 #: the later children are chained through functions (issue 13: quadratic code).
 HALT_LINES = 8
+#: Node ids longer than this are reached through a name in traced code (key()).
+LONG_ID = 40
 #: Children past which a sequence or fallback ticks runs of plain actions in a loop over a
 #: table built at compile time instead of one ``if`` block each (issue 13: 100,000 unrolled
 #: children made 300,000 lines and 22 s of CPython compiling).  Trees this wide are not hand
@@ -93,7 +95,7 @@ WIDE_CALL = "_f(ctx, *_a)"
 _STATUS_NAME = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", RUNNING: "RUNNING"}
 #: Names of the generated namespace that exist before the code runs (safe to bind as defaults).
 _BINDABLE = re.compile(
-    r"\b(_[LADPW]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos|_fail|_Exc|_rd)\b"
+    r"\b(_[LADPWI]\d+|SUCCESS|FAILURE|RUNNING|_Status|_bad|_pos|_fail|_Exc|_rd)\b"
 )
 
 
@@ -930,6 +932,7 @@ class _TracedGenerator(_Generator):
         super().__init__(program, inline=False)
         #: (tree name, body) of a referenced tree without state -> its function
         self.shared: dict[tuple[str, int], str] = {}
+        self.id_names: dict[str, str] = {}  # long node id -> its name (key())
 
     def generate(self) -> str:
         root = self.program.root
@@ -946,10 +949,21 @@ class _TracedGenerator(_Generator):
     def node_id(tree: str, path: tuple) -> str:
         return f"{tree}:{'.'.join(map(str, path))}"
 
-    @staticmethod
-    def ret(node_id: str, value: str) -> list[str]:
+    def key(self, node_id: str) -> str:
+        """The code for a node id: the string itself, or when it is long (deep in a tree, where
+        ids grow with depth) a name of the namespace (``_I3``), so that the source of a
+        10,000-deep tree holds each id once instead of at every use."""
+        if len(node_id) <= LONG_ID:
+            return repr(node_id)
+        name = self.id_names.get(node_id)
+        if name is None:
+            name = self.id_names[node_id] = f"_I{len(self.id_names)}"
+            self.names[name] = node_id
+        return name
+
+    def ret(self, node_id: str, value: str) -> list[str]:
         """Record ``value`` (a status) as the node's and return it."""
-        return [f"_rec[{node_id!r}] = {value}", f"return {value}"]
+        return [f"_rec[{self.key(node_id)}] = {value}", f"return {value}"]
 
     def function(self, node: ast.Node, tree: str, path: tuple) -> tuple[str, list[str]]:
         """(name of a function ticking ``node`` and returning its status, lines halting it)."""
@@ -973,7 +987,7 @@ class _TracedGenerator(_Generator):
         """(lines that tick ``node``, leave its status in ``s`` and record it, lines halting
         it).  Leaves are inline; other nodes are calls of their function."""
         node_id = self.node_id(tree, path)
-        record = f"_rec[{node_id!r}] = s"
+        record = f"_rec[{self.key(node_id)}] = s"
         if not isinstance(node, ast.Leaf):
             fn, halt = self.function(node, tree, path)
             return [f"s = {fn}(ctx)"], halt
@@ -998,7 +1012,7 @@ class _TracedGenerator(_Generator):
         if entry.stateful:
             place = self.place(node)
             runner = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
-            halt = [f"if {runner}.halt(ctx):", f"    _halted.append({node_id!r})"]
+            halt = [f"if {runner}.halt(ctx):", f"    _halted.append({self.key(node_id)})"]
             return [f"s = {runner}(ctx{args})", record], halt
         call = self.call(node)
         d = self.describe(node)
@@ -1225,7 +1239,7 @@ class _TracedGenerator(_Generator):
         if halt:
             lines += ["if s is not RUNNING:"] + _indent(halt)
         own = [f"if {runner}.active:"] + _indent(halt)
-        own += [f"    if {runner}.halt(ctx):", f"        _halted.append({node_id!r})"]
+        own += [f"    if {runner}.halt(ctx):", f"        _halted.append({self.key(node_id)})"]
         return lines + ret("s"), own
 
 

@@ -420,3 +420,15 @@ def test_a_bad_replay_line_names_its_line(tmp_path):
     with pytest.raises(btc.BTError) as info:
         read_replay('{"tick": 1, "nodes": {}}\n{oops\n', filename="run.jsonl")
     assert info.value.line == 2
+
+
+def test_traced_code_of_a_deep_tree_holds_each_long_id_once():
+    # ids grow with depth ("main:0.0.0…"): written at every use they made the source quadratic
+    node = L("a", (0,))
+    for _ in range(600):
+        node = ast.Sequence([node], memory=True)
+    trees = prepared(compile(node, [vocab], trace=True), Interpreter(node, [vocab], record=True))
+    assert len(trees[0].source) < 400_000, len(trees[0].source)
+    tick_all(trees, [True] * 4, [RUNNING] * 4)
+    tick_all(trees, [True] * 4, [SUCCESS] * 4)
+    assert trees[0].last_statuses == trees[1].last_statuses
