@@ -119,6 +119,25 @@ def _value_key(value: Value) -> tuple[str, Any]:
     return (type(value).__name__, value)
 
 
+#: Literal types whose value is its own key part (what :func:`_value_key` gives them).
+_PLAIN_VALUES = (str, int, bool)
+
+
+def _checked_args(args: Iterable[Any]) -> tuple[tuple[Value, ...], tuple]:
+    """``args`` checked (:func:`_check_value`) and their key parts (:func:`_value_key`), with
+    the common literals (names, ints) taken without the calls: building a node is per-node
+    work for a 100,000-node file (issue 13)."""
+    args = tuple(args)
+    keys = []
+    for a in args:
+        kind = a.__class__
+        if kind in _PLAIN_VALUES:
+            keys.append((kind.__name__, a))
+        else:
+            keys.append(_value_key(_check_value(a)))
+    return args, tuple(keys)
+
+
 def _check_value(value: Any) -> Value:
     if isinstance(value, Ref):
         if not isinstance(value.key, str) or not value.key.isidentifier():
@@ -228,8 +247,15 @@ class Leaf(Node):
     args: tuple[Value, ...]
 
     def __init__(self, name: str, args: Iterable[Value] = (), *, span: Span | None = None) -> None:
-        args = tuple(_check_value(a) for a in args)
-        self._init((name, tuple(_value_key(a) for a in args)), span, name=name, args=args)
+        args, keys = _checked_args(args)
+        key = (name, keys)
+        # _init written out (a leaf has no children)
+        set_ = object.__setattr__
+        set_(self, "name", name)
+        set_(self, "args", args)
+        set_(self, "span", span)
+        set_(self, "_key", key)
+        set_(self, "_hash", hash((type(self).__name__, key, ())))
 
 
 class Decorator(Node):
@@ -247,10 +273,16 @@ class Decorator(Node):
         if not isinstance(child, Node):
             raise TypeError("a decorator's child must be a node")
         name = DECORATOR_ALIASES.get(name, name)
-        args = tuple(_check_value(a) for a in args)
-        self._init(
-            (name, tuple(_value_key(a) for a in args)), span, name=name, args=args, child=child
-        )
+        args, keys = _checked_args(args)
+        key = (name, keys)
+        # _init written out (one child)
+        set_ = object.__setattr__
+        set_(self, "name", name)
+        set_(self, "args", args)
+        set_(self, "child", child)
+        set_(self, "span", span)
+        set_(self, "_key", key)
+        set_(self, "_hash", hash((type(self).__name__, key, (child._hash,))))
 
     @property
     def children(self) -> tuple[Node, ...]:

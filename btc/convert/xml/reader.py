@@ -6,9 +6,11 @@ Import is iterative (any depth) and linear in the size of the file."""
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
 import stat
-from collections.abc import Generator
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.parsers import expat
@@ -107,9 +109,8 @@ class _Source:
             raise self.error_here(parser, "entity declarations are not allowed")
 
         def start(tag: str, attrs: dict[str, str]) -> None:
-            element = _Element(
-                tag, dict(attrs), parser.CurrentLineNumber, parser.CurrentColumnNumber + 1
-            )
+            # expat hands each element a dict of its own: no copy
+            element = _Element(tag, attrs, parser.CurrentLineNumber, parser.CurrentColumnNumber + 1)
             (stack[-1].children if stack else roots).append(element)
             stack.append(element)
             deepest[0] = max(deepest[0], len(stack))
@@ -204,6 +205,9 @@ class _Importer:
         self.imports: list[Import] = []
         self.hidden: set[str] = set()  # trees btc exported from an imported .bt file
         self.foreign_names: set[str] = set()  # node types imported as btc has no word for them
+        # per node type, once the files are read (issue 13: per-element work stays cheap)
+        self.kinds: dict[tuple[str, str | None], str] = {}
+        self.bt_names: dict[str, str] = {}
 
     # -- files ---------------------------------------------------------------------------------
 
@@ -347,6 +351,15 @@ class _Importer:
     # -- kinds and ports of the node types btc has no word for --------------------------------
 
     def kind_of(self, name: str, explicit: str | None) -> str:
+        """The kind of node type ``name`` (``explicit``: the tag of ``<Action ID=name>`` and
+        the like), computed once per type: the models and usage are complete by then."""
+        key = (name, explicit)
+        kind = self.kinds.get(key)
+        if kind is None:
+            kind = self.kinds[key] = self._kind_of(name, explicit)
+        return kind
+
+    def _kind_of(self, name: str, explicit: str | None) -> str:
         if name in self.models:
             return self.models[name].kind
         if explicit in ("Action", "Condition", "Control", "Decorator"):
@@ -358,7 +371,7 @@ class _Importer:
         if name in _BUILTIN_KINDS:
             return _BUILTIN_KINDS[name]
         counts = self.child_counts.get(name, set())
-        if any(c >= 2 for c in counts):
+        if 2 in counts:  # counts are capped at 2 (collect_usage)
             return "control"
         if 1 in counts:
             return "decorator"
@@ -420,6 +433,7 @@ class _Importer:
     def build(self) -> Module:
         if not self.trees:
             raise BTXMLError("the file has no <BehaviorTree>")
+        self.kinds.clear()  # every file is read: kinds are final now
         self.models_for_args = self.used_models()
         self.check_references()
         main = self.main
@@ -561,7 +575,8 @@ class _Importer:
         return children
 
     def build_node(self, e: _Element, source: _Source) -> _Build:
-        reserved = [(k, v) for k, v in e.attrs.items() if k.startswith("_")]
+        attrs = e.attrs
+        reserved = [(k, v) for k, v in attrs.items() if k[0] == "_"] if attrs else None
         if reserved:
             # <X _skipIf="c"> is the decorator _skipIf("c") over X: kept, never a port, and
             # written back as the attribute (the checker refuses what btc cannot run).
@@ -659,7 +674,9 @@ class _Importer:
         kind = self.kind_of(name, explicit)
         args = self.args_of(e, name, source)
         self.foreign_names.add(name)
-        btc_name = bt_name(name)
+        btc_name = self.bt_names.get(name)
+        if btc_name is None:
+            btc_name = self.bt_names[name] = bt_name(name)
         if kind == "control":
             return Decorator(btc_name, args, Sequence(children))
         if kind == "decorator":
@@ -672,6 +689,20 @@ class _Importer:
         if children:
             raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
         return Leaf(btc_name, args)
+
+
+@contextlib.contextmanager
+def gc_paused() -> Iterator[None]:
+    """The cyclic garbage collector paused: reading a file allocates millions of small acyclic
+    objects, and the collector would rescan the growing heap again and again (issue 13: it was
+    40 % of importing a 100,000-wide XML file).  btc.parser pauses it for the same reason."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if collecting:
+            gc.enable()
 
 
 #: What :meth:`_Importer.build_node` is: it yields child elements and is sent their nodes.
@@ -689,8 +720,9 @@ def from_xml(
     importer = _Importer()
     if filename:
         importer.loading.append(os.path.abspath(filename))
-    importer.load_text(text, filename, folder, top=True)
-    module = importer.build()  # iterative: any depth
+    with gc_paused():
+        importer.load_text(text, filename, folder, top=True)
+        module = importer.build()  # iterative: any depth
     return Module(module.imports, module.trees, comments=module.comments, filename=filename)
 
 
