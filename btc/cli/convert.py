@@ -72,6 +72,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def execute(args: argparse.Namespace) -> int:
     from btc.convert.xml import BTXMLWarning
+    from btc.convert.xml.model import gc_paused
 
     output = os.fspath(args.output)
     if output == "-" or is_folder_output(output):
@@ -103,7 +104,10 @@ def execute(args: argparse.Namespace) -> int:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", BTXMLWarning)
                 try:
-                    _convert_one(item.path, target, fmt, args.from_ or "bt", vocabularies)
+                    # one file's objects are made once and freed together: no cyclic
+                    # collection in between (issue 13, bench/README.md)
+                    with gc_paused():
+                        _convert_one(item.path, target, fmt, args.from_ or "bt", vocabularies)
                 finally:
                     _hand_on(caught, BTXMLWarning, item.shown)
         except BTError as e:

@@ -148,9 +148,12 @@ def converted(
     name the files in errors."""
     if not module.trees:
         raise BTError(f"{source or 'the input'} holds no tree; nothing written", filename=target)
-    text = dumps(module, fmt, vocabularies, base_path=base_path)
-    if fmt == "bt":
-        _verify_bt(text, target or "<output>")
+    from btc.convert.xml.model import gc_paused
+
+    with gc_paused():
+        text = dumps(module, fmt, vocabularies, base_path=base_path)
+        if fmt == "bt":
+            _verify_bt(text, target or "<output>")
     return text
 
 

@@ -4,8 +4,11 @@ port values as text and back.  Shared by :mod:`.reader` and :mod:`.writer`."""
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import math
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from btc.ast import Ref, Value
@@ -14,6 +17,21 @@ from btc.errors import BTError
 
 class BTXMLError(BTError):
     """An XML file that is malformed or not a BehaviorTree.CPP tree btc can read."""
+
+
+@contextlib.contextmanager
+def gc_paused() -> Iterator[None]:
+    """The cyclic garbage collector paused: reading or writing a big tree allocates millions of
+    small acyclic objects, and the collector would rescan the growing heap again and again
+    (issue 13: it was 40 % of importing a 100,000-wide XML file).  btc.parser pauses it for the
+    same reason."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if collecting:
+            gc.enable()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -6,11 +6,9 @@ Import is iterative (any depth) and linear in the size of the file."""
 
 from __future__ import annotations
 
-import contextlib
-import gc
 import os
 import stat
-from collections.abc import Generator, Iterator
+from collections.abc import Generator
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.parsers import expat
@@ -49,6 +47,7 @@ from btc.convert.xml.model import (
     _builtin_kind,
     _is_port,
     _shown,
+    gc_paused,
     port_value,
 )
 from btc.convert.xml.names import NAME_PATTERN, bt_name
@@ -689,20 +688,6 @@ class _Importer:
         if children:
             raise source.error(f"the {kind} <{name}> cannot have child nodes", e)
         return Leaf(btc_name, args)
-
-
-@contextlib.contextmanager
-def gc_paused() -> Iterator[None]:
-    """The cyclic garbage collector paused: reading a file allocates millions of small acyclic
-    objects, and the collector would rescan the growing heap again and again (issue 13: it was
-    40 % of importing a 100,000-wide XML file).  btc.parser pauses it for the same reason."""
-    collecting = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if collecting:
-            gc.enable()
 
 
 #: What :meth:`_Importer.build_node` is: it yields child elements and is sent their nodes.
