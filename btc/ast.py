@@ -52,6 +52,7 @@ __all__ = [
     "depth",
     "NodeVisitor",
     "NodeTransformer",
+    "method_table",
 ]
 
 
@@ -655,12 +656,44 @@ def _visit_table(visitor: type) -> dict[type, Callable[[Any, Node], Any]]:
     return table
 
 
-def _visit_method(visitor: type, node: type) -> Callable[[Any, Node], Any]:
+def _visit_method(visitor: type, node: type, prefix: str = "visit_") -> Callable[[Any, Node], Any]:
     for klass in node.__mro__:
-        method = getattr(visitor, "visit_" + klass.__name__, None)
+        method = getattr(visitor, prefix + klass.__name__, None)
         if method is not None:
             return method
     return visitor.generic_visit
+
+
+def method_table(visitor: type, prefix: str) -> dict[type, Callable[..., Any]]:
+    """Node class -> the function ``<prefix><ClassName>`` of ``visitor`` (of the node's nearest
+    class that has one, else ``visitor.generic_visit``), filled as classes are met and kept on
+    ``visitor`` itself, as :class:`NodeVisitor` keeps ``visit_``.  For a visitor with several
+    families of methods taking more than the node (btc.compiler's ``gen_``, ``bool_``...)::
+
+        self._gen = method_table(type(self), "gen_")  # once, in __init__
+        self._gen[type(node)](self, node, frame)  # at each node
+    """
+    tables = visitor.__dict__.get("_method_tables")
+    if tables is None:
+        tables = {}
+        type.__setattr__(visitor, "_method_tables", tables)
+    table = tables.get(prefix)
+    if table is None:
+        table = tables[prefix] = _MethodTable(visitor, prefix)
+    return table
+
+
+class _MethodTable(dict):
+    __slots__ = ("visitor", "prefix")
+
+    def __init__(self, visitor: type, prefix: str) -> None:
+        super().__init__()
+        self.visitor = visitor
+        self.prefix = prefix
+
+    def __missing__(self, node: type) -> Callable[..., Any]:
+        method = self[node] = _visit_method(self.visitor, node, self.prefix)
+        return method
 
 
 class NodeTransformer(NodeVisitor):

@@ -140,10 +140,26 @@ def _body(code: Code) -> list[str]:
     return _indent(code.lines) if code.lines else ["    pass"]
 
 
+def _unknown(self: Any, node: ast.Node, *args: Any) -> Any:
+    raise TypeError(f"cannot compile {type(node).__name__}")
+
+
 class _Generator:
-    """Writes the Python source of one program."""
+    """Writes the Python source of one program: a visitor over the AST with a family of
+    methods per question asked of a node, each found through a per-class table
+    (:func:`btc.ast.method_table`, as :class:`btc.ast.NodeVisitor` finds ``visit_``):
+    ``gen_<Class>`` writes the code ticking it inline, ``bool_<Class>`` its expression when it
+    can never be RUNNING, ``prepare_<Class>`` the call and halt lines of an occurrence with
+    state.  What travels down with a node is the code to run for each of its statuses and the
+    nesting level (``cs, cf, cr, level``), and the stack of modules names are resolved in."""
+
+    generic_visit = _unknown
 
     def __init__(self, program: Program, inline: bool = True) -> None:
+        cls = type(self)
+        self._gen = ast.method_table(cls, "gen_")
+        self._bool = ast.method_table(cls, "bool_")
+        self._prepare = ast.method_table(cls, "prepare_")
         self.program = program
         self.inline = inline
         self.functions: list[list[str]] = []
@@ -287,51 +303,65 @@ class _Generator:
     def _bool_expr(self, node: ast.Node, depth: int, leaves: list[int]) -> str | None:
         if depth > MAX_EXPR_DEPTH:
             return None
-        if isinstance(node, ast.Leaf):
-            leaves[0] += 1
-            if leaves[0] > MAX_EXPR_LEAVES:
-                return None
-            kind = self.kind(node)
-            if kind == "condition":
-                return self.call(node)
-            if kind == "tree":
-                size = self.program.sizes.get(node.name)
-                if size is not None and size[0] > INLINE_TREE_NODES:
-                    return None  # called: the tree's function is shared by every use
-                self.modules.append(self.program.module_of(node.name))
-                try:
-                    return self._bool_expr(self.program.body_of(node), depth + 1, leaves)
-                finally:
-                    self.modules.pop()
+        return self._bool[type(node)](self, node, depth, leaves)
+
+    def bool_Leaf(self, node: ast.Leaf, depth: int, leaves: list[int]) -> str | None:
+        leaves[0] += 1
+        if leaves[0] > MAX_EXPR_LEAVES:
             return None
-        if isinstance(node, ast.Decorator):
-            if node.name not in ast.STATELESS_DECORATORS:
-                return None
-            if node.name == "not" and isinstance(node.child, ast.Decorator):
-                if node.child.name == "not":  # not not x is x for nodes that never run
-                    return self._bool_expr(node.child.child, depth + 1, leaves)
-            inner = self._bool_expr(node.child, depth + 1, leaves)
-            if inner is None:
-                return None
-            if node.name == "not":
-                self.negations[f"(not {inner})"] = inner
-                return f"(not {inner})"
-            return f"({inner} or True)" if node.name == "force_success" else f"({inner} and False)"
-        if isinstance(node, ast.Sequence | ast.Fallback):
-            # Memory makes no difference to children that are never RUNNING.
-            if not node.children:
-                return "True" if isinstance(node, ast.Sequence) else "False"
-            parts = []
-            for child in node.children:
-                part = self._bool_expr(child, depth + 1, leaves)
-                if part is None:
-                    return None
-                parts.append(part)
-            if len(parts) == 1:
-                return parts[0]
-            joiner = " and " if isinstance(node, ast.Sequence) else " or "
-            return "(" + joiner.join(parts) + ")"
+        kind = self.kind(node)
+        if kind == "condition":
+            return self.call(node)
+        if kind == "tree":
+            size = self.program.sizes.get(node.name)
+            if size is not None and size[0] > INLINE_TREE_NODES:
+                return None  # called: the tree's function is shared by every use
+            self.modules.append(self.program.module_of(node.name))
+            try:
+                return self._bool_expr(self.program.body_of(node), depth + 1, leaves)
+            finally:
+                self.modules.pop()
         return None
+
+    def bool_Decorator(self, node: ast.Decorator, depth: int, leaves: list[int]) -> str | None:
+        if node.name not in ast.STATELESS_DECORATORS:
+            return None
+        if node.name == "not" and isinstance(node.child, ast.Decorator):
+            if node.child.name == "not":  # not not x is x for nodes that never run
+                return self._bool_expr(node.child.child, depth + 1, leaves)
+        inner = self._bool_expr(node.child, depth + 1, leaves)
+        if inner is None:
+            return None
+        if node.name == "not":
+            self.negations[f"(not {inner})"] = inner
+            return f"(not {inner})"
+        return f"({inner} or True)" if node.name == "force_success" else f"({inner} and False)"
+
+    def bool_Sequence(self, node: ast.Sequence, depth: int, leaves: list[int]) -> str | None:
+        return self.bool_chain(node, True, depth, leaves)
+
+    def bool_Fallback(self, node: ast.Fallback, depth: int, leaves: list[int]) -> str | None:
+        return self.bool_chain(node, False, depth, leaves)
+
+    def bool_chain(
+        self, node: ast.Control, is_seq: bool, depth: int, leaves: list[int]
+    ) -> str | None:
+        # Memory makes no difference to children that are never RUNNING.
+        if not node.children:
+            return "True" if is_seq else "False"
+        parts = []
+        for child in node.children:
+            part = self._bool_expr(child, depth + 1, leaves)
+            if part is None:
+                return None
+            parts.append(part)
+        if len(parts) == 1:
+            return parts[0]
+        joiner = " and " if is_seq else " or "
+        return "(" + joiner.join(parts) + ")"
+
+    def bool_Parallel(self, node: ast.Parallel, depth: int, leaves: list[int]) -> None:
+        return None  # it ticks every child: no and/or expression
 
     # -- functions -----------------------------------------------------------------------------
 
@@ -441,38 +471,53 @@ class _Generator:
         if level > MAX_LEVEL:
             self.last_halt = []
             return self.dispatch_call(f"{self.function_for(node)}(ctx)", cs, cf, cr, None)
-        if isinstance(node, ast.Leaf):
-            self.last_halt = []
-            if self.kind(node) == "tree":
-                body = self.program.body_of(node)
-                self.modules.append(self.program.module_of(node.name))
-                try:
-                    fn = self.function_for(body)
-                finally:
-                    self.modules.pop()
-                return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
-            return self.dispatch_call(self.call(node), cs, cf, cr, self.describe(node))
-        if isinstance(node, ast.Decorator):
-            if node.name == "not":
-                return self.gen(node.child, cf, cs, cr, level)
-            # force_success / force_failure (the others are atoms)
-            target = cs if node.name == "force_success" else cf
-            if not target.small:
-                return self.via_variable(node, cs, cf, cr, level)
-            return self.gen(node.child, target, target, cr, level)
-        if isinstance(node, ast.Sequence | ast.Fallback):
-            is_seq = isinstance(node, ast.Sequence)
-            # The snippets for the statuses that stop early may be copied once per child.
-            stops = (cf, cr) if is_seq else (cs, cr)
-            if not all(c.small for c in stops):
-                return self.via_variable(node, cs, cf, cr, level)
-            prepared = self.prepare_children(node.children)
-            lines = self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level, prepared)
-            self.last_halt = [line for p in prepared if p for line in p[1]]
-            return lines
-        if isinstance(node, ast.Parallel):
-            return self.gen_parallel(node, cs, cf, cr, level)
-        raise TypeError(f"cannot compile {type(node).__name__}")
+        return self._gen[type(node)](self, node, cs, cf, cr, level)
+
+    def gen_Leaf(self, node: ast.Leaf, cs: Code, cf: Code, cr: Code, level: int) -> list[str]:
+        self.last_halt = []
+        if self.kind(node) == "tree":
+            body = self.program.body_of(node)
+            self.modules.append(self.program.module_of(node.name))
+            try:
+                fn = self.function_for(body)
+            finally:
+                self.modules.pop()
+            return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
+        return self.dispatch_call(self.call(node), cs, cf, cr, self.describe(node))
+
+    def gen_Decorator(
+        self, node: ast.Decorator, cs: Code, cf: Code, cr: Code, level: int
+    ) -> list[str]:
+        if node.name == "not":
+            return self.gen(node.child, cf, cs, cr, level)
+        # force_success / force_failure (the others are atoms)
+        target = cs if node.name == "force_success" else cf
+        if not target.small:
+            return self.via_variable(node, cs, cf, cr, level)
+        return self.gen(node.child, target, target, cr, level)
+
+    def gen_Sequence(
+        self, node: ast.Sequence, cs: Code, cf: Code, cr: Code, level: int
+    ) -> list[str]:
+        return self.gen_reactive(node, True, cs, cf, cr, level)
+
+    def gen_Fallback(
+        self, node: ast.Fallback, cs: Code, cf: Code, cr: Code, level: int
+    ) -> list[str]:
+        return self.gen_reactive(node, False, cs, cf, cr, level)
+
+    def gen_reactive(
+        self, node: ast.Control, is_seq: bool, cs: Code, cf: Code, cr: Code, level: int
+    ) -> list[str]:
+        """A sequence or fallback without memory (with memory it is an atom: prepare)."""
+        # The snippets for the statuses that stop early may be copied once per child.
+        stops = (cf, cr) if is_seq else (cs, cr)
+        if not all(c.small for c in stops):
+            return self.via_variable(node, cs, cf, cr, level)
+        prepared = self.prepare_children(node.children)
+        lines = self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level, prepared)
+        self.last_halt = [line for p in prepared if p for line in p[1]]
+        return lines
 
     def is_atom(self, node: ast.Node) -> bool:
         """Nodes with state or hooks of their own: memory nodes, the stateful decorators,
@@ -514,36 +559,55 @@ class _Generator:
 
     def prepare(self, node: ast.Node) -> tuple[str, list[str]]:
         """(expression ticking this occurrence of ``node``, lines halting it)."""
-        if isinstance(node, ast.Leaf):
-            if node.name in self.program.trees:
-                body = self.program.body_of(node)
-                self.modules.append(self.program.module_of(node.name))
-                try:
-                    return self.prepare(body)
-                finally:
-                    self.modules.pop()
-            entry = self.program.entries[node.name]
-            place = self.place(node)
-            name = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
-            args = self.args_text(node)
-            return f"{name}(ctx{args})", [f"{name}.halt(ctx)"]
-        if isinstance(node, ast.Sequence | ast.Fallback) and node.memory:
-            name, halt = self.memory_function(node)
-        elif isinstance(node, ast.Parallel) and node.memory:
-            name, halt = self.parallel_memory_function(node)
-        elif self.is_atom(node):
-            name, halt = self.decorator_function(node)
-        else:
-            name = f"_n{next(self.counter)}"
-            halts: list[list[str]] = []
+        return self._prepare[type(node)](self, node)
 
-            def body() -> list[str]:
-                lines = self.gen(node, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
-                halts.append(self.last_halt)
-                return lines
+    def prepare_Leaf(self, node: ast.Leaf) -> tuple[str, list[str]]:
+        if node.name in self.program.trees:
+            body = self.program.body_of(node)
+            self.modules.append(self.program.module_of(node.name))
+            try:
+                return self.prepare(body)
+            finally:
+                self.modules.pop()
+        entry = self.program.entries[node.name]
+        place = self.place(node)
+        name = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
+        args = self.args_text(node)
+        return f"{name}(ctx{args})", [f"{name}.halt(ctx)"]
 
-            self.define(name, body)
-            halt = self.halt_function(name, halts[0])
+    def prepare_Sequence(self, node: ast.Sequence | ast.Fallback) -> tuple[str, list[str]]:
+        if node.memory:
+            return self.prepared(*self.memory_function(node))
+        return self.prepare_function(node)
+
+    prepare_Fallback = prepare_Sequence
+
+    def prepare_Parallel(self, node: ast.Parallel) -> tuple[str, list[str]]:
+        if node.memory:
+            return self.prepared(*self.parallel_memory_function(node))
+        return self.prepare_function(node)
+
+    def prepare_Decorator(self, node: ast.Decorator) -> tuple[str, list[str]]:
+        if self.is_atom(node):
+            return self.prepared(*self.decorator_function(node))
+        return self.prepare_function(node)
+
+    def prepare_function(self, node: ast.Node) -> tuple[str, list[str]]:
+        """A node without state of its own (some of its children have): a function of its
+        inline code and one halting what it halts."""
+        name = f"_n{next(self.counter)}"
+        halts: list[list[str]] = []
+
+        def body() -> list[str]:
+            lines = self.gen(node, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
+            halts.append(self.last_halt)
+            return lines
+
+        self.define(name, body)
+        return self.prepared(name, self.halt_function(name, halts[0]))
+
+    @staticmethod
+    def prepared(name: str, halt: str | None) -> tuple[str, list[str]]:
         return f"{name}(ctx)", ([f"{halt}(ctx)"] if halt else [])
 
     def halt_function(self, name: str, lines: list[str]) -> str | None:
@@ -708,7 +772,9 @@ class _Generator:
             "        break",
         ]
 
-    def gen_parallel(self, node: ast.Parallel, cs, cf, cr, level) -> list[str]:
+    def gen_Parallel(
+        self, node: ast.Parallel, cs: Code, cf: Code, cr: Code, level: int
+    ) -> list[str]:
         """Every child is ticked; when the node completes, the children still RUNNING are
         halted, left to right (BehaviorTree.CPP's ``Parallel`` does the same)."""
         k = self.parallels
