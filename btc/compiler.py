@@ -337,15 +337,11 @@ class _Generator:
             return f"(not {inner})"
         return f"({inner} or True)" if node.name == "force_success" else f"({inner} and False)"
 
-    def bool_Sequence(self, node: ast.Sequence, depth: int, leaves: list[int]) -> str | None:
-        return self.bool_chain(node, True, depth, leaves)
-
-    def bool_Fallback(self, node: ast.Fallback, depth: int, leaves: list[int]) -> str | None:
-        return self.bool_chain(node, False, depth, leaves)
-
-    def bool_chain(
-        self, node: ast.Control, is_seq: bool, depth: int, leaves: list[int]
+    def bool_Sequence(
+        self, node: ast.Sequence | ast.Fallback, depth: int, leaves: list[int]
     ) -> str | None:
+        # One method for both (no extra call per node: this runs for most nodes).
+        is_seq = node.__class__ is ast.Sequence
         # Memory makes no difference to children that are never RUNNING.
         if not node.children:
             return "True" if is_seq else "False"
@@ -359,6 +355,8 @@ class _Generator:
             return parts[0]
         joiner = " and " if is_seq else " or "
         return "(" + joiner.join(parts) + ")"
+
+    bool_Fallback = bool_Sequence
 
     def bool_Parallel(self, node: ast.Parallel, depth: int, leaves: list[int]) -> None:
         return None  # it ticks every child: no and/or expression
@@ -497,19 +495,10 @@ class _Generator:
         return self.gen(node.child, target, target, cr, level)
 
     def gen_Sequence(
-        self, node: ast.Sequence, cs: Code, cf: Code, cr: Code, level: int
-    ) -> list[str]:
-        return self.gen_reactive(node, True, cs, cf, cr, level)
-
-    def gen_Fallback(
-        self, node: ast.Fallback, cs: Code, cf: Code, cr: Code, level: int
-    ) -> list[str]:
-        return self.gen_reactive(node, False, cs, cf, cr, level)
-
-    def gen_reactive(
-        self, node: ast.Control, is_seq: bool, cs: Code, cf: Code, cr: Code, level: int
+        self, node: ast.Sequence | ast.Fallback, cs: Code, cf: Code, cr: Code, level: int
     ) -> list[str]:
         """A sequence or fallback without memory (with memory it is an atom: prepare)."""
+        is_seq = node.__class__ is ast.Sequence
         # The snippets for the statuses that stop early may be copied once per child.
         stops = (cf, cr) if is_seq else (cs, cr)
         if not all(c.small for c in stops):
@@ -518,6 +507,8 @@ class _Generator:
         lines = self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level, prepared)
         self.last_halt = [line for p in prepared if p for line in p[1]]
         return lines
+
+    gen_Fallback = gen_Sequence
 
     def is_atom(self, node: ast.Node) -> bool:
         """Nodes with state or hooks of their own: memory nodes, the stateful decorators,
@@ -987,15 +978,12 @@ class _Frame:
     code generator.  A referenced tree starts a frame of its own (the interpreter records its
     nodes under the referenced tree's name)."""
 
-    __slots__ = ("tree", "path")
+    __slots__ = ("tree", "path", "node_id")
 
     def __init__(self, tree: str, path: tuple[int, ...] = ()) -> None:
         self.tree = tree
         self.path = path
-
-    @property
-    def node_id(self) -> str:
-        return names.node_id(self.tree, self.path)
+        self.node_id = names.node_id(tree, path)  # every frame's node records under it
 
     def child(self, index: int) -> _Frame:
         return _Frame(self.tree, (*self.path, index))

@@ -53,6 +53,46 @@ def test_reset_forgets_memory_like_a_fresh_tree(node, seed, cut):
         assert a.log == b.log
 
 
+#: The classes a tree's body is made of (TreeDef, Import and Module are not in bodies).
+BODY_CLASSES = [ast.Leaf, ast.Decorator, ast.Sequence, ast.Fallback, ast.Parallel]
+
+
+def test_body_classes_are_every_concrete_node_class_of_a_body():
+    def subclasses(cls):
+        for sub in cls.__subclasses__():
+            yield sub
+            yield from subclasses(sub)
+
+    found = {c for c in subclasses(ast.Node) if c.__module__ == "btc.ast"}
+    assert found - {ast.Control, ast.TreeDef, ast.Import, ast.Module} == set(BODY_CLASSES)
+
+
+@pytest.mark.parametrize(
+    "generator, prefixes",
+    [
+        (compiler._Generator, ["gen_", "bool_", "prepare_"]),
+        (compiler._TracedGenerator, ["function_", "tick_", "body_"]),
+    ],
+)
+def test_every_generator_family_has_a_method_for_every_body_class(generator, prefixes):
+    for prefix in prefixes:
+        table = ast.method_table(generator, prefix)
+        # A traced leaf is ticked inline (tick_Leaf) or as a function of its own
+        # (function_Leaf), never the body of a node's function.
+        classes = BODY_CLASSES[1:] if prefix == "body_" else BODY_CLASSES
+        for cls in classes:
+            assert table[cls] is not compiler._unknown, (prefix, cls.__name__)
+
+
+def test_a_node_no_family_knows_is_refused():
+    program = btc.check(btc.parse("tree main: c(0)\n"), [vocab]).raise_for_errors()
+    gen = compiler._Generator(program)
+    with pytest.raises(TypeError, match="cannot compile TreeDef"):
+        gen.gen(
+            program.root, compiler.RET[SUCCESS], compiler.RET[FAILURE], compiler.RET[RUNNING], 1
+        )
+
+
 def test_sequence_returns_first_failure_and_skips_the_rest():
     tree = compile(ast.Sequence([L("a", (0,)), L("a", (1,)), L("a", (2,))]), [vocab])
     ctx = Ctx([], [SUCCESS, FAILURE, SUCCESS, SUCCESS])

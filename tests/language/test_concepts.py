@@ -196,6 +196,24 @@ def test_a_visitor_dispatches_by_class_and_visits_children_generically():
     assert visitor.seen == ["fallback", "sequence", "a", "b", "parallel", "c"]
 
 
+def test_a_method_table_finds_a_family_of_methods_by_prefix_and_class():
+    class Sizes:
+        generic_visit = None
+
+        def size_Leaf(self, node, extra):
+            return 1 + extra
+
+        def size_Control(self, node, extra):
+            return 1 + sum(table[type(c)](self, c, extra) for c in node.children)
+
+    table = ast.method_table(Sizes, "size_")
+    assert ast.method_table(Sizes, "size_") is table  # kept on the class
+    node = parse("tree main: fallback(sequence(a, b), parallel(1, c))\n").trees[0].body
+    assert table[type(node)](Sizes(), node, 0) == 6
+    assert table[type(node)](Sizes(), node, 1) == 9  # leaves count 2
+    assert table[ast.Decorator] is None  # no method: generic_visit
+
+
 def test_a_transformer_rebuilds_only_what_changed():
     class Rename(ast.NodeTransformer):
         def visit_Leaf(self, node):
