@@ -194,12 +194,13 @@ def main() -> int:
                 compared += 1
     print(f"{compared} sources byte-identical to {args.against}'s")
     print(
-        f"{'':34} {'mode':>9} {args.against + ' ms':>10} {'now ms':>9} {'now/' + args.against:>9}"
+        f"{'':34} {'mode':>9} {args.against + ' ms':>10} {'now ms':>9} "
+        f"{'median now/' + args.against:>17}"
     )
     for label, group in groups:
         for mode in modes:
             a, b, ratio = paired(other, group, mode, args.rounds)
-            print(f"{label:34} {mode:>9} {1e3 * a:10.1f} {1e3 * b:9.1f} {ratio:12.2f}")
+            print(f"{label:34} {mode:>9} {1e3 * a:10.1f} {1e3 * b:9.1f} {ratio:17.2f}")
     return 0
 
 
