@@ -140,10 +140,26 @@ def _body(code: Code) -> list[str]:
     return _indent(code.lines) if code.lines else ["    pass"]
 
 
+def _unknown(self: Any, node: ast.Node, *args: Any) -> Any:
+    raise TypeError(f"cannot compile {type(node).__name__}")
+
+
 class _Generator:
-    """Writes the Python source of one program."""
+    """Writes the Python source of one program: a visitor over the AST with a family of
+    methods per question asked of a node, each found through a per-class table
+    (:func:`btc.ast.method_table`, as :class:`btc.ast.NodeVisitor` finds ``visit_``):
+    ``gen_<Class>`` writes the code ticking it inline, ``bool_<Class>`` its expression when it
+    can never be RUNNING, ``prepare_<Class>`` the call and halt lines of an occurrence with
+    state.  What travels down with a node is the code to run for each of its statuses and the
+    nesting level (``cs, cf, cr, level``), and the stack of modules names are resolved in."""
+
+    generic_visit = _unknown
 
     def __init__(self, program: Program, inline: bool = True) -> None:
+        cls = type(self)
+        self._gen = ast.method_table(cls, "gen_")
+        self._bool = ast.method_table(cls, "bool_")
+        self._prepare = ast.method_table(cls, "prepare_")
         self.program = program
         self.inline = inline
         self.functions: list[list[str]] = []
@@ -287,51 +303,63 @@ class _Generator:
     def _bool_expr(self, node: ast.Node, depth: int, leaves: list[int]) -> str | None:
         if depth > MAX_EXPR_DEPTH:
             return None
-        if isinstance(node, ast.Leaf):
-            leaves[0] += 1
-            if leaves[0] > MAX_EXPR_LEAVES:
-                return None
-            kind = self.kind(node)
-            if kind == "condition":
-                return self.call(node)
-            if kind == "tree":
-                size = self.program.sizes.get(node.name)
-                if size is not None and size[0] > INLINE_TREE_NODES:
-                    return None  # called: the tree's function is shared by every use
-                self.modules.append(self.program.module_of(node.name))
-                try:
-                    return self._bool_expr(self.program.body_of(node), depth + 1, leaves)
-                finally:
-                    self.modules.pop()
+        return self._bool[type(node)](self, node, depth, leaves)
+
+    def bool_Leaf(self, node: ast.Leaf, depth: int, leaves: list[int]) -> str | None:
+        leaves[0] += 1
+        if leaves[0] > MAX_EXPR_LEAVES:
             return None
-        if isinstance(node, ast.Decorator):
-            if node.name not in ast.STATELESS_DECORATORS:
-                return None
-            if node.name == "not" and isinstance(node.child, ast.Decorator):
-                if node.child.name == "not":  # not not x is x for nodes that never run
-                    return self._bool_expr(node.child.child, depth + 1, leaves)
-            inner = self._bool_expr(node.child, depth + 1, leaves)
-            if inner is None:
-                return None
-            if node.name == "not":
-                self.negations[f"(not {inner})"] = inner
-                return f"(not {inner})"
-            return f"({inner} or True)" if node.name == "force_success" else f"({inner} and False)"
-        if isinstance(node, ast.Sequence | ast.Fallback):
-            # Memory makes no difference to children that are never RUNNING.
-            if not node.children:
-                return "True" if isinstance(node, ast.Sequence) else "False"
-            parts = []
-            for child in node.children:
-                part = self._bool_expr(child, depth + 1, leaves)
-                if part is None:
-                    return None
-                parts.append(part)
-            if len(parts) == 1:
-                return parts[0]
-            joiner = " and " if isinstance(node, ast.Sequence) else " or "
-            return "(" + joiner.join(parts) + ")"
+        kind = self.kind(node)
+        if kind == "condition":
+            return self.call(node)
+        if kind == "tree":
+            size = self.program.sizes.get(node.name)
+            if size is not None and size[0] > INLINE_TREE_NODES:
+                return None  # called: the tree's function is shared by every use
+            self.modules.append(self.program.module_of(node.name))
+            try:
+                return self._bool_expr(self.program.body_of(node), depth + 1, leaves)
+            finally:
+                self.modules.pop()
         return None
+
+    def bool_Decorator(self, node: ast.Decorator, depth: int, leaves: list[int]) -> str | None:
+        if node.name not in ast.STATELESS_DECORATORS:
+            return None
+        if node.name == "not" and isinstance(node.child, ast.Decorator):
+            if node.child.name == "not":  # not not x is x for nodes that never run
+                return self._bool_expr(node.child.child, depth + 1, leaves)
+        inner = self._bool_expr(node.child, depth + 1, leaves)
+        if inner is None:
+            return None
+        if node.name == "not":
+            self.negations[f"(not {inner})"] = inner
+            return f"(not {inner})"
+        return f"({inner} or True)" if node.name == "force_success" else f"({inner} and False)"
+
+    def bool_Sequence(
+        self, node: ast.Sequence | ast.Fallback, depth: int, leaves: list[int]
+    ) -> str | None:
+        # One method for both (no extra call per node: this runs for most nodes).
+        is_seq = node.__class__ is ast.Sequence
+        # Memory makes no difference to children that are never RUNNING.
+        if not node.children:
+            return "True" if is_seq else "False"
+        parts = []
+        for child in node.children:
+            part = self._bool_expr(child, depth + 1, leaves)
+            if part is None:
+                return None
+            parts.append(part)
+        if len(parts) == 1:
+            return parts[0]
+        joiner = " and " if is_seq else " or "
+        return "(" + joiner.join(parts) + ")"
+
+    bool_Fallback = bool_Sequence
+
+    def bool_Parallel(self, node: ast.Parallel, depth: int, leaves: list[int]) -> None:
+        return None  # it ticks every child: no and/or expression
 
     # -- functions -----------------------------------------------------------------------------
 
@@ -441,38 +469,46 @@ class _Generator:
         if level > MAX_LEVEL:
             self.last_halt = []
             return self.dispatch_call(f"{self.function_for(node)}(ctx)", cs, cf, cr, None)
-        if isinstance(node, ast.Leaf):
-            self.last_halt = []
-            if self.kind(node) == "tree":
-                body = self.program.body_of(node)
-                self.modules.append(self.program.module_of(node.name))
-                try:
-                    fn = self.function_for(body)
-                finally:
-                    self.modules.pop()
-                return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
-            return self.dispatch_call(self.call(node), cs, cf, cr, self.describe(node))
-        if isinstance(node, ast.Decorator):
-            if node.name == "not":
-                return self.gen(node.child, cf, cs, cr, level)
-            # force_success / force_failure (the others are atoms)
-            target = cs if node.name == "force_success" else cf
-            if not target.small:
-                return self.via_variable(node, cs, cf, cr, level)
-            return self.gen(node.child, target, target, cr, level)
-        if isinstance(node, ast.Sequence | ast.Fallback):
-            is_seq = isinstance(node, ast.Sequence)
-            # The snippets for the statuses that stop early may be copied once per child.
-            stops = (cf, cr) if is_seq else (cs, cr)
-            if not all(c.small for c in stops):
-                return self.via_variable(node, cs, cf, cr, level)
-            prepared = self.prepare_children(node.children)
-            lines = self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level, prepared)
-            self.last_halt = [line for p in prepared if p for line in p[1]]
-            return lines
-        if isinstance(node, ast.Parallel):
-            return self.gen_parallel(node, cs, cf, cr, level)
-        raise TypeError(f"cannot compile {type(node).__name__}")
+        return self._gen[type(node)](self, node, cs, cf, cr, level)
+
+    def gen_Leaf(self, node: ast.Leaf, cs: Code, cf: Code, cr: Code, level: int) -> list[str]:
+        self.last_halt = []
+        if self.kind(node) == "tree":
+            body = self.program.body_of(node)
+            self.modules.append(self.program.module_of(node.name))
+            try:
+                fn = self.function_for(body)
+            finally:
+                self.modules.pop()
+            return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
+        return self.dispatch_call(self.call(node), cs, cf, cr, self.describe(node))
+
+    def gen_Decorator(
+        self, node: ast.Decorator, cs: Code, cf: Code, cr: Code, level: int
+    ) -> list[str]:
+        if node.name == "not":
+            return self.gen(node.child, cf, cs, cr, level)
+        # force_success / force_failure (the others are atoms)
+        target = cs if node.name == "force_success" else cf
+        if not target.small:
+            return self.via_variable(node, cs, cf, cr, level)
+        return self.gen(node.child, target, target, cr, level)
+
+    def gen_Sequence(
+        self, node: ast.Sequence | ast.Fallback, cs: Code, cf: Code, cr: Code, level: int
+    ) -> list[str]:
+        """A sequence or fallback without memory (with memory it is an atom: prepare)."""
+        is_seq = node.__class__ is ast.Sequence
+        # The snippets for the statuses that stop early may be copied once per child.
+        stops = (cf, cr) if is_seq else (cs, cr)
+        if not all(c.small for c in stops):
+            return self.via_variable(node, cs, cf, cr, level)
+        prepared = self.prepare_children(node.children)
+        lines = self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level, prepared)
+        self.last_halt = [line for p in prepared if p for line in p[1]]
+        return lines
+
+    gen_Fallback = gen_Sequence
 
     def is_atom(self, node: ast.Node) -> bool:
         """Nodes with state or hooks of their own: memory nodes, the stateful decorators,
@@ -514,36 +550,55 @@ class _Generator:
 
     def prepare(self, node: ast.Node) -> tuple[str, list[str]]:
         """(expression ticking this occurrence of ``node``, lines halting it)."""
-        if isinstance(node, ast.Leaf):
-            if node.name in self.program.trees:
-                body = self.program.body_of(node)
-                self.modules.append(self.program.module_of(node.name))
-                try:
-                    return self.prepare(body)
-                finally:
-                    self.modules.pop()
-            entry = self.program.entries[node.name]
-            place = self.place(node)
-            name = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
-            args = self.args_text(node)
-            return f"{name}(ctx{args})", [f"{name}.halt(ctx)"]
-        if isinstance(node, ast.Sequence | ast.Fallback) and node.memory:
-            name, halt = self.memory_function(node)
-        elif isinstance(node, ast.Parallel) and node.memory:
-            name, halt = self.parallel_memory_function(node)
-        elif self.is_atom(node):
-            name, halt = self.decorator_function(node)
-        else:
-            name = f"_n{next(self.counter)}"
-            halts: list[list[str]] = []
+        return self._prepare[type(node)](self, node)
 
-            def body() -> list[str]:
-                lines = self.gen(node, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
-                halts.append(self.last_halt)
-                return lines
+    def prepare_Leaf(self, node: ast.Leaf) -> tuple[str, list[str]]:
+        if node.name in self.program.trees:
+            body = self.program.body_of(node)
+            self.modules.append(self.program.module_of(node.name))
+            try:
+                return self.prepare(body)
+            finally:
+                self.modules.pop()
+        entry = self.program.entries[node.name]
+        place = self.place(node)
+        name = self.runner("A", lambda cls=entry.function: ActionRunner(cls, place))
+        args = self.args_text(node)
+        return f"{name}(ctx{args})", [f"{name}.halt(ctx)"]
 
-            self.define(name, body)
-            halt = self.halt_function(name, halts[0])
+    def prepare_Sequence(self, node: ast.Sequence | ast.Fallback) -> tuple[str, list[str]]:
+        if node.memory:
+            return self.prepared(*self.memory_function(node))
+        return self.prepare_function(node)
+
+    prepare_Fallback = prepare_Sequence
+
+    def prepare_Parallel(self, node: ast.Parallel) -> tuple[str, list[str]]:
+        if node.memory:
+            return self.prepared(*self.parallel_memory_function(node))
+        return self.prepare_function(node)
+
+    def prepare_Decorator(self, node: ast.Decorator) -> tuple[str, list[str]]:
+        if self.is_atom(node):
+            return self.prepared(*self.decorator_function(node))
+        return self.prepare_function(node)
+
+    def prepare_function(self, node: ast.Node) -> tuple[str, list[str]]:
+        """A node without state of its own (some of its children have): a function of its
+        inline code and one halting what it halts."""
+        name = f"_n{next(self.counter)}"
+        halts: list[list[str]] = []
+
+        def body() -> list[str]:
+            lines = self.gen(node, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
+            halts.append(self.last_halt)
+            return lines
+
+        self.define(name, body)
+        return self.prepared(name, self.halt_function(name, halts[0]))
+
+    @staticmethod
+    def prepared(name: str, halt: str | None) -> tuple[str, list[str]]:
         return f"{name}(ctx)", ([f"{halt}(ctx)"] if halt else [])
 
     def halt_function(self, name: str, lines: list[str]) -> str | None:
@@ -708,7 +763,9 @@ class _Generator:
             "        break",
         ]
 
-    def gen_parallel(self, node: ast.Parallel, cs, cf, cr, level) -> list[str]:
+    def gen_Parallel(
+        self, node: ast.Parallel, cs: Code, cf: Code, cr: Code, level: int
+    ) -> list[str]:
         """Every child is ticked; when the node completes, the children still RUNNING are
         halted, left to right (BehaviorTree.CPP's ``Parallel`` does the same)."""
         k = self.parallels
@@ -915,6 +972,23 @@ class _Generator:
         return "\n".join(header + [line for fn in self.functions for line in fn]) + "\n"
 
 
+class _Frame:
+    """Where the traced generator is in the program: the tree whose node ids it writes and the
+    address of the node in that tree (btc.names.node_id), as Jinja2's ``Frame`` travels down its
+    code generator.  A referenced tree starts a frame of its own (the interpreter records its
+    nodes under the referenced tree's name)."""
+
+    __slots__ = ("tree", "path", "node_id")
+
+    def __init__(self, tree: str, path: tuple[int, ...] = ()) -> None:
+        self.tree = tree
+        self.path = path
+        self.node_id = names.node_id(tree, path)  # every frame's node records under it
+
+    def child(self, index: int) -> _Frame:
+        return _Frame(self.tree, (*self.path, index))
+
+
 class _TracedGenerator(_Generator):
     """The code of a traced tree (``btc.compile(..., trace=True)``): the same rules as the fast
     code and the interpreter, written as plainly as the interpreter (tests compare all three),
@@ -929,13 +1003,17 @@ class _TracedGenerator(_Generator):
 
     def __init__(self, program: Program) -> None:
         super().__init__(program, inline=False)
+        cls = type(self)
+        self._function = ast.method_table(cls, "function_")
+        self._tick = ast.method_table(cls, "tick_")
+        self._body = ast.method_table(cls, "body_")
         #: (tree name, body) of a referenced tree without state -> its function
         self.shared: dict[tuple[str, int], str] = {}
         self.id_names: dict[str, str] = {}  # long node id -> its name (key())
 
     def generate(self) -> str:
         root = self.program.root
-        fn, halt = self.function(root.body, root.name, ())
+        fn, halt = self.function(root.body, _Frame(root.name))
         self.define(
             "_tick",
             lambda: ["try:", f"    return {fn}(ctx)", "except _Exc as e:", "    _fail(e)"],
@@ -943,10 +1021,6 @@ class _TracedGenerator(_Generator):
         self.define("_halt", lambda: halt or ["return None"])
         header = ["# Generated by btc (traced) from " + repr(self.program.module.filename)]
         return "\n".join(header + [line for fn in self.functions for line in fn]) + "\n"
-
-    @staticmethod
-    def node_id(tree: str, path: tuple) -> str:
-        return names.node_id(tree, path)
 
     def key(self, node_id: str) -> str:
         """The code for a node id: the string itself, or when it is long (deep in a tree, where
@@ -964,17 +1038,22 @@ class _TracedGenerator(_Generator):
         """Record ``value`` (a status) as the node's and return it."""
         return [f"_rec[{self.key(node_id)}] = {value}", f"return {value}"]
 
-    def function(self, node: ast.Node, tree: str, path: tuple) -> tuple[str, list[str]]:
+    def function(self, node: ast.Node, frame: _Frame) -> tuple[str, list[str]]:
         """(name of a function ticking ``node`` and returning its status, lines halting it)."""
+        return self._function[type(node)](self, node, frame)
+
+    def function_Leaf(self, node: ast.Leaf, frame: _Frame) -> tuple[str, list[str]]:
         name = f"_n{next(self.counter)}"
-        if isinstance(node, ast.Leaf):
-            lines, halt = self.child(node, tree, path)
-            self.define(name, lambda: [*lines, "return s"])
-            return name, halt
+        lines, halt = self.tick_Leaf(node, frame)
+        self.define(name, lambda: [*lines, "return s"])
+        return name, halt
+
+    def function_Node(self, node: ast.Node, frame: _Frame) -> tuple[str, list[str]]:
+        name = f"_n{next(self.counter)}"
         halts: list[list[str]] = []
 
         def body() -> list[str]:
-            lines, halt = self.node_body(node, tree, path, self.node_id(tree, path))
+            lines, halt = self.node_body(node, frame)
             halts.append(halt)
             return lines
 
@@ -982,14 +1061,21 @@ class _TracedGenerator(_Generator):
         halt_name = self.halt_function(name, halts[0])
         return name, [f"{halt_name}(ctx)"] if halt_name else []
 
-    def child(self, node: ast.Node, tree: str, path: tuple) -> tuple[list[str], list[str]]:
+    def child(self, node: ast.Node, frame: _Frame) -> tuple[list[str], list[str]]:
         """(lines that tick ``node``, leave its status in ``s`` and record it, lines halting
         it).  Leaves are inline; other nodes are calls of their function."""
-        node_id = self.node_id(tree, path)
+        return self._tick[type(node)](self, node, frame)
+
+    def tick_Node(self, node: ast.Node, frame: _Frame) -> tuple[list[str], list[str]]:
+        # The node's function records it; its key is named here all the same, so that long
+        # ids are numbered (_I<n>) in pre-order, parents before their children.
+        self.key(frame.node_id)
+        fn, halt = self.function(node, frame)
+        return [f"s = {fn}(ctx)"], halt
+
+    def tick_Leaf(self, node: ast.Leaf, frame: _Frame) -> tuple[list[str], list[str]]:
+        node_id = frame.node_id
         record = f"_rec[{self.key(node_id)}] = s"
-        if not isinstance(node, ast.Leaf):
-            fn, halt = self.function(node, tree, path)
-            return [f"s = {fn}(ctx)"], halt
         kind = self.kind(node)
         if kind == "tree":
             body = self.program.body_of(node)
@@ -999,7 +1085,7 @@ class _TracedGenerator(_Generator):
             if fn is None:
                 self.modules.append(self.program.module_of(node.name))
                 try:
-                    fn, halt = self.function(body, node.name, ())
+                    fn, halt = self.function(body, _Frame(node.name))
                 finally:
                     self.modules.pop()
                 if not self.stateful(body):  # nothing to keep per use: one function for all
@@ -1024,10 +1110,10 @@ class _TracedGenerator(_Generator):
             ], []
         return [f"s = {call}", f"if s.__class__ is not _Status: _bad(s, {d})", record], []
 
-    def children(self, node, tree, path) -> list[tuple[list[str], list[str]]]:
-        return [self.child(c, tree, (*path, i)) for i, c in enumerate(node.children)]
+    def children(self, node: ast.Node, frame: _Frame) -> list[tuple[list[str], list[str]]]:
+        return [self.child(c, frame.child(i)) for i, c in enumerate(node.children)]
 
-    def wide_children(self, node, tree, path) -> list[tuple[Any, list[str]]]:
+    def wide_children(self, node: ast.Control, frame: _Frame) -> list[tuple[Any, list[str]]]:
         """As :meth:`children` for a node of more than WIDE_CHILDREN children, except that a
         run of at least WIDE_RUN plain leaves of one kind is ``(end of the run, [])`` at its
         first child and ``([], [])`` at the others: it is ticked by :meth:`traced_loop`."""
@@ -1045,11 +1131,11 @@ class _TracedGenerator(_Generator):
                 kids += [([], [])] * (j - i - 1)
                 i = j
             else:
-                kids.append(self.child(children[i], tree, (*path, i)))
+                kids.append(self.child(children[i], frame.child(i)))
                 i += 1
         return kids
 
-    def traced_loop(self, children, tree, path, start, end, go) -> list[str]:
+    def traced_loop(self, children, frame: _Frame, start: int, end: int, go: str) -> list[str]:
         """Tick ``children[start:end]`` (plain leaves of one kind) in a loop over a table, each
         status recorded under the leaf's id; the loop's body ends in ``if s is not go:``,
         under which the caller puts what stopping does (as the fast code's wide loops)."""
@@ -1057,7 +1143,7 @@ class _TracedGenerator(_Generator):
         for i in range(start, end):
             leaf = children[i]
             entry = self.program.entries[leaf.name]
-            node_id = self.node_id(tree, (*path, i))
+            node_id = frame.child(i).node_id
             table.append((entry.function, tuple(leaf.args), self.describe(leaf), node_id))
         name = self.ref(tuple(table), "W")
         if self.kind(children[start]) == "condition":
@@ -1090,89 +1176,112 @@ class _TracedGenerator(_Generator):
                     acc = [f"{name}(ctx)"]
         return out
 
-    def node_body(self, node, tree, path, node_id) -> tuple[list[str], list[str]]:
+    def node_body(self, node: ast.Node, frame: _Frame) -> tuple[list[str], list[str]]:
         """(body of the function ticking a control node or decorator, lines halting it)."""
+        return self._body[type(node)](self, node, frame)
+
+    def body_Sequence(self, node: ast.Sequence, frame: _Frame) -> tuple[list[str], list[str]]:
+        return self.body_chain(node, "SUCCESS", frame)
+
+    def body_Fallback(self, node: ast.Fallback, frame: _Frame) -> tuple[list[str], list[str]]:
+        return self.body_chain(node, "FAILURE", frame)
+
+    def body_chain(
+        self, node: ast.Sequence | ast.Fallback, go: str, frame: _Frame
+    ) -> tuple[list[str], list[str]]:
+        """A sequence (``go`` is SUCCESS) or fallback (FAILURE), with or without memory."""
+        ret = functools.partial(self.ret, frame.node_id)
+        if node.memory or len(node.children) <= WIDE_CHILDREN:
+            kids = self.children(node, frame)
+        else:
+            kids = self.wide_children(node, frame)
+        lines: list[str] = []
+        if not node.memory:
+            later = self.halts_after(kids)
+            i = 0
+            while i < len(kids):
+                tick, _ = kids[i]
+                if isinstance(tick, int):  # a run of plain leaves up to ``tick``: a loop
+                    lines += self.traced_loop(node.children, frame, i, tick, go)
+                    lines += _indent2(later[tick - 1] + ret("s"))
+                    i = tick
+                    continue
+                lines += [*tick, f"if s is not {go}:"]
+                lines += _indent(later[i] + ret("s"))
+                i += 1
+            return lines + ret(go), self.halts(kids)
+        k = self.slot()
+        lines = [f"i = _pos[{k}]"]
+        for j, (tick, _) in enumerate(kids):
+            lines += [
+                f"if i <= {j}:",
+                *_indent(tick),
+                "    if s is RUNNING:",
+                f"        _pos[{k}] = {j}",
+                *_indent2(ret("s")),
+                f"    if s is not {go}:",
+                f"        _pos[{k}] = 0",
+                *_indent2(ret("s")),
+            ]
+        return lines + [f"_pos[{k}] = 0", *ret(go)], self.halts(kids) + [f"_pos[{k}] = 0"]
+
+    def body_Parallel(self, node: ast.Parallel, frame: _Frame) -> tuple[list[str], list[str]]:
+        if not node.memory:
+            return self.body_reactive_parallel(node, frame)
+        # BehaviorTree.CPP's Parallel (docs/semantics.md): finished children are not ticked
+        # again until the node decides.
+        ret = functools.partial(self.ret, frame.node_id)
+        kids = self.children(node, frame)
+        n, m = len(kids), node.threshold
+        k = self.slot()
+        self.slot()
+        self.slot()
+        zero = f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0"
+        halt_running = [f"d = _pos[{k}]"]
+        for i, (_, h) in enumerate(kids):
+            if h:
+                halt_running += [f"if not d & {1 << i}:", *_indent(h)]
+        lines = []
+        for i, (tick, _) in enumerate(kids):
+            bit = 1 << i
+            lines += [
+                f"if not _pos[{k}] & {bit}:",
+                *_indent(tick),
+                "    if s is SUCCESS:",
+                f"        _pos[{k}] |= {bit}",
+                f"        _pos[{k + 1}] += 1",
+                "    elif s is FAILURE:",
+                f"        _pos[{k}] |= {bit}",
+                f"        _pos[{k + 2}] += 1",
+                "ok, ko = " + f"_pos[{k + 1}], _pos[{k + 2}]",
+                f"s = SUCCESS if ok >= {m} else FAILURE if {n} - ko < {m} or ko == {n - m + 1}"
+                " else RUNNING",
+                "if s is not RUNNING:",
+                *_indent(halt_running[:1] + [zero] + halt_running[1:]),
+                *_indent(ret("s")),
+            ]
+        return lines + ret("RUNNING"), halt_running + [zero]
+
+    def body_reactive_parallel(
+        self, node: ast.Parallel, frame: _Frame
+    ) -> tuple[list[str], list[str]]:
+        ret = functools.partial(self.ret, frame.node_id)
+        kids = self.children(node, frame)
+        n, m = len(kids), node.threshold
+        lines = ["ok = 0", "ko = 0"]
+        for tick, _ in kids:
+            lines += [*tick, "if s is SUCCESS:", "    ok += 1"]
+            lines += ["elif s is FAILURE:", "    ko += 1"]
+        lines += [f"s = SUCCESS if ok >= {m} else FAILURE if ko > {n - m} else RUNNING"]
+        halt = self.halts(kids)
+        if halt:
+            lines += ["if s is not RUNNING:"] + _indent(halt)
+        return lines + ret("s"), halt
+
+    def body_Decorator(self, node: ast.Decorator, frame: _Frame) -> tuple[list[str], list[str]]:
+        node_id = frame.node_id
         ret = functools.partial(self.ret, node_id)
-        if isinstance(node, ast.Sequence | ast.Fallback):
-            go = "SUCCESS" if isinstance(node, ast.Sequence) else "FAILURE"
-            if node.memory or len(node.children) <= WIDE_CHILDREN:
-                kids = self.children(node, tree, path)
-            else:
-                kids = self.wide_children(node, tree, path)
-            lines: list[str] = []
-            if not node.memory:
-                later = self.halts_after(kids)
-                i = 0
-                while i < len(kids):
-                    tick, _ = kids[i]
-                    if isinstance(tick, int):  # a run of plain leaves up to ``tick``: a loop
-                        lines += self.traced_loop(node.children, tree, path, i, tick, go)
-                        lines += _indent2(later[tick - 1] + ret("s"))
-                        i = tick
-                        continue
-                    lines += [*tick, f"if s is not {go}:"]
-                    lines += _indent(later[i] + ret("s"))
-                    i += 1
-                return lines + ret(go), self.halts(kids)
-            k = self.slot()
-            lines = [f"i = _pos[{k}]"]
-            for j, (tick, _) in enumerate(kids):
-                lines += [
-                    f"if i <= {j}:",
-                    *_indent(tick),
-                    "    if s is RUNNING:",
-                    f"        _pos[{k}] = {j}",
-                    *_indent2(ret("s")),
-                    f"    if s is not {go}:",
-                    f"        _pos[{k}] = 0",
-                    *_indent2(ret("s")),
-                ]
-            return lines + [f"_pos[{k}] = 0", *ret(go)], self.halts(kids) + [f"_pos[{k}] = 0"]
-        if isinstance(node, ast.Parallel) and node.memory:
-            kids = self.children(node, tree, path)
-            n, m = len(kids), node.threshold
-            k = self.slot()
-            self.slot()
-            self.slot()
-            zero = f"_pos[{k}] = _pos[{k + 1}] = _pos[{k + 2}] = 0"
-            halt_running = [f"d = _pos[{k}]"]
-            for i, (_, h) in enumerate(kids):
-                if h:
-                    halt_running += [f"if not d & {1 << i}:", *_indent(h)]
-            lines = []
-            for i, (tick, _) in enumerate(kids):
-                bit = 1 << i
-                lines += [
-                    f"if not _pos[{k}] & {bit}:",
-                    *_indent(tick),
-                    "    if s is SUCCESS:",
-                    f"        _pos[{k}] |= {bit}",
-                    f"        _pos[{k + 1}] += 1",
-                    "    elif s is FAILURE:",
-                    f"        _pos[{k}] |= {bit}",
-                    f"        _pos[{k + 2}] += 1",
-                    "ok, ko = " + f"_pos[{k + 1}], _pos[{k + 2}]",
-                    f"s = SUCCESS if ok >= {m} else FAILURE if {n} - ko < {m} or ko == {n - m + 1}"
-                    " else RUNNING",
-                    "if s is not RUNNING:",
-                    *_indent(halt_running[:1] + [zero] + halt_running[1:]),
-                    *_indent(ret("s")),
-                ]
-            return lines + ret("RUNNING"), halt_running + [zero]
-        if isinstance(node, ast.Parallel):
-            kids = self.children(node, tree, path)
-            n, m = len(kids), node.threshold
-            lines = ["ok = 0", "ko = 0"]
-            for tick, _ in kids:
-                lines += [*tick, "if s is SUCCESS:", "    ok += 1"]
-                lines += ["elif s is FAILURE:", "    ko += 1"]
-            lines += [f"s = SUCCESS if ok >= {m} else FAILURE if ko > {n - m} else RUNNING"]
-            halt = self.halts(kids)
-            if halt:
-                lines += ["if s is not RUNNING:"] + _indent(halt)
-            return lines + ret("s"), halt
-        assert isinstance(node, ast.Decorator)
-        ((tick, child_halt),) = self.children(node, tree, path)
+        ((tick, child_halt),) = self.children(node, frame)
         halt = list(child_halt)
         if node.name in ast.STATELESS_DECORATORS:
             lines = [*tick, "if s is not RUNNING:"]
