@@ -1391,7 +1391,7 @@ class Blueprint:
         self.call_places = gen.call_places
         filename = self.filename
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
-        self.codes = deep_call(_compile_source, self.source, filename)
+        self.codes = deep_call(_compile_source, self.source, filename, depth=depth * 8)
 
     def locate(self, error: BaseException) -> tuple[Place, Any] | None:
         """The leaf an exception raised in this tree's code came from, found from where the
