@@ -16,6 +16,7 @@ import os
 import sys
 from dataclasses import dataclass
 from enum import IntEnum
+from pathlib import Path
 from typing import Any
 
 from btc.errors import BTError
@@ -214,6 +215,16 @@ def read_input(path: str) -> str:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise BTError(f"not UTF-8 text (byte 0x{data[e.start]:02x})", filename="<stdin>") from None
+
+
+def load_module(item: Input) -> tuple[Any, Path]:
+    """The module of an input in any format (:func:`btc.convert.load`; ``.bt`` source on
+    stdin), and the folder its imports are found from (the working folder for stdin)."""
+    from btc.convert import load, loads
+
+    if item.path == "-":
+        return loads(read_input("-"), "bt", "<stdin>"), Path.cwd()
+    return load(item.path), Path(item.path).parent
 
 
 # ---------------------------------------------------------------------------------------------

@@ -21,11 +21,11 @@ from btc.cli.common import (
     add_vocab_option,
     expand_inputs,
     is_folder_output,
+    load_module,
     make_folders,
     output_paths,
     plural,
     print_error,
-    read_input,
     several_inputs,
     vocabularies_from,
     write_stdout,
@@ -79,8 +79,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from btc.convert import load, loads
-
     if args.tick is not None and args.highlight is None:
         raise UsageError("--tick needs --highlight RUN.json")
     output = os.fspath(args.output)
@@ -110,12 +108,7 @@ def execute(args: argparse.Namespace) -> int:
     failed = 0
     for item, target in zip(inputs, targets, strict=True):
         try:
-            if item.path == "-":
-                module = loads(read_input("-"), "bt", "<stdin>")
-                base = Path.cwd()
-            else:
-                module = load(item.path)
-                base = Path(item.path).parent
+            module, base = load_module(item)
             options = dict(
                 tree=args.tree,
                 expand=args.expand,

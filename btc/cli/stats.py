@@ -14,15 +14,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from btc.cli.common import (
     ExitCode,
     add_vocab_option,
     expand_inputs,
+    load_module,
     plural,
     print_error,
-    read_input,
     several_inputs,
     vocabularies_from,
 )
@@ -49,8 +48,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from btc.convert import load, loads
-
     several = several_inputs(args.files)
     inputs = expand_inputs(args.files)
     vocabularies = vocabularies_from(args)
@@ -58,12 +55,7 @@ def execute(args: argparse.Namespace) -> int:
     failed = 0
     for item in inputs:
         try:
-            if item.path == "-":
-                module = loads(read_input("-"), "bt", "<stdin>")
-                base = Path.cwd()
-            else:
-                module = load(item.path)
-                base = Path(item.path).parent
+            module, base = load_module(item)
             result = stats(module, vocabularies, base_path=base)
         except BTError as e:
             if not several:

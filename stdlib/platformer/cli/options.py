@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from btc.cli.common import positive_int
 
-__all__ = ["add_episode_options"]
+__all__ = ["add_episode_options", "with_episode_options"]
 
 
 def add_episode_options(parser: argparse.ArgumentParser) -> None:
@@ -28,3 +29,16 @@ def add_episode_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--time-limit", type=positive_int, metavar="TICKS", help="the game clock, in ticks"
     )
+
+
+def with_episode_options(level: Any, args: argparse.Namespace) -> Any:
+    """``level`` with the ``--mode`` and ``--time-limit`` of :func:`add_episode_options`
+    applied (the level itself when neither is given)."""
+    from btc.stdlib.platformer.levels import MODES
+
+    changes: dict[str, Any] = {}
+    if args.mode is not None:
+        changes["mode"] = MODES[args.mode]
+    if args.time_limit is not None:
+        changes["time_limit"] = args.time_limit
+    return level.replace(**changes) if changes else level

@@ -13,12 +13,12 @@ The game is :func:`btc.stdlib.platformer.play.play`; ``--record`` writes a demo 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
-from typing import Any
 
-from btc.stdlib.platformer.cli.options import add_episode_options
+from btc.stdlib.platformer.cli.options import add_episode_options, with_episode_options
 from btc.stdlib.platformer.play import AGENT_HELP, make_agent, play
 from btc.stdlib.platformer.play import summary as episode_summary
 
@@ -52,17 +52,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     from btc.stdlib.platformer.demo import write_demo
     from btc.stdlib.platformer.frames import FrameRecorder
-    from btc.stdlib.platformer.levels import MODES, load_level, split_seed
+    from btc.stdlib.platformer.levels import load_level, split_seed
 
     level_path, seed = split_seed(args.level)
     level = load_level(level_path, seed=seed)
-    changes: dict[str, Any] = {}
-    if args.mode is not None:
-        changes["mode"] = MODES[args.mode]
-    if args.time_limit is not None:
-        changes["time_limit"] = args.time_limit
-    if changes:
-        level = level.replace(**changes)
+    level = with_episode_options(level, args)
     for path in (args.gif, args.record):
         if path:
             check_writable(path)
@@ -77,16 +71,8 @@ def execute(args: argparse.Namespace) -> int:
     watching = recorder.gif or recorder.ascii_out is not None
 
     started = time.perf_counter()
-    if human:
-        with agent.reader:  # the terminal in cbreak mode, restored after
-            result = play(
-                agent,
-                level,
-                record=bool(args.record),
-                max_ticks=args.max_ticks,
-                on_tick=recorder if watching else None,
-            )
-    else:
+    # The human player's terminal is in cbreak mode while the episode plays, restored after.
+    with agent.reader if human else contextlib.nullcontext():
         result = play(
             agent,
             level,

@@ -16,7 +16,7 @@ import json
 import sys
 from typing import Any
 
-from btc.stdlib.platformer.cli.options import add_episode_options
+from btc.stdlib.platformer.cli.options import add_episode_options, with_episode_options
 from btc.stdlib.platformer.play import load_tree, summary
 
 from btc.cli.common import ExitCode, positive_int
@@ -46,16 +46,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     from btc.stdlib.platformer.episode import key_letters, run_episode
     from btc.stdlib.platformer.frames import FrameRecorder
-    from btc.stdlib.platformer.levels import MODES, load_level
+    from btc.stdlib.platformer.levels import load_level
 
     level = load_level(args.level)
-    changes: dict[str, Any] = {}
-    if args.mode is not None:
-        changes["mode"] = MODES[args.mode]
-    if args.time_limit is not None:
-        changes["time_limit"] = args.time_limit
-    if changes:
-        level = level.replace(**changes)
+    level = with_episode_options(level, args)
     if args.gif:
         check_writable(args.gif)  # before the episode: no run is lost to a bad path
 
