@@ -16,6 +16,7 @@ off the path is shared).  The GP operators are built on these three.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, ClassVar, NamedTuple, Union
@@ -50,6 +51,7 @@ __all__ = [
     "bind",
     "size",
     "depth",
+    "Numbering",
     "NodeVisitor",
     "NodeTransformer",
     "method_table",
@@ -622,6 +624,82 @@ def depth(node: Node) -> int:
         best = max(best, d)
         stack.extend((c, d + 1) for c in n.children)
     return best
+
+
+class Numbering:
+    """Preorder numbers of the nodes below a node (the ids :func:`btc.names.numbered_id` of
+    nodes deeper than ``btc.names.MAX_ADDRESS``): the node itself is 0, a node comes before its
+    children, children left to right, so child ``i`` of a node numbered ``k`` is numbered
+    ``k + offsets(node)[i]``: one plus the sizes of its elder siblings.
+
+    Sizes and offsets are kept per node object, which is right for shared objects (the same
+    subtree object used twice has one size wherever it stands) while the numbers are those of
+    positions in the walk.  Each distinct object is measured once, without recursion, so
+    numbering a 10,000-deep tree is linear; the objects measured are kept alive with their
+    figures (the figures are filed under ``id``)."""
+
+    __slots__ = ("_sizes", "_offsets")
+
+    def __init__(self) -> None:
+        self._sizes: dict[int, tuple[Node, int]] = {}
+        self._offsets: dict[int, tuple[Node, tuple[int, ...]]] = {}
+
+    def size(self, node: Node) -> int:
+        """Number of nodes in the subtree (as :func:`size`), remembered for every node below."""
+        sizes = self._sizes
+        known = sizes.get(id(node))
+        if known is not None:
+            return known[1]
+        stack: list[tuple[Node, bool]] = [(node, False)]
+        while stack:
+            n, children_done = stack.pop()
+            if id(n) in sizes:  # a shared object, measured on another path
+                continue
+            kids = n.children
+            if children_done:
+                sizes[id(n)] = (n, 1 + sum(sizes[id(c)][1] for c in kids))
+            else:
+                stack.append((n, True))
+                stack.extend((c, False) for c in kids if id(c) not in sizes)
+        return sizes[id(node)][1]
+
+    def offsets(self, node: Node) -> tuple[int, ...]:
+        """How much the number of each child of ``node`` exceeds the number of ``node``."""
+        known = self._offsets.get(id(node))
+        if known is not None:
+            return known[1]
+        out = []
+        at = 1
+        for child in node.children:
+            out.append(at)
+            at += self.size(child)
+        self._offsets[id(node)] = (node, tuple(out))
+        return tuple(out)
+
+    def number(self, node: Node, address: Iterable[int]) -> int:
+        """The number of the node at ``address`` below ``node`` (``IndexError`` if none)."""
+        number = 0
+        for i in address:
+            offsets = self.offsets(node)
+            if not 0 <= i < len(offsets):
+                raise IndexError(f"no child {i} in {type(node).__name__}")
+            number += offsets[i]
+            node = node.children[i]
+        return number
+
+    def address(self, node: Node, number: int) -> tuple[int, ...]:
+        """The address below ``node`` of the node numbered ``number`` (``IndexError`` if
+        none): the inverse of :meth:`number`, a binary search among each node's children."""
+        if not 0 <= number < self.size(node):
+            raise IndexError(f"no node {number} in a subtree of {self.size(node)} nodes")
+        path = []
+        while number:
+            offsets = self.offsets(node)
+            i = bisect_right(offsets, number) - 1
+            path.append(i)
+            number -= offsets[i]
+            node = node.children[i]
+        return tuple(path)
 
 
 def keeps_state(node: Node) -> bool:

@@ -974,19 +974,34 @@ class _Generator:
 
 class _Frame:
     """Where the traced generator is in the program: the tree whose node ids it writes and the
-    address of the node in that tree (btc.names.node_id), as Jinja2's ``Frame`` travels down its
-    code generator.  A referenced tree starts a frame of its own (the interpreter records its
-    nodes under the referenced tree's name)."""
+    place of the node in that tree's body — its depth, its preorder number and so its id
+    (btc.names: the address while at most names.MAX_ADDRESS deep, then the number) — as
+    Jinja2's ``Frame`` travels down its code generator.  A referenced tree starts a frame of
+    its own (the interpreter records its nodes under the referenced tree's name)."""
 
-    __slots__ = ("tree", "path", "node_id")
+    __slots__ = ("tree", "numbering", "depth", "number", "node_id")
 
-    def __init__(self, tree: str, path: tuple[int, ...] = ()) -> None:
+    def __init__(
+        self,
+        tree: str,
+        numbering: ast.Numbering,
+        depth: int = 0,
+        number: int = 0,
+        node_id: str | None = None,
+    ) -> None:
         self.tree = tree
-        self.path = path
-        self.node_id = names.node_id(tree, path)  # every frame's node records under it
+        self.numbering = numbering
+        self.depth = depth
+        self.number = number
+        # every frame's node records under it
+        self.node_id = names.node_id(tree, ()) if node_id is None else node_id
 
-    def child(self, index: int) -> _Frame:
-        return _Frame(self.tree, (*self.path, index))
+    def child(self, node: ast.Node, index: int) -> _Frame:
+        """The frame of child ``index`` of ``node``, the node of this frame."""
+        depth = self.depth + 1
+        number = self.number + self.numbering.offsets(node)[index]
+        node_id = names.child_id(self.tree, self.node_id, index, depth, number)
+        return _Frame(self.tree, self.numbering, depth, number, node_id)
 
 
 class _TracedGenerator(_Generator):
@@ -1010,10 +1025,11 @@ class _TracedGenerator(_Generator):
         #: (tree name, body) of a referenced tree without state -> its function
         self.shared: dict[tuple[str, int], str] = {}
         self.id_names: dict[str, str] = {}  # long node id -> its name (key())
+        self.numbering = ast.Numbering()  # preorder numbers of deep nodes (_Frame)
 
     def generate(self) -> str:
         root = self.program.root
-        fn, halt = self.function(root.body, _Frame(root.name))
+        fn, halt = self.function(root.body, _Frame(root.name, self.numbering))
         self.define(
             "_tick",
             lambda: ["try:", f"    return {fn}(ctx)", "except _Exc as e:", "    _fail(e)"],
@@ -1085,7 +1101,7 @@ class _TracedGenerator(_Generator):
             if fn is None:
                 self.modules.append(self.program.module_of(node.name))
                 try:
-                    fn, halt = self.function(body, _Frame(node.name))
+                    fn, halt = self.function(body, _Frame(node.name, self.numbering))
                 finally:
                     self.modules.pop()
                 if not self.stateful(body):  # nothing to keep per use: one function for all
@@ -1111,7 +1127,7 @@ class _TracedGenerator(_Generator):
         return [f"s = {call}", f"if s.__class__ is not _Status: _bad(s, {d})", record], []
 
     def children(self, node: ast.Node, frame: _Frame) -> list[tuple[list[str], list[str]]]:
-        return [self.child(c, frame.child(i)) for i, c in enumerate(node.children)]
+        return [self.child(c, frame.child(node, i)) for i, c in enumerate(node.children)]
 
     def wide_children(self, node: ast.Control, frame: _Frame) -> list[tuple[Any, list[str]]]:
         """As :meth:`children` for a node of more than WIDE_CHILDREN children, except that a
@@ -1131,19 +1147,22 @@ class _TracedGenerator(_Generator):
                 kids += [([], [])] * (j - i - 1)
                 i = j
             else:
-                kids.append(self.child(children[i], frame.child(i)))
+                kids.append(self.child(children[i], frame.child(node, i)))
                 i += 1
         return kids
 
-    def traced_loop(self, children, frame: _Frame, start: int, end: int, go: str) -> list[str]:
-        """Tick ``children[start:end]`` (plain leaves of one kind) in a loop over a table, each
-        status recorded under the leaf's id; the loop's body ends in ``if s is not go:``,
+    def traced_loop(
+        self, node: ast.Control, frame: _Frame, start: int, end: int, go: str
+    ) -> list[str]:
+        """Tick ``node.children[start:end]`` (plain leaves of one kind) in a loop over a table,
+        each status recorded under the leaf's id; the loop's body ends in ``if s is not go:``,
         under which the caller puts what stopping does (as the fast code's wide loops)."""
+        children = node.children
         table = []
         for i in range(start, end):
             leaf = children[i]
             entry = self.program.entries[leaf.name]
-            node_id = frame.child(i).node_id
+            node_id = frame.child(node, i).node_id
             table.append((entry.function, tuple(leaf.args), self.describe(leaf), node_id))
         name = self.ref(tuple(table), "W")
         if self.kind(children[start]) == "condition":
@@ -1202,7 +1221,7 @@ class _TracedGenerator(_Generator):
             while i < len(kids):
                 tick, _ = kids[i]
                 if isinstance(tick, int):  # a run of plain leaves up to ``tick``: a loop
-                    lines += self.traced_loop(node.children, frame, i, tick, go)
+                    lines += self.traced_loop(node, frame, i, tick, go)
                     lines += _indent2(later[tick - 1] + ret("s"))
                     i = tick
                     continue

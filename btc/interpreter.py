@@ -6,7 +6,9 @@ last tick (``record=True``), which ``btc run --trace`` and ``btc render --highli
 
 Node ids in :attr:`Interpreter.last_statuses` are ``"<tree>:<i>.<j>..."``: the tree's name and the
 path of child indices inside its body (``"main:"`` is the root body, ``"main:0.1"`` its first
-child's second child).  A referenced tree records under its own name.
+child's second child), or ``"<tree>:~<n>"`` for a node more than ``btc.names.MAX_ADDRESS``
+levels deep, its preorder number in the body (:mod:`btc.names`).  A referenced tree records
+under its own name.
 
 Semantics (DESIGN.md section 3, and for the stateful nodes, what the compiler documents):
 
@@ -49,7 +51,7 @@ from __future__ import annotations
 from collections.abc import Callable, Generator, Iterable
 from typing import Any
 
-from btc import ast
+from btc import ast, names
 from btc.checker import Program, check
 from btc.display import svg
 from btc.errors import BTRuntimeError
@@ -111,6 +113,10 @@ class Interpreter:
         self._tree: list[str] = [program.root.name]
         self._kids: list[list[int] | None] = [None]
         self._last: list[Status | None] = [None]
+        # ... and the depth below its tree's body, and the node of each instance that has
+        # children (the preorder numbers of deep ids are found from it: _number).
+        self._depth: list[int] = [0]
+        self._node: list[ast.Node | None] = [None]
         # State of the stateful nodes by key: counters and positions, and the runners of
         # stateful leaves and vocabulary decorators.
         self._state: dict[int, list[int]] = {}
@@ -119,6 +125,9 @@ class Interpreter:
         self._active: set[int] = set()
         #: node ids (``"<tree>:<path>"``) by key, built once per instance when first asked for
         self._ids: dict[int, str] = {0: f"{program.root.name}:"}
+        #: preorder numbers by key, for the ids of nodes deeper than names.MAX_ADDRESS
+        self._numbers: dict[int, int] = {0: 0}
+        self._numbering = ast.Numbering()
         #: what the tree's ``{key}`` ports read and write
         self.blackboard = Blackboard(program.key_types)
         self._observers: list[Any] = []
@@ -235,9 +244,9 @@ class Interpreter:
                 return method
         raise TypeError(f"cannot interpret {cls.__name__}")
 
-    def _kids_of(self, key: int, count: int, tree: str | None = None) -> list[int]:
-        """The keys of the ``count`` children of instance ``key`` (allocated the first time);
-        ``tree``: the one child is the body of that referenced tree."""
+    def _kids_of(self, key: int, node: ast.Node, count: int, tree: str | None = None) -> list[int]:
+        """The keys of the ``count`` children of instance ``key`` of ``node`` (allocated the
+        first time); ``tree``: the one child is the body of that referenced tree."""
         kids = self._kids[key]
         if kids is None:
             first = len(self._parent)
@@ -246,36 +255,58 @@ class Interpreter:
             if tree is None:
                 self._step.extend(range(count))
                 self._tree.extend([self._tree[key]] * count)
+                self._depth.extend([self._depth[key] + 1] * count)
+                self._node[key] = node
             else:
                 self._step.append(_REF)
                 self._tree.append(tree)
+                self._depth.append(0)
+            self._node.extend([None] * count)
             self._kids.extend([None] * count)
             self._last.extend([None] * count)
         return kids
 
     def _id(self, key: int) -> str:
         """``"<tree>:<i>.<j>..."`` (:func:`btc.names.node_id`): the tree the node is written in,
-        and the path of child indices from that tree's body — built from the parent's id, so
-        that the ids of a deep tree cost time linear in its size."""
+        and the path of child indices from that tree's body — built from the parent's id —, or
+        ``"<tree>:~<n>"`` (:func:`btc.names.numbered_id`) deeper than ``names.MAX_ADDRESS``, so
+        that the ids of a deep tree are short and cost time linear in its size."""
         ids = self._ids
         text = ids.get(key)
         if text is not None:
             return text
+        if self._depth[key] > names.MAX_ADDRESS:
+            text = ids[key] = names.numbered_id(self._tree[key], self._number(key))
+            return text
+        # Up to the nearest instance of the same tree whose id is known, or the tree's body
+        # (its ancestors are in another tree, and may have numbered ids).
+        parent, steps = self._parent, self._step
         pending = []
-        while key not in ids:  # up to the nearest instance whose id is known
+        while key not in ids and steps[key] != _REF:
             pending.append(key)
-            key = self._parent[key]
-        text = ids[key]
+            key = parent[key]
+        text = ids.get(key)
+        if text is None:  # the body of a referenced tree
+            text = ids[key] = f"{self._tree[key]}:"
         for key in reversed(pending):
-            step = self._step[key]
-            if step == _REF:
-                text = f"{self._tree[key]}:"
-            elif text[-1] == ":":
-                text = f"{text}{step}"
-            else:
-                text = f"{text}.{step}"
+            step = steps[key]
+            text = f"{text}{step}" if text[-1] == ":" else f"{text}.{step}"
             ids[key] = text
         return text
+
+    def _number(self, key: int) -> int:
+        """The preorder number of instance ``key`` in its tree's body (btc.ast.Numbering),
+        from the nearest instance above it whose number is known."""
+        numbers, parent, steps, node = self._numbers, self._parent, self._step, self._node
+        pending = []
+        while key not in numbers and steps[key] != _REF:
+            pending.append(key)
+            key = parent[key]
+        number = numbers.setdefault(key, 0)  # a referenced tree's body is 0 of its tree
+        for key in reversed(pending):
+            number += self._numbering.offsets(node[parent[key]])[steps[key]]  # type: ignore[arg-type]
+            numbers[key] = number
+        return number
 
     # -- halting -------------------------------------------------------------------------------
 
@@ -361,7 +392,7 @@ class Interpreter:
         kind = self.program.kind(node.name)
         if kind == "tree":
             body = self.program.body_of(node)
-            return _tick_one(body, self._kids_of(key, 1, node.name)[0])
+            return _tick_one(body, self._kids_of(key, node, 1, node.name)[0])
         entry = self.program.entries[node.name]
         if entry.stateful:
             place = self._place(node, "action", key)
@@ -388,7 +419,7 @@ class Interpreter:
         go = SUCCESS if isinstance(node, ast.Sequence) else FAILURE
         children = node.children
         n = len(children)
-        kids = self._kids_of(key, n)
+        kids = self._kids_of(key, node, n)
         if not node.memory:
             for i in range(n):
                 status = yield children[i], kids[i]
@@ -420,7 +451,7 @@ class Interpreter:
     def _parallel(self, node: ast.Parallel, key: int, ctx: Any) -> Visit:
         children = node.children
         n = len(children)
-        kids = self._kids_of(key, n)
+        kids = self._kids_of(key, node, n)
         ok = ko = 0
         for i in range(n):
             status = yield children[i], kids[i]
@@ -452,7 +483,7 @@ class Interpreter:
         else:
             runner = self._runner(key, lambda: FunctionDecoratorRunner(entry.function, place))
         args = self._args(node, entry, "decorator", key)
-        kids = self._kids_of(key, 1)
+        kids = self._kids_of(key, node, 1)
         child, kid = node.child, kids[0]
         # The decorator's function calls its child when it wants: a nested loop ticks it.
         status = runner(ctx, lambda: self._run_nested(child, kid, ctx), *args)
@@ -471,7 +502,7 @@ class Interpreter:
 
     def _invert(self, node: ast.Decorator, key: int) -> Visit:
         """``not`` / ``force_success`` / ``force_failure``: RUNNING passes through."""
-        status = yield node.child, self._kids_of(key, 1)[0]
+        status = yield node.child, self._kids_of(key, node, 1)[0]
         if status is RUNNING:
             return RUNNING
         if node.name == "not":
@@ -481,7 +512,7 @@ class Interpreter:
     def _repeat(self, node: ast.Decorator, key: int) -> Visit:
         """``repeat(n)`` / ``retry(n)``: one child tick per tick, counting wins."""
         state = self._counter(key)
-        status = yield node.child, self._kids_of(key, 1)[0]
+        status = yield node.child, self._kids_of(key, node, 1)[0]
         win, lose = (SUCCESS, FAILURE) if node.name == "repeat" else (FAILURE, SUCCESS)
         if status is win:
             state[0] += 1
@@ -502,7 +533,7 @@ class Interpreter:
         children = node.children
         n = len(children)
         m = node.threshold
-        kids = self._kids_of(key, n)
+        kids = self._kids_of(key, node, n)
         state = self._counter(key, 3)
         for i in range(n):
             bit = 1 << i
@@ -536,7 +567,7 @@ class Interpreter:
         win, lose = (SUCCESS, FAILURE) if node.name == "repeat*" else (FAILURE, SUCCESS)
         limit = node.args[0]
         state = self._counter(key, 2)
-        child, kid = node.child, self._kids_of(key, 1)[0]
+        child, kid = node.child, self._kids_of(key, node, 1)[0]
         while True:
             was_running = state[1]
             status = yield child, kid

@@ -12,7 +12,9 @@ Observers are called once per tick, after the tick, with a :class:`TickRecord`::
     print(btc.trace.status_text(tree))                  # the last tick, as text
 
 Node ids are ``"<tree>:<i>.<j>..."``: the tree's name and the path of child indices inside its
-body (``"main:"`` is the root's body); a referenced tree's nodes are under its own name.  In the
+body (``"main:"`` is the root's body), or ``"<tree>:~<n>"`` for a node more than
+``btc.names.MAX_ADDRESS`` (100) levels deep, its preorder number in the body (:mod:`btc.names`);
+a referenced tree's nodes are under its own name.  In the
 manner of BehaviorTree.CPP's ``StdCoutLogger`` / ``FileLogger2`` (status changes of every node)
 and py_trees' ``display.unicode_tree(show_status=True)``; btc records the status of every node
 ticked on a tick instead of status changes, which is what ``btc render --highlight`` colours.
@@ -27,7 +29,7 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any, NamedTuple
 
 from btc import ast
-from btc.names import node_id
+from btc.names import child_id, node_id
 from btc.parser import as_module
 from btc.status import Status
 
@@ -173,21 +175,26 @@ def status_text(
         trees = {t.name: t for t in module.trees}
         root = module.root
     lines = [f"tree {root.name}"]
-    # (node, id, tree name, path, prefix, last child?) — iterative, so deep trees print.
-    stack = [(root.body, root.name, (), "", True)]
+    numbering = ast.Numbering()
+    # (node, its id, tree name, depth and preorder number in that tree's body, prefix, last
+    # child?) — iterative, so deep trees print; ids as btc.names (one rule for all).
+    stack = [(root.body, node_id(root.name, ()), root.name, 0, 0, "", True)]
     while stack:
-        node, tree, path, prefix, last = stack.pop()
-        nid = node_id(tree, path)
+        node, nid, tree, depth, number, prefix, last = stack.pop()
         mark = _MARK.get(names.get(nid, ""), "-")
         note = " (halted)" if nid in stopped else ""
         lines.append(f"{prefix}{'└─ ' if last else '├─ '}{node_label(node)}  {mark}{note}")
         inner = prefix + ("   " if last else "│  ")
         if isinstance(node, ast.Leaf) and node.name in trees:
-            stack.append((trees[node.name].body, node.name, (), inner, True))
+            top = node_id(node.name, ())
+            stack.append((trees[node.name].body, top, node.name, 0, 0, inner, True))
             continue
         children = node.children
+        offsets = numbering.offsets(node) if children else ()
         for i in range(len(children) - 1, -1, -1):
-            stack.append((children[i], tree, (*path, i), inner, i == len(children) - 1))
+            at = number + offsets[i]
+            kid = child_id(tree, nid, i, depth + 1, at)
+            stack.append((children[i], kid, tree, depth + 1, at, inner, i == len(children) - 1))
     return "\n".join(lines) + "\n"
 
 

@@ -52,7 +52,17 @@ def test_node_ids_read_back(tree, address):
     assert names.parse_node_id(text) == (tree, tuple(address))
 
 
-@pytest.mark.parametrize("text", ["main", "main:x", "main:0.", "main:-1", "main:0..1"])
+@given(st.sampled_from(["main", "sub", "__x"]), st.integers(0, 10**12))
+@settings(max_examples=50)
+def test_numbered_ids_read_back(tree, number):
+    text = names.numbered_id(tree, number)
+    assert text == f"{tree}:~{number}"
+    assert names.parse_node_id(text) == (tree, number)
+
+
+@pytest.mark.parametrize(
+    "text", ["main", "main:x", "main:0.", "main:-1", "main:0..1", "main:~", "main:~-1", "main:~1.2"]
+)
 def test_text_that_is_no_node_id_is_refused(text):
     with pytest.raises(ValueError, match="not a node id"):
         names.parse_node_id(text)
@@ -76,6 +86,47 @@ def test_the_interpreter_and_the_traced_tree_write_ids_that_address_their_nodes(
             tree, address = names.parse_node_id(nid)
             assert tree == "main"
             ast.get(body, address)  # the id addresses a node of the tree
+
+
+def test_nodes_past_max_address_are_numbered_in_preorder_and_the_numbers_find_them(monkeypatch):
+    vocab = btc.Vocabulary("ids")
+    vocab.condition(lambda ctx: False, name="seen")
+    vocab.action(lambda ctx: btc.SUCCESS, name="act")
+    shared = parse("tree t: sequence(act, seen)\n").root.body  # fails
+    # the same subtree object three times: numbered by position, not by object
+    body = Fallback([Sequence([shared, Leaf("act")]), shared, Decorator("not", (), shared)])
+    module = ast.Module((), (TreeDef("main", body),))
+    monkeypatch.setattr(names, "MAX_ADDRESS", 1)
+    interpreter = btc.Interpreter(module, [vocab], record=True)
+    interpreter.tick(None)
+    traced = btc.compile(module, vocabularies=[vocab], trace=True)
+    traced.tick(None)
+    numbering = ast.Numbering()
+    preorder = [n for n in _preorder(body)]
+    assert numbering.size(body) == len(preorder) == 13
+    for statuses in (interpreter.last_statuses, traced.last_statuses):
+        assert statuses == interpreter.last_statuses
+        # depth 1: addresses; below: preorder numbers (main:0.0 is main:~2)
+        assert set(statuses) == {"main:", "main:0", "main:1", "main:2"} | {
+            f"main:~{n}" for n in (2, 3, 4, 7, 8, 10, 11, 12)
+        }
+        for nid in statuses:
+            tree, where = names.parse_node_id(nid)
+            if isinstance(where, int):
+                address = numbering.address(body, where)
+                assert len(address) > names.MAX_ADDRESS
+                assert ast.get(body, address) is preorder[where]
+                assert numbering.number(body, address) == where
+            else:
+                assert len(where) <= names.MAX_ADDRESS
+
+
+def _preorder(node):
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        yield n
+        stack.extend(reversed(n.children))
 
 
 # -- stateless decorators ------------------------------------------------------------------------

@@ -114,15 +114,21 @@ def test_ten_thousand_nested_memory_sequences_tick_and_halt_on_a_small_stack():
         assert steps[4] == (None, [])  # nothing is RUNNING after a SUCCESS
 
 
-def test_halted_ids_of_a_deep_tree_are_its_paths():
+def test_halted_ids_of_a_deep_tree_are_its_paths_then_its_numbers():
     node = nested(DEEP, lambda n: ast.Sequence([n], memory=True))
     tree = btc.compile(node, [vocab], trace=True)
     records = []
     tree.observe(records.append)
     on_small_stack(lambda: script(tree, [RUN, "halt"]))
-    assert records[1].halted == ["main:" + ".".join(["0"] * DEEP)]
-    assert len(records[0].statuses) == DEEP + 1
-    assert set(records[0].statuses.values()) == {RUNNING}
+    # the leaf is DEEP levels down, past names.MAX_ADDRESS: its preorder number, DEEP
+    assert records[1].halted == [f"main:~{DEEP}"]
+    ids = list(records[0].statuses)
+    assert len(ids) == DEEP + 1 and set(records[0].statuses.values()) == {RUNNING}
+    deepest_path = "main:" + ".".join(["0"] * btc.names.MAX_ADDRESS)
+    assert set(ids) == {"main:" + ".".join(["0"] * d) for d in range(btc.names.MAX_ADDRESS + 1)} | {
+        f"main:~{d}" for d in range(btc.names.MAX_ADDRESS + 1, DEEP + 1)
+    }
+    assert max(map(len, ids)) == len(deepest_path)
 
 
 def test_ten_thousand_nested_repeats_count_and_halt_on_a_small_stack():

@@ -338,6 +338,40 @@ def test_shared_references_record_and_tick_as_the_interpreter_does(
     assert records[0] == records[1]
 
 
+@settings(max_examples=80)
+@given(
+    nodes(),
+    nodes(),
+    nodes(memory=False, stateful=False, max_leaves=6),
+    st.sampled_from(["sequence", "fallback"]),
+    st.integers(0, 2**32 - 1),
+    st.integers(0, 3),
+)
+def test_ids_past_max_address_are_the_same_in_traced_code_interpreter_and_status_text(
+    body, sub, leafy, control, seed, max_address
+):
+    # Deep ids (numbered, btc.names) on small trees: MAX_ADDRESS lowered to 0..3 levels.
+    from btc import names
+    from btc.trace import status_text
+
+    module = shared_module(body, sub, leafy, control)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(names, "MAX_ADDRESS", max_address)
+        trees = prepared(compile(module, [vocab], trace=True), Interpreter(module, [vocab]))
+        records: list[list] = [[], []]
+        trees[0].observe(records[0].append)
+        trees[1].observe(records[1].append)
+        for ctx in contexts(seed, 8):
+            tick_all(trees, ctx.conditions, ctx.actions)
+        assert records[0] == records[1]
+        # status_text finds every recorded node by the same ids: as many marks as statuses
+        text = status_text(trees[1])
+        marked = sum(
+            line.endswith(("✓", "✕", "*")) or "(halted)" in line for line in text.splitlines()
+        )
+        assert marked >= len(set(records[1][-1].statuses))
+
+
 def test_a_shared_tree_without_state_is_one_function_in_traced_code():
     module = shared_module(
         L("c", (0,)), L("a", (0,)), ast.Sequence([L("c", (2,)), L("a", (3,))]), "sequence"
@@ -423,8 +457,9 @@ def test_a_bad_replay_line_names_its_line(tmp_path):
 
 
 def test_traced_code_of_a_deep_tree_holds_each_long_id_once(monkeypatch):
-    # ids grow with depth ("main:0.0.0…"): written at every use they made the source quadratic.
-    # 140 levels: deep enough for long ids, shallow enough for generated code (DEEP_TICK).
+    # Address ids grow with depth ("main:0.0.0…", up to names.MAX_ADDRESS levels): written at
+    # every use they made the source quadratic.  140 levels: deep enough for long ids (and
+    # numbered ones past MAX_ADDRESS), shallow enough for generated code (DEEP_TICK).
     import btc.compiler
 
     node = L("a", (0,))
@@ -432,8 +467,11 @@ def test_traced_code_of_a_deep_tree_holds_each_long_id_once(monkeypatch):
         node = ast.Sequence([node], memory=True)
     source = compile(node, [vocab], trace=True).source
     assert source is not None
+    assert max(map(len, source.splitlines())) < 120  # no line carries a long id
     monkeypatch.setattr(btc.compiler, "LONG_ID", 10**9)  # every id written where it is used
-    assert len(source) < 0.6 * len(compile(node, [vocab], trace=True).source)
+    unnamed = compile(node, [vocab], trace=True).source
+    assert max(map(len, unnamed.splitlines())) > 200
+    assert len(source) < 0.75 * len(unnamed)
     monkeypatch.undo()
     trees = prepared(compile(node, [vocab], trace=True), Interpreter(node, [vocab], record=True))
     tick_all(trees, [True] * 4, [RUNNING] * 4)
