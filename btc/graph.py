@@ -1,7 +1,8 @@
 """Trees as networkx graphs, and the figures of ``btc stats`` (its command: btc.cli.stats).
 
 :func:`to_networkx` gives a :class:`networkx.DiGraph` with one node per AST node, ids as in
-:mod:`btc.render` (``main:`` for the body of ``main``, ``main:0.1`` below it), and edges from
+:mod:`btc.render` (``main:`` for the body of ``main``, ``main:0.1`` below it, ``main:~N`` more
+than ``btc.names.MAX_ADDRESS`` levels down: :mod:`btc.names`), and edges from
 parent to child carrying ``order`` (the child's index), so ``children(graph, node)`` recovers the
 order.  Node attributes: ``kind`` (``sequence``, ``fallback``, ``parallel``, ``decorator``,
 ``action``, ``condition``, ``tree`` for a reference), ``name``, ``args``, ``label`` (the glyph
@@ -22,6 +23,7 @@ from typing import Any
 
 import networkx as nx
 
+from btc import names
 from btc.ast import (
     Control,
     Decorator,
@@ -29,12 +31,13 @@ from btc.ast import (
     Leaf,
     Module,
     Node,
+    Numbering,
     Parallel,
     Sequence,
     depth,
 )
 from btc.kinds import leaf_kinds
-from btc.names import node_id
+from btc.names import child_id, node_id
 from btc.parser import as_module
 from btc.render import control_label, leaf_label
 from btc.vocabulary import Vocabulary
@@ -69,11 +72,15 @@ def to_networkx(
     names = {t.name for t in module.trees}
     graph.graph["trees"] = {t.name: node_id(t.name, ()) for t in module.trees}
     graph.graph["root"] = node_id(module.root.name, ()) if module.trees else None
+    numbering = Numbering()
     for t in module.trees:
-        stack: list[tuple[Node, tuple[int, ...]]] = [(t.body, ())]
+        # (node, address, its id, its preorder number, the parent's id)
+        top = node_id(t.name, ())
+        stack: list[tuple[Node, tuple[int, ...], str, int, str | None]] = [
+            (t.body, (), top, 0, None)
+        ]
         while stack:
-            node, address = stack.pop()
-            nid = node_id(t.name, address)
+            node, address, nid, number, up = stack.pop()
             k = _kind_of(node, kind)
             attrs: dict[str, Any] = {"kind": k, "tree": t.name, "address": address}
             if isinstance(node, Control):
@@ -86,10 +93,14 @@ def to_networkx(
                 if k == "tree" and node.name in names:
                     attrs["target"] = node_id(node.name, ())
             graph.add_node(nid, **attrs)
-            if address:
-                graph.add_edge(node_id(t.name, address[:-1]), nid, order=address[-1])
-            for i in range(len(node.children) - 1, -1, -1):
-                stack.append((node.children[i], address + (i,)))
+            if up is not None:
+                graph.add_edge(up, nid, order=address[-1])
+            kids = node.children
+            offsets = numbering.offsets(node) if kids else ()
+            for i in range(len(kids) - 1, -1, -1):
+                at = number + offsets[i]
+                kid = child_id(t.name, nid, i, len(address) + 1, at)
+                stack.append((kids[i], address + (i,), kid, at, nid))
     return graph
 
 
@@ -134,12 +145,17 @@ def _walk_module(module: Module, kind) -> dict[str, Any]:
 
 
 def _address_id(walk: dict[str, Any], i: int) -> str:
-    """The render id (``main:0.1``) of node ``i``: built only for the nodes a report names."""
+    """The render id (``main:0.1``, or ``main:~N`` deeper than btc.names.MAX_ADDRESS) of node
+    ``i``: built only for the nodes a report names.  The walk is in preorder, tree by tree,
+    so a node's preorder number in its tree is its distance from the tree's body."""
     path = []
     parent, index = walk["parent"], walk["index"]
+    node = i
     while parent[i] >= 0:
         path.append(index[i])
         i = parent[i]
+    if len(path) > names.MAX_ADDRESS:
+        return names.numbered_id(walk["tree"][i], node - i)
     return node_id(walk["tree"][i], reversed(path))
 
 

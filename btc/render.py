@@ -8,10 +8,13 @@ box, a condition an ellipse, and the root ``∅`` on top.  Memory (non-reactive)
 box linked to that tree's cluster, or, with ``expand=True``, the referenced body drawn in place.
 
 Node ids are ``TREE:ADDRESS`` (the address is the child indices joined by ``.``, empty for the
-tree's body), the ids ``btc run --json --trace`` uses, so a trace colours a picture directly and
-the DOT text is the same on every run (the golden tests rely on it).  Nodes deeper than
-:data:`MAX_ADDRESS` levels get serial ids (``~17``), so that a 10,000-deep tree draws in linear
-time and space; --highlight does not colour them.
+tree's body), or ``TREE:~N`` for a node more than ``btc.names.MAX_ADDRESS`` (100) levels deep,
+``N`` its preorder number in the tree's body (:mod:`btc.names`): the ids ``btc run --json
+--trace`` uses, so a trace colours a picture directly, deep nodes included, and the DOT text is
+the same on every run (the golden tests rely on it) and linear in the size of the tree.  With
+``--expand``, a referenced body drawn in place has DOT ids prefixed by the reference's; past
+:data:`MAX_ID` characters (a long chain of expansions) the DOT id is a serial one (``~17``),
+and the node is still coloured by its own id.
 
     btc render mario.bt -o mario.svg --highlight run.json --tick 120
 """
@@ -25,12 +28,23 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from btc.ast import Control, Decorator, Leaf, Module, Node, Parallel, Sequence, TreeDef, size
+from btc.ast import (
+    Control,
+    Decorator,
+    Leaf,
+    Module,
+    Node,
+    Numbering,
+    Parallel,
+    Sequence,
+    TreeDef,
+    size,
+)
 from btc.errors import BTError
 from btc.files import write_atomic
 from btc.formatter import format_value
 from btc.kinds import leaf_kinds
-from btc.names import node_id
+from btc.names import child_id, node_id
 from btc.parser import as_module
 from btc.status import Status
 from btc.vocabulary import Vocabulary
@@ -105,12 +119,11 @@ def _quote(text: str) -> str:
     return '"' + text.replace("\n", "\\n").replace("\r", "\\r") + '"'
 
 
-#: Nodes deeper than this in their tree, or whose id would be longer than MAX_ID characters,
-#: get serial ids (``~17``) instead of address ids: they are not coloured by --highlight.
-MAX_ADDRESS = 100
 #: ``--expand`` draws at most max(EXPAND_FACTOR x the nodes of the file, EXPAND_FLOOR) nodes.
 EXPAND_FACTOR = 4
 EXPAND_FLOOR = 10_000
+#: Nodes whose DOT id (an expansion prefix and the node's id) would be longer than this get a
+#: serial DOT id (``~17``); their status id stays theirs.
 MAX_ID = 400
 
 
@@ -248,7 +261,8 @@ class _DotWriter:
         self.expand = expand
         self.clustered = clustered  # trees drawn as clusters (reference targets)
         self.links: list[str] = []  # cross-cluster edges, written after all clusters
-        self.serial = 0  # serial ids of nodes too deep for an address id
+        self.serial = 0  # serial DOT ids of nodes in long chains of expansions
+        self.numbering = Numbering()  # preorder numbers of deep nodes (btc.names)
         self._recursive: set[str] | None = None
         #: most nodes drawn (expanding references can multiply a file's size exponentially)
         self.limit: int | None = None
@@ -293,12 +307,13 @@ class _DotWriter:
     def tree(self, tree_name: str, body: Node, lines: list[str], indent: str) -> str:
         """Draw ``body`` of tree ``tree_name``; return the id of its top node."""
         top = node_id(tree_name, ())
-        # Each entry: node, DOT id, status ids (the tree-local id first), address in its own
-        # tree, parent's DOT id, expansion chain ((tree, top DOT id), ...), its own tree.
-        stack: list[tuple[Node, str, tuple[str, ...], tuple[int, ...], str | None, tuple, str]]
-        stack = [(body, top, (top,), (), None, (tree_name, top, None), tree_name)]
+        # Each entry: node, DOT id, status ids (the tree-local id first), depth and preorder
+        # number in its own tree's body (btc.names), parent's DOT id, expansion chain ((tree,
+        # top DOT id), ...), its own tree.
+        stack: list[tuple[Node, str, tuple[str, ...], int, int, str | None, tuple, str]]
+        stack = [(body, top, (top,), 0, 0, None, (tree_name, top, None), tree_name)]
         while stack:
-            node, nid, sids, address, parent, chain, local_tree = stack.pop()
+            node, nid, sids, depth, number, parent, chain, local_tree = stack.pop()
             if (
                 self.expand
                 and isinstance(node, Leaf)
@@ -320,7 +335,8 @@ class _DotWriter:
                         inner_top,
                         # the trace may time the body or only the reference leaf
                         (node_id(inner, ()), *sids),
-                        (),
+                        0,
+                        0,
                         parent,
                         (inner, inner_top, chain),
                         inner,
@@ -339,28 +355,17 @@ class _DotWriter:
                 lines.append(f"{indent}{_quote(parent)} -> {_quote(nid)};")
             prefix = nid[: len(nid) - len(sids[0])] if nid.endswith(sids[0]) else None
             children = node.children
+            offsets = self.numbering.offsets(node) if children else ()
             for i in range(len(children) - 1, -1, -1):
-                if address is not None and len(address) < MAX_ADDRESS and prefix is not None:
-                    child_address: tuple[int, ...] | None = address + (i,)
-                    child_sid = node_id(local_tree, child_address)
-                    child_nid = prefix + child_sid
-                    if len(child_nid) > MAX_ID:
-                        child_nid = child_sid = self._serial()
-                else:
-                    # Deeper than MAX_ADDRESS: a serial id, so that the picture stays linear in
-                    # the size of the tree (address ids of a 10,000-deep tree add up to 100 MB).
-                    child_address = None
-                    child_nid = child_sid = self._serial()
+                at = number + offsets[i]
+                # Short ids below MAX_ADDRESS levels (btc.names), so that the picture stays
+                # linear in the size of the tree (addresses of a 10,000-deep tree: 100 MB).
+                child_sid = child_id(local_tree, sids[0], i, depth + 1, at)
+                child_nid = prefix + child_sid if prefix is not None else ""
+                if not child_nid or len(child_nid) > MAX_ID:
+                    child_nid = self._serial()
                 stack.append(
-                    (
-                        children[i],
-                        child_nid,
-                        (child_sid,),
-                        child_address,
-                        nid,
-                        chain,
-                        local_tree,
-                    )
+                    (children[i], child_nid, (child_sid,), depth + 1, at, nid, chain, local_tree)
                 )
         return top
 

@@ -177,8 +177,12 @@ class PlatformerTask:
             interpreter, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
         )
         usage = {}
+        numbering = ast.Numbering()
         for name, bits in seen.items():
-            usage[parse_node_id(name)[1]] = bits
+            where = parse_node_id(name)[1]
+            # a node more than btc.names.MAX_ADDRESS levels deep is named by its number
+            address = numbering.address(node, where) if isinstance(where, int) else where
+            usage[address] = bits
         return self._outcome(result), usage
 
     def effectful(self, node: Node) -> bool:

@@ -391,8 +391,49 @@ def test_stats_and_render_of_a_deep_tree_are_linear(tmp_path, capsys):
     dot = tmp_path / "deep.dot"
     code, _, err = run(capsys, "render", str(src), "-o", str(dot))
     assert code == 0, err
-    # Address ids would make this ~100 MB (the sum of 10,000 depths); serial ids keep it small.
+    # Address ids would make this ~100 MB (the sum of 10,000 depths); numbered ids keep it small.
     assert dot.stat().st_size < 2_000_000
+
+
+def test_run_trace_of_a_deep_tree_has_short_ids_and_highlights_its_deep_nodes(tmp_path, capsys):
+    # Address ids of a 10,000-deep tree added up to 100 MB per tick; past names.MAX_ADDRESS
+    # levels a node's id is its preorder number ("t:~N"), so the output is linear in size.
+    import json
+
+    from btc import names
+    from btc.render import NOT_TICKED, STATUS_COLOURS
+
+    level = tmp_path / "l.yaml"
+    level.write_text(MAP)
+    sizes = {}
+    for depth in (5_000, 10_000):
+        src = tmp_path / f"deep{depth}.bt"
+        src.write_text(nested(depth, "sequence*(", ")"))
+        code, out, err = run(capsys, "run", str(src), str(level), "--max-ticks", "3", "--trace")
+        assert code == 0, err
+        sizes[depth] = len(out)
+        trace = json.loads(out)["trace"]
+        assert len(trace) == 3
+        for tick in trace:
+            ids = tick["nodes"]
+            assert len(ids) == depth + 1  # every node of the chain, the leaf included
+            # the longest id is the address of the deepest addressed node: "t:0.0.….0"
+            assert max(map(len, ids)) == len("t:") + 2 * names.MAX_ADDRESS - 1
+            deep = [i for i in ids if "~" in i]
+            assert len(deep) == depth - names.MAX_ADDRESS and max(map(len, deep)) < 12
+            assert {names.parse_node_id(i)[1] for i in deep} == set(
+                range(names.MAX_ADDRESS + 1, depth + 1)
+            )
+    assert sizes[10_000] < 2.2 * sizes[5_000]  # linear (address ids: 4 times as big)
+    replay = tmp_path / "run.json"
+    replay.write_text(out)
+    dot = tmp_path / "deep.dot"
+    code, _, err = run(capsys, "render", str(src), "--highlight", str(replay), "-o", str(dot))
+    assert code == 0, err
+    text = dot.read_text()
+    assert NOT_TICKED not in text  # every node, the deepest included, has its colour
+    leaf = next(line for line in text.splitlines() if line.lstrip().startswith('"t:~10000"'))
+    assert any(colour in leaf for colour in STATUS_COLOURS.values()), leaf
 
 
 def test_render_expand_of_a_long_chain(tmp_path, capsys):

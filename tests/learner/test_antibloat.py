@@ -229,6 +229,31 @@ def test_platformer_usage_from_the_interpreter_prunes_without_changing_the_episo
     assert episode(pruned) == episode(tree)
 
 
+def test_platformer_usage_is_by_address_for_nodes_past_max_address(tmp_path, monkeypatch):
+    # Nodes deeper than btc.names.MAX_ADDRESS are recorded as "main:~N" (preorder numbers);
+    # the task gives their usage under their addresses all the same.
+    from btc.stdlib.platformer.task import PlatformerTask
+
+    import btc
+    from btc import names
+
+    path = tmp_path / "small.yaml"
+    path.write_text(
+        "name: small\ngenerate: {seed: 1, length: 60, difficulty: 1, enemies: none, gaps: false}"
+        "\nmario: {mode: fire}\ntime_limit: 300\n"
+    )
+    task = PlatformerTask([str(path)])
+    tree = btc.parse_expr(
+        "fallback(sequence(enemy(1, 0), shoot), sequence(obstacle(1, 0), not not can_jump, jump),"
+        " right)"
+    )
+    expected = task.record(tree, 0)
+    monkeypatch.setattr(names, "MAX_ADDRESS", 1)
+    outcome, usage = task.record(tree, 0)
+    assert (outcome, usage) == expected
+    assert (1, 1, 0, 0) in usage  # can_jump, 4 levels down
+
+
 MANY = ToyTask(
     ["...#....E...#...", "..E..#.....#..E.", ".....#..E.....#.", "..#...E...#....."]
     + ["....E....#..E...", ".#.....#...E...."]

@@ -231,3 +231,22 @@ def test_a_deep_tree_is_drawn_without_recursion_errors():
         node = Decorator("not", (), node)
     dot = to_dot(Module((), (TreeDef("main", node),)))
     assert dot.count("shape=diamond") == 5000
+
+
+def test_deep_nodes_are_drawn_and_coloured_under_the_ids_a_trace_records():
+    # Past names.MAX_ADDRESS (100) levels a node's id is its preorder number in its tree.
+    node = Leaf("x")
+    for _ in range(300):
+        node = Decorator("not", (), node)
+    module = Module((), (TreeDef("main", Sequence([Leaf("a"), node])), TreeDef("sub", node)))
+    statuses = {"main:~250": "success", "sub:~300": "failure"}
+    dot = to_dot(module, statuses=statuses)
+    assert STATUS_COLOURS["success"] in statement(dot, "main:~250")  # 249 levels down
+    assert STATUS_COLOURS["failure"] in statement(dot, "sub:~300")  # the leaf x
+    assert 'label="x"' in statement(dot, "main:~302")
+    assert "#e6e6e6" in statement(dot, "main:~251")
+    assert statement(dot, "main:1" + ".0" * 99)  # the deepest address id
+    assert not re.search(r'"main:1(\.0){100}"', dot)
+    uses = Module((), (TreeDef("main", Sequence([Leaf("a"), Leaf("sub")])), TreeDef("sub", node)))
+    expanded = to_dot(uses, expand=True, statuses=statuses)
+    assert STATUS_COLOURS["failure"] in statement(expanded, "main:1>sub:~300")
