@@ -11,7 +11,12 @@ prints its wall time, peak resident memory (``ru_maxrss`` of the child) and exit
   100,000-wide trees (a sequence of actions, a fallback of conditions); the target is < 10 s
   each, memory linear in size.
 
-    python bench/hostile.py [--quick | --wide]   # --quick: no 100,000-wide rows; --wide: only them
+The 10,000-deep and 10,000-reference rows include ``run --trace`` (every node's status on each
+of 20 ticks, as JSON): node ids past ``btc.names.MAX_ADDRESS`` levels are preorder numbers, so
+the output is linear in size (address ids: 100 MB a tick).
+
+    python bench/hostile.py [--quick | --wide | --trace]
+    # --quick: no 100,000-wide rows; --wide: only them; --trace: only the run --trace rows
 """
 
 from __future__ import annotations
@@ -59,14 +64,18 @@ def aliases() -> str:
     return "map_text: |\n  ---\n  M-F\n  XXX\nmario:\n  mode: [" + ", ".join(parts) + "]\n"
 
 
-def child_run(argv: list[str]) -> tuple[float, float, float, int]:
+def child_run(argv: list[str], against: str | None = None) -> tuple[float, float, float, int]:
     """(wall seconds, CPU seconds, peak MB, exit code) of ``python -m btc ARGV`` in a fresh
     process; os.wait4 gives the resource use of that one child (the machine is shared, so CPU
-    time is the steadier figure)."""
+    time is the steadier figure).  ``against``: a folder whose ``btc`` package the child
+    imports instead (PYTHONPATH), to compare another version side by side."""
+    env = None
+    if against is not None:
+        env = dict(os.environ, PYTHONPATH=against)
     start = time.perf_counter()
     with tempfile.TemporaryFile() as err:
         child = subprocess.Popen(
-            [sys.executable, "-m", "btc", *argv], stdout=subprocess.DEVNULL, stderr=err
+            [sys.executable, "-m", "btc", *argv], stdout=subprocess.DEVNULL, stderr=err, env=env
         )
         _, status, usage = os.wait4(child.pid, 0)
         child.returncode = os.waitstatus_to_exitcode(status)
@@ -84,6 +93,13 @@ def main() -> int:
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--quick", action="store_true", help="1 KB rows and 10,000-deep rows")
     group.add_argument("--wide", action="store_true", help="only the 100,000-wide rows")
+    group.add_argument("--trace", action="store_true", help="only the run --trace rows")
+    parser.add_argument(
+        "--against",
+        metavar="DIR",
+        help="also run each row on the btc package in DIR (e.g. main's tree: git archive main"
+        " | tar -x -C DIR), printed on the line below",
+    )
     args = parser.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="btc-hostile-"))
     files = {
@@ -96,7 +112,7 @@ def main() -> int:
         "10k deep.bt": ("deep.bt", nested(10_000)),
         "10k chain.bt": ("chain.bt", chain(10_000)),
     }
-    if not args.quick:
+    if not (args.quick or args.trace):
         files["100k wide.bt"] = ("wide.bt", wide(100_000))
         files["100k wide cond.bt"] = ("widec.bt", wide_conditions(100_000))
     for _, (name, text) in files.items():
@@ -115,12 +131,16 @@ def main() -> int:
         ("1KB aliases.yaml", ["run", "ok.bt", "aliases.yaml"]),
         ("1KB deep.json", ["convert", "deep.json", "-o", out + ".bt"]),
     ]
-    if args.wide:
+    if args.wide or args.trace:
         rows = []
     for label in [k for k in files if not k.startswith(("1KB", "plain"))]:
         if args.wide and not label.startswith("100k"):
             continue
         name = files[label][0]
+        traced = [(label, ["run", name, str(LEVEL), "--max-ticks", "20", "--trace"])]
+        if args.trace:
+            rows += traced
+            continue
         rows += [
             (label, ["check", name]),
             (label, ["fmt", name]),
@@ -130,20 +150,27 @@ def main() -> int:
             (label, ["convert", out + ".json", "-o", out + ".bt"]),
             (label, ["run", name, str(LEVEL), "--max-ticks", "20"]),
         ]
+        if label.startswith("10k"):
+            rows += traced
     print(
-        f"{'input':18} {'command':34} {'wall s':>7} {'CPU s':>6} {'peak MB':>8} {'exit':>4}  target"
+        f"{'input':18} {'command':48} {'wall s':>7} {'CPU s':>6} {'peak MB':>8} {'exit':>4}  target"
     )
     os.chdir(tmp)
     worst = {}
+    against = os.path.abspath(args.against) if args.against else None
     for label, argv in rows:
-        seconds, cpu, mb, code = child_run(argv)
-        target = (1.0, 100.0) if label.startswith("1KB") else (10.0, None)
-        ok = cpu < target[0] and (target[1] is None or mb < target[1])
         shown = " ".join(a if not a.startswith(str(tmp)) else Path(a).name for a in argv)
         shown = shown.replace(str(LEVEL), "testbed1.yaml")
-        verdict = "ok" if ok else "MISSED"
-        print(f"{label:18} {shown[:34]:34} {seconds:7.2f} {cpu:6.2f} {mb:8.0f} {code:4}  {verdict}")
-        worst[label] = max(worst.get(label, 0.0), cpu)
+        for where in [None, against] if against else [None]:
+            seconds, cpu, mb, code = child_run(argv, where)
+            target = (1.0, 100.0) if label.startswith("1KB") else (10.0, None)
+            ok = cpu < target[0] and (target[1] is None or mb < target[1])
+            verdict = "ok" if ok else "MISSED"
+            name = label if where is None else "  (against)"
+            row = f"{name:18} {shown[:48]:48} {seconds:7.2f} {cpu:6.2f} {mb:8.0f} {code:4}"
+            print(f"{row}  {verdict}")
+            if where is None:
+                worst[label] = max(worst.get(label, 0.0), cpu)
     print(json.dumps({"worst_cpu_seconds": {k: round(v, 2) for k, v in worst.items()}}))
     return 0
 
