@@ -1039,9 +1039,10 @@ class _TracedGenerator(_Generator):
         return "\n".join(header + [line for fn in self.functions for line in fn]) + "\n"
 
     def key(self, node_id: str) -> str:
-        """The code for a node id: the string itself, or when it is long (deep in a tree, where
-        ids grow with depth) a name of the namespace (``_I3``), so that the source of a
-        10,000-deep tree holds each id once instead of at every use."""
+        """The code for a node id: the string itself, or when it is long (an address id deep in
+        a tree: they grow with depth, up to names.MAX_ADDRESS levels) a name of the namespace
+        (``_I3``), so that the source of a deep tree holds each id once instead of at every
+        use."""
         if len(node_id) <= LONG_ID:
             return repr(node_id)
         name = self.id_names.get(node_id)

@@ -102,6 +102,8 @@ def read_replay(text: str, *, filename: str | None = None) -> list[dict[str, Any
         data = json.loads(text)
     except json.JSONDecodeError:
         data = None
+    if isinstance(data, Mapping) and "trace" not in data and "nodes" in data:
+        return [data]  # a replay file of one tick: its one line is the whole text
     if isinstance(data, Mapping):
         trace = data.get("trace")
         if not isinstance(trace, list):

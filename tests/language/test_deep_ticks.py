@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from treegen import KEYS, Ctx, contexts, nodes, vocab
 
 import btc
-from btc import ast, compiler, interpreter
+from btc import ast, compiler, interpreter, names
 from btc.interpreter import Interpreter
 from btc.status import FAILURE, RUNNING, SUCCESS
 
@@ -124,9 +124,9 @@ def test_halted_ids_of_a_deep_tree_are_its_paths_then_its_numbers():
     assert records[1].halted == [f"main:~{DEEP}"]
     ids = list(records[0].statuses)
     assert len(ids) == DEEP + 1 and set(records[0].statuses.values()) == {RUNNING}
-    deepest_path = "main:" + ".".join(["0"] * btc.names.MAX_ADDRESS)
-    assert set(ids) == {"main:" + ".".join(["0"] * d) for d in range(btc.names.MAX_ADDRESS + 1)} | {
-        f"main:~{d}" for d in range(btc.names.MAX_ADDRESS + 1, DEEP + 1)
+    deepest_path = "main:" + ".".join(["0"] * names.MAX_ADDRESS)
+    assert set(ids) == {"main:" + ".".join(["0"] * d) for d in range(names.MAX_ADDRESS + 1)} | {
+        f"main:~{d}" for d in range(names.MAX_ADDRESS + 1, DEEP + 1)
     }
     assert max(map(len, ids)) == len(deepest_path)
 

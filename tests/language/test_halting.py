@@ -448,6 +448,15 @@ def test_recorder_writes_a_replay_that_render_highlights(tmp_path, capsys):
     assert "#" in out.read_text()  # coloured
 
 
+def test_a_replay_file_of_one_tick_is_read_as_one_record():
+    from btc.trace import read_replay
+
+    line = '{"tick": 1, "status": "success", "nodes": {"main:": "success"}, "halted": []}\n'
+    assert read_replay(line) == [
+        {"tick": 1, "status": "success", "nodes": {"main:": "success"}, "halted": []}
+    ]
+
+
 def test_a_bad_replay_line_names_its_line(tmp_path):
     from btc.trace import read_replay
 

@@ -250,3 +250,22 @@ def test_deep_nodes_are_drawn_and_coloured_under_the_ids_a_trace_records():
     uses = Module((), (TreeDef("main", Sequence([Leaf("a"), Leaf("sub")])), TreeDef("sub", node)))
     expanded = to_dot(uses, expand=True, statuses=statuses)
     assert STATUS_COLOURS["failure"] in statement(expanded, "main:1>sub:~300")
+
+
+def test_a_replay_file_of_a_deep_tree_colours_its_deep_nodes(tmp_path):
+    from btc.trace import Recorder
+
+    v = Vocabulary("deep")
+    v.action(lambda ctx: btc.RUNNING, name="go")
+    source = "tree main: " + "sequence*(" * 250 + "go" + ")" * 250 + "\n"
+    tree = btc.compile(source, [v], trace=True)
+    replay = tmp_path / "run.jsonl"
+    with Recorder(str(replay)) as recorder:
+        tree.observe(recorder)
+        tree.tick(None)
+    statuses = load_statuses(replay.read_text(), filename=str(replay))
+    assert len(statuses) == 251 and "main:~250" in statuses  # the leaf, 250 levels down
+    dot = to_dot(btc.parse(source), statuses=statuses)
+    assert STATUS_COLOURS["running"] in statement(dot, "main:~250")
+    assert STATUS_COLOURS["running"] in statement(dot, "main:~101")
+    assert "#e6e6e6" not in dot
