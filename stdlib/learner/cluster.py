@@ -8,12 +8,14 @@ batch to the workers of a ``distributed.Client`` instead:
 * the task (the level set) is **scattered once** to every worker (``broadcast=True``; a worker
   that joins later fetches it from a peer) and held there by a :class:`Player`, a Dask *actor*
   (one per worker), so a batch ships only the candidate trees;
-* a batch is cut into about ``tasks_per_worker`` (2) chunks per worker thread, and the client
-  **calls the players directly** (client -> worker -> client, no scheduler, no task graph:
-  a Dask task per chunk cost 20-40 ms a batch, bench/README.md), from its own event loop on
-  the calling thread, each chunk as one pickle; :attr:`DaskBackend.PIPELINE` (2) calls are in
-  flight per player, so that the next chunk waits on the worker while one plays, and a player
-  takes the next chunk as it returns one;
+* a batch is cut into chunks, one per worker thread for a small batch and up to 4 for a
+  large one (:func:`chunks_per_thread`), and the client **calls the players directly**
+  (client -> worker -> client, no scheduler, no task graph: a Dask task per chunk cost
+  20-40 ms a batch, bench/README.md), from its own event loop on the calling thread, each
+  chunk as one pickle; :attr:`DaskBackend.PIPELINE` (2) calls are in flight per player, so
+  that the next chunk waits on the worker while one plays, and a player takes the next chunk
+  as it returns one;
+* a ``local:N`` cluster runs with quieter servers (:data:`LOCAL_CONFIG`);
 * results come back as **plain records** (a JSON text of numbers, strings, lists) and are
   rebuilt into :class:`~.fitness.Outcome` / :class:`~.fitness.Trace` here, with every type
   checked; a worker's exception comes back as a message, not as a pickled object;
@@ -61,6 +63,7 @@ __all__ = [
     "EpisodeFailed",
     "CONNECT_TIMEOUT",
     "RETRIES",
+    "chunks_per_thread",
     "decode",
     "encode",
 ]
@@ -71,6 +74,29 @@ CONNECT_TIMEOUT = 5.0
 RETRIES = 3
 #: Seconds a batch waits for a first worker to join a scheduler that has none.
 WORKER_TIMEOUT = 60.0
+#: The Dask settings of a ``local:N`` cluster.  Its scheduler, nannies and workers watch
+#: themselves many times a second: the workers' statistical profiler every 10 ms, every
+#: server's event-loop health check every 20 ms, psutil samples for the dashboard every
+#: 500 ms, the memory limits every 100 ms.  Idle, that was 50-80 ms of CPU a second in the
+#: client's process (the scheduler and nannies live there) and 27-38 ms in each worker; with
+#: these, 10-14 and 4-7 (bench/README.md, issue 15): CPU the episodes need on a busy machine.
+#: The health check still warns of a loop blocked for its 3 s limit; a worker is still stopped
+#: within half a second of passing its memory limit.
+LOCAL_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "500ms",
+}
+#: Jobs a chunk is given at least before a batch is cut into more than one chunk per worker
+#: thread: a chunk costs a call (0.5-0.9 ms of the client's and a worker's time, "per chunk"
+#: in bench/README.md) against 0.1-5 ms an episode, so a 200-job chunk spends at most about
+#: 5 % of its time on the call.
+CHUNK_JOBS = 200
+#: Chunks a batch is cut into per worker thread at most (large batches): more than the
+#: :attr:`DaskBackend.PIPELINE` in flight, so that a worker that is slower (a busier machine)
+#: takes fewer chunks of the batch.
+MAX_CHUNKS_PER_THREAD = 4
 
 Job = tuple[Node | None, int, Any]
 
@@ -321,10 +347,11 @@ class Cluster:
                 )
             import dask
 
-            # The workers' statistical profiler samples every 10 ms: CPU the episodes need.
-            # Ctrl-C is the client's business (it writes the best tree, as with the pool):
-            # worker processes started while SIGINT is ignored keep ignoring it.
-            with dask.config.set({"distributed.worker.profile.enabled": False}), _no_sigint():
+            # Quieter servers (LOCAL_CONFIG: read as they start, and handed by the nannies to
+            # their worker processes).  Ctrl-C is the client's business (it writes the best
+            # tree, as with the pool): worker processes started while SIGINT is ignored keep
+            # ignoring it.
+            with dask.config.set(LOCAL_CONFIG), _no_sigint():
                 self.local = distributed.LocalCluster(
                     n_workers=int(count),
                     threads_per_worker=1,
@@ -518,6 +545,15 @@ class Player:
         return play_chunk(self.task, self.token, kind, pickle.loads(jobs))
 
 
+def chunks_per_thread(jobs: int, threads: int) -> int:
+    """How many chunks per worker thread a batch of ``jobs`` is cut into: one for a small
+    batch (a call per thread, the fewest messages: a 240-episode batch on 2 workers is about
+    25 ms, and each further call would add 0.5-0.9 ms), more as the batch grows, at least
+    :data:`CHUNK_JOBS` jobs a chunk, up to :data:`MAX_CHUNKS_PER_THREAD` (a large batch is
+    balanced between the workers: a player takes the next chunk as it returns one)."""
+    return max(1, min(MAX_CHUNKS_PER_THREAD, jobs // (CHUNK_JOBS * max(1, threads))))
+
+
 class _Lost(Exception):
     """A chunk's call failed: its player is gone (worker lost, actor released, bad reply)."""
 
@@ -525,8 +561,8 @@ class _Lost(Exception):
 class DaskBackend:
     """Plays an Evaluator's batches on a :class:`Cluster` (see the module docstring).
 
-    Counters: ``batches`` sent, ``chunks`` played, ``resubmitted`` chunks (sent again after
-    their player was lost)."""
+    Counters: ``batches`` sent, ``chunks`` played (``played``: by worker address),
+    ``resubmitted`` chunks (sent again after their player was lost)."""
 
     #: Chunks in flight per player: the next one waits on the worker while one plays, so the
     #: round trip between them is hidden (bench/cluster_scaling.py).
@@ -537,19 +573,18 @@ class DaskBackend:
         cluster: Cluster,
         task: Task,
         *,
-        tasks_per_worker: int = 2,
+        tasks_per_worker: int | None = None,
         on_submit: Callable[[int, list[Any]], None] | None = None,
     ) -> None:
         self.cluster = cluster
         self.task = shippable(task)
-        #: Chunks a batch is cut into per worker thread.  More would balance unequal workers
-        #: better (a player takes the next chunk as it returns one) but cost a message each:
-        #: on small batches, 4 a worker gave 0.90 of the pool's throughput, 2 gave 1.05-1.30
-        #: (bench/README.md, issue 15).
-        self.tasks_per_worker = max(1, int(tasks_per_worker))
+        #: Chunks a batch is cut into per worker thread, or None: as many as
+        #: :func:`chunks_per_thread` gives for its size.
+        self.tasks_per_worker = None if tasks_per_worker is None else max(1, tasks_per_worker)
         self.token = uuid.uuid4().hex
         self.batches = 0
         self.chunks = 0
+        self.played: collections.Counter[str] = collections.Counter()
         self.resubmitted = 0
         #: Called with the attempt number and the players' futures once a batch's first chunks
         #: are sent (tests use it to hurt the cluster mid-batch).
@@ -680,14 +715,17 @@ class DaskBackend:
                 else:
                     replies[i] = reply["result"]
                     self.chunks += 1
+                    self.played[address] += 1
                 finally:
                     in_flight -= 1
                     changed.set()
 
+        # The players' first calls before their second ones: a feeder takes its chunk as it
+        # starts, and a batch of one chunk per player would otherwise all go to the first.
         feeders = {
             asyncio.ensure_future(feed(address, key)): address
-            for address, key in players.items()
             for _ in range(self.PIPELINE)
+            for address, key in players.items()
         }
 
         async def watch() -> None:
@@ -732,8 +770,9 @@ class DaskBackend:
             try:
                 players = self._ready_players()
                 if not chunks:
-                    threads = sum(self.cluster.addresses().values())
-                    size = max(1, math.ceil(len(jobs) / (self.tasks_per_worker * max(1, threads))))
+                    threads = max(1, sum(self.cluster.addresses().values()))
+                    per_thread = self.tasks_per_worker or chunks_per_thread(len(jobs), threads)
+                    size = max(1, math.ceil(len(jobs) / (per_thread * threads)))
                     chunks = [jobs[i : i + size] for i in range(0, len(jobs), size)]
                 todo = [i for i in range(len(chunks)) if i not in replies]
                 # The players are called directly (client -> worker -> client, as the process

@@ -16,13 +16,17 @@ from pathlib import Path
 import pytest
 
 distributed = pytest.importorskip("distributed", reason="needs the cluster extra (btc[cluster])")
-
+import dask  # noqa: E402
 from btc.stdlib.learner import session  # noqa: E402
 from btc.stdlib.learner.cluster import (  # noqa: E402
+    CHUNK_JOBS,
+    LOCAL_CONFIG,
+    MAX_CHUNKS_PER_THREAD,
     Cluster,
     ClusterError,
     DaskBackend,
     EpisodeFailed,
+    chunks_per_thread,
     decode,
     encode,
 )
@@ -111,6 +115,24 @@ def test_the_learner_finds_the_same_tree_with_the_same_counts(shared):
     assert run(shared.backend(ToyTask(MAPS[:2]))) == run(None)
 
 
+def test_a_small_batch_is_one_call_per_worker(shared):
+    """A batch too small to cut further goes as one chunk to each worker, not both chunks to
+    the first worker that starts."""
+    backend = shared.backend(ToyTask(MAPS))
+    jobs = [(t, lv, None) for t in TREES for lv in range(len(MAPS))]
+    task = ToyTask(MAPS)
+    assert backend.map("run", jobs) == [task.run(t, lv) for t, lv, _ in jobs]
+    assert sorted(backend.played.values()) == [1, 1]
+    assert sorted(backend.played) == sorted(shared.client.nthreads())
+
+
+def test_batches_are_cut_by_size():
+    assert chunks_per_thread(30, 2) == chunks_per_thread(240, 2) == chunks_per_thread(0, 2) == 1
+    assert chunks_per_thread(2 * CHUNK_JOBS * 2, 2) == 2
+    assert chunks_per_thread(3000, 2) == chunks_per_thread(10**6, 100) == MAX_CHUNKS_PER_THREAD
+    assert chunks_per_thread(3000, 100) == 1
+
+
 def test_an_episode_that_raises_is_reported_not_retried(shared):
     backend = shared.backend(BrokenToyTask(MAPS))
     with pytest.raises(EpisodeFailed, match="level [01] is broken"):
@@ -161,9 +183,12 @@ def test_workers_that_join_late_take_the_batch(_workers_import_the_toy_task):
     assert first == second == reference()
 
 
-def test_local_workers_ignore_ctrl_c():
-    """Ctrl-C reaches the whole process group; the client handles it (writes the best tree)."""
+def test_local_workers_ignore_ctrl_c_and_run_quieter():
+    """Ctrl-C reaches the whole process group; the client handles it (writes the best tree).
+    The workers run with LOCAL_CONFIG (handed over by their nannies)."""
     with Cluster("local:1") as cluster:
+        settings = cluster.client.run(lambda: {k: dask.config.get(k) for k in LOCAL_CONFIG})
+        assert list(settings.values()) == [LOCAL_CONFIG]
         (pid,) = cluster.client.run(os.getpid).values()
         os.kill(pid, signal.SIGINT)
         time.sleep(1.0)
@@ -239,6 +264,9 @@ def test_a_scheduler_restart_mid_batch_is_survived(_workers_import_the_toy_task,
         worker()
         with Cluster(address, timeout=30) as cluster:
             backend = cluster.backend(SlowToyTask(MAPS, delay=0.05), on_submit=restart)
+            # Two chunks for the one worker: the one waiting there when its scheduler goes
+            # is lost with it (a lone chunk may be played to the end and come back).
+            backend.tasks_per_worker = 2
             jobs = [(t, lv, None) for t in TREES for lv in range(len(MAPS))]
             results = backend.map("run", jobs)
             assert backend.resubmitted > 0
