@@ -18,18 +18,24 @@ candidate, as in a run).  Backends, measured in turn on the same batches:
 Figures: episodes per second of wall time (the best of ``--reps``); the ratio of Dask to the
 pool of as many workers, of the best batches and the median of the ratios batch by batch
 (the two are measured one right after the other on the same trees, in turn first, so the
-median pairs batches that ran under about the same load of the machine); and the **per-batch
+median pairs batches that ran under about the same load of the machine: **the paired ratio
+is the figure the target of issue 15 is judged on**, "Dask overhead ≤ 10 % of the pool's
+throughput at 2 workers", i.e. dask 2's paired ratio ≥ 0.90; its quartiles show the spread);
+the machine's load average at the start and the end of the run; and the **per-batch
 overhead**: the wall time of a batch of 2N empty-tree episodes on one tiny level (the work is
 about 0.1 ms), i.e. what a batch costs beyond its episodes; and what one more chunk (a call to
 a worker) adds to a batch (100 one-episode chunks against 4).  Start-up (pool, cluster) is left out.
 
-    python bench/cluster_scaling.py [--batch 150] [--reps 3] [--quick]
+    python bench/cluster_scaling.py [--batch 50] [--levels 60] [--reps 3] [--quick]
+
+``--quick``: 20 candidates x 12 levels (240 episodes a batch), 40 batches (about 20 s).
 """
 
 from __future__ import annotations
 
 import argparse
 import multiprocessing
+import os
 import random
 import statistics
 import tempfile
@@ -111,7 +117,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="a short run (make bench)")
     args = parser.parse_args()
     if args.quick:
-        args.batch, args.levels, args.reps = 20, 12, 20
+        # 40 pairs: the median of the paired ratios moved by ±0.1 between runs with 20.
+        args.batch, args.levels, args.reps = 20, 12, 40
+    load = os.getloadavg()
     levels = level_set(args.levels)
     task = PlatformerTask(levels)
     _ = task.levels
@@ -177,9 +185,12 @@ def main() -> None:
                 cluster.close()
     episodes = len(batches[0]) * len(levels)
     ticks = sum(o.ticks for o in reference) / len(reference)
+    end = os.getloadavg()
     print(
         f"batch: {args.batch} candidates x {len(levels)} levels = {episodes} episodes "
-        f"(mean {ticks:.0f} ticks); best of {args.reps}"
+        f"(mean {ticks:.0f} ticks); best of {args.reps}; load average (1, 5, 15 min) "
+        f"{load[0]:.1f} {load[1]:.1f} {load[2]:.1f} at the start, "
+        f"{end[0]:.1f} {end[1]:.1f} {end[2]:.1f} at the end ({os.cpu_count()} cores)"
     )
     header = f"{'backend':<8} {'episodes/s':>11} {'vs pool N':>10} {'paired':>7}"
     print(f"{header} {'batch overhead ms':>18}")
@@ -194,6 +205,13 @@ def main() -> None:
         over = statistics.median(overheads[name]) * 1000
         print(f"{name:<8} {best:>11.0f} {ratio:>10} {paired:>7} {over:>18.1f}")
     print(f"dask 2: {statistics.median(per_task) * 1000:.2f} ms more per chunk (100 vs 4)")
+    ratios = [d / p for d, p in zip(rates["dask 2"], rates["pool 2"], strict=True)]
+    low, _, high = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else ratios * 3
+    verdict = "met" if statistics.median(ratios) >= 0.9 else "NOT met"
+    print(
+        f"target (dask 2 paired >= 0.90 of pool 2): {verdict}, paired "
+        f"{statistics.median(ratios):.2f} (quartiles {low:.2f}-{high:.2f}, {len(ratios)} pairs)"
+    )
 
 
 if __name__ == "__main__":
