@@ -21,7 +21,10 @@ pool of as many workers, of the best batches and the median of the ratios batch 
 median pairs batches that ran under about the same load of the machine: **the paired ratio
 is the figure the target of issue 15 is judged on**, "Dask overhead ≤ 10 % of the pool's
 throughput at 2 workers", i.e. dask 2's paired ratio ≥ 0.90; its quartiles show the spread);
-the machine's load average at the start and the end of the run; and the **per-batch
+the machine's load average at the start and the end of the run; the CPU time per episode
+of the client's process (all its threads: the pool's, the Dask client's, the LocalClusters'
+schedulers and nannies, which live there) and of the backend's worker processes, over its
+batches (``psutil``; less sensitive to the load than wall time); and the **per-batch
 overhead**: the wall time of a batch of 2N empty-tree episodes on one tiny level (the work is
 about 0.1 ms), i.e. what a batch costs beyond its episodes; and what one more chunk (a call to
 a worker) adds to a batch (100 one-episode chunks against 4).  Start-up (pool, cluster) is left out.
@@ -42,6 +45,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import psutil
 from btc.stdlib.learner.cluster import Cluster
 from btc.stdlib.learner.fitness import _worker_init, _worker_run
 from btc.stdlib.platformer import vocabulary
@@ -89,6 +93,9 @@ class Pool:
         self.workers = workers
         self.pool = ctx.Pool(workers, initializer=_worker_init, initargs=(task,))
 
+    def pids(self) -> list[int]:
+        return [p.pid for p in self.pool._pool]
+
     def map(self, kind: str, jobs: list) -> list:
         chunk = max(1, len(jobs) // (4 * self.workers))  # as Evaluator._simulate
         return self.pool.map(_worker_run, jobs, chunksize=chunk)
@@ -105,8 +112,16 @@ class Inline:
     def map(self, kind: str, jobs: list) -> list:
         return [self.task.run(node, level) for node, level, _ in jobs]
 
+    def pids(self) -> list[int]:
+        return []
+
     def close(self) -> None:
         pass
+
+
+def cpu_seconds(process: psutil.Process) -> float:
+    times = process.cpu_times()
+    return times.user + times.system
 
 
 def main() -> None:
@@ -141,6 +156,20 @@ def main() -> None:
             "dask 2": (clusters[2].backend(task), clusters[2].backend(tiny), 2),
         }
         rates: dict[str, list[float]] = {name: [] for name in backends}
+        # CPU seconds of the client's process and of the backend's workers over its batches.
+        client = psutil.Process()
+        workers_of = {
+            name: [
+                psutil.Process(pid)
+                for pid in (
+                    clusters[int(name[-1])].client.run(os.getpid).values()
+                    if name.startswith("dask")
+                    else backends[name][0].pids()
+                )
+            ]
+            for name in backends
+        }
+        cpu: dict[str, list[float]] = {name: [0.0, 0.0] for name in backends}
         overheads: dict[str, list[float]] = {name: [] for name in backends}
         reference = None
         try:
@@ -152,9 +181,14 @@ def main() -> None:
                 turn = order if rep % 2 else [order[0], *order[:0:-1]]
                 for name in turn:
                     backend, small, workers = backends[name]
+                    before = cpu_seconds(client), sum(map(cpu_seconds, workers_of[name]))
                     start = time.perf_counter()
                     results = backend.map("run", jobs)
                     seconds = time.perf_counter() - start
+                    after = cpu_seconds(client), sum(map(cpu_seconds, workers_of[name]))
+                    if rep > 0:
+                        cpu[name][0] += after[0] - before[0]
+                        cpu[name][1] += after[1] - before[1]
                     if name == "inline":
                         reference = results
                     elif results != reference:
@@ -193,7 +227,9 @@ def main() -> None:
         f"{end[0]:.1f} {end[1]:.1f} {end[2]:.1f} at the end ({os.cpu_count()} cores)"
     )
     header = f"{'backend':<8} {'episodes/s':>11} {'vs pool N':>10} {'paired':>7}"
-    print(f"{header} {'batch overhead ms':>18}")
+    print(f"{header} {'batch overhead ms':>18} {'CPU us/episode: client + workers':>33}")
+    played = args.reps * episodes
+    per_episode = {name: [t / played * 1e6 for t in cpu[name]] for name in backends}
     for name in backends:
         best = max(rates[name])
         ratio = paired = ""
@@ -203,8 +239,11 @@ def main() -> None:
             pairs = zip(rates[name], pool, strict=True)
             paired = f"{statistics.median(d / p for d, p in pairs):.2f}"
         over = statistics.median(overheads[name]) * 1000
-        print(f"{name:<8} {best:>11.0f} {ratio:>10} {paired:>7} {over:>18.1f}")
+        used = "{:.1f} + {:.1f}".format(*per_episode[name])
+        print(f"{name:<8} {best:>11.0f} {ratio:>10} {paired:>7} {over:>18.1f} {used:>33}")
     print(f"dask 2: {statistics.median(per_task) * 1000:.2f} ms more per chunk (100 vs 4)")
+    total = {name: sum(per_episode[name]) for name in backends}
+    print(f"dask 2: {total['dask 2'] / total['pool 2']:.2f} of the CPU per episode of pool 2")
     ratios = [d / p for d, p in zip(rates["dask 2"], rates["pool 2"], strict=True)]
     low, _, high = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else ratios * 3
     verdict = "met" if statistics.median(ratios) >= 0.9 else "NOT met"
