@@ -649,8 +649,9 @@ def is_stateless(node: Node, stateful_leaf: Callable[[Leaf], bool] | None = None
 
 
 # ---------------------------------------------------------------------------------------------
-# Visitors, in the manner of ast.NodeVisitor / ast.NodeTransformer.  They recurse; for very deep
-# trees call them through btc.recursion.deep_call (btc.formatter does).
+# Visitors, in the manner of ast.NodeVisitor / ast.NodeTransformer.  generic_visit recurses, one
+# frame per level: btc's own walkers over whole trees use visit() per node from an explicit stack
+# (btc.formatter), so that no command recurses in proportion to a tree's depth (issue 13).
 
 
 class NodeVisitor:

@@ -22,6 +22,10 @@ the block's header, stays at the end of that block; a node holding a comment is 
 form, and comments inside a leaf's parentheses move before its line.  Comments are matched to
 nodes by source spans; none is ever dropped (in an edited AST whose nodes lost their spans, a
 comment is written at the next place that has one, or at the end of the file).
+
+Nothing here recurses in proportion to a tree's depth (issue 13): compact lengths are measured
+bottom-up and compact text is expanded from explicit stacks, and block form is written from a
+stack of statements and block ends, on the calling thread at Python's default recursion limit.
 """
 
 from __future__ import annotations
@@ -47,7 +51,6 @@ from btc.ast import (
     Value,
 )
 from btc.names import is_name
-from btc.recursion import deep_call
 
 __all__ = ["format", "format_value", "INDENT", "WIDTH"]
 
@@ -70,8 +73,8 @@ def format(node: Node, *, width: int = WIDTH) -> str:
     if not isinstance(node, Node):
         raise TypeError(f"format() needs a btc.ast node, not {type(node).__name__}")
     writer = _Writer(width, node.comments if isinstance(node, Module) else ())
-    depth = writer.measure(node)
-    return deep_call(writer.write, node, depth=depth)
+    writer.measure(node)
+    return writer.write(node)
 
 
 def format_value(value: Value) -> str:
@@ -231,23 +234,20 @@ class _Writer(NodeVisitor):
 
     # measuring --------------------------------------------------------------------------
 
-    def measure(self, root: Node) -> int:
-        """Compute the compact length of every node (iteratively); return the tree's depth."""
+    def measure(self, root: Node) -> None:
+        """Compute the compact length of every node, children first (iteratively)."""
         lengths = self.lengths
-        deepest = 0
-        stack: list[tuple[Node, int, bool]] = [(root, 1, False)]
+        stack: list[tuple[Node, bool]] = [(root, False)]
         while stack:
-            node, level, done = stack.pop()
+            node, done = stack.pop()
             if id(node) in lengths:
                 continue
             children = node.children
             if not done and children:
-                stack.append((node, level, True))
-                stack.extend((c, level + 1, False) for c in children)
-                deepest = max(deepest, level + 1)
+                stack.append((node, True))
+                stack.extend((c, False) for c in children)
                 continue
             lengths[id(node)] = self._length(node)
-        return max(deepest, 1)
 
     def _length(self, node: Node) -> int:
         pieces = self.pieces.visit(node)
@@ -474,21 +474,33 @@ class _Writer(NodeVisitor):
 
     def statement(self, node: Node, indent: int, stop: tuple[int, int]) -> None:
         """Write ``node`` as a statement of a block at ``indent`` (followed in the source by
-        whatever starts at ``stop``)."""
-        self._emit_comments_before(_start(node), indent)
-        holds = self._holds_comments(node, stop)
-        fits = indent + self.lengths[id(node)] <= self.width
-        if not _breakable(node) or (not holds and (fits or indent >= self.width)):
-            self._one_line(node, self.compact(node), indent, stop)
-            return
-        children = _core(node).children
-        self.lines.append(
-            " " * indent + self.header(node) + self._header_comment(node, children[0])
-        )
-        inner = indent + INDENT
-        for i, child in enumerate(children):
-            child_stop = stop
-            if i + 1 < len(children):
-                child_stop = _start(children[i + 1]) or stop
-            self.statement(child, inner, child_stop)
-        self._emit_block_end(node, inner, stop)
+        whatever starts at ``stop``).
+
+        Iterative (issue 13): the work is a stack of statements to write and of blocks to
+        close (``None`` in a tuple's last place marks a block's end), so a tree whose comments
+        force block form 10,000 levels deep needs no recursion."""
+        lines = self.lines
+        lengths = self.lengths
+        width = self.width
+        work: list[tuple[Node, int, tuple[int, int], Node | None]] = [(node, indent, stop, node)]
+        while work:
+            node, indent, stop, open_ = work.pop()
+            if open_ is None:  # the end of node's block, its statements written at indent
+                self._emit_block_end(node, indent, stop)
+                continue
+            self._emit_comments_before(_start(node), indent)
+            holds = self._holds_comments(node, stop)
+            fits = indent + lengths[id(node)] <= width
+            if not _breakable(node) or (not holds and (fits or indent >= width)):
+                self._one_line(node, self.compact(node), indent, stop)
+                continue
+            children = _core(node).children
+            lines.append(" " * indent + self.header(node) + self._header_comment(node, children[0]))
+            inner = indent + INDENT
+            work.append((node, inner, stop, None))
+            for i in range(len(children) - 1, -1, -1):
+                child_stop = stop
+                if i + 1 < len(children):
+                    child_stop = _start(children[i + 1]) or stop
+                child = children[i]
+                work.append((child, inner, child_stop, child))

@@ -14,6 +14,10 @@ Arguments keep their JSON types exactly: ``1`` is an int, ``1.0`` a float, ``tru
 a blackboard port ``{goal}`` is ``{"ref": "goal"}``.
 Reading is strict: an unknown key, a missing key or a value of the wrong type is a
 :class:`BTError` naming its JSON path (``trees[0].root.children[2].args[1]``).
+
+Both ways are iterative at any depth (issue 13): the tree walks use explicit stacks, and the
+text is written and read by :mod:`btc.jsontext` (the bytes and values of Python's ``json``,
+which recurses once per level, without recursion).
 """
 
 from __future__ import annotations
@@ -37,9 +41,9 @@ from btc.ast import (
     depth,
 )
 from btc.errors import BTError
+from btc.jsontext import dumps, loads
 from btc.names import is_name
 from btc.parser import as_module
-from btc.recursion import deep_call
 
 __all__ = ["FORMAT", "VERSION", "to_json", "from_json", "module_to_data", "data_to_module"]
 
@@ -113,15 +117,14 @@ def to_json(module: Module | Node, *, indent: int | None = 2) -> str:
     node is wrapped as a one-tree module)."""
     module = as_module(module)
     data = module_to_data(module)
-    if indent is not None and any(depth(t.body) > MAX_INDENTED_DEPTH for t in module.trees):
+    deepest = max((depth(t.body) for t in module.trees), default=0)
+    if indent is not None and deepest > MAX_INDENTED_DEPTH:
         # Indentation grows with depth: a 10,000-deep tree would be ~100 MB of spaces.
         indent = None
-    # json.dumps recurses once per level: deep trees are written on a big stack.
-    try:
-        text = deep_call(json.dumps, data, indent=indent, ensure_ascii=False, allow_nan=False)
-    except RecursionError:
-        raise BTJSONError("the tree is nested too deeply to write as JSON") from None
-    return text + "\n"
+    # json.dumps's bytes at any depth, without recursion (btc.jsontext): a tree level is at
+    # most two levels of JSON (a node object and its children array), under the module's
+    # object, the trees array and a tree's object; the leaves' args and {"ref"} two more.
+    return dumps(data, indent=indent, depth=2 * deepest + 5) + "\n"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -348,8 +351,8 @@ def data_to_module(data: Any, filename: str | None = None) -> Module:
 def from_json(text: str, filename: str | None = None) -> Module:
     """The module of a JSON text; malformed JSON and wrong shapes are :class:`BTError`\\ s."""
     try:
-        # The decoder recurses once per level: on a big stack, so 10,000-deep trees read.
-        data = deep_call(json.loads, text, parse_constant=_reject_constant)
+        # json.loads's values at any depth, without recursion (btc.jsontext).
+        data = loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as e:
         raise BTJSONError(
             f"not valid JSON: {e.msg}",
@@ -358,8 +361,6 @@ def from_json(text: str, filename: str | None = None) -> Module:
             column=e.colno,
             source=text,
         ) from None
-    except ValueError as e:  # NaN / Infinity
+    except ValueError as e:  # NaN / Infinity, an integer beyond Python's 4,300-digit limit
         raise BTJSONError(f"not valid JSON: {e}", filename=filename) from None
-    except RecursionError:
-        raise BTJSONError("the JSON is nested too deeply to read", filename=filename) from None
     return data_to_module(data, filename)

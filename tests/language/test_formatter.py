@@ -7,10 +7,11 @@ from pathlib import Path
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from smallstack import on_small_stack
 from strategies import modules, nodes
 
 from btc.ast import Decorator, Fallback, Import, Leaf, Module, Parallel, Sequence, TreeDef, depth
-from btc.formatter import format, format_value
+from btc.formatter import INDENT, format, format_value
 from btc.parser import parse, parse_expr
 
 EXAMPLES = sorted((Path(__file__).parents[2] / "examples").rglob("*.bt"))
@@ -294,6 +295,21 @@ def test_deep_tree_output_is_linear_in_its_size():
     for _ in range(10_000):
         node = Sequence([node])
     assert len(format(node)) < 40 * 10_000
+
+
+def test_comments_force_block_form_a_thousand_levels_deep_without_recursion():
+    # Past the width every node is compact, unless a comment inside keeps it in block form:
+    # then each level is a statement of its own, written from a stack (issue 13), here on a
+    # thread too small for a recursion per level.
+    levels = 1_000
+    lines = ["tree t:"]
+    for i in range(levels):
+        lines.append(" " * INDENT * (i + 1) + f"sequence:  # level {i}")
+    lines.append(" " * INDENT * (levels + 1) + "x  # the leaf")
+    source = "\n".join(lines) + "\n"
+    module = parse(source)
+    text = on_small_stack(lambda: format(module))
+    assert text == source
 
 
 def test_a_file_header_comment_keeps_the_blank_line_after_it():
