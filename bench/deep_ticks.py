@@ -1,7 +1,8 @@
 """Ticks and halts of 10,000-deep trees, compiled and interpreted, in one process (issue 13).
 
-Three trees 10,000 levels deep: nested ``sequence*(…, done)`` over a stateful action, nested
-``repeat(2)`` over it, and a chain of 10,000 tree references ending in it.  For each,
+Five trees 10,000 levels deep: nested ``sequence*(…, done)`` over a stateful action, nested
+``repeat(2)`` over it, a chain of 10,000 tree references ending in it, and two with no state
+above it: nested ``not`` and nested (reactive) ``sequence(…, done)``.  For each,
 ``btc.compile`` and ``btc.Interpreter``: CPU seconds to build, to tick 20 times (the action
 RUNNING, then SUCCESS, in turn) and to halt (after a RUNNING tick).  Then the interpreter's
 microseconds per tick on the Mario-like tree of bench/tick_speed.py, plain and with
@@ -57,15 +58,23 @@ def trees(depth: int) -> dict[str, ast.Node | ast.Module]:
     leaf = ast.Leaf("work")
     sequences: ast.Node = leaf
     repeats: ast.Node = leaf
+    nots: ast.Node = leaf
+    plain: ast.Node = leaf
     for _ in range(depth):
         sequences = ast.Sequence([sequences, ast.Leaf("done")], memory=True)
         repeats = ast.Decorator("repeat", (2,), repeats)
+        nots = ast.Decorator("not", (), nots)
+        plain = ast.Sequence([plain, ast.Leaf("done")])
     chain = [ast.TreeDef(f"t{i}", ast.Leaf(f"t{i + 1}")) for i in range(depth)]
     chain.append(ast.TreeDef(f"t{depth}", leaf))
     return {
         "sequence* nest": sequences,
         "repeat(2) nest": repeats,
         "reference chain": ast.Module((), tuple(chain)),
+        # no state above the action: generated code until issue 13's "no recursion" change
+        # sent every tree deeper than DEEP_TICK to the evaluator
+        "not nest": nots,
+        "sequence nest": plain,
     }
 
 

@@ -19,10 +19,15 @@ Limits of Python are respected: when nesting would get deep, or a node has state
 becomes a function of its own, and a node of more than ``WIDE_CHILDREN`` children ticks its runs
 of plain leaves in a loop over a table instead of unrolling them; so trees 100,000 nodes wide
 compile and tick.  Generated functions call each other (at least once per stateful node on a
-path), so a tree whose generated functions would nest more than ``DEEP_TICK`` deep gets no
-generated code: it ticks on the reference interpreter's explicit-stack evaluator
-(docs/semantics.md, "Very deep trees tick without recursion"), and trees 10,000 levels deep
-tick and halt at Python's default recursion limit.  Leaf functions are reached through
+path), and generating recurses a few frames per level, so a tree more than ``DEEP_TICK`` levels
+deep (references expanded) gets no generated code: it ticks on the reference interpreter's
+explicit-stack evaluator (docs/semantics.md, "Very deep trees tick without recursion"), and
+trees 10,000 levels deep compile, tick and halt at Python's default recursion limit.  The
+generators' recursion is thus bounded by a constant (``DEEP_TICK`` × ``GENERATE_FRAMES``
+frames); that is still more than a caller may have left, so a tree more than a dozen levels
+deep is generated on btc.recursion's big stack, the one use of it here.  CPython's ``compile``
+of the generated source runs on the calling thread: that code nests at most ``MAX_LEVEL``
+blocks deep, whatever the tree.  Leaf functions are reached through
 generated identifiers (``_L3``), never through their names, and literal arguments are written
 with ``repr`` after the checker has typed them, so nothing in a ``.bt`` file can inject code.
 
@@ -74,12 +79,17 @@ __all__ = ["compile", "Tree", "Blueprint", "compile_program"]
 MAX_LEVEL = 30
 #: Deepest boolean expression (parentheses) generated inline.
 MAX_EXPR_DEPTH = 24
-#: Nesting of generated functions (and expanded depth) past which a compiled tree ticks on the
-#: reference interpreter's explicit-stack evaluator instead of generated code (issue 13: no
-#: recursion proportional to depth at tick time): deeper code would take more than the ~800
-#: frames of Python's default limit of 1,000 that the caller should keep.  Trees this deep are
-#: generated or hostile, not hand written (the learner's are at most 6 levels).
+#: Depth (references expanded) past which a compiled tree ticks on the reference interpreter's
+#: explicit-stack evaluator instead of generated code (issue 13: no recursion proportional to
+#: depth when compiling or ticking): generated code then takes at most a few frames per level
+#: (three for a vocabulary decorator, whose runner and function call its child), within the
+#: ~800 frames of Python's default limit of 1,000 that the caller should keep.  Trees this deep
+#: are generated or hostile, not hand written (the learner's are at most 6 levels).
 DEEP_TICK = 150
+#: Most Python frames the generators (_Generator, _TracedGenerator) take per level of a tree:
+#: 9 for nested plain ``sequence``/``parallel``, 11 traced (measured on trees DEEP_TICK deep of
+#: every kind, tests/language/test_no_recursion.py checks it), rounded up.
+GENERATE_FRAMES = 12
 #: Most leaves in one inline boolean expression.
 MAX_EXPR_LEAVES = 4000
 #: Most nodes (references expanded) of a referenced tree copied into a boolean expression at
@@ -1362,18 +1372,13 @@ class Blueprint:
         depth = max([program.expanded[2]] + [ast.depth(t.body) for t in program.trees.values()])
         self.depth = depth
         #: Whether the tree ticks on btc.interpreter's explicit-stack evaluator instead of
-        #: generated code: when the generated functions would call each other more than
-        #: DEEP_TICK deep.  Every stateful node is a function called from its stateful
-        #: ancestor's, so a path of more than DEEP_TICK of them is decided without generating;
-        #: other trees that deep are generated and their calls measured (10,000 nested `not` are
-        #: one function; a chain of references calls one function per tree).
-        self.deep = depth > DEEP_TICK and _state_depth(program) > DEEP_TICK
+        #: generated code: when it is more than DEEP_TICK deep, references expanded, decided
+        #: from the depth alone before generating (issue 13), so that the generators, which
+        #: recurse a few frames per level, and CPython's compiler only ever see trees at most
+        #: DEEP_TICK deep; generated functions then never call each other deeper than that.
+        self.deep = depth > DEEP_TICK
         filename = f"<btc {program.module.filename or 'string'}:{program.root.name}"
         self.filename = filename + (" traced>" if trace else ">")
-        if not self.deep:
-            gen = _TracedGenerator(program) if trace else _Generator(program, inline)
-            source = deep_call(gen.generate, depth=depth * 8)
-            self.deep = depth > DEEP_TICK and _call_depth(gen.functions) > DEEP_TICK
         if self.deep:
             self.source: str | None = None
             self.slots = 0
@@ -1383,6 +1388,11 @@ class Blueprint:
             self.call_places: dict[str, list[Place]] = {}
             self.codes: list[Any] = []
             return
+        gen = _TracedGenerator(program) if trace else _Generator(program, inline)
+        # Bounded recursion, but more than the caller may have left: DEEP_TICK levels take
+        # up to ~1,650 frames (GENERATE_FRAMES per level), so deeper than SHALLOW frames the
+        # generator runs on btc.recursion's big stack.
+        source = deep_call(gen.generate, depth=depth * GENERATE_FRAMES)
         self.source = source
         self.slots = gen.slots
         self.descriptions = gen.descriptions
@@ -1391,7 +1401,9 @@ class Blueprint:
         self.call_places = gen.call_places
         filename = self.filename
         linecache.cache[filename] = (len(self.source), None, self.source.splitlines(True), filename)
-        self.codes = deep_call(_compile_source, self.source, filename, depth=depth * 8)
+        # On the calling thread: the generated code nests at most MAX_LEVEL blocks and
+        # MAX_EXPR_DEPTH parentheses whatever the tree, a dozen frames of CPython's compiler.
+        self.codes = _compile_source(self.source, filename)
 
     def locate(self, error: BaseException) -> tuple[Place, Any] | None:
         """The leaf an exception raised in this tree's code came from, found from where the
@@ -1485,10 +1497,9 @@ class Tree:
     ``tree.reset()`` forgets all state (memory nodes, counters, stateful nodes' objects) without
     running hooks.
 
-    A tree whose generated functions would call each other more than ``DEEP_TICK`` deep has no
-    generated code: it ticks on the reference interpreter's explicit-stack evaluator
-    (btc.interpreter), which needs no recursion proportional to depth; ``source`` is None
-    then."""
+    A tree more than ``DEEP_TICK`` levels deep (references expanded) has no generated code:
+    it ticks on the reference interpreter's explicit-stack evaluator (btc.interpreter), which
+    needs no recursion proportional to depth; ``source`` is None then."""
 
     def __init__(self, blueprint: Blueprint) -> None:
         self.blueprint = blueprint
@@ -1566,7 +1577,7 @@ class Tree:
     @property
     def source(self) -> str | None:
         """The generated Python source (for reading; it is already compiled); None for a tree
-        whose code would nest past ``DEEP_TICK``, which ticks on the explicit-stack evaluator."""
+        more than ``DEEP_TICK`` levels deep, which ticks on the explicit-stack evaluator."""
         return self.blueprint.source
 
     @property
@@ -1617,82 +1628,6 @@ def program_svg(program: Program) -> str | None:
     to (with the vocabularies the tree was compiled with), or None without graphviz
     (:mod:`btc.display`)."""
     return svg(program.module, kinds=program.kind)
-
-
-def _state_depth(program: Program) -> int:
-    """The most stateful nodes on one path from the root, references expanded (each of them
-    is a generated function called from its stateful ancestor's; a memory node over children
-    that are never RUNNING is a boolean expression, and does not count)."""
-    memo: dict[int, int] = {}
-    runs: dict[int, bool] = {}  # whether the node can return RUNNING
-    keep = []  # the bodies of references stay alive while their ids are keys
-    root = program.root.body
-    stack: list[tuple[ast.Node, bool]] = [(root, False)]
-    while stack:
-        node, ready = stack.pop()
-        if id(node) in memo:
-            continue
-        if isinstance(node, ast.Leaf) and node.name in program.trees:
-            kids: tuple[ast.Node, ...] = (program.body_of(node),)
-            keep.append(kids[0])
-        else:
-            kids = node.children
-        if not ready:
-            stack.append((node, True))
-            stack.extend((kid, False) for kid in kids if id(kid) not in memo)
-            continue
-        running = any(runs[id(kid)] for kid in kids)
-        if isinstance(node, ast.Sequence | ast.Fallback | ast.Parallel):
-            own = node.memory and running
-        elif isinstance(node, ast.Decorator):
-            own = node.name not in ast.STATELESS_DECORATORS
-            running = running or own
-        elif kids:  # a reference
-            own = False
-        else:
-            entry = program.entries.get(node.name)
-            own = entry is not None and entry.stateful
-            running = entry is not None and entry.kind == "action"
-        runs[id(node)] = running
-        memo[id(node)] = int(own) + max((memo[id(kid)] for kid in kids), default=0)
-    return memo[id(root)]
-
-
-_CALLED = re.compile(r"\b(_\w+)\(")
-
-
-def _call_depth(functions: list[list[str]]) -> int:
-    """The most generated functions running at once, over every chain of calls among them
-    (a call inside a ``lambda``, which a vocabulary decorator's runner makes, counts 3: the
-    runner's and the decorator's own frames).  A name inside a string literal may add a call
-    that is not one, which can only make the figure larger."""
-    calls: dict[str, list[tuple[str, int]]] = {}
-    for lines in functions:
-        calls[lines[0][4 : lines[0].index("(")]] = []
-    for lines in functions:
-        edges = calls[lines[0][4 : lines[0].index("(")]]
-        for line in lines[1:]:
-            for callee in _CALLED.findall(line):
-                if callee in calls:
-                    edges.append((callee, 3 if "lambda" in line else 1))
-    depth: dict[str, int] = {}
-    for start in calls:
-        if start in depth:
-            continue
-        open_: set[str] = set()  # on the current path: an edge back to one is ignored
-        stack = [(start, False)]
-        while stack:
-            name, ready = stack.pop()
-            if not ready:
-                if name in depth or name in open_:
-                    continue
-                open_.add(name)
-                stack.append((name, True))
-                stack.extend((c, False) for c, _ in calls[name] if c not in depth)
-                continue
-            open_.discard(name)
-            depth[name] = max((w + depth[c] for c, w in calls[name] if c in depth), default=1)
-    return max(depth.values(), default=0)
 
 
 #: Generated sources longer than this many lines are compiled a piece at a time: CPython's

@@ -4,8 +4,8 @@ Trees 10,000 levels deep (nested ``sequence*``, nested ``repeat``, a chain of tr
 tick and halt from a thread with a 256 KiB stack and Python's default recursion limit of 1,000,
 with btc.recursion's big-stack helper disabled: any recursion per level would overflow.  The
 statuses, logs and halt ids expected are what the recursive code gave before (checked with
-main's code on a big stack when these tests were written).  A compiled tree whose generated
-functions would nest more than ``compiler.DEEP_TICK`` deep ticks on the interpreter's
+main's code on a big stack when these tests were written).  A compiled tree more than
+``compiler.DEEP_TICK`` levels deep (references expanded) ticks on the interpreter's
 explicit-stack evaluator; the property test at the end lowers the threshold to 0, so that every
 random tree crosses it, and compares them with generated code, tick by tick, halt by halt,
 record by record.
@@ -162,7 +162,9 @@ def test_a_chain_of_ten_thousand_references_ticks_and_halts_on_a_small_stack():
     assert records[0].statuses["t0:"] is RUNNING and len(records[0].statuses) == DEEP + 2
 
 
-def test_what_ticks_on_the_evaluator_is_code_that_would_nest_past_the_threshold():
+def test_what_ticks_on_the_evaluator_is_every_tree_past_the_threshold():
+    # Decided from the depth alone, references expanded (issue 13), so that generating and
+    # CPython's compile never see a tree more than DEEP_TICK deep.
     limit = compiler.DEEP_TICK
 
     def alternating(depth):  # stateless over w: two generated functions a level
@@ -172,53 +174,32 @@ def test_what_ticks_on_the_evaluator_is_code_that_would_nest_past_the_threshold(
         return node
 
     evaluated = {
-        "memory sequences past the limit": nested(limit + 1, lambda n: ast.Sequence([n], True)),
-        "repeats past the limit": nested(limit + 1, lambda n: ast.Decorator("repeat", (2,), n)),
+        "memory sequences past the limit": nested(limit, lambda n: ast.Sequence([n], True)),
+        "repeats past the limit": nested(limit, lambda n: ast.Decorator("repeat", (2,), n)),
         "stateless, calls past the limit": alternating(limit),
-        # references to a tree without state: a function per reference, calling the next
         "10,000 references to a plain action": chain(DEEP, L("a", (0,))),
+        "not past the limit": nested(limit, lambda n: ast.Decorator("not", (), n)),
+        "10,000 nested not": nested(DEEP, lambda n: ast.Decorator("not", (), n)),
+        "10,000 references": chain(DEEP, ast.Sequence([L("w", (0,)), L("a", (1,))])),
     }
     generated = {
         "memory sequences at the limit": nested(limit - 1, lambda n: ast.Sequence([n], True)),
         "stateless, calls under the limit": alternating(limit // 2 - 1),
-        # not only swaps statuses: no nesting in the generated code however deep
-        "10,000 nested not": nested(DEEP, lambda n: ast.Decorator("not", (), n)),
-        # references to a tree with state: its body is one function, called from _tick
-        "10,000 references": chain(DEEP, ast.Sequence([L("w", (0,)), L("a", (1,))])),
+        "not at the limit": nested(limit - 1, lambda n: ast.Decorator("not", (), n)),
+        "references at the limit": chain(limit - 2, ast.Sequence([L("w", (0,)), L("a", (1,))])),
     }
     for name, source in evaluated.items():
         tree = btc.compile(source, [vocab])
+        assert tree.blueprint.depth > limit, name
         assert tree.source is None and isinstance(tree._evaluator, Interpreter), name
     for name, source in generated.items():
         tree = btc.compile(source, [vocab])
+        assert tree.blueprint.depth <= limit, name
         assert tree.source is not None and tree._evaluator is None, name
         steps = [RUN * 2, "halt", OK * 2]
         assert on_small_stack(lambda t=tree, s=steps: script(t, s)) == script(
             Interpreter(source, [vocab]), steps
         ), name
-
-
-def test_call_depth_of_generated_code_counts_runner_calls_and_survives_cycles():
-    functions = [
-        ["def _tick(ctx):", "    return _D0(ctx, lambda: _n1(ctx))"],
-        ["def _n1(ctx):", "    return _n2(ctx) or _L0(ctx)"],
-        # a string literal naming a function is no call, and may even close a cycle
-        ["def _n2(ctx):", "    return _L1(ctx, '_n1(')"],
-        ["def _halt(ctx):", "    return None"],
-    ]
-    assert compiler._call_depth(functions) == 3 + 1 + 1  # _tick, the runner's frames, _n1, _n2
-
-
-@given(nodes(max_leaves=20), st.booleans())
-def test_stateful_nodes_on_a_path_never_exceed_the_nesting_of_generated_code(node, traced):
-    # Why a path of more than DEEP_TICK stateful nodes may skip generating and measuring.
-    from btc.checker import check
-    from btc.recursion import deep_call
-
-    program = check(compiler.as_module(node), [vocab]).raise_for_errors()
-    gen = compiler._TracedGenerator(program) if traced else compiler._Generator(program)
-    deep_call(gen.generate)
-    assert compiler._state_depth(program) <= compiler._call_depth(gen.functions)
 
 
 def test_nested_vocabulary_decorators_go_to_a_big_stack_past_the_limit(monkeypatch):
