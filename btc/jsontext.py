@@ -15,9 +15,8 @@ Python's default recursion limit.  :func:`dumps` and :func:`loads` give exactly 
   the C decoder's steps (CPython Modules/_json.c, ``_parse_object_unicode`` and
   ``_parse_array_unicode``) so that errors come at the same place with the same words.
 
-How deep text is, is found by counting brackets outside strings; the count is never below the
-depth ``json.loads`` would reach, even in malformed text (a string is matched as ``json`` reads
-one, up to where ``json`` would stop at an error).
+Whether text is shallow is found from its brackets outside strings (:func:`shallow`, a few
+passes in C), never wrongly so, even in malformed text.
 """
 
 from __future__ import annotations
@@ -25,12 +24,11 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Callable
-from itertools import accumulate
 from json.decoder import scanstring
 from json.encoder import encode_basestring
 from typing import Any
 
-__all__ = ["dumps", "loads", "nesting", "SHALLOW"]
+__all__ = ["dumps", "loads", "shallow", "SHALLOW"]
 
 #: Nesting (objects and arrays inside each other) up to which the ``json`` module is used as it
 #: is: its C code takes one level of Python's recursion limit (1,000 by default) per level and
@@ -39,22 +37,35 @@ __all__ = ["dumps", "loads", "nesting", "SHALLOW"]
 SHALLOW = 200
 
 _WS = re.compile(r"[ \t\n\r]*")
-#: What is not a bracket outside strings: a string as far as it goes (the unrolled form of
-#: "(?:[^"\\]|\\.)*", with the closing quote optional: an unterminated string runs to the end,
-#: where json.loads stops too), or a run of other characters.  One pass, no backtracking.
-_NOT_BRACKET = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"?|[^\[\]{}"]+', re.DOTALL)
-_STEP = {"[": 1, "{": 1, "]": -1, "}": -1}
+#: A backslash and the character it escapes (in UTF-8 bytes).
+_ESCAPE = re.compile(rb"\\.", re.DOTALL)
+#: Every byte but brackets and the double quote, deleted by bytes.translate.
+_NOT_STRUCTURE = bytes(b for b in range(256) if b not in b'[]{}"')
+#: Both kinds of bracket as one: how deep json nests does not depend on which.
+_PARENS = bytes.maketrans(b"[]{}", b"()()")
 
 
-def nesting(text: str) -> int:
-    """An upper bound of how deep ``json.loads(text)`` would nest: the number of opening
-    brackets when that is at most :data:`SHALLOW`, else the deepest run of open brackets
-    outside strings (exact for valid JSON)."""
-    opened = text.count("[") + text.count("{")
-    if opened <= SHALLOW:
-        return opened  # no deeper than the brackets opened (the common case: no regex pass)
-    skeleton = _NOT_BRACKET.sub("", text)
-    return max(max(accumulate(map(_STEP.__getitem__, skeleton)), default=0), 0)
+def shallow(text: str) -> bool:
+    """Whether ``json.loads(text)`` nests at most :data:`SHALLOW` levels deep; never true when
+    it would nest deeper, even in malformed text.
+
+    Linear, in C: when more than SHALLOW brackets open at all, escapes are dropped, then all but
+    brackets and quotes, then what lies between quotes (strings), and innermost bracket pairs
+    are peeled off SHALLOW times; an opening bracket left means deeper (or never closed).  Up
+    to where ``json.loads`` would stop at an error, this skeleton is the one json reads."""
+    if text.count("[") + text.count("{") <= SHALLOW:
+        return True  # no deeper than the brackets opened (the common case)
+    data = text.encode("utf-8", "surrogatepass")
+    if b"\\" in data:
+        data = _ESCAPE.sub(b"", data)
+    outside = data.translate(None, _NOT_STRUCTURE).split(b'"')[::2]  # even pieces: not strings
+    data = b"".join(outside).translate(_PARENS)
+    for _ in range(SHALLOW):
+        peeled = data.replace(b"()", b"")
+        if len(peeled) == len(data):
+            break
+        data = peeled
+    return b"(" not in data
 
 
 # ---------------------------------------------------------------------------------------------
@@ -164,96 +175,112 @@ def _dumps(data: Any, indent: int | str | None) -> str:
 
 def loads(text: str, *, parse_constant: Callable[[str], Any] | None = None) -> Any:
     """``json.loads(text, parse_constant=parse_constant)``, at any depth."""
-    if nesting(text) <= SHALLOW:
+    if shallow(text):
         if parse_constant is None:
             return json.loads(text)
         return json.loads(text, parse_constant=parse_constant)
     return _loads(text, parse_constant)
 
 
-def _loads(text: str, parse_constant: Callable[[str], Any] | None = None) -> Any:
-    """The explicit-stack reader (json.decoder.JSONDecoder.decode's steps around it)."""
+def _loads(
+    text: str,
+    parse_constant: Callable[[str], Any] | None = None,
+    reached: list[int] | None = None,
+) -> Any:
+    """The explicit-stack reader (json.decoder.JSONDecoder.decode's steps around it).
+    ``reached`` gets how deep the reading went (as deep as json.loads would), even when it
+    fails."""
     if text.startswith("\ufeff"):
         raise json.JSONDecodeError("Unexpected UTF-8 BOM (decode using utf-8-sig)", text, 0)
     decoder = json.JSONDecoder(parse_constant=parse_constant)
-    value, end = _value(text, _WS.match(text, 0).end(), decoder.scan_once, decoder.strict)
+    start = _WS.match(text, 0).end()
+    value, end = _value(text, start, decoder.scan_once, decoder.strict, reached)
     end = _WS.match(text, end).end()
     if end != len(text):
         raise json.JSONDecodeError("Extra data", text, end)
     return value
 
 
-def _value(s: str, idx: int, scan_once: Callable, strict: bool) -> tuple[Any, int]:
+def _value(
+    s: str, idx: int, scan_once: Callable, strict: bool, reached: list[int] | None = None
+) -> tuple[Any, int]:
     """The value starting at ``s[idx]`` and the index after it.
 
     A stack of the open containers: ``[container, key]`` (key None for an array).  Each turn
     reads one value at ``idx``: a scalar (through ``scan_once``) or the start of a container;
     then, while a container is open, the delimiter after the value, closing containers as
-    their brackets come."""
+    their brackets come.  ``reached`` gets the most containers open at once (how deep
+    json.loads would recurse, an empty container counting too), even on an error."""
     ws = _WS.match
     error = json.JSONDecodeError
     stack: list[list[Any]] = []
     n = len(s)
-    while True:
-        # A value at idx (whitespace before it already skipped).
-        char = s[idx : idx + 1]
-        if char == "{":
-            idx = ws(s, idx + 1).end()
-            if s[idx : idx + 1] == "}":
-                value: Any = {}
-                idx += 1
-            else:
-                if s[idx : idx + 1] != '"':
-                    raise error("Expecting property name enclosed in double quotes", s, idx)
-                key, idx = scanstring(s, idx + 1, strict)
-                idx = ws(s, idx).end()
-                if s[idx : idx + 1] != ":":
-                    raise error("Expecting ':' delimiter", s, idx)
-                stack.append([{}, key])
-                idx = ws(s, idx + 1).end()
-                continue
-        elif char == "[":
-            idx = ws(s, idx + 1).end()
-            if s[idx : idx + 1] == "]":
-                value = []
-                idx += 1
-            else:
-                stack.append([[], None])
-                continue
-        else:
-            try:
-                value, idx = scan_once(s, idx)
-            except StopIteration as err:
-                raise error("Expecting value", s, err.value) from None
-        # The value is complete: store it, then read delimiters until the next value.
+    deepest = 0
+    try:
         while True:
-            if not stack:
-                return value, idx
-            top = stack[-1]
-            container, key = top
-            if key is None:
-                container.append(value)
-                close = "]"
-            else:
-                container[key] = value
-                close = "}"
-            idx = ws(s, idx).end()
-            char = s[idx] if idx < n else ""
-            if char == close:
-                stack.pop()
-                value = container
-                idx += 1
-                continue
-            if char != ",":
-                raise error("Expecting ',' delimiter", s, idx)
-            idx = ws(s, idx + 1).end()
-            if key is not None:
-                if s[idx : idx + 1] != '"':
-                    raise error("Expecting property name enclosed in double quotes", s, idx)
-                key, idx = scanstring(s, idx + 1, strict)
-                idx = ws(s, idx).end()
-                if s[idx : idx + 1] != ":":
-                    raise error("Expecting ':' delimiter", s, idx)
-                top[1] = key
+            # A value at idx (whitespace before it already skipped).
+            char = s[idx : idx + 1]
+            if char == "{" or char == "[":
+                if len(stack) >= deepest:
+                    deepest = len(stack) + 1
                 idx = ws(s, idx + 1).end()
-            break
+                if char == "[":
+                    if s[idx : idx + 1] == "]":
+                        value: Any = []
+                        idx += 1
+                    else:
+                        stack.append([[], None])
+                        continue
+                elif s[idx : idx + 1] == "}":
+                    value = {}
+                    idx += 1
+                else:
+                    if s[idx : idx + 1] != '"':
+                        raise error("Expecting property name enclosed in double quotes", s, idx)
+                    key, idx = scanstring(s, idx + 1, strict)
+                    idx = ws(s, idx).end()
+                    if s[idx : idx + 1] != ":":
+                        raise error("Expecting ':' delimiter", s, idx)
+                    stack.append([{}, key])
+                    idx = ws(s, idx + 1).end()
+                    continue
+            else:
+                try:
+                    value, idx = scan_once(s, idx)
+                except StopIteration as err:
+                    raise error("Expecting value", s, err.value) from None
+            # The value is complete: store it, then read delimiters until the next value.
+            while True:
+                if not stack:
+                    return value, idx
+                top = stack[-1]
+                container, key = top
+                if key is None:
+                    container.append(value)
+                    close = "]"
+                else:
+                    container[key] = value
+                    close = "}"
+                idx = ws(s, idx).end()
+                char = s[idx] if idx < n else ""
+                if char == close:
+                    stack.pop()
+                    value = container
+                    idx += 1
+                    continue
+                if char != ",":
+                    raise error("Expecting ',' delimiter", s, idx)
+                idx = ws(s, idx + 1).end()
+                if key is not None:
+                    if s[idx : idx + 1] != '"':
+                        raise error("Expecting property name enclosed in double quotes", s, idx)
+                    key, idx = scanstring(s, idx + 1, strict)
+                    idx = ws(s, idx).end()
+                    if s[idx : idx + 1] != ":":
+                        raise error("Expecting ':' delimiter", s, idx)
+                    top[1] = key
+                    idx = ws(s, idx + 1).end()
+                break
+    finally:
+        if reached is not None:
+            reached.append(deepest)

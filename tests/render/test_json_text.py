@@ -18,7 +18,7 @@ from strategies import modules
 
 from btc import jsontext
 from btc.convert.json import from_json, module_to_data, to_json
-from btc.jsontext import SHALLOW, _dumps, _loads, dumps, loads, nesting
+from btc.jsontext import SHALLOW, _dumps, _loads, dumps, loads, shallow
 from btc.parser import parse_file
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,16 +73,21 @@ def test_the_reader_gives_json_loads_values(value, indent):
     text = reference(value, indent)
     assert outcome(_loads, text) == outcome(json.loads, text)
     assert outcome(loads, text) == outcome(json.loads, text)
-    assert nesting(text) >= 0
+    reached: list[int] = []
+    _loads(text, reached=reached)
+    assert reached == [_depth(value)]
+    assert shallow(text) == (_depth(value) <= SHALLOW)
 
 
 damage = st.sampled_from(list('[]{}",: \n\t\\0-1eE.+tfnNIa\ufeff\x01'))
 
 
-@given(data, st.data())
-def test_damaged_text_fails_as_json_loads_fails(value, draw):
-    """Same value or same error (message, line, column), and the nesting bound holds."""
-    chars = list(json.dumps(value, indent=draw.draw(st.sampled_from([None, 1]))))
+@given(data, st.data(), st.sampled_from([0, SHALLOW - 2, SHALLOW + 1]))
+def test_damaged_text_fails_as_json_loads_fails(value, draw, wrap):
+    """Same value or same error (message, line, column); and text found shallow never makes
+    json nest deeper than SHALLOW (wrapped in arrays around the bound)."""
+    text = json.dumps(value, indent=draw.draw(st.sampled_from([None, 1])))
+    chars = list("[" * wrap + text + "]" * wrap)
     for _ in range(draw.draw(st.integers(1, 3))):
         i = draw.draw(st.integers(0, len(chars)))
         op = draw.draw(st.sampled_from(["delete", "insert", "replace"]))
@@ -94,10 +99,12 @@ def test_damaged_text_fails_as_json_loads_fails(value, draw):
             else:
                 chars[i] = draw.draw(damage)
     text = "".join(chars)
-    expected = outcome(json.loads, text)
-    assert outcome(_loads, text) == expected
-    if expected[0] == "value":
-        assert nesting(text) >= _depth(expected[1])
+    reached: list[int] = []
+    found = outcome(lambda t: _loads(t, reached=reached), text)
+    assert found == outcome(json.loads, text)
+    if shallow(text):
+        assert max(reached, default=0) <= SHALLOW  # (none: the text starts with a BOM)
+    assert outcome(loads, text) == found
 
 
 def _depth(value) -> int:
@@ -150,7 +157,10 @@ def _nested(levels: int) -> tuple[object, str]:
 
 def test_data_10000_levels_deep_both_ways_at_the_default_recursion_limit():
     value, text = _nested(10_000)
-    assert nesting(text) == 2 * 10_000  # an object and an array per level
+    assert not shallow(text)
+    reached: list[int] = []
+    _loads(text, reached=reached)
+    assert reached == [2 * 10_000]  # an object and an array per level
     with pytest.raises(RecursionError):
         json.loads(text)  # what the module is for
     assert dumps(value) == text
@@ -165,13 +175,17 @@ def test_data_10000_levels_deep_both_ways_at_the_default_recursion_limit():
 def test_the_shallow_path_is_taken_only_below_the_bound(monkeypatch):
     calls = []
     monkeypatch.setattr(jsontext, "_loads", lambda *a: calls.append(1) or _loads(*a))
-    shallow = "[" * SHALLOW + "]" * SHALLOW
-    loads(shallow)
+    loads("[" * SHALLOW + "]" * SHALLOW)
+    loads("[" + "[], " * 1000 + "[]]")  # many brackets, little depth
     assert not calls
-    # brackets inside strings do not count, nor make a deep text look shallow
-    assert nesting('["' + "[" * 500 + '"]') == 1
-    assert nesting('"\\"' + "[" * 500) == 0  # one unterminated string: json stops in it
-    assert nesting("[" * 300 + '"\\\\"' + "]" * 300) == 300
+    # brackets inside strings do not count, escaped quotes do not end a string
+    assert shallow('["' + "[" * 500 + '"]')
+    assert shallow('["\\"' + "[" * 500 + '"]')
+    assert shallow('"\\"' + "[" * 500)  # one unterminated string: json stops in it
+    assert not shallow("[" * 300 + '"\\\\"' + "]" * 300)  # an escaped backslash ends nothing
+    assert not shallow("[" * 300)  # never closed: json would still recurse
+    assert not shallow("{" * 150 + "[" * 150 + "]" * 150 + "}" * 150)
+    assert shallow("[{" * (SHALLOW // 2) + "}]" * (SHALLOW // 2) + "[]" * 500)
     loads("[" * (SHALLOW + 1) + "]" * (SHALLOW + 1))
     assert calls
 
