@@ -34,7 +34,8 @@ one, so the Python stack stays a few frames deep however deep the tree is.  Leav
 directly by their visitor.  A vocabulary decorator is the one exception: its Python function
 calls its child itself, so ticking that child starts a nested loop; the Python stack grows with
 the number of vocabulary decorators nested on one path (not with depth), and past
-``NESTED_DECORATORS`` of them the rest runs on a big stack (btc.recursion).
+``NESTED_DECORATORS`` of them the rest runs on a big stack (btc.recursion), up to
+``MAX_NESTED_DECORATORS``, past which ticking is a BTRuntimeError.
 
 Each node instance (a node at one place of the expanded tree: a tree referenced twice has two)
 gets an integer key the first time it is ticked; per key the interpreter keeps the keys of its
@@ -69,11 +70,16 @@ from btc.runtime import (
 from btc.status import FAILURE, RUNNING, SUCCESS, Status
 from btc.vocabulary import Vocabulary
 
-__all__ = ["Interpreter", "interpret", "NESTED_DECORATORS"]
+__all__ = ["Interpreter", "interpret", "NESTED_DECORATORS", "MAX_NESTED_DECORATORS"]
 
 #: Vocabulary decorators nested on one path (each one's Python function calls its child, a few
 #: Python frames a level) past which their children tick on a big stack (btc.recursion).
 NESTED_DECORATORS = 30
+#: Most vocabulary decorators nested on one path: past this a tick is a BTRuntimeError naming
+#: the decorator (issue 13: a clear error where recursion must stay).  Six Python frames a level
+#: (the runner, the function, its child callback, the nested loop) keep 10,000 of them well
+#: inside the big stack's raised recursion limit (btc.recursion: 200,000 frames).
+MAX_NESTED_DECORATORS = 10_000
 
 #: What a visitor gives the loop: a status, or the generator of a node that ticks children
 #: (it yields ``(child, key)`` and is sent the child's status; it returns its own status).
@@ -455,14 +461,21 @@ class Interpreter:
         kids = self._kids_of(key, 1)
         child, kid = node.child, kids[0]
         # The decorator's function calls its child when it wants: a nested loop ticks it.
-        status = runner(ctx, lambda: self._run_nested(child, kid, ctx), *args)
+        status = runner(ctx, lambda: self._run_nested(child, kid, ctx, place), *args)
         if status is not RUNNING:
             self._halt_kids(kids, 0, ctx)
         return self._done(key, status)
 
-    def _run_nested(self, node: ast.Node, key: int, ctx: Any) -> Status:
+    def _run_nested(self, node: ast.Node, key: int, ctx: Any, place: Place) -> Status:
         self._nested += 1
         try:
+            if self._nested > MAX_NESTED_DECORATORS:
+                raise runtime_error(
+                    place,
+                    f"is nested under more than {MAX_NESTED_DECORATORS:,} vocabulary "
+                    "decorators on one path (each one's Python function calls its child; "
+                    "docs/semantics.md)",
+                )
             if self._nested > NESTED_DECORATORS:
                 return deep_call(self._run, node, key, ctx)
             return self._run(node, key, ctx)

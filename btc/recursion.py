@@ -1,14 +1,21 @@
-"""Running recursive tree code on very deep trees.
+"""Running bounded recursive code on a big stack.
 
-Walkers over the AST are clearest written recursively, but a tree 10,000 levels deep exceeds
-Python's default recursion limit.  :func:`deep_call` runs a function in a helper thread with a
-large stack and a raised recursion limit when the tree is deep, and directly otherwise.
+No command recurses in proportion to a tree's depth (issue 13): parsing, checking, the
+formatter, rendering, statistics, XML and JSON both ways (btc.jsontext) and ticking and halting
+(btc.interpreter's explicit-stack evaluator) walk trees with explicit stacks, on the caller's
+thread at Python's default recursion limit (tests/language/test_no_recursion.py runs them all
+on a 256 KiB stack with this module's helper refusing unbounded depth).
 
-Ticking does not use it (issue 13): the interpreter ticks and halts on an explicit stack, and a
-compiled tree whose generated code would nest too deep ticks on that interpreter
-(btc.compiler.DEEP_TICK).  The one exception is a path of more than
-btc.interpreter.NESTED_DECORATORS vocabulary decorators, each of whose Python functions calls
-its child.
+:func:`deep_call` runs a function in a helper thread with a large stack and a raised recursion
+limit when its ``depth`` (in frames) is unknown or above :data:`SHALLOW`, and directly otherwise.
+Two callers are left, each for recursion that is bounded or documented:
+
+* btc.compiler generates code for trees at most ``DEEP_TICK`` levels deep only (deeper trees
+  tick on the evaluator), a few frames per level (``GENERATE_FRAMES``): at most ~1,800 frames,
+  more than a caller may have left;
+* btc.interpreter: a vocabulary decorator is a Python function that calls its child, so a path
+  of vocabulary decorators nests one call per decorator; past
+  btc.interpreter.NESTED_DECORATORS of them the rest runs here.
 """
 
 from __future__ import annotations

@@ -170,3 +170,20 @@ def test_the_generators_take_at_most_generate_frames_a_level(traced):
 
         needed = frames_needed(generate)
         assert needed <= compiler.DEEP_TICK * compiler.GENERATE_FRAMES, name
+
+
+def test_vocabulary_decorators_past_their_limit_are_a_clear_error(monkeypatch):
+    # Their Python functions call their children: the one recursion left, with a limit.
+    from btc import interpreter
+
+    monkeypatch.setattr(interpreter, "MAX_NESTED_DECORATORS", 40)  # 10,000 costs seconds
+
+    def gates(n: int) -> ast.Node:
+        node: ast.Node = L("a", (0,))
+        for _ in range(n):
+            node = ast.Decorator("gate", (1,), node)
+        return node
+
+    assert Interpreter(gates(40), [vocab]).tick(Ctx([], [SUCCESS])) is SUCCESS
+    with pytest.raises(btc.BTRuntimeError, match="decorator 'gate' is nested under more than 40"):
+        Interpreter(gates(41), [vocab]).tick(Ctx([], [SUCCESS]))
