@@ -28,7 +28,7 @@ from json.decoder import scanstring
 from json.encoder import encode_basestring
 from typing import Any
 
-__all__ = ["dumps", "loads", "shallow", "SHALLOW"]
+__all__ = ["dumps", "loads", "shallow", "depth", "SHALLOW"]
 
 #: Nesting (objects and arrays inside each other) up to which the ``json`` module is used as it
 #: is: its C code takes one level of Python's recursion limit (1,000 by default) per level and
@@ -66,6 +66,22 @@ def shallow(text: str) -> bool:
             break
         data = peeled
     return b"(" not in data
+
+
+def depth(data: Any) -> int:
+    """How deeply ``data``'s dicts, lists and tuples nest (0 for a scalar), iteratively: the
+    ``depth`` to give :func:`dumps` when data's shape is not known."""
+    deepest = 0
+    stack = [(data, 1)]
+    while stack:
+        value, level = stack.pop()
+        if isinstance(value, dict):
+            value = list(value.values())
+        elif not isinstance(value, list | tuple):
+            continue
+        deepest = max(deepest, level)
+        stack.extend((item, level + 1) for item in value)
+    return deepest
 
 
 # ---------------------------------------------------------------------------------------------
@@ -112,22 +128,34 @@ def _key(key: Any) -> str:
     raise TypeError(f"keys must be str, int, float, bool or None, not {type(key).__name__}")
 
 
-def dumps(data: Any, *, indent: int | str | None = None, depth: int | None = None) -> str:
-    """``json.dumps(data, indent=indent, ensure_ascii=False, allow_nan=False)``, at any depth.
+def dumps(
+    data: Any,
+    *,
+    indent: int | str | None = None,
+    separators: tuple[str, str] | None = None,
+    depth: int | None = None,
+) -> str:
+    """``json.dumps(data, indent=indent, separators=separators, ensure_ascii=False,
+    allow_nan=False)``, at any depth.
 
     ``depth``, when the caller knows it, is an upper bound of ``data``'s nesting: at most
     :data:`SHALLOW`, ``json.dumps`` writes it; unknown or deeper, the explicit-stack writer."""
     if depth is not None and depth <= SHALLOW:
-        return json.dumps(data, indent=indent, ensure_ascii=False, allow_nan=False)
-    return _dumps(data, indent)
+        return json.dumps(
+            data, indent=indent, separators=separators, ensure_ascii=False, allow_nan=False
+        )
+    return _dumps(data, indent, separators)
 
 
-def _dumps(data: Any, indent: int | str | None) -> str:
+def _dumps(data: Any, indent: int | str | None, separators: tuple[str, str] | None = None) -> str:
     if indent is None:
         item_sep, newline, step = ", ", "", ""
     else:
         step = " " * indent if isinstance(indent, int) else indent
         item_sep, newline = ",", "\n"
+    key_sep = ": "
+    if separators is not None:
+        item_sep, key_sep = separators
     out: list[str] = []
     write = out.append
     # A stack of values to write (with their level) and of literal text (level None).
@@ -153,7 +181,7 @@ def _dumps(data: Any, indent: int | str | None) -> str:
             for i in range(len(items) - 1, -1, -1):
                 key, item = items[i]
                 push((item, inner))
-                push(((item_sep if i else "{") + pad + _key(key) + ": ", None))
+                push(((item_sep if i else "{") + pad + _key(key) + key_sep, None))
         elif isinstance(value, list | tuple):
             if not value:
                 write("[]")

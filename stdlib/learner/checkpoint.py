@@ -18,11 +18,11 @@ import os
 from collections.abc import Iterable
 from typing import Any
 
+from btc import jsontext
 from btc.ast import Decorator, Fallback, Leaf, Node, Parallel, Sequence
 from btc.errors import BTError
 from btc.files import read_text, write_atomic
 from btc.names import is_name
-from btc.recursion import deep_call
 
 from .fitness import Outcome
 
@@ -38,43 +38,81 @@ class CheckpointError(BTError):
 
 def node_to_data(node: Node | None) -> Any:
     """A JSON-ready structure for a tree body (``None`` for the empty tree)."""
+    return _node_data(node)[0]
+
+
+def _node_data(node: Node | None) -> tuple[Any, int]:
+    """:func:`node_to_data`'s structure and how deeply its lists nest.  Iterative (issue 13):
+    children are converted before their parents."""
     if node is None:
-        return None
-    if isinstance(node, Leaf):
-        return ["leaf", node.name, list(node.args)]
-    if isinstance(node, Decorator):
-        return ["decorator", node.name, list(node.args), node_to_data(node.child)]
-    if isinstance(node, Parallel):
-        return ["parallel", node.threshold, [node_to_data(c) for c in node.children]]
-    if isinstance(node, Sequence | Fallback):
-        kind = "sequence" if isinstance(node, Sequence) else "fallback"
-        return [kind, node.memory, [node_to_data(c) for c in node.children]]
-    raise TypeError(f"cannot store a {type(node).__name__} in a checkpoint")
+        return None, 0
+    order: list[Node] = []
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        order.append(n)
+        stack.extend(n.children)
+    done: dict[int, tuple[Any, int]] = {}
+    for n in reversed(order):
+        kids = [done[id(c)] for c in n.children]
+        inner = max((d for _, d in kids), default=0)
+        if isinstance(n, Leaf):
+            data: Any = ["leaf", n.name, list(n.args)]
+            nesting = 3  # a {ref} argument is a list in the args
+        elif isinstance(n, Decorator):
+            data, nesting = ["decorator", n.name, list(n.args), kids[0][0]], max(3, 1 + inner)
+        elif isinstance(n, Parallel):
+            data, nesting = ["parallel", n.threshold, [k for k, _ in kids]], 2 + inner
+        elif isinstance(n, Sequence | Fallback):
+            kind = "sequence" if isinstance(n, Sequence) else "fallback"
+            data, nesting = [kind, n.memory, [k for k, _ in kids]], 2 + inner
+        else:
+            raise TypeError(f"cannot store a {type(n).__name__} in a checkpoint")
+        done[id(n)] = (data, nesting)
+    return done[id(node)]
+
+
+_CONTROLS = ("sequence", "fallback", "parallel")
 
 
 def node_from_data(data: Any) -> Node | None:
-    """The inverse of :func:`node_to_data` (``ValueError`` / ``TypeError`` on bad data)."""
+    """The inverse of :func:`node_to_data` (``ValueError`` / ``TypeError`` on bad data).
+    Iterative: a damaged checkpoint may nest as deep as it likes."""
     if data is None:
         return None
-    kind = data[0]
-    if kind in ("leaf", "decorator") and not (isinstance(data[1], str) and is_name(data[1])):
-        raise ValueError(f"{data[1]!r} is not a name")
-    if kind == "leaf":
-        return Leaf(data[1], data[2])
-    if kind == "decorator":
-        child = node_from_data(data[3])
-        if child is None:
-            raise ValueError("a decorator needs a child")
-        return Decorator(data[1], data[2], child)
-    if kind in ("sequence", "fallback", "parallel"):
-        children = [node_from_data(c) for c in data[2]]
-        if any(c is None for c in children):
-            raise ValueError("a control node's children must be trees")
-        if kind == "parallel":
-            return Parallel(data[1], children)
-        cls = Sequence if kind == "sequence" else Fallback
-        return cls(children, bool(data[1]))
-    raise ValueError(f"unknown node kind {kind!r}")
+    order = []
+    stack = [data]
+    while stack:
+        item = stack.pop()
+        kind = item[0]
+        if kind in ("leaf", "decorator") and not (isinstance(item[1], str) and is_name(item[1])):
+            raise ValueError(f"{item[1]!r} is not a name")
+        if kind == "decorator":
+            if item[3] is None:
+                raise ValueError("a decorator needs a child")
+            stack.append(item[3])
+        elif kind in _CONTROLS:
+            children = item[2]
+            if any(c is None for c in children):
+                raise ValueError("a control node's children must be trees")
+            stack.extend(children)
+        elif kind != "leaf":
+            raise ValueError(f"unknown node kind {kind!r}")
+        order.append(item)
+    built: dict[int, Node] = {}
+    for item in reversed(order):
+        kind = item[0]
+        if kind == "leaf":
+            node: Node = Leaf(item[1], item[2])
+        elif kind == "decorator":
+            node = Decorator(item[1], item[2], built[id(item[3])])
+        elif kind == "parallel":
+            node = Parallel(item[1], [built[id(c)] for c in item[2]])
+        else:
+            cls = Sequence if kind == "sequence" else Fallback
+            node = cls([built[id(c)] for c in item[2]], bool(item[1]))
+        built[id(item)] = node
+    return built[id(data)]
 
 
 def save(
@@ -85,26 +123,25 @@ def save(
     elapsed: float,
 ) -> None:
     """Write a checkpoint atomically."""
+    rows = []
+    deepest = 0
+    for node, level, o in entries:
+        tree, nesting = _node_data(node)
+        deepest = max(deepest, nesting)
+        row = [tree, level, o.fitness, o.won, o.ticks, o.status, o.distance, o.simulated]
+        rows.append(row)
     data = {
         "format": FORMAT,
         "version": VERSION,
         "settings": settings,
         "elapsed": elapsed,
-        "entries": [
-            [
-                node_to_data(node),
-                level,
-                o.fitness,
-                o.won,
-                o.ticks,
-                o.status,
-                o.distance,
-                o.simulated,
-            ]
-            for node, level, o in entries
-        ],
+        "entries": rows,
     }
-    write_atomic(path, json.dumps(data, separators=(",", ":")) + "\n")
+    # json.dumps's text at any depth (btc.jsontext): the trees nest under the object, the
+    # entries and an entry; the settings under the object.
+    nesting = max(deepest + 3, jsontext.depth(settings) + 1)
+    text = jsontext.dumps(data, separators=(",", ":"), depth=nesting)
+    write_atomic(path, text + "\n")
 
 
 def load(
@@ -114,9 +151,7 @@ def load(
     name = os.fspath(path)
     text = read_text(path)
     try:
-        data = deep_call(json.loads, text)  # nesting follows the trees: a big stack
-    except RecursionError:
-        raise CheckpointError("not a checkpoint (nested too deeply)", filename=name) from None
+        data = jsontext.loads(text)  # nesting follows the trees: any depth
     except json.JSONDecodeError as e:
         raise CheckpointError(
             f"not a checkpoint (bad JSON: {e.msg})", filename=name, line=e.lineno, column=e.colno
@@ -135,7 +170,7 @@ def load(
         entries = []
         for i, row in enumerate(data["entries"]):
             node, level, fitness, won, ticks, status, distance, *rest = row
-            node = deep_call(node_from_data, node) if node is not None else None
+            node = node_from_data(node)
             simulated = int(rest[0]) if rest else -1
             if not isinstance(level, int) or isinstance(level, bool):
                 raise ValueError(f"entry {i}: bad level index")
@@ -155,8 +190,4 @@ def load(
             )
     except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as e:
         raise CheckpointError(f"damaged checkpoint: {e}", filename=name) from None
-    except RecursionError:
-        raise CheckpointError(
-            "damaged checkpoint: a tree nested too deeply", filename=name
-        ) from None
     return settings, entries, elapsed

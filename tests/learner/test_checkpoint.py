@@ -50,3 +50,31 @@ def test_a_bad_checkpoint_is_a_clear_error(tmp_path, text):
     with pytest.raises(BTError) as info:
         checkpoint.load(path)
     assert str(path) in info.value.render()
+
+
+def test_a_checkpoint_of_a_tree_10000_levels_deep_needs_no_recursion(tmp_path):
+    # issue 13: written and read on a small stack at the default recursion limit
+    from smallstack import on_small_stack
+
+    from btc.ast import Decorator, Sequence
+
+    node = Leaf("right")
+    for i in range(10_000):
+        node = Decorator("not", (), node) if i % 2 else Sequence([node, Leaf("down")], i % 3 == 0)
+    path = tmp_path / "deep.ckpt"
+    entries = [
+        (node, 0, Outcome(0.5, False, 30, "dead", 12.5)),
+        (Leaf("x"), 1, Outcome(1.0, True, 2)),
+    ]
+
+    def round_trip():
+        checkpoint.save(path, settings={"options": {"a": [1, [2]]}}, entries=entries, elapsed=1.0)
+        return checkpoint.load(path)
+
+    saved, loaded, elapsed = on_small_stack(round_trip)
+    assert loaded == entries and saved == {"options": {"a": [1, [2]]}}
+    damaged = path.read_text().replace('["decorator","not",[],', '["decorator","not",[],[', 1)
+    assert damaged != path.read_text()
+    path.write_text(damaged)  # one bracket never closed, thousands of levels down
+    with pytest.raises(BTError, match="not a checkpoint"):
+        on_small_stack(lambda: checkpoint.load(path))

@@ -57,6 +57,15 @@ def test_the_writer_gives_json_dumps_bytes(value, indent):
     assert dumps(value, indent=indent, depth=SHALLOW) == reference(value, indent)
 
 
+@given(data, indents, st.sampled_from([(",", ":"), (", ", ": "), (";", "=")]))
+def test_the_writer_takes_json_dumps_separators(value, indent, separators):
+    expected = json.dumps(
+        value, indent=indent, separators=separators, ensure_ascii=False, allow_nan=False
+    )
+    assert _dumps(value, indent, separators) == expected
+    assert dumps(value, indent=indent, separators=separators, depth=SHALLOW) == expected
+
+
 def test_the_writer_keys_and_refusals_are_json_dumps_ones():
     value = {3: "a", 2.5: "b", True: "c", None: "d", "e": [1.0, -0.0, 1e300, "\u00f1\ud800"]}
     for indent in (None, 2):
@@ -75,7 +84,7 @@ def test_the_reader_gives_json_loads_values(value, indent):
     assert outcome(loads, text) == outcome(json.loads, text)
     reached: list[int] = []
     _loads(text, reached=reached)
-    assert reached == [_depth(value)]
+    assert reached == [_depth(value)] == [jsontext.depth(value)]
     assert shallow(text) == (_depth(value) <= SHALLOW)
 
 
