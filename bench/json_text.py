@@ -28,6 +28,7 @@ from btc.recursion import deep_call
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests" / "language"))
+sys.path.insert(0, str(ROOT / "tests"))
 from test_no_recursion import deep_tree, reference_chain  # noqa: E402
 
 

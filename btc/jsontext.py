@@ -37,6 +37,7 @@ __all__ = ["dumps", "loads", "shallow", "depth", "SHALLOW"]
 SHALLOW = 200
 
 _WS = re.compile(r"[ \t\n\r]*")
+_BLANK = frozenset(" \t\n\r")  # ("" is not in it, as it is in the string)
 #: A backslash and the character it escapes (in UTF-8 bytes).
 _ESCAPE = re.compile(rb"\\.", re.DOTALL)
 #: Every byte but brackets and the double quote, deleted by bytes.translate.
@@ -240,6 +241,7 @@ def _value(
     their brackets come.  ``reached`` gets the most containers open at once (how deep
     json.loads would recurse, an empty container counting too), even on an error."""
     ws = _WS.match
+    blank = _BLANK
     error = json.JSONDecodeError
     stack: list[list[Any]] = []
     n = len(s)
@@ -251,7 +253,11 @@ def _value(
             if char == "{" or char == "[":
                 if len(stack) >= deepest:
                     deepest = len(stack) + 1
-                idx = ws(s, idx + 1).end()
+                idx += 1
+                if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
+                    idx += 1
+                    if s[idx : idx + 1] in blank:
+                        idx = ws(s, idx).end()
                 if char == "[":
                     if s[idx : idx + 1] == "]":
                         value: Any = []
@@ -266,11 +272,18 @@ def _value(
                     if s[idx : idx + 1] != '"':
                         raise error("Expecting property name enclosed in double quotes", s, idx)
                     key, idx = scanstring(s, idx + 1, strict)
-                    idx = ws(s, idx).end()
+                    if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
+                        idx += 1
+                        if s[idx : idx + 1] in blank:
+                            idx = ws(s, idx).end()
                     if s[idx : idx + 1] != ":":
                         raise error("Expecting ':' delimiter", s, idx)
                     stack.append([{}, key])
-                    idx = ws(s, idx + 1).end()
+                    idx += 1
+                    if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
+                        idx += 1
+                        if s[idx : idx + 1] in blank:
+                            idx = ws(s, idx).end()
                     continue
             else:
                 try:
@@ -289,7 +302,10 @@ def _value(
                 else:
                     container[key] = value
                     close = "}"
-                idx = ws(s, idx).end()
+                if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
+                    idx += 1
+                    if s[idx : idx + 1] in blank:
+                        idx = ws(s, idx).end()
                 char = s[idx] if idx < n else ""
                 if char == close:
                     stack.pop()
@@ -298,16 +314,27 @@ def _value(
                     continue
                 if char != ",":
                     raise error("Expecting ',' delimiter", s, idx)
-                idx = ws(s, idx + 1).end()
+                idx += 1
+                if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
+                    idx += 1
+                    if s[idx : idx + 1] in blank:
+                        idx = ws(s, idx).end()
                 if key is not None:
                     if s[idx : idx + 1] != '"':
                         raise error("Expecting property name enclosed in double quotes", s, idx)
                     key, idx = scanstring(s, idx + 1, strict)
-                    idx = ws(s, idx).end()
+                    if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
+                        idx += 1
+                        if s[idx : idx + 1] in blank:
+                            idx = ws(s, idx).end()
                     if s[idx : idx + 1] != ":":
                         raise error("Expecting ':' delimiter", s, idx)
                     top[1] = key
-                    idx = ws(s, idx + 1).end()
+                    idx += 1
+                    if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
+                        idx += 1
+                        if s[idx : idx + 1] in blank:
+                            idx = ws(s, idx).end()
                 break
     finally:
         if reached is not None:
