@@ -5,9 +5,10 @@ compiled to a code object once and executed to define the tick functions.  The g
 what a person would write by hand — nested ``if`` statements, ``and``/``or`` chains for runs of
 conditions, early ``return`` of a status — so ticking costs little more than calling the leaves.
 
-How a node becomes code.  Every node is generated *in a context*: three snippets saying what to do
-when the node's status is SUCCESS, FAILURE or RUNNING (``return SUCCESS``, ``s = FAILURE``, the
-rest of the enclosing sequence, or nothing — fall through).  A sequence in a context whose FAILURE
+How a node becomes code.  Every node is generated *in a context* (``_Context``): three snippets
+saying what to do when the node's status is SUCCESS, FAILURE or RUNNING (``return SUCCESS``,
+``s = FAILURE``, the rest of the enclosing sequence, or nothing — fall through), and the
+nesting of the ``if`` blocks around it.  A sequence in a context whose FAILURE
 and RUNNING snippets leave the function simply splices its children one after another; elsewhere
 the rest of the sequence is nested under the branch where the child succeeded.  Conditions, and
 sequences, fallbacks and ``not`` over conditions, are boolean expressions (they never return
@@ -128,6 +129,47 @@ RET = {st: Code([f"return {name}"], exits=True) for st, name in _STATUS_NAME.ite
 ASSIGN = {st: Code([f"s = {name}"]) for st, name in _STATUS_NAME.items()}
 
 
+class _Context:
+    """Where :class:`_Generator` writes a node, carried down the tree as Jinja2's code
+    generator carries its ``Frame``: the snippet to run when the node's status is SUCCESS
+    (``cs``), FAILURE (``cf``) or RUNNING (``cr``), and how deep the ``if`` blocks around it
+    nest in the generated function (``level``, kept under ``MAX_LEVEL``).  Immutable: a child
+    gets a derived context (:meth:`but`, :meth:`deeper`, :meth:`negated`), so nothing a
+    child's generation does can change its parent's."""
+
+    __slots__ = ("cs", "cf", "cr", "level")
+
+    def __init__(self, cs: Code, cf: Code, cr: Code, level: int) -> None:
+        self.cs = cs
+        self.cf = cf
+        self.cr = cr
+        self.level = level
+
+    def but(self, cs: Code, cf: Code, cr: Code) -> _Context:
+        """Other snippets at the same nesting (a child spliced into its parent's block)."""
+        return _Context(cs, cf, cr, self.level)
+
+    def deeper(self) -> _Context:
+        """The same snippets one ``if`` deeper."""
+        return _Context(self.cs, self.cf, self.cr, self.level + 1)
+
+    def negated(self) -> _Context:
+        """``not``: success and failure swapped."""
+        return _Context(self.cf, self.cs, self.cr, self.level)
+
+    def assigning(self) -> _Context:
+        """Leave the status in ``s`` (the parent branches on it once)."""
+        return _Context(ASSIGN[SUCCESS], ASSIGN[FAILURE], ASSIGN[RUNNING], self.level)
+
+    def returns(self) -> bool:
+        """Whether every status leaves the function with itself."""
+        return self.cs is RET[SUCCESS] and self.cf is RET[FAILURE] and self.cr is RET[RUNNING]
+
+
+#: A generated function's body: return the status, at the first level.
+RETURN = _Context(RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
+
+
 def _indent(lines: Iterable[str]) -> list[str]:
     return ["    " + line for line in lines]
 
@@ -150,8 +192,10 @@ class _Generator:
     (:func:`btc.ast.method_table`, as :class:`btc.ast.NodeVisitor` finds ``visit_``):
     ``gen_<Class>`` writes the code ticking it inline, ``bool_<Class>`` its expression when it
     can never be RUNNING, ``prepare_<Class>`` the call and halt lines of an occurrence with
-    state.  What travels down with a node is the code to run for each of its statuses and the
-    nesting level (``cs, cf, cr, level``), and the stack of modules names are resolved in."""
+    state.  What travels down with a node that ``gen_`` writes is a :class:`_Context` (the
+    code to run for each of its statuses and the nesting level); the stack of modules names
+    are resolved in is the generator's own (:attr:`modules`: ``bool_`` and ``prepare_`` and
+    the traced generator resolve names too, with no status to go on)."""
 
     generic_visit = _unknown
 
@@ -374,7 +418,7 @@ class _Generator:
         name = f"_n{next(self.counter)}"
         if shareable:
             self.memo_fn[node] = name
-        self.define(name, lambda: self.gen(node, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1))
+        self.define(name, lambda: self.gen(node, RETURN))
         return name
 
     def define(
@@ -389,30 +433,26 @@ class _Generator:
         params = "".join(f", {n}={n}" for n in used)
         self.functions[slot] = [f"def {name}(ctx{params}):"] + _indent(lines or ["return SUCCESS"])
 
-    def dispatch_call(
-        self, expr: str, cs: Code, cf: Code, cr: Code, check: int | None
-    ) -> list[str]:
+    def dispatch_call(self, expr: str, ctx: _Context, check: int | None) -> list[str]:
         """Code that evaluates ``expr`` (a status) and runs the snippet for its value.
 
         ``check`` (the index of a leaf description) asks for a check that a user's function
         really returned a Status; it is placed on the paths that return, where it is free."""
-        own = [cs is RET[SUCCESS], cf is RET[FAILURE], cr is RET[RUNNING]]
-        checked = f"s if s.__class__ is _Status else _bad(s, {check})" if check is not None else "s"
-        if all(own):
+        if ctx.returns():
             if check is None:
                 return [f"return {expr}"]
-            return [f"s = {expr}", f"return {checked}"]
-        if cs is ASSIGN[SUCCESS] and cf is ASSIGN[FAILURE] and cr is ASSIGN[RUNNING]:
+            return [f"s = {expr}", f"return s if s.__class__ is _Status else _bad(s, {check})"]
+        if ctx.cs is ASSIGN[SUCCESS] and ctx.cf is ASSIGN[FAILURE] and ctx.cr is ASSIGN[RUNNING]:
             lines = [f"s = {expr}"]
             if check is not None:
                 lines.append(f"if s.__class__ is not _Status: _bad(s, {check})")
             return lines
-        return [f"s = {expr}"] + self.dispatch_var(cs, cf, cr, check)
+        return [f"s = {expr}"] + self.dispatch_var(ctx, check)
 
-    def dispatch_var(self, cs: Code, cf: Code, cr: Code, check: int | None = None) -> list[str]:
-        """Branch on the status in ``s``."""
+    def dispatch_var(self, ctx: _Context, check: int | None = None) -> list[str]:
+        """Branch on the status in ``s`` (the level of ``ctx`` plays no part)."""
         checked = f"s if s.__class__ is _Status else _bad(s, {check})" if check is not None else "s"
-        items = [(SUCCESS, cs), (FAILURE, cf), (RUNNING, cr)]
+        items = [(SUCCESS, ctx.cs), (FAILURE, ctx.cf), (RUNNING, ctx.cr)]
         full = [(st, c) for st, c in items if c]
         empty = [st for st, c in items if not c]
         if not full:
@@ -437,7 +477,8 @@ class _Generator:
                 lines += ["elif s.__class__ is not _Status:", f"    _bad(s, {check})"]
         return lines
 
-    def gen_bool(self, expr: str, cs: Code, cf: Code) -> list[str]:
+    def gen_bool(self, expr: str, ctx: _Context) -> list[str]:
+        cs, cf = ctx.cs, ctx.cf
         if cs is RET[SUCCESS] and cf is RET[FAILURE]:
             return [f"return SUCCESS if {expr} else FAILURE"]
         if cs and cf:
@@ -452,26 +493,26 @@ class _Generator:
 
     # -- nodes ---------------------------------------------------------------------------------
 
-    def gen(self, node: ast.Node, cs: Code, cf: Code, cr: Code, level: int) -> list[str]:
-        """Lines (relative indentation) that tick ``node`` and then run the snippet for its
-        status (or leave the function, when the snippet does).
+    def gen(self, node: ast.Node, ctx: _Context) -> list[str]:
+        """Lines (relative indentation) that tick ``node`` and then run the snippet of ``ctx``
+        for its status (or leave the function, when the snippet does).
 
         Afterwards :attr:`last_halt` holds the lines that halt this occurrence of ``node``
         (empty when halting it can do nothing: it keeps no state and has no hooks)."""
         expr = self.bool_expr(node)
         if expr is not None:
             self.last_halt = []
-            return self.gen_bool(expr, cs, cf)
-        if self.stateful(node) and (level > MAX_LEVEL or self.is_atom(node)):
+            return self.gen_bool(expr, ctx)
+        if self.stateful(node) and (ctx.level > MAX_LEVEL or self.is_atom(node)):
             call, halt = self.prepare(node)
             self.last_halt = halt
-            return self.dispatch_call(call, cs, cf, cr, None)
-        if level > MAX_LEVEL:
+            return self.dispatch_call(call, ctx, None)
+        if ctx.level > MAX_LEVEL:
             self.last_halt = []
-            return self.dispatch_call(f"{self.function_for(node)}(ctx)", cs, cf, cr, None)
-        return self._gen[type(node)](self, node, cs, cf, cr, level)
+            return self.dispatch_call(f"{self.function_for(node)}(ctx)", ctx, None)
+        return self._gen[type(node)](self, node, ctx)
 
-    def gen_Leaf(self, node: ast.Leaf, cs: Code, cf: Code, cr: Code, level: int) -> list[str]:
+    def gen_Leaf(self, node: ast.Leaf, ctx: _Context) -> list[str]:
         self.last_halt = []
         if self.kind(node) == "tree":
             body = self.program.body_of(node)
@@ -480,31 +521,26 @@ class _Generator:
                 fn = self.function_for(body)
             finally:
                 self.modules.pop()
-            return self.dispatch_call(f"{fn}(ctx)", cs, cf, cr, None)
-        return self.dispatch_call(self.call(node), cs, cf, cr, self.describe(node))
+            return self.dispatch_call(f"{fn}(ctx)", ctx, None)
+        return self.dispatch_call(self.call(node), ctx, self.describe(node))
 
-    def gen_Decorator(
-        self, node: ast.Decorator, cs: Code, cf: Code, cr: Code, level: int
-    ) -> list[str]:
+    def gen_Decorator(self, node: ast.Decorator, ctx: _Context) -> list[str]:
         if node.name == "not":
-            return self.gen(node.child, cf, cs, cr, level)
+            return self.gen(node.child, ctx.negated())
         # force_success / force_failure (the others are atoms)
-        target = cs if node.name == "force_success" else cf
+        target = ctx.cs if node.name == "force_success" else ctx.cf
         if not target.small:
-            return self.via_variable(node, cs, cf, cr, level)
-        return self.gen(node.child, target, target, cr, level)
+            return self.via_variable(node, ctx)
+        return self.gen(node.child, ctx.but(target, target, ctx.cr))
 
-    def gen_Sequence(
-        self, node: ast.Sequence | ast.Fallback, cs: Code, cf: Code, cr: Code, level: int
-    ) -> list[str]:
+    def gen_Sequence(self, node: ast.Sequence | ast.Fallback, ctx: _Context) -> list[str]:
         """A sequence or fallback without memory (with memory it is an atom: prepare)."""
         is_seq = node.__class__ is ast.Sequence
         # The snippets for the statuses that stop early may be copied once per child.
-        stops = (cf, cr) if is_seq else (cs, cr)
-        if not all(c.small for c in stops):
-            return self.via_variable(node, cs, cf, cr, level)
+        if not (ctx.cf.small if is_seq else ctx.cs.small) or not ctx.cr.small:
+            return self.via_variable(node, ctx)
         prepared = self.prepare_children(node.children)
-        lines = self.gen_chain(node.children, 0, is_seq, cs, cf, cr, level, prepared)
+        lines = self.gen_chain(node.children, 0, is_seq, ctx, prepared)
         self.last_halt = [line for p in prepared if p for line in p[1]]
         return lines
 
@@ -590,7 +626,7 @@ class _Generator:
         halts: list[list[str]] = []
 
         def body() -> list[str]:
-            lines = self.gen(node, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
+            lines = self.gen(node, RETURN)
             halts.append(self.last_halt)
             return lines
 
@@ -608,25 +644,25 @@ class _Generator:
         self.define(f"{name}_halt", lambda: list(lines))
         return f"{name}_halt"
 
-    def via_variable(self, node, cs, cf, cr, level) -> list[str]:
+    def via_variable(self, node: ast.Node, ctx: _Context) -> list[str]:
         """Tick ``node`` into ``s``, then branch once on it (keeps long snippets single)."""
-        lines = self.gen(node, ASSIGN[SUCCESS], ASSIGN[FAILURE], ASSIGN[RUNNING], level)
-        return lines + self.dispatch_var(cs, cf, cr)
+        return self.gen(node, ctx.assigning()) + self.dispatch_var(ctx)
 
-    def gen_child(self, child, prepared, cs, cf, cr, level) -> list[str]:
+    def gen_child(self, child: ast.Node, prepared, ctx: _Context) -> list[str]:
         if prepared is not None:
-            return self.dispatch_call(prepared[0], cs, cf, cr, None)
-        return self.gen(child, cs, cf, cr, level)
+            return self.dispatch_call(prepared[0], ctx, None)
+        return self.gen(child, ctx)
 
-    def gen_chain(self, children, start, is_seq, cs, cf, cr, level, prepared) -> list[str]:
+    def gen_chain(self, children, start: int, is_seq: bool, ctx: _Context, prepared) -> list[str]:
         """Children of a reactive sequence (``is_seq``) or fallback from ``start`` on.
 
         For a sequence the child status that continues is SUCCESS and the one that stops is
         FAILURE; for a fallback it is the other way round.  RUNNING always stops.  Where a
         child stops the node, the children after it are halted (after it was ticked, before
         the node returns: docs/semantics.md)."""
-        go, stop_code = (SUCCESS, cf) if is_seq else (FAILURE, cs)
-        done_code = cs if is_seq else cf  # every child continued
+        go, stop_code = (SUCCESS, ctx.cf) if is_seq else (FAILURE, ctx.cs)
+        done_code = ctx.cs if is_seq else ctx.cf  # every child continued
+        cr = ctx.cr
         lines: list[str] = []
         i = start
         n = len(children)
@@ -647,48 +683,36 @@ class _Generator:
                 if j - i >= WIDE_RUN:
                     lines += self.wide_loop(children[i:j], go)
                     if j == n:
-                        return lines + self.dispatch_var(cs, cf, cr)
+                        return lines + self.dispatch_var(ctx)
                     stop_j, cr_j = halted(stop_code, j - 1), halted(cr, j - 1)
                     if stop_code.exits and cr.exits:
                         st = (EMPTY, stop_j) if is_seq else (stop_j, EMPTY)
-                        lines += self.dispatch_var(*st, cr_j)
+                        lines += self.dispatch_var(ctx.but(*st, cr_j))
                         i = j
                         continue
-                    rest_lines = self.gen_chain(
-                        children, j, is_seq, cs, cf, cr, level + 1, prepared
-                    )
+                    rest_lines = self.gen_chain(children, j, is_seq, ctx.deeper(), prepared)
                     rest = Code(rest_lines, exits=False, small=False)
                     st = (rest, stop_j) if is_seq else (stop_j, rest)
-                    return lines + self.dispatch_var(*st, cr_j)
+                    return lines + self.dispatch_var(ctx.but(*st, cr_j))
             child = children[i]
             p = prepared[i]
             if i == n - 1:
-                return lines + self.gen_child(child, p, cs, cf, cr, level)
+                return lines + self.gen_child(child, p, ctx)
             stop_i, cr_i = halted(stop_code, i), halted(cr, i)
             if stop_code.exits and cr.exits:
                 # Splice: stopping leaves the function, continuing falls through to the next child.
                 if is_seq:
-                    lines += self.gen_child(child, p, EMPTY, stop_i, cr_i, level)
+                    lines += self.gen_child(child, p, ctx.but(EMPTY, stop_i, cr_i))
                 else:
-                    lines += self.gen_child(child, p, stop_i, EMPTY, cr_i, level)
+                    lines += self.gen_child(child, p, ctx.but(stop_i, EMPTY, cr_i))
                 i += 1
                 continue
-            if level >= MAX_LEVEL:
+            if ctx.level >= MAX_LEVEL:
                 name = f"_n{next(self.counter)}"
                 self.define(
-                    name,
-                    lambda start=i: self.gen_chain(
-                        children,
-                        start,
-                        is_seq,
-                        RET[SUCCESS],
-                        RET[FAILURE],
-                        RET[RUNNING],
-                        1,
-                        prepared,
-                    ),
+                    name, lambda start=i: self.gen_chain(children, start, is_seq, RETURN, prepared)
                 )
-                return lines + self.dispatch_call(f"{name}(ctx)", cs, cf, cr, None)
+                return lines + self.dispatch_call(f"{name}(ctx)", ctx, None)
             # Nest the rest of the chain under the branch where the child continued.
             exprs = []
             j = i
@@ -702,17 +726,17 @@ class _Generator:
                 test = " and ".join(exprs) if is_seq else "not (" + " or ".join(exprs) + ")"
                 if len(exprs) == 1 and not is_seq:
                     test = f"not {exprs[0]}"
-                rest = self.gen_chain(children, j, is_seq, cs, cf, cr, level + 1, prepared)
+                rest = self.gen_chain(children, j, is_seq, ctx.deeper(), prepared)
                 lines += [f"if {test}:"] + (_indent(rest) if rest else ["    pass"])
                 stop_j = halted(stop_code, j - 1)
                 if stop_j:
                     lines += ["else:"] + _body(stop_j)
                 return lines
-            rest_lines = self.gen_chain(children, i + 1, is_seq, cs, cf, cr, level + 1, prepared)
-            rest = Code(rest_lines, exits=False, small=False)
+            deeper = ctx.deeper()
+            rest = Code(self.gen_chain(children, i + 1, is_seq, deeper, prepared), small=False)
             if is_seq:
-                return lines + self.gen_child(child, p, rest, stop_i, cr_i, level + 1)
-            return lines + self.gen_child(child, p, stop_i, rest, cr_i, level + 1)
+                return lines + self.gen_child(child, p, deeper.but(rest, stop_i, cr_i))
+            return lines + self.gen_child(child, p, deeper.but(stop_i, rest, cr_i))
 
     def loopable(self, node: ast.Node) -> str | None:
         """``"action"`` or ``"condition"`` for a plain leaf: no state, literal arguments only,
@@ -763,27 +787,24 @@ class _Generator:
             "        break",
         ]
 
-    def gen_Parallel(
-        self, node: ast.Parallel, cs: Code, cf: Code, cr: Code, level: int
-    ) -> list[str]:
+    def gen_Parallel(self, node: ast.Parallel, ctx: _Context) -> list[str]:
         """Every child is ticked; when the node completes, the children still RUNNING are
         halted, left to right (BehaviorTree.CPP's ``Parallel`` does the same)."""
         k = self.parallels
         self.parallels += 1
         ok, ko = f"_ok{k}", f"_ko{k}"
         lines = [f"{ok} = 0", f"{ko} = 0"]
-        count_s = Code([f"{ok} += 1"])
-        count_f = Code([f"{ko} += 1"])
+        counting = ctx.but(Code([f"{ok} += 1"]), Code([f"{ko} += 1"]), EMPTY)
         prepared = self.prepare_children(node.children)
         for child, p in zip(node.children, prepared, strict=True):
-            lines += self.gen_child(child, p, count_s, count_f, EMPTY, level)
+            lines += self.gen_child(child, p, counting)
         halt = [line for p in prepared if p for line in p[1]]
         n = len(node.children)
         m = node.threshold
-        lines += [f"if {ok} >= {m}:"] + _indent(halt) + _body(cs)
-        lines += [f"elif {ko} > {n - m}:"] + _indent(halt) + _body(cf)
-        if cr:
-            lines += ["else:"] + _body(cr)
+        lines += [f"if {ok} >= {m}:"] + _indent(halt) + _body(ctx.cs)
+        lines += [f"elif {ko} > {n - m}:"] + _indent(halt) + _body(ctx.cf)
+        if ctx.cr:
+            lines += ["else:"] + _body(ctx.cr)
         self.last_halt = halt
         return lines
 
@@ -809,10 +830,10 @@ class _Generator:
                 running = Code([f"_pos[{k}] = {j}", "return RUNNING"], exits=True)
                 if is_seq:
                     stop = Code([f"_pos[{k}] = 0", "return FAILURE"], exits=True)
-                    inner = self.gen_child(child, p, EMPTY, stop, running, 2)
+                    inner = self.gen_child(child, p, _Context(EMPTY, stop, running, 2))
                 else:
                     stop = Code([f"_pos[{k}] = 0", "return SUCCESS"], exits=True)
-                    inner = self.gen_child(child, p, stop, EMPTY, running, 2)
+                    inner = self.gen_child(child, p, _Context(stop, EMPTY, running, 2))
                 lines += [f"if i <= {j}:"] + (_indent(inner) if inner else ["    pass"])
             return lines + [f"_pos[{k}] = 0", f"return {final}"]
 
@@ -955,7 +976,7 @@ class _Generator:
         halts: list[list[str]] = []
 
         def body() -> list[str]:
-            lines = self.gen(root, RET[SUCCESS], RET[FAILURE], RET[RUNNING], 1)
+            lines = self.gen(root, RETURN)
             halts.append(self.last_halt)
             # A leaf that raises becomes a BTRuntimeError naming it (try costs nothing until
             # something is raised, CPython >= 3.11).

@@ -88,9 +88,7 @@ def test_a_node_no_family_knows_is_refused():
     program = btc.check(btc.parse("tree main: c(0)\n"), [vocab]).raise_for_errors()
     gen = compiler._Generator(program)
     with pytest.raises(TypeError, match="cannot compile TreeDef"):
-        gen.gen(
-            program.root, compiler.RET[SUCCESS], compiler.RET[FAILURE], compiler.RET[RUNNING], 1
-        )
+        gen.gen(program.root, compiler.RETURN)
 
 
 def test_sequence_returns_first_failure_and_skips_the_rest():
