@@ -20,17 +20,14 @@ What is checked:
 
 from __future__ import annotations
 
-import difflib
-import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from btc import ast
-from btc.errors import BTError, Diagnostic
+from btc.errors import Diagnostic
 from btc.names import xml_id
-from btc.parser import parse_file
-from btc.vocabulary import Entry, Vocabulary, available, resolve
+from btc.scope import Scope, suggest
+from btc.vocabulary import Entry, Vocabulary
 
 __all__ = ["check", "Report", "Program", "BUILTIN_DECORATORS"]
 
@@ -127,24 +124,15 @@ class Report:
         return self.program
 
 
-class _Checker:
+class _Checker(Scope):
+    """Checks a module against its :class:`btc.scope.Scope` (the names it can use), reporting
+    into the scope's diagnostics."""
+
     def __init__(
         self, module: ast.Module, vocabularies: Sequence[Vocabulary], base_path: str | None
     ) -> None:
-        self.module = module
-        self.given = list(vocabularies)
-        self.base = base_path
-        self.diagnostics: list[Diagnostic] = []
-        self.vocabs: list[Vocabulary] = []
-        self.entries: dict[str, Entry] = {}
-        self.ambiguous: dict[str, list[str]] = {}
-        self.trees: dict[str, ast.TreeDef] = {}
-        self.tree_module: dict[str, ast.Module] = {}
-        self.modules: list[ast.Module] = []
+        super().__init__(module, vocabularies, base_path)
         self.kinds: dict[str, str] = {}
-        #: an ``import NAME`` failed: unknown names may be that vocabulary's, so they are not
-        #: reported (one error, not one per leaf)
-        self.missing_vocabulary = False
         #: blackboard key -> (type, the leaf that decided it, its module)
         self.keys: dict[str, tuple[type, ast.Node, ast.Module]] = {}
         #: parameters of the tree being checked, and (tree, parameter) -> (type, direction)
@@ -153,116 +141,10 @@ class _Checker:
         self.root_name: str | None = None
         self.param_uses: dict[tuple[str, str], tuple[type, str]] = {}
 
-    # -- reporting -----------------------------------------------------------------------------
-
-    def report(
-        self, message: str, node: ast.Node | None, module: ast.Module, severity: str = "error"
-    ) -> None:
-        span = node.span if node is not None else None
-        self.diagnostics.append(
-            Diagnostic(
-                message,
-                severity=severity,
-                filename=module.filename,
-                line=span.line if span else None,
-                column=span.column if span else None,
-                end_column=span.end_column if span and span.end_line == span.line else None,
-                source=module.source,
-            )
-        )
-
-    # -- scope ---------------------------------------------------------------------------------
-
-    def add_vocabulary(self, vocab: Vocabulary) -> None:
-        if any(v is vocab for v in self.vocabs):
-            return
-        self.vocabs.append(vocab)
-        for entry in vocab:
-            other = self.entries.get(entry.name)
-            if other is not None and other is not entry:
-                self.ambiguous.setdefault(entry.name, [other.vocabulary]).append(vocab.name)
-            else:
-                self.entries[entry.name] = entry
-
-    def load_imports(self, module: ast.Module, seen: set[str]) -> None:
-        self.modules.append(module)
-        for imp in module.imports:
-            if not imp.is_file:
-                vocab = next((v for v in self.given if v.name == imp.target), None)
-                if vocab is None:
-                    try:
-                        vocab = resolve(imp.target)
-                    except Exception as e:  # a broken vocabulary module
-                        self.report(f"vocabulary '{imp.target}' failed to load: {e}", imp, module)
-                        self.missing_vocabulary = True
-                        continue
-                if vocab is None:
-                    names = available() + [v.name for v in self.given]
-                    hint = _suggest(imp.target, names) or (
-                        " (a Python vocabulary: pass it with --vocab MODULE:ATTR, give it to"
-                        " btc.compile, or install it under the 'btc.vocabularies' entry point;"
-                        " see docs/language.md)"
-                    )
-                    self.report(f"unknown vocabulary '{imp.target}'{hint}", imp, module)
-                    self.missing_vocabulary = True
-                    continue
-                self.add_vocabulary(vocab)
-                continue
-            self.load_file(imp, module, seen)
-        for tree in module.trees:
-            if tree.name in self.trees:
-                first = self.tree_module[tree.name]
-                where = "" if first is module else f" (first defined in {first.filename})"
-                self.report(f"tree '{tree.name}' is defined twice{where}", tree, module)
-                continue
-            self.trees[tree.name] = tree
-            self.tree_module[tree.name] = module
-
-    def load_file(self, imp: ast.Import, module: ast.Module, seen: set[str]) -> None:
-        if not imp.target.endswith(".bt"):
-            self.report(
-                f'import "{imp.target}": only .bt files can be imported by path', imp, module
-            )
-            return
-        if "\0" in imp.target:
-            self.report(f"import {imp.target!r}: a file name cannot contain NUL", imp, module)
-            return
-        base = self.base
-        if module.filename and module.filename not in ("<string>", "<stdin>"):
-            base = os.path.dirname(module.filename)
-        path = Path(base or ".") / imp.target
-        key = os.path.realpath(path)
-        if key in seen:
-            return  # already loaded (diamond or cycle of imports): trees are not doubled
-        seen.add(key)
-        if not path.is_file():
-            what = "not a regular file" if path.exists() else "no such file"
-            self.report(f'import "{imp.target}": {what} ({path})', imp, module)
-            return
-        try:
-            imported = parse_file(path)
-        except BTError as e:
-            self.diagnostics.append(
-                Diagnostic(
-                    e.message,
-                    filename=e.filename,
-                    line=e.line,
-                    column=e.column,
-                    source=e.source,
-                )
-            )
-            return
-        self.load_imports(imported, seen)
-
     # -- checking ------------------------------------------------------------------------------
 
     def run(self, tree_name: str | None) -> Report:
-        for vocab in self.given:
-            self.add_vocabulary(vocab)
-        seen: set[str] = set()
-        if self.module.filename:
-            seen.add(os.path.realpath(self.module.filename))
-        self.load_imports(self.module, seen)
+        self.load()
         if not self.module.trees:
             self.report("the file defines no tree", None, self.module)
             return Report(self.diagnostics, None, self.kinds)
@@ -291,7 +173,7 @@ class _Checker:
             root = self.module.tree(tree_name)
         except KeyError:
             self.report(
-                f"no tree named '{tree_name}'{_suggest(tree_name or '', list(self.trees))}",
+                f"no tree named '{tree_name}'{suggest(tree_name or '', list(self.trees))}",
                 None,
                 self.module,
             )
@@ -397,7 +279,7 @@ class _Checker:
             candidates = list(self.trees) + [
                 e.name for e in self.entries.values() if e.kind != "decorator"
             ]
-            hint = _suggest(name, candidates)
+            hint = suggest(name, candidates)
             if not self.vocabs and not hint:
                 hint = " (no vocabulary is imported; add e.g. 'import platformer')"
             self.report(f"unknown action or condition '{name}'{hint}", leaf, module)
@@ -451,7 +333,7 @@ class _Checker:
             names = list(BUILTIN_DECORATORS) + [
                 e.name for e in self.entries.values() if e.kind == "decorator"
             ]
-            self.report(f"unknown decorator '{name}'{_suggest(name, names)}", node, module)
+            self.report(f"unknown decorator '{name}'{suggest(name, names)}", node, module)
             return
         self.check_args(name, "decorator", entry.params, node.args, node, module)
 
@@ -728,11 +610,6 @@ def _describe(value: object) -> str:
     kind = {bool: "bool", int: "int", float: "float", str: "str"}.get(type(value), "?")
     text = repr(value) if not isinstance(value, bool) else ("true" if value else "false")
     return f"{kind} {text}"
-
-
-def _suggest(name: str, candidates: Iterable[str]) -> str:
-    close = difflib.get_close_matches(name, sorted(set(candidates)), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
 
 
 _PRE_CONDITIONS = ("_skipIf", "_successIf", "_failureIf", "_while")

@@ -1,11 +1,14 @@
 """What each leaf name of a module means: an action, a condition, or a tree reference.
 
 The parser cannot tell (DESIGN.md section 3: a leaf is an action, a condition or a tree
-reference); the checker decides.  Renderers and converters need the answer even for files that
-do not check (a vocabulary is missing, a name is misspelt), so :func:`leaf_kinds` asks the
-checker when it can and otherwise falls back, in order, on: the trees of the module (a name that
-is a tree of the module is always a reference), the vocabularies given, and the vocabularies the
-module imports by name.  A name nobody knows is ``None`` (drawn and exported as an action).
+reference); the names in scope decide (:mod:`btc.scope`, the rules the checker checks against).
+Renderers and the graph statistics need the answer even for files that do not check (a
+vocabulary is missing, a name is misspelt), and without checking every node, so
+:func:`leaf_kinds` loads the module's scope (its trees, the trees of the files it imports,
+the vocabularies given and imported, as :func:`btc.check` does) and asks it, in order: the trees
+of the module (a name that is a tree of the module is always a reference), the scope, and then,
+should loading the scope fail, the vocabularies given and those the module imports by name.  A
+name nobody knows is ``None`` (drawn and exported as an action).
 """
 
 from __future__ import annotations
@@ -14,8 +17,7 @@ import os
 from collections.abc import Callable, Iterable
 
 from btc.ast import Module
-from btc.checker import Report, check
-from btc.errors import BTError
+from btc.scope import Scope
 from btc.vocabulary import Entry, Vocabulary, resolve
 
 __all__ = ["leaf_kinds", "vocabulary_entries"]
@@ -52,16 +54,13 @@ def leaf_kinds(
     vocabularies = tuple(vocabularies)
     trees = {t.name for t in module.trees}
     entries = vocabulary_entries(module, vocabularies)
-    report = _checker_report(module, vocabularies, base_path)
+    scope = _scope(module, vocabularies, base_path)
 
     def kind(name: str) -> str | None:
         if name in trees:
             return "tree"
-        if report is not None:
-            try:
-                answer = report.kind(name)
-            except Exception:
-                answer = None
+        if scope is not None:
+            answer = scope.kind(name)
             if answer is not None:
                 return answer
         entry = entries.get(name)
@@ -70,10 +69,9 @@ def leaf_kinds(
     return kind
 
 
-def _checker_report(module: Module, vocabularies: tuple, base_path) -> Report | None:
+def _scope(module: Module, vocabularies: tuple, base_path) -> Scope | None:
+    base = os.fspath(base_path) if base_path is not None else None
     try:
-        return check(module, vocabularies=vocabularies, base_path=base_path)
-    except BTError:
-        return None
-    except Exception:  # a checker bug must not stop a picture being drawn; fall back
+        return Scope(module, vocabularies, base).load()
+    except Exception:  # a broken vocabulary or a bug must not stop a picture being drawn
         return None
