@@ -200,3 +200,50 @@ def test_a_bad_checkpoint_or_output_path_fails_before_learning_starts(level, tmp
     assert not out.exists()
     assert learn(level, "-o", str(tmp_path), "--budget", "600") == 2
     assert "is a directory" in capsys.readouterr().err
+
+
+# -- the steps of `btc learn` (stdlib/learner/cli/learn.py, execute) ----------------------------
+
+
+def test_a_checkpoint_without_settings_is_refused_before_learning(level, tmp_path, capsys):
+    from btc.stdlib.learner import checkpoint
+
+    ckpt, out = tmp_path / "run.ckpt", tmp_path / "t.bt"
+    checkpoint.save(ckpt, settings={"levels": [level]}, entries=[], elapsed=0.0)
+    assert learn("--resume", str(ckpt), "-o", str(out)) == 2
+    err = capsys.readouterr().err
+    assert "damaged checkpoint: no settings" in err and str(ckpt) in err
+    assert not out.exists()
+
+
+def test_a_cluster_timeout_of_no_time_is_refused_before_any_connection(level, tmp_path, capsys):
+    out = tmp_path / "t.bt"
+    assert learn(level, "-o", str(out), "--cluster", "local:1", "--cluster-timeout", "0") == 2
+    assert "--cluster-timeout must be a positive number of seconds" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_the_summary_line_says_what_was_won_and_where_the_tree_went(level, tmp_path, capsys):
+    out = tmp_path / "t.bt"
+    flags = ["-o", str(out), "--workers", "1", "--budget", "600", "--validate", level]
+    assert main(["learn", level, f"{level}@2", *flags]) == 0
+    err = capsys.readouterr().err
+    summary = (
+        r"btc learn: fitness 1\.0000 \(1\.0000, 1\.0000\); won 2 of 2 training levels, "
+        r"1 of 1 validation levels; \d+ episodes; \d+ nodes; wrote " + re.escape(str(out))
+    )
+    assert re.search(summary, err), err
+    assert "stuck on" not in err
+
+
+def test_a_run_that_does_not_win_every_level_exits_1_and_says_where_it_stuck(
+    level, tmp_path, capsys
+):
+    out = tmp_path / "t.bt"
+    assert main(["learn", level, "-o", str(out), "--workers", "1", "--budget", "3"]) == 1
+    err = capsys.readouterr().err
+    assert re.search(r"fitness 0\.\d{4} \(0\.\d{4}\); won 0 of 1 training levels", err), err
+    assert re.search(r"stuck on .*small\.yaml", err), err
+    assert out.read_text().startswith("# Learned by `btc learn`")
+    assert learn(level, "-o", str(out), "--workers", "1", "--budget", "3") == 1  # -q: no line
+    assert capsys.readouterr().err == ""

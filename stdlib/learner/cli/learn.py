@@ -17,7 +17,8 @@ import contextlib
 import os
 import sys
 from collections.abc import Callable
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from btc import ast
 from btc.cli.common import ExitCode, note
@@ -25,10 +26,10 @@ from btc.files import check_writable, write_atomic
 
 from .. import checkpoint
 from ..cluster import CONNECT_TIMEOUT
-from ..fitness import DEFAULT_STALL_TICKS, Evaluator
+from ..fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, Outcome
 from ..gp_search import SELECTIONS
 from ..imitation import imitate
-from ..learner import Learner
+from ..learner import Learner, Result, Settings
 from ..session import (
     DEFAULT_BUDGET_EPISODES,
     SETTING_KEYS,
@@ -48,6 +49,9 @@ from ..session import (
     settings_of,
     written_imitation,
 )
+
+if TYPE_CHECKING:
+    from btc.stdlib.platformer.task import PlatformerTask
 
 __all__ = ["configure", "execute"]
 
@@ -227,6 +231,43 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
+    """``btc learn`` in named steps, as black's and ruff's ``main`` are: settle what to learn
+    and check every level and output before any work (a bad path costs no run), build the
+    session, learn (checkpoints on the way, Ctrl-C writing the best tree so far), write the
+    tree atomically, report."""
+    plan = _plan(args)
+    task, held_out = _tasks(plan)
+    command = _check_outputs(args, plan)
+    session = _Session(args, plan, task, held_out, command)
+    try:
+        with session.resources, session.evaluator, session.validator or contextlib.nullcontext():
+            result = _learn(session)
+            if result is None:
+                return ExitCode.INTERRUPTED
+            written = _write_output(session, result)
+    finally:
+        session.close()
+    return _report(args, session, written)
+
+
+@dataclass
+class _Plan:
+    """What to learn: from the command line, or from the checkpoint of ``--resume``."""
+
+    #: the settings (SETTING_KEYS, budget, validation and demo files, the level words given)
+    options: dict[str, Any]
+    levels: list[str]
+    validation: list[str]
+    demos: list[Any]
+    budget: Budget
+    settings: Settings
+    #: what a resumed run had already played, and for how long
+    entries: list = field(default_factory=list)
+    elapsed_offset: float = 0.0
+
+
+def _plan(args: argparse.Namespace) -> _Plan:
+    """The settings and levels of the run, the demonstrations read, the budget parsed."""
     options = {key: getattr(args, key) for key in SETTING_KEYS}
     options["budget"] = args.budget
     levels = expand_levels(list(args.levels), args.seeds)
@@ -239,26 +280,7 @@ def execute(args: argparse.Namespace) -> int:
     elapsed_offset = 0.0
     if args.resume:
         saved, entries, elapsed_offset = checkpoint.load(args.resume)
-        from_command_line = options
-        try:
-            levels = list(saved["levels"])
-            given = saved["options"]
-            options = {key: given[key] for key in (*SETTING_KEYS, "budget") if key in given}
-            check_types(options, from_command_line, args.resume)
-            if not all(isinstance(level, str) for level in levels):
-                raise TypeError("levels")
-            options.setdefault("min_gain", 0.002)
-            options.setdefault("curriculum", 0)
-            options.setdefault("guard", False)
-            validation = list(given.get("validate", []))
-            options["validate"] = validation
-            options["validate_args"] = list(given.get("validate_args", validation))
-            options["level_args"] = list(given.get("level_args", levels))
-            options["demo"] = list(given.get("demo", []))
-        except (KeyError, TypeError):
-            raise checkpoint.CheckpointError(
-                "damaged checkpoint: no settings", filename=args.resume
-            ) from None
+        levels, validation, options = _resumed(saved, options, args.resume)
     demos = load_demos(options["demo"])
     if demos and options["method"] == "gp":
         raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
@@ -273,127 +295,221 @@ def execute(args: argparse.Namespace) -> int:
         settings = settings_of(options)
     except ValueError as e:
         raise LearnError(str(e)) from None
+    return _Plan(options, levels, validation, demos, budget, settings, entries, elapsed_offset)
+
+
+def _resumed(
+    saved: dict[str, Any], from_command_line: dict[str, Any], filename: str
+) -> tuple[list[str], list[str], dict[str, Any]]:
+    """(levels, validation levels, options) of the run a checkpoint saved; its settings must
+    have the types the command line would give them."""
+    try:
+        levels = list(saved["levels"])
+        given = saved["options"]
+        options = {key: given[key] for key in (*SETTING_KEYS, "budget") if key in given}
+        check_types(options, from_command_line, filename)
+        if not all(isinstance(level, str) for level in levels):
+            raise TypeError("levels")
+        options.setdefault("min_gain", 0.002)
+        options.setdefault("curriculum", 0)
+        options.setdefault("guard", False)
+        validation = list(given.get("validate", []))
+        options["validate"] = validation
+        options["validate_args"] = list(given.get("validate_args", validation))
+        options["level_args"] = list(given.get("level_args", levels))
+        options["demo"] = list(given.get("demo", []))
+    except (KeyError, TypeError):
+        raise checkpoint.CheckpointError(
+            "damaged checkpoint: no settings", filename=filename
+        ) from None
+    return levels, validation, options
+
+
+def _tasks(plan: _Plan) -> tuple[PlatformerTask, PlatformerTask | None]:
+    """The training task and the held-out one, every level loaded (and so validated) now."""
     # The game's task, imported here: the learner's modules do not import the platformer
     from btc.stdlib.platformer.task import PlatformerTask
 
-    task = PlatformerTask(levels, stall_ticks=options["stall_ticks"])
-    _ = task.levels  # load (and validate) every level before anything starts
-    held_out = (
-        PlatformerTask(validation, stall_ticks=options["stall_ticks"]) if validation else None
-    )
+    stall = plan.options["stall_ticks"]
+    task = PlatformerTask(plan.levels, stall_ticks=stall)
+    _ = task.levels
+    held_out = PlatformerTask(plan.validation, stall_ticks=stall) if plan.validation else None
     if held_out is not None:
         _ = held_out.levels
+    return task, held_out
+
+
+def _check_outputs(args: argparse.Namespace, plan: _Plan) -> str:
+    """Refuse what cannot run or be written before learning starts (no run is lost to a bad
+    path); the command that reproduces the run, for the output's header."""
     if args.cluster and args.workers:
         raise LearnError("--workers and --cluster exclude each other (local:N sets the workers)")
     if not args.cluster_timeout > 0:
         raise LearnError("--cluster-timeout must be a positive number of seconds")
-    workers = args.workers or os.cpu_count() or 1
-    level_words = options["level_args"] if demos else options["level_args"] or levels
+    options = plan.options
+    level_words = options["level_args"] if plan.demos else options["level_args"] or plan.levels
     command = reproducing_command(options, level_words, args.output)
-    # Every output is checked before learning starts: no run is lost to a bad path.
     for path in (args.output, args.checkpoint, args.log):
         if path:
             check_writable(path)
+    return command
 
-    try:
-        log = open(args.log, "w", encoding="utf-8") if args.log else None  # noqa: SIM115
-    except OSError as e:
-        raise LearnError(f"cannot write the log: {e.strerror or e}", filename=args.log) from None
-    progress = Progress(None if args.quiet else sys.stderr, log)
-    resources = contextlib.ExitStack()
-    backends: list[Any] = [None, None]
-    if args.cluster:
-        from ..cluster import Cluster
 
+class _Session:
+    """What a run holds open and works with: the log and the progress line, the cluster, the
+    evaluators (training, held-out), the learner, the demonstrations' examples, and when the
+    last checkpoint was written (every ``--checkpoint-every`` seconds of evaluation)."""
+
+    def __init__(
+        self,
+        args: argparse.Namespace,
+        plan: _Plan,
+        task: PlatformerTask,
+        held_out: PlatformerTask | None,
+        command: str,
+    ) -> None:
+        self.args, self.plan, self.task, self.command = args, plan, task, command
         try:
-            cluster = resources.enter_context(Cluster(args.cluster, timeout=args.cluster_timeout))
-        except BaseException:
-            if log is not None:
-                log.close()
-            raise
-        backends = [cluster.backend(task), cluster.backend(held_out) if held_out else None]
-    evaluator = Evaluator(
-        task, workers=workers, budget=budget, elapsed_offset=elapsed_offset, backend=backends[0]
-    )
-    evaluator.preload(entries)
-    validator = (
-        Evaluator(held_out, workers=workers, backend=backends[1]) if held_out is not None else None
-    )
-    learner = Learner(
-        evaluator,
-        settings,
-        observer=progress,
-        validate=(lambda tree: validator.fitness([tree])[0]) if validator is not None else None,
-    )
-    examples = examples_of(demos, task) if demos else []
-    last_checkpoint = [evaluator.elapsed]
+            self.log = open(args.log, "w", encoding="utf-8") if args.log else None  # noqa: SIM115
+        except OSError as e:
+            raise LearnError(
+                f"cannot write the log: {e.strerror or e}", filename=args.log
+            ) from None
+        self.progress = Progress(None if args.quiet else sys.stderr, self.log)
+        self.resources = contextlib.ExitStack()
+        backends: list[Any] = [None, None]
+        if args.cluster:
+            from ..cluster import Cluster
 
-    def save_checkpoint() -> None:
-        if args.checkpoint:
-            checkpoint.save(
-                args.checkpoint,
-                settings={"levels": levels, "options": options},
-                entries=evaluator.entries(),
-                elapsed=evaluator.elapsed,
-            )
-            last_checkpoint[0] = evaluator.elapsed
-
-    def observe(event: dict[str, Any]) -> None:
-        progress(event)
-        if args.checkpoint and event["elapsed"] - last_checkpoint[0] >= args.checkpoint_every:
-            save_checkpoint()
-
-    learner.observer = observe
-    try:
-        with resources, evaluator, validator or contextlib.nullcontext():
-            demo_lines: list[str] = []
-            if examples:
-                learner.phase = "imitation"
-                start, imitation, tried = imitate(
-                    examples,
-                    task.conditions(),
-                    task.actions(),
-                    lambda trees: learner.evaluate(trees, enforce_budget=False),
-                )
-                learner.start = start
-                demo_lines = demo_header(demos, imitation, tried)
             try:
-                result = learner.run()
-            except KeyboardInterrupt:
-                # The best tree is played here: Ctrl-C may be the way out of a lost cluster.
-                evaluator.backend = None
-                progress.done()
-                _write_best(args, learner, evaluator, command, options, levels)
-                save_checkpoint()
-                note(f"interrupted; best tree so far written to {args.output}")
-                return ExitCode.INTERRUPTED
-            save_checkpoint()
-            tree = result.tree if result.tree is not None else task.actions()[0]
-            outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
-            held = validator.outcomes([tree])[0] if validator is not None else None
-            progress.show(learner_event(learner))  # the same counts as the header's
-            progress.done()
-            size = ast.size(tree)
-            text = render_output(
-                tree,
-                result,
-                command=command,
-                seed=options["seed"],
-                levels=levels,
-                per_level=[o.fitness for o in outcomes],
-                won=[o.won for o in outcomes],
-                evaluator=evaluator,
-                size_before=result.size_before if result.tree is not None else size,
-                size_after=size,
-                timing=not args.no_timing,
-                method=options["method"],
-                validation=(validation, held, validator) if held is not None else None,
-                demo_lines=demo_lines + written_imitation(tree, examples, task),
+                cluster = self.resources.enter_context(
+                    Cluster(args.cluster, timeout=args.cluster_timeout)
+                )
+            except BaseException:
+                self.close()
+                raise
+            backends = [cluster.backend(task), cluster.backend(held_out) if held_out else None]
+        workers = args.workers or os.cpu_count() or 1
+        self.evaluator = Evaluator(
+            task,
+            workers=workers,
+            budget=plan.budget,
+            elapsed_offset=plan.elapsed_offset,
+            backend=backends[0],
+        )
+        self.evaluator.preload(plan.entries)
+        self.validator = (
+            Evaluator(held_out, workers=workers, backend=backends[1])
+            if held_out is not None
+            else None
+        )
+        validator = self.validator
+        self.learner = Learner(
+            self.evaluator,
+            plan.settings,
+            observer=self.observe,
+            validate=(lambda tree: validator.fitness([tree])[0]) if validator is not None else None,
+        )
+        self.examples = examples_of(plan.demos, task) if plan.demos else []
+        #: the output header's lines on the demonstrations (set by imitation)
+        self.demo_lines: list[str] = []
+        self.last_checkpoint = self.evaluator.elapsed
+
+    def observe(self, event: dict[str, Any]) -> None:
+        self.progress(event)
+        every = self.args.checkpoint_every
+        if self.args.checkpoint and event["elapsed"] - self.last_checkpoint >= every:
+            self.save_checkpoint()
+
+    def save_checkpoint(self) -> None:
+        if self.args.checkpoint:
+            checkpoint.save(
+                self.args.checkpoint,
+                settings={"levels": self.plan.levels, "options": self.plan.options},
+                entries=self.evaluator.entries(),
+                elapsed=self.evaluator.elapsed,
             )
-            write_atomic(args.output, text)
-    finally:
-        if log is not None:
-            log.close()
+            self.last_checkpoint = self.evaluator.elapsed
+
+    def close(self) -> None:
+        if self.log is not None:
+            self.log.close()
+
+
+def _learn(session: _Session) -> Result | None:
+    """Imitate the demonstrations (if any), then learn; the result, or None when Ctrl-C
+    stopped the run (the best tree so far and a checkpoint are written then)."""
+    learner, evaluator = session.learner, session.evaluator
+    if session.examples:
+        learner.phase = "imitation"
+        start, imitation, tried = imitate(
+            session.examples,
+            session.task.conditions(),
+            session.task.actions(),
+            lambda trees: learner.evaluate(trees, enforce_budget=False),
+        )
+        learner.start = start
+        session.demo_lines = demo_header(session.plan.demos, imitation, tried)
+    try:
+        result = learner.run()
+    except KeyboardInterrupt:
+        # The best tree is played here: Ctrl-C may be the way out of a lost cluster.
+        evaluator.backend = None
+        session.progress.done()
+        _write_best(session)
+        session.save_checkpoint()
+        note(f"interrupted; best tree so far written to {session.args.output}")
+        return None
+    session.save_checkpoint()
+    return result
+
+
+@dataclass
+class _Written:
+    """The tree written and how it plays: on the training levels, and held out."""
+
+    tree: ast.Node
+    result: Result
+    outcomes: list[Outcome]
+    held: list[Outcome] | None
+    size: int
+
+
+def _write_output(session: _Session, result: Result) -> _Written:
+    """Play the learned tree once more for the header's figures and write the file
+    atomically."""
+    args, plan, evaluator = session.args, session.plan, session.evaluator
+    validator = session.validator
+    tree = result.tree if result.tree is not None else session.task.actions()[0]
+    outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
+    held = validator.outcomes([tree])[0] if validator is not None else None
+    session.progress.show(learner_event(session.learner))  # the same counts as the header's
+    session.progress.done()
+    size = ast.size(tree)
+    text = render_output(
+        tree,
+        result,
+        command=session.command,
+        seed=plan.options["seed"],
+        levels=plan.levels,
+        per_level=[o.fitness for o in outcomes],
+        won=[o.won for o in outcomes],
+        evaluator=evaluator,
+        size_before=result.size_before if result.tree is not None else size,
+        size_after=size,
+        timing=not args.no_timing,
+        method=plan.options["method"],
+        validation=(plan.validation, held, validator) if held is not None else None,
+        demo_lines=session.demo_lines + written_imitation(tree, session.examples, session.task),
+    )
+    write_atomic(args.output, text)
+    return _Written(tree, result, outcomes, held, size)
+
+
+def _report(args: argparse.Namespace, session: _Session, written: _Written) -> int:
+    """The summary line (unless ``--quiet``) and the exit code: 0 when every training level
+    is won (fitness 1), else 1."""
+    result, outcomes, held = written.result, written.outcomes, written.held
     wins = sum(o.won for o in outcomes)
     shown = result.per_level if len(result.per_level) <= 8 else []
     summary = f" ({', '.join(f'{f:.4f}' for f in shown)})" if shown else ""
@@ -403,22 +519,26 @@ def execute(args: argparse.Namespace) -> int:
         )
         if held is not None:
             line += f", {sum(o.won for o in held)} of {len(held)} validation levels"
-        note(f"{line}; {evaluator.episodes} episodes; {size} nodes; wrote {args.output}")
+        episodes = session.evaluator.episodes
+        note(f"{line}; {episodes} episodes; {written.size} nodes; wrote {args.output}")
         for text_line in result.stuck:
             note(f"stuck on {text_line}")
     return ExitCode.OK if result.fitness >= 1.0 else ExitCode.PROBLEMS
 
 
-def _write_best(args, learner: Learner, evaluator: Evaluator, command, options, levels) -> None:
+def _write_best(session: _Session) -> None:
+    """The output of an interrupted run: the best tree so far, before anti-bloat."""
+    args, plan, evaluator = session.args, session.plan, session.evaluator
+    learner = session.learner
     tree = learner.best if learner.best is not None else evaluator.task.actions()[0]
     outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
     size = ast.size(tree)
     text = render_output(
         tree,
         None,
-        command=command,
-        seed=options["seed"],
-        levels=levels,
+        command=session.command,
+        seed=plan.options["seed"],
+        levels=plan.levels,
         per_level=[o.fitness for o in outcomes],
         won=[o.won for o in outcomes],
         evaluator=evaluator,
@@ -426,6 +546,6 @@ def _write_best(args, learner: Learner, evaluator: Evaluator, command, options, 
         size_after=size,
         timing=not args.no_timing,
         note="interrupted: the best tree so far, before anti-bloat",
-        method=options["method"],
+        method=plan.options["method"],
     )
     write_atomic(args.output, text)
