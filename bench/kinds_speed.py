@@ -105,7 +105,7 @@ def main() -> int:
         names = {n.name for t in module.trees for n in btc.ast.walk(t.body) if hasattr(n, "name")}
         old = best(lambda m=module, n=names: by_check(m, n), args.rounds)
         new = best(lambda m=module, n=names: by_scope(m, n), args.rounds)
-        print(f"{label:18} {1e3 * old:12.1f} {1e3 * new:12.1f} {new / old:6.3f}")
+        print(f"{label:18} {1e3 * old:12.3f} {1e3 * new:12.3f} {new / old:6.3f}")
     return 0
 
 

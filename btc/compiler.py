@@ -133,9 +133,9 @@ class _Context:
     """Where :class:`_Generator` writes a node, carried down the tree as Jinja2's code
     generator carries its ``Frame``: the snippet to run when the node's status is SUCCESS
     (``cs``), FAILURE (``cf``) or RUNNING (``cr``), and how deep the ``if`` blocks around it
-    nest in the generated function (``level``, kept under ``MAX_LEVEL``).  Immutable: a child
-    gets a derived context (:meth:`but`, :meth:`deeper`, :meth:`negated`), so nothing a
-    child's generation does can change its parent's."""
+    nest in the generated function (``level``, kept under ``MAX_LEVEL``).  Never changed once
+    made: a child gets a derived context (:meth:`but`, :meth:`deeper`, :meth:`negated`,
+    :meth:`assigning`), so nothing a child's generation does can change its parent's."""
 
     __slots__ = ("cs", "cf", "cr", "level")
 
@@ -164,6 +164,12 @@ class _Context:
     def returns(self) -> bool:
         """Whether every status leaves the function with itself."""
         return self.cs is RET[SUCCESS] and self.cf is RET[FAILURE] and self.cr is RET[RUNNING]
+
+    def assigns(self) -> bool:
+        """Whether every status is left in ``s`` (:meth:`assigning`)."""
+        return (
+            self.cs is ASSIGN[SUCCESS] and self.cf is ASSIGN[FAILURE] and self.cr is ASSIGN[RUNNING]
+        )
 
 
 #: A generated function's body: return the status, at the first level.
@@ -433,26 +439,26 @@ class _Generator:
         params = "".join(f", {n}={n}" for n in used)
         self.functions[slot] = [f"def {name}(ctx{params}):"] + _indent(lines or ["return SUCCESS"])
 
-    def dispatch_call(self, expr: str, ctx: _Context, check: int | None) -> list[str]:
+    def dispatch_call(self, expr: str, context: _Context, check: int | None) -> list[str]:
         """Code that evaluates ``expr`` (a status) and runs the snippet for its value.
 
         ``check`` (the index of a leaf description) asks for a check that a user's function
         really returned a Status; it is placed on the paths that return, where it is free."""
-        if ctx.returns():
+        if context.returns():
             if check is None:
                 return [f"return {expr}"]
             return [f"s = {expr}", f"return s if s.__class__ is _Status else _bad(s, {check})"]
-        if ctx.cs is ASSIGN[SUCCESS] and ctx.cf is ASSIGN[FAILURE] and ctx.cr is ASSIGN[RUNNING]:
+        if context.assigns():
             lines = [f"s = {expr}"]
             if check is not None:
                 lines.append(f"if s.__class__ is not _Status: _bad(s, {check})")
             return lines
-        return [f"s = {expr}"] + self.dispatch_var(ctx, check)
+        return [f"s = {expr}"] + self.dispatch_var(context, check)
 
-    def dispatch_var(self, ctx: _Context, check: int | None = None) -> list[str]:
-        """Branch on the status in ``s`` (the level of ``ctx`` plays no part)."""
+    def dispatch_var(self, context: _Context, check: int | None = None) -> list[str]:
+        """Branch on the status in ``s`` (the level of ``context`` plays no part)."""
         checked = f"s if s.__class__ is _Status else _bad(s, {check})" if check is not None else "s"
-        items = [(SUCCESS, ctx.cs), (FAILURE, ctx.cf), (RUNNING, ctx.cr)]
+        items = [(SUCCESS, context.cs), (FAILURE, context.cf), (RUNNING, context.cr)]
         full = [(st, c) for st, c in items if c]
         empty = [st for st, c in items if not c]
         if not full:
@@ -477,8 +483,8 @@ class _Generator:
                 lines += ["elif s.__class__ is not _Status:", f"    _bad(s, {check})"]
         return lines
 
-    def gen_bool(self, expr: str, ctx: _Context) -> list[str]:
-        cs, cf = ctx.cs, ctx.cf
+    def gen_bool(self, expr: str, context: _Context) -> list[str]:
+        cs, cf = context.cs, context.cf
         if cs is RET[SUCCESS] and cf is RET[FAILURE]:
             return [f"return SUCCESS if {expr} else FAILURE"]
         if cs and cf:
@@ -493,8 +499,8 @@ class _Generator:
 
     # -- nodes ---------------------------------------------------------------------------------
 
-    def gen(self, node: ast.Node, ctx: _Context) -> list[str]:
-        """Lines (relative indentation) that tick ``node`` and then run the snippet of ``ctx``
+    def gen(self, node: ast.Node, context: _Context) -> list[str]:
+        """Lines (relative indentation) that tick ``node`` and then run the snippet of ``context``
         for its status (or leave the function, when the snippet does).
 
         Afterwards :attr:`last_halt` holds the lines that halt this occurrence of ``node``
@@ -502,17 +508,17 @@ class _Generator:
         expr = self.bool_expr(node)
         if expr is not None:
             self.last_halt = []
-            return self.gen_bool(expr, ctx)
-        if self.stateful(node) and (ctx.level > MAX_LEVEL or self.is_atom(node)):
+            return self.gen_bool(expr, context)
+        if self.stateful(node) and (context.level > MAX_LEVEL or self.is_atom(node)):
             call, halt = self.prepare(node)
             self.last_halt = halt
-            return self.dispatch_call(call, ctx, None)
-        if ctx.level > MAX_LEVEL:
+            return self.dispatch_call(call, context, None)
+        if context.level > MAX_LEVEL:
             self.last_halt = []
-            return self.dispatch_call(f"{self.function_for(node)}(ctx)", ctx, None)
-        return self._gen[type(node)](self, node, ctx)
+            return self.dispatch_call(f"{self.function_for(node)}(ctx)", context, None)
+        return self._gen[type(node)](self, node, context)
 
-    def gen_Leaf(self, node: ast.Leaf, ctx: _Context) -> list[str]:
+    def gen_Leaf(self, node: ast.Leaf, context: _Context) -> list[str]:
         self.last_halt = []
         if self.kind(node) == "tree":
             body = self.program.body_of(node)
@@ -521,26 +527,26 @@ class _Generator:
                 fn = self.function_for(body)
             finally:
                 self.modules.pop()
-            return self.dispatch_call(f"{fn}(ctx)", ctx, None)
-        return self.dispatch_call(self.call(node), ctx, self.describe(node))
+            return self.dispatch_call(f"{fn}(ctx)", context, None)
+        return self.dispatch_call(self.call(node), context, self.describe(node))
 
-    def gen_Decorator(self, node: ast.Decorator, ctx: _Context) -> list[str]:
+    def gen_Decorator(self, node: ast.Decorator, context: _Context) -> list[str]:
         if node.name == "not":
-            return self.gen(node.child, ctx.negated())
+            return self.gen(node.child, context.negated())
         # force_success / force_failure (the others are atoms)
-        target = ctx.cs if node.name == "force_success" else ctx.cf
+        target = context.cs if node.name == "force_success" else context.cf
         if not target.small:
-            return self.via_variable(node, ctx)
-        return self.gen(node.child, ctx.but(target, target, ctx.cr))
+            return self.via_variable(node, context)
+        return self.gen(node.child, context.but(target, target, context.cr))
 
-    def gen_Sequence(self, node: ast.Sequence | ast.Fallback, ctx: _Context) -> list[str]:
+    def gen_Sequence(self, node: ast.Sequence | ast.Fallback, context: _Context) -> list[str]:
         """A sequence or fallback without memory (with memory it is an atom: prepare)."""
         is_seq = node.__class__ is ast.Sequence
         # The snippets for the statuses that stop early may be copied once per child.
-        if not (ctx.cf.small if is_seq else ctx.cs.small) or not ctx.cr.small:
-            return self.via_variable(node, ctx)
+        if not (context.cf.small if is_seq else context.cs.small) or not context.cr.small:
+            return self.via_variable(node, context)
         prepared = self.prepare_children(node.children)
-        lines = self.gen_chain(node.children, 0, is_seq, ctx, prepared)
+        lines = self.gen_chain(node.children, 0, is_seq, context, prepared)
         self.last_halt = [line for p in prepared if p for line in p[1]]
         return lines
 
@@ -644,25 +650,27 @@ class _Generator:
         self.define(f"{name}_halt", lambda: list(lines))
         return f"{name}_halt"
 
-    def via_variable(self, node: ast.Node, ctx: _Context) -> list[str]:
+    def via_variable(self, node: ast.Node, context: _Context) -> list[str]:
         """Tick ``node`` into ``s``, then branch once on it (keeps long snippets single)."""
-        return self.gen(node, ctx.assigning()) + self.dispatch_var(ctx)
+        return self.gen(node, context.assigning()) + self.dispatch_var(context)
 
-    def gen_child(self, child: ast.Node, prepared, ctx: _Context) -> list[str]:
+    def gen_child(self, child: ast.Node, prepared, context: _Context) -> list[str]:
         if prepared is not None:
-            return self.dispatch_call(prepared[0], ctx, None)
-        return self.gen(child, ctx)
+            return self.dispatch_call(prepared[0], context, None)
+        return self.gen(child, context)
 
-    def gen_chain(self, children, start: int, is_seq: bool, ctx: _Context, prepared) -> list[str]:
+    def gen_chain(
+        self, children, start: int, is_seq: bool, context: _Context, prepared
+    ) -> list[str]:
         """Children of a reactive sequence (``is_seq``) or fallback from ``start`` on.
 
         For a sequence the child status that continues is SUCCESS and the one that stops is
         FAILURE; for a fallback it is the other way round.  RUNNING always stops.  Where a
         child stops the node, the children after it are halted (after it was ticked, before
         the node returns: docs/semantics.md)."""
-        go, stop_code = (SUCCESS, ctx.cf) if is_seq else (FAILURE, ctx.cs)
-        done_code = ctx.cs if is_seq else ctx.cf  # every child continued
-        cr = ctx.cr
+        go, stop_code = (SUCCESS, context.cf) if is_seq else (FAILURE, context.cs)
+        done_code = context.cs if is_seq else context.cf  # every child continued
+        cr = context.cr
         lines: list[str] = []
         i = start
         n = len(children)
@@ -683,36 +691,36 @@ class _Generator:
                 if j - i >= WIDE_RUN:
                     lines += self.wide_loop(children[i:j], go)
                     if j == n:
-                        return lines + self.dispatch_var(ctx)
+                        return lines + self.dispatch_var(context)
                     stop_j, cr_j = halted(stop_code, j - 1), halted(cr, j - 1)
                     if stop_code.exits and cr.exits:
                         st = (EMPTY, stop_j) if is_seq else (stop_j, EMPTY)
-                        lines += self.dispatch_var(ctx.but(*st, cr_j))
+                        lines += self.dispatch_var(context.but(*st, cr_j))
                         i = j
                         continue
-                    rest_lines = self.gen_chain(children, j, is_seq, ctx.deeper(), prepared)
+                    rest_lines = self.gen_chain(children, j, is_seq, context.deeper(), prepared)
                     rest = Code(rest_lines, exits=False, small=False)
                     st = (rest, stop_j) if is_seq else (stop_j, rest)
-                    return lines + self.dispatch_var(ctx.but(*st, cr_j))
+                    return lines + self.dispatch_var(context.but(*st, cr_j))
             child = children[i]
             p = prepared[i]
             if i == n - 1:
-                return lines + self.gen_child(child, p, ctx)
+                return lines + self.gen_child(child, p, context)
             stop_i, cr_i = halted(stop_code, i), halted(cr, i)
             if stop_code.exits and cr.exits:
                 # Splice: stopping leaves the function, continuing falls through to the next child.
                 if is_seq:
-                    lines += self.gen_child(child, p, ctx.but(EMPTY, stop_i, cr_i))
+                    lines += self.gen_child(child, p, context.but(EMPTY, stop_i, cr_i))
                 else:
-                    lines += self.gen_child(child, p, ctx.but(stop_i, EMPTY, cr_i))
+                    lines += self.gen_child(child, p, context.but(stop_i, EMPTY, cr_i))
                 i += 1
                 continue
-            if ctx.level >= MAX_LEVEL:
+            if context.level >= MAX_LEVEL:
                 name = f"_n{next(self.counter)}"
                 self.define(
                     name, lambda start=i: self.gen_chain(children, start, is_seq, RETURN, prepared)
                 )
-                return lines + self.dispatch_call(f"{name}(ctx)", ctx, None)
+                return lines + self.dispatch_call(f"{name}(ctx)", context, None)
             # Nest the rest of the chain under the branch where the child continued.
             exprs = []
             j = i
@@ -726,13 +734,13 @@ class _Generator:
                 test = " and ".join(exprs) if is_seq else "not (" + " or ".join(exprs) + ")"
                 if len(exprs) == 1 and not is_seq:
                     test = f"not {exprs[0]}"
-                rest = self.gen_chain(children, j, is_seq, ctx.deeper(), prepared)
+                rest = self.gen_chain(children, j, is_seq, context.deeper(), prepared)
                 lines += [f"if {test}:"] + (_indent(rest) if rest else ["    pass"])
                 stop_j = halted(stop_code, j - 1)
                 if stop_j:
                     lines += ["else:"] + _body(stop_j)
                 return lines
-            deeper = ctx.deeper()
+            deeper = context.deeper()
             rest = Code(self.gen_chain(children, i + 1, is_seq, deeper, prepared), small=False)
             if is_seq:
                 return lines + self.gen_child(child, p, deeper.but(rest, stop_i, cr_i))
@@ -787,24 +795,24 @@ class _Generator:
             "        break",
         ]
 
-    def gen_Parallel(self, node: ast.Parallel, ctx: _Context) -> list[str]:
+    def gen_Parallel(self, node: ast.Parallel, context: _Context) -> list[str]:
         """Every child is ticked; when the node completes, the children still RUNNING are
         halted, left to right (BehaviorTree.CPP's ``Parallel`` does the same)."""
         k = self.parallels
         self.parallels += 1
         ok, ko = f"_ok{k}", f"_ko{k}"
         lines = [f"{ok} = 0", f"{ko} = 0"]
-        counting = ctx.but(Code([f"{ok} += 1"]), Code([f"{ko} += 1"]), EMPTY)
+        counting = context.but(Code([f"{ok} += 1"]), Code([f"{ko} += 1"]), EMPTY)
         prepared = self.prepare_children(node.children)
         for child, p in zip(node.children, prepared, strict=True):
             lines += self.gen_child(child, p, counting)
         halt = [line for p in prepared if p for line in p[1]]
         n = len(node.children)
         m = node.threshold
-        lines += [f"if {ok} >= {m}:"] + _indent(halt) + _body(ctx.cs)
-        lines += [f"elif {ko} > {n - m}:"] + _indent(halt) + _body(ctx.cf)
-        if ctx.cr:
-            lines += ["else:"] + _body(ctx.cr)
+        lines += [f"if {ok} >= {m}:"] + _indent(halt) + _body(context.cs)
+        lines += [f"elif {ko} > {n - m}:"] + _indent(halt) + _body(context.cf)
+        if context.cr:
+            lines += ["else:"] + _body(context.cr)
         self.last_halt = halt
         return lines
 

@@ -91,6 +91,23 @@ def test_a_node_no_family_knows_is_refused():
         gen.gen(program.root, compiler.RETURN)
 
 
+def test_a_context_derives_its_children_s_and_stays_as_it_was():
+    ret = compiler.RETURN
+    deeper = ret.deeper()
+    assert (deeper.cs, deeper.cf, deeper.cr, deeper.level) == (ret.cs, ret.cf, ret.cr, 2)
+    negated = deeper.negated()
+    assert (negated.cs, negated.cf, negated.level) == (ret.cf, ret.cs, 2)
+    spliced = deeper.but(compiler.EMPTY, ret.cf, ret.cr)
+    assert (spliced.cs, spliced.level) == (compiler.EMPTY, 2) and not spliced.returns()
+    assert ret.returns() and not ret.assigns() and ret.assigning().assigns()
+    assert (ret.cs, ret.cf, ret.cr, ret.level) == (
+        compiler.RET[SUCCESS],
+        compiler.RET[FAILURE],
+        compiler.RET[RUNNING],
+        1,
+    )
+
+
 def test_sequence_returns_first_failure_and_skips_the_rest():
     tree = compile(ast.Sequence([L("a", (0,)), L("a", (1,)), L("a", (2,))]), [vocab])
     ctx = Ctx([], [SUCCESS, FAILURE, SUCCESS, SUCCESS])
