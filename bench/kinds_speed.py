@@ -13,7 +13,7 @@ A second table times the labelling alone, in this process: what ``leaf_kinds`` d
 (``btc.check`` of the module, and the vocabularies' entries as the fallback) against what it
 does now, on the parsed module (best of ``--rounds``, CPU time).
 
-    python bench/kinds_speed.py [--against main] [--rounds 3]
+    python bench/kinds_speed.py [--against main] [--rounds 3] [--commands render,stats]
 """
 
 from __future__ import annotations
@@ -64,6 +64,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--against", default="main", help="git revision (default: main)")
     parser.add_argument("--rounds", type=int, default=3, help="runs of each command and revision")
+    parser.add_argument(
+        "--commands",
+        default="render,stats,convert",
+        help="which commands to time (default render,stats,convert)",
+    )
     args = parser.parse_args()
     other = export(args.against)
     tmp = Path(tempfile.mkdtemp(prefix="btc-kinds-in-"))
@@ -84,6 +89,7 @@ def main() -> int:
         f"{'input':18} {'command':18} {args.against + ' CPU s':>11} {'now CPU s':>10} "
         f"{'now/' + args.against:>9}"
     )
+    rows = [(label, argv) for label, argv in rows if argv[0] in args.commands.split(",")]
     for label, argv in rows:
         a_times, b_times, ratios = [], [], []
         for r in range(args.rounds):
