@@ -11,7 +11,7 @@ shared) of generating the source (``_Generator.generate``, the part the visitor 
 own ``compile`` of the text is the same for both): the best of ``--rounds`` runs each, and the
 median ratio (current / other) of runs made back to back in one process.
 
-    python bench/compile_visitor.py [--against main] [--rounds 10]
+    python bench/compile_visitor.py [--against main] [--rounds 10] [--quick]
 """
 
 from __future__ import annotations
@@ -180,7 +180,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--against", default="main", help="git revision (default: main)")
     parser.add_argument("--rounds", type=int, default=10, help="paired runs per row")
+    parser.add_argument("--quick", action="store_true", help="2 rounds (make bench)")
     args = parser.parse_args()
+    if args.quick:
+        args.rounds = 2
     other = load_compiler(args.against)
     groups = programs()
     modes = ("plain", "no-inline", "trace")

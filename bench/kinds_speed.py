@@ -13,7 +13,7 @@ A second table times the labelling alone, in this process: what ``leaf_kinds`` d
 (``btc.check`` of the module, and the vocabularies' entries as the fallback) against what it
 does now, on the parsed module (best of ``--rounds``, CPU time).
 
-    python bench/kinds_speed.py [--against main] [--rounds 3] [--commands render,stats]
+    python bench/kinds_speed.py [--against main] [--rounds 3] [--commands render,stats] [--quick]
 """
 
 from __future__ import annotations
@@ -65,18 +65,25 @@ def main() -> int:
     parser.add_argument("--against", default="main", help="git revision (default: main)")
     parser.add_argument("--rounds", type=int, default=3, help="runs of each command and revision")
     parser.add_argument(
+        "--quick", action="store_true", help="one round, 10,000-wide files (make bench)"
+    )
+    parser.add_argument(
         "--commands",
         default="render,stats,convert",
         help="which commands to time (default render,stats,convert)",
     )
     args = parser.parse_args()
+    width = 10_000 if args.quick else 100_000
+    if args.quick:
+        args.rounds = 1
     other = export(args.against)
     tmp = Path(tempfile.mkdtemp(prefix="btc-kinds-in-"))
-    (tmp / "wide.bt").write_text(wide(100_000))
-    (tmp / "widec.bt").write_text(wide_conditions(100_000))
+    (tmp / "wide.bt").write_text(wide(width))
+    (tmp / "widec.bt").write_text(wide_conditions(width))
     out = str(tmp / "out")
     inputs = [("mario.bt", str(ROOT / "examples" / "mario.bt"))]
-    inputs += [("100k wide.bt", str(tmp / "wide.bt")), ("100k wide cond.bt", str(tmp / "widec.bt"))]
+    k = f"{width // 1000}k"
+    inputs += [(f"{k} wide.bt", str(tmp / "wide.bt")), (f"{k} wide cond.bt", str(tmp / "widec.bt"))]
     rows = []
     for label, path in inputs:
         rows += [
