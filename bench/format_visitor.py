@@ -6,7 +6,7 @@ repository, block-form and compact-form files of 10,000 nodes, a 10,000-deep tre
 texts are byte-identical, and prints each one's CPU time (``time.process_time``: the machine is
 shared) and the ratio (current / other), measured alternately in one run (best of ``--repeat``).
 
-    python bench/format_visitor.py [--against main] [--repeat 3]
+    python bench/format_visitor.py [--against main] [--repeat 3] [--quick]
 """
 
 from __future__ import annotations
@@ -60,7 +60,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--against", default="main", help="git revision (default: main)")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="one repetition (make bench)")
     args = parser.parse_args()
+    if args.quick:
+        args.repeat = 1
     other = load_formatter(args.against)
     files = sorted(p for p in ROOT.rglob("*.bt") if ".venv" not in p.parts)
     modules = []

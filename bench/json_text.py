@@ -9,7 +9,7 @@ give the same text (indented as ``to_json`` indents it) and the same data back, 
 the CPU time (``time.process_time``: the machine is shared) of each, best of ``--repeat``,
 and the ratio (jsontext / json).
 
-    python bench/json_text.py [--repeat 5]
+    python bench/json_text.py [--repeat 5] [--quick]
 """
 
 from __future__ import annotations
@@ -50,7 +50,10 @@ def best(fn, repeat: int) -> float:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--quick", action="store_true", help="one repetition (make bench)")
     args = parser.parse_args()
+    if args.quick:
+        args.repeat = 1
     cases = {
         "examples/mario.bt": parse_file(ROOT / "examples" / "mario.bt"),
         "10,000 deep": deep_tree(10_000),

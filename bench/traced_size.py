@@ -8,7 +8,7 @@ best of ``--repeat``) and ticks per second on a stand-in context where no enemy 
 seen (every rule is tried, then the last ``right``).  The ``ratio`` column is traced ÷ plain
 of the same tree, measured side by side in one run.
 
-    python bench/traced_size.py [--nodes 10000] [--repeat 3]
+    python bench/traced_size.py [--nodes 10000] [--repeat 3] [--quick]
 """
 
 from __future__ import annotations
@@ -64,7 +64,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--nodes", type=int, default=10_000)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="2,000 nodes, one repetition")
     args = parser.parse_args()
+    if args.quick:
+        args.nodes, args.repeat = 2_000, 1
     plain = source(args.nodes)
     trees = {"rules": plain, "rules, sequence*": plain.replace("sequence:", "sequence*:")}
     print(
