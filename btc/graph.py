@@ -6,9 +6,11 @@ than ``btc.names.MAX_ADDRESS`` levels down: :mod:`btc.names`), and edges from
 parent to child carrying ``order`` (the child's index), so ``children(graph, node)`` recovers the
 order.  Node attributes: ``kind`` (``sequence``, ``fallback``, ``parallel``, ``decorator``,
 ``action``, ``condition``, ``tree`` for a reference), ``name``, ``args``, ``label`` (the glyph
-or text the picture shows), ``tree``, ``address``, and ``memory`` / ``threshold`` / ``target``
-(the referenced tree's body id) where they apply.  ``graph.graph["root"]`` is the root tree's
-body id and ``graph.graph["trees"]`` maps tree names to body ids.
+or text the picture shows), ``tree``, ``address`` (the child indices below the tree's body;
+None more than ``MAX_ADDRESS`` levels down, where ``number`` is the node's preorder number),
+and ``memory`` / ``threshold`` / ``target`` (the referenced tree's body id) where they apply.
+``graph.graph["root"]`` is the root tree's body id and ``graph.graph["trees"]`` maps tree names
+to body ids.
 
     btc stats mario.bt          # node counts by kind, depth, leaves used, subtree reuse
     btc stats mario.bt --json
@@ -69,20 +71,25 @@ def to_networkx(
     module = as_module(obj)
     kind = leaf_kinds(module, vocabularies, base_path)
     graph = nx.DiGraph()
-    names = {t.name for t in module.trees}
+    tree_names = {t.name for t in module.trees}
+    max_address = names.MAX_ADDRESS  # read at each call (tests lower it)
     graph.graph["trees"] = {t.name: node_id(t.name, ()) for t in module.trees}
     graph.graph["root"] = node_id(module.root.name, ()) if module.trees else None
     numbering = Numbering()
     for t in module.trees:
-        # (node, address, its id, its preorder number, the parent's id)
+        # (node, address or None past MAX_ADDRESS, depth below the body, index in its parent,
+        # its id, its preorder number, the parent's id): no tuple grows past MAX_ADDRESS, so a
+        # 10,000-deep tree costs memory linear in its size, as its ids do.
         top = node_id(t.name, ())
-        stack: list[tuple[Node, tuple[int, ...], str, int, str | None]] = [
-            (t.body, (), top, 0, None)
+        stack: list[tuple[Node, tuple[int, ...] | None, int, int, str, int, str | None]] = [
+            (t.body, (), 0, 0, top, 0, None)
         ]
         while stack:
-            node, address, nid, number, up = stack.pop()
+            node, address, depth, index, nid, number, up = stack.pop()
             k = _kind_of(node, kind)
             attrs: dict[str, Any] = {"kind": k, "tree": t.name, "address": address}
+            if address is None:
+                attrs["number"] = number
             if isinstance(node, Control):
                 attrs.update(name=node.keyword, args=(), label=control_label(node))
                 if isinstance(node, Parallel):
@@ -90,17 +97,18 @@ def to_networkx(
                 attrs["memory"] = node.memory
             else:
                 attrs.update(name=node.name, args=node.args, label=leaf_label(node.name, node.args))
-                if k == "tree" and node.name in names:
+                if k == "tree" and node.name in tree_names:
                     attrs["target"] = node_id(node.name, ())
             graph.add_node(nid, **attrs)
             if up is not None:
-                graph.add_edge(up, nid, order=address[-1])
+                graph.add_edge(up, nid, order=index)
             kids = node.children
             offsets = numbering.offsets(node) if kids else ()
             for i in range(len(kids) - 1, -1, -1):
                 at = number + offsets[i]
-                kid = child_id(t.name, nid, i, len(address) + 1, at)
-                stack.append((kids[i], address + (i,), kid, at, nid))
+                kid = child_id(t.name, nid, i, depth + 1, at)
+                below = address + (i,) if address is not None and depth < max_address else None
+                stack.append((kids[i], below, depth + 1, i, kid, at, nid))
     return graph
 
 

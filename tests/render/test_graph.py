@@ -100,3 +100,17 @@ def test_stats_text_and_json_agree(tmp_path, capsys):
     assert main(["stats", str(path)]) == 0
     text = capsys.readouterr().out
     assert "13 nodes" in text and "2x  sequence(enemy(1, 0), shoot)" in text
+
+
+def test_deep_nodes_carry_their_number_not_a_growing_address(monkeypatch):
+    # Past MAX_ADDRESS levels a node's address is None and its preorder number is given, as
+    # its id is numbered: a 10,000-deep tree's attributes stay linear in its size.
+    from btc import names
+
+    monkeypatch.setattr(names, "MAX_ADDRESS", 2)
+    g = to_networkx(btc.parse("tree main: not not not not jump\n"))
+    assert g.nodes["main:0.0"]["address"] == (0, 0) and "number" not in g.nodes["main:0.0"]
+    deep = g.nodes["main:~3"]
+    assert deep["address"] is None and deep["number"] == 3
+    assert children(g, "main:0.0") == ["main:~3"] and children(g, "main:~3") == ["main:~4"]
+    assert g.nodes["main:~4"]["name"] == "jump"
