@@ -136,3 +136,34 @@ def test_interruption_and_internal_errors_are_headed_by_the_verb(capsys, monkeyp
 def test_main_is_the_entry_point():
     text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
     assert 'btc = "btc.cli:main"' in text and btc.cli.main is main
+
+
+def test_a_verb_imports_only_its_own_module():
+    # `btc check` must not pay for the learner (numpy) or stats (networkx): only the named
+    # verb's module is imported; `btc --help` lists every verb without importing any.
+    import subprocess
+    import sys
+
+    probe = (
+        "import sys, btc.cli\n"
+        "code = btc.cli.main(sys.argv[1:])\n"
+        "heavy = sorted(m for m in ('numpy', 'networkx', 'btc.stdlib.learner.cli.learn',"
+        " 'btc.cli.stats', 'btc.cli.render') if m in sys.modules)\n"
+        "print(code, ' '.join(heavy))\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", probe, "check", str(ROOT / "examples" / "mario.bt")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert run.stdout.split("\n")[-2] == "0 "
+    run = subprocess.run([sys.executable, "-c", probe, "--version"], capture_output=True, text=True)
+    assert run.returncode == 0 and run.stdout.startswith("btc ")
+    listing = btc.cli.build_parser(None).format_help()
+    assert all(verb in listing for verb in COMMANDS)
+    # the default parser still knows every verb's options (docs and --help of each verb)
+    assert (
+        "--budget"
+        in btc.cli.build_parser()._subparsers._group_actions[0].choices["learn"].format_help()
+    )

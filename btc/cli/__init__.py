@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import os
 import signal
 import sys
@@ -49,7 +50,16 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+#: ``build_parser``'s default: every verb's options.
+ALL = "*"
+
+
+def build_parser(verb: str | None = ALL) -> argparse.ArgumentParser:
+    """The ``btc`` parser.  Every verb is listed, but only ``verb``'s module is imported and its
+    options added (every verb's with :data:`ALL`, none with None): a command starts without
+    importing what the other verbs need (the learner's numpy, stats' networkx), as pip and
+    Mercurial load one command's code.  A verb whose module is not part of this build is left
+    out."""
     parser = argparse.ArgumentParser(
         prog="btc",
         description="A language and toolkit for behavior trees.",
@@ -58,16 +68,33 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"btc {btc.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="VERB")
     for name, (module_name, help_text) in COMMANDS.items():
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as e:
-            if e.name is None or not (module_name + ".").startswith(e.name + "."):
-                raise  # a module the verb imports is missing: a real error
-            continue  # a verb whose module is not part of this build
+        module = None
+        if verb == ALL or verb == name:
+            try:
+                module = importlib.import_module(module_name)
+            except ModuleNotFoundError as e:
+                if e.name is None or not (module_name + ".").startswith(e.name + "."):
+                    raise  # a module the verb imports is missing: a real error
+                continue  # a verb whose module is not part of this build
+        elif importlib.util.find_spec(module_name.partition(".cli")[0]) is None:
+            continue  # its package is not part of this build (found without importing it)
         p = sub.add_parser(name, help=help_text, description=help_text)
-        module.configure(p)
+        if module is not None:
+            module.configure(p)
         p.set_defaults(_module=module_name)
     return parser
+
+
+def _verb_of(argv: list[str]) -> str | None:
+    """The verb ``argv`` names: its first word that is not an option (``btc`` itself has only
+    ``-h`` and ``--version``, which take no value).  None when there is none; a word that is
+    not a verb is left for argparse to refuse."""
+    for word in argv:
+        if word == "--":
+            return None
+        if not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
 
 
 class _Terminated(SystemExit):
@@ -112,7 +139,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: list[str]) -> int:
     verb: list[str] = []  # the verb, once known: it heads every message (btc.cli.common.prog)
     try:
-        parser = build_parser()
+        parser = build_parser(_verb_of(argv))
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help(sys.stderr)
