@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -146,6 +147,7 @@ def main() -> int:
             (label, ["fmt", name]),
             (label, ["stats", name]),
             (label, ["render", name, "-o", out + ".dot"]),
+            *([(label, ["render", name, "-o", out + ".svg"])] if shutil.which("dot") else []),
             (label, ["convert", name, "-o", out + ".json"]),
             (label, ["convert", out + ".json", "-o", out + ".bt"]),
             (label, ["run", name, str(LEVEL), "--max-ticks", "20"]),

@@ -54,6 +54,7 @@ __all__ = [
     "to_svg",
     "render",
     "run_dot",
+    "picture",
     "load_statuses",
     "leaf_label",
     "control_label",
@@ -268,6 +269,10 @@ class _DotWriter:
         self.limit: int | None = None
         self.filename: str | None = None
         self.count = 0
+        #: (DOT id, parent's DOT id, label, shape) of every node drawn, in preorder: what
+        #: _layout places when a picture is too big for dot's own layout
+        self.placed: list[tuple[str, str | None, str, str]] = []
+        self._drawn = ("", "box")  # label and shape of the last node statement
 
     def recursive(self) -> set[str]:
         """Trees on a cycle of references (only those can meet themselves while expanding)."""
@@ -351,6 +356,7 @@ class _DotWriter:
                     filename=self.filename,
                 )
             lines.append(indent + self._node_statement(node, nid, sids, chain))
+            self.placed.append((nid, parent, *self._drawn))
             if parent is not None:
                 lines.append(f"{indent}{_quote(parent)} -> {_quote(nid)};")
             prefix = nid[: len(nid) - len(sids[0])] if nid.endswith(sids[0]) else None
@@ -373,9 +379,11 @@ class _DotWriter:
         q = _quote
         if isinstance(node, Control):
             label = control_label(node)
+            self._drawn = (label, "box")
             return f"{q(nid)} [label={q(label)}, shape=box{self._style('', *sids)}];"
         if isinstance(node, Decorator):
             label = leaf_label(node.name, node.args)
+            self._drawn = (label, "diamond")
             return (
                 f'{q(nid)} [label={q(label)}, shape=diamond, margin="0.02,0.02"'
                 f"{self._style('', *sids)}];"
@@ -383,6 +391,7 @@ class _DotWriter:
         if isinstance(node, Leaf):
             kind = self.kind(node.name)
             label = leaf_label(node.name, node.args)
+            self._drawn = (label, "ellipse" if kind == "condition" else "box")
             if kind == "tree":
                 self._link(node.name, nid, chain)
                 target_top = node_id(node.name, ())
@@ -409,7 +418,7 @@ class _DotWriter:
             )
 
 
-def to_dot(
+def _drawing(
     obj: Any,
     *,
     tree: str | None = None,
@@ -418,15 +427,9 @@ def to_dot(
     vocabularies: Iterable[Vocabulary] = (),
     base_path: str | os.PathLike | None = None,
     kinds: Callable[[str], str | None] | None = None,
-) -> str:
-    """The DOT text of a node, a module, a tree definition or a compiled tree (``.module``).
-
-    ``tree`` picks one tree of a module (and the trees it references, so the links have
-    targets); ``expand`` draws referenced trees in place instead; ``statuses`` maps node ids
-    (``main:0.1``) to ``"success"``/``"failure"``/``"running"`` (see :func:`load_statuses`) and
-    colours the nodes, grey for nodes not in it.  ``kinds`` overrides how leaf names are
-    resolved (default: :func:`btc.kinds.leaf_kinds` with ``vocabularies``).
-    """
+) -> tuple[list[str], _DotWriter]:
+    """The DOT lines of :func:`to_dot` (all but the closing brace) and the writer that
+    drew them, whose ``placed`` lists the nodes for :func:`_layout`."""
     module, bare = _module_of(obj)
     norm_statuses = None
     if statuses is not None:
@@ -441,10 +444,11 @@ def to_dot(
         kind = kinds or leaf_kinds(Module(), vocabularies)
         writer = _DotWriter(kind, {}, norm_statuses, expand, set())
         lines.append('  "root" [label="∅", shape=box];')
+        writer.placed.append(("root", None, "∅", "box"))
         top = writer.tree("", bare, lines, "  ")
+        _adopt(writer.placed, "root")
         lines.append(f'  "root" -> {_quote(top)};')
-        lines.append("}\n")
-        return "\n".join(lines)
+        return lines, writer
 
     assert module is not None
     kind = kinds or leaf_kinds(module, vocabularies, base_path)
@@ -477,43 +481,164 @@ def to_dot(
             f'    label={_quote("tree " + name)}; labeljust=l; style="rounded,dashed";'
             ' color="#9a9a9a"; fontcolor="#5a5a5a";'
         )
+        writer.placed.append((f"{name}:caption", None, "tree " + name, "plaintext"))
         if name == first:
             root = f"{name}:root"
             lines.append(f'    {_quote(root)} [label="∅", shape=box];')
+            writer.placed.append((root, None, "∅", "box"))
             top = writer.tree(name, trees[name].body, lines, "    ")
+            _adopt(writer.placed, root)
             lines.append(f"    {_quote(root)} -> {_quote(top)};")
         else:
             writer.tree(name, trees[name].body, lines, "    ")
         lines.append("  }")
     lines.extend(writer.links)
-    lines.append("}\n")
-    return "\n".join(lines)
+    return lines, writer
+
+
+def to_dot(
+    obj: Any,
+    *,
+    tree: str | None = None,
+    expand: bool = False,
+    statuses: Mapping[str, Any] | None = None,
+    vocabularies: Iterable[Vocabulary] = (),
+    base_path: str | os.PathLike | None = None,
+    kinds: Callable[[str], str | None] | None = None,
+) -> str:
+    """The DOT text of a node, a module, a tree definition or a compiled tree (``.module``).
+
+    ``tree`` picks one tree of a module (and the trees it references, so the links have
+    targets); ``expand`` draws referenced trees in place instead; ``statuses`` maps node ids
+    (``main:0.1``) to ``"success"``/``"failure"``/``"running"`` (see :func:`load_statuses`) and
+    colours the nodes, grey for nodes not in it.  ``kinds`` overrides how leaf names are
+    resolved (default: :func:`btc.kinds.leaf_kinds` with ``vocabularies``).
+    """
+    lines, _ = _drawing(
+        obj,
+        tree=tree,
+        expand=expand,
+        statuses=statuses,
+        vocabularies=vocabularies,
+        base_path=base_path,
+        kinds=kinds,
+    )
+    return "\n".join(lines) + "\n}\n"
+
+
+def _adopt(placed: list[tuple[str, str | None, str, str]], root: str) -> None:
+    """Make the top of the tree drawn right after ``root`` (it has no parent yet) its child."""
+    for i in range(len(placed) - 1, -1, -1):
+        nid, parent, label, shape = placed[i]
+        if nid == root:
+            break
+        if parent is None:
+            placed[i] = (nid, root, label, shape)
+
+
+#: Pictures of more nodes than this are laid out by btc (:func:`_layout`, linear time) and
+#: drawn by graphviz's ``neato -n2`` with straight edges: dot's own layout (network simplex and
+#: spline routing) takes about 30 s for 10,000 nodes and more than 5 minutes for 100,000.
+LARGE_DRAWING = 2_000
+# The layout's sizes in points (graphviz's unit): 10 pt Helvetica is about 5.6 pt a character;
+# nodes are at least 0.3 in (21.6 pt) wide with 0.06 in margins, as in _HEADER.
+_CHAR, _MARGIN, _MIN_WIDTH, _GAP, _ROW = 5.6, 9.0, 21.6, 8.6, 43.2
+_SHAPE_FACTOR = {"box": 1.0, "plaintext": 1.0, "ellipse": 1.3, "diamond": 1.6}
+
+
+def _layout(placed: list[tuple[str, str | None, str, str]]) -> list[str]:
+    """``pos`` statements for every node: an ordered-tree layout in linear time and without
+    recursion (Knuth's simple one: leaves left to right in preorder, a parent centred over its
+    first and last child, one row per depth), each drawn tree to the right of the previous one,
+    its caption above its root."""
+    children: dict[str, list[str]] = {}
+    width: dict[str, float] = {}
+    roots: list[str] = []
+    captions: list[tuple[str, str]] = []  # (caption, the node drawn right after it)
+    for i, (nid, parent, label, shape) in enumerate(placed):
+        if shape == "plaintext":
+            captions.append((nid, placed[i + 1][0]))
+            continue
+        longest = max(len(part) for part in label.split("\n"))
+        width[nid] = max(_MIN_WIDTH, (_CHAR * longest + 2 * _MARGIN) * _SHAPE_FACTOR[shape])
+        if parent is None:
+            roots.append(nid)
+        else:
+            children.setdefault(parent, []).append(nid)
+    x: dict[str, float] = {}
+    depth: dict[str, int] = {}
+    cursor = 0.0
+    for root in roots:
+        depth[root] = 0
+        stack = [(root, False)]  # post-order: (node, whether its children are placed)
+        while stack:
+            nid, placed_kids = stack.pop()
+            kids = children.get(nid, ())
+            if kids and not placed_kids:
+                stack.append((nid, True))
+                for kid in reversed(kids):
+                    depth[kid] = depth[nid] + 1
+                    stack.append((kid, False))
+                continue
+            half = width[nid] / 2
+            x[nid] = (x[kids[0]] + x[kids[-1]]) / 2 if kids else cursor + half
+            cursor = max(cursor, x[nid] + half + _GAP)
+        cursor += 4 * _GAP  # between drawn trees
+    for caption, below in captions:  # "tree NAME", a row above the tree's top
+        depth[caption] = depth[below] - 1
+        x[caption] = x[below]
+    deepest = max(depth.values(), default=0)
+    return [
+        f'  {_quote(nid)} [pos="{x[nid]:.1f},{(deepest - depth[nid]) * _ROW:.1f}!"];'
+        for nid, *_ in placed
+    ]
+
+
+def picture(obj: Any, fmt: str, **options: Any) -> bytes:
+    """The picture of ``obj`` in ``fmt`` (``svg``, ``png`` or ``pdf``; options as
+    :func:`to_dot`): dot's layout, or, for more than :data:`LARGE_DRAWING` nodes, btc's tree
+    layout drawn by ``neato -n2`` with straight edges (neato draws no clusters, so each tree's
+    caption is a text node above it)."""
+    lines, writer = _drawing(obj, **options)
+    if len(writer.placed) <= LARGE_DRAWING:
+        return run_dot("\n".join(lines) + "\n}\n", fmt)
+    captions = [
+        f'  {_quote(nid)} [label={_quote(label)}, shape=plaintext, fontcolor="#5a5a5a"];'
+        for nid, _, label, shape in writer.placed
+        if shape == "plaintext"
+    ]
+    text = "\n".join(lines + captions + _layout(writer.placed)) + "\n}\n"
+    return run_dot(text, fmt, engine="neato", extra=("-n2", "-Gsplines=line"))
 
 
 # ---------------------------------------------------------------------------------------------
 # graphviz
 
 
-def run_dot(dot_text: str, fmt: str) -> bytes:
-    """Lay out ``dot_text`` with graphviz's ``dot -T<fmt>`` and return the output bytes."""
-    exe = shutil.which("dot")
+def run_dot(dot_text: str, fmt: str, *, engine: str = "dot", extra: Iterable[str] = ()) -> bytes:
+    """Lay out ``dot_text`` with graphviz's ``dot -T<fmt>`` (or another of its programs,
+    ``engine``, with ``extra`` arguments) and return the output bytes."""
+    exe = shutil.which(engine)
     if exe is None:
         raise BTError(INSTALL_HINT)
     try:
         done = subprocess.run(
-            [exe, f"-T{fmt}"], input=dot_text.encode("utf-8"), capture_output=True, check=False
+            [exe, f"-T{fmt}", *extra],
+            input=dot_text.encode("utf-8"),
+            capture_output=True,
+            check=False,
         )
     except OSError as e:
-        raise BTError(f"cannot run graphviz's dot: {e.strerror or e}") from None
+        raise BTError(f"cannot run graphviz's {engine}: {e.strerror or e}") from None
     if done.returncode != 0:
         message = done.stderr.decode("utf-8", "replace").strip() or f"exit code {done.returncode}"
-        raise BTError(f"graphviz's dot failed: {message}")
+        raise BTError(f"graphviz's {engine} failed: {message}")
     return done.stdout
 
 
 def to_svg(obj: Any, **options: Any) -> str:
     """The SVG picture of ``obj`` (see :func:`to_dot` for the options); needs graphviz."""
-    return run_dot(to_dot(obj, **options), "svg").decode("utf-8")
+    return picture(obj, "svg", **options).decode("utf-8")
 
 
 def render(obj: Any, path: str | os.PathLike, **options: Any) -> None:
@@ -525,8 +650,7 @@ def render(obj: Any, path: str | os.PathLike, **options: Any) -> None:
             f" use one of {', '.join('.' + f for f in FORMATS)}",
             filename=os.fspath(path),
         )
-    text = to_dot(obj, **options)
     if fmt == "dot":
-        write_atomic(path, text)
+        write_atomic(path, to_dot(obj, **options))
     else:
-        write_atomic(path, run_dot(text, fmt))
+        write_atomic(path, picture(obj, fmt, **options))

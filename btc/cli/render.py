@@ -32,7 +32,7 @@ from btc.cli.common import (
 )
 from btc.errors import BTError
 from btc.files import check_writable, read_text
-from btc.render import FORMATS, load_statuses, render, run_dot, to_dot
+from btc.render import FORMATS, load_statuses, picture, render, to_dot
 
 __all__ = ["configure", "execute"]
 
@@ -117,8 +117,9 @@ def execute(args: argparse.Namespace) -> int:
                 vocabularies=vocabularies,
             )
             if target == "-":
-                text = to_dot(module, **options)
-                write_stdout(text if fmt == "dot" else run_dot(text, fmt))
+                write_stdout(
+                    to_dot(module, **options) if fmt == "dot" else picture(module, fmt, **options)
+                )
             else:
                 render(module, target, **options)
         except BTError as e:

@@ -109,3 +109,44 @@ def test_other_formats_without_graphviz_say_how_to_install_it(tmp_path, monkeypa
 def test_an_unknown_picture_extension_is_an_error(tmp_path):
     with pytest.raises(BTError, match="unknown picture format .gif"):
         render(btc.parse("tree main: a"), tmp_path / "tree.gif")
+
+
+def test_large_pictures_are_laid_out_by_btc_in_rows_and_columns():
+    # Past LARGE_DRAWING nodes the layout is btc's (dot takes minutes at 100,000 nodes): every
+    # node gets a pinned position, a row per depth, leaves left to right without overlapping,
+    # each parent centred over its children, and captions above the trees.
+    from btc import render as r
+
+    module = btc.parse(
+        "import platformer\ntree main: fallback(sequence(enemy(1, 0), shoot), helper, right)\n"
+        "tree helper: sequence*(not obstacle(1, 0), jump)\n"
+    )
+    lines, writer = r._drawing(module)
+    positions = {}
+    for line in r._layout(writer.placed):
+        nid, _, rest = line.strip().partition(" [pos=")
+        x, y = rest.strip('"!];').split(",")
+        positions[nid.strip('"')] = (float(x), float(y))
+    assert set(positions) == {nid for nid, *_ in writer.placed}
+    rows = {}
+    for nid, parent, *_ in writer.placed:
+        rows.setdefault(positions[nid][1], []).append(positions[nid][0])
+        if parent is not None:
+            assert positions[parent][1] > positions[nid][1]  # parents above children
+    for xs in rows.values():
+        assert xs == sorted(xs) and len(set(xs)) == len(xs)  # no two nodes at one place
+    assert positions["main:caption"][1] > positions["main:root"][1]
+    assert positions["main:root"][0] == positions["main:"][0]
+    kids = [nid for nid, parent, *_ in writer.placed if parent == "main:0"]
+    assert positions["main:0"][0] == (positions[kids[0]][0] + positions[kids[-1]][0]) / 2
+
+
+@needs_dot
+def test_a_large_picture_is_drawn_with_every_node(monkeypatch):
+    from btc import render as r
+
+    monkeypatch.setattr(r, "LARGE_DRAWING", 3)
+    svg = to_svg(btc.parse("import platformer\ntree main: sequence(enemy(1, 0), shoot, right)\n"))
+    for label in ("tree main", "enemy(1, 0)", "shoot", "right", "→", "∅"):
+        assert f">{label}</text>" in svg
+    assert svg.count('<g id="edge') == 4
