@@ -10,6 +10,10 @@ nodes and trees 10,000 levels deep parse:
 * :class:`BTIndenter` (lark's ``Indenter`` post-lexer, with its state kept per call) turns
   indentation into ``_INDENT``/``_DEDENT`` tokens and ignores newlines inside parentheses.
 
+For speed, the lexer's loop (:class:`_Lexer`) and the LALR loop (:func:`_drive`) are lark's own
+written out, over lark's tables and with lark's callbacks; at a syntax error the text is parsed
+again by lark's loop, so errors are exactly lark's (tests/language/test_fuzz.py compares both).
+
 Every malformed input raises :class:`btc.errors.BTSyntaxError` with a 1-based line and column.
 Messages are chosen the way lark's docs suggest: :data:`_EXAMPLES` maps a message to examples of
 bad input, and the message whose examples fail in the same parser state as the user's text wins
@@ -604,6 +608,87 @@ def _position(text: str, offset: int) -> tuple[int, int]:
     return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
 
 
+class _Table:
+    """lark's LALR(1) table for one start symbol, flattened for :func:`_drive`: per state, per
+    token or rule name, ``(True, next state)`` to shift or ``(False, (size, rule name,
+    callback))`` to reduce -- so that the loop never hashes lark's ``Rule`` objects (their
+    ``__eq__`` is Python code, called once per reduction by lark's own loop)."""
+
+    def __init__(self, parser: Lark, start: str) -> None:
+        from lark.parsers.lalr_analysis import Shift
+
+        inner = parser.parser.parser.parser  # ParsingFrontend -> LALR_Parser -> _Parser
+        table, callbacks = inner.parse_table, inner.callbacks
+        reductions: dict[int, tuple[int, str, Any]] = {}
+        self.states: dict[int, dict[str, tuple[bool, Any]]] = {}
+        for state, actions in table.states.items():
+            row: dict[str, tuple[bool, Any]] = {}
+            for key, (action, arg) in actions.items():
+                if action is Shift:
+                    row[key] = (True, arg)
+                else:
+                    rule = reductions.setdefault(
+                        id(arg), (len(arg.expansion), arg.origin.name, callbacks[arg])
+                    )
+                    row[key] = (False, rule)
+            self.states[state] = row
+        self.start = table.start_states[start]
+        self.end = table.end_states[start]
+        self.token_callbacks = {k: v for k, v in callbacks.items() if isinstance(k, str)}
+
+
+_tables: dict[str, _Table] = {}
+
+
+def _drive(parser: Lark, text: str, start: str) -> Any:
+    """lark's LALR(1) loop (``ParserState.feed_token``) written out over the flattened table:
+    the same shifts, reductions and callbacks, so the same result, in about two thirds of the
+    time on large files.  Any trouble (a syntax error) raises; the caller then parses again
+    with lark's own loop, whose errors carry the parser state the messages need."""
+    table = _tables.get(start)
+    if table is None:
+        table = _tables[start] = _Table(parser, start)
+    states, token_callbacks = table.states, table.token_callbacks
+    state_stack = [table.start]
+    values: list[Any] = []
+    push_state, push_value = state_stack.append, values.append
+    token = None
+    for token in parser.parser._make_lexer_thread(text).lex(None):
+        kind = token.type
+        while True:
+            shift, arg = states[state_stack[-1]][kind]
+            if shift:
+                push_state(arg)
+                callback = token_callbacks.get(kind)
+                push_value(token if callback is None else callback(token))
+                break
+            size, name, callback = arg
+            if size:
+                children = values[-size:]
+                del state_stack[-size:]
+                del values[-size:]
+            else:
+                children = []
+            push_value(callback(children))
+            push_state(states[state_stack[-1]][name][1])
+    end = Token.new_borrow_pos("$END", "", token) if token else Token("$END", "", 0, 1, 1)
+    while True:
+        shift, arg = states[state_stack[-1]][end.type]
+        if shift:
+            raise ValueError("shift on $END")  # not in an LALR table lark built
+        size, name, callback = arg
+        if size:
+            children = values[-size:]
+            del state_stack[-size:]
+            del values[-size:]
+        else:
+            children = []
+        push_value(callback(children))
+        push_state(states[state_stack[-1]][name][1])
+        if state_stack[-1] == table.end:
+            return values[-1]
+
+
 def _run(text: str, start: str):
     parser = _lark()
     # The parse allocates millions of small acyclic objects; the cyclic collector would rescan
@@ -611,6 +696,14 @@ def _run(text: str, start: str):
     collecting = gc.isenabled()
     gc.disable()
     try:
+        try:
+            return _drive(parser, text, start)
+        except _Error:
+            raise  # the AST builder's own message, found the same way by lark's loop
+        except Exception:
+            # A syntax error: parse again with lark's loop, which raises it with the parser
+            # state the messages are chosen from (the lexer's comments are collected again).
+            _comments.clear()
         return parser.parse(text, start=start)
     except UnexpectedCharacters as e:
         raise _Error(_bad_character(text, e), e.line, e.column) from None

@@ -122,3 +122,41 @@ def test_edited_parsed_modules_format_with_every_comment(data):
     again = parse(text)
     assert again == module
     assert sorted(c.text for c in again.comments) == sorted(c.text for c in module.comments)
+
+
+def _both_loops(text: str, start: str = "start"):
+    """The parse of ``text`` by btc.parser's written-out LALR loop and by lark's own, each as
+    (its value's repr with every node's span, the comments), or the error's type and text."""
+    from btc import parser as p
+    from btc.ast import walk
+
+    def spans(value):
+        trees = value[1] if start == "start" else [value]
+        return [(repr(n), n.span) for t in trees for n in walk(getattr(t, "body", t))]
+
+    results = []
+    for loop in (lambda: p._drive(p._lark(), text, start), lambda: p._lark().parse(text, start)):
+        with p._lock:
+            p._comments.clear()
+            try:
+                value = loop()
+                results.append((repr(value), spans(value), list(p._comments)))
+            except Exception as e:
+                results.append((type(e).__name__,))
+            p._comments.clear()
+    return results
+
+
+@given(st.one_of(mutated_examples(), soup(30)))
+def test_the_written_out_parser_loop_is_lark_s(text):
+    # btc.parser._drive is lark's LALR loop written out: the same value, the same spans and
+    # comments on every input it accepts; on the rest, both fail (and parse() then reports
+    # lark's error, tested with the messages).
+    fast, lark_loop = _both_loops(text + "\n")
+    assert fast == lark_loop or (len(fast) == 1 and len(lark_loop) == 1)
+
+
+def test_the_written_out_parser_loop_agrees_on_the_examples():
+    for path in sorted(Path(__file__).parents[2].glob("examples/**/*.bt")):
+        fast, lark_loop = _both_loops(path.read_text(encoding="utf-8") + "\n")
+        assert fast == lark_loop and len(fast) == 3, path
