@@ -230,6 +230,26 @@ def _loads(
     return value
 
 
+def _property_name(s: str, idx: int, strict: bool) -> tuple[str, int]:
+    """The property name at ``s[idx]``, its ``:`` and the blanks after it: the name and the
+    index of its value (the C decoder's steps, with its messages)."""
+    if s[idx : idx + 1] != '"':
+        raise json.JSONDecodeError("Expecting property name enclosed in double quotes", s, idx)
+    key, idx = scanstring(s, idx + 1, strict)
+    if s[idx : idx + 1] in _BLANK:  # one blank, as json writes: no regex call
+        idx += 1
+        if s[idx : idx + 1] in _BLANK:
+            idx = _WS.match(s, idx).end()
+    if s[idx : idx + 1] != ":":
+        raise json.JSONDecodeError("Expecting ':' delimiter", s, idx)
+    idx += 1
+    if s[idx : idx + 1] in _BLANK:
+        idx += 1
+        if s[idx : idx + 1] in _BLANK:
+            idx = _WS.match(s, idx).end()
+    return key, idx
+
+
 def _value(
     s: str, idx: int, scan_once: Callable, strict: bool, reached: list[int] | None = None
 ) -> tuple[Any, int]:
@@ -269,21 +289,8 @@ def _value(
                     value = {}
                     idx += 1
                 else:
-                    if s[idx : idx + 1] != '"':
-                        raise error("Expecting property name enclosed in double quotes", s, idx)
-                    key, idx = scanstring(s, idx + 1, strict)
-                    if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
-                        idx += 1
-                        if s[idx : idx + 1] in blank:
-                            idx = ws(s, idx).end()
-                    if s[idx : idx + 1] != ":":
-                        raise error("Expecting ':' delimiter", s, idx)
+                    key, idx = _property_name(s, idx, strict)
                     stack.append([{}, key])
-                    idx += 1
-                    if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
-                        idx += 1
-                        if s[idx : idx + 1] in blank:
-                            idx = ws(s, idx).end()
                     continue
             else:
                 try:
@@ -320,21 +327,7 @@ def _value(
                     if s[idx : idx + 1] in blank:
                         idx = ws(s, idx).end()
                 if key is not None:
-                    if s[idx : idx + 1] != '"':
-                        raise error("Expecting property name enclosed in double quotes", s, idx)
-                    key, idx = scanstring(s, idx + 1, strict)
-                    if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
-                        idx += 1
-                        if s[idx : idx + 1] in blank:
-                            idx = ws(s, idx).end()
-                    if s[idx : idx + 1] != ":":
-                        raise error("Expecting ':' delimiter", s, idx)
-                    top[1] = key
-                    idx += 1
-                    if s[idx : idx + 1] in blank:  # one blank, as json writes: no regex call
-                        idx += 1
-                        if s[idx : idx + 1] in blank:
-                            idx = ws(s, idx).end()
+                    top[1], idx = _property_name(s, idx, strict)
                 break
     finally:
         if reached is not None:
