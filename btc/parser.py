@@ -671,6 +671,9 @@ def _drive(parser: Lark, text: str, start: str) -> Any:
                 children = []
             push_value(callback(children))
             push_state(states[state_stack[-1]][name][1])
+    # $END: the same reductions, until the start symbol.  Written out again rather than fed
+    # through the loop above, whose every reduction would then test for the end (measured:
+    # 4-6% of a 100,000-node parse, with the end token chained onto the lexer's).
     end = Token.new_borrow_pos("$END", "", token) if token else Token("$END", "", 0, 1, 1)
     while True:
         shift, arg = states[state_stack[-1]][end.type]
