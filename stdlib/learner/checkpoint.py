@@ -19,7 +19,7 @@ from collections.abc import Iterable
 from typing import Any
 
 from btc import jsontext
-from btc.ast import Decorator, Fallback, Leaf, Node, Parallel, Sequence
+from btc.ast import Decorator, Fallback, Leaf, Node, Parallel, Sequence, walk
 from btc.errors import BTError
 from btc.files import read_text, write_atomic
 from btc.names import is_name
@@ -46,14 +46,8 @@ def _node_data(node: Node | None) -> tuple[Any, int]:
     children are converted before their parents."""
     if node is None:
         return None, 0
-    order: list[Node] = []
-    stack = [node]
-    while stack:
-        n = stack.pop()
-        order.append(n)
-        stack.extend(n.children)
     done: dict[int, tuple[Any, int]] = {}
-    for n in reversed(order):
+    for n in reversed(list(walk(node))):  # breadth first, reversed: children before parents
         kids = [done[id(c)] for c in n.children]
         inner = max((d for _, d in kids), default=0)
         if isinstance(n, Leaf):
