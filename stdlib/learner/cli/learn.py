@@ -431,6 +431,34 @@ class _Session:
             )
             self.last_checkpoint = self.evaluator.elapsed
 
+    def output_text(
+        self,
+        tree: ast.Node,
+        result: Result | None,
+        outcomes: list[Outcome],
+        *,
+        size_before: int,
+        **details: Any,
+    ) -> str:
+        """The output file of ``tree`` (session.render_output) with this run's command, seed,
+        levels, method and timing, and ``outcomes``, its episodes on the training levels;
+        ``details`` are render_output's optional parts (validation, demo lines, a note)."""
+        return render_output(
+            tree,
+            result,
+            command=self.command,
+            seed=self.plan.options["seed"],
+            levels=self.plan.levels,
+            per_level=[o.fitness for o in outcomes],
+            won=[o.won for o in outcomes],
+            evaluator=self.evaluator,
+            size_before=size_before,
+            size_after=ast.size(tree),
+            timing=not self.args.no_timing,
+            method=self.plan.options["method"],
+            **details,
+        )
+
     def close(self) -> None:
         if self.log is not None:
             self.log.close()
@@ -486,19 +514,11 @@ def _write_output(session: _Session, result: Result) -> _Written:
     session.progress.show(learner_event(session.learner))  # the same counts as the header's
     session.progress.done()
     size = ast.size(tree)
-    text = render_output(
+    text = session.output_text(
         tree,
         result,
-        command=session.command,
-        seed=plan.options["seed"],
-        levels=plan.levels,
-        per_level=[o.fitness for o in outcomes],
-        won=[o.won for o in outcomes],
-        evaluator=evaluator,
+        outcomes,
         size_before=result.size_before if result.tree is not None else size,
-        size_after=size,
-        timing=not args.no_timing,
-        method=plan.options["method"],
         validation=(plan.validation, held, validator) if held is not None else None,
         demo_lines=session.demo_lines + written_imitation(tree, session.examples, session.task),
     )
@@ -528,24 +548,15 @@ def _report(args: argparse.Namespace, session: _Session, written: _Written) -> i
 
 def _write_best(session: _Session) -> None:
     """The output of an interrupted run: the best tree so far, before anti-bloat."""
-    args, plan, evaluator = session.args, session.plan, session.evaluator
+    args, evaluator = session.args, session.evaluator
     learner = session.learner
     tree = learner.best if learner.best is not None else evaluator.task.actions()[0]
     outcomes = evaluator.outcomes([tree], enforce_budget=False)[0]
-    size = ast.size(tree)
-    text = render_output(
+    text = session.output_text(
         tree,
         None,
-        command=session.command,
-        seed=plan.options["seed"],
-        levels=plan.levels,
-        per_level=[o.fitness for o in outcomes],
-        won=[o.won for o in outcomes],
-        evaluator=evaluator,
-        size_before=size,
-        size_after=size,
-        timing=not args.no_timing,
+        outcomes,
+        size_before=ast.size(tree),
         note="interrupted: the best tree so far, before anti-bloat",
-        method=plan.options["method"],
     )
     write_atomic(args.output, text)
