@@ -13,12 +13,10 @@ record by record.
 
 from __future__ import annotations
 
-import sys
-import threading
-
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from smallstack import on_small_stack
 from treegen import KEYS, Ctx, contexts, nodes, vocab
 
 import btc
@@ -28,31 +26,6 @@ from btc.status import FAILURE, RUNNING, SUCCESS
 
 L = ast.Leaf
 DEEP = 10_000
-
-
-def on_small_stack(fn):
-    """``fn()`` in a thread with a 256 KiB stack at the default recursion limit."""
-    result, error = [], []
-
-    def target():
-        try:
-            result.append(fn())
-        except BaseException as e:  # re-raised in the test's thread
-            error.append(e)
-
-    old_limit, old_size = sys.getrecursionlimit(), threading.stack_size()
-    sys.setrecursionlimit(1000)
-    threading.stack_size(256 * 1024)
-    try:
-        thread = threading.Thread(target=target)
-        thread.start()
-    finally:
-        threading.stack_size(old_size)
-    thread.join()
-    sys.setrecursionlimit(old_limit)
-    if error:
-        raise error[0]
-    return result[0]
 
 
 @pytest.fixture(autouse=True)
