@@ -242,12 +242,10 @@ def tick_all(trees, conditions, actions):
     assert all(t.blackboard.data == trees[0].blackboard.data for t in trees)
 
 
-@settings(max_examples=100)
-@given(nodes(), st.integers(0, 2**32 - 1), st.integers(0, 12))
-def test_traced_compiled_tree_records_what_the_interpreter_records(node, seed, cut):
-    trees = prepared(
-        compile(node, [vocab]), compile(node, [vocab], trace=True), Interpreter(node, [vocab])
-    )
+def records_with_a_halt(trees: list, seed: int, cut: int) -> list[list]:
+    """Tick the fast, traced and interpreted ``trees`` 14 times on the same contexts, halting
+    all three before tick ``cut`` (their halt logs must agree), and return the records of the
+    traced tree and of the interpreter."""
     records: list[list] = [[], []]
     trees[1].observe(records[0].append)
     trees[2].observe(records[1].append)
@@ -260,6 +258,16 @@ def test_traced_compiled_tree_records_what_the_interpreter_records(node, seed, c
                 logs.append(halt_ctx.log)
             assert logs[0] == logs[1] == logs[2]
         tick_all(trees, ctx.conditions, ctx.actions)
+    return records
+
+
+@settings(max_examples=100)
+@given(nodes(), st.integers(0, 2**32 - 1), st.integers(0, 12))
+def test_traced_compiled_tree_records_what_the_interpreter_records(node, seed, cut):
+    trees = prepared(
+        compile(node, [vocab]), compile(node, [vocab], trace=True), Interpreter(node, [vocab])
+    )
+    records = records_with_a_halt(trees, seed, cut)
     assert records[0] == records[1]
     assert [r.tick for r in records[0] if r.status is not None] == list(range(1, 15))
     assert trees[1].last_statuses == trees[2].last_statuses
@@ -323,18 +331,7 @@ def test_shared_references_record_and_tick_as_the_interpreter_does(
     trees = prepared(
         compile(module, [vocab]), compile(module, [vocab], trace=True), Interpreter(module, [vocab])
     )
-    records: list[list] = [[], []]
-    trees[1].observe(records[0].append)
-    trees[2].observe(records[1].append)
-    for i, ctx in enumerate(contexts(seed, 14)):
-        if i == cut:
-            logs = []
-            for tree in trees:
-                halt_ctx = Ctx([], [])
-                tree.halt(halt_ctx)
-                logs.append(halt_ctx.log)
-            assert logs[0] == logs[1] == logs[2]
-        tick_all(trees, ctx.conditions, ctx.actions)
+    records = records_with_a_halt(trees, seed, cut)
     assert records[0] == records[1]
 
 
