@@ -8,7 +8,7 @@ clean checkout of ``main``, unpacked (it holds the compiled engine and its sourc
     git worktree add /tmp/base main
     pip wheel --no-deps /tmp/base -w /tmp/wheel
     python -m zipfile -e /tmp/wheel/btc-*.whl /tmp/base-build
-    python bench/engine_ab.py /tmp/base-build [--rounds 8] [--java]
+    python bench/engine_ab.py /tmp/base-build [--rounds 8] [--java] [--quick]
 
 Both sides run this checkout's benchmark scripts, from a temporary folder (so no source tree
 shadows either build), under ``nice -n 10``.  The machine is shared, so a round's figures move a
@@ -78,7 +78,14 @@ def report(name: str, before: list[float], after: list[float], digits: int = 0) 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("base", type=Path, help="folder holding the base build (btc/ inside)")
+    parser.add_argument(
+        "base", type=Path, nargs="?", help="folder holding the base build (btc/ inside)"
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="2 rounds; without BASE, skip (make bench)",
+    )
     parser.add_argument("--rounds", type=int, default=5, help="alternating rounds (default 5)")
     parser.add_argument(
         "--build", choices=("both", "pure", "compiled"), default="both", help="engine builds timed"
@@ -88,6 +95,13 @@ def main(argv: list[str] | None = None) -> int:
         "--count", action="store_true", help="also bench/engine_ops.py (bytecodes, calls per tick)"
     )
     args = parser.parse_args(argv)
+    if args.base is None:
+        if args.quick:  # make bench runs every script: this one has nothing to compare with
+            print("engine_ab.py: skipped: a before/after comparison needs a base build (BASE)")
+            return 0
+        parser.error("the base build is needed: python bench/engine_ab.py BASE (see --help)")
+    if args.quick:
+        args.rounds = 2
     if not (args.base / "btc" / "__init__.py").is_file():
         parser.error(f"{args.base} holds no btc package")
     builds = ("pure", "compiled") if args.build == "both" else (args.build,)
