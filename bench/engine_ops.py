@@ -7,12 +7,14 @@ the shared machine's timings (±20 % between rounds) cannot; ``bench/engine_ab.p
 them side by side for two builds.  They are not a speed: a call costs more than a bytecode, and
 the compiled engine runs neither.
 
-    BTC_PURE_ENGINE=1 python bench/engine_ops.py [--ticks N] [LEVEL.txt ...]
+    python bench/engine_ops.py [--ticks N] [--quick] [LEVEL.txt ...]   # on the pure engine
+    (run on the compiled one, it runs itself again with BTC_PURE_ENGINE=1)
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from types import FrameType
@@ -60,7 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="300 ticks per level")
     args = parser.parse_args(argv)
     if engine_build() != "pure":
-        print("the compiled engine runs no bytecodes: set BTC_PURE_ENGINE=1", file=sys.stderr)
+        if os.environ.get("BTC_PURE_ENGINE") != "1":  # the compiled engine counts nothing:
+            # run again on the pure one (make bench runs every script as it is)
+            os.execve(
+                sys.executable, [sys.executable, *sys.argv], {**os.environ, "BTC_PURE_ENGINE": "1"}
+            )
+        print("the pure engine could not be loaded (BTC_PURE_ENGINE=1)", file=sys.stderr)
         return 2
     levels = args.levels or sample_levels()
     if not levels:
