@@ -12,6 +12,9 @@ The CLI prints that and never a traceback.
 
 from __future__ import annotations
 
+import functools
+import os
+
 __all__ = [
     "BTError",
     "BTSyntaxError",
@@ -74,9 +77,23 @@ class BTError(Exception):
         snippet = self._snippet()
         return text + ("\n" + snippet if snippet else "")
 
+    def without_text(self, summary: str, reason: str) -> BTError:
+        """This error as it is shown for a file whose text must not be quoted
+        (:func:`btc.files.quote_refusal` gave ``reason``): the same class, file and position,
+        no excerpt, and ``summary`` (which must quote nothing of the file) as the message."""
+        error = type(self).__new__(type(self))
+        error.__dict__.update(self.__dict__)
+        error.message = f"{summary} (its text is not shown: {reason})"
+        Exception.__init__(error, error.message)
+        error.source = None
+        error.end_column = None
+        return error
+
     def _snippet(self) -> str:
         if self.source is None or self.line is None:
             return ""
+        if self.filename is not None and _system_file(self.filename):
+            return ""  # a belt to quote_refusal's braces: never a line of /proc/self/environ
         lines = _lines_of(self.source)
         if not 1 <= self.line <= len(lines):
             return ""
@@ -106,6 +123,17 @@ def _bounded(message: str) -> str:
     if len(message) <= MAX_MESSAGE:
         return message
     return message[: MAX_MESSAGE - 60] + f"... [{len(message):,} characters in all]"
+
+
+@functools.lru_cache(maxsize=256)
+def _system_file(filename: str) -> bool:
+    from btc.files import SYSTEM_FOLDERS
+
+    try:
+        real = os.path.realpath(filename)
+    except (OSError, ValueError):
+        return True
+    return any(real == f or real.startswith(f + os.sep) for f in SYSTEM_FOLDERS)
 
 
 _last_split: tuple = (None, ())

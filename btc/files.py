@@ -24,7 +24,15 @@ from pathlib import Path
 
 from btc.errors import BTError
 
-__all__ = ["read_text", "read_bytes", "write_atomic", "check_writable", "MAX_INPUT_BYTES"]
+__all__ = [
+    "read_text",
+    "read_bytes",
+    "write_atomic",
+    "check_writable",
+    "quote_refusal",
+    "MAX_INPUT_BYTES",
+    "SYSTEM_FOLDERS",
+]
 
 #: Largest input file read (bytes).  The largest real inputs (learned trees, 100,000-node
 #: generated trees, framework maps) are below 10 MB; the cap keeps a wrong path from
@@ -98,6 +106,71 @@ def read_text(path: str | os.PathLike) -> str:
         raise BTError(
             f"not UTF-8 text (byte 0x{data[e.start]:02x})", filename=name, line=line, column=column
         ) from None
+
+
+#: Folders whose files are never quoted in an error message, whoever names them: the kernel's
+#: views of processes, devices and settings (``/proc/self/environ`` is the environment).
+SYSTEM_FOLDERS = ("/proc", "/sys", "/dev")
+
+
+def quote_refusal(
+    path: str | os.PathLike, *, within: str | os.PathLike | None = None, kinds: tuple = ()
+) -> str | None:
+    """Why an error in the file ``path`` must not quote its text, or None when it may.
+
+    This is the one rule for what error messages quote (docs/cli.md, "What error messages
+    quote").  An error may show a line of a file under the caret, and words of it in the
+    message, only when all of these hold:
+
+    - the file's real path (symlinks followed) is a regular file outside :data:`SYSTEM_FOLDERS`;
+    - its real path lies inside the real path of ``within``: for a file the user named, the
+      folder they named it in (the default); for a file another file refers to (an import, a
+      level's ``map:``, a demo's ``level.path``), the folder of the file the user named that
+      led to it.  A ``..`` or a symlink out of that tree breaks the rule;
+    - ``kinds`` (suffixes such as ``(".bt",)``) given, the real file's name ends with one:
+      a file reached by reference is quoted only when it is a kind of file btc reads.
+
+    A file that breaks the rule is still read when it must be; its errors keep the file name
+    and position, and say what is wrong without quoting it (:meth:`btc.BTError.without_text`).
+    """
+    name = os.fspath(path)
+    if "\0" in name:
+        return "its name is not a file name"
+    try:
+        real = os.path.realpath(name)
+    except (OSError, ValueError):
+        return "its real path cannot be found"
+    system = _system_folder(real)
+    if system is not None:
+        return f"it is a system file under {system}"
+    try:
+        info = os.stat(real)
+    except OSError:
+        return "it cannot be inspected"
+    if not stat.S_ISREG(info.st_mode):
+        return "it is not a regular file"
+    folder = os.fspath(within) if within is not None else (os.path.dirname(name) or ".")
+    try:
+        root = os.path.realpath(folder)
+    except (OSError, ValueError):
+        return "its folder cannot be found"
+    if os.path.commonpath([root, real]) != root:
+        if within is None:
+            return f"it is a symlink out of its folder {folder}/"
+        return (
+            f"it is outside {folder}/, the folder it was reached from; check it on its own to"
+            " see the problem in full"
+        )
+    if kinds and not real.lower().endswith(tuple(k.lower() for k in kinds)):
+        return f"it is not a {' or '.join(kinds)} file"
+    return None
+
+
+def _system_folder(real: str) -> str | None:
+    for folder in SYSTEM_FOLDERS:
+        if real == folder or real.startswith(folder + os.sep):
+            return folder
+    return None
 
 
 def _real_target(path: str | os.PathLike) -> Path:

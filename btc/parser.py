@@ -52,8 +52,8 @@ from btc.ast import (
     TreeDef,
     Value,
 )
-from btc.errors import BTSyntaxError
-from btc.files import read_text
+from btc.errors import BTError, BTSyntaxError
+from btc.files import quote_refusal, read_text
 from btc.names import CONTROL_KEYWORDS, KEYWORDS, is_name
 
 __all__ = [
@@ -521,8 +521,24 @@ def parse(text: str, filename: str = "<string>") -> Module:
 
 
 def parse_file(path: str | os.PathLike) -> Module:
-    """Read (:func:`btc.files.read_text`) and parse a ``.bt`` file."""
-    return parse(read_text(path), filename=os.fspath(path))
+    """Read (:func:`btc.files.read_text`) and parse a ``.bt`` file.  A syntax error in a file
+    that may not be quoted (:func:`btc.files.quote_refusal`) quotes nothing of it."""
+    name = os.fspath(path)
+    text = read_text(path)
+    try:
+        return parse(text, filename=name)
+    except BTError as e:
+        raise unquoted(e, name) from None
+
+
+def unquoted(error: BTError, path: str) -> BTError:
+    """``error``, a syntax error in the file ``path`` the user named, without its text when
+    :func:`btc.files.quote_refusal` says the file may not be quoted (a symlink out of its
+    folder, a file under /proc)."""
+    reason = quote_refusal(path)
+    if reason is None or error.filename != path:
+        return error
+    return error.without_text("not valid .bt source", reason)
 
 
 def as_module(obj: object, filename: str | None = None) -> Module:

@@ -15,6 +15,9 @@ The rules, in the order they apply:
   still the first entry's).
 - ``import "file.bt"`` is read relative to the importing file (the ``base_path`` folder for a
   module without a file name), each file once however often it is imported (diamonds, cycles).
+- Problems in an imported file that may not be quoted (:func:`btc.files.quote_refusal`: a
+  symlink to ``/proc/self/environ``, a file reached through ``..`` out of the checked file's
+  folder) are reported at their place, with a message that quotes nothing of the file.
 - Trees of the module and of every imported file are in scope; the first definition of a name
   counts.  A name that is a tree is a tree reference, whatever a vocabulary says.
 """
@@ -28,6 +31,7 @@ from pathlib import Path
 
 from btc import ast
 from btc.errors import BTError, Diagnostic
+from btc.files import quote_refusal
 from btc.parser import parse_file
 from btc.vocabulary import Entry, Vocabulary, available, resolve
 
@@ -60,6 +64,16 @@ class Scope:
         #: an ``import NAME`` failed: unknown names may be that vocabulary's, so the checker
         #: does not report them (one error, not one per leaf)
         self.missing_vocabulary = False
+        #: the folder tree imported files are quoted from: the checked file's folder
+        top = module.filename
+        named = top and top not in ("<string>", "<stdin>")
+        self.root = (os.path.dirname(top) or ".") if named else (base_path or ".")
+        #: id of an imported module whose text may not be quoted -> why (quote_refusal)
+        self.unquoted: dict[int, str] = {}
+        if named:  # a symlink out of its folder, a file under /proc: named, still not quoted
+            reason = quote_refusal(top)
+            if reason is not None:
+                self.unquoted[id(module)] = reason
 
     def kind(self, name: str) -> str | None:
         """``"tree"``, the kind of the name's vocabulary entry (``"action"``, ``"condition"``,
@@ -75,6 +89,12 @@ class Scope:
         self, message: str, node: ast.Node | None, module: ast.Module, severity: str = "error"
     ) -> None:
         span = node.span if node is not None else None
+        reason = self.unquoted.get(id(module))
+        if reason is not None:
+            # the message may hold names of the file's text: say only what kind of problem
+            kind = "a warning" if severity == "warning" else "an error"
+            which = "the file" if module is self.module else "the imported file"
+            message = f"{which} has {kind} here (its text is not shown: {reason})"
         self.diagnostics.append(
             Diagnostic(
                 message,
@@ -83,7 +103,7 @@ class Scope:
                 line=span.line if span else None,
                 column=span.column if span else None,
                 end_column=span.end_column if span and span.end_line == span.line else None,
-                source=module.source,
+                source=module.source if reason is None else None,
             )
         )
 
@@ -165,9 +185,12 @@ class Scope:
             what = "not a regular file" if path.exists() else "no such file"
             self.report(f'import "{imp.target}": {what} ({path})', imp, module)
             return
+        reason = quote_refusal(path, within=self.root, kinds=(".bt",))
         try:
             imported = parse_file(path)
         except BTError as e:
+            if reason is not None and e.filename == os.fspath(path):
+                e = e.without_text("not valid .bt source", reason)
             self.diagnostics.append(
                 Diagnostic(
                     e.message,
@@ -178,6 +201,16 @@ class Scope:
                 )
             )
             return
+        if reason is not None:
+            imported = ast.Module(
+                imported.imports,
+                imported.trees,
+                filename=imported.filename,
+                comments=imported.comments,
+                source=None,  # nothing downstream (runtime errors, traces) quotes it
+                span=imported.span,
+            )
+            self.unquoted[id(imported)] = reason
         self.load_imports(imported, seen)
 
 

@@ -67,7 +67,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     from btc.checker import check
     from btc.errors import BTSyntaxError
-    from btc.parser import parse
+    from btc.parser import parse, unquoted
 
     vocabularies = vocabularies_from(args)
     as_json = args.output_format == "json"
@@ -93,6 +93,7 @@ def execute(args: argparse.Namespace) -> int:
         try:
             module = parse(text, filename=name)
         except BTError as e:  # malformed: unreadable input, exit 2 (docs/cli.md)
+            e = e if path == "-" else unquoted(e, path)
             emit(e, "syntax" if isinstance(e, BTSyntaxError) else "input", name)
             unreadable += 1
             continue

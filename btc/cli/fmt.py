@@ -52,7 +52,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def execute(args: argparse.Namespace) -> int:
     from btc.formatter import format as format_node
-    from btc.parser import parse
+    from btc.parser import parse, unquoted
 
     if args.width < 20:
         raise UsageError(f"--width {args.width}: must be at least 20")
@@ -75,7 +75,7 @@ def execute(args: argparse.Namespace) -> int:
             text = read_input(path)
             formatted = format_node(parse(text, filename=name), width=args.width)
         except BTError as e:
-            print_error(e)
+            print_error(e if path == "-" else unquoted(e, path))
             failed += 1
             continue
         if formatted != text:

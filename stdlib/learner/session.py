@@ -43,6 +43,7 @@ __all__ = [
     "learner_event",
     "load_demos",
     "demo_level",
+    "check_referenced_levels",
     "examples_of",
     "written_imitation",
     "demo_header",
@@ -394,7 +395,21 @@ def demo_level(demo: Any) -> str:
     relative = os.path.relpath(path)
     if not relative.startswith(".."):
         path = relative  # as a user in this folder would type it
-    return path if demo.seed is None else f"{path}@{demo.seed}"
+    spec = path if demo.seed is None else f"{path}@{demo.seed}"
+    check_referenced_levels([spec], demo.path)
+    return spec
+
+
+def check_referenced_levels(specs: list[str], referrer: str | os.PathLike) -> None:
+    """Load (and so validate) levels that the file ``referrer`` names (a demo's ``level.path``,
+    a checkpoint's levels), before anything else reads them: their errors quote them only as
+    :func:`btc.files.quote_refusal` allows for a file reached from ``referrer``'s folder (a
+    ``../../etc/passwd`` is named at its line and column, its text not shown)."""
+    from btc.stdlib.platformer.levels import load_spec
+
+    folder = os.path.dirname(os.path.abspath(os.fspath(referrer)))
+    for spec in dict.fromkeys(specs):
+        load_spec(spec, within=folder)
 
 
 def examples_of(demos: list[Any], task: PlatformerTask) -> list[Example]:

@@ -122,7 +122,9 @@ class Demo:
         demo's mode and time limit; a :class:`DemoError` if its map is not the recorded one."""
         from btc.stdlib.platformer.levels import MODES, load_level
 
-        level = load_level(self.resolved_level_path(), seed=self.seed)
+        # a level the demo names is quoted in errors only inside the demo's folder tree
+        folder = os.path.dirname(os.path.abspath(self.path))
+        level = load_level(self.resolved_level_path(), seed=self.seed, within=folder)
         if level_digest(level.rows) != self.digest:
             raise DemoError(
                 f"the level {self.level_path!r} is not the one the demo was recorded on "

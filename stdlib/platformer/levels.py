@@ -33,7 +33,7 @@ import yaml
 
 from btc.ast import Leaf
 from btc.errors import BTError
-from btc.files import read_text
+from btc.files import quote_refusal, read_text
 
 __all__ = [
     "Level",
@@ -233,21 +233,40 @@ def level_from_text(text: str, *, name: str = "level", filename: str = "<map>") 
 # level.yaml
 
 
-def load_level(path: str | os.PathLike, *, seed: int | None = None) -> Level:
+#: The files a level is read from: a level.yaml, a framework ASCII map.  Errors quote a file
+#: reached by reference (a ``map:``, a demo's ``level.path``) only when it is one of these.
+LEVEL_KINDS = (".yaml", ".yml", ".txt")
+
+
+def load_level(
+    path: str | os.PathLike, *, seed: int | None = None, within: str | os.PathLike | None = None
+) -> Level:
     """Load a framework ASCII map (``.txt``) or a ``level.yaml`` (``.yaml`` / ``.yml``).
 
     ``seed`` replaces the generator seed of a ``level.yaml`` whose map comes from
     ``generate:`` (one file then stands for a whole family of levels: ``btc learn gen.yaml@1-50``);
-    giving a seed for any other level is an error."""
+    giving a seed for any other level is an error.
+
+    ``within`` is for a level another file refers to (a demo's ``level.path``, a checkpoint's
+    levels): the folder of that file.  Errors in a level file, or in its ``map:`` file, quote
+    them only as :func:`btc.files.quote_refusal` allows (the folder tree is ``within``, else the
+    level file's own folder)."""
     name = os.fspath(path)
     text = read_text(path)
-    if Path(name).suffix.lower() in (".yaml", ".yml"):
-        return _YamlLevel(name, text, seed=seed).load()
-    if seed is not None:
-        raise LevelError(
-            "a seed needs a level.yaml whose map comes from 'generate:'", filename=name
-        )
-    return level_from_text(text, name=Path(name).stem, filename=name)
+    reason = quote_refusal(name, within=within, kinds=LEVEL_KINDS if within is not None else ())
+    root = os.fspath(within) if within is not None else (os.path.dirname(name) or ".")
+    try:
+        if Path(name).suffix.lower() in (".yaml", ".yml"):
+            return _YamlLevel(name, text, seed=seed, root=root).load()
+        if seed is not None:
+            raise LevelError(
+                "a seed needs a level.yaml whose map comes from 'generate:'", filename=name
+            )
+        return level_from_text(text, name=Path(name).stem, filename=name)
+    except BTError as e:
+        if reason is not None and e.filename == name:
+            raise e.without_text("not a valid level file", reason) from None
+        raise
 
 
 def split_seed(spec: str) -> tuple[str, int | None]:
@@ -258,10 +277,11 @@ def split_seed(spec: str) -> tuple[str, int | None]:
     return spec, None
 
 
-def load_spec(spec: str) -> Level:
-    """A level named as ``btc learn`` names them: a path, or ``path@seed`` for a generator."""
+def load_spec(spec: str, *, within: str | os.PathLike | None = None) -> Level:
+    """A level named as ``btc learn`` names them: a path, or ``path@seed`` for a generator
+    (``within`` as for :func:`load_level`)."""
     path, seed = split_seed(spec)
-    return load_level(path, seed=seed)
+    return load_level(path, seed=seed, within=within)
 
 
 _TOP_KEYS = (
@@ -281,10 +301,14 @@ _GENERATE_KEYS = ("seed", "length", "difficulty", "enemies", "gaps", "pipes", "b
 class _YamlLevel:
     """One ``level.yaml``: walks PyYAML's composed nodes so that errors carry line and column."""
 
-    def __init__(self, filename: str, text: str, seed: int | None = None) -> None:
+    def __init__(
+        self, filename: str, text: str, seed: int | None = None, root: str | None = None
+    ) -> None:
         self.filename = filename
         self.text = text
         self.seed = seed
+        #: the folder tree a ``map:`` file is quoted from (btc.files.quote_refusal)
+        self.root = root if root is not None else (os.path.dirname(filename) or ".")
         self.loader: yaml.SafeLoader | None = None
 
     # -- errors --------------------------------------------------------------------------------
@@ -498,9 +522,15 @@ class _YamlLevel:
             raise self.error(
                 f"cannot read map file '{relative}' ({path}): {e.message}", node, key="map"
             ) from None
-        return check_rows(
-            text.splitlines(), filename=os.fspath(path), source=text, locate=_file_locator
-        )
+        reason = quote_refusal(path, within=self.root, kinds=(".txt",))
+        try:
+            return check_rows(
+                text.splitlines(), filename=os.fspath(path), source=text, locate=_file_locator
+            )
+        except LevelError as e:
+            if reason is None:
+                raise
+            raise e.without_text("not a level map", reason) from None
 
     def rows_from_map_text(self, key_node: yaml.Node, node: yaml.Node) -> tuple[str, ...]:
         text = self.string(node, "map_text")

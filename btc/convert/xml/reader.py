@@ -52,7 +52,7 @@ from btc.convert.xml.model import (
 )
 from btc.convert.xml.names import NAME_PATTERN, bt_name
 from btc.errors import BTError
-from btc.files import read_text
+from btc.files import quote_refusal, read_text
 
 # ---------------------------------------------------------------------------------------------
 # Reading XML with positions
@@ -71,20 +71,33 @@ class _Element:
 class _Source:
     """One XML file: its name, text and the errors that point into it."""
 
-    def __init__(self, text: str, filename: str | None, *, show: bool = True) -> None:
+    def __init__(
+        self, text: str, filename: str | None, *, show: bool = True, refusal: str | None = None
+    ) -> None:
         self.text = text
         self.filename = filename
         # Whether errors may quote the text: not for an included file until it is known to be
         # a BehaviorTree.CPP document (<include path="/etc/shadow"/> must not print a line).
         self.show = show
+        # Why errors must never quote it (btc.files.quote_refusal: an include out of the top
+        # file's folder tree, a file under /proc), or None.
+        self.refusal = refusal
 
     @property
     def excerpt_source(self) -> str | None:
-        return self.text if self.show else None
+        return self.text if self.show and self.refusal is None else None
+
+    def _why_not_shown(self) -> str:
+        return "" if self.refusal is None else f" (its text is not shown: {self.refusal})"
+
+    def _said(self, message: str) -> str:
+        if self.refusal is None:
+            return message
+        return f"an error in the included file (its text is not shown: {self.refusal})"
 
     def error(self, message: str, element: _Element | None = None) -> BTXMLError:
         return BTXMLError(
-            message,
+            self._said(message),
             filename=self.filename,
             line=element.line if element else None,
             column=element.column if element else None,
@@ -130,7 +143,8 @@ class _Source:
         except expat.ExpatError as e:
             message = expat.errors.messages.get(e.code, str(e)) if e.code else str(e)
             raise BTXMLError(
-                f"malformed XML: {message}",
+                # expat's messages are fixed texts: they quote nothing of the file
+                f"malformed XML: {message}" + self._why_not_shown(),
                 filename=self.filename,
                 line=e.lineno,
                 column=e.offset + 1,
@@ -142,7 +156,7 @@ class _Source:
 
     def error_here(self, parser, message: str) -> BTXMLError:
         return BTXMLError(
-            message,
+            self._said(message),
             filename=self.filename,
             line=parser.CurrentLineNumber,
             column=parser.CurrentColumnNumber + 1,
@@ -201,6 +215,7 @@ class _Importer:
         self.usage: dict[str, list[_Element]] = {}  # tag -> instances, for kinds and ports
         self.child_counts: dict[str, set[int]] = {}  # tag -> child counts of its instances (0-2)
         self.max_depth = 0
+        self.root = "."  # the folder tree included files are quoted from (the top file's)
         self.imports: list[Import] = []
         self.hidden: set[str] = set()  # trees btc exported from an imported .bt file
         self.foreign_names: set[str] = set()  # node types imported as btc has no word for them
@@ -211,7 +226,12 @@ class _Importer:
     # -- files ---------------------------------------------------------------------------------
 
     def load_text(self, text: str, filename: str | None, folder: Path | None, top: bool) -> None:
-        source = _Source(text, filename, show=top)
+        refusal = None
+        if top:
+            self.root = os.fspath(folder or ".")
+        elif filename is not None:
+            refusal = quote_refusal(filename, within=self.root, kinds=(".xml",))
+        source = _Source(text, filename, show=top, refusal=refusal)
         root, tree_depth, comments = source.parse()
         self.max_depth = max(self.max_depth, tree_depth)
         if root.tag != "root":

@@ -35,6 +35,7 @@ from ..session import (
     SETTING_KEYS,
     LearnError,
     Progress,
+    check_referenced_levels,
     check_types,
     default_level,
     demo_header,
@@ -281,6 +282,7 @@ def _plan(args: argparse.Namespace) -> _Plan:
     if args.resume:
         saved, entries, elapsed_offset = checkpoint.load(args.resume)
         levels, validation, options = _resumed(saved, options, args.resume)
+        check_referenced_levels([*levels, *validation], args.resume)
     demos = load_demos(options["demo"])
     if demos and options["method"] == "gp":
         raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
