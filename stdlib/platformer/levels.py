@@ -225,8 +225,15 @@ def _file_locator(row: int, col: int) -> tuple[int, int]:
 
 def level_from_text(text: str, *, name: str = "level", filename: str = "<map>") -> Level:
     """A level with default settings from the text of a framework ASCII map."""
+    text = _without_bom(text)
     rows = check_rows(text.splitlines(), filename=filename, source=text, locate=_file_locator)
     return Level(name=name, rows=rows, source=filename)
+
+
+def _without_bom(text: str) -> str:
+    """The text of a map file without the UTF-8 byte-order mark some editors write first: it is
+    invisible to the user, as in ``.bt`` and level.yaml files (columns are counted without it)."""
+    return text[1:] if text.startswith("\ufeff") else text
 
 
 # ---------------------------------------------------------------------------------------------
@@ -323,9 +330,20 @@ class _YamlLevel:
 
     def load(self) -> Level:
         try:
+            self.check_nesting()
             # The reader checks the characters when it is made: inside the try.
             self.loader = yaml.SafeLoader(self.text)
             root = self.loader.get_single_node()
+        except yaml.reader.ReaderError as e:
+            # a character YAML does not allow (a NUL byte, a control character): at its place
+            line, column = _position(self.text, e.position)
+            raise LevelError(
+                f"malformed YAML: the character {_codepoint(e.character)} is not allowed",
+                filename=self.filename,
+                source=self.text,
+                line=line,
+                column=column,
+            ) from None
         except yaml.MarkedYAMLError as e:
             mark = e.problem_mark or e.context_mark
             where = {"line": mark.line + 1, "column": mark.column + 1} if mark else {}
@@ -403,6 +421,32 @@ class _YamlLevel:
             source=self.filename,
         )
 
+    def check_nesting(self) -> None:
+        """Refuse lists and mappings nested deeper than :data:`MAX_YAML_NESTING`, at the
+        collection that goes too deep, before PyYAML's composer (which recurses per level, and
+        took 1.1 s to give up on 1,000 nested ``[`` in 2 KB) builds anything.  The parser's
+        events come from a loop with a stack: their cost is linear in the text."""
+        events = yaml.SafeLoader(self.text)
+        try:
+            depth = 0
+            while events.check_event():
+                event = events.get_event()
+                if isinstance(event, yaml.CollectionStartEvent):
+                    depth += 1
+                    if depth > MAX_YAML_NESTING:
+                        raise LevelError(
+                            f"malformed YAML: lists and mappings nested more than "
+                            f"{MAX_YAML_NESTING} deep (a level file needs 3)",
+                            filename=self.filename,
+                            source=self.text,
+                            line=event.start_mark.line + 1,
+                            column=event.start_mark.column + 1,
+                        )
+                elif isinstance(event, yaml.CollectionEndEvent):
+                    depth -= 1
+        finally:
+            events.dispose()
+
     def mapping(self, node: yaml.Node, path: str, allowed: tuple[str, ...]):
         """key -> (key node, value node) of a mapping node, refusing unknown and repeated keys."""
         what = f"'{path}'" if path else "the level file"
@@ -410,7 +454,15 @@ class _YamlLevel:
             raise self.error(f"{what} must be a mapping of keys to values", node, key=path or None)
         out: dict[str, tuple[yaml.Node, yaml.Node]] = {}
         for key_node, value_node in node.value:
-            key = key_node.value if isinstance(key_node, yaml.ScalarNode) else None
+            if not isinstance(key_node, yaml.ScalarNode):
+                kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+                raise self.error(
+                    f"a key of {what} must be a name, not a {kind}; expected one of: "
+                    f"{', '.join(allowed)}",
+                    key_node,
+                    key=path or None,
+                )
+            key = key_node.value
             full = f"{path}.{key}" if path else str(key)
             if not isinstance(key, str) or key not in allowed:
                 hint = difflib.get_close_matches(str(key), allowed, n=1)
@@ -522,6 +574,7 @@ class _YamlLevel:
             raise self.error(
                 f"cannot read map file '{relative}' ({path}): {e.message}", node, key="map"
             ) from None
+        text = _without_bom(text)
         reason = quote_refusal(path, within=self.root, kinds=(".txt",))
         try:
             return check_rows(
@@ -579,6 +632,26 @@ class _YamlLevel:
         if self.seed is not None:
             options["seed"] = self.seed
         return tuple(generator.generate(**options))
+
+
+#: Deepest nesting of lists and mappings in a level.yaml (the deepest real one is 3: the top
+#: mapping, ``fitness:``, a flow value); far above that, well below PyYAML's recursion.
+MAX_YAML_NESTING = 32
+
+
+def _position(text: str, index: int) -> tuple[int, int]:
+    """1-based (line, column) of the character at ``index`` of ``text``."""
+    index = max(0, min(index, len(text)))
+    line = text.count("\n", 0, index) + 1
+    return line, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def _codepoint(character: object) -> str:
+    if isinstance(character, int):
+        return f"U+{character:04X}"
+    if isinstance(character, str) and len(character) == 1:
+        return f"U+{ord(character):04X}"
+    return "here"
 
 
 class _Structure:

@@ -147,9 +147,9 @@ def load_tree(path: str, *, record: bool):
     from btc.stdlib.platformer.vocabulary import vocabulary
 
     import btc
+    from btc.parser import parse_file
 
-    text = read_text(path)
-    module = btc.parse(text, filename=path)
+    module = parse_file(path)  # a symlink out of its folder: errors quote nothing of it
     base = os.path.dirname(os.path.abspath(path))
     if record:
         from btc.interpreter import Interpreter

@@ -1,0 +1,101 @@
+"""Reader details of the second hostile round (issue 21, item 7): every malformed input is an
+error naming the file, line and column; inputs other formats accept are accepted here too."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from btc.stdlib.platformer.levels import LevelError, load_level
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+MAP = (EXAMPLES / "maps" / "testbed1.txt").read_text()
+
+
+@pytest.fixture
+def folder(tmp_path):
+    (tmp_path / "maps").mkdir()
+    (tmp_path / "maps" / "m.txt").write_text(MAP)
+    return tmp_path
+
+
+def level_error(path: Path) -> LevelError:
+    with pytest.raises(LevelError) as info:
+        load_level(path)
+    return info.value
+
+
+# -- YAML level files ----------------------------------------------------------------------------
+
+
+def test_a_nul_byte_in_a_level_yaml_is_named_at_its_line_and_column(folder):
+    path = folder / "l.yaml"
+    path.write_bytes(b"map: maps/m.txt\nname: a\x00b\n")
+    e = level_error(path)
+    assert (e.filename, e.line, e.column) == (str(path), 2, 8)
+    assert "U+0000" in e.message
+
+
+def test_lists_nested_1000_deep_are_refused_at_the_first_too_deep_one(folder):
+    path = folder / "l.yaml"
+    path.write_text("map: maps/m.txt\nname: " + "[" * 1000 + "]" * 1000 + "\n")
+    e = level_error(path)
+    assert (e.line, e.column) == (2, 7 + 31)  # the top mapping and 31 lists are allowed
+    assert "nested more than 32 deep" in e.message
+
+
+def test_mappings_nested_100000_deep_are_refused_with_a_position(folder):
+    # 100,000 levels in 600 kB: refused from the parser's events, before PyYAML composes
+    # (and recurses into) anything; a RecursionError would give no position
+    path = folder / "l.yaml"
+    path.write_text("map: maps/m.txt\nfitness: " + "{a: " * 100_000 + "1" + "}" * 100_000 + "\n")
+    e = level_error(path)
+    assert e.line == 2 and e.column is not None
+
+
+def test_a_level_yaml_nested_as_deep_as_real_ones_loads(folder):
+    path = folder / "l.yaml"
+    path.write_text("map: maps/m.txt\nfitness: {hurt_penalty: 0.1}\nmario: {mode: small}\n")
+    assert load_level(path).fitness.hurt_penalty == 0.1
+
+
+def test_a_list_as_a_key_is_named_as_a_list_at_its_position(folder):
+    path = folder / "l.yaml"
+    path.write_text("map: maps/m.txt\n? [a, b]\n: 1\n")
+    e = level_error(path)
+    assert (e.line, e.column) == (2, 3)
+    assert "must be a name, not a list" in e.message and "None" not in e.message
+
+
+def test_a_mapping_as_a_nested_key_is_named_as_a_mapping(folder):
+    path = folder / "l.yaml"
+    path.write_text("map: maps/m.txt\nmario: {{a: 1}: 2}\n")
+    e = level_error(path)
+    assert (e.line, e.column) == (2, 9)
+    assert "a key of 'mario' must be a name, not a mapping" in e.message
+
+
+# -- UTF-8 byte-order marks ----------------------------------------------------------------------
+
+
+def test_a_txt_map_with_a_byte_order_mark_loads_as_without_one(folder):
+    plain = folder / "plain.txt"
+    plain.write_text(MAP)
+    marked = folder / "marked.txt"
+    marked.write_bytes(b"\xef\xbb\xbf" + MAP.encode())
+    assert load_level(marked).rows == load_level(plain).rows
+
+
+def test_a_map_file_with_a_byte_order_mark_loads_from_a_level_yaml(folder):
+    (folder / "maps" / "marked.txt").write_bytes(b"\xef\xbb\xbf" + MAP.encode())
+    path = folder / "l.yaml"
+    path.write_text("map: maps/marked.txt\n")
+    assert load_level(path).rows == tuple(MAP.splitlines())
+
+
+def test_columns_of_a_map_with_a_byte_order_mark_are_counted_without_it(folder):
+    marked = folder / "marked.txt"
+    marked.write_bytes(b"\xef\xbb\xbf--~-\nM-F#\n")
+    e = level_error(marked)
+    assert (e.line, e.column) == (1, 3)
+    assert "'~'" in e.message
