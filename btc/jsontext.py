@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 from collections.abc import Callable
 from json.decoder import scanstring
 from json.encoder import encode_basestring
 from typing import Any
 
-__all__ = ["dumps", "loads", "shallow", "depth", "SHALLOW"]
+__all__ = ["dumps", "loads", "shallow", "depth", "SHALLOW", "long_integer"]
 
 #: Nesting (objects and arrays inside each other) up to which the ``json`` module is used as it
 #: is: its C code takes one level of Python's recursion limit (1,000 by default) per level and
@@ -332,3 +333,27 @@ def _value(
     finally:
         if reached is not None:
             reached.append(deepest)
+
+
+#: A JSON string (skipped) or a JSON number, in reading order.
+_STRING_OR_NUMBER = re.compile(r'"(?:[^"\\]|\\.)*"|(-?\d+)(\.\d*)?([eE][-+]?\d*)?')
+
+
+def long_integer(text: str) -> tuple[int, int, int] | None:
+    """(line, column, digits) of the first integer of the JSON ``text`` too long for Python
+    to convert (``sys.get_int_max_str_digits()``, 4,300 by default), or None.  ``json.loads``
+    refuses one with a ValueError that gives no position; this finds it (on that error path
+    only: one linear pass)."""
+    limit = getattr(sys, "get_int_max_str_digits", lambda: 0)()
+    if not limit:
+        return None
+    for m in _STRING_OR_NUMBER.finditer(text):
+        digits = m.group(1)
+        if digits is None or m.group(2) is not None or m.group(3) is not None:
+            continue  # a string, or a number with a fraction or exponent (a float)
+        count = len(digits) - digits.startswith("-")
+        if count > limit:
+            start = m.start(1)
+            line = text.count("\n", 0, start) + 1
+            return line, start - (text.rfind("\n", 0, start) + 1) + 1, count
+    return None

@@ -8,6 +8,9 @@ from pathlib import Path
 import pytest
 from btc.stdlib.platformer.levels import LevelError, load_level
 
+from btc.convert.json import BTJSONError, from_json
+from btc.jsontext import long_integer
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 MAP = (EXAMPLES / "maps" / "testbed1.txt").read_text()
 
@@ -99,3 +102,38 @@ def test_columns_of_a_map_with_a_byte_order_mark_are_counted_without_it(folder):
     e = level_error(marked)
     assert (e.line, e.column) == (1, 3)
     assert "'~'" in e.message
+
+
+# -- JSON tree files -----------------------------------------------------------------------------
+
+JSON_TREE = """\
+{
+  "format": "btc",
+  "version": 1,
+  "imports": [],
+  "trees": [{"name": "main", "root": {"type": "leaf", "name": "wait", "args": [ARG]}}]
+}
+"""
+
+
+def test_a_json_integer_over_4300_digits_is_named_at_its_line_and_column():
+    text = JSON_TREE.replace("ARG", "9" * 5000)
+    with pytest.raises(BTJSONError) as info:
+        from_json(text, "t.json")
+    e = info.value
+    assert (e.filename, e.line, e.column) == ("t.json", 5, text.splitlines()[4].index("9") + 1)
+    assert "5,000 digits" in e.message
+
+
+def test_a_long_integer_deep_in_nested_json_is_named_at_its_position():
+    # past jsontext.SHALLOW the explicit-stack reader is used: the same error
+    deep = "[" * 300 + "-" + "7" * 4400 + "]" * 300
+    text = JSON_TREE.replace("ARG", deep)
+    with pytest.raises(BTJSONError) as info:
+        from_json(text, "t.json")
+    assert info.value.line == 5 and "4,400 digits" in info.value.message
+
+
+def test_digits_inside_a_json_string_or_a_float_exponent_are_no_long_integer():
+    text = '{"a": "' + "9" * 5000 + '", "b": 1e' + "9" * 5000 + ', "c": ' + "5" * 4301 + "}"
+    assert long_integer(text) == (1, text.index('"c": ') + 6, 4301)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from collections.abc import Iterable
 from typing import Any
 
@@ -41,7 +42,7 @@ from btc.ast import (
     depth,
 )
 from btc.errors import BTError
-from btc.jsontext import dumps, loads
+from btc.jsontext import dumps, loads, long_integer
 from btc.names import is_name
 from btc.parser import as_module
 
@@ -362,5 +363,16 @@ def from_json(text: str, filename: str | None = None) -> Module:
             source=text,
         ) from None
     except ValueError as e:  # NaN / Infinity, an integer beyond Python's 4,300-digit limit
+        found = long_integer(text)
+        if found is not None:
+            line, column, digits = found
+            raise BTJSONError(
+                f"an integer of {digits:,} digits; numbers in a tree file have at most "
+                f"{sys.get_int_max_str_digits():,}",
+                filename=filename,
+                line=line,
+                column=column,
+                source=text,
+            ) from None
         raise BTJSONError(f"not valid JSON: {e}", filename=filename) from None
     return data_to_module(data, filename)
