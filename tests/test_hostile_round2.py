@@ -8,7 +8,9 @@ from pathlib import Path
 import pytest
 from btc.stdlib.platformer.levels import LevelError, load_level
 
+from btc.cli import main
 from btc.convert.json import BTJSONError, from_json
+from btc.convert.xml import BTXMLError, from_xml
 from btc.jsontext import long_integer
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -137,3 +139,47 @@ def test_a_long_integer_deep_in_nested_json_is_named_at_its_position():
 def test_digits_inside_a_json_string_or_a_float_exponent_are_no_long_integer():
     text = '{"a": "' + "9" * 5000 + '", "b": 1e' + "9" * 5000 + ', "c": ' + "5" * 4301 + "}"
     assert long_integer(text) == (1, text.index('"c": ') + 6, 4301)
+
+
+# -- XML blackboard keys that are .bt keywords ---------------------------------------------------
+
+XML_KEYWORD_KEY = """\
+<root BTCPP_format="4" main_tree_to_execute="M">
+  <BehaviorTree ID="M">
+    <Sequence>
+      <SetBlackboard value="1"
+                     output_key="{KEY}"/>
+    </Sequence>
+  </BehaviorTree>
+</root>
+"""
+
+
+@pytest.mark.parametrize("key", ["sequence", "tree"])
+def test_an_xml_blackboard_key_that_is_a_keyword_is_refused_at_its_attribute(key):
+    text = XML_KEYWORD_KEY.replace("KEY", key)
+    with pytest.raises(BTXMLError) as info:
+        from_xml(text, "t.xml")
+    e = info.value
+    assert (e.filename, e.line, e.column) == ("t.xml", 5, 22)
+    assert f"the blackboard key '{key}' is a .bt keyword" in e.message
+
+
+def test_a_subtree_shorthand_for_a_keyword_port_is_refused_at_its_attribute():
+    text = XML_KEYWORD_KEY.replace(
+        '<SetBlackboard value="1"\n                     output_key="{KEY}"/>',
+        '<SubTree ID="S" tree="{=}"/>',
+    ).replace("</root>", '  <BehaviorTree ID="S"><Act goal="{tree_}"/></BehaviorTree>\n</root>')
+    with pytest.raises(BTXMLError) as info:
+        from_xml(text, "t.xml")
+    assert (info.value.line, info.value.column) == (4, 23)
+    assert 'tree="{=}"' in info.value.message
+
+
+def test_the_cli_names_the_xml_file_not_the_output_for_a_keyword_key(tmp_path, capsys):
+    xml = tmp_path / "t.xml"
+    xml.write_text(XML_KEYWORD_KEY.replace("KEY", "sequence"))
+    assert main(["convert", str(xml), "-o", str(tmp_path / "t.bt")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{xml}:5:22: error:")
+    assert not (tmp_path / "t.bt").exists()

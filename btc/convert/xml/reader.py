@@ -7,6 +7,7 @@ Import is iterative (any depth) and linear in the size of the file."""
 from __future__ import annotations
 
 import os
+import re
 import stat
 from collections.abc import Generator
 from dataclasses import dataclass, field
@@ -53,6 +54,7 @@ from btc.convert.xml.model import (
 from btc.convert.xml.names import NAME_PATTERN, bt_name
 from btc.errors import BTError
 from btc.files import quote_refusal, read_text
+from btc.names import KEYWORDS
 
 # ---------------------------------------------------------------------------------------------
 # Reading XML with positions
@@ -568,7 +570,28 @@ class _Importer:
                 args.append(Ref(p.name))
             else:
                 args.append("")
+        for p, a in zip(ports, args, strict=False):
+            if isinstance(a, Ref) and a.key in KEYWORDS:
+                raise self.keyword_key(e, p.name, a.key, source)
         return tuple(args)
+
+    @staticmethod
+    def keyword_key(e: _Element, port: str, key: str, source: _Source) -> BTXMLError:
+        """The error for a blackboard key that is a ``.bt`` keyword (``{sequence}``): ``.bt``
+        has no way to write it, so it is refused at the attribute that gives it (or at the
+        element, for a key implied by a SubTree's port name)."""
+        line, column = _attribute_position(source.text, e, port)
+        return BTXMLError(
+            source._said(
+                f"{port}=\"{e.attrs.get(port, '{' + key + '}')}\": the blackboard key '{key}'"
+                " is a .bt keyword, which .bt"
+                " cannot write as a key; rename the key (e.g. {" + key + "_})"
+            ),
+            filename=source.filename,
+            line=line,
+            column=column,
+            source=source.excerpt_source,
+        )
 
     def node(self, e: _Element, source: _Source) -> Node:
         """The btc node of element ``e``.  Iterative: :meth:`build_node` yields each child
@@ -712,6 +735,31 @@ class _Importer:
 
 #: What :meth:`_Importer.build_node` is: it yields child elements and is sent their nodes.
 _Build = Generator[_Element, Node, Node]
+
+
+_TAG_START = re.compile(r"<[^\s/>]+")
+_ATTRIBUTE = re.compile(r"""\s+([^\s=/>]+)\s*=\s*(?:"[^"]*"|'[^']*')""")
+
+
+def _attribute_position(text: str, e: _Element, name: str) -> tuple[int, int]:
+    """1-based (line, column) of the attribute ``name`` of element ``e`` in ``text`` (expat
+    gives only the element's position), or the element's own if it is not found there."""
+    index = 0
+    for _ in range(e.line - 1):
+        index = text.find("\n", index) + 1
+        if index == 0:
+            return e.line, e.column
+    index += e.column - 1
+    tag = _TAG_START.match(text, index)
+    if tag is None:
+        return e.line, e.column
+    index = tag.end()
+    while (m := _ATTRIBUTE.match(text, index)) is not None:
+        if m.group(1) == name:
+            at = m.start(1)
+            return text.count("\n", 0, at) + 1, at - (text.rfind("\n", 0, at) + 1) + 1
+        index = m.end()
+    return e.line, e.column
 
 
 def from_xml(
