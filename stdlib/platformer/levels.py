@@ -330,9 +330,8 @@ class _YamlLevel:
 
     def load(self) -> Level:
         try:
-            self.check_nesting()
             # The reader checks the characters when it is made: inside the try.
-            self.loader = yaml.SafeLoader(self.text)
+            self.loader = _BoundedLoader(self.text)
             root = self.loader.get_single_node()
         except yaml.reader.ReaderError as e:
             # a character YAML does not allow (a NUL byte, a control character): at its place
@@ -343,6 +342,15 @@ class _YamlLevel:
                 source=self.text,
                 line=line,
                 column=column,
+            ) from None
+        except _TooDeep as e:
+            raise LevelError(
+                f"malformed YAML: lists and mappings nested more than {MAX_YAML_NESTING} deep"
+                " (a level file needs 3)",
+                filename=self.filename,
+                source=self.text,
+                line=e.mark.line + 1,
+                column=e.mark.column + 1,
             ) from None
         except yaml.MarkedYAMLError as e:
             mark = e.problem_mark or e.context_mark
@@ -420,32 +428,6 @@ class _YamlLevel:
             fitness=weights,
             source=self.filename,
         )
-
-    def check_nesting(self) -> None:
-        """Refuse lists and mappings nested deeper than :data:`MAX_YAML_NESTING`, at the
-        collection that goes too deep, before PyYAML's composer (which recurses per level, and
-        took 1.1 s to give up on 1,000 nested ``[`` in 2 KB) builds anything.  The parser's
-        events come from a loop with a stack: their cost is linear in the text."""
-        events = yaml.SafeLoader(self.text)
-        try:
-            depth = 0
-            while events.check_event():
-                event = events.get_event()
-                if isinstance(event, yaml.CollectionStartEvent):
-                    depth += 1
-                    if depth > MAX_YAML_NESTING:
-                        raise LevelError(
-                            f"malformed YAML: lists and mappings nested more than "
-                            f"{MAX_YAML_NESTING} deep (a level file needs 3)",
-                            filename=self.filename,
-                            source=self.text,
-                            line=event.start_mark.line + 1,
-                            column=event.start_mark.column + 1,
-                        )
-                elif isinstance(event, yaml.CollectionEndEvent):
-                    depth -= 1
-        finally:
-            events.dispose()
 
     def mapping(self, node: yaml.Node, path: str, allowed: tuple[str, ...]):
         """key -> (key node, value node) of a mapping node, refusing unknown and repeated keys."""
@@ -637,6 +619,33 @@ class _YamlLevel:
 #: Deepest nesting of lists and mappings in a level.yaml (the deepest real one is 3: the top
 #: mapping, ``fitness:``, a flow value); far above that, well below PyYAML's recursion.
 MAX_YAML_NESTING = 32
+
+
+class _TooDeep(Exception):
+    def __init__(self, mark: yaml.Mark) -> None:
+        super().__init__("nested too deeply")
+        self.mark = mark
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing collections nested deeper than :data:`MAX_YAML_NESTING`
+    at the one that goes too deep.  PyYAML composes nodes recursively, a few frames per level:
+    1,000 nested ``[`` in 2 KB took 1.1 s to end in a RecursionError without a position."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.nesting = 0
+
+    def compose_node(self, parent, index):  # noqa: ANN001, ANN201 (PyYAML's signature)
+        if self.check_event(yaml.CollectionStartEvent):
+            if self.nesting >= MAX_YAML_NESTING:
+                raise _TooDeep(self.peek_event().start_mark)
+            self.nesting += 1
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self.nesting -= 1
+        return super().compose_node(parent, index)
 
 
 def _position(text: str, index: int) -> tuple[int, int]:
