@@ -45,7 +45,7 @@ def test_lists_nested_1000_deep_are_refused_at_the_first_too_deep_one(folder):
     path = folder / "l.yaml"
     path.write_text("map: maps/m.txt\nname: " + "[" * 1000 + "]" * 1000 + "\n")
     e = level_error(path)
-    assert (e.line, e.column) == (2, 7 + 31)  # the top mapping and 31 lists are allowed
+    assert (e.line, e.column) == (2, 7 + 32)  # the 33rd '[' (flow collections: scanned)
     assert "nested more than 32 deep" in e.message
 
 
@@ -56,6 +56,15 @@ def test_mappings_nested_100000_deep_are_refused_with_a_position(folder):
     path.write_text("map: maps/m.txt\nfitness: " + "{a: " * 100_000 + "1" + "}" * 100_000 + "\n")
     e = level_error(path)
     assert e.line == 2 and e.column is not None
+
+
+def test_block_mappings_nested_deeply_are_refused_at_the_first_too_deep_one(folder):
+    path = folder / "l.yaml"
+    nested = "".join(" " * i + f"a{i}:\n" for i in range(1, 60))
+    path.write_text("map: maps/m.txt\nfitness:\n" + nested + " " * 60 + "x: 1\n")
+    e = level_error(path)
+    assert (e.line, e.column) == (34, 33)  # the 33rd mapping counting the top one
+    assert "nested more than 32 deep" in e.message
 
 
 def test_a_level_yaml_nested_as_deep_as_real_ones_loads(folder):

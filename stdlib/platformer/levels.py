@@ -629,12 +629,21 @@ class _TooDeep(Exception):
 
 class _BoundedLoader(yaml.SafeLoader):
     """PyYAML's safe loader, refusing collections nested deeper than :data:`MAX_YAML_NESTING`
-    at the one that goes too deep.  PyYAML composes nodes recursively, a few frames per level:
+    at the one that goes too deep: flow collections (``[``, ``{``) when they are scanned, block
+    ones when they are composed.  PyYAML composes nodes recursively, a few frames per level:
     1,000 nested ``[`` in 2 KB took 1.1 s to end in a RecursionError without a position."""
 
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
         self.nesting = 0
+
+    def fetch_flow_collection_start(self, TokenClass):  # noqa: ANN001, ANN201, N803
+        # The scanner looks ahead over every open flow collection for each token (PyYAML's
+        # possible simple keys): refuse the too-deep ``[`` or ``{`` before that costs
+        # depth x tokens (1,000 nested ``[`` spent 0.2 s here).
+        if self.flow_level >= MAX_YAML_NESTING:
+            raise _TooDeep(self.get_mark())
+        super().fetch_flow_collection_start(TokenClass)
 
     def compose_node(self, parent, index):  # noqa: ANN001, ANN201 (PyYAML's signature)
         if self.check_event(yaml.CollectionStartEvent):
