@@ -5,8 +5,9 @@ prints its wall time, peak resident memory (``ru_maxrss`` of the child) and exit
 
 - 1 KB hostile files of each format: an exponentially shared tree with state (refused by
   check) and one without (compiled once per tree, so allowed), a YAML
-  level of nested aliases, a deeply nested JSON, a checkpoint of nested lists; the targets are
-  < 1 s and < 100 MB each;
+  level of nested aliases, a level with 500 nested ``[`` (issue 21), a deeply nested JSON, a
+  checkpoint of nested lists, and (4 KB) a JSON integer one digit over Python's 4,300-digit
+  limit; the targets are < 1 s and < 100 MB each;
 - a 10,000-deep tree (``sequence*`` nested), a chain of 10,000 tree references and
   100,000-wide trees (a sequence of actions, a fallback of conditions); the target is < 10 s
   each, memory linear in size.
@@ -110,6 +111,9 @@ def main() -> int:
         "plain tree": ("ok.bt", "import platformer\ntree main: right\n"),
         "1KB aliases.yaml": ("aliases.yaml", aliases()),
         "1KB deep.json": ("deep.json", '{"format":"btc","trees":' + "[" * 500 + "]" * 500 + "}"),
+        # issue 21: nesting PyYAML recursed into (1.1 s), an integer json refuses without position
+        "1KB deep[.yaml": ("deepflow.yaml", "map: x.txt\nname: " + "[" * 500 + "]" * 500 + "\n"),
+        "4KB bigint.json": ("bigint.json", '{"format":"btc","version":' + "9" * 4301 + "}"),
         "10k deep.bt": ("deep.bt", nested(10_000)),
         "10k chain.bt": ("chain.bt", chain(10_000)),
     }
@@ -131,10 +135,12 @@ def main() -> int:
         ("1KB dup plain.bt", ["convert", "dupp.bt", "-o", out + ".xml"]),
         ("1KB aliases.yaml", ["run", "ok.bt", "aliases.yaml"]),
         ("1KB deep.json", ["convert", "deep.json", "-o", out + ".bt"]),
+        ("1KB deep[.yaml", ["run", "ok.bt", "deepflow.yaml"]),
+        ("4KB bigint.json", ["convert", "bigint.json", "-o", out + ".bt"]),
     ]
     if args.wide or args.trace:
         rows = []
-    for label in [k for k in files if not k.startswith(("1KB", "plain"))]:
+    for label in [k for k in files if not k.startswith(("1KB", "4KB", "plain"))]:
         if args.wide and not label.startswith("100k"):
             continue
         name = files[label][0]
@@ -165,7 +171,7 @@ def main() -> int:
         shown = shown.replace(str(LEVEL), "testbed1.yaml")
         for where in [None, against] if against else [None]:
             seconds, cpu, mb, code = child_run(argv, where)
-            target = (1.0, 100.0) if label.startswith("1KB") else (10.0, None)
+            target = (1.0, 100.0) if label.startswith(("1KB", "4KB")) else (10.0, None)
             ok = cpu < target[0] and (target[1] is None or mb < target[1])
             verdict = "ok" if ok else "MISSED"
             name = label if where is None else "  (against)"
