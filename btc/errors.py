@@ -125,10 +125,14 @@ def _bounded(message: str) -> str:
     return message[: MAX_MESSAGE - 60] + f"... [{len(message):,} characters in all]"
 
 
+#: Folders whose files are never quoted in an error message, whoever names them: the kernel's
+#: views of processes, devices and settings (``/proc/self/environ`` is the environment).  The
+#: rule for what a message may quote is :func:`btc.files.quote_refusal`.
+SYSTEM_FOLDERS = ("/proc", "/sys", "/dev")
+
+
 @functools.lru_cache(maxsize=256)
 def _system_file(filename: str) -> bool:
-    from btc.files import SYSTEM_FOLDERS
-
     try:
         real = os.path.realpath(filename)
     except (OSError, ValueError):

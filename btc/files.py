@@ -22,7 +22,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-from btc.errors import BTError
+from btc.errors import SYSTEM_FOLDERS, BTError
 
 __all__ = [
     "read_text",
@@ -106,11 +106,6 @@ def read_text(path: str | os.PathLike) -> str:
         raise BTError(
             f"not UTF-8 text (byte 0x{data[e.start]:02x})", filename=name, line=line, column=column
         ) from None
-
-
-#: Folders whose files are never quoted in an error message, whoever names them: the kernel's
-#: views of processes, devices and settings (``/proc/self/environ`` is the environment).
-SYSTEM_FOLDERS = ("/proc", "/sys", "/dev")
 
 
 def quote_refusal(

@@ -70,7 +70,9 @@ class Scope:
         self.root = (os.path.dirname(top) or ".") if named else (base_path or ".")
         #: id of an imported module whose text may not be quoted -> why (quote_refusal)
         self.unquoted: dict[int, str] = {}
-        if named:  # a symlink out of its folder, a file under /proc: named, still not quoted
+        if named and os.path.lexists(top):
+            # a symlink out of its folder, a file under /proc: named, still not quoted (a
+            # module parsed from text under a name that is no file quotes its text)
             reason = quote_refusal(top)
             if reason is not None:
                 self.unquoted[id(module)] = reason
