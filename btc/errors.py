@@ -79,14 +79,16 @@ class BTError(Exception):
 
     def without_text(self, summary: str, reason: str) -> BTError:
         """This error as it is shown for a file whose text must not be quoted
-        (:func:`btc.files.quote_refusal` gave ``reason``): the same class, file and position,
-        no excerpt, and ``summary`` (which must quote nothing of the file) as the message."""
+        (:func:`btc.files.quote_refusal` gave ``reason``): the same class, file, line and
+        column, no excerpt and no key path, and ``summary`` (which must quote nothing of the
+        file) as the message."""
         error = type(self).__new__(type(self))
         error.__dict__.update(self.__dict__)
         error.message = f"{summary} (its text is not shown: {reason})"
         Exception.__init__(error, error.message)
         error.source = None
         error.end_column = None
+        error.key = None  # a key path can hold a name from the file (an unknown key)
         return error
 
     def _snippet(self) -> str:

@@ -30,6 +30,7 @@ __all__ = [
     "write_atomic",
     "check_writable",
     "quote_refusal",
+    "refused_quote",
     "MAX_INPUT_BYTES",
     "SYSTEM_FOLDERS",
 ]
@@ -159,6 +160,24 @@ def quote_refusal(
     if kinds and not real.lower().endswith(tuple(k.lower() for k in kinds)):
         return f"it is not a {' or '.join(kinds)} file"
     return None
+
+
+def refused_quote(
+    error: BTError,
+    path: str | os.PathLike,
+    summary: str,
+    *,
+    within: str | os.PathLike | None = None,
+    kinds: tuple = (),
+) -> BTError:
+    """``error``, if it is an error in the file ``path`` that may not be quoted
+    (:func:`quote_refusal`), as :meth:`btc.BTError.without_text` with ``summary``; else
+    ``error`` itself (an error in another file is that file's reader's business)."""
+    name = os.fspath(path)
+    if error.filename != name:
+        return error
+    reason = quote_refusal(name, within=within, kinds=kinds)
+    return error if reason is None else error.without_text(summary, reason)
 
 
 def _system_folder(real: str) -> str | None:

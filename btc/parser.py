@@ -53,7 +53,7 @@ from btc.ast import (
     Value,
 )
 from btc.errors import BTError, BTSyntaxError
-from btc.files import quote_refusal, read_text
+from btc.files import read_text, refused_quote
 from btc.names import CONTROL_KEYWORDS, KEYWORDS, is_name
 
 __all__ = [
@@ -535,10 +535,7 @@ def unquoted(error: BTError, path: str) -> BTError:
     """``error``, a syntax error in the file ``path`` the user named, without its text when
     :func:`btc.files.quote_refusal` says the file may not be quoted (a symlink out of its
     folder, a file under /proc)."""
-    reason = quote_refusal(path)
-    if reason is None or error.filename != path:
-        return error
-    return error.without_text("not valid .bt source", reason)
+    return refused_quote(error, path, "not valid .bt source")
 
 
 def as_module(obj: object, filename: str | None = None) -> Module:

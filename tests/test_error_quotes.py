@@ -251,3 +251,46 @@ def test_an_xml_include_inside_the_tree_is_still_quoted(tree):
     code, out = btc("convert", "main.xml", "-o", "o.bt", cwd=tree)
     assert code == 2
     assert "unexpected <Secret_word_here>" in out
+
+
+# -- files named on the command line -------------------------------------------------------------
+
+
+@needs_proc
+def test_a_symlink_to_proc_found_in_a_checked_folder_quotes_nothing(tree):
+    (tree / "trees").mkdir()
+    (tree / "trees" / "env.bt").symlink_to("/proc/self/environ")
+    code, out = btc("check", "trees", cwd=tree)
+    assert code == 2
+    assert "env.bt:1:" in out and "not valid .bt source" in out
+    assert "hunter2" not in out
+
+
+def test_a_named_json_symlink_out_of_its_folder_quotes_no_value_or_key_of_it(tree):
+    (tree.parent / "t.json").write_text(
+        '{"format": "btc", "version": 1, "imports": [], "trees": '
+        '[{"name": "SECRET-WORD", "root": {"type": "leaf", "name": "x"}}]}'
+    )
+    (tree / "t.json").symlink_to(tree.parent / "t.json")
+    code, out = btc("convert", "t.json", "-o", "o.bt", cwd=tree)
+    assert code == 2
+    assert "t.json: error: not a valid JSON tree file" in out
+    assert "SECRET-WORD" not in out and "trees[0]" not in out
+
+
+def test_a_named_xml_symlink_out_of_its_folder_quotes_nothing(tree):
+    (tree.parent / "other.xml").write_text(XML_BAD_INCLUDED)
+    (tree / "t.xml").symlink_to(tree.parent / "other.xml")
+    code, out = btc("convert", "t.xml", "-o", "o.bt", cwd=tree)
+    assert code == 2
+    assert "t.xml:3:3: error: not a valid BehaviorTree.CPP XML file" in out
+    assert "Secret_word_here" not in out
+
+
+def test_an_unknown_key_of_a_level_out_of_the_tree_is_not_named(tree):
+    (tree.parent / "secret.yaml").write_text("SECRET_KEY_NAME: 1\n")
+    (tree / "level.yaml").symlink_to(tree.parent / "secret.yaml")
+    code, out = btc("play", "level.yaml", cwd=tree)
+    assert code == 2
+    assert "level.yaml:1:1: error: not a valid level file" in out
+    assert "SECRET_KEY_NAME" not in out

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from btc.ast import Module
 from btc.errors import BTError
-from btc.files import check_writable, read_text, write_atomic
+from btc.files import check_writable, read_text, refused_quote, write_atomic
 from btc.kinds import vocabulary_entries
 from btc.vocabulary import Vocabulary
 
@@ -49,13 +49,21 @@ def load(path: str | os.PathLike) -> Module:
         from btc.parser import parse_file
 
         return parse_file(path)
-    if fmt == "xml":
-        from btc.convert.xml import load_xml
+    try:
+        if fmt == "xml":
+            from btc.convert.xml import load_xml
 
-        return load_xml(path)
-    from btc.convert.json import from_json
+            return load_xml(path)
+        from btc.convert.json import from_json
 
-    return from_json(read_text(path), os.fspath(path))
+        return from_json(read_text(path), os.fspath(path))
+    except BTError as e:  # a symlink out of its folder, a file under /proc: nothing quoted
+        summary = (
+            "not a valid BehaviorTree.CPP XML file"
+            if fmt == "xml"
+            else "not a valid JSON tree file"
+        )
+        raise refused_quote(e, path, summary) from None
 
 
 def loads(
