@@ -108,8 +108,17 @@ def test_a_level_map_out_of_the_tree_is_named_at_its_position_without_its_text(t
     (tree / "level.yaml").write_text("map: ../passwd\n")
     code, out = btc("play", "level.yaml", cwd=tree)
     assert code == 2
-    assert "passwd:1:5: error: not a level map" in out
+    assert "passwd:1:5: error: unknown map character (use '-'" in out and "':'" not in out
     assert "root:x" not in out and "SECRETHASH" not in out
+
+
+def test_a_level_map_out_of_the_tree_keeps_messages_that_quote_nothing(tree):
+    (tree.parent / "m.txt").write_text("-ooooooooX-\nXX\n")
+    (tree / "level.yaml").write_text("map: ../m.txt\n")
+    code, out = btc("play", "level.yaml", cwd=tree)
+    assert code == 2
+    assert "m.txt:2:3: error: row 2 has 2 tiles but the first row has 11" in out
+    assert "oooo" not in out  # no excerpt
 
 
 def test_a_bad_level_map_inside_the_tree_is_still_quoted(tree):
@@ -188,7 +197,7 @@ def test_a_checkpoint_level_out_of_its_folder_quotes_nothing(tree):
     ckpt = _checkpoint_naming(tree, str(tree.parent / "passwd"))
     code, out = btc("learn", "-q", "--resume", str(ckpt), "-o", "o2.bt", "--budget", "50", cwd=tree)
     assert code == 2
-    assert "passwd:1:5: error: not a valid level file" in out
+    assert "passwd:1:5: error: unknown map character (use '-'" in out and "':'" not in out
     assert "root:x" not in out and "SECRETHASH" not in out
 
 
@@ -216,7 +225,7 @@ def test_a_demo_level_path_with_dotdot_quotes_nothing(tree):
     demo.write_text("\n".join(lines))
     code, out = btc("learn", "-q", "--demo", "demo.jsonl", "-o", "o.bt", cwd=tree)
     assert code == 2
-    assert "passwd:1:5: error: not a valid level file" in out
+    assert "passwd:1:5: error: unknown map character (use '-'" in out and "':'" not in out
     assert "root:x" not in out and "SECRETHASH" not in out
 
 

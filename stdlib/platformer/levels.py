@@ -152,12 +152,20 @@ def _legend() -> tuple[frozenset[str], frozenset[str]]:
 
 
 def check_rows(
-    lines: list[str], *, filename: str, source: str | None, locate: Locator
+    lines: list[str],
+    *,
+    filename: str,
+    source: str | None,
+    locate: Locator,
+    quote: bool = True,
 ) -> tuple[str, ...]:
     """Validate the rows of a map and return them.
 
     The width is the length of the first row (the framework's rule); a row of another length, an
-    unknown character, an empty map and a map with nothing to stand on are errors.
+    unknown character, an empty map and a map with nothing to stand on are errors.  Without
+    ``quote`` (a file that may not be quoted, btc.files.quote_refusal) no message names a
+    character of the map: the others quote nothing of it (row numbers, lengths, the legend's
+    ``M`` and ``F``).
     """
     while lines and lines[-1] == "":
         lines = lines[:-1]  # the final newline(s) of the file
@@ -180,7 +188,8 @@ def check_rows(
             if ch not in legal:
                 shown = "space" if ch == " " else "tab" if ch == "\t" else repr(ch)
                 raise LevelError(
-                    f"unknown map character {shown} (use '-' for an empty tile)",
+                    f"unknown map character{' ' + shown if quote else ''} (use '-' for an"
+                    " empty tile)",
                     filename=filename,
                     source=source,
                     **_at(locate, r, c),
@@ -223,10 +232,15 @@ def _file_locator(row: int, col: int) -> tuple[int, int]:
     return row + 1, col + 1
 
 
-def level_from_text(text: str, *, name: str = "level", filename: str = "<map>") -> Level:
-    """A level with default settings from the text of a framework ASCII map."""
+def level_from_text(
+    text: str, *, name: str = "level", filename: str = "<map>", quote: bool = True
+) -> Level:
+    """A level with default settings from the text of a framework ASCII map (``quote`` as for
+    :func:`check_rows`)."""
     text = _without_bom(text)
-    rows = check_rows(text.splitlines(), filename=filename, source=text, locate=_file_locator)
+    rows = check_rows(
+        text.splitlines(), filename=filename, source=text, locate=_file_locator, quote=quote
+    )
     return Level(name=name, rows=rows, source=filename)
 
 
@@ -262,17 +276,20 @@ def load_level(
     text = read_text(path)
     reason = quote_refusal(name, within=within, kinds=LEVEL_KINDS if within is not None else ())
     root = os.fspath(within) if within is not None else (os.path.dirname(name) or ".")
+    yaml_file = Path(name).suffix.lower() in (".yaml", ".yml")
     try:
-        if Path(name).suffix.lower() in (".yaml", ".yml"):
+        if yaml_file:
             return _YamlLevel(name, text, seed=seed, root=root).load()
         if seed is not None:
             raise LevelError(
                 "a seed needs a level.yaml whose map comes from 'generate:'", filename=name
             )
-        return level_from_text(text, name=Path(name).stem, filename=name)
+        return level_from_text(text, name=Path(name).stem, filename=name, quote=reason is None)
     except BTError as e:
         if reason is not None and e.filename == name:
-            raise e.without_text("not a valid level file", reason) from None
+            # a YAML message can quote the file (an unknown key); a map's, unquoted, cannot
+            summary = "not a valid level file" if yaml_file else e.message
+            raise e.without_text(summary, reason) from None
         raise
 
 
@@ -560,12 +577,16 @@ class _YamlLevel:
         reason = quote_refusal(path, within=self.root, kinds=(".txt",))
         try:
             return check_rows(
-                text.splitlines(), filename=os.fspath(path), source=text, locate=_file_locator
+                text.splitlines(),
+                filename=os.fspath(path),
+                source=text,
+                locate=_file_locator,
+                quote=reason is None,
             )
         except LevelError as e:
             if reason is None:
                 raise
-            raise e.without_text("not a level map", reason) from None
+            raise e.without_text(e.message, reason) from None  # the message quotes nothing
 
     def rows_from_map_text(self, key_node: yaml.Node, node: yaml.Node) -> tuple[str, ...]:
         text = self.string(node, "map_text")
