@@ -303,3 +303,23 @@ def test_an_unknown_key_of_a_level_out_of_the_tree_is_not_named(tree):
     assert code == 2
     assert "level.yaml:1:1: error: not a valid level file" in out
     assert "SECRET_KEY_NAME" not in out
+
+
+def test_a_checkpoint_demo_out_of_its_folder_quotes_no_value_of_it(tree):
+    ckpt = _checkpoint_naming(tree, str(tree / "small.yaml"))
+    (tree / "small.yaml").write_text(SMALL_LEVEL)
+    demo = tree.parent / "demo.jsonl"
+    args = ["play", str(tree / "small.yaml"), "--agent", "keys:R*30", "--record", str(demo)]
+    assert main(args) == 0
+    lines = demo.read_text().split("\n")
+    header = json.loads(lines[0])
+    header["mode"] = "SECRET_VALUE"
+    lines[0] = json.dumps(header)
+    demo.write_text("\n".join(lines))
+    data = json.loads(ckpt.read_text())
+    data["settings"]["options"]["demo"] = [str(demo)]
+    ckpt.write_text(json.dumps(data))
+    code, out = btc("learn", "-q", "--resume", str(ckpt), "-o", "o2.bt", "--budget", "50", cwd=tree)
+    assert code == 2
+    assert "demo.jsonl:1: error: not a valid demo file" in out
+    assert "SECRET_VALUE" not in out

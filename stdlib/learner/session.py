@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 from btc import ast
 from btc.ast import Node
 from btc.errors import BTError
+from btc.files import refused_quote
 
 from . import checkpoint
 from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator
@@ -383,10 +384,24 @@ def learner_event(learner: Learner) -> dict[str, Any]:
 # -- demonstrations ----------------------------------------------------------------------------
 
 
-def load_demos(paths: list[str]) -> list[Any]:
+def load_demos(paths: list[str], referrer: str | None = None) -> list[Any]:
+    """The demo files ``paths``; named by the file ``referrer`` (a checkpoint), their errors
+    quote them only as :func:`btc.files.quote_refusal` allows (a ``.jsonl`` file inside the
+    checkpoint's folder): a checkpoint naming a JSON credentials file prints none of it."""
     from btc.stdlib.platformer.demo import load_demo
 
-    return [load_demo(path) for path in paths]
+    demos = []
+    for path in paths:
+        try:
+            demos.append(load_demo(path))
+        except BTError as e:
+            if referrer is None:
+                raise
+            folder = os.path.dirname(os.path.abspath(referrer))
+            raise refused_quote(
+                e, path, "not a valid demo file", within=folder, kinds=(".jsonl",)
+            ) from None
+    return demos
 
 
 def demo_level(demo: Any) -> str:

@@ -283,7 +283,7 @@ def _plan(args: argparse.Namespace) -> _Plan:
         saved, entries, elapsed_offset = checkpoint.load(args.resume)
         levels, validation, options = _resumed(saved, options, args.resume)
         check_referenced_levels([*levels, *validation], args.resume)
-    demos = load_demos(options["demo"])
+    demos = load_demos(options["demo"], referrer=args.resume)
     if demos and options["method"] == "gp":
         raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
                          "go with --method gp", key="--demo")  # fmt: skip
