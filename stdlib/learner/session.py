@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 from btc import ast
 from btc.ast import Node
 from btc.errors import BTError
+from btc.files import refused_quote
 
 from . import checkpoint
 from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator
@@ -43,6 +44,7 @@ __all__ = [
     "learner_event",
     "load_demos",
     "demo_level",
+    "check_referenced_levels",
     "examples_of",
     "written_imitation",
     "demo_header",
@@ -382,10 +384,24 @@ def learner_event(learner: Learner) -> dict[str, Any]:
 # -- demonstrations ----------------------------------------------------------------------------
 
 
-def load_demos(paths: list[str]) -> list[Any]:
+def load_demos(paths: list[str], referrer: str | None = None) -> list[Any]:
+    """The demo files ``paths``; named by the file ``referrer`` (a checkpoint), their errors
+    quote them only as :func:`btc.files.quote_refusal` allows (a ``.jsonl`` file inside the
+    checkpoint's folder): a checkpoint naming a JSON credentials file prints none of it."""
     from btc.stdlib.platformer.demo import load_demo
 
-    return [load_demo(path) for path in paths]
+    demos = []
+    for path in paths:
+        try:
+            demos.append(load_demo(path))
+        except BTError as e:
+            if referrer is None:
+                raise
+            folder = os.path.dirname(os.path.abspath(referrer))
+            raise refused_quote(
+                e, path, "not a valid demo file", within=folder, kinds=(".jsonl",)
+            ) from None
+    return demos
 
 
 def demo_level(demo: Any) -> str:
@@ -394,7 +410,21 @@ def demo_level(demo: Any) -> str:
     relative = os.path.relpath(path)
     if not relative.startswith(".."):
         path = relative  # as a user in this folder would type it
-    return path if demo.seed is None else f"{path}@{demo.seed}"
+    spec = path if demo.seed is None else f"{path}@{demo.seed}"
+    check_referenced_levels([spec], demo.path)
+    return spec
+
+
+def check_referenced_levels(specs: list[str], referrer: str | os.PathLike) -> None:
+    """Load (and so validate) levels that the file ``referrer`` names (a demo's ``level.path``,
+    a checkpoint's levels), before anything else reads them: their errors quote them only as
+    :func:`btc.files.quote_refusal` allows for a file reached from ``referrer``'s folder (a
+    ``../../etc/passwd`` is named at its line and column, its text not shown)."""
+    from btc.stdlib.platformer.levels import load_spec
+
+    folder = os.path.dirname(os.path.abspath(os.fspath(referrer)))
+    for spec in dict.fromkeys(specs):
+        load_spec(spec, within=folder)
 
 
 def examples_of(demos: list[Any], task: PlatformerTask) -> list[Example]:

@@ -33,7 +33,7 @@ import yaml
 
 from btc.ast import Leaf
 from btc.errors import BTError
-from btc.files import read_text
+from btc.files import quote_refusal, read_text
 
 __all__ = [
     "Level",
@@ -152,12 +152,20 @@ def _legend() -> tuple[frozenset[str], frozenset[str]]:
 
 
 def check_rows(
-    lines: list[str], *, filename: str, source: str | None, locate: Locator
+    lines: list[str],
+    *,
+    filename: str,
+    source: str | None,
+    locate: Locator,
+    quote: bool = True,
 ) -> tuple[str, ...]:
     """Validate the rows of a map and return them.
 
     The width is the length of the first row (the framework's rule); a row of another length, an
-    unknown character, an empty map and a map with nothing to stand on are errors.
+    unknown character, an empty map and a map with nothing to stand on are errors.  Without
+    ``quote`` (a file that may not be quoted, btc.files.quote_refusal) no message names a
+    character of the map: the others quote nothing of it (row numbers, lengths, the legend's
+    ``M`` and ``F``).
     """
     while lines and lines[-1] == "":
         lines = lines[:-1]  # the final newline(s) of the file
@@ -180,7 +188,8 @@ def check_rows(
             if ch not in legal:
                 shown = "space" if ch == " " else "tab" if ch == "\t" else repr(ch)
                 raise LevelError(
-                    f"unknown map character {shown} (use '-' for an empty tile)",
+                    f"unknown map character{' ' + shown if quote else ''} (use '-' for an"
+                    " empty tile)",
                     filename=filename,
                     source=source,
                     **_at(locate, r, c),
@@ -223,31 +232,65 @@ def _file_locator(row: int, col: int) -> tuple[int, int]:
     return row + 1, col + 1
 
 
-def level_from_text(text: str, *, name: str = "level", filename: str = "<map>") -> Level:
-    """A level with default settings from the text of a framework ASCII map."""
-    rows = check_rows(text.splitlines(), filename=filename, source=text, locate=_file_locator)
+def level_from_text(
+    text: str, *, name: str = "level", filename: str = "<map>", quote: bool = True
+) -> Level:
+    """A level with default settings from the text of a framework ASCII map (``quote`` as for
+    :func:`check_rows`)."""
+    text = _without_bom(text)
+    rows = check_rows(
+        text.splitlines(), filename=filename, source=text, locate=_file_locator, quote=quote
+    )
     return Level(name=name, rows=rows, source=filename)
+
+
+def _without_bom(text: str) -> str:
+    """The text of a map file without the UTF-8 byte-order mark some editors write first: it is
+    invisible to the user, as in ``.bt`` and level.yaml files (columns are counted without it)."""
+    return text[1:] if text.startswith("\ufeff") else text
 
 
 # ---------------------------------------------------------------------------------------------
 # level.yaml
 
 
-def load_level(path: str | os.PathLike, *, seed: int | None = None) -> Level:
+#: The files a level is read from: a level.yaml, a framework ASCII map.  Errors quote a file
+#: reached by reference (a ``map:``, a demo's ``level.path``) only when it is one of these.
+LEVEL_KINDS = (".yaml", ".yml", ".txt")
+
+
+def load_level(
+    path: str | os.PathLike, *, seed: int | None = None, within: str | os.PathLike | None = None
+) -> Level:
     """Load a framework ASCII map (``.txt``) or a ``level.yaml`` (``.yaml`` / ``.yml``).
 
     ``seed`` replaces the generator seed of a ``level.yaml`` whose map comes from
     ``generate:`` (one file then stands for a whole family of levels: ``btc learn gen.yaml@1-50``);
-    giving a seed for any other level is an error."""
+    giving a seed for any other level is an error.
+
+    ``within`` is for a level another file refers to (a demo's ``level.path``, a checkpoint's
+    levels): the folder of that file.  Errors in a level file, or in its ``map:`` file, quote
+    them only as :func:`btc.files.quote_refusal` allows (the folder tree is ``within``, else the
+    level file's own folder)."""
     name = os.fspath(path)
     text = read_text(path)
-    if Path(name).suffix.lower() in (".yaml", ".yml"):
-        return _YamlLevel(name, text, seed=seed).load()
-    if seed is not None:
-        raise LevelError(
-            "a seed needs a level.yaml whose map comes from 'generate:'", filename=name
-        )
-    return level_from_text(text, name=Path(name).stem, filename=name)
+    reason = quote_refusal(name, within=within, kinds=LEVEL_KINDS if within is not None else ())
+    root = os.fspath(within) if within is not None else (os.path.dirname(name) or ".")
+    yaml_file = Path(name).suffix.lower() in (".yaml", ".yml")
+    try:
+        if yaml_file:
+            return _YamlLevel(name, text, seed=seed, root=root).load()
+        if seed is not None:
+            raise LevelError(
+                "a seed needs a level.yaml whose map comes from 'generate:'", filename=name
+            )
+        return level_from_text(text, name=Path(name).stem, filename=name, quote=reason is None)
+    except BTError as e:
+        if reason is not None and e.filename == name:
+            # a YAML message can quote the file (an unknown key); a map's, unquoted, cannot
+            summary = "not a valid level file" if yaml_file else e.message
+            raise e.without_text(summary, reason) from None
+        raise
 
 
 def split_seed(spec: str) -> tuple[str, int | None]:
@@ -258,10 +301,11 @@ def split_seed(spec: str) -> tuple[str, int | None]:
     return spec, None
 
 
-def load_spec(spec: str) -> Level:
-    """A level named as ``btc learn`` names them: a path, or ``path@seed`` for a generator."""
+def load_spec(spec: str, *, within: str | os.PathLike | None = None) -> Level:
+    """A level named as ``btc learn`` names them: a path, or ``path@seed`` for a generator
+    (``within`` as for :func:`load_level`)."""
     path, seed = split_seed(spec)
-    return load_level(path, seed=seed)
+    return load_level(path, seed=seed, within=within)
 
 
 _TOP_KEYS = (
@@ -281,10 +325,14 @@ _GENERATE_KEYS = ("seed", "length", "difficulty", "enemies", "gaps", "pipes", "b
 class _YamlLevel:
     """One ``level.yaml``: walks PyYAML's composed nodes so that errors carry line and column."""
 
-    def __init__(self, filename: str, text: str, seed: int | None = None) -> None:
+    def __init__(
+        self, filename: str, text: str, seed: int | None = None, root: str | None = None
+    ) -> None:
         self.filename = filename
         self.text = text
         self.seed = seed
+        #: the folder tree a ``map:`` file is quoted from (btc.files.quote_refusal)
+        self.root = root if root is not None else (os.path.dirname(filename) or ".")
         self.loader: yaml.SafeLoader | None = None
 
     # -- errors --------------------------------------------------------------------------------
@@ -300,8 +348,27 @@ class _YamlLevel:
     def load(self) -> Level:
         try:
             # The reader checks the characters when it is made: inside the try.
-            self.loader = yaml.SafeLoader(self.text)
+            self.loader = _BoundedLoader(self.text)
             root = self.loader.get_single_node()
+        except yaml.reader.ReaderError as e:
+            # a character YAML does not allow (a NUL byte, a control character): at its place
+            line, column = _position(self.text, e.position)
+            raise LevelError(
+                f"malformed YAML: the character {_codepoint(e.character)} is not allowed",
+                filename=self.filename,
+                source=self.text,
+                line=line,
+                column=column,
+            ) from None
+        except _TooDeep as e:
+            raise LevelError(
+                f"malformed YAML: lists and mappings nested more than {MAX_YAML_NESTING} deep"
+                " (a level file needs 3)",
+                filename=self.filename,
+                source=self.text,
+                line=e.mark.line + 1,
+                column=e.mark.column + 1,
+            ) from None
         except yaml.MarkedYAMLError as e:
             mark = e.problem_mark or e.context_mark
             where = {"line": mark.line + 1, "column": mark.column + 1} if mark else {}
@@ -386,7 +453,15 @@ class _YamlLevel:
             raise self.error(f"{what} must be a mapping of keys to values", node, key=path or None)
         out: dict[str, tuple[yaml.Node, yaml.Node]] = {}
         for key_node, value_node in node.value:
-            key = key_node.value if isinstance(key_node, yaml.ScalarNode) else None
+            if not isinstance(key_node, yaml.ScalarNode):
+                kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+                raise self.error(
+                    f"a key of {what} must be a name, not a {kind}; expected one of: "
+                    f"{', '.join(allowed)}",
+                    key_node,
+                    key=path or None,
+                )
+            key = key_node.value
             full = f"{path}.{key}" if path else str(key)
             if not isinstance(key, str) or key not in allowed:
                 hint = difflib.get_close_matches(str(key), allowed, n=1)
@@ -498,9 +573,20 @@ class _YamlLevel:
             raise self.error(
                 f"cannot read map file '{relative}' ({path}): {e.message}", node, key="map"
             ) from None
-        return check_rows(
-            text.splitlines(), filename=os.fspath(path), source=text, locate=_file_locator
-        )
+        text = _without_bom(text)
+        reason = quote_refusal(path, within=self.root, kinds=(".txt",))
+        try:
+            return check_rows(
+                text.splitlines(),
+                filename=os.fspath(path),
+                source=text,
+                locate=_file_locator,
+                quote=reason is None,
+            )
+        except LevelError as e:
+            if reason is None:
+                raise
+            raise e.without_text(e.message, reason) from None  # the message quotes nothing
 
     def rows_from_map_text(self, key_node: yaml.Node, node: yaml.Node) -> tuple[str, ...]:
         text = self.string(node, "map_text")
@@ -549,6 +635,62 @@ class _YamlLevel:
         if self.seed is not None:
             options["seed"] = self.seed
         return tuple(generator.generate(**options))
+
+
+#: Deepest nesting of lists and mappings in a level.yaml (the deepest real one is 3: the top
+#: mapping, ``fitness:``, a flow value); far above that, well below PyYAML's recursion.
+MAX_YAML_NESTING = 32
+
+
+class _TooDeep(Exception):
+    def __init__(self, mark: yaml.Mark) -> None:
+        super().__init__("nested too deeply")
+        self.mark = mark
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing collections nested deeper than :data:`MAX_YAML_NESTING`
+    at the one that goes too deep: flow collections (``[``, ``{``) when they are scanned, block
+    ones when they are composed.  PyYAML composes nodes recursively, a few frames per level:
+    1,000 nested ``[`` in 2 KB took 1.1 s to end in a RecursionError without a position."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.nesting = 0
+
+    def fetch_flow_collection_start(self, TokenClass):  # noqa: ANN001, ANN201, N803
+        # The scanner looks ahead over every open flow collection for each token (PyYAML's
+        # possible simple keys): refuse the too-deep ``[`` or ``{`` before that costs
+        # depth x tokens (1,000 nested ``[`` spent 0.2 s here).
+        if self.flow_level >= MAX_YAML_NESTING:
+            raise _TooDeep(self.get_mark())
+        super().fetch_flow_collection_start(TokenClass)
+
+    def compose_node(self, parent, index):  # noqa: ANN001, ANN201 (PyYAML's signature)
+        if self.check_event(yaml.CollectionStartEvent):
+            if self.nesting >= MAX_YAML_NESTING:
+                raise _TooDeep(self.peek_event().start_mark)
+            self.nesting += 1
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self.nesting -= 1
+        return super().compose_node(parent, index)
+
+
+def _position(text: str, index: int) -> tuple[int, int]:
+    """1-based (line, column) of the character at ``index`` of ``text``."""
+    index = max(0, min(index, len(text)))
+    line = text.count("\n", 0, index) + 1
+    return line, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def _codepoint(character: object) -> str:
+    if isinstance(character, int):
+        return f"U+{character:04X}"
+    if isinstance(character, str) and len(character) == 1:
+        return f"U+{ord(character):04X}"
+    return "here"
 
 
 class _Structure:

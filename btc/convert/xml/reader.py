@@ -7,6 +7,7 @@ Import is iterative (any depth) and linear in the size of the file."""
 from __future__ import annotations
 
 import os
+import re
 import stat
 from collections.abc import Generator
 from dataclasses import dataclass, field
@@ -52,7 +53,8 @@ from btc.convert.xml.model import (
 )
 from btc.convert.xml.names import NAME_PATTERN, bt_name
 from btc.errors import BTError
-from btc.files import read_text
+from btc.files import quote_refusal, read_text
+from btc.names import KEYWORDS
 
 # ---------------------------------------------------------------------------------------------
 # Reading XML with positions
@@ -71,20 +73,33 @@ class _Element:
 class _Source:
     """One XML file: its name, text and the errors that point into it."""
 
-    def __init__(self, text: str, filename: str | None, *, show: bool = True) -> None:
+    def __init__(
+        self, text: str, filename: str | None, *, show: bool = True, refusal: str | None = None
+    ) -> None:
         self.text = text
         self.filename = filename
         # Whether errors may quote the text: not for an included file until it is known to be
         # a BehaviorTree.CPP document (<include path="/etc/shadow"/> must not print a line).
         self.show = show
+        # Why errors must never quote it (btc.files.quote_refusal: an include out of the top
+        # file's folder tree, a file under /proc), or None.
+        self.refusal = refusal
 
     @property
     def excerpt_source(self) -> str | None:
-        return self.text if self.show else None
+        return self.text if self.show and self.refusal is None else None
+
+    def _why_not_shown(self) -> str:
+        return "" if self.refusal is None else f" (its text is not shown: {self.refusal})"
+
+    def _said(self, message: str) -> str:
+        if self.refusal is None:
+            return message
+        return f"an error in the included file (its text is not shown: {self.refusal})"
 
     def error(self, message: str, element: _Element | None = None) -> BTXMLError:
         return BTXMLError(
-            message,
+            self._said(message),
             filename=self.filename,
             line=element.line if element else None,
             column=element.column if element else None,
@@ -130,7 +145,8 @@ class _Source:
         except expat.ExpatError as e:
             message = expat.errors.messages.get(e.code, str(e)) if e.code else str(e)
             raise BTXMLError(
-                f"malformed XML: {message}",
+                # expat's messages are fixed texts: they quote nothing of the file
+                f"malformed XML: {message}" + self._why_not_shown(),
                 filename=self.filename,
                 line=e.lineno,
                 column=e.offset + 1,
@@ -142,7 +158,7 @@ class _Source:
 
     def error_here(self, parser, message: str) -> BTXMLError:
         return BTXMLError(
-            message,
+            self._said(message),
             filename=self.filename,
             line=parser.CurrentLineNumber,
             column=parser.CurrentColumnNumber + 1,
@@ -201,6 +217,7 @@ class _Importer:
         self.usage: dict[str, list[_Element]] = {}  # tag -> instances, for kinds and ports
         self.child_counts: dict[str, set[int]] = {}  # tag -> child counts of its instances (0-2)
         self.max_depth = 0
+        self.root = "."  # the folder tree included files are quoted from (the top file's)
         self.imports: list[Import] = []
         self.hidden: set[str] = set()  # trees btc exported from an imported .bt file
         self.foreign_names: set[str] = set()  # node types imported as btc has no word for them
@@ -211,7 +228,12 @@ class _Importer:
     # -- files ---------------------------------------------------------------------------------
 
     def load_text(self, text: str, filename: str | None, folder: Path | None, top: bool) -> None:
-        source = _Source(text, filename, show=top)
+        refusal = None
+        if top:
+            self.root = os.fspath(folder or ".")
+        elif filename is not None:
+            refusal = quote_refusal(filename, within=self.root, kinds=(".xml",))
+        source = _Source(text, filename, show=top, refusal=refusal)
         root, tree_depth, comments = source.parse()
         self.max_depth = max(self.max_depth, tree_depth)
         if root.tag != "root":
@@ -548,7 +570,28 @@ class _Importer:
                 args.append(Ref(p.name))
             else:
                 args.append("")
+        for p, a in zip(ports, args, strict=False):
+            if isinstance(a, Ref) and a.key in KEYWORDS:
+                raise self.keyword_key(e, p.name, a.key, source)
         return tuple(args)
+
+    @staticmethod
+    def keyword_key(e: _Element, port: str, key: str, source: _Source) -> BTXMLError:
+        """The error for a blackboard key that is a ``.bt`` keyword (``{sequence}``): ``.bt``
+        has no way to write it, so it is refused at the attribute that gives it (or at the
+        element, for a key implied by a SubTree's port name)."""
+        line, column = _attribute_position(source.text, e, port)
+        return BTXMLError(
+            source._said(
+                f"{port}=\"{e.attrs.get(port, '{' + key + '}')}\": the blackboard key '{key}'"
+                " is a .bt keyword, which .bt"
+                " cannot write as a key; rename the key (e.g. {" + key + "_})"
+            ),
+            filename=source.filename,
+            line=line,
+            column=column,
+            source=source.excerpt_source,
+        )
 
     def node(self, e: _Element, source: _Source) -> Node:
         """The btc node of element ``e``.  Iterative: :meth:`build_node` yields each child
@@ -692,6 +735,31 @@ class _Importer:
 
 #: What :meth:`_Importer.build_node` is: it yields child elements and is sent their nodes.
 _Build = Generator[_Element, Node, Node]
+
+
+_TAG_START = re.compile(r"<[^\s/>]+")
+_ATTRIBUTE = re.compile(r"""\s+([^\s=/>]+)\s*=\s*(?:"[^"]*"|'[^']*')""")
+
+
+def _attribute_position(text: str, e: _Element, name: str) -> tuple[int, int]:
+    """1-based (line, column) of the attribute ``name`` of element ``e`` in ``text`` (expat
+    gives only the element's position), or the element's own if it is not found there."""
+    index = 0
+    for _ in range(e.line - 1):
+        index = text.find("\n", index) + 1
+        if index == 0:
+            return e.line, e.column
+    index += e.column - 1
+    tag = _TAG_START.match(text, index)
+    if tag is None:
+        return e.line, e.column
+    index = tag.end()
+    while (m := _ATTRIBUTE.match(text, index)) is not None:
+        if m.group(1) == name:
+            at = m.start(1)
+            return text.count("\n", 0, at) + 1, at - (text.rfind("\n", 0, at) + 1) + 1
+        index = m.end()
+    return e.line, e.column
 
 
 def from_xml(
