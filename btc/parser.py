@@ -233,7 +233,11 @@ def _at(kind: str, value: str, where: Token | None) -> Token:
 # ---------------------------------------------------------------------------------------------
 # Literals
 
-_ESCAPE = re.compile(r"\\(u[0-9A-Fa-f]{4}|.)")
+#: An escape: a surrogate pair first (\uD83D\uDE00, one character, as JSON reads it), then
+#: one \uXXXX, then any other character (refused unless it is one of _SIMPLE_ESCAPES).
+_ESCAPE = re.compile(
+    r"\\(u[dD][89abAB][0-9A-Fa-f]{2}\\u[dD][c-fC-F][0-9A-Fa-f]{2}|u[0-9A-Fa-f]{4}|.)"
+)
 _SIMPLE_ESCAPES = {'"': '"', "\\": "\\", "n": "\n", "t": "\t", "r": "\r"}
 
 
@@ -248,9 +252,22 @@ def _string(token: Token) -> str:
         simple = _SIMPLE_ESCAPES.get(code)
         if simple is not None:
             return simple
-        if len(code) == 5:
-            return chr(int(code[1:], 16))
         column = token.column + 1 + m.start()
+        if len(code) == 11:  # a high and a low surrogate: the character they encode
+            high, low = int(code[1:5], 16), int(code[7:], 16)
+            return chr(0x10000 + (high - 0xD800) * 0x400 + (low - 0xDC00))
+        if len(code) == 5:
+            value = int(code[1:], 16)
+            if 0xD800 <= value <= 0xDFFF:
+                # Python would hold it, but no UTF-8 file (.json, .xml, fmt's output) can
+                raise _Error(
+                    f"lone surrogate '\\{code}' in a string: U+{value:04X} is not a character "
+                    "(write the character itself, or a high and low surrogate pair)",
+                    token.line,
+                    column,
+                    column + 6,
+                )
+            return chr(value)
         if code == "u":
             raise _Error(r"\u needs four hex digits (\uXXXX)", token.line, column, column + 2)
         raise _Error(

@@ -105,6 +105,12 @@ def test_string_escapes_are_decoded():
     assert node.args == ('q" b\\ n\n t\t r\r u\u00e9\u4e2d',)
 
 
+def test_a_surrogate_pair_escape_is_the_character_it_encodes():
+    # as JSON reads "\ud83d\ude00"; a lone surrogate is a syntax error (test_syntax_errors.py)
+    node = body(r'tree t: say("a\ud83d\ude00b\uDBFF\uDFFF")')
+    assert node.args == ("a\U0001f600b\U0010ffff",)
+
+
 def test_unicode_characters_are_allowed_inside_strings():
     assert body('tree t: say("héllo 😀")').args == ("héllo 😀",)
 
