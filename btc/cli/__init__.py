@@ -23,6 +23,7 @@ import signal
 import sys
 import threading
 from collections.abc import Sequence
+from typing import Any
 
 import btc
 from btc.cli.common import ExitCode, running
@@ -123,12 +124,119 @@ def _install_signals() -> list[tuple[int, object]]:
     return old
 
 
+class _StreamError(Exception):
+    """Standard output or standard error cannot be written (a full disk, ``>/dev/full``, an
+    I/O error): raised by :class:`_Guarded` through any ``except BTError`` of a verb (it is no
+    problem of an input) up to :func:`_main`, which says so and exits 2."""
+
+    def __init__(self, stream: str, error: OSError) -> None:
+        super().__init__(stream, error)
+        self.stream = stream
+        self.reason = error.strerror or str(error)
+
+
+class _Guarded:
+    """``sys.stdout`` / ``sys.stderr`` (and their ``buffer``) while a command runs: the one
+    place where writing them fails cleanly.  An ``OSError`` becomes :class:`_StreamError`
+    (``BrokenPipeError`` stays itself: ``btc ... | head`` is no error); a character the
+    stream's encoding cannot carry (a file name with an undecodable byte, ``\\udcff``, on a
+    strict UTF-8 stdout) is written backslash-escaped, as Python writes it to stderr.
+    Everything else is the stream's own."""
+
+    def __init__(self, stream: Any, name: str) -> None:
+        self._stream = stream
+        self._name = name
+
+    def __getattr__(self, attr: str) -> Any:
+        return getattr(self._stream, attr)
+
+    def _fail(self, error: OSError) -> _StreamError:
+        return _StreamError(self._name, error)
+
+    @property
+    def buffer(self) -> _Guarded:
+        return _Guarded(self._stream.buffer, self._name)
+
+    def write(self, data: Any) -> Any:
+        try:
+            return self._stream.write(data)
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            raise self._fail(e) from None
+        except UnicodeEncodeError:
+            if not isinstance(data, str):
+                raise
+            encoding = getattr(self._stream, "encoding", None) or "utf-8"
+            escaped = data.encode(encoding, "backslashreplace").decode(encoding)
+            return self.write(escaped)
+
+    def writelines(self, lines: Any) -> None:
+        for line in lines:
+            self.write(line)
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            raise self._fail(e) from None
+
+
+def _guard_streams() -> tuple[Any, Any]:
+    """Put :class:`_Guarded` streams in place; returns the streams to put back."""
+    old = sys.stdout, sys.stderr
+    if sys.stdout is not None and not isinstance(sys.stdout, _Guarded):
+        sys.stdout = _Guarded(sys.stdout, "standard output")
+    if sys.stderr is not None and not isinstance(sys.stderr, _Guarded):
+        sys.stderr = _Guarded(sys.stderr, "standard error")
+    return old
+
+
+def _restore_streams(old: tuple[Any, Any]) -> None:
+    """Put back the streams of :func:`_guard_streams` (unless a handler replaced ours)."""
+    if isinstance(sys.stdout, _Guarded):
+        sys.stdout = old[0]
+    if isinstance(sys.stderr, _Guarded):
+        sys.stderr = old[1]
+
+
+def _discard(stream: Any) -> None:
+    """Send what ``stream`` still holds, and anything written to it later (Python's own flush
+    at exit), to the null device: the failed write is reported once, never as a traceback at
+    exit.  A stream without a file descriptor (a test's StringIO) is left alone."""
+    try:
+        fd = stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        return
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+    except OSError:
+        return
+    try:
+        os.dup2(null, fd)
+    except OSError:
+        pass
+    finally:
+        os.close(null)
+
+
+def _flush_streams() -> None:
+    """Flush stdout and stderr inside the guard: Python's flush at exit is outside it."""
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None:
+            stream.flush()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     old_handlers = _install_signals()
+    old_streams = _guard_streams()
     try:
         return _main(argv)
     finally:
+        _restore_streams(old_streams)
         for signum, handler in old_handlers:
             try:
                 signal.signal(signum, handler)
@@ -147,32 +255,66 @@ def _main(argv: list[str]) -> int:
         verb.append(args.command)
         with running(args.command):
             module = importlib.import_module(args._module)
-            return int(module.execute(args) or ExitCode.OK)
+            code = int(module.execute(args) or ExitCode.OK)
+            _flush_streams()
+            return code
+    except _StreamError as e:
+        return _stream_failed(e, verb)
     except BTError as e:
-        print(e.render(_head(verb)), file=sys.stderr)
-        return ExitCode.ERROR
+        return _report(e.render(_head(verb)), verb, ExitCode.ERROR)
     except KeyboardInterrupt:
-        print(f"{_head(verb)}: interrupted", file=sys.stderr)
-        return ExitCode.INTERRUPTED
+        return _report(f"{_head(verb)}: interrupted", verb, ExitCode.INTERRUPTED)
     except BrokenPipeError:
         # `btc ... | head`: the reader went away; that is not an error of ours.
+        _discard(sys.stdout)
         try:
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115
         except OSError:
             pass
         return ExitCode.OK
-    except SystemExit:
+    except SystemExit:  # argparse's --help and usage errors, SIGTERM
+        try:
+            _flush_streams()
+        except _StreamError as e:
+            return _stream_failed(e, verb)
+        except BrokenPipeError:
+            _discard(sys.stdout)
         raise
     except Exception as e:  # an internal error: say so plainly, no traceback unless asked
         if os.environ.get("BTC_DEBUG"):
             raise
         head = _head(verb)
-        print(
+        return _report(
             f"{head}: internal error: {type(e).__name__}: {e}\n"
             f"{head}: this is a bug in btc; set BTC_DEBUG=1 to see the traceback",
-            file=sys.stderr,
+            verb,
+            ExitCode.ERROR,
         )
-        return ExitCode.ERROR
+
+
+def _report(message: str, verb: list[str], code: int) -> int:
+    """Print ``message`` on stderr and return ``code`` (2 when stderr cannot be written)."""
+    try:
+        print(message, file=sys.stderr)
+        sys.stderr.flush()
+    except _StreamError as e:
+        return _stream_failed(e, verb)
+    return code
+
+
+def _stream_failed(e: _StreamError, verb: list[str]) -> int:
+    """``btc VERB: error: cannot write to standard output: No space left on device`` on
+    stderr (nothing when it is stderr that fails), exit 2."""
+    if e.stream == "standard output":
+        _discard(sys.stdout)
+        try:
+            print(f"{_head(verb)}: error: cannot write to {e.stream}: {e.reason}", file=sys.stderr)
+            sys.stderr.flush()
+        except (_StreamError, BrokenPipeError):
+            _discard(sys.stderr)
+    else:
+        _discard(sys.stderr)
+    return ExitCode.ERROR
 
 
 def _head(verb: list[str]) -> str:
