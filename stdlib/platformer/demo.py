@@ -16,6 +16,7 @@ from typing import Any
 
 from btc.stdlib.platformer.episode import OUTCOMES
 
+from btc import jsontext
 from btc.errors import BTError
 from btc.files import read_text, write_atomic
 
@@ -202,6 +203,18 @@ def write_demo(path: str, **fields: Any) -> None:
 # -- reading -----------------------------------------------------------------------------------
 
 
+def _shown(value: Any) -> str:
+    """A JSON value in a message: its repr, cut to 60 characters; an integer too long for a
+    float by its digits, and a container nested deeper than two levels by its kind (the repr
+    of a line of 3,000 nested arrays would recurse 3,000 times)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 1024:
+        return f"an integer of {len(str(abs(value)))} digits"
+    if isinstance(value, dict | list) and jsontext.depth(value) > 2:
+        return "a JSON object" if isinstance(value, dict) else "a JSON array"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 class _Reader:
     def __init__(self, path: str) -> None:
         self.path = path
@@ -221,21 +234,29 @@ class _Reader:
 
     def integer(self, line: int, value: Any, name: str, low: int | None = None) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(line, f"{name} must be an integer, got {value!r}")
+            raise self.fail(line, f"{name} must be an integer, got {_shown(value)}")
         if low is not None and value < low:
             raise self.fail(line, f"{name} must be at least {low}, got {value}")
         return value
 
     def number(self, line: int, value: Any, name: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(line, f"{name} must be a number, got {value!r}")
-        if not math.isfinite(value):
+            raise self.fail(line, f"{name} must be a number, got {_shown(value)}")
+        try:
+            number = float(value)
+        except OverflowError:  # an integer of over 308 digits
+            raise self.fail(line, f"{name} must be finite, got {_shown(value)}") from None
+        if not math.isfinite(number):
             raise self.fail(line, f"{name} must be finite, got {value!r}")
-        return float(value)
+        return number
 
     def string(self, line: int, value: Any, name: str) -> str:
         if not isinstance(value, str):
-            raise self.fail(line, f"{name} must be a string, got {value!r}")
+            raise self.fail(line, f"{name} must be a string, got {_shown(value)}")
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:  # a lone surrogate ("\\ud800"): no file can hold it
+            raise self.fail(line, f"{name} holds a lone surrogate (not Unicode text)") from None
         return value
 
 
@@ -255,18 +276,23 @@ def load_demo(path: str | os.PathLike) -> Demo:
         if not raw.strip():
             raise r.fail(number, "blank line in a demo file")
         try:
-            objects.append(json.loads(raw))
+            # at any depth without recursion (a line of 3,000 nested arrays is no tick line)
+            objects.append(jsontext.loads(raw))
         except json.JSONDecodeError as e:
             raise DemoError(
                 f"not JSON: {e.msg}", filename=name, line=number, column=e.colno
             ) from None
+        except ValueError:  # an integer beyond Python's 4,300-digit limit
+            raise r.fail(number, "not JSON btc reads: an integer of over 4,300 digits") from None
 
     header = objects[0]
     if not isinstance(header, dict) or header.get("format") != DEMO_FORMAT:
         raise r.fail(1, f"not a demo file: the first line must be a {DEMO_FORMAT!r} header")
     version = header.get("version")
     if version != DEMO_VERSION:
-        raise r.fail(1, f"unsupported demo version {version!r} (this btc reads {DEMO_VERSION})")
+        raise r.fail(
+            1, f"unsupported demo version {_shown(version)} (this btc reads {DEMO_VERSION})"
+        )
     r.fields(1, header, _HEADER_FIELDS, "the header")
     level = header["level"]
     r.fields(1, level, _LEVEL_FIELDS, "the header's level")
@@ -283,11 +309,12 @@ def load_demo(path: str | os.PathLike) -> Demo:
     agent = r.string(1, header["agent"], "agent")
     mode = header["mode"]
     if mode not in _MODES:
-        raise r.fail(1, f"mode must be one of {', '.join(_MODES)}, got {mode!r}")
+        raise r.fail(1, f"mode must be one of {', '.join(_MODES)}, got {_shown(mode)}")
     if header["vocabulary"] != "platformer":
-        raise r.fail(1, f"unknown vocabulary {header['vocabulary']!r} (expected 'platformer')")
+        vocabulary = _shown(header["vocabulary"])
+        raise r.fail(1, f"unknown vocabulary {vocabulary} (expected 'platformer')")
     if header["keys"] != list(KEY_ORDER):
-        raise r.fail(1, f"keys must be {list(KEY_ORDER)}, got {header['keys']!r}")
+        raise r.fail(1, f"keys must be {list(KEY_ORDER)}, got {_shown(header['keys'])}")
     expected = condition_names(radius)
     if header["conditions"] != list(expected):
         raise r.fail(
@@ -367,7 +394,8 @@ def _check_result(r: _Reader, line: int, result: Any, ticks: int) -> dict[str, A
     r.fields(line, result, _RESULT_FIELDS, "the result")
     if result["status"] not in _STATUSES:
         raise r.fail(
-            line, f"result status must be one of {', '.join(_STATUSES)}, got {result['status']!r}"
+            line,
+            f"result status must be one of {', '.join(_STATUSES)}, got {_shown(result['status'])}",
         )
     fitness = r.number(line, result["fitness"], "result fitness")
     if not 0.0 <= fitness <= 1.0:

@@ -290,6 +290,55 @@ def test_demo_errors_name_the_line(demo_lines, tmp_path):
     _bad(tmp_path, lines[:-1] + [json.dumps({"result": result})], len(lines), "status must be")
 
 
+def _with_tick(lines: list[str], text: str) -> list[str]:
+    """The demo with its first tick line replaced by ``text``."""
+    return lines[:1] + [text] + lines[2:]
+
+
+def test_a_demo_line_nested_3000_deep_is_an_error_of_its_line(demo_lines, tmp_path):
+    # json.loads would recurse 3,000 times (RecursionError)
+    _bad(tmp_path, _with_tick(demo_lines, "[" * 3000 + "]" * 3000), 2, "must be a JSON object")
+
+
+def test_a_field_nested_3000_deep_is_named_by_its_kind(demo_lines, tmp_path):
+    deep = "[" * 3000 + "]" * 3000
+    line = demo_lines[1].replace('"keys": "R"', '"keys": ' + deep)
+    assert line != demo_lines[1]
+    _bad(tmp_path, _with_tick(demo_lines, line), 2, "keys must be a string, got a JSON array")
+
+
+def test_a_310_digit_number_in_a_demo_is_an_error_of_its_line(demo_lines, tmp_path):
+    # beyond a float (OverflowError converting it)
+    huge = int("9" * 310)
+    tick = _edit(demo_lines[1], x=huge)
+    _bad(tmp_path, _with_tick(demo_lines, tick), 2, "x must be finite, got an integer of 310")
+    result = json.loads(demo_lines[-1])["result"]
+    result["distance"] = huge
+    last = demo_lines[:-1] + [json.dumps({"result": result})]
+    _bad(tmp_path, last, len(demo_lines), "result distance must be finite")
+
+
+def test_an_integer_of_over_4300_digits_in_a_demo_is_an_error_of_its_line(demo_lines, tmp_path):
+    line = demo_lines[1].replace('"tick": 0', '"tick": ' + "9" * 5000)
+    assert line != demo_lines[1]
+    _bad(tmp_path, _with_tick(demo_lines, line), 2, "an integer of over 4,300 digits")
+
+
+def test_a_lone_surrogate_in_a_demo_string_is_an_error_of_its_line(demo_lines, tmp_path):
+    # json reads "\ud800" as a str that no UTF-8 file (the learned tree's comments) can hold
+    header = demo_lines[0].replace('"agent": "keys:R*5"', '"agent": "\\ud800"')
+    assert header != demo_lines[0]
+    _bad(tmp_path, [header] + demo_lines[1:], 1, "agent holds a lone surrogate")
+
+
+def test_learn_from_a_hostile_demo_is_a_clear_error(demo_lines, tmp_path, capsys):
+    demo = _broken(tmp_path, _with_tick(demo_lines, "[" * 3000 + "]" * 3000))
+    code = main(["learn", "--demo", str(demo), "-o", str(tmp_path / "l.bt")])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith(f"{demo}:2: error: ") and "internal error" not in err
+
+
 def test_demo_level_must_be_the_recorded_one(demo_lines, tmp_path):
     header = json.loads(demo_lines[0])
     header["level"]["digest"] = "0" * 64
