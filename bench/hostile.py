@@ -15,8 +15,13 @@ The 10,000-deep and 10,000-reference rows include ``run --trace`` (every node's 
 of 20 ticks, as JSON): node ids past ``btc.names.MAX_ADDRESS`` levels are preorder numbers, so
 the output is linear in size (address ids: 100 MB a tick).
 
-    python bench/hostile.py [--quick | --wide | --trace]
-    # --quick: no 100,000-wide rows; --wide: only them; --trace: only the run --trace rows
+- chains of 10,000 and 50,000 ``not`` decorators in the JSON and XML forms, read by
+  ``convert`` and ``stats`` (issue 21: the JSON reader built each level's error path as a
+  string, 330 MB at 10,000 and a MemoryError at 50,000); the target is < 10 s, memory linear.
+
+    python bench/hostile.py [--quick | --wide | --trace | --chains]
+    # --quick: no 100,000-wide rows; --wide: only them; --trace: only the run --trace rows;
+    # --chains: only the decorator-chain rows
 """
 
 from __future__ import annotations
@@ -48,6 +53,24 @@ def nested(n: int, opener: str = "sequence*(", closer: str = ")") -> str:
 def chain(n: int) -> str:
     lines = ["import platformer"] + [f"tree t{i}: t{i + 1}" for i in range(n)]
     return "\n".join(lines + [f"tree t{n}: right"]) + "\n"
+
+
+def json_not_chain(n: int) -> str:
+    """A tree of ``n`` nested ``not`` decorators in btc's JSON form (docs/formats.md)."""
+    head = '{"format":"btc","imports":[{"vocabulary":"platformer"}],"trees":[{"name":"t","root":'
+    node = '{"type":"decorator","name":"not","child":'
+    return head + node * n + '{"type":"leaf","name":"right"}' + "}" * n + "}]}\n"
+
+
+def xml_not_chain(n: int) -> str:
+    """A tree of ``n`` nested ``Inverter`` decorators in BehaviorTree.CPP's XML."""
+    return (
+        '<root BTCPP_format="4" main_tree_to_execute="t"><BehaviorTree ID="t">'
+        + "<Inverter>" * n
+        + '<Action ID="right"/>'
+        + "</Inverter>" * n
+        + "</BehaviorTree></root>\n"
+    )
 
 
 def wide(n: int) -> str:
@@ -95,6 +118,9 @@ def main() -> int:
     group.add_argument("--quick", action="store_true", help="1 KB rows and 10,000-deep rows")
     group.add_argument("--wide", action="store_true", help="only the 100,000-wide rows")
     group.add_argument("--trace", action="store_true", help="only the run --trace rows")
+    group.add_argument(
+        "--chains", action="store_true", help="only the JSON and XML decorator-chain rows"
+    )
     parser.add_argument(
         "--against",
         metavar="DIR",
@@ -113,7 +139,10 @@ def main() -> int:
         "10k deep.bt": ("deep.bt", nested(10_000)),
         "10k chain.bt": ("chain.bt", chain(10_000)),
     }
-    if not (args.quick or args.trace):
+    for n in (10_000, 50_000):
+        files[f"{n // 1000}k not.json"] = (f"not{n}.json", json_not_chain(n))
+        files[f"{n // 1000}k not.xml"] = (f"not{n}.xml", xml_not_chain(n))
+    if not (args.quick or args.trace or args.chains):
         files["100k wide.bt"] = ("wide.bt", wide(100_000))
         files["100k wide cond.bt"] = ("widec.bt", wide_conditions(100_000))
     for _, (name, text) in files.items():
@@ -132,9 +161,19 @@ def main() -> int:
         ("1KB aliases.yaml", ["run", "ok.bt", "aliases.yaml"]),
         ("1KB deep.json", ["convert", "deep.json", "-o", out + ".bt"]),
     ]
-    if args.wide or args.trace:
+    chains = [
+        (label, [verb, name, *(["-o", out + ".bt"] if verb == "convert" else [])])
+        for label, (name, _) in files.items()
+        if label.endswith(("not.json", "not.xml"))
+        for verb in ("convert", "stats")
+    ]
+    if args.wide or args.trace or args.chains:
         rows = []
-    for label in [k for k in files if not k.startswith(("1KB", "plain"))]:
+    if not (args.wide or args.trace):
+        rows += chains
+    if args.chains:
+        files = {}
+    for label in [k for k in files if not k.startswith(("1KB", "plain")) and " not." not in k]:
         if args.wide and not label.startswith("100k"):
             continue
         name = files[label][0]

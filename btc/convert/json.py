@@ -320,9 +320,9 @@ class _Path:
 
 
 def _join(path: _Path | str, key: str) -> _Path | str:
-    if isinstance(path, _Path):
-        return _Path(path, "." + key)
-    return f"{path}.{key}" if path else key
+    # Always a _Path under a non-empty path: a chain of 10,000 decorators joins ".child" to
+    # its parent's path 10,000 times, which as strings cost 330 MB (issue 21).
+    return _Path(path, "." + key) if path else key
 
 
 def _json_type(value: Any) -> str:
