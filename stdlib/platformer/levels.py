@@ -422,6 +422,10 @@ class _YamlLevel:
         value = self.value(node)
         if not isinstance(value, str):
             raise self.error(f"'{path}' must be a string, not {_kind(value)}", node, key=path)
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:  # "\\ud800": no file name or UTF-8 output can hold it
+            raise self.error(f"'{path}' holds a lone surrogate (not Unicode text)", node, key=path)
         return value
 
     def integer(

@@ -165,6 +165,22 @@ def test_a_time_limit_of_the_wrong_type_names_the_key(tmp_path):
     assert "integer" in err.message
 
 
+@pytest.mark.parametrize("key", ["name", "description", "map"])
+def test_a_lone_surrogate_in_a_level_string_names_the_key(tmp_path, key):
+    # YAML reads "\ud800" as a str no file name or UTF-8 output can hold (a map path of it
+    # was an internal error, a name went on into learned trees and demo files)
+    body = f'{key}: "x\\ud800"\n'
+    path = write(tmp_path, "level.yaml", body) if key == "map" else yaml_level(tmp_path, body)
+    err = error_of(path)
+    assert err.key == key and (err.line, err.column) == (1, len(key) + 3)
+    assert "lone surrogate" in err.message
+
+
+def test_a_400_digit_time_limit_is_a_whole_number_like_any_other(tmp_path):
+    level = load_level(yaml_level(tmp_path, f"time_limit: {'9' * 400}\n"))
+    assert level.time_limit == int("9" * 400)
+
+
 def test_a_boolean_is_not_an_integer(tmp_path):
     err = error_of(yaml_level(tmp_path, "time_limit: true\n"))
     assert err.key == "time_limit"
