@@ -14,6 +14,7 @@ import math
 import os
 from typing import Any
 
+from btc import jsontext
 from btc.errors import BTError
 from btc.files import read_text
 
@@ -39,10 +40,16 @@ def read_log(path: str | os.PathLike) -> list[dict[str, Any]]:
         if not line.strip():
             continue
         try:
-            event = json.loads(line)
+            event = jsontext.loads(line)  # at any depth, without recursion
         except json.JSONDecodeError as e:
             raise PlotError(
                 f"not JSON: {e.msg}", filename=name, line=number, column=e.colno
+            ) from None
+        except ValueError:  # an integer of over 4,300 digits
+            raise PlotError(
+                "an integer of over 4,300 digits (not a number btc reads)",
+                filename=name,
+                line=number,
             ) from None
         if not isinstance(event, dict):
             raise PlotError("each line must be a JSON object", filename=name, line=number)

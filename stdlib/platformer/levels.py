@@ -425,7 +425,8 @@ class _YamlLevel:
         try:
             value.encode("utf-8")
         except UnicodeEncodeError:  # "\\ud800": no file name or UTF-8 output can hold it
-            raise self.error(f"'{path}' holds a lone surrogate (not Unicode text)", node, key=path)
+            message = f"'{path}' holds a lone surrogate (not Unicode text)"
+            raise self.error(message, node, key=path) from None
         return value
 
     def integer(
