@@ -36,11 +36,14 @@ BT_SEEDS = [
     "import platformer\ntree main:\n    fallback:\n        sequence(enemy(1, 0), shoot)\n"
     "        jump_gap\n        right\n\ntree jump_gap: sequence*(not obstacle(1, -1), jump)\n",
     "import platformer\ntree main: parallel(1, repeat(3) jump, retry(2) right, enemy(2, -1))\n",
+    # a string and a float for the pieces to land in (issue 21: "\ud800" in a string)
+    'tree main: sequence(say("hi \\u00e9", 2.5), right)\n',
 ]
 YAML_SEEDS = [p.read_text() for p in sorted((ROOT / "examples").glob("testbed*.yaml"))]
 PIECES = list("[]{}()&*!|>:,-#\"'\\ \t\n0123456789abxyz_\x00\x07\u00e9\ud7ff")
 PIECES += ["!!python/object:os.system", "!!int", "*a", "&a", "<<: ", "tree", "sequence*("]
 PIECES += ["\n    ", '"\\ud800"', "9" * 5000, "1e999", "NaN", "[" * 50, "{" * 50, "null"]
+PIECES += ["\\ud800", "\\udc00", '"\\ud83d\\ude00"', "9" * 310]  # issue 21
 
 
 def mutate(draw, text: str) -> str:
@@ -83,6 +86,14 @@ def through_bt(text: str) -> None:
     """Parse, check, compile and tick ``text``: BTErrors only."""
     try:
         module = parse(text, filename="fuzz.bt")
+    except BTError as e:
+        e.render()
+        return
+    # what parses can be written out as UTF-8 files (issue 21: a lone surrogate could not)
+    btc.format(module).encode("utf-8")
+    if module.trees:
+        to_json(module).encode("utf-8")
+    try:
         tree = btc.compile(module)
     except BTError as e:
         e.render()
@@ -146,6 +157,43 @@ def test_fuzz_checkpoint(tmp_path_factory, data):
         e.render()
 
 
+def demo_seed(tmp: Path) -> str:
+    from btc.cli import main
+
+    path = tmp / "seed.jsonl"
+    level = str(ROOT / "examples" / "testbed1.yaml")
+    argv = ["play", level, "--agent", "keys:R*3", "--max-ticks", "3", "--record", str(path)]
+    assert main(argv) == 0
+    return path.read_text()
+
+
+#: Demo lines are read by their own JSON reader: deep nesting and floats too large go there too.
+DEMO_PIECES = PIECES + ["[" * 3000, '{"a": ' * 3000, "9" * 310 + ".5"]
+
+
+@FUZZ
+@given(st.data())
+def test_fuzz_demo(tmp_path_factory, data):
+    """A demo file (btc learn --demo, btc play --record): a DemoError naming its line, or a
+    demo (issue 21: a line nested 3,000 deep, a 310-digit number were internal errors)."""
+    from btc.stdlib.platformer.demo import load_demo
+
+    tmp = tmp_path_factory.mktemp("demo")
+    text = demo_seed(tmp)
+    for _ in range(data.draw(st.integers(1, 4))):
+        where = data.draw(st.integers(0, len(text) - 1))
+        piece = data.draw(st.sampled_from(DEMO_PIECES))
+        cut = data.draw(st.integers(0, 8))
+        text = text[:where] + piece + text[where + cut :]
+    path = tmp / "fuzz.jsonl"
+    path.write_text(text, encoding="utf-8", errors="surrogatepass")
+    try:
+        load_demo(path)
+    except BTError as e:
+        assert len(e.render()) < 5_000
+        assert e.filename == str(path)
+
+
 def test_the_checkpoint_seed_loads(tmp_path):
     path = tmp_path / "c.ckpt"
     path.write_text(checkpoint_seed(tmp_path))
@@ -169,7 +217,7 @@ XML_PIECES = [
     "<", ">", "/>", "</", '"', "'", "&", "&#10;", "&lt;", "<!DOCTYPE x [<!ENTITY a 'b'>]>",
     "<!--", "-->", '<SubTree ID="x"/>', 'ID=""', '_skipIf="', "{key}", "{=}",
     ' num_attempts="-1"', '<include path="/dev/zero"/>', "<Sequence>", "</Sequence>",
-    '<BehaviorTree ID="a b">', "\u00e9", "\x00", "9" * 5000, "nan",
+    '<BehaviorTree ID="a b">', "\u00e9", "\x00", "9" * 5000, "nan", "&#xD800;", "&#55296;",
 ]  # fmt: skip
 
 
