@@ -8,6 +8,7 @@ tests/language/test_hostile_fuzz.py`` (or ``-m slow`` for the long profile below
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 from pathlib import Path
@@ -15,7 +16,7 @@ from pathlib import Path
 import pytest
 from btc.stdlib.learner import checkpoint
 from btc.stdlib.platformer.levels import load_level
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import btc
@@ -113,6 +114,7 @@ def _bt_target(text: str) -> None:
 
 @FUZZ
 @given(mutated(BT_SEEDS))
+@example('tree main: say("a\\ud800")\n')  # issue 21: parsed, then not writable as JSON
 def test_fuzz_bt_source(text):
     _bt_target(text)
 
@@ -157,6 +159,7 @@ def test_fuzz_checkpoint(tmp_path_factory, data):
         e.render()
 
 
+@functools.cache
 def demo_seed(tmp: Path) -> str:
     from btc.cli import main
 
@@ -178,8 +181,8 @@ def test_fuzz_demo(tmp_path_factory, data):
     demo (issue 21: a line nested 3,000 deep, a 310-digit number were internal errors)."""
     from btc.stdlib.platformer.demo import load_demo
 
+    text = demo_seed(tmp_path_factory.getbasetemp())
     tmp = tmp_path_factory.mktemp("demo")
-    text = demo_seed(tmp)
     for _ in range(data.draw(st.integers(1, 4))):
         where = data.draw(st.integers(0, len(text) - 1))
         piece = data.draw(st.sampled_from(DEMO_PIECES))
