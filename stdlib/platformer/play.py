@@ -115,9 +115,12 @@ def make_agent(spec: str, *, tick_seconds: float = 0.04, out: Any = None) -> tup
 
         budget = DEFAULT_BUDGET
         if colon:
-            if not arg.isdigit() or not arg.isascii() or int(arg) < 1:
+            # (at most 18 digits: 4,300 would be beyond int(); any budget that large is endless)
+            if not arg.isdigit() or not arg.isascii() or len(arg) > 18 or int(arg) < 1:
+                shown = arg if len(arg) <= 30 else arg[:27] + "..."
                 raise BTError(
-                    f"bad node budget {arg!r} (expected astar:N with N >= 1)", key="--agent"
+                    f"bad node budget {shown!r} (expected astar:N with 1 <= N < 10**18)",
+                    key="--agent",
                 )
             budget = int(arg)
         return AStarAgent(budget), f"astar:{budget}"

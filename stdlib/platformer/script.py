@@ -3,7 +3,8 @@
 A script is a comma-separated list of items ``KEYS*N``: ``KEYS`` is one or more of ``L`` (left),
 ``R`` (right), ``D`` (down), ``S`` (speed / fire) and ``J`` (jump) in any order, or ``-`` for
 no button; ``N >= 1`` is how many ticks they are held (``*N`` may be left out: 1).  Whitespace
-is ignored (``platformer/traces/README.md``, "Action script syntax").
+is ignored (``platformer/traces/README.md``, "Action script syntax").  A script holds at most
+:data:`MAX_TICKS` ticks: it is expanded to one key mask per tick.
 """
 
 from __future__ import annotations
@@ -20,6 +21,10 @@ from .tiles import split_level_text
 __all__ = ["parse_script", "play_script", "format_script", "BTScriptError"]
 
 _KEY_BITS = {"L": LEFT, "R": RIGHT, "D": DOWN, "S": SPEED, "J": JUMP}
+
+#: The most ticks a script may hold (about 8 hours of play at 25 ticks a second; a list of
+#: masks of 8 MB): ``R*1000000000`` would take 8 GB, ``R*99999999999999999999`` cannot be made.
+MAX_TICKS = 1_000_000
 
 
 class BTScriptError(BTError):
@@ -59,7 +64,16 @@ def parse_script(text: str, filename: str | None = None) -> list[int]:
                     column=where,
                     source=text,
                 )
-            count = int(count_text)
+            count = int(count_text) if len(count_text) <= 12 else MAX_TICKS + 1
+            if count + len(keys) > MAX_TICKS:
+                shown = item if len(item) <= 30 else item[:27] + "..."
+                raise BTScriptError(
+                    f"the script is longer than {MAX_TICKS:,} ticks at {shown!r}",
+                    filename=filename,
+                    line=1,
+                    column=where,
+                    source=text,
+                )
             if count < 1:
                 raise BTScriptError(
                     f"tick count must be at least 1 in {item!r}",

@@ -206,6 +206,9 @@ def test_play_json_and_gif(capsys, tmp_path):
         (["--agent", "robot"], "unknown agent"),
         (["--agent", "astar:0"], "bad node budget"),
         (["--agent", "astar:x"], "bad node budget"),
+        (["--agent", "astar:" + "9" * 5000], "bad node budget"),  # over int()'s 4,300 digits
+        (["--agent", "keys:R*" + "9" * 20], "longer than 1,000,000 ticks"),  # [mask] * 10**20
+        (["--agent", "keys:R*" + "9" * 5000], "longer than 1,000,000 ticks"),
         (["--agent", "keys:RQ"], "unknown key"),
         (["--agent", "keys:@/no/such/file"], "no such file"),
         (["--agent", "tree:/no/such.bt"], "no such file"),

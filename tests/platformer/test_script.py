@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED
-from btc.stdlib.platformer.script import format_script, parse_script, play_script
+from btc.stdlib.platformer.script import MAX_TICKS, format_script, parse_script, play_script
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -31,6 +31,14 @@ def test_an_empty_script_has_no_ticks() -> None:
 def test_bad_scripts_are_errors(bad: str) -> None:
     with pytest.raises(BTError):
         parse_script(bad)
+
+
+def test_a_script_of_over_a_million_ticks_is_refused_at_the_item_that_passes_it() -> None:
+    # expanded one mask per tick: R*1000000000 would take 8 GB
+    assert len(parse_script("R*600000,J*400000")) == MAX_TICKS
+    with pytest.raises(BTError, match="longer than 1,000,000 ticks") as err:
+        parse_script("R*600000,J*400001")
+    assert err.value.column == 10
 
 
 def test_an_error_names_the_column_of_the_item() -> None:
