@@ -352,7 +352,10 @@ def render_output(
         lines.append(f"# rules added: {result.rules}; stopped: {result.stopped_by}")
         for where in result.stuck:
             lines.append(f"# stuck: {where}")
-    return "\n".join(lines) + "\n\n" + btc.format(module_importing(tree))
+    # A path with an undecodable byte (the surrogate \udcff in Python) is written escaped:
+    # the file is UTF-8 text (issue 21).
+    header = "\n".join(lines).encode("utf-8", "backslashreplace").decode("utf-8")
+    return header + "\n\n" + btc.format(module_importing(tree))
 
 
 def _level_lines(

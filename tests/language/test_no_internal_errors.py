@@ -8,6 +8,7 @@ tests/test_standard_streams.py, demo files in tests/platformer/test_play.py."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -158,3 +159,19 @@ def test_a_surrogate_pair_escape_converts_to_json_as_its_character(capsys, tmp_p
     code, _, err = run(capsys, tmp_path, monkeypatch, files, ["convert", "p.bt", "-o", "p.json"])
     assert code == 0, err
     assert '"\U0001f600"' in (tmp_path / "p.json").read_text(encoding="utf-8")
+
+
+def test_learn_into_a_folder_named_with_an_undecodable_byte_writes_its_command_escaped(
+    capsys, tmp_path, monkeypatch
+):
+    # the folder's \xff byte is the lone surrogate \udcff in Python: the header comment holding
+    # the command line could not be encoded to UTF-8
+    folder = tmp_path / os.fsdecode(b"d\xff")
+    folder.mkdir()
+    level = str(ROOT / "examples" / "testbed1.yaml")
+    out = os.path.join(os.fsdecode(b"d\xff"), "l.bt")
+    argv = ["learn", level, "-o", out, "--budget", "5", "--workers", "1", "-q"]
+    code, _, err = run(capsys, tmp_path, monkeypatch, {}, argv)
+    assert code in (0, 1), err
+    text = (folder / "l.bt").read_text(encoding="utf-8")
+    assert "-o 'd\\udcff/l.bt'" in text
