@@ -250,12 +250,15 @@ class _Reader:
             raise self.fail(line, f"{name} must be finite, got {value!r}")
         return number
 
-    def string(self, line: int, value: Any, name: str) -> str:
+    def string(self, line: int, value: Any, name: str, *, file_name: bool = False) -> str:
+        """A string; a lone surrogate ("\\ud800") is refused, as no UTF-8 output can hold it,
+        except, in a ``file_name``, the ones that stand for an undecodable byte of a file name
+        ("\\udcff", as Python's os functions read them)."""
         if not isinstance(value, str):
             raise self.fail(line, f"{name} must be a string, got {_shown(value)}")
         try:
-            value.encode("utf-8")
-        except UnicodeEncodeError:  # a lone surrogate ("\\ud800"): no file can hold it
+            os.fsencode(value) if file_name else value.encode("utf-8")
+        except UnicodeEncodeError:
             raise self.fail(line, f"{name} holds a lone surrogate (not Unicode text)") from None
         return value
 
@@ -296,7 +299,7 @@ def load_demo(path: str | os.PathLike) -> Demo:
     r.fields(1, header, _HEADER_FIELDS, "the header")
     level = header["level"]
     r.fields(1, level, _LEVEL_FIELDS, "the header's level")
-    level_path = r.string(1, level["path"], "level.path")
+    level_path = r.string(1, level["path"], "level.path", file_name=True)
     seed = level["seed"]
     if seed is not None:
         seed = r.integer(1, seed, "level.seed")

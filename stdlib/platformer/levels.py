@@ -418,13 +418,16 @@ class _YamlLevel:
         except (ValueError, TypeError, OverflowError) as e:
             raise self.error(f"{node.tag} value cannot be read: {_excerpt(str(e))}", node) from None
 
-    def string(self, node: yaml.Node, path: str) -> str:
+    def string(self, node: yaml.Node, path: str, *, file_name: bool = False) -> str:
+        """A string; a lone surrogate ("\\ud800") is refused, as no UTF-8 output can hold it,
+        except, in a ``file_name``, the ones that stand for an undecodable byte of a file name
+        ("\\udcff", as Python's os functions read them)."""
         value = self.value(node)
         if not isinstance(value, str):
             raise self.error(f"'{path}' must be a string, not {_kind(value)}", node, key=path)
         try:
-            value.encode("utf-8")
-        except UnicodeEncodeError:  # "\\ud800": no file name or UTF-8 output can hold it
+            os.fsencode(value) if file_name else value.encode("utf-8")
+        except UnicodeEncodeError:
             message = f"'{path}' holds a lone surrogate (not Unicode text)"
             raise self.error(message, node, key=path) from None
         return value
@@ -495,7 +498,7 @@ class _YamlLevel:
     # -- the three map sources -----------------------------------------------------------------
 
     def rows_from_map(self, key_node: yaml.Node, node: yaml.Node) -> tuple[str, ...]:
-        relative = self.string(node, "map")
+        relative = self.string(node, "map", file_name=True)
         path = Path(self.filename).parent / relative
         try:
             text = read_text(path)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -174,6 +175,15 @@ def test_a_lone_surrogate_in_a_level_string_names_the_key(tmp_path, key):
     err = error_of(path)
     assert err.key == key and (err.line, err.column) == (1, len(key) + 3)
     assert "lone surrogate" in err.message
+
+
+def test_a_map_path_with_an_undecodable_byte_is_read(tmp_path):
+    # "\udcff" is how Python's os functions name the byte 0xff of a file name
+    folder = tmp_path / os.fsdecode(b"d\xff")
+    folder.mkdir()
+    write(folder, "m.txt", "\n".join(SMALL_MAP) + "\n")
+    level = load_level(write(tmp_path, "level.yaml", 'map: "d\\udcff/m.txt"\n'))
+    assert level.rows == tuple(SMALL_MAP)
 
 
 def test_a_400_digit_time_limit_is_a_whole_number_like_any_other(tmp_path):
