@@ -266,7 +266,10 @@ def _main(argv: list[str]) -> int:
         return _report(f"{_head(verb)}: interrupted", verb, ExitCode.INTERRUPTED)
     except BrokenPipeError:
         # `btc ... | head`: the reader went away; that is not an error of ours.
-        _discard(sys.stdout)
+        try:
+            sys.stdout.flush()
+        except (BrokenPipeError, _StreamError):  # it was stdout's pipe: drop what it holds
+            _discard(sys.stdout)
         try:
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115
         except OSError:
