@@ -92,6 +92,14 @@ def test_a_long_output_to_a_full_disk_fails_at_its_first_write(folder):
 
 
 @needs_dev_full
+def test_help_to_a_full_disk_is_headed_by_its_verb(folder):
+    with open(FULL, "w") as full:
+        result = btc("fmt", "--help", cwd=folder, stdout=full)
+    assert result.returncode == 2
+    assert result.stderr.decode().startswith("btc fmt: error: cannot write to standard output")
+
+
+@needs_dev_full
 def test_a_full_standard_error_exits_2_without_a_traceback(folder):
     with open(FULL, "w") as full:
         result = btc("check", "missing.bt", cwd=folder, stderr=full)

@@ -246,8 +246,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> int:
     verb: list[str] = []  # the verb, once known: it heads every message (btc.cli.common.prog)
+    named = _verb_of(argv)
     try:
-        parser = build_parser(_verb_of(argv))
+        parser = build_parser(named)
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help(sys.stderr)
@@ -259,7 +260,7 @@ def _main(argv: list[str]) -> int:
             _flush_streams()
             return code
     except _StreamError as e:
-        return _stream_failed(e, verb)
+        return _stream_failed(e, verb or ([named] if named else []))
     except BTError as e:
         return _report(e.render(_head(verb)), verb, ExitCode.ERROR)
     except KeyboardInterrupt:
@@ -279,7 +280,7 @@ def _main(argv: list[str]) -> int:
         try:
             _flush_streams()
         except _StreamError as e:
-            return _stream_failed(e, verb)
+            return _stream_failed(e, verb or ([named] if named else []))  # `btc fmt --help`
         except BrokenPipeError:
             _discard(sys.stdout)
         raise
