@@ -54,6 +54,10 @@ class Program:
     #: For each tree the root reaches: (nodes, stateful nodes, depth) with its references
     #: expanded, and the nodes one instance of it compiles to (trees without state once).
     sizes: dict[str, tuple[int, int, int, int]] = field(default_factory=dict)
+    #: The most nodes one tick of the root can visit (every child ticked, references expanded,
+    #: ``repeat*``/``retry*`` children twice; saturates at ``TICK_SATURATION``), at most
+    #: :func:`tick_limit` of the source (docs/semantics.md, "The cost of a tick").
+    tick_visits: int = 0
 
     #: bodies of parameterised trees with a reference's arguments bound, by reference
     bound: dict[tuple, ast.Node] = field(default_factory=dict, repr=False)
@@ -183,8 +187,9 @@ class _Checker(Scope):
         self.check_recursion(references)
         expanded = (0, 0, 0)
         sizes: dict[str, tuple[int, int, int, int]] = {}
+        visits = 0
         if len(self.diagnostics) == recursive:  # a recursive reference expands forever
-            expanded, sizes = self.check_expansion(root, references)
+            expanded, sizes, visits = self.check_expansion(root, references)
         reachable = self.reachable(root.name, references)
         if tree_name is None:
             for tree in self.module.trees:
@@ -208,6 +213,7 @@ class _Checker(Scope):
                 {key: kind for key, (kind, _, _) in self.keys.items()},
                 expanded=expanded,
                 sizes=sizes,
+                tick_visits=visits,
             )
         return Report(self.diagnostics, program, self.kinds)
 
@@ -490,21 +496,26 @@ class _Checker(Scope):
 
     def check_expansion(
         self, root: ast.TreeDef, references: dict[str, list[tuple[str, ast.Leaf]]]
-    ) -> tuple[tuple[int, int, int], dict[str, tuple[int, int, int, int]]]:
+    ) -> tuple[tuple[int, int, int], dict[str, tuple[int, int, int, int]], int]:
         """The size of the root with references expanded, and an error when what it compiles to
-        is out of all proportion to the source.
+        is out of all proportion to the source, or what one tick of it can visit.
 
         A tree without state is compiled once and called from every use, so a reference to it
         costs one node however big it is: ``tree t_i: sequence(t_{i+1}, t_{i+1})`` over 25
         lines compiles to 25 small functions.  A tree with state is an instance of its own at
         every use (its ``sequence*``, ``repeat``, ... keep their own state, as in
         BehaviorTree.CPP), so its nodes are counted at every use: ``sequence*`` doubling per
-        line is refused.  Trees are measured once each, in post-order over the reference graph
-        (acyclic: check_recursion ran), so this is linear.
+        line is refused.  Ticking is another matter: every use of a tree ticks its body, so the
+        same 25 lines may visit 2^26 nodes in one tick; :func:`tick_limit` bounds that.  Trees
+        are measured once each, in post-order over the reference graph (acyclic:
+        check_recursion ran), so this is linear.
 
-        Returns the root's (nodes, stateful nodes, depth) with every reference expanded, and
-        for each tree reached (the same, and the nodes one instance of it compiles to)."""
+        Returns the root's (nodes, stateful nodes, depth) with every reference expanded, for
+        each tree reached (the same, and the nodes one instance of it compiles to), and the
+        most nodes one tick of the root can visit."""
         measured: dict[str, tuple[int, int, int, int]] = {}
+        #: the most nodes one tick of a tree can visit (saturating at TICK_SATURATION)
+        visits: dict[str, int] = {}
         order: list[str] = []
         seen = {root.name}
         stack = [(root.name, iter(references.get(root.name, ())))]
@@ -525,23 +536,30 @@ class _Checker(Scope):
             body = self.trees[name].body
             nodes = stateful = instance = 0
             deepest = 0
-            todo = [(body, 1)]
+            ticked = 0
+            # (node, depth, how often one tick of the tree may tick it)
+            todo = [(body, 1, 1)]
             while todo:
-                node, d = todo.pop()
+                node, d, times = todo.pop()
                 source += 1
                 if isinstance(node, ast.Leaf) and node.name in measured:
                     n, s, sub_depth, sub_instance = measured[node.name]
                     nodes, stateful = nodes + n, stateful + s
                     instance += sub_instance if s else 1
                     deepest = max(deepest, d + sub_depth)  # entering a tree is a level
+                    ticked = min(ticked + times * visits[node.name], TICK_SATURATION)
                     continue
                 nodes += 1
                 instance += 1
                 deepest = max(deepest, d)
+                ticked = min(ticked + times, TICK_SATURATION)
                 if _stateful_node(node, self.entries):
                     stateful += 1
-                todo.extend((c, d + 1) for c in node.children)
+                if isinstance(node, ast.Decorator) and node.name in TWICE_A_TICK:
+                    times = min(2 * times, TICK_SATURATION)
+                todo.extend((c, d + 1, times) for c in node.children)
             measured[name] = (nodes, stateful, deepest, instance)
+            visits[name] = ticked
             if not stateful or name == root.name:
                 compiled += instance
         nodes, stateful, deepest, _ = measured[root.name]
@@ -558,6 +576,7 @@ class _Checker(Scope):
                 f"{compiled:,} nodes to compile, trees with state counted at every use "
                 f"(at most {node_limit:,} for a source of {source:,})"
             )
+        ticked, visit_limit = visits[root.name], tick_limit(source)
         if problem is not None:
             self.report(
                 f"tree '{root.name}' expands to {problem}: a tree with state (sequence*, "
@@ -566,7 +585,16 @@ class _Checker(Scope):
                 root,
                 self.module,
             )
-        return (nodes, stateful, deepest), measured
+        elif ticked > visit_limit:
+            self.report(
+                f"tree '{root.name}' may visit {_figure(ticked)} nodes in one tick (at most "
+                f"{visit_limit:,} for a source of {source:,} nodes): each use of a tree ticks "
+                "all of it, so sharing multiplies (a tree used twice by each of n nested trees "
+                "is ticked 2^n times); share less",
+                root,
+                self.module,
+            )
+        return (nodes, stateful, deepest), measured, ticked
 
     @staticmethod
     def reachable(root: str, references: dict[str, list[tuple[str, ast.Leaf]]]) -> set[str]:
@@ -588,6 +616,36 @@ EXPANSION_FACTOR = 16
 EXPANDED_NODES = 100_000
 STATEFUL_FACTOR = 4
 EXPANDED_STATEFUL = 1_024
+
+#: Limit of the nodes one tick of the root may visit (docs/semantics.md, "The cost of a tick"),
+#: relative to the source size with a floor, as the expansion limits: a file whose every tree
+#: is used once ticks at most its own nodes, and sharing may multiply that by TICK_FACTOR.  The
+#: floor keeps one tick of any accepted 1 KB file under 0.3 s in every way a tree ticks: about
+#: 60 ns a node visited in the generated code, 2.7 us traced (--trace) or on the evaluator of
+#: trees over DEEP_TICK levels deep (bench/hostile.py, the "under the limit" rows).
+TICK_FACTOR = 16
+TICK_VISITS = 100_000
+#: Counts of visits stop growing here (exact below; no big integers for 2^1000 visits).
+TICK_SATURATION = 1 << 62
+#: Decorators that may tick their child twice in one tick (a child that completes after being
+#: RUNNING is ticked again: BehaviorTree.CPP's Repeat and RetryUntilSuccessful).
+TWICE_A_TICK = frozenset({"repeat*", "retry*"})
+
+
+def tick_limit(source_nodes: int) -> int:
+    """The most nodes one tick may visit in a program of ``source_nodes`` nodes (each tree the
+    root reaches counted once)."""
+    return max(TICK_FACTOR * source_nodes, TICK_VISITS)
+
+
+def _figure(count: int) -> str:
+    """``1,234,567`` or ``2.1e14``; ``more than 4.6e18`` for a saturated count."""
+    if count >= TICK_SATURATION:
+        return "more than " + _figure(TICK_SATURATION - 1)
+    if count < 10**9:
+        return f"{count:,}"
+    mantissa, exponent = f"{count:.1e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
 
 
 def _stateful_node(node: ast.Node, entries: dict[str, Entry]) -> bool:

@@ -339,17 +339,18 @@ def test_exponential_expansion_of_state_is_a_check_error(capsys, tmp_path):
 
 @pytest.mark.parametrize("trace", [False, True])
 def test_exponential_sharing_without_state_compiles_once(capsys, tmp_path, trace):
-    # 2^25 leaves expanded; each tree is one function, so the code is linear in the source.
+    # 2^15 leaves expanded; each tree is one function, so the code is linear in the source.
+    # (Ticking visits every use: 25 levels are refused, tests/language/test_tick_bound.py.)
     import btc
 
-    source = doubling(25, "fallback")
+    source = doubling(15, "fallback")
     assert len(source) < 1_000
     tree, status = tick(source)
     from btc.status import SUCCESS
 
     assert status is SUCCESS and tree.blackboard is not None
     traced = btc.compile(source, trace=trace)
-    assert len(traced.source) < 20_000, len(traced.source)
+    assert len(traced.source) < 12_000, len(traced.source)
     path = tmp_path / "dup.bt"
     path.write_text(source)
     code, _, err = run(capsys, "check", str(path))
