@@ -4,9 +4,13 @@ Each row runs one ``btc`` command in a fresh process (``python -m btc``) on one 
 prints its wall time, peak resident memory (``ru_maxrss`` of the child) and exit code.  Inputs:
 
 - 1 KB hostile files of each format: an exponentially shared tree with state (refused by
-  check) and one without (compiled once per tree, so allowed), a YAML
-  level of nested aliases, a deeply nested JSON, a checkpoint of nested lists; the targets are
-  < 1 s and < 100 MB each;
+  check: too many instances to compile) and ones without (compiled once per tree, but every use
+  is ticked: refused by the bound on the nodes one tick visits, issue 21), in the three forms of
+  issue 21 (``parallel(2, t, t, t)`` and ``sequence(t, t)`` per line, and a diamond of file
+  imports, 2 files a level sharing the 2 of the next) through every command, files just under
+  that bound (fast, traced, and over DEEP_TICK levels deep, which ticks on the evaluator), a
+  YAML level of nested aliases, a deeply nested JSON, a checkpoint of nested lists; the
+  targets are < 1 s and < 100 MB each;
 - a 10,000-deep tree (``sequence*`` nested), a chain of 10,000 tree references and
   100,000-wide trees (a sequence of actions, a fallback of conditions); the target is < 10 s
   each, memory linear in size.
@@ -39,6 +43,29 @@ def doubling(n: int, control: str = "sequence*") -> str:
     lines = ["import platformer"]
     lines += [f"tree t{i}: {control}(t{i + 1}, t{i + 1})" for i in range(n)]
     return "\n".join(lines + [f"tree t{n}: right"]) + "\n"
+
+
+def sharing(n: int, opener: str, uses: int, root: str = "t0") -> str:
+    """``tree t_i: OPENER t_{i+1}, ...)`` with ``uses`` uses per line: uses^n visits a tick
+    from ``tree main: ROOT``."""
+    lines = ["import platformer", f"tree main: {root}"]
+    lines += [f"tree t{i}: {opener}{', '.join([f't{i + 1}'] * uses)})" for i in range(n)]
+    return "\n".join(lines + [f"tree t{n}: right"]) + "\n"
+
+
+def diamonds(folder: Path, levels: int) -> None:
+    """a_i.bt and b_i.bt both import a_{i+1}.bt and b_{i+1}.bt and use both of their trees:
+    each level of this diamond of imports doubles the visits of a tick."""
+    for i in range(levels):
+        for name, control in (("a", "sequence"), ("b", "fallback")):
+            (folder / f"{name}{i}.bt").write_text(
+                f'import "a{i + 1}.bt"\nimport "b{i + 1}.bt"\n'
+                f"tree {name}{i}: {control}(a{i + 1}, b{i + 1})\n"
+            )
+    for name in "ab":
+        (folder / f"{name}{levels}.bt").write_text(
+            f"import platformer\ntree {name}{levels}: right\n"
+        )
 
 
 def nested(n: int, opener: str = "sequence*(", closer: str = ")") -> str:
@@ -105,8 +132,19 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="btc-hostile-"))
     files = {
         "1KB dup.bt": ("dup.bt", doubling(16)),
-        # no state: one function per tree, so it is not refused (2^25 leaves expanded)
+        # no state: one function per tree, so compiling it is linear (2^25 leaves expanded),
+        # but a tick may visit 2^26 nodes: refused by the tick bound (issue 21)
         "1KB dup plain.bt": ("dupp.bt", doubling(25, "fallback")),
+        # issue 21's three forms: 3^30 and 2^30 visits a tick
+        "1KB share par.bt": ("par.bt", sharing(30, "parallel(2, ", 3)),
+        "1KB share seq.bt": ("seq.bt", sharing(30, "sequence(", 2)),
+        # just under the tick bound (50,000 visits): 1 + 32,767 + 16,383 = 49,151 visits a
+        # tick, in the generated code, and on the evaluator (151 'not' over it: > DEEP_TICK)
+        "1KB under limit.bt": ("under.bt", sharing(14, "sequence(", 2, "parallel(2, t0, t1)")),
+        "1KB deep under.bt": (
+            "deepu.bt",
+            sharing(14, "sequence(", 2, "not " * 151 + "parallel(2, t0, t1)"),
+        ),
         "plain tree": ("ok.bt", "import platformer\ntree main: right\n"),
         "1KB aliases.yaml": ("aliases.yaml", aliases()),
         "1KB deep.json": ("deep.json", '{"format":"btc","trees":' + "[" * 500 + "]" * 500 + "}"),
@@ -118,6 +156,7 @@ def main() -> int:
         files["100k wide cond.bt"] = ("widec.bt", wide_conditions(100_000))
     for _, (name, text) in files.items():
         (tmp / name).write_text(text)
+    diamonds(tmp, 30)  # a0.bt ... b30.bt: 62 files of about 60 bytes
     out = str(tmp / "out")
     rows: list[tuple[str, list[str]]] = [
         ("1KB dup.bt", ["check", "dup.bt"]),
@@ -129,9 +168,32 @@ def main() -> int:
         ("1KB dup plain.bt", ["run", "dupp.bt", str(LEVEL), "--max-ticks", "5", "--trace"]),
         ("1KB dup plain.bt", ["stats", "dupp.bt"]),
         ("1KB dup plain.bt", ["convert", "dupp.bt", "-o", out + ".xml"]),
+        ("1KB under limit.bt", ["check", "under.bt"]),
+        ("1KB under limit.bt", ["run", "under.bt", str(LEVEL), "--max-ticks", "5"]),
+        ("1KB under limit.bt", ["run", "under.bt", str(LEVEL), "--max-ticks", "2", "--trace"]),
+        ("1KB deep under.bt", ["run", "deepu.bt", str(LEVEL), "--max-ticks", "2"]),
         ("1KB aliases.yaml", ["run", "ok.bt", "aliases.yaml"]),
         ("1KB deep.json", ["convert", "deep.json", "-o", out + ".bt"]),
     ]
+    for label, name in [
+        ("1KB share par.bt", "par.bt"),
+        ("1KB share seq.bt", "seq.bt"),
+        ("diamond imports", "a0.bt"),
+    ]:
+        o = out + name.removesuffix(".bt")
+        rows += [
+            (label, ["check", name]),
+            (label, ["fmt", name]),
+            (label, ["stats", name]),
+            (label, ["render", name, "-o", o + ".dot"]),
+            (label, ["render", name, "--expand", "-o", o + "x.dot"]),
+            (label, ["convert", name, "-o", o + ".xml"]),
+            (label, ["convert", o + ".xml", "-o", o + "x.bt"]),
+            (label, ["convert", name, "-o", o + ".json"]),
+            (label, ["convert", o + ".json", "-o", o + "j.bt"]),
+            (label, ["run", name, str(LEVEL), "--max-ticks", "1"]),
+            (label, ["run", name, str(LEVEL), "--max-ticks", "1", "--trace"]),
+        ]
     if args.wide or args.trace:
         rows = []
     for label in [k for k in files if not k.startswith(("1KB", "plain"))]:
@@ -165,7 +227,8 @@ def main() -> int:
         shown = shown.replace(str(LEVEL), "testbed1.yaml")
         for where in [None, against] if against else [None]:
             seconds, cpu, mb, code = child_run(argv, where)
-            target = (1.0, 100.0) if label.startswith("1KB") else (10.0, None)
+            small = label.startswith(("1KB", "diamond"))
+            target = (1.0, 100.0) if small else (10.0, None)
             ok = cpu < target[0] and (target[1] is None or mb < target[1])
             verdict = "ok" if ok else "MISSED"
             name = label if where is None else "  (against)"

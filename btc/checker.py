@@ -15,6 +15,9 @@ What is checked:
   ``repeat(n)``, ``retry(n)``) or a vocabulary decorator, with valid arguments.
 - ``parallel(m)`` over N children has 1 <= m <= N.
 - Tree names are unique, do not shadow vocabulary names, and references are not recursive.
+- Sharing stays in proportion: the root with its references expanded compiles to at most
+  ``max(16 x source, 100,000)`` nodes (``max(4 x source, 1,024)`` with state), and one tick of
+  it visits at most :func:`tick_limit` nodes (``Program.tick_visits``).
 - Warnings: trees the root never uses, empty sequences and fallbacks.
 """
 
@@ -620,11 +623,12 @@ EXPANDED_STATEFUL = 1_024
 #: Limit of the nodes one tick of the root may visit (docs/semantics.md, "The cost of a tick"),
 #: relative to the source size with a floor, as the expansion limits: a file whose every tree
 #: is used once ticks at most its own nodes, and sharing may multiply that by TICK_FACTOR.  The
-#: floor keeps one tick of any accepted 1 KB file under 0.3 s in every way a tree ticks: about
-#: 60 ns a node visited in the generated code, 2.7 us traced (--trace) or on the evaluator of
-#: trees over DEEP_TICK levels deep (bench/hostile.py, the "under the limit" rows).
+#: floor keeps one tick of any accepted 1 KB file well under a second in every way a tree
+#: ticks: about 60 ns a node visited in the generated code, 3 us traced (--trace) or on the
+#: evaluator of trees over DEEP_TICK levels deep, whose first tick costs twice the others
+#: (bench/hostile.py, the "under limit" rows: 0.15 s a traced tick, 0.35 s the first).
 TICK_FACTOR = 16
-TICK_VISITS = 100_000
+TICK_VISITS = 50_000
 #: Counts of visits stop growing here (exact below; no big integers for 2^1000 visits).
 TICK_SATURATION = 1 << 62
 #: Decorators that may tick their child twice in one tick (a child that completes after being

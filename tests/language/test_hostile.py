@@ -339,11 +339,11 @@ def test_exponential_expansion_of_state_is_a_check_error(capsys, tmp_path):
 
 @pytest.mark.parametrize("trace", [False, True])
 def test_exponential_sharing_without_state_compiles_once(capsys, tmp_path, trace):
-    # 2^15 leaves expanded; each tree is one function, so the code is linear in the source.
+    # 2^14 leaves expanded; each tree is one function, so the code is linear in the source.
     # (Ticking visits every use: 25 levels are refused, tests/language/test_tick_bound.py.)
     import btc
 
-    source = doubling(15, "fallback")
+    source = doubling(14, "fallback")
     assert len(source) < 1_000
     tree, status = tick(source)
     from btc.status import SUCCESS

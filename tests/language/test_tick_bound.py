@@ -109,7 +109,7 @@ def test_btc_compile_refuses_naming_the_root_tree():
         btc.compile(sharing(30, "sequence(", 2), [vocabulary], filename="seq.bt")
     error = caught.value
     assert (error.filename, error.line, error.column) == ("seq.bt", 2, 1)
-    assert "tree 't0' may visit 2.1e9 nodes in one tick (at most 100,000" in error.message
+    assert "tree 't0' may visit 2.1e9 nodes in one tick (at most 50,000" in error.message
 
 
 def test_a_count_past_two_to_the_62_is_reported_as_more_than_that(capsys, tmp_path):
@@ -155,12 +155,12 @@ def test_a_tick_of_exactly_the_limit_is_accepted_and_one_more_node_is_refused():
     helper = "tree helper: sequence(" + ", ".join(["right"] * 99) + ")\n"  # 100 nodes
 
     def root(extra: int) -> str:
-        kids = ", ".join(["helper"] * 999 + ["right"] * extra)
+        kids = ", ".join(["helper"] * 499 + ["right"] * extra)
         return f"import platformer\ntree main: sequence({kids})\n" + helper
 
-    assert tick_limit(1_199) == TICK_VISITS == 100_000
-    assert visits(root(99)) == 1 + 999 * 100 + 99 == TICK_VISITS
-    with pytest.raises(btc.BTCheckError, match="may visit 100,001 nodes in one tick"):
+    assert tick_limit(100 + 1 + 499 + 99) == TICK_VISITS == 50_000
+    assert visits(root(99)) == 1 + 499 * 100 + 99 == TICK_VISITS
+    with pytest.raises(btc.BTCheckError, match="may visit 50,001 nodes in one tick"):
         visits(root(100))
 
 
@@ -196,11 +196,11 @@ def test_sharing_under_the_limit_compiles_and_ticks_every_use():
             self.presses += 1
             return SUCCESS
 
-    source = sharing(15, "sequence(", 2)  # 2^15 uses of the leaf, 65,535 nodes
+    source = sharing(14, "sequence(", 2)  # 2^14 uses of the leaf, 32,767 nodes
     tree = btc.compile(source, [vocabulary])
-    assert tree.program.tick_visits == 2**16 - 1 <= TICK_VISITS
+    assert tree.program.tick_visits == 2**15 - 1 <= TICK_VISITS
     ctx = Ctx()
-    assert tree.tick(ctx) is SUCCESS and ctx.presses == 2**15
+    assert tree.tick(ctx) is SUCCESS and ctx.presses == 2**14
 
 
 # -- the bound holds on real ticks ---------------------------------------------------------------
