@@ -550,19 +550,19 @@ class _Checker(Scope):
                     nodes, stateful = nodes + n, stateful + s
                     instance += sub_instance if s else 1
                     deepest = max(deepest, d + sub_depth)  # entering a tree is a level
-                    ticked = min(ticked + times * visits[node.name], TICK_SATURATION)
+                    ticked += times * visits[node.name]  # each below 2^62: capped below
                     continue
                 nodes += 1
                 instance += 1
                 deepest = max(deepest, d)
-                ticked = min(ticked + times, TICK_SATURATION)
+                ticked += times
                 if _stateful_node(node, self.entries):
                     stateful += 1
                 if isinstance(node, ast.Decorator) and node.name in TWICE_A_TICK:
                     times = min(2 * times, TICK_SATURATION)
                 todo.extend((c, d + 1, times) for c in node.children)
             measured[name] = (nodes, stateful, deepest, instance)
-            visits[name] = ticked
+            visits[name] = min(ticked, TICK_SATURATION)
             if not stateful or name == root.name:
                 compiled += instance
         nodes, stateful, deepest, _ = measured[root.name]
