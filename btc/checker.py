@@ -58,7 +58,7 @@ class Program:
     #: expanded, and the nodes one instance of it compiles to (trees without state once).
     sizes: dict[str, tuple[int, int, int, int]] = field(default_factory=dict)
     #: The most nodes one tick of the root can visit (every child ticked, references expanded,
-    #: ``repeat*``/``retry*`` children twice; saturates at ``TICK_SATURATION``), at most
+    #: ``repeat*``/``retry*`` children once more; saturates at ``TICK_SATURATION``), at most
     #: :func:`tick_limit` of the source (docs/semantics.md, "The cost of a tick").
     tick_visits: int = 0
 
@@ -540,27 +540,30 @@ class _Checker(Scope):
             nodes = stateful = instance = 0
             deepest = 0
             ticked = 0
-            # (node, depth, how often one tick of the tree may tick it)
-            todo = [(body, 1, 1)]
+            # (node, depth, the repeat*/retry* above it in this body: each may tick it again
+            # from the start after it completed, visiting each of its nodes at most once more)
+            todo = [(body, 1, 0)]
             while todo:
-                node, d, times = todo.pop()
+                node, d, again = todo.pop()
                 source += 1
                 if isinstance(node, ast.Leaf) and node.name in measured:
                     n, s, sub_depth, sub_instance = measured[node.name]
                     nodes, stateful = nodes + n, stateful + s
                     instance += sub_instance if s else 1
                     deepest = max(deepest, d + sub_depth)  # entering a tree is a level
-                    ticked += times * visits[node.name]  # each below 2^62: capped below
+                    if again:  # n >= 1 expanded nodes, at most visits[...] (big: capped)
+                        ticked += again * min(n, TICK_SATURATION)
+                    ticked += visits[node.name]
                     continue
                 nodes += 1
                 instance += 1
                 deepest = max(deepest, d)
-                ticked += times
+                ticked += 1 + again
                 if _stateful_node(node, self.entries):
                     stateful += 1
-                if isinstance(node, ast.Decorator) and node.name in TWICE_A_TICK:
-                    times = min(2 * times, TICK_SATURATION)
-                todo.extend((c, d + 1, times) for c in node.children)
+                if isinstance(node, ast.Decorator) and node.name in TICK_AGAIN:
+                    again += 1
+                todo.extend((c, d + 1, again) for c in node.children)
             measured[name] = (nodes, stateful, deepest, instance)
             visits[name] = min(ticked, TICK_SATURATION)
             if not stateful or name == root.name:
@@ -632,8 +635,10 @@ TICK_VISITS = 50_000
 #: Counts of visits stop growing here (exact below; no big integers for 2^1000 visits).
 TICK_SATURATION = 1 << 62
 #: Decorators that may tick their child twice in one tick (a child that completes after being
-#: RUNNING is ticked again: BehaviorTree.CPP's Repeat and RetryUntilSuccessful).
-TWICE_A_TICK = frozenset({"repeat*", "retry*"})
+#: RUNNING is ticked again: BehaviorTree.CPP's Repeat and RetryUntilSuccessful).  The second
+#: tick starts from a completed child, under which nothing is RUNNING (docs/semantics.md, "Who
+#: halts whom"), so no repeat* under it ticks twice: it visits each node at most once.
+TICK_AGAIN = frozenset({"repeat*", "retry*"})
 
 
 def tick_limit(source_nodes: int) -> int:

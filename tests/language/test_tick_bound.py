@@ -139,9 +139,20 @@ def test_repeat_and_retry_count_their_child_once():
     assert visits("import platformer\ntree main: repeat(5) retry(7) right\n") == 3
 
 
-def test_repeat_star_and_retry_star_count_their_child_twice():
-    # a child that completes after RUNNING is ticked again in the same tick
-    assert visits("import platformer\ntree main: repeat*(5) retry*(-1) right\n") == 1 + 2 * 3
+def test_repeat_star_and_retry_star_count_their_child_once_more():
+    # a child that completes after RUNNING is ticked again in the same tick, from the start
+    assert visits("import platformer\ntree main: repeat*(5) right\n") == 1 + 2 * 1
+
+
+def test_a_second_tick_from_the_start_visits_each_node_once():
+    # nothing under a completed child is RUNNING, so the retry* under the repeat* does not tick
+    # its child twice on the repeat*'s second tick: 1 + (2 + 3), not 1 + 2 * (1 + 2)
+    assert visits("import platformer\ntree main: repeat*(5) retry*(-1) right\n") == 6
+
+
+def test_nested_repeat_stars_count_quadratically_not_exponentially():
+    source = "import platformer\ntree main: " + "repeat*(2) " * 300 + "right\n"
+    assert visits(source) == sum(1 + i for i in range(301)) == 45_451
 
 
 def test_a_vocabulary_decorator_counts_its_child_once():
