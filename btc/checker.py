@@ -627,9 +627,10 @@ EXPANDED_STATEFUL = 1_024
 #: relative to the source size with a floor, as the expansion limits: a file whose every tree
 #: is used once ticks at most its own nodes, and sharing may multiply that by TICK_FACTOR.  The
 #: floor keeps one tick of any accepted 1 KB file well under a second in every way a tree
-#: ticks: about 60 ns a node visited in the generated code, 3 us traced (--trace) or on the
-#: evaluator of trees over DEEP_TICK levels deep, whose first tick costs twice the others
-#: (bench/hostile.py, the "under limit" rows: 0.15 s a traced tick, 0.35 s the first).
+#: ticks: about 60 ns a node visited in the generated code, 3 us on the interpreter (which
+#: ``btc run --trace`` ticks on) and the evaluator of trees over DEEP_TICK levels deep, whose
+#: first tick costs twice the others (bench/hostile.py, the "under limit" rows: 0.15 s an
+#: interpreted tick, 0.35 s the first).
 TICK_FACTOR = 16
 TICK_VISITS = 50_000
 #: Counts of visits stop growing here (exact below; no big integers for 2^1000 visits).
