@@ -6,11 +6,13 @@ calls these; docs/learning.md is the user documentation.
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import json
 import os
 import shlex
-from dataclasses import asdict
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -35,7 +37,13 @@ __all__ = [
     "parse_seeds",
     "expand_levels",
     "SETTING_KEYS",
-    "check_types",
+    "spec_path",
+    "file_places",
+    "checkpoint_settings",
+    "Resumed",
+    "resumed_settings",
+    "MISSING",
+    "locked",
     "settings_of",
     "reproducing_command",
     "Progress",
@@ -151,6 +159,10 @@ def expand_levels(specs: list[str], seeds: str | None = None, *, key: str = "LEV
 
 # -- settings <-> checkpoint ------------------------------------------------------------------
 
+#: The learner's settings from the command line that a checkpoint keeps under ``options``
+#: (with ``budget``, ``validate``, ``validate_args``, ``level_args`` and ``demo``): everything
+#: that determines the result.  The options of the invocation (``-o``, ``--workers``,
+#: ``--cluster``, ``--log``, ``--checkpoint``, ``--no-timing``, ``-q``) are given anew.
 SETTING_KEYS = (
     "method",
     "seed",
@@ -168,25 +180,149 @@ SETTING_KEYS = (
 )
 
 
-def check_types(saved: dict[str, Any], fresh: dict[str, Any], filename: str) -> None:
-    """Each setting of a checkpoint has the type the command line would give it (a damaged or
-    edited checkpoint is a CheckpointError naming the key, not a crash later in the run)."""
-    for key, value in saved.items():
-        expected = fresh.get(key)
-        if expected is None:
-            ok = value is None or isinstance(value, int | float | str)
-        elif isinstance(expected, bool):
-            ok = isinstance(value, bool)
-        elif isinstance(expected, int):
-            ok = isinstance(value, int) and not isinstance(value, bool)
-        elif isinstance(expected, float):
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
-        else:
-            ok = isinstance(value, type(expected))
-        if not ok:
+def spec_path(spec: str) -> tuple[str, str]:
+    """``"gen.yaml@7"`` -> ``("gen.yaml", "@7")``; a plain path -> ``(path, "")`` (the
+    platformer's ``split_seed`` rule)."""
+    path, at, tail = spec.rpartition("@")
+    if at and path and tail.lstrip("-").isdigit():
+        return path, at + tail
+    return spec, ""
+
+
+def file_places(specs: list[str]) -> dict[str, str]:
+    """Each file ``specs`` name (levels as ``path`` or ``path@seed``, demos) -> its absolute
+    path: what a checkpoint stores so that a run resumes from any folder."""
+    return {spec_path(s)[0]: os.path.abspath(spec_path(s)[0]) for s in specs}
+
+
+def checkpoint_settings(
+    *,
+    levels: list[str],
+    options: dict[str, Any],
+    files: dict[str, str],
+    path: str,
+    finished: bool,
+) -> dict[str, Any]:
+    """A checkpoint's ``settings``: the levels and options as the first run was given them,
+    ``files``, where each file they name is (absolute), ``checkpoint``, where the checkpoint
+    was written (a file not found where ``files`` says is looked for at the same place
+    relative to the checkpoint: a folder moved or copied with its checkpoint), and whether the
+    run had finished."""
+    return {
+        "levels": list(levels),
+        "options": options,
+        "files": dict(files),
+        "checkpoint": os.path.abspath(path),
+        "finished": finished,
+    }
+
+
+@dataclass
+class Resumed:
+    """What a checkpoint's settings give back: the levels and validation levels as the first
+    run named them (the header shows them), its options (each checked as its flag is), where
+    each file named is found now, and whether the run had finished."""
+
+    levels: list[str]
+    validation: list[str]
+    options: dict[str, Any]
+    files: dict[str, str]
+    finished: bool
+
+
+def resumed_settings(
+    saved: dict[str, Any],
+    filename: str,
+    check: Callable[[str, Any], Any],
+) -> Resumed:
+    """The settings of the run a checkpoint saved, every one checked: ``check(key, value)`` is
+    the command line's own check of the flag of ``key`` (it returns the value, or raises a
+    CheckpointError); a key the checkpoint does not have takes the flag's default (the
+    checkpoints of older versions)."""
+
+    def damaged(message: str, key: str | None = None) -> checkpoint.CheckpointError:
+        return checkpoint.CheckpointError(
+            f"damaged checkpoint: {message}", filename=filename, key=key
+        )
+
+    given = saved.get("options")
+    levels = saved.get("levels")
+    if not isinstance(given, dict) or not isinstance(levels, list):
+        raise damaged("no settings")
+    options = {key: check(key, given[key] if key in given else MISSING) for key in SETTING_KEYS}
+    budget = given.get("budget")
+    if budget is not None:
+        if not _strings(budget):
+            raise damaged("setting 'budget' must be a list of --budget values", "budget")
+        try:
+            parse_budget(budget)
+        except LearnError as e:
+            raise damaged(f"setting 'budget': {e.message}", "budget") from None
+    options["budget"] = budget
+    if not _strings(levels) or not levels:
+        raise damaged("setting 'levels' must be a list of level paths", "levels")
+    for key, default in (
+        ("validate", []),
+        ("validate_args", given.get("validate", [])),
+        ("level_args", levels),
+        ("demo", []),
+    ):
+        value = given.get(key, default)
+        if not _strings(value):
+            raise damaged(f"setting {key!r} must be a list of strings", key)
+        options[key] = list(value)
+    finished = saved.get("finished", False)
+    if not isinstance(finished, bool):
+        raise damaged("'finished' must be true or false", "finished")
+    files = _located(saved, [*levels, *options["validate"], *options["demo"]], filename)
+    return Resumed(list(levels), list(options["validate"]), options, files, finished)
+
+
+#: ``check``'s value for a setting a checkpoint does not have.
+MISSING: Any = type("Missing", (), {"__repr__": lambda self: "MISSING"})()
+
+
+def _strings(value: Any) -> bool:
+    return isinstance(value, list) and all(isinstance(v, str) for v in value)
+
+
+def _located(saved: dict[str, Any], specs: list[str], filename: str) -> dict[str, str]:
+    """Where each file of ``specs`` is now: at the absolute path the checkpoint stores for it
+    (``files``), else at the same place relative to the checkpoint as when it was written
+    (``checkpoint``); a checkpoint without ``files`` names them relative to this folder."""
+    files = saved.get("files", {})
+    written_at = saved.get("checkpoint")
+    if not isinstance(files, dict) or not all(
+        isinstance(k, str) and isinstance(v, str) for k, v in files.items()
+    ):
+        raise checkpoint.CheckpointError(
+            "damaged checkpoint: 'files' must map paths to paths", filename=filename, key="files"
+        )
+    if written_at is not None and not isinstance(written_at, str):
+        raise checkpoint.CheckpointError(
+            "damaged checkpoint: 'checkpoint' must be a path", filename=filename, key="checkpoint"
+        )
+    here = os.path.dirname(os.path.abspath(filename))
+    out: dict[str, str] = {}
+    for spec in specs:
+        path = spec_path(spec)[0]
+        if path in out:
+            continue
+        first = files.get(path, path)
+        tried = [first]
+        if written_at is not None:
+            moved = os.path.relpath(os.path.abspath(first), os.path.dirname(written_at))
+            tried.append(os.path.normpath(os.path.join(here, moved)))
+        found = next((p for p in tried if os.path.exists(p)), None)
+        if found is None:
+            places = " nor at ".join(repr(p) for p in dict.fromkeys(tried))
+            beside = " (where it was beside the checkpoint)" if len(set(tried)) > 1 else ""
             raise checkpoint.CheckpointError(
-                f"damaged checkpoint: setting {key!r} has the wrong type", filename=filename
+                f"cannot find the run's file {path!r}: not at {places}{beside}",
+                filename=filename,
             )
+        out[path] = found
+    return out
 
 
 def settings_of(options: dict[str, Any]) -> Settings:
@@ -196,8 +332,6 @@ def settings_of(options: dict[str, Any]) -> Settings:
     slot_changes = dict(changes)
     full_changes = dict(changes)
     if options["population"] is not None:
-        if options["population"] < 2:
-            raise LearnError("--population must be at least 2", key="--population")
         slot_changes["population"] = full_changes["population"] = options["population"]
     if options["generations"] is not None:
         slot_changes["generations"] = full_changes["generations"] = options["generations"]
@@ -208,9 +342,9 @@ def settings_of(options: dict[str, Any]) -> Settings:
         seed=options["seed"],
         tau=options["tau"],
         max_rules=options["max_rules"],
-        min_gain=options.get("min_gain", 0.002),
-        curriculum=options.get("curriculum", 0),
-        guard=options.get("guard", False),
+        min_gain=options["min_gain"],
+        curriculum=options["curriculum"],
+        guard=options["guard"],
         antibloat=not options["no_antibloat"],
         slot_gp=slot,
         full_gp=full,
@@ -248,6 +382,71 @@ def reproducing_command(options: dict[str, Any], levels: list[str], output: str)
     if options.get("demo"):
         words += ["--demo", *options["demo"]]
     return shlex.join(words)
+
+
+# -- locks ------------------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def locked(paths: list[str]) -> Iterator[None]:
+    """Hold an advisory lock on each of ``paths`` (the files a run writes) for the ``with``
+    block: ``fcntl.flock`` on ``PATH.lock`` beside the file (the file itself is replaced by
+    each atomic write, so it cannot carry the lock).  A path another run holds is a LearnError
+    naming it.  The kernel drops the lock when its process dies (kill -9 included), so a
+    killed run never blocks the next one; the lock file is removed when the block ends (one
+    a killed run leaves is reused).  Where ``fcntl`` does not exist, nothing is locked."""
+    with contextlib.ExitStack() as stack:
+        for path in paths:
+            stack.enter_context(_locked(path))
+        yield
+
+
+@contextlib.contextmanager
+def _locked(path: str) -> Iterator[None]:
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no advisory locks
+        yield
+        return
+    lock = os.path.realpath(path) + ".lock"
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as e:
+            raise LearnError(
+                f"cannot create the lock file {lock!r}: {e.strerror or e}", filename=path
+            ) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise LearnError(
+                f"another btc learn run is writing this file (it holds {lock!r}); wait for it "
+                "to end or give another path",
+                filename=path,
+            ) from None
+        except OSError as e:
+            os.close(fd)
+            raise LearnError(f"cannot lock {lock!r}: {e.strerror or e}", filename=path) from None
+        # The run that held the lock may have removed the file between our open and flock:
+        # then this lock is on a file no one else will open, and we start again.
+        if _same_file(fd, lock):
+            break
+        os.close(fd)
+    try:
+        yield
+    finally:
+        if _same_file(fd, lock):
+            with contextlib.suppress(OSError):
+                os.unlink(lock)  # removed while still held: a waiting open starts again
+        os.close(fd)
+
+
+def _same_file(fd: int, path: str) -> bool:
+    try:
+        return os.path.samestat(os.fstat(fd), os.stat(path))
+    except OSError:
+        return False
 
 
 # -- progress and log -------------------------------------------------------------------------

@@ -51,12 +51,21 @@ class PlatformerTask:
 
     Levels are loaded lazily in each process from their paths (a worker receives the paths, not
     the parsed levels).  ``stall_ticks`` is passed to ``run_episode`` (early termination).
+    ``names`` are the levels as the user named them, when the paths are not (a resumed run
+    finds its levels where they are now, and reports them as they were given).
     """
 
     def __init__(
-        self, paths: Sequence[str], *, stall_ticks: int | None = DEFAULT_STALL_TICKS
+        self,
+        paths: Sequence[str],
+        *,
+        stall_ticks: int | None = DEFAULT_STALL_TICKS,
+        names: Sequence[str] | None = None,
     ) -> None:
         self.paths = [os.fspath(p) for p in paths]
+        self.names = list(names) if names is not None else self.paths
+        if len(self.names) != len(self.paths):
+            raise ValueError("one name per level path")
         self.stall_ticks = stall_ticks
         self.resumable = True
         self._levels: list[Any] | None = None
@@ -65,10 +74,10 @@ class PlatformerTask:
         self._bases: dict[tuple[Node, int], tuple[Any, list[Any]]] = {}
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"paths": self.paths, "stall_ticks": self.stall_ticks}
+        return {"paths": self.paths, "stall_ticks": self.stall_ticks, "names": self.names}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(state["paths"], stall_ticks=state["stall_ticks"])
+        self.__init__(state["paths"], stall_ticks=state["stall_ticks"], names=state.get("names"))
 
     @property
     def levels(self) -> list[Any]:
@@ -227,7 +236,7 @@ class PlatformerTask:
 
     def level_name(self, level: int) -> str:
         """How the user named the level (its path, or path@seed)."""
-        return self.paths[level]
+        return self.names[level]
 
     def canonical(self, node: Node) -> Node:
         """``node`` with its action trees written as the keys they press (:func:`canonical`):

@@ -32,21 +32,26 @@ from ..imitation import imitate
 from ..learner import Learner, Result, Settings
 from ..session import (
     DEFAULT_BUDGET_EPISODES,
+    MISSING,
     SETTING_KEYS,
     LearnError,
     Progress,
-    check_types,
+    checkpoint_settings,
     default_level,
     demo_header,
     demo_level,
     examples_of,
     expand_levels,
+    file_places,
     learner_event,
     load_demos,
+    locked,
     parse_budget,
     render_output,
     reproducing_command,
+    resumed_settings,
     settings_of,
+    spec_path,
     written_imitation,
 )
 
@@ -158,7 +163,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--tau", type=_positive_int, default=10, help="the τ window in ticks (default 10)"
     )
-    parser.add_argument("--population", type=_positive_int, default=None, help="GP population size")
+    parser.add_argument("--population", type=_whole(2), default=None, help="GP population size")
     parser.add_argument(
         "--generations", type=_positive_int, default=None, help="GP generations per search"
     )
@@ -235,19 +240,44 @@ def execute(args: argparse.Namespace) -> int:
     and check every level and output before any work (a bad path costs no run), build the
     session, learn (checkpoints on the way, Ctrl-C writing the best tree so far), write the
     tree atomically, report."""
-    plan = _plan(args)
-    task, held_out = _tasks(plan)
-    command = _check_outputs(args, plan)
-    session = _Session(args, plan, task, held_out, command)
-    try:
-        with session.resources, session.evaluator, session.validator or contextlib.nullcontext():
-            result = _learn(session)
-            if result is None:
-                return ExitCode.INTERRUPTED
-            written = _write_output(session, result)
-    finally:
-        session.close()
-    return _report(args, session, written)
+    with _locked_outputs(args):
+        plan = _plan(args)
+        task, held_out = _tasks(plan)
+        command = _check_outputs(args, plan)
+        if plan.finished and not args.quiet:
+            note(f"{args.resume}: the run had finished; its tree is written again")
+        session = _Session(args, plan, task, held_out, command)
+        try:
+            with (
+                session.resources,
+                session.evaluator,
+                session.validator or contextlib.nullcontext(),
+            ):
+                result = _learn(session)
+                if result is None:
+                    return ExitCode.INTERRUPTED
+                written = _write_output(session, result)
+        finally:
+            session.close()
+        return _report(args, session, written)
+
+
+def _locked_outputs(args: argparse.Namespace) -> contextlib.AbstractContextManager[None]:
+    """Check that the files the run writes (``-o``, ``--checkpoint``, ``--log``) can be
+    written and are three files, then hold their locks (session.locked): a second run writing
+    one of them is refused now, not the last writer winning."""
+    paths = [path for path in (args.output, args.checkpoint, args.log) if path]
+    for path in paths:
+        check_writable(path)
+    seen: dict[str, str] = {}
+    for flag, path in (("-o", args.output), ("--checkpoint", args.checkpoint), ("--log", args.log)):
+        if not path:
+            continue
+        real = os.path.realpath(path)
+        if real in seen:
+            raise LearnError(f"{seen[real]} and {flag} name the same file", filename=path)
+        seen[real] = flag
+    return locked(paths)
 
 
 @dataclass
@@ -256,18 +286,35 @@ class _Plan:
 
     #: the settings (SETTING_KEYS, budget, validation and demo files, the level words given)
     options: dict[str, Any]
+    #: the levels as the first run named them (the header's), and as they are loaded now
     levels: list[str]
     validation: list[str]
     demos: list[Any]
     budget: Budget
     settings: Settings
-    #: what a resumed run had already played, and for how long
+    #: each file the levels and demos name -> its absolute path (kept in a checkpoint)
+    files: dict[str, str] = field(default_factory=dict)
+    #: what a resumed run had already played, and for how long, and whether it had finished
     entries: list = field(default_factory=list)
     elapsed_offset: float = 0.0
+    finished: bool = False
+
+    def located(self, specs: list[str]) -> list[str]:
+        """``specs`` (levels or demos as named) where they are found now."""
+        return self.located_in(self.files, specs)
+
+    @staticmethod
+    def located_in(files: dict[str, str], specs: list[str]) -> list[str]:
+        out = []
+        for spec in specs:
+            path, seed = spec_path(spec)
+            out.append(files.get(path, path) + seed)
+        return out
 
 
 def _plan(args: argparse.Namespace) -> _Plan:
-    """The settings and levels of the run, the demonstrations read, the budget parsed."""
+    """The settings and levels of the run, the demonstrations read (each checked against the
+    map it was recorded on when that map is learned on), the budget parsed."""
     options = {key: getattr(args, key) for key in SETTING_KEYS}
     options["budget"] = args.budget
     levels = expand_levels(list(args.levels), args.seeds)
@@ -278,10 +325,14 @@ def _plan(args: argparse.Namespace) -> _Plan:
     options["demo"] = list(args.demo or [])
     entries: list = []
     elapsed_offset = 0.0
+    finished = False
+    files: dict[str, str] = {}
     if args.resume:
         saved, entries, elapsed_offset = checkpoint.load(args.resume)
-        levels, validation, options = _resumed(saved, options, args.resume)
-    demos = load_demos(options["demo"])
+        resumed = resumed_settings(saved, args.resume, _setting_check(args.resume))
+        levels, validation, options = resumed.levels, resumed.validation, resumed.options
+        files, finished = resumed.files, resumed.finished
+    demos = load_demos(_Plan.located_in(files, options["demo"]))
     if demos and options["method"] == "gp":
         raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
                          "go with --method gp", key="--demo")  # fmt: skip
@@ -290,50 +341,100 @@ def _plan(args: argparse.Namespace) -> _Plan:
         options["level_args"] = []
     if not levels:
         levels = [default_level()]
+    if not args.resume:
+        files = file_places([*levels, *validation, *options["demo"]])
     budget = parse_budget(options["budget"])
     try:
         settings = settings_of(options)
     except ValueError as e:
         raise LearnError(str(e)) from None
-    return _Plan(options, levels, validation, demos, budget, settings, entries, elapsed_offset)
+    plan = _Plan(options, levels, validation, demos, budget, settings, files)
+    plan.entries, plan.elapsed_offset, plan.finished = entries, elapsed_offset, finished
+    if args.resume:
+        _check_demo_maps(demos, plan.located(levels))
+    else:
+        _check_demo_maps(demos, levels)
+    return plan
 
 
-def _resumed(
-    saved: dict[str, Any], from_command_line: dict[str, Any], filename: str
-) -> tuple[list[str], list[str], dict[str, Any]]:
-    """(levels, validation levels, options) of the run a checkpoint saved; its settings must
-    have the types the command line would give them."""
-    try:
-        levels = list(saved["levels"])
-        given = saved["options"]
-        options = {key: given[key] for key in (*SETTING_KEYS, "budget") if key in given}
-        check_types(options, from_command_line, filename)
-        if not all(isinstance(level, str) for level in levels):
-            raise TypeError("levels")
-        options.setdefault("min_gain", 0.002)
-        options.setdefault("curriculum", 0)
-        options.setdefault("guard", False)
-        validation = list(given.get("validate", []))
-        options["validate"] = validation
-        options["validate_args"] = list(given.get("validate_args", validation))
-        options["level_args"] = list(given.get("level_args", levels))
-        options["demo"] = list(given.get("demo", []))
-    except (KeyError, TypeError):
-        raise checkpoint.CheckpointError(
-            "damaged checkpoint: no settings", filename=filename
-        ) from None
-    return levels, validation, options
+def _check_demo_maps(demos: list[Any], levels: list[str]) -> None:
+    """A demo whose level (file and seed) is one of the training levels must have been
+    recorded on that map as it is now (its ``level.digest``, docs/demos.md): a DemoError
+    naming the demo file and line 1 otherwise."""
+    from btc.stdlib.platformer.levels import split_seed
+
+    learned = set()
+    for spec in levels:
+        path, seed = split_seed(spec)
+        learned.add((os.path.realpath(path), seed))
+    for demo in demos:
+        if (os.path.realpath(demo.resolved_level_path()), demo.seed) in learned:
+            demo.level()  # loads the map and compares its digest
+
+
+def _setting_check(filename: str) -> Callable[[str, Any], Any]:
+    """``check(key, value)`` for session.resumed_settings: a setting read from a checkpoint
+    passes through its flag's own check (the argparse type and choices configure() gives the
+    flag), so a checkpoint can hold nothing the command line would refuse; a missing setting
+    takes the flag's default."""
+    parser = argparse.ArgumentParser(add_help=False)
+    configure(parser)
+    actions = {action.dest: action for action in parser._actions}
+
+    def check(key: str, value: Any) -> Any:
+        action = actions[key]
+        if value is MISSING:
+            return action.default
+        flag = action.option_strings[-1]
+
+        def refuse(why: str) -> checkpoint.CheckpointError:
+            return checkpoint.CheckpointError(
+                f"damaged checkpoint: setting {key!r} ({flag}) {why}", filename=filename, key=key
+            )
+
+        if action.nargs == 0:  # a store_true flag
+            if not isinstance(value, bool):
+                raise refuse(f"must be true or false, got {_shown(value)}")
+            return value
+        if value is None and action.default is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int | float | str):
+            raise refuse(f"has the wrong type: {_shown(value)}")
+        text = repr(value) if isinstance(value, float) else str(value)
+        try:
+            parsed = action.type(text) if action.type is not None else text
+        except (argparse.ArgumentTypeError, ValueError) as e:
+            raise refuse(f"is refused: {e}") from None
+        if action.choices is not None and parsed not in action.choices:
+            raise refuse(f"must be one of {', '.join(map(str, action.choices))}, got {text!r}")
+        if isinstance(parsed, str) != isinstance(value, str) or parsed != value:
+            raise refuse(f"has the wrong type: {_shown(value)}")
+        return parsed
+
+    return check
+
+
+def _shown(value: Any) -> str:
+    import json
+
+    text = json.dumps(value)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _tasks(plan: _Plan) -> tuple[PlatformerTask, PlatformerTask | None]:
-    """The training task and the held-out one, every level loaded (and so validated) now."""
+    """The training task and the held-out one, every level loaded (and so validated) now: from
+    where its files are now, named as the run was given them."""
     # The game's task, imported here: the learner's modules do not import the platformer
     from btc.stdlib.platformer.task import PlatformerTask
 
     stall = plan.options["stall_ticks"]
-    task = PlatformerTask(plan.levels, stall_ticks=stall)
+    task = PlatformerTask(plan.located(plan.levels), stall_ticks=stall, names=plan.levels)
     _ = task.levels
-    held_out = PlatformerTask(plan.validation, stall_ticks=stall) if plan.validation else None
+    held_out = (
+        PlatformerTask(plan.located(plan.validation), stall_ticks=stall, names=plan.validation)
+        if plan.validation
+        else None
+    )
     if held_out is not None:
         _ = held_out.levels
     return task, held_out
@@ -348,11 +449,7 @@ def _check_outputs(args: argparse.Namespace, plan: _Plan) -> str:
         raise LearnError("--cluster-timeout must be a positive number of seconds")
     options = plan.options
     level_words = options["level_args"] if plan.demos else options["level_args"] or plan.levels
-    command = reproducing_command(options, level_words, args.output)
-    for path in (args.output, args.checkpoint, args.log):
-        if path:
-            check_writable(path)
-    return command
+    return reproducing_command(options, level_words, args.output)
 
 
 class _Session:
@@ -421,11 +518,18 @@ class _Session:
         if self.args.checkpoint and event["elapsed"] - self.last_checkpoint >= every:
             self.save_checkpoint()
 
-    def save_checkpoint(self) -> None:
+    def save_checkpoint(self, *, finished: bool = False) -> None:
         if self.args.checkpoint:
+            plan = self.plan
             checkpoint.save(
                 self.args.checkpoint,
-                settings={"levels": self.plan.levels, "options": self.plan.options},
+                settings=checkpoint_settings(
+                    levels=plan.levels,
+                    options=plan.options,
+                    files=plan.files,
+                    path=self.args.checkpoint,
+                    finished=finished,
+                ),
                 entries=self.evaluator.entries(),
                 elapsed=self.evaluator.elapsed,
             )
@@ -488,7 +592,7 @@ def _learn(session: _Session) -> Result | None:
         session.save_checkpoint()
         note(f"interrupted; best tree so far written to {session.args.output}")
         return None
-    session.save_checkpoint()
+    session.save_checkpoint(finished=True)
     return result
 
 
