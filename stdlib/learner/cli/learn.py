@@ -421,6 +421,14 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
+def _saved_settings(plan: _Plan, path: str, *, finished: bool) -> dict[str, Any]:
+    """The settings a checkpoint at ``path`` keeps of the run ``plan`` (what ``--resume`` gives
+    back to :func:`_plan`)."""
+    return checkpoint_settings(
+        levels=plan.levels, options=plan.options, files=plan.files, path=path, finished=finished
+    )
+
+
 def _tasks(plan: _Plan) -> tuple[PlatformerTask, PlatformerTask | None]:
     """The training task and the held-out one, every level loaded (and so validated) now: from
     where its files are now, named as the run was given them."""
@@ -519,17 +527,11 @@ class _Session:
             self.save_checkpoint()
 
     def save_checkpoint(self, *, finished: bool = False) -> None:
-        if self.args.checkpoint:
-            plan = self.plan
+        path = self.args.checkpoint
+        if path:
             checkpoint.save(
-                self.args.checkpoint,
-                settings=checkpoint_settings(
-                    levels=plan.levels,
-                    options=plan.options,
-                    files=plan.files,
-                    path=self.args.checkpoint,
-                    finished=finished,
-                ),
+                path,
+                settings=_saved_settings(self.plan, path, finished=finished),
                 entries=self.evaluator.entries(),
                 elapsed=self.evaluator.elapsed,
             )
