@@ -166,3 +166,26 @@ def test_learn_demo_errors(demos, tmp_path, capsys):
     assert main(["learn", "-o", out, "--demo", str(bad)]) == 2
     assert "bad.jsonl:1" in capsys.readouterr().err
     assert not (tmp_path / "x.bt").exists()
+
+
+def test_learn_refuses_a_demo_whose_map_was_edited_since_it_was_recorded(demos, tmp_path, capsys):
+    # issue 21: the learn path checks level.digest as demo.level() does (docs/demos.md)
+    level = tmp_path / "small.yaml"
+    level.write_text(SMALL.replace("length: 60", "length: 61"))  # another map, the same path
+    out = tmp_path / "x.bt"
+    assert main(["learn", "-o", str(out), "--demo", *demos]) == 2  # the demos' levels
+    err = capsys.readouterr().err
+    assert err.startswith(f"{demos[0]}:1: error: the level ") and "digest differs" in err
+    assert main(["learn", f"{level}@2", "-o", str(out), "--demo", *demos]) == 2  # named as LEVEL
+    assert capsys.readouterr().err.startswith(f"{demos[1]}:1: error: the level ")  # seed 2's demo
+    assert not out.exists()
+
+
+def test_learn_takes_demos_recorded_on_other_levels_than_the_training_levels(demos, tmp_path):
+    other = tmp_path / "other.yaml"
+    other.write_text(SMALL.replace("length: 60", "length: 61"))
+    (tmp_path / "small.yaml").write_text(SMALL.replace("length: 60", "length: 62"))
+    out = tmp_path / "x.bt"
+    code = main(["learn", "-q", str(other), "-o", str(out), "--workers", "1", "--budget", "50",
+                 "--demo", *demos])  # fmt: skip
+    assert code in (0, 1) and "# demonstrations: 2 file(s)" in out.read_text()
