@@ -110,6 +110,29 @@ def test_resuming_a_finished_run_says_so_and_writes_its_tree_again(run_folder, c
     assert Path("l.bt").read_text() == before
 
 
+@pytest.mark.parametrize(
+    ("given", "says"),
+    [
+        (["--budget", "600"], "--budget 600 is not the checkpoint's 5"),
+        (["--seed", "4"], "--seed 4 is not the checkpoint's 2"),
+        (
+            ["levels/other.yaml"],
+            "LEVEL levels/other.yaml is not the checkpoint's levels/small.yaml",
+        ),
+        (["--no-antibloat"], "--no-antibloat true is not the checkpoint's false"),
+    ],
+)
+def test_a_setting_given_with_resume_that_is_not_the_checkpoints_is_refused(
+    run_folder, given, says, capsys
+):
+    flags = ["--seed", "2", "--budget", "5", "--workers", "1"]
+    assert learn("levels/small.yaml", *flags, "-o", "l.bt", "--checkpoint", "l.ckpt") == 1
+    assert learn("--resume", "l.ckpt", "-o", "l2.bt", *given) == 2
+    assert says in capsys.readouterr().err
+    assert not Path("l2.bt").exists()
+    assert learn("--resume", "l.ckpt", "-o", "l2.bt", *flags) == 1  # the same settings: taken
+
+
 # -- kill -9 -----------------------------------------------------------------------------------
 
 #: `btc learn` in a child process that kills itself (SIGKILL) at the n-th evaluation batch,

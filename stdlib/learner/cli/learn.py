@@ -330,6 +330,7 @@ def _plan(args: argparse.Namespace) -> _Plan:
     if args.resume:
         saved, entries, elapsed_offset = checkpoint.load(args.resume)
         resumed = resumed_settings(saved, args.resume, _setting_check(args.resume))
+        _refuse_other_settings(options, resumed.options)
         levels, validation, options = resumed.levels, resumed.validation, resumed.options
         files, finished = resumed.files, resumed.finished
     demos = load_demos(_Plan.located_in(files, options["demo"]))
@@ -372,14 +373,45 @@ def _check_demo_maps(demos: list[Any], levels: list[str]) -> None:
             demo.level()  # loads the map and compares its digest
 
 
+def _flag_actions() -> dict[str, argparse.Action]:
+    """configure()'s flags by their setting (``dest``)."""
+    parser = argparse.ArgumentParser(add_help=False)
+    configure(parser)
+    return {action.dest: action for action in parser._actions}
+
+
+def _refuse_other_settings(given: dict[str, Any], saved: dict[str, Any]) -> None:
+    """A setting given on the command line of ``--resume`` (other than its default) must be
+    the checkpoint's: the resumed run uses the checkpoint's, and a silently ignored ``--budget``
+    or level is a surprise.  A LearnError naming the flag otherwise."""
+    actions = _flag_actions()
+    for key in (*SETTING_KEYS, "budget", "level_args", "validate_args", "demo"):
+        value = given[key]
+        if key in actions and value == actions[key].default or value in (None, []):
+            continue
+        if value != saved[key]:
+            flag = actions[key].option_strings[-1] if key in actions else {
+                "level_args": "LEVEL", "validate_args": "--validate", "demo": "--demo"
+            }[key]  # fmt: skip
+            raise LearnError(
+                f"--resume continues the checkpointed run with its own settings; {flag} "
+                f"{_words(value)} is not the checkpoint's {_words(saved[key])} (leave it out)",
+                key=flag,
+            )
+
+
+def _words(value: Any) -> str:
+    if isinstance(value, list):
+        return " ".join(value) if value else "(none)"
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
 def _setting_check(filename: str) -> Callable[[str, Any], Any]:
     """``check(key, value)`` for session.resumed_settings: a setting read from a checkpoint
     passes through its flag's own check (the argparse type and choices configure() gives the
     flag), so a checkpoint can hold nothing the command line would refuse; a missing setting
     takes the flag's default."""
-    parser = argparse.ArgumentParser(add_help=False)
-    configure(parser)
-    actions = {action.dest: action for action in parser._actions}
+    actions = _flag_actions()
 
     def check(key: str, value: Any) -> Any:
         action = actions[key]
