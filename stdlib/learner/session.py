@@ -12,7 +12,7 @@ import json
 import os
 import shlex
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -21,7 +21,7 @@ from btc.ast import Node
 from btc.errors import BTError
 
 from . import checkpoint
-from .fitness import DEFAULT_STALL_TICKS, Budget, Evaluator
+from .fitness import DEFAULT_STALL_TICKS, Budget, BudgetSpent, Evaluator
 from .gp_search import GPSettings
 from .imitation import Example, Imitation, accuracy
 from .learner import Learner, Result, Settings
@@ -42,6 +42,7 @@ __all__ = [
     "checkpoint_settings",
     "Resumed",
     "resumed_settings",
+    "ReplayingEvaluator",
     "MISSING",
     "locked",
     "settings_of",
@@ -202,18 +203,23 @@ def checkpoint_settings(
     files: dict[str, str],
     path: str,
     finished: bool,
+    checks: int = 0,
+    stops: list[int] = (),
 ) -> dict[str, Any]:
     """A checkpoint's ``settings``: the levels and options as the first run was given them,
     ``files``, where each file they name is (absolute), ``checkpoint``, where the checkpoint
     was written (a file not found where ``files`` says is looked for at the same place
-    relative to the checkpoint: a folder moved or copied with its checkpoint), and whether the
-    run had finished."""
+    relative to the checkpoint: a folder moved or copied with its checkpoint), whether the
+    run had finished, and its budget checks so far and the ones that stopped it
+    (:class:`ReplayingEvaluator`)."""
     return {
         "levels": list(levels),
         "options": options,
         "files": dict(files),
         "checkpoint": os.path.abspath(path),
         "finished": finished,
+        "budget_checks": checks,
+        "budget_stops": list(stops),
     }
 
 
@@ -228,6 +234,9 @@ class Resumed:
     options: dict[str, Any]
     files: dict[str, str]
     finished: bool
+    #: the budget checks the run had made, and the ones that stopped it (ReplayingEvaluator)
+    checks: int = 0
+    stops: list[int] = field(default_factory=list)
 
 
 def resumed_settings(
@@ -274,12 +283,21 @@ def resumed_settings(
     finished = saved.get("finished", False)
     if not isinstance(finished, bool):
         raise damaged("'finished' must be true or false", "finished")
+    checks, stops = saved.get("budget_checks", 0), saved.get("budget_stops", [])
+    if not _whole(checks) or not isinstance(stops, list) or not all(map(_whole, stops)):
+        raise damaged("'budget_checks' must be a count and 'budget_stops' a list of counts")
     files = _located(saved, [*levels, *options["validate"], *options["demo"]], filename)
-    return Resumed(list(levels), list(options["validate"]), options, files, finished)
+    return Resumed(
+        list(levels), list(options["validate"]), options, files, finished, checks, list(stops)
+    )
 
 
 #: ``check``'s value for a setting a checkpoint does not have.
 MISSING: Any = type("Missing", (), {"__repr__": lambda self: "MISSING"})()
+
+
+def _whole(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
 
 
 def _strings(value: Any) -> bool:
@@ -382,6 +400,42 @@ def reproducing_command(options: dict[str, Any], levels: list[str], output: str)
     if options.get("demo"):
         words += ["--demo", *options["demo"]]
     return shlex.join(words)
+
+
+# -- a budget that replays ---------------------------------------------------------------------
+
+
+class ReplayingEvaluator(Evaluator):
+    """An :class:`Evaluator` whose budget checks a resumed run replays.
+
+    The learner checks the budget before its batches; a run learns the same way as long as
+    each check gives the same answer.  An episode budget does (the episodes are counted alike
+    on a resumed run), a time budget does not: a resumed run starts with the first run's time
+    already spent.  So this evaluator counts its checks (``checks``) and notes the ones that
+    stopped the run (``stops``); a checkpoint keeps both, and a resumed run given them
+    (:meth:`replay`) answers its first ``checks`` checks as the first run did, the time left
+    out, then checks the budget as usual (the time of both runs counted).  A finished run
+    resumed so writes the tree it wrote, whatever its ``--budget 60s`` was."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.checks = 0
+        self.stops: list[int] = []
+        self._replayed = 0
+        self._replayed_stops: frozenset[int] = frozenset()
+
+    def replay(self, checks: int, stops: list[int]) -> None:
+        self._replayed, self._replayed_stops = checks, frozenset(stops)
+
+    def check_budget(self) -> None:
+        self.checks += 1
+        if self.checks <= self._replayed:
+            stop = self.checks in self._replayed_stops
+        else:
+            stop = self.budget.spent(self.episodes, self.elapsed)
+        if stop:
+            self.stops.append(self.checks)
+            raise BudgetSpent()
 
 
 # -- locks ------------------------------------------------------------------------------------

@@ -133,6 +133,34 @@ def test_a_setting_given_with_resume_that_is_not_the_checkpoints_is_refused(
     assert learn("--resume", "l.ckpt", "-o", "l2.bt", *flags) == 1  # the same settings: taken
 
 
+def _ticking_clock():
+    """A clock one second later at every reading: a time budget that cuts at the same point
+    on any machine."""
+    readings = iter(range(10**9))
+    return lambda: float(next(readings))
+
+
+def test_a_run_cut_by_a_time_budget_resumes_to_the_tree_it_wrote():
+    from btc.stdlib.learner.fitness import Budget
+    from btc.stdlib.learner.learner import Learner, Settings
+    from toy import ToyTask
+
+    maps = ["...#.....E....#..E....#.", "..E...#...#..E...E..."]
+    budget = Budget(seconds=6)
+    first = session.ReplayingEvaluator(ToyTask(maps), budget=budget, clock=_ticking_clock())
+    result = Learner(first, Settings(tau=3)).run()
+    assert result.stopped_by == "budget" and result.fitness < 1
+    # resumed with the first run's time spent already, its outcomes and its budget checks
+    again = session.ReplayingEvaluator(
+        ToyTask(maps), budget=budget, clock=_ticking_clock(), elapsed_offset=first.elapsed
+    )
+    again.preload(first.entries())
+    again.replay(first.checks, first.stops)
+    resumed = Learner(again, Settings(tau=3)).run()
+    assert (resumed.tree, resumed.stopped_by) == (result.tree, result.stopped_by)
+    assert again.stops == first.stops
+
+
 # -- kill -9 -----------------------------------------------------------------------------------
 
 #: `btc learn` in a child process that kills itself (SIGKILL) at the n-th evaluation batch,

@@ -36,6 +36,7 @@ from ..session import (
     SETTING_KEYS,
     LearnError,
     Progress,
+    ReplayingEvaluator,
     checkpoint_settings,
     default_level,
     demo_header,
@@ -298,6 +299,8 @@ class _Plan:
     entries: list = field(default_factory=list)
     elapsed_offset: float = 0.0
     finished: bool = False
+    #: the budget checks of the run resumed, and the ones that stopped it
+    replay: tuple[int, list[int]] = (0, [])
 
     def located(self, specs: list[str]) -> list[str]:
         """``specs`` (levels or demos as named) where they are found now."""
@@ -326,6 +329,7 @@ def _plan(args: argparse.Namespace) -> _Plan:
     entries: list = []
     elapsed_offset = 0.0
     finished = False
+    replay: tuple[int, list[int]] = (0, [])
     files: dict[str, str] = {}
     if args.resume:
         saved, entries, elapsed_offset = checkpoint.load(args.resume)
@@ -333,6 +337,7 @@ def _plan(args: argparse.Namespace) -> _Plan:
         _refuse_other_settings(options, resumed.options)
         levels, validation, options = resumed.levels, resumed.validation, resumed.options
         files, finished = resumed.files, resumed.finished
+        replay = (resumed.checks, resumed.stops)
     demos = load_demos(_Plan.located_in(files, options["demo"]))
     if demos and options["method"] == "gp":
         raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
@@ -351,6 +356,7 @@ def _plan(args: argparse.Namespace) -> _Plan:
         raise LearnError(str(e)) from None
     plan = _Plan(options, levels, validation, demos, budget, settings, files)
     plan.entries, plan.elapsed_offset, plan.finished = entries, elapsed_offset, finished
+    plan.replay = replay
     if args.resume:
         _check_demo_maps(demos, plan.located(levels))
     else:
@@ -453,11 +459,19 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def _saved_settings(plan: _Plan, path: str, *, finished: bool) -> dict[str, Any]:
+def _saved_settings(
+    plan: _Plan, path: str, *, finished: bool, evaluator: ReplayingEvaluator | None = None
+) -> dict[str, Any]:
     """The settings a checkpoint at ``path`` keeps of the run ``plan`` (what ``--resume`` gives
-    back to :func:`_plan`)."""
+    back to :func:`_plan`), with ``evaluator``'s budget checks."""
     return checkpoint_settings(
-        levels=plan.levels, options=plan.options, files=plan.files, path=path, finished=finished
+        levels=plan.levels,
+        options=plan.options,
+        files=plan.files,
+        path=path,
+        finished=finished,
+        checks=evaluator.checks if evaluator is not None else 0,
+        stops=evaluator.stops if evaluator is not None else [],
     )
 
 
@@ -527,7 +541,7 @@ class _Session:
                 raise
             backends = [cluster.backend(task), cluster.backend(held_out) if held_out else None]
         workers = args.workers or os.cpu_count() or 1
-        self.evaluator = Evaluator(
+        self.evaluator = ReplayingEvaluator(
             task,
             workers=workers,
             budget=plan.budget,
@@ -535,6 +549,7 @@ class _Session:
             backend=backends[0],
         )
         self.evaluator.preload(plan.entries)
+        self.evaluator.replay(*plan.replay)
         self.validator = (
             Evaluator(held_out, workers=workers, backend=backends[1])
             if held_out is not None
@@ -563,7 +578,9 @@ class _Session:
         if path:
             checkpoint.save(
                 path,
-                settings=_saved_settings(self.plan, path, finished=finished),
+                settings=_saved_settings(
+                    self.plan, path, finished=finished, evaluator=self.evaluator
+                ),
                 entries=self.evaluator.entries(),
                 elapsed=self.evaluator.elapsed,
             )
