@@ -266,6 +266,15 @@ def test_the_output_and_the_checkpoint_must_be_two_files(run_folder, capsys):
     assert "-o and --checkpoint name the same file" in capsys.readouterr().err
 
 
+def test_the_output_cannot_overwrite_the_checkpoint_it_resumes(run_folder, capsys):
+    flags = ["--budget", "5", "--workers", "1"]
+    assert learn("levels/small.yaml", "-o", "t.bt", "--checkpoint", "t.ckpt", *flags) == 1
+    assert learn("--resume", "t.ckpt", "-o", "t.ckpt") == 2
+    assert "-o would overwrite the checkpoint --resume reads" in capsys.readouterr().err
+    assert json.loads(Path("t.ckpt").read_text())["format"] == "btc-learn-checkpoint"
+    assert learn("--resume", "t.ckpt", "-o", "t.bt", "--checkpoint", "t.ckpt", *flags) == 1
+
+
 # -- settings read from a checkpoint are checked as their flags are -----------------------------
 
 

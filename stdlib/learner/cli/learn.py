@@ -265,7 +265,8 @@ def execute(args: argparse.Namespace) -> int:
 
 def _locked_outputs(args: argparse.Namespace) -> contextlib.AbstractContextManager[None]:
     """Check that the files the run writes (``-o``, ``--checkpoint``, ``--log``) can be
-    written and are three files, then hold their locks (session.locked): a second run writing
+    written and are three files (none of them the checkpoint resumed, unless it is the one
+    ``--checkpoint`` goes on writing), then hold their locks (session.locked): a second run writing
     one of them is refused now, not the last writer winning."""
     paths = [path for path in (args.output, args.checkpoint, args.log) if path]
     for path in paths:
@@ -278,6 +279,11 @@ def _locked_outputs(args: argparse.Namespace) -> contextlib.AbstractContextManag
         if real in seen:
             raise LearnError(f"{seen[real]} and {flag} name the same file", filename=path)
         seen[real] = flag
+    resumed = os.path.realpath(args.resume) if args.resume else None
+    if resumed in seen and seen[resumed] != "--checkpoint":
+        raise LearnError(
+            f"{seen[resumed]} would overwrite the checkpoint --resume reads", filename=args.resume
+        )
     return locked(paths)
 
 
