@@ -18,7 +18,7 @@ from btc.stdlib.learner import checkpoint, session
 from btc.stdlib.learner.cli import learn as learn_cli
 from btc.stdlib.platformer import load_level, run_episode, vocabulary
 from btc.stdlib.platformer.demo import write_demo
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 import btc
@@ -384,7 +384,6 @@ def _plan(argv: list[str]):
     return plan, learn_cli._check_outputs(args, plan)
 
 
-@settings(max_examples=40, deadline=None)
 @given(words=learn_commands(), moved=st.booleans())
 def test_every_combination_of_settings_comes_back_from_a_checkpoint_in_another_folder(
     property_folder, words, moved

@@ -226,7 +226,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--resume",
         metavar="FILE",
-        help="continue the run saved in this checkpoint (its levels and settings are used)",
+        help="continue the run saved in this checkpoint, killed or finished, from any folder "
+        "(its levels and settings are used; a different one given too is refused)",
     )
     parser.add_argument(
         "--no-timing",
