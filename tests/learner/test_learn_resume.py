@@ -192,7 +192,7 @@ def test_a_run_killed_with_sigkill_resumes_to_the_uninterrupted_tree(run_folder)
     assert batches >= 4
     killed = subprocess.run(
         [sys.executable, "-c", _KILLED_AT, str(batches // 2), *common, "-o", "t.bt",
-         "--checkpoint", "t.ckpt", "--checkpoint-every", "0"],
+         "--checkpoint", "t.ckpt", "--checkpoint-every", "0", "--workers", "2"],
         capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert killed.returncode == -signal.SIGKILL, killed.stderr
@@ -200,7 +200,8 @@ def test_a_run_killed_with_sigkill_resumes_to_the_uninterrupted_tree(run_folder)
         Path("t.ckpt").exists()
         and not json.loads(Path("t.ckpt").read_text())["settings"]["finished"]
     )
-    # the dead run's locks do not block this one (the kernel dropped them)
+    # the dead run's locks do not block this one (the kernel dropped them; its pool's worker
+    # processes never held them)
     assert learn("--resume", "t.ckpt", "-o", "t.bt", "--checkpoint", "t.ckpt", "--workers", "1",
                  "--no-timing") == 0  # fmt: skip
     assert Path("t.bt").read_text() == Path("whole.bt").read_text().replace("whole.bt", "t.bt")
