@@ -346,7 +346,7 @@ def _plan(args: argparse.Namespace) -> _Plan:
         levels, validation, options = resumed.levels, resumed.validation, resumed.options
         files, finished = resumed.files, resumed.finished
         replay = (resumed.checks, resumed.stops)
-        check_referenced_levels([*levels, *validation], args.resume)
+        check_referenced_levels(_Plan.located_in(files, [*levels, *validation]), args.resume)
     demos = load_demos(_Plan.located_in(files, options["demo"]), referrer=args.resume)
     if demos and options["method"] == "gp":
         raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
