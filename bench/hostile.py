@@ -22,11 +22,14 @@ the output is linear in size (address ids: 100 MB a tick).
 
 - chains of 10,000 and 50,000 ``not`` decorators in the JSON and XML forms, read by
   ``convert`` and ``stats`` (issue 21: the JSON reader built each level's error path as a
-  string, 330 MB at 10,000 and a MemoryError at 50,000); the target is < 10 s, memory linear.
+  string, 330 MB at 10,000 and a MemoryError at 50,000); the target is < 10 s, memory linear;
+- with ``--corpus``, every command of the attack corpus of issue 21 (tests/test_hostile_corpus.py:
+  secrets, resume, exponential ticks, surrogates, full disks, deep and huge numbers), each in
+  its case's folder; the target for each case's last (hostile) command is < 1 s and < 100 MB.
 
-    python bench/hostile.py [--quick | --wide | --trace | --chains]
+    python bench/hostile.py [--quick | --wide | --trace | --chains | --corpus]
     # --quick: no 100,000-wide rows; --wide: only them; --trace: only the run --trace rows;
-    # --chains: only the decorator-chain rows
+    # --chains: only the decorator-chain rows; --corpus: only the attack corpus
 """
 
 from __future__ import annotations
@@ -116,18 +119,21 @@ def aliases() -> str:
     return "map_text: |\n  ---\n  M-F\n  XXX\nmario:\n  mode: [" + ", ".join(parts) + "]\n"
 
 
-def child_run(argv: list[str], against: str | None = None) -> tuple[float, float, float, int]:
+def child_run(
+    argv: list[str], against: str | None = None, cwd: Path | None = None, stdout: str = os.devnull
+) -> tuple[float, float, float, int]:
     """(wall seconds, CPU seconds, peak MB, exit code) of ``python -m btc ARGV`` in a fresh
     process; os.wait4 gives the resource use of that one child (the machine is shared, so CPU
     time is the steadier figure).  ``against``: a folder whose ``btc`` package the child
-    imports instead (PYTHONPATH), to compare another version side by side."""
+    imports instead (PYTHONPATH), to compare another version side by side; ``cwd`` the folder
+    it runs in, ``stdout`` where its output goes (``/dev/full`` for the corpus's full disks)."""
     env = None
     if against is not None:
         env = dict(os.environ, PYTHONPATH=against)
     start = time.perf_counter()
-    with tempfile.TemporaryFile() as err:
+    with tempfile.TemporaryFile() as err, open(stdout, "w") as out:
         child = subprocess.Popen(
-            [sys.executable, "-m", "btc", *argv], stdout=subprocess.DEVNULL, stderr=err, env=env
+            [sys.executable, "-m", "btc", *argv], stdout=out, stderr=err, env=env, cwd=cwd
         )
         _, status, usage = os.wait4(child.pid, 0)
         child.returncode = os.waitstatus_to_exitcode(status)
@@ -140,12 +146,61 @@ def child_run(argv: list[str], against: str | None = None) -> tuple[float, float
     return seconds, cpu, usage.ru_maxrss / 1024, child.returncode
 
 
+def corpus(against: str | None) -> int:
+    """Every command of the attack corpus (tests/test_hostile_corpus.py), each in its case's
+    folder: the last command of a case is the hostile one (target < 1 s CPU, < 100 MB); the
+    commands before it make its files (a learning run that writes a checkpoint, a recording)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_hostile_corpus import CASES, Steps
+
+    print(
+        f"{'case':44} {'command':28} {'wall s':>7} {'CPU s':>6} {'peak MB':>8} {'exit':>4}  target"
+    )
+    worst = (0.0, 0.0)
+    for case in CASES:
+        if case.needs is not None and not os.path.exists(case.needs):
+            continue
+        folder = Path(tempfile.mkdtemp(prefix="btc-corpus-"))
+        built = case.build(folder)
+        steps = built.items if isinstance(built, Steps) else built
+        commands = [s for s in steps if not callable(s)]
+        for step in steps:
+            if callable(step):
+                step()
+                continue
+            argv, cwd, stdout = list(step), folder, os.devnull
+            if argv[0] == "--cwd":
+                cwd, argv = folder / argv[1], argv[2:]
+            if argv[-1] == ">/dev/full":
+                argv, stdout = argv[:-1], "/dev/full"
+            hostile = step is commands[-1]
+            shown = " ".join(argv[:2]).replace(str(ROOT) + "/", "")
+            for where in [None, against] if against else [None]:
+                if where is not None and not hostile:
+                    continue
+                seconds, cpu, mb, code = child_run(argv, where, cwd, stdout)
+                verdict = ("ok" if cpu < 1.0 and mb < 100.0 else "MISSED") if hostile else "setup"
+                name = case.name if where is None else "  (against)"
+                row = f"{name[:44]:44} {shown[:28]:28} {seconds:7.2f} {cpu:6.2f} {mb:8.0f} {code:4}"
+                print(f"{row}  {verdict}", flush=True)
+                if hostile and where is None:
+                    worst = (max(worst[0], cpu), max(worst[1], mb))
+        shutil.rmtree(folder, ignore_errors=True)
+    print(json.dumps({"corpus_worst_cpu_seconds": round(worst[0], 2), "corpus_worst_mb": worst[1]}))
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--quick", action="store_true", help="1 KB rows and 10,000-deep rows")
     group.add_argument("--wide", action="store_true", help="only the 100,000-wide rows")
     group.add_argument("--trace", action="store_true", help="only the run --trace rows")
+    group.add_argument(
+        "--corpus",
+        action="store_true",
+        help="only the attack corpus of tests/test_hostile_corpus.py, a row a command",
+    )
     group.add_argument(
         "--chains", action="store_true", help="only the JSON and XML decorator-chain rows"
     )
@@ -156,6 +211,8 @@ def main() -> int:
         " | tar -x -C DIR), printed on the line below",
     )
     args = parser.parse_args()
+    if args.corpus:
+        return corpus(os.path.abspath(args.against) if args.against else None)
     tmp = Path(tempfile.mkdtemp(prefix="btc-hostile-"))
     files = {
         "1KB dup.bt": ("dup.bt", doubling(16)),
