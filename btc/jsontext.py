@@ -29,7 +29,7 @@ from json.decoder import scanstring
 from json.encoder import encode_basestring
 from typing import Any
 
-__all__ = ["dumps", "loads", "shallow", "depth", "SHALLOW", "long_integer"]
+__all__ = ["dumps", "loads", "decode", "shallow", "depth", "SHALLOW", "long_integer"]
 
 #: Nesting (objects and arrays inside each other) up to which the ``json`` module is used as it
 #: is: its C code takes one level of Python's recursion limit (1,000 by default) per level and
@@ -357,3 +357,43 @@ def long_integer(text: str) -> tuple[int, int, int] | None:
             line = text.count("\n", 0, start) + 1
             return line, start - (text.rfind("\n", 0, start) + 1) + 1, count
     return None
+
+
+def decode(
+    text: str,
+    *,
+    error: Callable[..., Exception],
+    filename: str | None,
+    line: int | None = None,
+    source: str | None = None,
+    what: str = "not JSON",
+    parse_constant: Callable[[str], Any] | None = None,
+) -> Any:
+    """:func:`loads` of ``text`` for a reader of a file: malformed JSON, and an integer too
+    long for Python to convert, are raised as ``error(message, filename=..., line=...,
+    column=..., source=...)`` (a :class:`btc.BTError` class) at their position, ``what:
+    json's message`` and ``an integer of N digits (...)``.  ``line`` is the file's line when
+    ``text`` is one line of a JSON-lines file (the column is then within it); ``source``, the
+    text to quote under the caret, where the caller may quote it.  The one place where btc's
+    JSON readers (trees, checkpoints, demos, traces, learning logs) turn json's errors into
+    theirs."""
+    try:
+        return loads(text, parse_constant=parse_constant)
+    except json.JSONDecodeError as e:
+        at = e.lineno if line is None else line
+        raise error(
+            f"{what}: {e.msg}", filename=filename, line=at, column=e.colno, source=source
+        ) from None
+    except ValueError as e:  # an integer over the limit, or what parse_constant refused
+        found = long_integer(text)
+        if found is None:
+            raise error(f"{what}: {e}", filename=filename, line=line, source=source) from None
+        at, column, digits = found
+        limit = sys.get_int_max_str_digits()
+        raise error(
+            f"an integer of {digits:,} digits (btc reads no number of over {limit:,} digits)",
+            filename=filename,
+            line=at if line is None else line,
+            column=column,
+            source=source,
+        ) from None

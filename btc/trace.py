@@ -97,16 +97,12 @@ def read_replay(text: str, *, filename: str | None = None) -> list[dict[str, Any
     """The tick records of a replay file (JSON lines), or of a ``btc run --json --trace``
     result (one JSON object with a ``"trace"`` list).  Raises :class:`btc.BTError`."""
     from btc.errors import BTError
-    from btc.jsontext import loads  # json.loads at any depth, without recursion
+    from btc.jsontext import decode  # json.loads at any depth, without recursion
 
     try:
-        data = loads(text)
-    except json.JSONDecodeError:
+        data = decode(text, error=BTError, filename=filename)
+    except BTError:  # not one JSON document: JSON lines (an error is found on its line below)
         data = None
-    except ValueError:  # an integer of over 4,300 digits
-        raise BTError(
-            "an integer of over 4,300 digits (not a number btc reads)", filename=filename
-        ) from None
     if isinstance(data, Mapping) and "trace" not in data and "nodes" in data:
         return [data]  # a replay file of one tick: its one line is the whole text
     if isinstance(data, Mapping):
@@ -123,18 +119,7 @@ def read_replay(text: str, *, filename: str | None = None) -> list[dict[str, Any
     for number, line in enumerate(text.splitlines(), 1):
         if not line.strip():
             continue
-        try:
-            record = loads(line)
-        except json.JSONDecodeError as e:
-            raise BTError(
-                f"not JSON: {e.msg}", filename=filename, line=number, column=e.colno
-            ) from None
-        except ValueError:  # an integer of over 4,300 digits
-            raise BTError(
-                "an integer of over 4,300 digits (not a number btc reads)",
-                filename=filename,
-                line=number,
-            ) from None
+        record = decode(line, error=BTError, filename=filename, line=number)
         if not isinstance(record, Mapping):
             raise BTError("each line must be a JSON object", filename=filename, line=number)
         records.append(record)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from collections.abc import Iterable
 from typing import Any
 
@@ -42,7 +41,7 @@ from btc.ast import (
     depth,
 )
 from btc.errors import BTError
-from btc.jsontext import dumps, loads, long_integer
+from btc.jsontext import decode, dumps
 from btc.names import is_name
 from btc.parser import as_module
 
@@ -351,28 +350,13 @@ def data_to_module(data: Any, filename: str | None = None) -> Module:
 
 def from_json(text: str, filename: str | None = None) -> Module:
     """The module of a JSON text; malformed JSON and wrong shapes are :class:`BTError`\\ s."""
-    try:
-        # json.loads's values at any depth, without recursion (btc.jsontext).
-        data = loads(text, parse_constant=_reject_constant)
-    except json.JSONDecodeError as e:
-        raise BTJSONError(
-            f"not valid JSON: {e.msg}",
-            filename=filename,
-            line=e.lineno,
-            column=e.colno,
-            source=text,
-        ) from None
-    except ValueError as e:  # NaN / Infinity, an integer beyond Python's 4,300-digit limit
-        found = long_integer(text)
-        if found is not None:
-            line, column, digits = found
-            raise BTJSONError(
-                f"an integer of {digits:,} digits; numbers in a tree file have at most "
-                f"{sys.get_int_max_str_digits():,}",
-                filename=filename,
-                line=line,
-                column=column,
-                source=text,
-            ) from None
-        raise BTJSONError(f"not valid JSON: {e}", filename=filename) from None
+    # json.loads's values at any depth, without recursion (btc.jsontext).
+    data = decode(
+        text,
+        error=BTJSONError,
+        filename=filename,
+        source=text,
+        what="not valid JSON",
+        parse_constant=_reject_constant,
+    )
     return data_to_module(data, filename)

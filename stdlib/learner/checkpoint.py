@@ -13,7 +13,6 @@ the parser.  A damaged or foreign file is a :class:`CheckpointError` naming the 
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Iterable
 from typing import Any
@@ -144,14 +143,10 @@ def load(
     """``(settings, entries, elapsed)`` from a checkpoint file."""
     name = os.fspath(path)
     text = read_text(path)
-    try:
-        data = jsontext.loads(text)  # nesting follows the trees: any depth
-    except json.JSONDecodeError as e:
-        raise CheckpointError(
-            f"not a checkpoint (bad JSON: {e.msg})", filename=name, line=e.lineno, column=e.colno
-        ) from None
-    except ValueError as e:  # an integer beyond Python's 4,300-digit limit
-        raise CheckpointError(f"not a checkpoint ({e})", filename=name) from None
+    # nesting follows the trees: any depth
+    data = jsontext.decode(
+        text, error=CheckpointError, filename=name, what="not a checkpoint: bad JSON"
+    )
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise CheckpointError("not a btc learn checkpoint", filename=name)
     if data.get("version") != VERSION:

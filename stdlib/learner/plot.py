@@ -9,7 +9,6 @@ the learner (rules) as faint vertical lines.
 from __future__ import annotations
 
 import io
-import json
 import math
 import os
 from typing import Any
@@ -39,18 +38,8 @@ def read_log(path: str | os.PathLike) -> list[dict[str, Any]]:
     for number, line in enumerate(read_text(path).splitlines(), start=1):
         if not line.strip():
             continue
-        try:
-            event = jsontext.loads(line)  # at any depth, without recursion
-        except json.JSONDecodeError as e:
-            raise PlotError(
-                f"not JSON: {e.msg}", filename=name, line=number, column=e.colno
-            ) from None
-        except ValueError:  # an integer of over 4,300 digits
-            raise PlotError(
-                "an integer of over 4,300 digits (not a number btc reads)",
-                filename=name,
-                line=number,
-            ) from None
+        # at any depth, without recursion
+        event = jsontext.decode(line, error=PlotError, filename=name, line=number)
         if not isinstance(event, dict):
             raise PlotError("each line must be a JSON object", filename=name, line=number)
         for key in ("episodes", "best", "mean"):

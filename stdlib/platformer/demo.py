@@ -280,15 +280,8 @@ def load_demo(path: str | os.PathLike) -> Demo:
     for number, raw in enumerate(raw_lines, start=1):
         if not raw.strip():
             raise r.fail(number, "blank line in a demo file")
-        try:
-            # at any depth without recursion (a line of 3,000 nested arrays is no tick line)
-            objects.append(jsontext.loads(raw))
-        except json.JSONDecodeError as e:
-            raise DemoError(
-                f"not JSON: {e.msg}", filename=name, line=number, column=e.colno
-            ) from None
-        except ValueError:  # an integer beyond Python's 4,300-digit limit
-            raise r.fail(number, "not JSON btc reads: an integer of over 4,300 digits") from None
+        # at any depth without recursion (a line of 3,000 nested arrays is no tick line)
+        objects.append(jsontext.decode(raw, error=DemoError, filename=name, line=number))
 
     header = objects[0]
     if not isinstance(header, dict) or header.get("format") != DEMO_FORMAT:

@@ -107,14 +107,14 @@ CORPUS = [
         "highlight file with a 5,000-digit integer",
         {"a.bt": PLAIN_BT, "h.json": '{"trace": [' + HUGE + "]}\n"},
         ["render", "a.bt", "--highlight", "h.json", "-o", "a.dot"],
-        "h.json: error: ",
+        "h.json:1:12: error: ",
         "over 4,300 digits",
     ),
     (
         "highlight line with a 5,000-digit integer",
         {"a.bt": PLAIN_BT, "h.json": '{"nodes": {}}\n{"tick": ' + HUGE + "}\n"},
         ["render", "a.bt", "--highlight", "h.json", "-o", "a.dot"],
-        "h.json:2: error: ",
+        "h.json:2:10: error: ",
         "over 4,300 digits",
     ),
     (
@@ -128,7 +128,7 @@ CORPUS = [
         "learning log with a 5,000-digit integer",
         {"l.log": '{"episodes": ' + HUGE + ', "best": 0.5, "mean": 0.5}\n'},
         ["plot", "l.log", "-o", "l.png"],
-        "l.log:1: error: ",
+        "l.log:1:14: error: ",
         "over 4,300 digits",
     ),
 ]

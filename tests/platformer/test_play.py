@@ -324,7 +324,7 @@ def test_a_310_digit_number_in_a_demo_is_an_error_of_its_line(demo_lines, tmp_pa
 def test_an_integer_of_over_4300_digits_in_a_demo_is_an_error_of_its_line(demo_lines, tmp_path):
     line = demo_lines[1].replace('"tick": 0', '"tick": ' + "9" * 5000)
     assert line != demo_lines[1]
-    _bad(tmp_path, _with_tick(demo_lines, line), 2, "an integer of over 4,300 digits")
+    _bad(tmp_path, _with_tick(demo_lines, line), 2, "an integer of 5,000 digits")
 
 
 def test_a_lone_surrogate_in_a_demo_string_is_an_error_of_its_line(demo_lines, tmp_path):
