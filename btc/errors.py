@@ -72,7 +72,7 @@ class BTError(Exception):
         where = self.location() if self.filename is not None else prog
         head = f"{where}: {self.severity}: "
         if self.key is not None and self.line is None and self.key not in self.message:
-            head += f"key '{self.key}': "
+            head += f"key '{_bounded_key(self.key)}': "
         text = head + _bounded(self.message)
         snippet = self._snippet()
         return text + ("\n" + snippet if snippet else "")
@@ -140,6 +140,17 @@ def _system_file(filename: str) -> bool:
     except (OSError, ValueError):
         return True
     return any(real == f or real.startswith(f + os.sep) for f in SYSTEM_FOLDERS)
+
+
+#: Longest key path printed whole: a path into a 10,000-deep JSON tree is 60 kB of
+#: ``.child.child...``; its start and end say where it is.
+MAX_KEY = 160
+
+
+def _bounded_key(key: str) -> str:
+    if len(key) <= MAX_KEY:
+        return key
+    return f"{key[:80]}...{key[-60:]} [{len(key):,} characters in all]"
 
 
 _last_split: tuple = (None, ())

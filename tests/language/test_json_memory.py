@@ -53,3 +53,12 @@ def test_reading_an_xml_decorator_chain_takes_memory_linear_in_its_depth():
     small = peak_bytes(read, xml_not_chain(2_500))
     large = peak_bytes(read, xml_not_chain(5_000))
     assert large < 3 * small
+
+
+def test_the_error_in_a_10000_deep_json_chain_prints_a_bounded_key_path():
+    with pytest.raises(BTJSONError) as e:
+        from_json(not_chain(10_000, '{"type": "leaf", "name": "9x"}'), "deep.json")
+    assert e.value.key.endswith(".child.name") and len(e.value.key) > 60_000
+    shown = e.value.render()
+    assert len(shown) < 1_000  # was 60 kB of '.child'
+    assert "trees[0].root.child" in shown and "child.name" in shown and "characters in all" in shown
