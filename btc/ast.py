@@ -135,7 +135,10 @@ def _checked_args(args: Iterable[Any]) -> tuple[tuple[Value, ...], tuple]:
     for a in args:
         kind = a.__class__
         if kind in _PLAIN_VALUES:
-            keys.append((kind.__name__, a))
+            # hash(-1) == hash(-2) in CPython: without the marker, obstacle(-1, 0) and
+            # obstacle(-2, 0) would share a hash and every dict of nodes would compare them
+            # deeply (a third of a level's receptive field collided, issue 22).
+            keys.append(("int", -1, 0) if a == -1 and kind is int else (kind.__name__, a))
         else:
             keys.append(_value_key(_check_value(a)))
     return args, tuple(keys)
@@ -162,7 +165,7 @@ class Node:
     :meth:`_init`.  ``children`` is the tuple of child nodes used by the walkers and addresses.
     """
 
-    __slots__ = ("span", "_hash", "_key")
+    __slots__ = ("span", "_hash", "_key", "_size")
     _fields: ClassVar[tuple[str, ...]] = ()
 
     span: Span | None
@@ -605,14 +608,30 @@ def replace(node: Node, address: Iterable[int], new: Node | None) -> Node | None
 
 
 def size(node: Node) -> int:
-    """Number of nodes in the subtree (imports and tree definitions count as nodes too)."""
-    count = 0
-    stack = [node]
+    """Number of nodes in the subtree (imports and tree definitions count as nodes too).
+
+    Kept on each node once measured (nodes are immutable): the learner asks for the sizes of
+    candidates that share most of their subtrees (issue 22)."""
+    try:
+        return node._size
+    except AttributeError:
+        pass
+    set_ = object.__setattr__
+    # Post-order without recursion: a node is measured once all its children are.
+    stack: list[tuple[Node, bool]] = [(node, False)]
     while stack:
-        n = stack.pop()
-        count += 1
-        stack.extend(n.children)
-    return count
+        n, ready = stack.pop()
+        if ready:
+            total = 1
+            for c in n.children:
+                total += c._size
+            set_(n, "_size", total)
+            continue
+        if hasattr(n, "_size"):
+            continue
+        stack.append((n, True))
+        stack.extend((c, False) for c in n.children if not hasattr(c, "_size"))
+    return node._size
 
 
 def depth(node: Node) -> int:

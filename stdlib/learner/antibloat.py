@@ -63,13 +63,27 @@ SUCCESS_BIT, FAILURE_BIT, RUNNING_BIT = 1, 2, 4
 Usage = Mapping[tuple[int, ...], int]
 
 
-def simplify(node: Node) -> Node:
+def simplify(node: Node, memo: dict[int, tuple[Node, Node]] | None = None) -> Node:
     """Collapse single-child reactive controls and flatten nested reactive controls of the same
-    kind (behaviour-preserving)."""
+    kind (behaviour-preserving).
+
+    ``memo`` (``id(subtree) -> (subtree, its simplified form)``, kept by the caller) makes the
+    work incremental: the learner's candidates share all of T's subtrees, which are then
+    simplified once, not once per candidate (issue 22)."""
 
     def visit(n: Node) -> Node:
         if not n.children:
             return n
+        if memo is not None:
+            hit = memo.get(id(n))
+            if hit is not None and hit[0] is n:
+                return hit[1]
+            out = walk(n)
+            memo[id(n)] = (n, out)
+            return out
+        return walk(n)
+
+    def walk(n: Node) -> Node:
         children = [visit(c) for c in n.children]
         if isinstance(n, Seq | Fallback) and not n.memory:
             flat: list[Node] = []
@@ -146,6 +160,13 @@ def prune_unused(tree: Node, usage: Usage, effectful: Callable[[Node], bool]) ->
     return visit(tree, ())
 
 
+#: id(usage) -> (usage, recorded tree, effectful, {(address, neutral): quiet}) of
+#: :func:`plays_like`.
+_QUIET: dict[
+    int, tuple[Usage, Node, Callable[[Node], bool], dict[tuple[tuple[int, ...], int], bool]]
+] = {}
+
+
 def plays_like(
     candidate: Node, recorded: Node, usage: Usage, effectful: Callable[[Node], bool]
 ) -> bool:
@@ -159,8 +180,23 @@ def plays_like(
     """
     if ast.size(candidate) > ast.size(recorded):
         return False
+    # What depends on ``recorded`` and its usage alone is kept between calls (the pass asks
+    # about every candidate against the same few recorded trees, issue 22).
+    kept = _QUIET.get(id(usage))
+    if kept is None or kept[0] is not usage or kept[1] is not recorded or kept[2] != effectful:
+        if len(_QUIET) >= 16:
+            _QUIET.pop(next(iter(_QUIET)))
+        kept = _QUIET[id(usage)] = (usage, recorded, effectful, {})
+    quiet_memo = kept[3]
+    matched: dict[tuple[tuple[int, ...], int], bool] = {}
 
     def quiet(node: Node, address: tuple[int, ...], neutral: int) -> bool:
+        known = quiet_memo.get((address, neutral))
+        if known is None:
+            known = quiet_memo[(address, neutral)] = _quiet(node, address, neutral)
+        return known
+
+    def _quiet(node: Node, address: tuple[int, ...], neutral: int) -> bool:
         if usage.get(address, 0) & ~neutral:
             return False
         return not any(
@@ -168,6 +204,12 @@ def plays_like(
         )
 
     def match(c: Node, address: tuple[int, ...], d: Node) -> bool:
+        known = matched.get((address, id(d)))
+        if known is None:
+            known = matched[(address, id(d))] = _match(c, address, d)
+        return known
+
+    def _match(c: Node, address: tuple[int, ...], d: Node) -> bool:
         if c == d:
             return True
         if isinstance(c, Seq | Fallback):

@@ -133,6 +133,7 @@ def canonical(
     effect: Callable[[Node], Any],
     spell: Callable[[Any], list[Leaf]],
     union: Callable[[Any, Any], Any],
+    memo: dict[int, tuple[Node, Node]] | None = None,
 ) -> Node:
     """``node`` with every action tree written in one fixed way.
 
@@ -144,6 +145,9 @@ def canonical(
     returns the same statuses and does the same to the world as ``node``, so it plays
     identically.  (A run does not extend over a condition: ``sequence(jump, c, right)`` presses
     jump even when c fails.)
+
+    ``memo`` (``id(subtree) -> (subtree, result)``, kept by the caller) rewrites each shared
+    subtree once (as :func:`~.antibloat.simplify`'s).
     """
 
     def group(pressed: Any) -> Node:
@@ -151,6 +155,16 @@ def canonical(
         return leaves[0] if len(leaves) == 1 else ast.Sequence(leaves)
 
     def visit(n: Node) -> Node:
+        if memo is not None and n.children:
+            hit = memo.get(id(n))
+            if hit is not None and hit[0] is n:
+                return hit[1]
+            out = walk(n)
+            memo[id(n)] = (n, out)
+            return out
+        return walk(n)
+
+    def walk(n: Node) -> Node:
         pressed = effect(n)
         if pressed is not None:
             return group(pressed)
@@ -264,6 +278,13 @@ class Evaluator:
         self.cache_hits = 0
         self.ticks = 0
         self._keys: dict[Node, Node] = {}
+        #: Subtree memos of :meth:`key`'s rewrites (``id -> (subtree, result)``): candidates
+        #: share T's subtrees, so each is rewritten once (issue 22).
+        self._memo: dict[int, tuple[Node, Node]] = {}
+        self._memo_canonical: dict[int, tuple[Node, Node]] = {}
+        self._memo_flat: dict[int, tuple[Node, Node]] = {}
+        canonical = getattr(task, "canonical", None)
+        self._canonical_memo = canonical is not None and "memo" in _parameters(canonical)
         #: Trees recorded on every level -> the union of their usage, in recording order.
         self._recorded: dict[Node, dict[tuple[int, ...], int]] = {}
         #: (cache key, level) -> the trace of that episode, for episodes played with
@@ -325,9 +346,17 @@ class Evaluator:
             if len(self._keys) > 65536:  # bound memory on long runs
                 self._keys.clear()
             canonical = getattr(self.task, "canonical", None)
-            key = simplify(node)
+            if len(self._memo) > 200_000:
+                self._memo.clear()
+                self._memo_canonical.clear()
+                self._memo_flat.clear()
+            key = simplify(node, self._memo)
             if canonical is not None:  # on the flat form, so runs of actions are seen whole
-                key = simplify(canonical(key))
+                if self._canonical_memo:
+                    key = canonical(key, memo=self._memo_canonical)
+                else:
+                    key = canonical(key)
+                key = simplify(key, self._memo_flat)
             self._keys[node] = key
         return key
 
@@ -560,6 +589,16 @@ class Evaluator:
         self.cache.setdefault(key, trace.outcome)
         self.preloaded.discard(key)  # a trace is a first use too
         return trace
+
+
+def _parameters(function: Callable[..., Any]) -> Any:
+    """The parameter names of ``function`` (a task's optional hooks may predate a keyword)."""
+    import inspect
+
+    try:
+        return inspect.signature(function).parameters
+    except (TypeError, ValueError):
+        return {}
 
 
 def aggregate(outcomes: Sequence[Outcome]) -> float:

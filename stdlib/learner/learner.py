@@ -222,6 +222,8 @@ class Learner:
         self._played: list[tuple[int, int, Any, Node, dict[int, Trace]]] = []
         self._distinct: dict[int, tuple[tuple[int, Any], ...]] = {}
         self._keep: list[Trace] = []
+        #: The receptive field's conditions -> their bits (:meth:`_masks`).
+        self._bits: dict[tuple[Leaf, ...], dict[Leaf, int]] = {}
         #: The current tree's fitness per level (a new rule may lower none of them).
         self._current_levels: list[float] | None = None
         self._current_validation = 0.0
@@ -817,11 +819,13 @@ class Learner:
             if tick:  # None: never fires (plays like T); 0: nothing to skip
                 self.evaluator.resume[(candidate, level)] = (tree, tick)
 
-    @staticmethod
-    def _masks(conds: Sequence[Node], conditions: Sequence[Leaf]) -> tuple[int, int] | None:
+    def _masks(self, conds: Sequence[Node], conditions: Sequence[Leaf]) -> tuple[int, int] | None:
         """``conds`` as (bits that must be set, bits that must be clear), or None when one of
         them is not a receptive-field condition or its ``not``."""
-        bits = {leaf: 1 << i for i, leaf in enumerate(conditions)}
+        key = tuple(conditions)
+        bits = self._bits.get(key)
+        if bits is None:
+            bits = self._bits[key] = {leaf: 1 << i for i, leaf in enumerate(conditions)}
         must = must_not = 0
         for c in conds:
             if isinstance(c, Leaf) and c in bits:

@@ -27,7 +27,6 @@ from btc.stdlib.platformer.vocabulary import ACTION_KEYS, vocabulary
 import btc
 from btc import ast
 from btc.ast import Control, Decorator, Fallback, Leaf, Node
-from btc.interpreter import Interpreter
 from btc.names import parse_node_id
 
 __all__ = ["PlatformerTask", "PURE_DECORATORS"]
@@ -61,6 +60,9 @@ class PlatformerTask:
         self.resumable = True
         self._levels: list[Any] | None = None
         self._compiled: dict[Node, Any] = {}
+        #: Trees compiled with ``trace=True`` for :meth:`record`.
+        self._traced: dict[Node, Any] = {}
+        self._effects: dict[int, tuple[Node, int | None]] = {}
         #: (T, level) -> (T's traced result, its checkpoints): see :meth:`_play`.
         self._bases: dict[tuple[Node, int], tuple[Any, list[Any]]] = {}
 
@@ -162,19 +164,33 @@ class PlatformerTask:
         return self._outcome(result, cost)
 
     def record(self, node: Node | None, level: int) -> tuple[Outcome, dict[tuple[int, ...], int]]:
-        """Play ``node`` with the reference interpreter, recording the statuses every node
-        returned on every tick (the usage the anti-bloat pass needs)."""
+        """Play ``node`` recording the statuses every node returned on every tick (the usage
+        the anti-bloat pass needs): on the compiled tree built with ``trace=True``, whose tick
+        records give the node ids and statuses the reference interpreter's
+        ``last_statuses`` give, several times faster (a tree past ``DEEP_TICK`` levels runs
+        on the interpreter inside it all the same)."""
         if node is None:
             return self.run(None, level), {}
-        interpreter = Interpreter(module_importing(node), [vocabulary], record=True)
+        tree = self._traced.get(node)
+        if tree is None:
+            tree = btc.compile(module_importing(node), vocabularies=[vocabulary], trace=True)
+            if len(self._traced) > 256:  # anti-bloat candidates are recorded once each
+                self._traced.clear()
+            self._traced[node] = tree
+        else:
+            tree.reset()
         seen: dict[str, int] = {}
+        bits_of = _BITS
 
         def on_tick(world: Any, ctx: Any) -> None:
-            for name, status in interpreter.last_statuses.items():
-                seen[name] = seen.get(name, 0) | _BITS[status.value]
+            record = tree.last_record
+            if record is None:
+                return
+            for name, status in record.statuses.items():
+                seen[name] = seen.get(name, 0) | bits_of[status.value]
 
         result = run_episode(
-            interpreter, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
+            tree, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
         )
         usage = {}
         numbering = ast.Numbering()
@@ -229,7 +245,7 @@ class PlatformerTask:
         """How the user named the level (its path, or path@seed)."""
         return self.paths[level]
 
-    def canonical(self, node: Node) -> Node:
+    def canonical(self, node: Node, memo: dict[int, tuple[Node, Node]] | None = None) -> Node:
         """``node`` with its action trees written as the keys they press (:func:`canonical`):
         ``sequence(jump, right)``, ``sequence(right, jump)`` and
         ``fallback(sequence(right, jump), left)`` are one tree to the cache."""
@@ -238,7 +254,7 @@ class PlatformerTask:
         def spell(pressed: int) -> list[Leaf]:
             return [Leaf(name) for name, key in keys.items() if pressed & key]
 
-        return canonical(node, self.effect, spell, lambda a, b: a | b)
+        return canonical(node, self.effect, spell, lambda a, b: a | b, memo)
 
     def effect(self, node: Node) -> int | None:
         """The keys ``node`` presses whenever it is ticked, if it is a stateless tree of actions
@@ -251,6 +267,18 @@ class PlatformerTask:
         """
         if isinstance(node, Leaf):
             return ACTION_KEYS.get(node.name) if not node.args else None
+        # Memoized by identity: canonical() asks at every level of a tree, and the learner's
+        # candidates share T's subtrees (issue 22).
+        known = self._effects.get(id(node))
+        if known is not None and known[0] is node:
+            return known[1]
+        if len(self._effects) > 200_000:
+            self._effects.clear()
+        value = self._effect(node)
+        self._effects[id(node)] = (node, value)
+        return value
+
+    def _effect(self, node: Node) -> int | None:
         effects = [self.effect(c) for c in node.children]
         if isinstance(node, Fallback):
             return effects[0]

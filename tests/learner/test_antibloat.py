@@ -304,3 +304,58 @@ def test_bounded_anti_bloat_stops_a_refuted_candidate_early():
     assert same == fitness == 1.0
     # Every removal loses a level; the plain pass plays each candidate on all six levels.
     assert bounded.episodes - MANY.n_levels < (plain.episodes - MANY.n_levels) / 2
+
+
+def _interpreter_usage(node, level_path):
+    """The usage of ``node``'s episode as the reference interpreter records it."""
+    from btc.stdlib.learner.fitness import module_importing
+    from btc.stdlib.platformer import load_level, run_episode, vocabulary
+
+    from btc.interpreter import Interpreter
+    from btc.names import parse_node_id
+
+    interpreter = Interpreter(module_importing(node), [vocabulary], record=True)
+    bits = {"success": 1, "failure": 2, "running": 4}
+    seen: dict = {}
+
+    def on_tick(world, ctx):
+        for name, status in interpreter.last_statuses.items():
+            seen[name] = seen.get(name, 0) | bits[status.value]
+
+    result = run_episode(interpreter, load_level(level_path), stall_ticks=60, on_tick=on_tick)
+    numbering = ast.Numbering()
+    usage = {}
+    for name, value in seen.items():
+        where = parse_node_id(name)[1]
+        usage[numbering.address(node, where) if isinstance(where, int) else where] = value
+    return result, usage
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_platformer_record_gives_the_reference_interpreters_usage(tmp_path_factory, seed):
+    # Task.record plays the compiled tree built with trace=True (issue 22: the interpreter was
+    # a third of a learning run); every node's statuses are the interpreter's, tick by tick.
+    from btc.stdlib.platformer import vocabulary
+    from btc.stdlib.platformer.task import PlatformerTask
+
+    path = tmp_path_factory.mktemp("level") / "small.yaml"
+    path.write_text(
+        "name: small\ngenerate: {seed: 3, length: 80, difficulty: 2, gaps: true}"
+        "\nmario: {mode: fire}\ntime_limit: 400\n"
+    )
+    task = PlatformerTask([str(path)])
+    prims = gp.primitives(
+        vocabulary.instances("action") + task.conditions()[::3],
+        decorators=("not", "force_success"),
+        max_children=4,
+    )
+    tree = gp.generate(prims, random.Random(seed), "grow", max_depth=5, max_size=30)
+    outcome, usage = task.record(tree, 0)
+    result, expected = _interpreter_usage(tree, str(path))
+    assert usage == expected
+    assert (outcome.fitness, outcome.ticks, outcome.status) == (
+        result.fitness,
+        result.ticks,
+        result.status,
+    )
