@@ -28,6 +28,7 @@ import btc
 from btc import ast
 from btc.ast import Control, Decorator, Fallback, Leaf, Node
 from btc.names import parse_node_id
+from btc.status import Status
 
 __all__ = ["PlatformerTask", "PURE_DECORATORS"]
 
@@ -36,6 +37,12 @@ __all__ = ["PlatformerTask", "PURE_DECORATORS"]
 PURE_DECORATORS = frozenset(ast.BUILTIN_DECORATORS)
 
 _BITS = {"success": SUCCESS_BIT, "failure": FAILURE_BIT, "running": RUNNING_BIT}
+
+_FAILURE = Status.FAILURE
+
+#: Trees of at least this many nodes are played in two compiled parts when they can be
+#: (:meth:`PlatformerTask._composed`); smaller ones compile about as fast as their parts.
+COMPOSE_MIN = 8
 
 
 def _idle(ctx: Any) -> None:
@@ -94,13 +101,50 @@ class PlatformerTask:
             return _idle
         tree = self._compiled.get(node)
         if tree is None:
-            tree = btc.compile(module_importing(node), vocabularies=[vocabulary])
-            if len(self._compiled) > 4096:  # the learner's working set is small; bound memory
-                self._compiled.clear()
-            self._compiled[node] = tree
+            tree = self._composed(node)
+            if tree is None:
+                tree = self._compile(node)
+            self._keep(node, tree)
         else:
             tree.reset()
         return tree
+
+    def _compile(self, node: Node) -> Any:
+        return btc.compile(module_importing(node), vocabularies=[vocabulary])
+
+    def _keep(self, node: Node, tree: Any) -> None:
+        if len(self._compiled) > 4096:  # the learner's working set is small; bound memory
+            self._compiled.clear()
+        self._compiled[node] = tree
+
+    def _composed(self, node: Node) -> _Composed | None:
+        """``node`` = ``fallback(head, *rest)`` played as its head's compiled code, then, on
+        FAILURE, the compiled code of ``fallback(*rest)`` — T, when ``node`` is a rule
+        candidate, compiled once for every candidate of the rule instead of once in each
+        (compiling a 40-node tree took longer than playing its episode, issue 22).
+
+        Only for stateless trees (no memory node, no stateful leaf or decorator, so halting
+        a node does nothing): a reactive fallback ticks its children in order until one does
+        not fail, which is what the two parts do, so every tick is the same."""
+        if not isinstance(node, Fallback) or node.memory or len(node.children) < 2:
+            return None
+        if ast.size(node) < COMPOSE_MIN or not ast.is_stateless(node):
+            return None
+        head, *rest = node.children
+        tail = rest[0] if len(rest) == 1 else Fallback(rest)
+        parts = []
+        for part in (head, tail):
+            tree = self._compiled.get(part)
+            if tree is None or isinstance(tree, _Composed):
+                # T is played by every candidate of a rule: compiled whole, once, so that the
+                # candidates of the next rule do not chain one call per rule.
+                tree = self._compile(part)
+                self._keep(part, tree)
+            blueprint = tree.blueprint
+            if blueprint.deep or blueprint.slots or blueprint.factories:
+                return None
+            parts.append(tree)
+        return _Composed(parts[0], parts[1])
 
     def _play(self, node: Node | None, level: int, trace: bool, resume: Any = None):
         """Play an episode; ``resume = (T, tick)`` says that ``node`` plays exactly like the
@@ -292,6 +336,30 @@ class PlatformerTask:
                 keys |= e  # type: ignore[operator]
             return keys
         return None
+
+
+class _Composed:
+    """A reactive ``fallback(head, tail)`` of two compiled stateless trees
+    (:meth:`PlatformerTask._composed`): ``tick`` ticks the head and, when it fails, the
+    tail."""
+
+    __slots__ = ("head", "tail", "tick")
+
+    def __init__(self, head: Any, tail: Any) -> None:
+        self.head = head
+        self.tail = tail
+
+        def tick(ctx: Any, head: Any = head.tick, tail: Any = tail.tick) -> Status:
+            status = head(ctx)
+            if status is not _FAILURE:
+                return status
+            return tail(ctx)
+
+        self.tick = tick
+
+    def reset(self) -> None:
+        self.head.reset()
+        self.tail.reset()
 
 
 class _ShippedPlatformerTask(PlatformerTask):

@@ -1,0 +1,78 @@
+"""The learner's platformer task: candidates played from compiled parts play exactly like the
+tree compiled whole (issue 22: T is compiled once per rule search, not once per candidate)."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+from btc.stdlib.learner.fitness import module_importing
+from btc.stdlib.learner.learner import compose
+from btc.stdlib.platformer import load_level, run_episode, vocabulary
+from btc.stdlib.platformer.task import PlatformerTask, _Composed
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import btc
+from btc import ast, gp
+
+LEVEL = (
+    "name: small\ngenerate: {seed: 5, length: 90, difficulty: 2, gaps: true}"
+    "\nmario: {mode: fire}\ntime_limit: 400\n"
+)
+
+
+@pytest.fixture(scope="module")
+def level_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("level") / "small.yaml"
+    path.write_text(LEVEL)
+    return str(path)
+
+
+def _whole(node, path):
+    """The episode of ``node`` compiled in one piece, as ``btc run`` plays it."""
+    tree = btc.compile(module_importing(node), vocabularies=[vocabulary])
+    result = run_episode(tree, load_level(path), trace=True, stall_ticks=60)
+    return result.status, result.fitness, result.ticks, result.trace
+
+
+def _rule(task, rng):
+    conditions = task.conditions()
+    conds = rng.sample(conditions, rng.randint(1, 3))
+    conds = [ast.Decorator("not", (), c) if rng.random() < 0.3 else c for c in conds]
+    prims = gp.primitives(vocabulary.instances("action"))
+    return conds, gp.generate(prims, rng, "grow", max_depth=3, max_size=5)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_a_rule_candidate_plays_like_the_tree_compiled_whole(level_path, seed):
+    rng = random.Random(seed)
+    task = PlatformerTask([level_path])
+    tree = None
+    for _ in range(rng.randint(2, 4)):  # T: a few rules before a default action
+        tree = compose(*_rule(task, rng), tree)
+    tree = compose([], rng.choice(vocabulary.instances("action")), None) if tree is None else tree
+    tree = ast.Fallback([*tree.children, rng.choice(vocabulary.instances("action"))])
+    task.trace(tree, 0)  # T is played first, as the learner does
+    candidate = compose(*_rule(task, rng), tree)
+    played = task.trace(candidate, 0)
+    assert isinstance(task._tree(candidate), _Composed)
+    status, fitness, ticks, trace = _whole(candidate, level_path)
+    assert (played.outcome.status, played.outcome.fitness, played.outcome.ticks) == (
+        status,
+        fitness,
+        ticks,
+    )
+    assert played.xs == tuple(trace.xs)
+    assert played.effects == tuple(trace.keys)
+
+
+def test_a_stateful_tree_is_compiled_whole(level_path):
+    task = PlatformerTask([level_path])
+    tree = btc.parse_expr(
+        "fallback(sequence(obstacle(1, 0), jump), sequence*(enemy(1, 0), shoot, right),"
+        " sequence(can_jump, jump), right)"
+    )
+    task.run(ast.Fallback(tree.children[1:]), 0)
+    assert not isinstance(task._tree(tree), _Composed)
