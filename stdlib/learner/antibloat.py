@@ -160,15 +160,12 @@ def prune_unused(tree: Node, usage: Usage, effectful: Callable[[Node], bool]) ->
     return visit(tree, ())
 
 
-#: id(usage) -> (usage, recorded tree, effectful, {(address, neutral): quiet}) of
-#: :func:`plays_like`.
-_QUIET: dict[
-    int, tuple[Usage, Node, Callable[[Node], bool], dict[tuple[tuple[int, ...], int], bool]]
-] = {}
-
-
 def plays_like(
-    candidate: Node, recorded: Node, usage: Usage, effectful: Callable[[Node], bool]
+    candidate: Node,
+    recorded: Node,
+    usage: Usage,
+    effectful: Callable[[Node], bool],
+    memo: dict[int, tuple] | None = None,
 ) -> bool:
     """Whether ``candidate`` is ``recorded`` with some of the children that
     :func:`prune_unused` may drop (given ``recorded``'s usage) removed and then simplified — so
@@ -177,18 +174,22 @@ def plays_like(
     A matcher, conservative: children are matched in order (a kept subsequence of a control's
     children, the skipped ones quiet), a control left with one child may collapse onto it; any
     other shape answers False (the candidate is then simply evaluated).
+
+    ``memo`` (a dict the caller keeps for a series of calls, e.g. one anti-bloat pass) keeps
+    what is known of each recorded tree between calls: which of its subtrees are quiet, and
+    which candidate subtrees (by identity: candidates are removals from one tree, sharing its
+    subtrees) match which of its subtrees (issue 22).
     """
     if ast.size(candidate) > ast.size(recorded):
         return False
-    # What depends on ``recorded`` and its usage alone is kept between calls (the pass asks
-    # about every candidate against the same few recorded trees, issue 22).
-    kept = _QUIET.get(id(usage))
+    memo = {} if memo is None else memo
+    kept = memo.get(id(usage))
     if kept is None or kept[0] is not usage or kept[1] is not recorded or kept[2] != effectful:
-        if len(_QUIET) >= 16:
-            _QUIET.pop(next(iter(_QUIET)))
-        kept = _QUIET[id(usage)] = (usage, recorded, effectful, {})
+        kept = memo[id(usage)] = (usage, recorded, effectful, {}, {})
     quiet_memo = kept[3]
-    matched: dict[tuple[tuple[int, ...], int], bool] = {}
+    # (address in recorded, id(candidate subtree)) -> (that subtree, whether it matches):
+    # candidates are removals from one tree and share its subtrees, so most are asked again.
+    matched: dict[tuple[tuple[int, ...], int], tuple[Node, bool]] = kept[4]
 
     def quiet(node: Node, address: tuple[int, ...], neutral: int) -> bool:
         known = quiet_memo.get((address, neutral))
@@ -205,9 +206,13 @@ def plays_like(
 
     def match(c: Node, address: tuple[int, ...], d: Node) -> bool:
         known = matched.get((address, id(d)))
-        if known is None:
-            known = matched[(address, id(d))] = _match(c, address, d)
-        return known
+        if known is not None and known[0] is d:
+            return known[1]
+        if len(matched) > 200_000:
+            matched.clear()
+        result = _match(c, address, d)
+        matched[(address, id(d))] = (d, result)
+        return result
 
     def _match(c: Node, address: tuple[int, ...], d: Node) -> bool:
         if c == d:
@@ -273,6 +278,7 @@ def anti_bloat(
     plays exactly like one already evaluated, so the caller can reuse ``old``'s outcomes.
     """
     current = tree
+    memo: dict[int, tuple] = {}  # plays_like's, for the pass
     best = fitness if fitness is not None else fitness_of([tree])[0]
     free = usage_of is not None and effectful is not None
     fresh = True  # ``current`` came from an evaluation (or is the input): prune it for free
@@ -294,7 +300,7 @@ def anti_bloat(
             known = list(recorded())
             for i, candidate in enumerate(chunk):
                 for tree_, usage in known:
-                    if plays_like(candidate, tree_, usage, effectful):
+                    if plays_like(candidate, tree_, usage, effectful, memo):
                         like[i] = tree_
                         break
         for i, tree_ in like.items():

@@ -220,8 +220,13 @@ class Learner:
         #: ``(must, must_not, keys, candidate, traces)``: rule candidates played with a trace
         #: (``keys`` its action slot's effect, ``traces`` its kept traces by level).
         self._played: list[tuple[int, int, Any, Node, dict[int, Trace]]] = []
+        #: ``_played`` by the keys of the action slot, in the same order (only candidates
+        #: with the same keys can play like one another).
+        self._played_by_keys: dict[Any, list[tuple[int, int, Any, Node, dict[int, Trace]]]] = {}
         self._distinct: dict[int, tuple[tuple[int, Any], ...]] = {}
         self._keep: list[Trace] = []
+        #: :meth:`_plays_like`'s answers that do not depend on the keys pressed.
+        self._firing: dict[tuple[int, int, int, int, int], tuple[bool, tuple[Any, ...]]] = {}
         #: The receptive field's conditions -> their bits (:meth:`_masks`).
         self._bits: dict[tuple[Leaf, ...], dict[Leaf, int]] = {}
         #: The current tree's fitness per level (a new rule may lower none of them).
@@ -549,7 +554,9 @@ class Learner:
             self.evaluator.forget_traces()
             self.evaluator.traces[(self.evaluator.key(tree), level)] = trace
             self._played = []
+            self._played_by_keys = {}
             self._distinct = {}
+            self._firing = {}
             self._keep = []
             effect = getattr(self.evaluator.task, "effect", None)
             self._basis = (
@@ -784,10 +791,8 @@ class Learner:
             must, must_not = masks
             if self._plays_like(trace, 0, -1, must, must_not, keys):
                 ev.same_as(candidate, tree, levels=[level])
-            for must1, must_not1, keys1, other, traces in self._played:
-                # Where X's rule fired it pressed keys1; the candidate must press the same there.
-                if keys1 != keys:
-                    continue
+            # Where X's rule fired it pressed keys1; the candidate must press the same there.
+            for must1, must_not1, _, other, traces in self._played_by_keys.get(keys, ()):
                 for lv, seen in traces.items():
                     if self._plays_like(seen, must1, must_not1, must, must_not, keys):
                         ev.same_as(candidate, other, levels=[lv])
@@ -841,17 +846,28 @@ class Learner:
     ) -> bool:
         """Whether a rule (must, must_not) → keys, before X's T, plays the episode ``seen`` of
         X = rule (must1, must_not1) before the same T (``must1 = -1``: X is T itself)."""
-        pairs = self._distinct.get(id(seen))
-        if pairs is None:
-            pairs = tuple(dict.fromkeys(zip(seen.masks, seen.effects, strict=True)))
-            self._distinct[id(seen)] = pairs
-            self._keep.append(seen)  # keep id() unique while it is a key
-        for mask, pressed in pairs:
-            holds = mask & must == must and not mask & must_not
-            held = must1 != -1 and mask & must1 == must1 and not mask & must_not1
-            if (held and not holds) or (holds and pressed != keys):
-                return False
-        return True
+        # What does not depend on ``keys`` is kept: the candidates of one set of conditions
+        # (one per action set) ask the same question with other keys (issue 22).
+        asked = (id(seen), must1, must_not1, must, must_not)
+        known = self._firing.get(asked)
+        if known is None:
+            pairs = self._distinct.get(id(seen))
+            if pairs is None:
+                pairs = tuple(dict.fromkeys(zip(seen.masks, seen.effects, strict=True)))
+                self._distinct[id(seen)] = pairs
+                self._keep.append(seen)  # keep id() unique while it is a key
+            ok, pressed_where_fires = True, set()
+            for mask, pressed in pairs:
+                holds = mask & must == must and not mask & must_not
+                held = must1 != -1 and mask & must1 == must1 and not mask & must_not1
+                if held and not holds:
+                    ok = False
+                    break
+                if holds:
+                    pressed_where_fires.add(pressed)
+            known = self._firing[asked] = (ok, tuple(pressed_where_fires))
+        ok, pressed_where_fires = known
+        return ok and all(pressed == keys for pressed in pressed_where_fires)
 
     def _remember(
         self, pairs: Sequence[tuple[Sequence[Node], Node]], candidates: Sequence[Node]
@@ -871,7 +887,9 @@ class Learner:
                 if seen is not None:
                     traces[lv] = seen
             if traces:
-                self._played.append((*masks, effect(acts), candidate, traces))
+                played = (*masks, effect(acts), candidate, traces)
+                self._played.append(played)
+                self._played_by_keys.setdefault(played[2], []).append(played)
 
     def _full_prims(self) -> gp.Primitives:
         """Primitives of whole trees: actions, conditions, sequence, fallback and ``not``, with
