@@ -38,7 +38,7 @@ PURE_DECORATORS = frozenset(ast.BUILTIN_DECORATORS)
 
 _BITS = {"success": SUCCESS_BIT, "failure": FAILURE_BIT, "running": RUNNING_BIT}
 
-_FAILURE = Status.FAILURE
+_FAILURE, _SUCCESS = Status.FAILURE, Status.SUCCESS
 
 #: Trees of at least this many nodes are played in two compiled parts when they can be
 #: (:meth:`PlatformerTask._composed`); smaller ones compile about as fast as their parts.
@@ -121,30 +121,52 @@ class PlatformerTask:
         """``node`` = ``fallback(head, *rest)`` played as its head's compiled code, then, on
         FAILURE, the compiled code of ``fallback(*rest)`` — T, when ``node`` is a rule
         candidate, compiled once for every candidate of the rule instead of once in each
-        (compiling a 40-node tree took longer than playing its episode, issue 22).
+        (compiling a 40-node tree took longer than playing its episode, issue 22).  A head
+        ``sequence(conditions..., actions...)`` is itself played in two parts, the
+        conditions' code then the actions', so that the candidates of one rule condition
+        (one per action set) share its code, and the action sets theirs across rules.
 
         Only for stateless trees (no memory node, no stateful leaf or decorator, so halting
         a node does nothing): a reactive fallback ticks its children in order until one does
-        not fail, which is what the two parts do, so every tick is the same."""
+        not fail, a reactive sequence until one does not succeed, which is what the parts do,
+        so every tick is the same."""
         if not isinstance(node, Fallback) or node.memory or len(node.children) < 2:
             return None
         if ast.size(node) < COMPOSE_MIN or not ast.is_stateless(node):
             return None
         head, *rest = node.children
-        tail = rest[0] if len(rest) == 1 else Fallback(rest)
-        parts = []
-        for part in (head, tail):
-            tree = self._compiled.get(part)
-            if tree is None or isinstance(tree, _Composed):
-                # T is played by every candidate of a rule: compiled whole, once, so that the
-                # candidates of the next rule do not chain one call per rule.
-                tree = self._compile(part)
-                self._keep(part, tree)
-            blueprint = tree.blueprint
-            if blueprint.deep or blueprint.slots or blueprint.factories:
-                return None
-            parts.append(tree)
-        return _Composed(parts[0], parts[1])
+        tail = self._whole(rest[0] if len(rest) == 1 else Fallback(rest))
+        first = self._split(head) or self._whole(head)
+        if tail is None or first is None:
+            return None
+        return _Composed(first, tail, _FAILURE)
+
+    def _split(self, node: Node) -> _Composed | None:
+        """A reactive ``sequence`` of conditions, then actions, as two compiled parts."""
+        if not isinstance(node, ast.Sequence) or node.memory:
+            return None
+        kids = node.children
+        cut = next((i for i, c in enumerate(kids) if self.effect(c) is not None), 0)
+        if cut == 0:
+            return None
+        first = self._whole(kids[0] if cut == 1 else ast.Sequence(kids[:cut]))
+        then = self._whole(kids[cut] if cut == len(kids) - 1 else ast.Sequence(kids[cut:]))
+        if first is None or then is None:
+            return None
+        return _Composed(first, then, _SUCCESS)
+
+    def _whole(self, node: Node) -> Any:
+        """``node`` compiled in one piece (kept), or None when its code keeps state."""
+        tree = self._compiled.get(node)
+        if tree is None or isinstance(tree, _Composed):
+            # T is played by every candidate of a rule: compiled whole, once, so that the
+            # candidates of the next rule do not chain one call per rule.
+            tree = self._compile(node)
+            self._keep(node, tree)
+        blueprint = tree.blueprint
+        if blueprint.deep or blueprint.slots or blueprint.factories:
+            return None
+        return tree
 
     def _play(self, node: Node | None, level: int, trace: bool, resume: Any = None):
         """Play an episode; ``resume = (T, tick)`` says that ``node`` plays exactly like the
@@ -223,19 +245,20 @@ class PlatformerTask:
             self._traced[node] = tree
         else:
             tree.reset()
-        seen: dict[str, int] = {}
-        bits_of = _BITS
+        pairs: set[tuple[str, Status]] = set()  # (node id, status) seen on some tick
+        update = pairs.update
 
         def on_tick(world: Any, ctx: Any) -> None:
             record = tree.last_record
-            if record is None:
-                return
-            for name, status in record.statuses.items():
-                seen[name] = seen.get(name, 0) | bits_of[status.value]
+            if record is not None:
+                update(record.statuses.items())
 
         result = run_episode(
             tree, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
         )
+        seen: dict[str, int] = {}
+        for name, status in pairs:
+            seen[name] = seen.get(name, 0) | _BITS[status.value]
         usage = {}
         numbering = ast.Numbering()
         for name, bits in seen.items():
@@ -339,27 +362,27 @@ class PlatformerTask:
 
 
 class _Composed:
-    """A reactive ``fallback(head, tail)`` of two compiled stateless trees
-    (:meth:`PlatformerTask._composed`): ``tick`` ticks the head and, when it fails, the
-    tail."""
+    """Two compiled stateless trees played as one reactive control of them
+    (:meth:`PlatformerTask._composed`): ``tick`` ticks the first and, when it returns
+    ``go_on`` (FAILURE: a fallback; SUCCESS: a sequence), the second."""
 
-    __slots__ = ("head", "tail", "tick")
+    __slots__ = ("first", "then", "tick")
 
-    def __init__(self, head: Any, tail: Any) -> None:
-        self.head = head
-        self.tail = tail
+    def __init__(self, first: Any, then: Any, go_on: Status) -> None:
+        self.first = first
+        self.then = then
 
-        def tick(ctx: Any, head: Any = head.tick, tail: Any = tail.tick) -> Status:
-            status = head(ctx)
-            if status is not _FAILURE:
+        def tick(ctx: Any, first: Any = first.tick, then: Any = then.tick) -> Status:
+            status = first(ctx)
+            if status is not go_on:
                 return status
-            return tail(ctx)
+            return then(ctx)
 
         self.tick = tick
 
     def reset(self) -> None:
-        self.head.reset()
-        self.tail.reset()
+        self.first.reset()
+        self.then.reset()
 
 
 class _ShippedPlatformerTask(PlatformerTask):

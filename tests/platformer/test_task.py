@@ -1,5 +1,6 @@
 """The learner's platformer task: candidates played from compiled parts play exactly like the
-tree compiled whole (issue 22: T is compiled once per rule search, not once per candidate)."""
+tree compiled whole (issue 22: T is compiled once per rule search, a rule's conditions once for
+all its action sets, instead of each candidate whole)."""
 
 from __future__ import annotations
 
@@ -57,7 +58,9 @@ def test_a_rule_candidate_plays_like_the_tree_compiled_whole(level_path, seed):
     task.trace(tree, 0)  # T is played first, as the learner does
     candidate = compose(*_rule(task, rng), tree)
     played = task.trace(candidate, 0)
-    assert isinstance(task._tree(candidate), _Composed)
+    composed = task._tree(candidate)
+    assert isinstance(composed, _Composed)  # the rule's code, then T's
+    assert isinstance(composed.first, _Composed)  # the rule: its conditions, then its actions
     status, fitness, ticks, trace = _whole(candidate, level_path)
     assert (played.outcome.status, played.outcome.fitness, played.outcome.ticks) == (
         status,
