@@ -185,8 +185,9 @@ def plays_like(
     memo = {} if memo is None else memo
     kept = memo.get(id(usage))
     if kept is None or kept[0] is not usage or kept[1] is not recorded or kept[2] != effectful:
-        kept = memo[id(usage)] = (usage, recorded, effectful, {}, {})
+        kept = memo[id(usage)] = (usage, recorded, effectful, {}, {}, {})
     quiet_memo = kept[3]
+    kids_memo: dict[tuple[int, ...], tuple[list[bool], list[int]]] = kept[5]
     # (address in recorded, id(candidate subtree)) -> (that subtree, whether it matches):
     # candidates are removals from one tree and share its subtrees, so most are asked again.
     matched: dict[tuple[tuple[int, ...], int], tuple[Node, bool]] = kept[4]
@@ -204,6 +205,14 @@ def plays_like(
             effectful(n) and usage.get(address + rel, 0) for rel, n in ast.breadth_first(node)
         )
 
+    def kids_quiet(c: Node, address: tuple[int, ...], neutral: int) -> tuple[list[bool], list[int]]:
+        """Whether each child of ``c`` is quiet, and the indices of those that are not."""
+        known = kids_memo.get(address)
+        if known is None:
+            q = [quiet(k, (*address, i), neutral) for i, k in enumerate(c.children)]
+            known = kids_memo[address] = (q, [i for i, x in enumerate(q) if not x])
+        return known
+
     def match(c: Node, address: tuple[int, ...], d: Node) -> bool:
         known = matched.get((address, id(d)))
         if known is not None and known[0] is d:
@@ -220,16 +229,20 @@ def plays_like(
         if isinstance(c, Seq | Fallback):
             neutral = SUCCESS_BIT if isinstance(c, Seq) else FAILURE_BIT
             kids = c.children
-            q = [quiet(k, (*address, i), neutral) for i, k in enumerate(kids)]
-            # The control collapses: one child kept (reactive only), every other one quiet.
-            if not c.memory:
-                for j, k in enumerate(kids):
-                    if all(q[i] for i in range(len(kids)) if i != j) and match(k, (*address, j), d):
+            q, loud = kids_quiet(c, address, neutral)
+            # The control collapses: one child kept (reactive only), every other one quiet
+            # (so the kept one is the only loud one, or any when all are quiet).
+            if not c.memory and len(loud) <= 1:
+                for j in loud or range(len(kids)):
+                    if match(kids[j], (*address, j), d):
                         return True
             if type(d) is not type(c) or d.memory != c.memory:
                 return False
-            # The control stays: d's children are a subsequence of c's, the skipped ones quiet.
+            # The control stays: d's children are a subsequence of c's, the skipped ones quiet
+            # (so every loud child is matched: no more of them than d has children).
             want = d.children
+            if len(loud) > len(want) or len(want) > len(kids):
+                return False
             ok = [[False] * (len(want) + 1) for _ in range(len(kids) + 1)]
             ok[len(kids)][len(want)] = True
             for i in range(len(kids) - 1, -1, -1):

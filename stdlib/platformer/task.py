@@ -245,20 +245,31 @@ class PlatformerTask:
             self._traced[node] = tree
         else:
             tree.reset()
-        pairs: set[tuple[str, Status]] = set()  # (node id, status) seen on some tick
-        update = pairs.update
+        # The ticks' node statuses, each unlike the one before (comparing two dicts is one C
+        # call; consecutive ticks mostly tick the same nodes to the same statuses).
+        ticks: list[dict[str, Status]] = [{}]
+        keep = ticks.append
 
         def on_tick(world: Any, ctx: Any) -> None:
             record = tree.last_record
-            if record is not None:
-                update(record.statuses.items())
+            if record is not None and record.statuses != ticks[-1]:
+                keep(record.statuses)
 
         result = run_episode(
             tree, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
         )
         seen: dict[str, int] = {}
-        for name, status in pairs:
-            seen[name] = seen.get(name, 0) | _BITS[status.value]
+        success, failure = Status.SUCCESS, Status.FAILURE
+        for statuses in ticks:
+            for name, status in statuses.items():
+                bit = (
+                    SUCCESS_BIT
+                    if status is success
+                    else FAILURE_BIT
+                    if status is failure
+                    else RUNNING_BIT
+                )
+                seen[name] = seen.get(name, 0) | bit
         usage = {}
         numbering = ast.Numbering()
         for name, bits in seen.items():
