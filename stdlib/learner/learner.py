@@ -225,8 +225,9 @@ class Learner:
         self._played_by_keys: dict[Any, list[tuple[int, int, Any, Node, dict[int, Trace]]]] = {}
         self._distinct: dict[int, tuple[tuple[int, Any], ...]] = {}
         self._keep: list[Trace] = []
-        #: :meth:`_plays_like`'s answers that do not depend on the keys pressed.
-        self._firing: dict[tuple[int, int, int, int, int], tuple[bool, tuple[Any, ...]]] = {}
+        #: (id(trace), must1, must_not1) -> whether X's rule fired there, and the AND and OR
+        #: of the masks where it did (:meth:`_plays_like`).
+        self._held: dict[tuple[int, int, int], tuple[bool, int, int]] = {}
         #: The receptive field's conditions -> their bits (:meth:`_masks`).
         self._bits: dict[tuple[Leaf, ...], dict[Leaf, int]] = {}
         #: The current tree's fitness per level (a new rule may lower none of them).
@@ -556,7 +557,7 @@ class Learner:
             self._played = []
             self._played_by_keys = {}
             self._distinct = {}
-            self._firing = {}
+            self._held = {}
             self._keep = []
             effect = getattr(self.evaluator.task, "effect", None)
             self._basis = (
@@ -846,28 +847,30 @@ class Learner:
     ) -> bool:
         """Whether a rule (must, must_not) → keys, before X's T, plays the episode ``seen`` of
         X = rule (must1, must_not1) before the same T (``must1 = -1``: X is T itself)."""
-        # What does not depend on ``keys`` is kept: the candidates of one set of conditions
-        # (one per action set) ask the same question with other keys (issue 22).
-        asked = (id(seen), must1, must_not1, must, must_not)
-        known = self._firing.get(asked)
-        if known is None:
-            pairs = self._distinct.get(id(seen))
-            if pairs is None:
-                pairs = tuple(dict.fromkeys(zip(seen.masks, seen.effects, strict=True)))
-                self._distinct[id(seen)] = pairs
-                self._keep.append(seen)  # keep id() unique while it is a key
-            ok, pressed_where_fires = True, set()
-            for mask, pressed in pairs:
-                holds = mask & must == must and not mask & must_not
-                held = must1 != -1 and mask & must1 == must1 and not mask & must_not1
-                if held and not holds:
-                    ok = False
-                    break
-                if holds:
-                    pressed_where_fires.add(pressed)
-            known = self._firing[asked] = (ok, tuple(pressed_where_fires))
-        ok, pressed_where_fires = known
-        return ok and all(pressed == keys for pressed in pressed_where_fires)
+        pairs = self._distinct.get(id(seen))
+        if pairs is None:
+            pairs = tuple(dict.fromkeys(zip(seen.masks, seen.effects, strict=True)))
+            self._distinct[id(seen)] = pairs
+            self._keep.append(seen)  # keep id() unique while it is a key
+        if must1 != -1:
+            # Where X's rule fired, the candidate's must fire too: every such mask has all
+            # of ``must`` and none of ``must_not``, i.e. their AND has ``must`` and their OR
+            # no bit of ``must_not`` (kept per X and trace, issue 22).
+            span = self._held.get((id(seen), must1, must_not1))
+            if span is None:
+                every, some, fired = -1, 0, False
+                for mask, _ in pairs:
+                    if mask & must1 == must1 and not mask & must_not1:
+                        every, some, fired = every & mask, some | mask, True
+                span = self._held[(id(seen), must1, must_not1)] = (fired, every, some)
+            fired, every, some = span
+            if fired and (every & must != must or some & must_not):
+                return False
+        # Where the candidate's rule fires, it must press what X pressed.
+        for mask, pressed in pairs:
+            if pressed != keys and mask & must == must and not mask & must_not:
+                return False
+        return True
 
     def _remember(
         self, pairs: Sequence[tuple[Sequence[Node], Node]], candidates: Sequence[Node]
