@@ -70,6 +70,7 @@ class PlatformerTask:
         #: Trees compiled with ``trace=True`` for :meth:`record`.
         self._traced: dict[Node, Any] = {}
         self._effects: dict[int, tuple[Node, int | None]] = {}
+        self._field_bits: dict[tuple[Leaf, ...], dict[Leaf, int]] = {}
         #: (T, level) -> (T's traced result, its checkpoints): see :meth:`_play`.
         self._bases: dict[tuple[Node, int], tuple[Any, list[Any]]] = {}
 
@@ -237,6 +238,9 @@ class PlatformerTask:
         on the interpreter inside it all the same)."""
         if node is None:
             return self.run(None, level), {}
+        fast = self._record_from_masks(node, level)
+        if fast is not None:
+            return fast
         tree = self._traced.get(node)
         if tree is None:
             tree = btc.compile(module_importing(node), vocabularies=[vocabulary], trace=True)
@@ -277,6 +281,31 @@ class PlatformerTask:
             # a node more than btc.names.MAX_ADDRESS levels deep is named by its number
             address = numbering.address(node, where) if isinstance(where, int) else where
             usage[address] = bits
+        return self._outcome(result), usage
+
+    def _record_from_masks(
+        self, node: Node, level: int
+    ) -> tuple[Outcome, dict[tuple[int, ...], int]] | None:
+        """:meth:`record` for a tree of receptive-field conditions, actions, reactive
+        ``sequence``/``fallback`` and ``not``/``force_success``/``force_failure``: played as
+        compiled code with the engine's trace, whose masks are the values of every such
+        condition the tree saw on every tick.  Such a tree keeps no state, an action returns
+        SUCCESS and a condition its value, so the statuses of every node on a tick follow from
+        that tick's mask: worked out once per distinct mask, they are the statuses the traced
+        tree would record (issue 22: recording took a third of a learning run).  None for any
+        other tree."""
+        conditions = self.levels[level].conditions
+        bits = self._field_bits.get(conditions)
+        if bits is None:
+            bits = self._field_bits[conditions] = {c: 1 << i for i, c in enumerate(conditions)}
+        if not _maskable(node, bits):
+            return None
+        result = run_episode(
+            self._tree(node), self.levels[level], trace=True, stall_ticks=self.stall_ticks
+        )
+        usage: dict[tuple[int, ...], int] = {}
+        for mask in set(result.trace.conditions):
+            _statuses(node, (), mask, bits, usage)
         return self._outcome(result), usage
 
     def effectful(self, node: Node) -> bool:
@@ -370,6 +399,58 @@ class PlatformerTask:
                 keys |= e  # type: ignore[operator]
             return keys
         return None
+
+
+#: The decorators :meth:`PlatformerTask._record_from_masks` works out: status -> status.
+_MASKABLE_DECORATORS = frozenset({"not", "force_success", "force_failure"})
+
+#: Deepest tree worked out from masks (deeper ones are recorded by the traced tree).
+_MASKABLE_DEPTH = 60
+
+
+def _maskable(node: Node, bits: dict[Leaf, int]) -> bool:
+    """Whether every node's status on a tick follows from the tick's condition mask."""
+    if ast.depth(node) > _MASKABLE_DEPTH:
+        return False
+    for n in ast.walk(node):
+        if isinstance(n, Leaf):
+            if n not in bits and not (n.name in ACTION_KEYS and not n.args):
+                return False
+        elif isinstance(n, Decorator):
+            if n.name not in _MASKABLE_DECORATORS or n.args:
+                return False
+        elif not isinstance(n, ast.Sequence | Fallback) or n.memory or not n.children:
+            return False
+    return True
+
+
+def _statuses(
+    node: Node,
+    address: tuple[int, ...],
+    mask: int,
+    bits: dict[Leaf, int],
+    usage: dict[tuple[int, ...], int],
+) -> int:
+    """Tick ``node`` (a :func:`_maskable` tree) on a tick whose conditions are ``mask``: its
+    status bit, with the status bit of every node ticked ORed into ``usage``."""
+    if isinstance(node, Leaf):
+        bit = bits.get(node)
+        status = SUCCESS_BIT if bit is None or mask & bit else FAILURE_BIT
+    elif isinstance(node, Decorator):
+        child = _statuses(node.child, (*address, 0), mask, bits, usage)
+        if node.name == "not":
+            status = FAILURE_BIT if child == SUCCESS_BIT else SUCCESS_BIT
+        else:
+            status = SUCCESS_BIT if node.name == "force_success" else FAILURE_BIT
+    else:
+        go_on = SUCCESS_BIT if isinstance(node, ast.Sequence) else FAILURE_BIT
+        status = go_on
+        for i, child in enumerate(node.children):
+            status = _statuses(child, (*address, i), mask, bits, usage)
+            if status != go_on:
+                break
+    usage[address] = usage.get(address, 0) | status
+    return status
 
 
 class _Composed:

@@ -331,11 +331,12 @@ def _interpreter_usage(node, level_path):
     return result, usage
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=30, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_platformer_record_gives_the_reference_interpreters_usage(tmp_path_factory, seed):
-    # Task.record plays the compiled tree built with trace=True (issue 22: the interpreter was
-    # a third of a learning run); every node's statuses are the interpreter's, tick by tick.
+    # Task.record works the statuses out from the engine's condition masks, or plays the
+    # compiled tree built with trace=True (issue 22: the interpreter was a third of a learning
+    # run); either way every node's statuses are the interpreter's, tick by tick.
     from btc.stdlib.platformer import vocabulary
     from btc.stdlib.platformer.task import PlatformerTask
 
@@ -345,9 +346,12 @@ def test_platformer_record_gives_the_reference_interpreters_usage(tmp_path_facto
         "\nmario: {mode: fire}\ntime_limit: 400\n"
     )
     task = PlatformerTask([str(path)])
+    # Conditions of the receptive field (worked out from the engine's masks) and one outside
+    # it (the traced tree records those trees).
+    outside = ast.Leaf("obstacle", (4, 0))
     prims = gp.primitives(
-        vocabulary.instances("action") + task.conditions()[::3],
-        decorators=("not", "force_success"),
+        vocabulary.instances("action") + task.conditions()[::3] + [outside],
+        decorators=("not", "force_success", "force_failure"),
         max_children=4,
     )
     tree = gp.generate(prims, random.Random(seed), "grow", max_depth=5, max_size=30)
