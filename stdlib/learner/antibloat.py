@@ -14,14 +14,14 @@ in order and returns the first SUCCESS or RUNNING).
 **Free removals.**  The engine is deterministic, so some removals provably leave every episode
 unchanged and need no evaluation (:func:`prune_unused`).  Given the *usage* of the tree — the
 statuses every node returned on the ticks of its episodes, on every level, recorded by playing
-it once per level with the reference interpreter — a child ``S`` of a sequence (fallback) can be
-dropped when, on every tick, ``S`` was either not ticked, or returned SUCCESS (FAILURE) and no
-action inside it was ticked.  On such a tick the parent goes on to its next child exactly as if
-``S`` were not there, ``S`` pressed nothing and conditions only read the world, so every tick
-of every episode is the same (by induction over the ticks).  A never-ticked subtree is the
-special case.  Several such removals at once stay exact, because each keeps the statuses of all
-other nodes on all ticks (the parent is never emptied: when all its children qualify, the first
-one stays).  The fitness is therefore equal, never lower.
+it once per level (as the reference interpreter records them) — a child ``S`` of a sequence
+(fallback) can be dropped when, on every tick, ``S`` was either not ticked, or returned SUCCESS
+(FAILURE) and no action inside it was ticked.  On such a tick the parent goes on to its next
+child exactly as if ``S`` were not there, ``S`` pressed nothing and conditions only read the
+world, so every tick of every episode is the same (by induction over the ticks).  A never-ticked
+subtree is the special case.  Several such removals at once stay exact, because each keeps the
+statuses of all other nodes on all ticks (the parent is never emptied: when all its children
+qualify, the first one stays).  The fitness is therefore equal, never lower.
 
 Candidates are evaluated in chunks of a fixed size (not the number of workers) and the first
 one in breadth-first order that does not lower the fitness is taken — exactly the tree a

@@ -21,9 +21,10 @@ Several levels are aggregated by the **mean γ** over the levels.  Every level's
 unless the level is won, so the mean is 1 exactly when every level is won.
 
 The anti-bloat pass also needs the *usage* of a tree (which statuses each node returned on the
-ticks of its episode): ``Task.record`` plays an episode with the reference interpreter
-(``btc.interpreter.Interpreter(record=True)``), which gives the same episode as the compiled tree,
-only slower.  A recorded episode is a real simulation and counts as one.
+ticks of its episode): ``Task.record`` plays an episode recording them (the platformer's: from
+the engine's condition masks, or with the compiled tree built with ``trace=True``; both record
+what the reference interpreter ``btc.interpreter.Interpreter(record=True)`` records).  A recorded
+episode is a real simulation and counts as one.
 
 A :class:`Task` says how one episode is played.  The platformer's is
 ``btc.stdlib.platformer.task.PlatformerTask`` (the game's part lives with the game; this module

@@ -524,7 +524,7 @@ class Learner:
         on_step: Callable[[Node, float], None] | None = None,
     ) -> tuple[Node, float]:
         """The anti-bloat pass on ``tree`` within the budget.  Candidates are played with the
-        recording interpreter when the task can record: an accepted candidate's usage then
+        task's recording player when the task can record: an accepted candidate's usage then
         costs nothing more (its free removals follow)."""
         ev = self.evaluator
         recording = ev.can_record

@@ -76,6 +76,20 @@ def engine_build() -> str:
     return "pure" if engine.__file__.endswith(".py") else "compiled"
 
 
+def slow_engine_note() -> str | None:
+    """What ``btc learn`` says when the engine runs from its Python sources although nobody
+    asked for them (``BTC_PURE_ENGINE``): a checkout without a compiled build, or a build of
+    other sources.  None when the engine is compiled or the pure one was chosen."""
+    if os.environ.get("BTC_PURE_ENGINE", "") not in ("", "0"):
+        return None
+    if engine_build() == "compiled":
+        return None
+    return (
+        f"warning: the engine is not compiled (running from the source tree at {_HERE}):"
+        " about 10x slower; pip install . for the compiled build"
+    )
+
+
 # Imported eagerly: the submodule `vocabulary` would otherwise shadow the Vocabulary object of
 # the same name as an attribute of this package.  (After the finder: it imports the engine.)
 from btc.stdlib.platformer.vocabulary import (  # noqa: E402

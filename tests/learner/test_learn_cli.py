@@ -247,3 +247,28 @@ def test_a_run_that_does_not_win_every_level_exits_1_and_says_where_it_stuck(
     assert out.read_text().startswith("# Learned by `btc learn`")
     assert learn(level, "-o", str(out), "--workers", "1", "--budget", "3") == 1  # -q: no line
     assert capsys.readouterr().err == ""
+
+
+def test_learn_warns_once_when_the_engine_runs_from_the_source_tree(
+    level, tmp_path, monkeypatch, capsys
+):
+    # Issue 22: the uncompiled engine is about 10x slower, and nothing said so.
+    import btc.stdlib.platformer as platformer
+
+    monkeypatch.delenv("BTC_PURE_ENGINE", raising=False)
+    monkeypatch.setattr(platformer, "engine_build", lambda: "pure")
+    assert learn(level, "-o", str(tmp_path / "m.bt"), "--workers", "1", "--budget", "5") in (0, 1)
+    err = capsys.readouterr().err
+    assert err.count("the engine is not compiled") == 1
+    assert "about 10x slower; pip install . for the compiled build" in err
+
+
+def test_learn_says_nothing_of_the_engine_when_the_pure_one_was_asked_for(
+    level, tmp_path, monkeypatch, capsys
+):
+    import btc.stdlib.platformer as platformer
+
+    monkeypatch.setenv("BTC_PURE_ENGINE", "1")
+    monkeypatch.setattr(platformer, "engine_build", lambda: "pure")
+    assert learn(level, "-o", str(tmp_path / "m.bt"), "--workers", "1", "--budget", "5") in (0, 1)
+    assert "not compiled" not in capsys.readouterr().err

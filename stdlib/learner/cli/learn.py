@@ -20,6 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+import btc.stdlib.platformer as platformer
+
 from btc import ast
 from btc.cli.common import ExitCode, note
 from btc.files import check_writable, write_atomic
@@ -237,6 +239,9 @@ def execute(args: argparse.Namespace) -> int:
     tree atomically, report."""
     plan = _plan(args)
     task, held_out = _tasks(plan)
+    slow = platformer.slow_engine_note()  # issue 22: the source tree's engine, said once
+    if slow is not None:
+        note(slow)
     command = _check_outputs(args, plan)
     session = _Session(args, plan, task, held_out, command)
     try:
