@@ -207,14 +207,17 @@ class Node:
         stack = [(self, other)]
         while stack:
             a, b = stack.pop()
-            if a is b:
-                continue
             if type(a) is not type(b) or a._hash != b._hash or a._key != b._key:
                 return False
             ca, cb = a.children, b.children
             if len(ca) != len(cb):
                 return False
-            stack.extend(zip(ca, cb, strict=True))
+            for x, y in zip(ca, cb, strict=True):
+                # Shared subtrees (path copying, the learner's candidates) need no walk.
+                if x is not y:
+                    if x._hash != y._hash:
+                        return False
+                    stack.append((x, y))
         return True
 
     def __ne__(self, other: object) -> bool:

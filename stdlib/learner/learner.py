@@ -290,8 +290,18 @@ class Learner:
         conds: Sequence[Node] | None = None,
         seeds: Sequence[Node] = (),
     ):
+        wrapped: dict[int, tuple[Node, Node]] = {}
+
+        def wrapped_tree(x: Node) -> Node:
+            # The elites come back every generation: the same tree object for the same
+            # individual, so the cache finds it by identity instead of comparing (issue 22).
+            known = wrapped.get(id(x))
+            if known is None or known[0] is not x:
+                known = wrapped[id(x)] = (x, wrap(x))
+            return known[1]
+
         def fitness_of(individuals: Sequence[Node]) -> list[float]:
-            trees = [wrap(x) for x in individuals]
+            trees = [wrapped_tree(x) for x in individuals]
             if conds is None:
                 return self.evaluate(trees)
             pairs = [(conds, x) for x in individuals]
