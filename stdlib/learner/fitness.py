@@ -37,7 +37,7 @@ import multiprocessing
 import signal
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 from btc import ast
@@ -279,6 +279,8 @@ class Evaluator:
         self.cache_hits = 0
         self.ticks = 0
         self._keys: dict[Node, Node] = {}
+        #: The receptive fields of the traces kept, one tuple each (:meth:`_interned`).
+        self._fields: dict[tuple[Leaf, ...], tuple[Leaf, ...]] = {}
         #: Subtree memos of :meth:`key`'s rewrites (``id -> (subtree, result)``): candidates
         #: share T's subtrees, so each is rewritten once (issue 22).
         self._memo: dict[int, tuple[Node, Node]] = {}
@@ -422,7 +424,7 @@ class Evaluator:
                     self._complete_usage(node)
             elif trace:
                 outcome = result.outcome
-                self.traces[(self.key(node), level)] = result
+                self.traces[(self.key(node), level)] = result = self._interned(result)
             else:
                 outcome = result
             key = (self.key(node), level)
@@ -432,6 +434,13 @@ class Evaluator:
             self.episodes += 1
             self.ticks += outcome.cost
             self.resume.pop((node, level), None)
+
+    def _interned(self, trace: Trace) -> Trace:
+        """``trace`` with the one ``conditions`` tuple of its level: a trace from a worker
+        arrives with a fresh copy, and the learner's lookups of its leaves then compare
+        instead of finding them by identity (issue 22: most of ``--workers 2``'s parent)."""
+        kept = self._fields.setdefault(trace.conditions, trace.conditions)
+        return trace if kept is trace.conditions else replace(trace, conditions=kept)
 
     def outcomes(
         self,
