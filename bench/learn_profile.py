@@ -10,8 +10,8 @@ is summed into groups:
 
 * **engine**: the game (``btc.stdlib.platformer`` engine, sprites, tiles, the context's
   sensors and ``play_episode``; compiled by mypyc these show as built-in calls);
-* **tree ticking**: the generated tree code (``<btc ...>``), the reference interpreter, the
-  tracing and recording callbacks;
+* **tree ticking**: the generated tree code (``<btc ...>``), the task's composed ticks, the
+  reference interpreter, the tracing and recording callbacks (usage worked out from masks);
 * **build/compile**: checking, code generation and CPython's ``compile`` of candidates;
 * **bookkeeping**: the learner (``stdlib/learner``), ``btc.ast``, ``btc.gp``, the task adapter;
 * **traffic**: multiprocessing, pickling, waiting on workers (the parent's side; with
@@ -53,7 +53,11 @@ GROUPS = ("engine", "tree ticking", "build/compile", "bookkeeping", "traffic", "
 
 #: (group, pattern on "filename:function") in the order tried; the first match wins.
 RULES = [
-    ("tree ticking", r"^<btc |/btc/interpreter\.py|/btc/trace\.py|task\.py:on_tick$"),
+    (
+        "tree ticking",
+        r"^<btc |/btc/interpreter\.py|/btc/trace\.py|task\.py:(on_tick|tick|_statuses)$"
+        r"|vocabulary\.py:(obstacle|enemy|can_jump|can_shoot|press)",
+    ),
     (
         "engine",
         r"btc\.stdlib\.platformer|PlatformerContext|/platformer/(engine|sprites|tiles|context"
