@@ -14,14 +14,14 @@ in order and returns the first SUCCESS or RUNNING).
 **Free removals.**  The engine is deterministic, so some removals provably leave every episode
 unchanged and need no evaluation (:func:`prune_unused`).  Given the *usage* of the tree — the
 statuses every node returned on the ticks of its episodes, on every level, recorded by playing
-it once per level with the reference interpreter — a child ``S`` of a sequence (fallback) can be
-dropped when, on every tick, ``S`` was either not ticked, or returned SUCCESS (FAILURE) and no
-action inside it was ticked.  On such a tick the parent goes on to its next child exactly as if
-``S`` were not there, ``S`` pressed nothing and conditions only read the world, so every tick
-of every episode is the same (by induction over the ticks).  A never-ticked subtree is the
-special case.  Several such removals at once stay exact, because each keeps the statuses of all
-other nodes on all ticks (the parent is never emptied: when all its children qualify, the first
-one stays).  The fitness is therefore equal, never lower.
+it once per level (as the reference interpreter records them) — a child ``S`` of a sequence
+(fallback) can be dropped when, on every tick, ``S`` was either not ticked, or returned SUCCESS
+(FAILURE) and no action inside it was ticked.  On such a tick the parent goes on to its next
+child exactly as if ``S`` were not there, ``S`` pressed nothing and conditions only read the
+world, so every tick of every episode is the same (by induction over the ticks).  A never-ticked
+subtree is the special case.  Several such removals at once stay exact, because each keeps the
+statuses of all other nodes on all ticks (the parent is never emptied: when all its children
+qualify, the first one stays).  The fitness is therefore equal, never lower.
 
 Candidates are evaluated in chunks of a fixed size (not the number of workers) and the first
 one in breadth-first order that does not lower the fitness is taken — exactly the tree a
@@ -63,13 +63,27 @@ SUCCESS_BIT, FAILURE_BIT, RUNNING_BIT = 1, 2, 4
 Usage = Mapping[tuple[int, ...], int]
 
 
-def simplify(node: Node) -> Node:
+def simplify(node: Node, memo: dict[int, tuple[Node, Node]] | None = None) -> Node:
     """Collapse single-child reactive controls and flatten nested reactive controls of the same
-    kind (behaviour-preserving)."""
+    kind (behaviour-preserving).
+
+    ``memo`` (``id(subtree) -> (subtree, its simplified form)``, kept by the caller) makes the
+    work incremental: the learner's candidates share all of T's subtrees, which are then
+    simplified once, not once per candidate (issue 22)."""
 
     def visit(n: Node) -> Node:
         if not n.children:
             return n
+        if memo is not None:
+            hit = memo.get(id(n))
+            if hit is not None and hit[0] is n:
+                return hit[1]
+            out = walk(n)
+            memo[id(n)] = (n, out)
+            return out
+        return walk(n)
+
+    def walk(n: Node) -> Node:
         children = [visit(c) for c in n.children]
         if isinstance(n, Seq | Fallback) and not n.memory:
             flat: list[Node] = []
@@ -147,7 +161,11 @@ def prune_unused(tree: Node, usage: Usage, effectful: Callable[[Node], bool]) ->
 
 
 def plays_like(
-    candidate: Node, recorded: Node, usage: Usage, effectful: Callable[[Node], bool]
+    candidate: Node,
+    recorded: Node,
+    usage: Usage,
+    effectful: Callable[[Node], bool],
+    memo: dict[int, tuple] | None = None,
 ) -> bool:
     """Whether ``candidate`` is ``recorded`` with some of the children that
     :func:`prune_unused` may drop (given ``recorded``'s usage) removed and then simplified — so
@@ -156,33 +174,75 @@ def plays_like(
     A matcher, conservative: children are matched in order (a kept subsequence of a control's
     children, the skipped ones quiet), a control left with one child may collapse onto it; any
     other shape answers False (the candidate is then simply evaluated).
+
+    ``memo`` (a dict the caller keeps for a series of calls, e.g. one anti-bloat pass) keeps
+    what is known of each recorded tree between calls: which of its subtrees are quiet, and
+    which candidate subtrees (by identity: candidates are removals from one tree, sharing its
+    subtrees) match which of its subtrees (issue 22).
     """
     if ast.size(candidate) > ast.size(recorded):
         return False
+    memo = {} if memo is None else memo
+    kept = memo.get(id(usage))
+    if kept is None or kept[0] is not usage or kept[1] is not recorded or kept[2] != effectful:
+        kept = memo[id(usage)] = (usage, recorded, effectful, {}, {}, {})
+    quiet_memo = kept[3]
+    kids_memo: dict[tuple[int, ...], tuple[list[bool], list[int]]] = kept[5]
+    # (address in recorded, id(candidate subtree)) -> (that subtree, whether it matches):
+    # candidates are removals from one tree and share its subtrees, so most are asked again.
+    matched: dict[tuple[tuple[int, ...], int], tuple[Node, bool]] = kept[4]
 
     def quiet(node: Node, address: tuple[int, ...], neutral: int) -> bool:
+        known = quiet_memo.get((address, neutral))
+        if known is None:
+            known = quiet_memo[(address, neutral)] = _quiet(node, address, neutral)
+        return known
+
+    def _quiet(node: Node, address: tuple[int, ...], neutral: int) -> bool:
         if usage.get(address, 0) & ~neutral:
             return False
         return not any(
             effectful(n) and usage.get(address + rel, 0) for rel, n in ast.breadth_first(node)
         )
 
+    def kids_quiet(c: Node, address: tuple[int, ...], neutral: int) -> tuple[list[bool], list[int]]:
+        """Whether each child of ``c`` is quiet, and the indices of those that are not."""
+        known = kids_memo.get(address)
+        if known is None:
+            q = [quiet(k, (*address, i), neutral) for i, k in enumerate(c.children)]
+            known = kids_memo[address] = (q, [i for i, x in enumerate(q) if not x])
+        return known
+
     def match(c: Node, address: tuple[int, ...], d: Node) -> bool:
+        known = matched.get((address, id(d)))
+        if known is not None and known[0] is d:
+            return known[1]
+        if len(matched) > 200_000:
+            matched.clear()
+        result = _match(c, address, d)
+        matched[(address, id(d))] = (d, result)
+        return result
+
+    def _match(c: Node, address: tuple[int, ...], d: Node) -> bool:
         if c == d:
             return True
         if isinstance(c, Seq | Fallback):
             neutral = SUCCESS_BIT if isinstance(c, Seq) else FAILURE_BIT
             kids = c.children
-            q = [quiet(k, (*address, i), neutral) for i, k in enumerate(kids)]
-            # The control collapses: one child kept (reactive only), every other one quiet.
-            if not c.memory:
-                for j, k in enumerate(kids):
-                    if all(q[i] for i in range(len(kids)) if i != j) and match(k, (*address, j), d):
+            q, loud = kids_quiet(c, address, neutral)
+            # The control collapses: one child kept (reactive only), every other one quiet
+            # (so the kept one is the only loud one, or any when all are quiet).
+            if not c.memory and len(loud) <= 1:
+                for j in loud or range(len(kids)):
+                    if match(kids[j], (*address, j), d):
                         return True
             if type(d) is not type(c) or d.memory != c.memory:
                 return False
-            # The control stays: d's children are a subsequence of c's, the skipped ones quiet.
+            # The control stays: d's children are a subsequence of c's, the skipped ones quiet
+            # (so every loud child is matched: no more of them than d has children).
             want = d.children
+            if len(loud) > len(want) or len(want) > len(kids):
+                return False
             ok = [[False] * (len(want) + 1) for _ in range(len(kids) + 1)]
             ok[len(kids)][len(want)] = True
             for i in range(len(kids) - 1, -1, -1):
@@ -231,6 +291,7 @@ def anti_bloat(
     plays exactly like one already evaluated, so the caller can reuse ``old``'s outcomes.
     """
     current = tree
+    memo: dict[int, tuple] = {}  # plays_like's, for the pass
     best = fitness if fitness is not None else fitness_of([tree])[0]
     free = usage_of is not None and effectful is not None
     fresh = True  # ``current`` came from an evaluation (or is the input): prune it for free
@@ -252,7 +313,7 @@ def anti_bloat(
             known = list(recorded())
             for i, candidate in enumerate(chunk):
                 for tree_, usage in known:
-                    if plays_like(candidate, tree_, usage, effectful):
+                    if plays_like(candidate, tree_, usage, effectful, memo):
                         like[i] = tree_
                         break
         for i, tree_ in like.items():

@@ -21,9 +21,10 @@ Several levels are aggregated by the **mean γ** over the levels.  Every level's
 unless the level is won, so the mean is 1 exactly when every level is won.
 
 The anti-bloat pass also needs the *usage* of a tree (which statuses each node returned on the
-ticks of its episode): ``Task.record`` plays an episode with the reference interpreter
-(``btc.interpreter.Interpreter(record=True)``), which gives the same episode as the compiled tree,
-only slower.  A recorded episode is a real simulation and counts as one.
+ticks of its episode): ``Task.record`` plays an episode recording them (the platformer's: from
+the engine's condition masks, or with the compiled tree built with ``trace=True``; both record
+what the reference interpreter ``btc.interpreter.Interpreter(record=True)`` records).  A recorded
+episode is a real simulation and counts as one.
 
 A :class:`Task` says how one episode is played.  The platformer's is
 ``btc.stdlib.platformer.task.PlatformerTask`` (the game's part lives with the game; this module
@@ -36,7 +37,7 @@ import multiprocessing
 import signal
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 from btc import ast
@@ -133,6 +134,7 @@ def canonical(
     effect: Callable[[Node], Any],
     spell: Callable[[Any], list[Leaf]],
     union: Callable[[Any, Any], Any],
+    memo: dict[int, tuple[Node, Node]] | None = None,
 ) -> Node:
     """``node`` with every action tree written in one fixed way.
 
@@ -144,6 +146,9 @@ def canonical(
     returns the same statuses and does the same to the world as ``node``, so it plays
     identically.  (A run does not extend over a condition: ``sequence(jump, c, right)`` presses
     jump even when c fails.)
+
+    ``memo`` (``id(subtree) -> (subtree, result)``, kept by the caller) rewrites each shared
+    subtree once (as :func:`~.antibloat.simplify`'s).
     """
 
     def group(pressed: Any) -> Node:
@@ -151,6 +156,16 @@ def canonical(
         return leaves[0] if len(leaves) == 1 else ast.Sequence(leaves)
 
     def visit(n: Node) -> Node:
+        if memo is not None and n.children:
+            hit = memo.get(id(n))
+            if hit is not None and hit[0] is n:
+                return hit[1]
+            out = walk(n)
+            memo[id(n)] = (n, out)
+            return out
+        return walk(n)
+
+    def walk(n: Node) -> Node:
         pressed = effect(n)
         if pressed is not None:
             return group(pressed)
@@ -264,6 +279,15 @@ class Evaluator:
         self.cache_hits = 0
         self.ticks = 0
         self._keys: dict[Node, Node] = {}
+        #: The receptive fields of the traces kept, one tuple each (:meth:`_interned`).
+        self._fields: dict[tuple[Leaf, ...], tuple[Leaf, ...]] = {}
+        #: Subtree memos of :meth:`key`'s rewrites (``id -> (subtree, result)``): candidates
+        #: share T's subtrees, so each is rewritten once (issue 22).
+        self._memo: dict[int, tuple[Node, Node]] = {}
+        self._memo_canonical: dict[int, tuple[Node, Node]] = {}
+        self._memo_flat: dict[int, tuple[Node, Node]] = {}
+        canonical = getattr(task, "canonical", None)
+        self._canonical_memo = canonical is not None and "memo" in _parameters(canonical)
         #: Trees recorded on every level -> the union of their usage, in recording order.
         self._recorded: dict[Node, dict[tuple[int, ...], int]] = {}
         #: (cache key, level) -> the trace of that episode, for episodes played with
@@ -325,9 +349,17 @@ class Evaluator:
             if len(self._keys) > 65536:  # bound memory on long runs
                 self._keys.clear()
             canonical = getattr(self.task, "canonical", None)
-            key = simplify(node)
+            if len(self._memo) > 200_000:
+                self._memo.clear()
+                self._memo_canonical.clear()
+                self._memo_flat.clear()
+            key = simplify(node, self._memo)
             if canonical is not None:  # on the flat form, so runs of actions are seen whole
-                key = simplify(canonical(key))
+                if self._canonical_memo:
+                    key = canonical(key, memo=self._memo_canonical)
+                else:
+                    key = canonical(key)
+                key = simplify(key, self._memo_flat)
             self._keys[node] = key
         return key
 
@@ -392,7 +424,7 @@ class Evaluator:
                     self._complete_usage(node)
             elif trace:
                 outcome = result.outcome
-                self.traces[(self.key(node), level)] = result
+                self.traces[(self.key(node), level)] = result = self._interned(result)
             else:
                 outcome = result
             key = (self.key(node), level)
@@ -402,6 +434,13 @@ class Evaluator:
             self.episodes += 1
             self.ticks += outcome.cost
             self.resume.pop((node, level), None)
+
+    def _interned(self, trace: Trace) -> Trace:
+        """``trace`` with the one ``conditions`` tuple of its level: a trace from a worker
+        arrives with a fresh copy, and the learner's lookups of its leaves then compare
+        instead of finding them by identity (issue 22: most of ``--workers 2``'s parent)."""
+        kept = self._fields.setdefault(trace.conditions, trace.conditions)
+        return trace if kept is trace.conditions else replace(trace, conditions=kept)
 
     def outcomes(
         self,
@@ -560,6 +599,16 @@ class Evaluator:
         self.cache.setdefault(key, trace.outcome)
         self.preloaded.discard(key)  # a trace is a first use too
         return trace
+
+
+def _parameters(function: Callable[..., Any]) -> Any:
+    """The parameter names of ``function`` (a task's optional hooks may predate a keyword)."""
+    import inspect
+
+    try:
+        return inspect.signature(function).parameters
+    except (TypeError, ValueError):
+        return {}
 
 
 def aggregate(outcomes: Sequence[Outcome]) -> float:

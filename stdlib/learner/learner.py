@@ -220,8 +220,16 @@ class Learner:
         #: ``(must, must_not, keys, candidate, traces)``: rule candidates played with a trace
         #: (``keys`` its action slot's effect, ``traces`` its kept traces by level).
         self._played: list[tuple[int, int, Any, Node, dict[int, Trace]]] = []
+        #: ``_played`` by the keys of the action slot, in the same order (only candidates
+        #: with the same keys can play like one another).
+        self._played_by_keys: dict[Any, list[tuple[int, int, Any, Node, dict[int, Trace]]]] = {}
         self._distinct: dict[int, tuple[tuple[int, Any], ...]] = {}
         self._keep: list[Trace] = []
+        #: (id(trace), must1, must_not1) -> whether X's rule fired there, and the AND and OR
+        #: of the masks where it did (:meth:`_plays_like`).
+        self._held: dict[tuple[int, int, int], tuple[bool, int, int]] = {}
+        #: The receptive field's conditions -> their bits (:meth:`_masks`).
+        self._bits: dict[tuple[Leaf, ...], dict[Leaf, int]] = {}
         #: The current tree's fitness per level (a new rule may lower none of them).
         self._current_levels: list[float] | None = None
         self._current_validation = 0.0
@@ -282,8 +290,18 @@ class Learner:
         conds: Sequence[Node] | None = None,
         seeds: Sequence[Node] = (),
     ):
+        wrapped: dict[int, tuple[Node, Node]] = {}
+
+        def wrapped_tree(x: Node) -> Node:
+            # The elites come back every generation: the same tree object for the same
+            # individual, so the cache finds it by identity instead of comparing (issue 22).
+            known = wrapped.get(id(x))
+            if known is None or known[0] is not x:
+                known = wrapped[id(x)] = (x, wrap(x))
+            return known[1]
+
         def fitness_of(individuals: Sequence[Node]) -> list[float]:
-            trees = [wrap(x) for x in individuals]
+            trees = [wrapped_tree(x) for x in individuals]
             if conds is None:
                 return self.evaluate(trees)
             pairs = [(conds, x) for x in individuals]
@@ -516,7 +534,7 @@ class Learner:
         on_step: Callable[[Node, float], None] | None = None,
     ) -> tuple[Node, float]:
         """The anti-bloat pass on ``tree`` within the budget.  Candidates are played with the
-        recording interpreter when the task can record: an accepted candidate's usage then
+        task's recording player when the task can record: an accepted candidate's usage then
         costs nothing more (its free removals follow)."""
         ev = self.evaluator
         recording = ev.can_record
@@ -547,7 +565,9 @@ class Learner:
             self.evaluator.forget_traces()
             self.evaluator.traces[(self.evaluator.key(tree), level)] = trace
             self._played = []
+            self._played_by_keys = {}
             self._distinct = {}
+            self._held = {}
             self._keep = []
             effect = getattr(self.evaluator.task, "effect", None)
             self._basis = (
@@ -782,10 +802,8 @@ class Learner:
             must, must_not = masks
             if self._plays_like(trace, 0, -1, must, must_not, keys):
                 ev.same_as(candidate, tree, levels=[level])
-            for must1, must_not1, keys1, other, traces in self._played:
-                # Where X's rule fired it pressed keys1; the candidate must press the same there.
-                if keys1 != keys:
-                    continue
+            # Where X's rule fired it pressed keys1; the candidate must press the same there.
+            for must1, must_not1, _, other, traces in self._played_by_keys.get(keys, ()):
                 for lv, seen in traces.items():
                     if self._plays_like(seen, must1, must_not1, must, must_not, keys):
                         ev.same_as(candidate, other, levels=[lv])
@@ -817,11 +835,13 @@ class Learner:
             if tick:  # None: never fires (plays like T); 0: nothing to skip
                 self.evaluator.resume[(candidate, level)] = (tree, tick)
 
-    @staticmethod
-    def _masks(conds: Sequence[Node], conditions: Sequence[Leaf]) -> tuple[int, int] | None:
+    def _masks(self, conds: Sequence[Node], conditions: Sequence[Leaf]) -> tuple[int, int] | None:
         """``conds`` as (bits that must be set, bits that must be clear), or None when one of
         them is not a receptive-field condition or its ``not``."""
-        bits = {leaf: 1 << i for i, leaf in enumerate(conditions)}
+        key = tuple(conditions)
+        bits = self._bits.get(key)
+        if bits is None:
+            bits = self._bits[key] = {leaf: 1 << i for i, leaf in enumerate(conditions)}
         must = must_not = 0
         for c in conds:
             if isinstance(c, Leaf) and c in bits:
@@ -842,10 +862,23 @@ class Learner:
             pairs = tuple(dict.fromkeys(zip(seen.masks, seen.effects, strict=True)))
             self._distinct[id(seen)] = pairs
             self._keep.append(seen)  # keep id() unique while it is a key
+        if must1 != -1:
+            # Where X's rule fired, the candidate's must fire too: every such mask has all
+            # of ``must`` and none of ``must_not``, i.e. their AND has ``must`` and their OR
+            # no bit of ``must_not`` (kept per X and trace, issue 22).
+            span = self._held.get((id(seen), must1, must_not1))
+            if span is None:
+                every, some, fired = -1, 0, False
+                for mask, _ in pairs:
+                    if mask & must1 == must1 and not mask & must_not1:
+                        every, some, fired = every & mask, some | mask, True
+                span = self._held[(id(seen), must1, must_not1)] = (fired, every, some)
+            fired, every, some = span
+            if fired and (every & must != must or some & must_not):
+                return False
+        # Where the candidate's rule fires, it must press what X pressed.
         for mask, pressed in pairs:
-            holds = mask & must == must and not mask & must_not
-            held = must1 != -1 and mask & must1 == must1 and not mask & must_not1
-            if (held and not holds) or (holds and pressed != keys):
+            if pressed != keys and mask & must == must and not mask & must_not:
                 return False
         return True
 
@@ -867,7 +900,9 @@ class Learner:
                 if seen is not None:
                     traces[lv] = seen
             if traces:
-                self._played.append((*masks, effect(acts), candidate, traces))
+                played = (*masks, effect(acts), candidate, traces)
+                self._played.append(played)
+                self._played_by_keys.setdefault(played[2], []).append(played)
 
     def _full_prims(self) -> gp.Primitives:
         """Primitives of whole trees: actions, conditions, sequence, fallback and ``not``, with

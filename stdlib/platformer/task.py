@@ -27,8 +27,8 @@ from btc.stdlib.platformer.vocabulary import ACTION_KEYS, vocabulary
 import btc
 from btc import ast
 from btc.ast import Control, Decorator, Fallback, Leaf, Node
-from btc.interpreter import Interpreter
 from btc.names import parse_node_id
+from btc.status import Status
 
 __all__ = ["PlatformerTask", "PURE_DECORATORS"]
 
@@ -37,6 +37,12 @@ __all__ = ["PlatformerTask", "PURE_DECORATORS"]
 PURE_DECORATORS = frozenset(ast.BUILTIN_DECORATORS)
 
 _BITS = {"success": SUCCESS_BIT, "failure": FAILURE_BIT, "running": RUNNING_BIT}
+
+_FAILURE, _SUCCESS = Status.FAILURE, Status.SUCCESS
+
+#: Trees of at least this many nodes are played in two compiled parts when they can be
+#: (:meth:`PlatformerTask._composed`); smaller ones compile about as fast as their parts.
+COMPOSE_MIN = 8
 
 
 def _idle(ctx: Any) -> None:
@@ -70,6 +76,10 @@ class PlatformerTask:
         self.resumable = True
         self._levels: list[Any] | None = None
         self._compiled: dict[Node, Any] = {}
+        #: Trees compiled with ``trace=True`` for :meth:`record`.
+        self._traced: dict[Node, Any] = {}
+        self._effects: dict[int, tuple[Node, int | None]] = {}
+        self._field_bits: dict[tuple[Leaf, ...], dict[Leaf, int]] = {}
         #: (T, level) -> (T's traced result, its checkpoints): see :meth:`_play`.
         self._bases: dict[tuple[Node, int], tuple[Any, list[Any]]] = {}
 
@@ -101,12 +111,71 @@ class PlatformerTask:
             return _idle
         tree = self._compiled.get(node)
         if tree is None:
-            tree = btc.compile(module_importing(node), vocabularies=[vocabulary])
-            if len(self._compiled) > 4096:  # the learner's working set is small; bound memory
-                self._compiled.clear()
-            self._compiled[node] = tree
+            tree = self._composed(node)
+            if tree is None:
+                tree = self._compile(node)
+            self._keep(node, tree)
         else:
             tree.reset()
+        return tree
+
+    def _compile(self, node: Node) -> Any:
+        return btc.compile(module_importing(node), vocabularies=[vocabulary])
+
+    def _keep(self, node: Node, tree: Any) -> None:
+        if len(self._compiled) > 4096:  # the learner's working set is small; bound memory
+            self._compiled.clear()
+        self._compiled[node] = tree
+
+    def _composed(self, node: Node) -> _Composed | None:
+        """``node`` = ``fallback(head, *rest)`` played as its head's compiled code, then, on
+        FAILURE, the compiled code of ``fallback(*rest)`` — T, when ``node`` is a rule
+        candidate, compiled once for every candidate of the rule instead of once in each
+        (compiling a 40-node tree took longer than playing its episode, issue 22).  A head
+        ``sequence(conditions..., actions...)`` is itself played in two parts, the
+        conditions' code then the actions', so that the candidates of one rule condition
+        (one per action set) share its code, and the action sets theirs across rules.
+
+        Only for stateless trees (no memory node, no stateful leaf or decorator, so halting
+        a node does nothing): a reactive fallback ticks its children in order until one does
+        not fail, a reactive sequence until one does not succeed, which is what the parts do,
+        so every tick is the same."""
+        if not isinstance(node, Fallback) or node.memory or len(node.children) < 2:
+            return None
+        if ast.size(node) < COMPOSE_MIN or not ast.is_stateless(node):
+            return None
+        head, *rest = node.children
+        tail = self._whole(rest[0] if len(rest) == 1 else Fallback(rest))
+        first = self._split(head) or self._whole(head)
+        if tail is None or first is None:
+            return None
+        return _Composed(first, tail, _FAILURE)
+
+    def _split(self, node: Node) -> _Composed | None:
+        """A reactive ``sequence`` of conditions, then actions, as two compiled parts."""
+        if not isinstance(node, ast.Sequence) or node.memory:
+            return None
+        kids = node.children
+        cut = next((i for i, c in enumerate(kids) if self.effect(c) is not None), 0)
+        if cut == 0:
+            return None
+        first = self._whole(kids[0] if cut == 1 else ast.Sequence(kids[:cut]))
+        then = self._whole(kids[cut] if cut == len(kids) - 1 else ast.Sequence(kids[cut:]))
+        if first is None or then is None:
+            return None
+        return _Composed(first, then, _SUCCESS)
+
+    def _whole(self, node: Node) -> Any:
+        """``node`` compiled in one piece (kept), or None when its code keeps state."""
+        tree = self._compiled.get(node)
+        if tree is None or isinstance(tree, _Composed):
+            # T is played by every candidate of a rule: compiled whole, once, so that the
+            # candidates of the next rule do not chain one call per rule.
+            tree = self._compile(node)
+            self._keep(node, tree)
+        blueprint = tree.blueprint
+        if blueprint.deep or blueprint.slots or blueprint.factories:
+            return None
         return tree
 
     def _play(self, node: Node | None, level: int, trace: bool, resume: Any = None):
@@ -171,20 +240,49 @@ class PlatformerTask:
         return self._outcome(result, cost)
 
     def record(self, node: Node | None, level: int) -> tuple[Outcome, dict[tuple[int, ...], int]]:
-        """Play ``node`` with the reference interpreter, recording the statuses every node
-        returned on every tick (the usage the anti-bloat pass needs)."""
+        """Play ``node`` recording the statuses every node returned on every tick (the usage
+        the anti-bloat pass needs): on the compiled tree built with ``trace=True``, whose tick
+        records give the node ids and statuses the reference interpreter's
+        ``last_statuses`` give, several times faster (a tree past ``DEEP_TICK`` levels runs
+        on the interpreter inside it all the same)."""
         if node is None:
             return self.run(None, level), {}
-        interpreter = Interpreter(module_importing(node), [vocabulary], record=True)
-        seen: dict[str, int] = {}
+        fast = self._record_from_masks(node, level)
+        if fast is not None:
+            return fast
+        tree = self._traced.get(node)
+        if tree is None:
+            tree = btc.compile(module_importing(node), vocabularies=[vocabulary], trace=True)
+            if len(self._traced) > 256:  # anti-bloat candidates are recorded once each
+                self._traced.clear()
+            self._traced[node] = tree
+        else:
+            tree.reset()
+        # The ticks' node statuses, each unlike the one before (comparing two dicts is one C
+        # call; consecutive ticks mostly tick the same nodes to the same statuses).
+        ticks: list[dict[str, Status]] = [{}]
+        keep = ticks.append
 
         def on_tick(world: Any, ctx: Any) -> None:
-            for name, status in interpreter.last_statuses.items():
-                seen[name] = seen.get(name, 0) | _BITS[status.value]
+            record = tree.last_record
+            if record is not None and record.statuses != ticks[-1]:
+                keep(record.statuses)
 
         result = run_episode(
-            interpreter, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
+            tree, self.levels[level], stall_ticks=self.stall_ticks, on_tick=on_tick
         )
+        seen: dict[str, int] = {}
+        success, failure = Status.SUCCESS, Status.FAILURE
+        for statuses in ticks:
+            for name, status in statuses.items():
+                bit = (
+                    SUCCESS_BIT
+                    if status is success
+                    else FAILURE_BIT
+                    if status is failure
+                    else RUNNING_BIT
+                )
+                seen[name] = seen.get(name, 0) | bit
         usage = {}
         numbering = ast.Numbering()
         for name, bits in seen.items():
@@ -192,6 +290,31 @@ class PlatformerTask:
             # a node more than btc.names.MAX_ADDRESS levels deep is named by its number
             address = numbering.address(node, where) if isinstance(where, int) else where
             usage[address] = bits
+        return self._outcome(result), usage
+
+    def _record_from_masks(
+        self, node: Node, level: int
+    ) -> tuple[Outcome, dict[tuple[int, ...], int]] | None:
+        """:meth:`record` for a tree of receptive-field conditions, actions, reactive
+        ``sequence``/``fallback`` and ``not``/``force_success``/``force_failure``: played as
+        compiled code with the engine's trace, whose masks are the values of every such
+        condition the tree saw on every tick.  Such a tree keeps no state, an action returns
+        SUCCESS and a condition its value, so the statuses of every node on a tick follow from
+        that tick's mask: worked out once per distinct mask, they are the statuses the traced
+        tree would record (issue 22: recording took a third of a learning run).  None for any
+        other tree."""
+        conditions = self.levels[level].conditions
+        bits = self._field_bits.get(conditions)
+        if bits is None:
+            bits = self._field_bits[conditions] = {c: 1 << i for i, c in enumerate(conditions)}
+        if not _maskable(node, bits):
+            return None
+        result = run_episode(
+            self._tree(node), self.levels[level], trace=True, stall_ticks=self.stall_ticks
+        )
+        usage: dict[tuple[int, ...], int] = {}
+        for mask in set(result.trace.conditions):
+            _statuses(node, (), mask, bits, usage)
         return self._outcome(result), usage
 
     def effectful(self, node: Node) -> bool:
@@ -238,7 +361,7 @@ class PlatformerTask:
         """How the user named the level (its path, or path@seed)."""
         return self.names[level]
 
-    def canonical(self, node: Node) -> Node:
+    def canonical(self, node: Node, memo: dict[int, tuple[Node, Node]] | None = None) -> Node:
         """``node`` with its action trees written as the keys they press (:func:`canonical`):
         ``sequence(jump, right)``, ``sequence(right, jump)`` and
         ``fallback(sequence(right, jump), left)`` are one tree to the cache."""
@@ -247,7 +370,7 @@ class PlatformerTask:
         def spell(pressed: int) -> list[Leaf]:
             return [Leaf(name) for name, key in keys.items() if pressed & key]
 
-        return canonical(node, self.effect, spell, lambda a, b: a | b)
+        return canonical(node, self.effect, spell, lambda a, b: a | b, memo)
 
     def effect(self, node: Node) -> int | None:
         """The keys ``node`` presses whenever it is ticked, if it is a stateless tree of actions
@@ -260,6 +383,18 @@ class PlatformerTask:
         """
         if isinstance(node, Leaf):
             return ACTION_KEYS.get(node.name) if not node.args else None
+        # Memoized by identity: canonical() asks at every level of a tree, and the learner's
+        # candidates share T's subtrees (issue 22).
+        known = self._effects.get(id(node))
+        if known is not None and known[0] is node:
+            return known[1]
+        if len(self._effects) > 200_000:
+            self._effects.clear()
+        value = self._effect(node)
+        self._effects[id(node)] = (node, value)
+        return value
+
+    def _effect(self, node: Node) -> int | None:
         effects = [self.effect(c) for c in node.children]
         if isinstance(node, Fallback):
             return effects[0]
@@ -273,6 +408,82 @@ class PlatformerTask:
                 keys |= e  # type: ignore[operator]
             return keys
         return None
+
+
+#: The decorators :meth:`PlatformerTask._record_from_masks` works out: status -> status.
+_MASKABLE_DECORATORS = frozenset({"not", "force_success", "force_failure"})
+
+#: Deepest tree worked out from masks (deeper ones are recorded by the traced tree).
+_MASKABLE_DEPTH = 60
+
+
+def _maskable(node: Node, bits: dict[Leaf, int]) -> bool:
+    """Whether every node's status on a tick follows from the tick's condition mask."""
+    if ast.depth(node) > _MASKABLE_DEPTH:
+        return False
+    for n in ast.walk(node):
+        if isinstance(n, Leaf):
+            if n not in bits and not (n.name in ACTION_KEYS and not n.args):
+                return False
+        elif isinstance(n, Decorator):
+            if n.name not in _MASKABLE_DECORATORS or n.args:
+                return False
+        elif not isinstance(n, ast.Sequence | Fallback) or n.memory or not n.children:
+            return False
+    return True
+
+
+def _statuses(
+    node: Node,
+    address: tuple[int, ...],
+    mask: int,
+    bits: dict[Leaf, int],
+    usage: dict[tuple[int, ...], int],
+) -> int:
+    """Tick ``node`` (a :func:`_maskable` tree) on a tick whose conditions are ``mask``: its
+    status bit, with the status bit of every node ticked ORed into ``usage``."""
+    if isinstance(node, Leaf):
+        bit = bits.get(node)
+        status = SUCCESS_BIT if bit is None or mask & bit else FAILURE_BIT
+    elif isinstance(node, Decorator):
+        child = _statuses(node.child, (*address, 0), mask, bits, usage)
+        if node.name == "not":
+            status = FAILURE_BIT if child == SUCCESS_BIT else SUCCESS_BIT
+        else:
+            status = SUCCESS_BIT if node.name == "force_success" else FAILURE_BIT
+    else:
+        go_on = SUCCESS_BIT if isinstance(node, ast.Sequence) else FAILURE_BIT
+        status = go_on
+        for i, child in enumerate(node.children):
+            status = _statuses(child, (*address, i), mask, bits, usage)
+            if status != go_on:
+                break
+    usage[address] = usage.get(address, 0) | status
+    return status
+
+
+class _Composed:
+    """Two compiled stateless trees played as one reactive control of them
+    (:meth:`PlatformerTask._composed`): ``tick`` ticks the first and, when it returns
+    ``go_on`` (FAILURE: a fallback; SUCCESS: a sequence), the second."""
+
+    __slots__ = ("first", "then", "tick")
+
+    def __init__(self, first: Any, then: Any, go_on: Status) -> None:
+        self.first = first
+        self.then = then
+
+        def tick(ctx: Any, first: Any = first.tick, then: Any = then.tick) -> Status:
+            status = first(ctx)
+            if status is not go_on:
+                return status
+            return then(ctx)
+
+        self.tick = tick
+
+    def reset(self) -> None:
+        self.first.reset()
+        self.then.reset()
 
 
 class _ShippedPlatformerTask(PlatformerTask):

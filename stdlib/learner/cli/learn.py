@@ -243,9 +243,14 @@ def execute(args: argparse.Namespace) -> int:
     and check every level and output before any work (a bad path costs no run), build the
     session, learn (checkpoints on the way, Ctrl-C writing the best tree so far), write the
     tree atomically, report."""
+    from btc.stdlib.platformer import slow_engine_note
+
     with _locked_outputs(args):
         plan = _plan(args)
         task, held_out = _tasks(plan)
+        slow = slow_engine_note()  # issue 22: the source tree's engine, said once
+        if slow is not None:
+            note(slow)
         command = _check_outputs(args, plan)
         if plan.finished and not args.quiet:
             note(f"{args.resume}: the run had finished; its tree is written again")
