@@ -196,6 +196,17 @@ def canonical(
     return visit(node)
 
 
+#: The process pool plays a batch only when it has at least this many episodes per worker, and
+#: the pool or a cluster a traced batch only when it has at least TRACE_BATCH episodes: below
+#: that the round trips cost more than the episodes, above all for traces (every tick's x,
+#: conditions and keys, pickled back).  Issue 22, measured on notch/lvl-900 with 2 workers:
+#: traced batches of 2-63 episodes took 1.4-4.5x their time in the parent, and the whole run
+#: with --workers 2 0.95x the episodes per second of --workers 1 (now 1.2x).  Where a batch is
+#: played never changes the result.
+POOL_BATCH = 2
+TRACE_BATCH = 256
+
+
 class BudgetSpent(Exception):
     """Raised before a batch when the episode or time budget is used up."""
 
@@ -397,9 +408,11 @@ class Evaluator:
                 self._bases_counted.add((hint[0], level))
                 base = self.cache.get((self.key(hint[0]), level))
                 self.ticks += base.ticks if base is not None else 0
-        if self.backend is not None and len(jobs) > 1:
+        # A small traced batch is played here: its traces cost more to send back than to make.
+        here = trace and len(jobs) < TRACE_BATCH
+        if self.backend is not None and len(jobs) > 1 and not here:
             return self.backend.map("record" if record else "trace" if trace else "run", hinted)
-        if self.workers > 1 and len(jobs) > 1:
+        if self.workers > 1 and not here and len(jobs) >= POOL_BATCH * self.workers:
             chunk = max(1, len(jobs) // (4 * self.workers))
             worker = _worker_record if record else _worker_trace if trace else _worker_run
             return self._get_pool().map(worker, hinted, chunksize=chunk)

@@ -202,3 +202,42 @@ def test_the_platformer_task_keeps_its_old_import_path():
     assert fitness.action_keys() == ACTION_KEYS
     with pytest.raises(AttributeError):
         fitness.NoSuchTask  # noqa: B018
+
+
+class _CountingPool:
+    """A stand-in for the process pool: plays in this process and counts the jobs it got."""
+
+    def __init__(self, task) -> None:
+        self.task, self.jobs = task, 0
+
+    def map(self, worker, jobs, chunksize=1):
+        self.jobs += len(jobs)
+        play = self.task.trace if worker.__name__ == "_worker_trace" else self.task.run
+        return [play(node, level) for node, level, _ in jobs]
+
+
+def _pooled(n_levels: int):
+    task = ToyTask(["..#.."] * n_levels)
+    evaluator = Evaluator(task, workers=2)
+    pool = _CountingPool(task)
+    evaluator._get_pool = lambda: pool
+    return evaluator, pool
+
+
+def test_the_pool_plays_a_batch_of_at_least_two_episodes_a_worker():
+    evaluator, pool = _pooled(4)
+    evaluator.fitness([Leaf("right")])
+    assert pool.jobs == 4
+
+
+def test_a_batch_smaller_than_two_episodes_a_worker_is_played_in_the_parent():
+    # Issue 22: the round trips cost more than such batches' episodes.
+    evaluator, pool = _pooled(3)
+    evaluator.fitness([Leaf("right")])
+    assert pool.jobs == 0 and evaluator.episodes == 3
+
+
+def test_a_traced_batch_below_trace_batch_is_played_in_the_parent():
+    evaluator, pool = _pooled(8)
+    traced = evaluator.outcomes([Leaf("right")], trace=True)
+    assert pool.jobs == 0 and len(traced[0]) == 8
