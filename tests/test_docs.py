@@ -202,6 +202,7 @@ class Page:
         self.work = work
         self.env = _environment(work)
         self.last_output: str | None = None  # of the last python or sh block
+        self.skipped_before = False  # the last block was not run: its module is missing
 
     def run(self, block: Block) -> None:
         if "no-run" in block.markers:
@@ -209,6 +210,7 @@ class Page:
         required = block.markers.get("requires")
         if required and importlib.util.find_spec(required) is None:
             warnings.warn(f"{block.where} not run: {required} is not installed", stacklevel=1)
+            self.skipped_before = True  # the output block shown after it is not compared
             return
         if "excerpt" in block.markers:
             self.excerpt(block)
@@ -223,6 +225,7 @@ class Page:
         handler = getattr(self, "run_" + block.language, None)
         if handler is not None:
             handler(block)
+        self.skipped_before = False
 
     def _shell(self, command: str) -> subprocess.CompletedProcess:
         return subprocess.run(
@@ -251,6 +254,8 @@ class Page:
         self.last_output = done.stdout
 
     def run_output(self, block: Block) -> None:
+        if self.skipped_before:
+            return  # the block it shows the output of was not run (a module is missing)
         assert self.last_output is not None, "an output block follows a python or sh block"
         actual = normalise(self.last_output, self.work)
         expected = normalise(block.text, self.work)
