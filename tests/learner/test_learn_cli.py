@@ -272,3 +272,13 @@ def test_learn_says_nothing_of_the_engine_when_the_pure_one_was_asked_for(
     monkeypatch.setattr(platformer, "engine_build", lambda: "pure")
     assert learn(level, "-o", str(tmp_path / "m.bt"), "--workers", "1", "--budget", "5") in (0, 1)
     assert "not compiled" not in capsys.readouterr().err
+
+
+def test_dash_output_writes_the_learned_file_to_standard_output(
+    level, tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    assert learn(level, "-o", "-", "--workers", "1", "--no-timing") == 0
+    out = capsys.readouterr().out
+    assert out.startswith("# Learned by `btc learn`") and "tree main" in out
+    assert not (tmp_path / "-").exists()  # was: a file named '-'

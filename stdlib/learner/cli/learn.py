@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from btc import ast
-from btc.cli.common import ExitCode, note
+from btc.cli.common import ExitCode, note, write_stdout
 from btc.files import check_writable, write_atomic
 
 from .. import checkpoint
@@ -147,7 +147,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "tree that imitates them, one subtree per key, then refine it on fitness; without "
         "LEVEL the demos' levels are the training levels",
     )
-    parser.add_argument("-o", "--output", required=True, metavar="OUT.bt", help="the tree file")
+    parser.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT.bt",
+        help="the tree file, or '-' for standard output (progress stays on stderr)",
+    )
     parser.add_argument(
         "--method",
         choices=("greedy", "gp"),
@@ -275,12 +281,12 @@ def _locked_outputs(args: argparse.Namespace) -> contextlib.AbstractContextManag
     written and are three files (none of them the checkpoint resumed, unless it is the one
     ``--checkpoint`` goes on writing), then hold their locks (session.locked): a second run writing
     one of them is refused now, not the last writer winning."""
-    paths = [path for path in (args.output, args.checkpoint, args.log) if path]
+    paths = [path for path in (args.output, args.checkpoint, args.log) if path and path != "-"]
     for path in paths:
         check_writable(path)
     seen: dict[str, str] = {}
     for flag, path in (("-o", args.output), ("--checkpoint", args.checkpoint), ("--log", args.log)):
-        if not path:
+        if not path or path == "-":
             continue
         real = os.path.realpath(path)
         if real in seen:
@@ -655,7 +661,7 @@ def _learn(session: _Session) -> Result | None:
         session.progress.done()
         _write_best(session)
         session.save_checkpoint()
-        note(f"interrupted; best tree so far written to {session.args.output}")
+        note(f"interrupted; best tree so far written to {_shown(session.args.output)}")
         return None
     session.save_checkpoint(finished=True)
     return result
@@ -691,8 +697,20 @@ def _write_output(session: _Session, result: Result) -> _Written:
         validation=(plan.validation, held, validator) if held is not None else None,
         demo_lines=session.demo_lines + written_imitation(tree, session.examples, session.task),
     )
-    write_atomic(args.output, text)
+    _write(args.output, text)
     return _Written(tree, result, outcomes, held, size)
+
+
+def _write(output: str, text: str) -> None:
+    """The learned file, written atomically, or to standard output for ``-o -``."""
+    if output == "-":
+        write_stdout(text)
+    else:
+        write_atomic(output, text)
+
+
+def _shown(output: str) -> str:
+    return "standard output" if output == "-" else output
 
 
 def _report(args: argparse.Namespace, session: _Session, written: _Written) -> int:
@@ -709,7 +727,7 @@ def _report(args: argparse.Namespace, session: _Session, written: _Written) -> i
         if held is not None:
             line += f", {sum(o.won for o in held)} of {len(held)} validation levels"
         episodes = session.evaluator.episodes
-        note(f"{line}; {episodes} episodes; {written.size} nodes; wrote {args.output}")
+        note(f"{line}; {episodes} episodes; {written.size} nodes; wrote {_shown(args.output)}")
         for text_line in result.stuck:
             note(f"stuck on {text_line}")
     return ExitCode.OK if result.fitness >= 1.0 else ExitCode.PROBLEMS
@@ -728,4 +746,4 @@ def _write_best(session: _Session) -> None:
         size_before=ast.size(tree),
         note="interrupted: the best tree so far, before anti-bloat",
     )
-    write_atomic(args.output, text)
+    _write(args.output, text)
