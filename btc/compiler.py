@@ -58,7 +58,6 @@ from btc import ast, names
 from btc.checker import Program, check
 from btc.display import svg
 from btc.errors import BTError
-from btc.parser import as_module
 from btc.recursion import deep_call
 from btc.runtime import (
     ActionRunner,
@@ -1749,6 +1748,11 @@ def compile(
     code that records every node's status and every halt, for :meth:`Tree.observe`
     (btc.trace); it ticks several times slower than the default code.
     """
-    module = as_module(source, filename)
+    if isinstance(source, ast.Module):
+        module = source  # what as_module gives, without importing the parser (and lark)
+    else:
+        from btc.parser import as_module  # a learning run compiles modules, never text
+
+        module = as_module(source, filename)
     program = check(module, vocabularies, base_path=base_path, tree=tree).raise_for_errors()
     return compile_program(program, inline=inline, trace=trace)

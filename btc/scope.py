@@ -32,7 +32,6 @@ from pathlib import Path
 from btc import ast
 from btc.errors import BTError, Diagnostic
 from btc.files import quote_refusal
-from btc.parser import parse_file
 from btc.vocabulary import Entry, Vocabulary, available, resolve
 
 __all__ = ["Scope", "suggest"]
@@ -188,6 +187,8 @@ class Scope:
             self.report(f'import "{imp.target}": {what} ({path})', imp, module)
             return
         reason = quote_refusal(path, within=self.root, kinds=(".bt",))
+        from btc.parser import parse_file  # only for imported files: lark stays unloaded
+
         try:
             imported = parse_file(path)
         except BTError as e:

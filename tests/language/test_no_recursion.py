@@ -24,6 +24,7 @@ from btc import ast, compiler, convert, recursion
 from btc.checker import check
 from btc.graph import stats
 from btc.interpreter import Interpreter
+from btc.parser import as_module
 from btc.render import to_dot
 from btc.status import FAILURE, RUNNING, SUCCESS
 
@@ -162,7 +163,7 @@ def test_the_generators_take_at_most_generate_frames_a_level(traced):
         node: ast.Node = L("w", (0,))
         for i in range(compiler.DEEP_TICK - 1):
             node = makers[i % len(makers)](node)
-        program = check(compiler.as_module(node), [vocab]).raise_for_errors()
+        program = check(as_module(node), [vocab]).raise_for_errors()
         make = compiler._TracedGenerator if traced else compiler._Generator
 
         def generate(program=program, make=make):

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 
 import pytest
 from btc.stdlib.learner import session
@@ -272,3 +274,21 @@ def test_learn_says_nothing_of_the_engine_when_the_pure_one_was_asked_for(
     monkeypatch.setattr(platformer, "engine_build", lambda: "pure")
     assert learn(level, "-o", str(tmp_path / "m.bt"), "--workers", "1", "--budget", "5") in (0, 1)
     assert "not compiled" not in capsys.readouterr().err
+
+
+def test_a_learning_run_does_not_load_the_bt_parser(level, tmp_path):
+    """Its trees are built as btc.ast nodes and compiled as modules, never parsed from text:
+    importing btc.parser (and lark, its grammar's regexes and docstrings) was a fixed cost of
+    every run (issue 22)."""
+    out = tmp_path / "tree.bt"
+    script = (
+        "import sys\n"
+        "from btc.cli import main\n"
+        f"code = main(['learn', '-q', {level!r}, '--budget', '40', '-o', {str(out)!r}])\n"
+        "print(code, sorted(m for m in sys.modules if m == 'lark' or m == 'btc.parser'))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True
+    )
+    assert done.stdout.split("\n")[0] == "0 []"
+    assert out.read_text().startswith("#")
