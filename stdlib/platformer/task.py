@@ -313,8 +313,11 @@ class PlatformerTask:
             self._tree(node), self.levels[level], trace=True, stall_ticks=self.stall_ticks
         )
         usage: dict[tuple[int, ...], int] = {}
+        relevant: dict[tuple[int, ...], int] = {}
+        _relevant(node, (), bits, relevant)
+        done: dict[tuple[tuple[int, ...], int], int] = {}
         for mask in set(result.trace.conditions):
-            _statuses(node, (), mask, bits, usage)
+            _statuses(node, (), mask, bits, usage, relevant, done)
         return self._outcome(result), usage
 
     def effectful(self, node: Node) -> bool:
@@ -433,20 +436,44 @@ def _maskable(node: Node, bits: dict[Leaf, int]) -> bool:
     return True
 
 
+def _relevant(
+    node: Node, address: tuple[int, ...], bits: dict[Leaf, int], out: dict[tuple[int, ...], int]
+) -> int:
+    """The condition bits of a :func:`_maskable` tree's leaves, per control or decorator node's
+    address in ``out``: all of a mask that node's statuses depend on."""
+    if isinstance(node, Leaf):
+        return bits.get(node, 0)
+    mine = 0
+    for i, child in enumerate(node.children):
+        mine |= _relevant(child, (*address, i), bits, out)
+    out[address] = mine
+    return mine
+
+
 def _statuses(
     node: Node,
     address: tuple[int, ...],
     mask: int,
     bits: dict[Leaf, int],
     usage: dict[tuple[int, ...], int],
+    relevant: dict[tuple[int, ...], int],
+    done: dict[tuple[tuple[int, ...], int], int],
 ) -> int:
     """Tick ``node`` (a :func:`_maskable` tree) on a tick whose conditions are ``mask``: its
-    status bit, with the status bit of every node ticked ORed into ``usage``."""
+    status bit, with the status bit of every node ticked ORed into ``usage``.  A control or
+    decorator node already ticked on a mask that agrees on its own conditions
+    (``relevant``) has ORed all it would into ``usage``: its status comes from ``done``."""
     if isinstance(node, Leaf):
         bit = bits.get(node)
         status = SUCCESS_BIT if bit is None or mask & bit else FAILURE_BIT
-    elif isinstance(node, Decorator):
-        child = _statuses(node.child, (*address, 0), mask, bits, usage)
+        usage[address] = usage.get(address, 0) | status
+        return status
+    key = (address, mask & relevant[address])
+    known = done.get(key)
+    if known is not None:
+        return known
+    if isinstance(node, Decorator):
+        child = _statuses(node.child, (*address, 0), mask, bits, usage, relevant, done)
         if node.name == "not":
             status = FAILURE_BIT if child == SUCCESS_BIT else SUCCESS_BIT
         else:
@@ -455,10 +482,11 @@ def _statuses(
         go_on = SUCCESS_BIT if isinstance(node, ast.Sequence) else FAILURE_BIT
         status = go_on
         for i, child in enumerate(node.children):
-            status = _statuses(child, (*address, i), mask, bits, usage)
+            status = _statuses(child, (*address, i), mask, bits, usage, relevant, done)
             if status != go_on:
                 break
     usage[address] = usage.get(address, 0) | status
+    done[key] = status
     return status
 
 
