@@ -228,6 +228,9 @@ class Learner:
         #: (id(trace), must1, must_not1) -> whether X's rule fired there, and the AND and OR
         #: of the masks where it did (:meth:`_plays_like`).
         self._held: dict[tuple[int, int, int], tuple[bool, int, int]] = {}
+        #: (id(trace), keys) -> the distinct masks of the ticks where the trace's tree pressed
+        #: other keys (:meth:`_plays_like`).
+        self._pressed_else: dict[tuple[int, Any], tuple[int, ...]] = {}
         #: The receptive field's conditions -> their bits (:meth:`_masks`).
         self._bits: dict[tuple[Leaf, ...], dict[Leaf, int]] = {}
         #: The current tree's fitness per level (a new rule may lower none of them).
@@ -568,6 +571,7 @@ class Learner:
             self._played_by_keys = {}
             self._distinct = {}
             self._held = {}
+            self._pressed_else = {}
             self._keep = []
             effect = getattr(self.evaluator.task, "effect", None)
             self._basis = (
@@ -876,9 +880,14 @@ class Learner:
             fired, every, some = span
             if fired and (every & must != must or some & must_not):
                 return False
-        # Where the candidate's rule fires, it must press what X pressed.
-        for mask, pressed in pairs:
-            if pressed != keys and mask & must == must and not mask & must_not:
+        # Where the candidate's rule fires, it must press what X pressed: it fires on none of
+        # the ticks where X pressed other keys (their masks kept per trace and keys).
+        other = self._pressed_else.get((id(seen), keys))
+        if other is None:
+            other = tuple(dict.fromkeys(mask for mask, pressed in pairs if pressed != keys))
+            self._pressed_else[(id(seen), keys)] = other
+        for mask in other:
+            if mask & must == must and not mask & must_not:
                 return False
         return True
 
