@@ -495,17 +495,35 @@ class _Composed:
     (:meth:`PlatformerTask._composed`): ``tick`` ticks the first and, when it returns
     ``go_on`` (FAILURE: a fallback; SUCCESS: a sequence), the second."""
 
-    __slots__ = ("first", "then", "tick")
+    __slots__ = ("first", "then", "go_on", "tick")
 
     def __init__(self, first: Any, then: Any, go_on: Status) -> None:
         self.first = first
         self.then = then
+        self.go_on = go_on
+        if isinstance(first, _Composed) and first.go_on is _SUCCESS and go_on is _FAILURE:
+            # fallback(sequence(conditions..., actions...), rest): one call a tick, not two
+            # (the learner's rule candidates; the engine calls this on every tick).
+            def tick(
+                ctx: Any,
+                conditions: Any = first.first.tick,
+                actions: Any = first.then.tick,
+                rest: Any = then.tick,
+            ) -> Status:
+                status = conditions(ctx)
+                if status is _SUCCESS:
+                    status = actions(ctx)
+                if status is not _FAILURE:
+                    return status
+                return rest(ctx)
 
-        def tick(ctx: Any, first: Any = first.tick, then: Any = then.tick) -> Status:
-            status = first(ctx)
-            if status is not go_on:
-                return status
-            return then(ctx)
+        else:
+
+            def tick(ctx: Any, first: Any = first.tick, then: Any = then.tick) -> Status:
+                status = first(ctx)
+                if status is not go_on:
+                    return status
+                return then(ctx)
 
         self.tick = tick
 

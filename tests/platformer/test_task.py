@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 import btc
 from btc import ast, gp
+from btc.status import Status
 
 LEVEL = (
     "name: small\ngenerate: {seed: 5, length: 90, difficulty: 2, gaps: true}"
@@ -79,3 +80,34 @@ def test_a_stateful_tree_is_compiled_whole(level_path):
     )
     task.run(ast.Fallback(tree.children[1:]), 0)
     assert not isinstance(task._tree(tree), _Composed)
+
+
+class _Part:
+    """A compiled part that returns a fixed status and counts its ticks."""
+
+    def __init__(self, status):
+        self.status, self.ticks = status, 0
+
+    def tick(self, ctx):
+        self.ticks += 1
+        return self.status
+
+    def reset(self):
+        pass
+
+
+@pytest.mark.parametrize("conditions", list(Status))
+@pytest.mark.parametrize("actions", list(Status))
+def test_a_composed_rule_before_t_ticks_as_fallback_of_sequence_then_t(conditions, actions):
+    from btc.stdlib.platformer.task import _FAILURE, _SUCCESS
+
+    parts = _Part(conditions), _Part(actions), _Part(Status.RUNNING)
+    rule = _Composed(parts[0], parts[1], _SUCCESS)
+    status = _Composed(rule, parts[2], _FAILURE).tick(None)
+    head = actions if conditions is Status.SUCCESS else conditions
+    assert status == (Status.RUNNING if head is Status.FAILURE else head)
+    assert [p.ticks for p in parts] == [
+        1,
+        int(conditions is Status.SUCCESS),
+        int(head is Status.FAILURE),
+    ]
