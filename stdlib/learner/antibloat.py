@@ -254,7 +254,7 @@ def plays_like(
             return ok[0][0]
         if type(c) is not type(d) or len(c.children) != len(d.children) or not c.children:
             return False
-        if c.with_children(d.children) != d:  # the node itself (name, args, threshold) differs
+        if c._key != d._key:  # the node itself (name, args, threshold, memory) differs
             return False
         return all(
             match(k, (*address, i), dk)
