@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 
 import pytest
 from btc.stdlib.learner import session
@@ -282,3 +284,21 @@ def test_dash_output_writes_the_learned_file_to_standard_output(
     out = capsys.readouterr().out
     assert out.startswith("# Learned by `btc learn`") and "tree main" in out
     assert not (tmp_path / "-").exists()  # was: a file named '-'
+
+
+def test_a_learning_run_does_not_load_the_bt_parser(level, tmp_path):
+    """Its trees are built as btc.ast nodes and compiled as modules, never parsed from text:
+    importing btc.parser (and lark, its grammar's regexes and docstrings) was a fixed cost of
+    every run (issue 22)."""
+    out = tmp_path / "tree.bt"
+    script = (
+        "import sys\n"
+        "from btc.cli import main\n"
+        f"code = main(['learn', '-q', {level!r}, '--budget', '40', '-o', {str(out)!r}])\n"
+        "print(code, sorted(m for m in sys.modules if m == 'lark' or m == 'btc.parser'))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True
+    )
+    assert done.stdout.split("\n")[0] == "0 []"
+    assert out.read_text().startswith("#")
