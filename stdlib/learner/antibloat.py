@@ -63,6 +63,30 @@ SUCCESS_BIT, FAILURE_BIT, RUNNING_BIT = 1, 2, 4
 Usage = Mapping[tuple[int, ...], int]
 
 
+def memoized(
+    walk: Callable[[Node], Node], memo: dict[int, tuple[Node, Node]] | None
+) -> Callable[[Node], Node]:
+    """``walk`` (a rewrite of one node, which rewrites its children through the returned
+    function) with each subtree that has children rewritten once per ``memo``: by identity,
+    ``id(subtree) -> (subtree, result)``, the subtree kept so that its id is not reused.  The
+    learner's candidates share T's subtrees, so a memo kept across candidates makes the
+    rewrites incremental (issue 22)."""
+    if memo is None:
+        return walk
+
+    def visit(n: Node) -> Node:
+        if not n.children:
+            return walk(n)
+        hit = memo.get(id(n))
+        if hit is not None and hit[0] is n:
+            return hit[1]
+        out = walk(n)
+        memo[id(n)] = (n, out)
+        return out
+
+    return visit
+
+
 def simplify(node: Node, memo: dict[int, tuple[Node, Node]] | None = None) -> Node:
     """Collapse single-child reactive controls and flatten nested reactive controls of the same
     kind (behaviour-preserving).
@@ -71,19 +95,9 @@ def simplify(node: Node, memo: dict[int, tuple[Node, Node]] | None = None) -> No
     work incremental: the learner's candidates share all of T's subtrees, which are then
     simplified once, not once per candidate (issue 22)."""
 
-    def visit(n: Node) -> Node:
+    def walk(n: Node) -> Node:
         if not n.children:
             return n
-        if memo is not None:
-            hit = memo.get(id(n))
-            if hit is not None and hit[0] is n:
-                return hit[1]
-            out = walk(n)
-            memo[id(n)] = (n, out)
-            return out
-        return walk(n)
-
-    def walk(n: Node) -> Node:
         children = [visit(c) for c in n.children]
         if isinstance(n, Seq | Fallback) and not n.memory:
             flat: list[Node] = []
@@ -101,6 +115,7 @@ def simplify(node: Node, memo: dict[int, tuple[Node, Node]] | None = None) -> No
             return n
         return n.with_children(children)
 
+    visit = memoized(walk, memo)
     return visit(node)
 
 

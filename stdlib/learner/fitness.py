@@ -43,7 +43,7 @@ from typing import Any, Protocol
 from btc import ast
 from btc.ast import Import, Leaf, Module, Node, TreeDef
 
-from .antibloat import simplify
+from .antibloat import memoized, simplify
 
 __all__ = [
     "DEFAULT_STALL_TICKS",
@@ -155,16 +155,6 @@ def canonical(
         leaves = spell(pressed)
         return leaves[0] if len(leaves) == 1 else ast.Sequence(leaves)
 
-    def visit(n: Node) -> Node:
-        if memo is not None and n.children:
-            hit = memo.get(id(n))
-            if hit is not None and hit[0] is n:
-                return hit[1]
-            out = walk(n)
-            memo[id(n)] = (n, out)
-            return out
-        return walk(n)
-
     def walk(n: Node) -> Node:
         pressed = effect(n)
         if pressed is not None:
@@ -193,6 +183,7 @@ def canonical(
             return n
         return n.with_children(children)
 
+    visit = memoized(walk, memo)
     return visit(node)
 
 
