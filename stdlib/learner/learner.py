@@ -233,6 +233,7 @@ class Learner:
         self._pressed_else: dict[tuple[int, Any], tuple[int, ...]] = {}
         #: The receptive field's conditions -> their bits (:meth:`_masks`).
         self._bits: dict[tuple[Leaf, ...], dict[Leaf, int]] = {}
+        self._last_bits: tuple[Sequence[Leaf], dict[Leaf, int]] | None = None
         #: The current tree's fitness per level (a new rule may lower none of them).
         self._current_levels: list[float] | None = None
         self._current_validation = 0.0
@@ -798,19 +799,38 @@ class Learner:
         tree, level, trace = self._basis
         effect = self.evaluator.task.effect  # type: ignore[attr-defined]
         ev = self.evaluator
+        cache = ev.cache
+        n_levels = ev.task.n_levels
         for (conds, acts), candidate in zip(pairs, candidates, strict=True):
             keys = effect(acts)
             masks = self._masks(conds, trace.conditions)
             if keys is None or masks is None:
                 continue
             must, must_not = masks
-            if self._plays_like(trace, 0, -1, must, must_not, keys):
+            # A level whose outcome the candidate already has needs no proof: same_as would
+            # leave it as it is.  Once every level is known, nothing is left to look for.
+            k = ev.key(candidate)
+            known = self._known_levels(k)
+            if level not in known and self._plays_like(trace, 0, -1, must, must_not, keys):
                 ev.same_as(candidate, tree, levels=[level])
+                if (k, level) in cache:
+                    known.add(level)
             # Where X's rule fired it pressed keys1; the candidate must press the same there.
             for must1, must_not1, _, other, traces in self._played_by_keys.get(keys, ()):
+                if len(known) == n_levels:
+                    break
                 for lv, seen in traces.items():
+                    if lv in known:
+                        continue
                     if self._plays_like(seen, must1, must_not1, must, must_not, keys):
                         ev.same_as(candidate, other, levels=[lv])
+                        if (k, lv) in cache:
+                            known.add(lv)
+
+    def _known_levels(self, key: Node | None) -> set[int]:
+        """The levels on which the tree of cache key ``key`` has an outcome already."""
+        cache = self.evaluator.cache
+        return {lv for lv in range(self.evaluator.task.n_levels) if (key, lv) in cache}
 
     def _resume_hints(
         self, pairs: Sequence[tuple[Sequence[Node], Node]], candidates: Sequence[Node]
@@ -842,10 +862,15 @@ class Learner:
     def _masks(self, conds: Sequence[Node], conditions: Sequence[Leaf]) -> tuple[int, int] | None:
         """``conds`` as (bits that must be set, bits that must be clear), or None when one of
         them is not a receptive-field condition or its ``not``."""
-        key = tuple(conditions)
-        bits = self._bits.get(key)
-        if bits is None:
-            bits = self._bits[key] = {leaf: 1 << i for i, leaf in enumerate(conditions)}
+        last = self._last_bits
+        if last is not None and last[0] is conditions:
+            bits = last[1]
+        else:
+            key = tuple(conditions)
+            bits = self._bits.get(key)
+            if bits is None:
+                bits = self._bits[key] = {leaf: 1 << i for i, leaf in enumerate(conditions)}
+            self._last_bits = (conditions, bits)
         must = must_not = 0
         for c in conds:
             if isinstance(c, Leaf) and c in bits:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from operator import methodcaller
 from typing import Any
 
 from btc.stdlib.learner.antibloat import FAILURE_BIT, RUNNING_BIT, SUCCESS_BIT
@@ -76,6 +77,7 @@ class PlatformerTask:
         self.resumable = True
         self._levels: list[Any] | None = None
         self._compiled: dict[Node, Any] = {}
+        self._parts: dict[Any, _Part] = {}
         #: Trees compiled with ``trace=True`` for :meth:`record`.
         self._traced: dict[Node, Any] = {}
         self._effects: dict[int, tuple[Node, int | None]] = {}
@@ -159,11 +161,49 @@ class PlatformerTask:
         cut = next((i for i, c in enumerate(kids) if self.effect(c) is not None), 0)
         if cut == 0:
             return None
-        first = self._whole(kids[0] if cut == 1 else ast.Sequence(kids[:cut]))
-        then = self._whole(kids[cut] if cut == len(kids) - 1 else ast.Sequence(kids[cut:]))
+        conds = kids[0] if cut == 1 else ast.Sequence(kids[:cut])
+        acts = kids[cut] if cut == len(kids) - 1 else ast.Sequence(kids[cut:])
+        first = self._conjunction(kids[:cut]) or self._whole(conds)
+        then = self._pressing(acts) or self._whole(acts)
         if first is None or then is None:
             return None
         return _Composed(first, then, _SUCCESS)
+
+    def _pressing(self, node: Node) -> _Part | None:
+        """An action tree (:meth:`effect`) as one ``ctx.press(keys)`` call: what its compiled
+        code does on every tick (each action ORs its key into the tick's keys and succeeds),
+        without generating and compiling code for it."""
+        keys = self.effect(node)
+        if keys is None:
+            return None
+        part = self._parts.get(keys)
+        if part is None:
+            part = self._parts[keys] = _Part(methodcaller("press", keys))
+        return part
+
+    def _conjunction(self, conds: Sequence[Node]) -> _Part | None:
+        """A reactive ``sequence`` of conditions and ``not``-conditions of the vocabulary,
+        each inlined as ``ctx.NAME(args)``, as a closure over those calls: the compiled code's
+        ticks (left to right, stopping at the first that fails), without compiling it.  The
+        rule candidates of a search have many condition sets, each played by a few episodes,
+        where compiling one cost more than playing it (issue 22).  None for anything else."""
+        key = tuple(conds)
+        part = self._parts.get(key)
+        if part is not None:
+            return part
+        calls = []
+        for c in conds:
+            want = True
+            if isinstance(c, Decorator) and c.name == "not" and not c.args:
+                want, c = False, c.child
+            call = _inline_call(c)
+            if call is None:
+                return None
+            calls.append((call, want))
+        if len(self._parts) > 4096:
+            self._parts.clear()
+        part = self._parts[key] = _Part(_all_hold(tuple(calls)))
+        return part
 
     def _whole(self, node: Node) -> Any:
         """``node`` compiled in one piece (kept), or None when its code keeps state."""
@@ -342,7 +382,7 @@ class PlatformerTask:
             keys = before.keys[:begun] + keys
         return Trace(
             xs=tuple(xs),
-            masks=tuple(int(m) for m in masks),
+            masks=tuple(masks),  # the engine records Python ints
             conditions=tuple(self.levels[level].conditions),
             died=result.status == "dead",
             outcome=self._outcome(result, cost),
@@ -488,6 +528,52 @@ def _statuses(
     usage[address] = usage.get(address, 0) | status
     done[key] = status
     return status
+
+
+def _inline_call(leaf: Node) -> Any:
+    """``methodcaller(NAME, *args)`` for a condition leaf whose inline form is
+    ``{ctx}.NAME(params...)`` (the generated code's call), else None."""
+    if not isinstance(leaf, Leaf) or leaf.name not in vocabulary:
+        return None
+    entry = vocabulary[leaf.name]
+    if entry.kind != "condition" or entry.stateful or len(leaf.args) != len(entry.params):
+        return None
+    params = ", ".join("{" + p.name + "}" for p in entry.params)
+    spelled = "{ctx}." + leaf.name + "(" + params + ")"
+    if entry.inline != spelled or not all(type(a) is int for a in leaf.args):
+        return None
+    return methodcaller(leaf.name, *leaf.args)
+
+
+def _all_hold(calls: tuple[tuple[Any, bool], ...]) -> Any:
+    """A tick that returns SUCCESS when every call is truthy (``want``) or falsy (not
+    ``want``), evaluated left to right up to the first that is not, else FAILURE."""
+    if len(calls) == 1:
+        ((f, want),) = calls
+        if want:
+            return lambda ctx: _SUCCESS if f(ctx) else _FAILURE
+        return lambda ctx: _FAILURE if f(ctx) else _SUCCESS
+
+    def tick(ctx: Any) -> Status:
+        for f, want in calls:
+            if (not f(ctx)) is want:
+                return _FAILURE
+        return _SUCCESS
+
+    return tick
+
+
+class _Part:
+    """A stateless part of a rule candidate ticked by a plain callable (no generated code):
+    what :class:`_Composed` needs of a compiled tree."""
+
+    __slots__ = ("tick",)
+
+    def __init__(self, tick: Any) -> None:
+        self.tick = tick
+
+    def reset(self) -> None:
+        pass
 
 
 class _Composed:

@@ -137,13 +137,31 @@ def test_candidates_proved_like_earlier_candidates_really_play_like_them():
         bases.append(node)
         return plain_trace(node, level)
 
+    class EveryProof(Learner):
+        """Makes every proof it can, also for levels whose outcome a candidate already has
+        (which the learner skips, as they change nothing)."""
+
+        def _known_levels(self, key):
+            return set()
+
     evaluator.same_as, evaluator.trace = same_as, trace
-    Learner(evaluator, Settings(tau=3, antibloat=False)).run()
+    EveryProof(evaluator, Settings(tau=3, antibloat=False)).run()
     like_candidates = [(n, like, lv) for n, like, lv in skipped if like not in bases]
     assert like_candidates
     for node, like, level in like_candidates:
         a, b = task.trace(node, level), task.trace(like, level)
         assert (a.outcome, a.xs, a.effects) == (b.outcome, b.xs, b.effects)
+
+
+def test_skipping_proofs_of_known_outcomes_changes_nothing():
+    class EveryProof(Learner):
+        def _known_levels(self, key):
+            return set()
+
+    plain, every = Evaluator(ToyTask(MAPS)), Evaluator(ToyTask(MAPS))
+    a = Learner(plain, Settings(tau=3)).run()
+    b = EveryProof(every, Settings(tau=3)).run()
+    assert (a.tree, a.fitness, plain.episodes) == (b.tree, b.fitness, every.episodes)
 
 
 def test_a_tree_played_with_a_trace_is_not_replayed_for_its_trace():

@@ -10,6 +10,7 @@ import pytest
 from btc.stdlib.learner.fitness import module_importing
 from btc.stdlib.learner.learner import compose
 from btc.stdlib.platformer import load_level, run_episode, vocabulary
+from btc.stdlib.platformer import task as task_module
 from btc.stdlib.platformer.task import PlatformerTask, _Composed
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -62,6 +63,12 @@ def test_a_rule_candidate_plays_like_the_tree_compiled_whole(level_path, seed):
     composed = task._tree(candidate)
     assert isinstance(composed, _Composed)  # the rule's code, then T's
     assert isinstance(composed.first, _Composed)  # the rule: its conditions, then its actions
+    # field conditions as a closure over their calls, an action tree as one press: no code
+    assert isinstance(composed.first.first, task_module._Part)
+    kids = candidate.children[0].children
+    rest = kids[next(i for i, c in enumerate(kids) if task.effect(c) is not None) :]
+    acts = rest[0] if len(rest) == 1 else ast.Sequence(rest)
+    assert isinstance(composed.first.then, task_module._Part) == (task.effect(acts) is not None)
     status, fitness, ticks, trace = _whole(candidate, level_path)
     assert (played.outcome.status, played.outcome.fitness, played.outcome.ticks) == (
         status,
@@ -82,7 +89,7 @@ def test_a_stateful_tree_is_compiled_whole(level_path):
     assert not isinstance(task._tree(tree), _Composed)
 
 
-class _Part:
+class _FixedPart:
     """A compiled part that returns a fixed status and counts its ticks."""
 
     def __init__(self, status):
@@ -101,7 +108,7 @@ class _Part:
 def test_a_composed_rule_before_t_ticks_as_fallback_of_sequence_then_t(conditions, actions):
     from btc.stdlib.platformer.task import _FAILURE, _SUCCESS
 
-    parts = _Part(conditions), _Part(actions), _Part(Status.RUNNING)
+    parts = _FixedPart(conditions), _FixedPart(actions), _FixedPart(Status.RUNNING)
     rule = _Composed(parts[0], parts[1], _SUCCESS)
     status = _Composed(rule, parts[2], _FAILURE).tick(None)
     head = actions if conditions is Status.SUCCESS else conditions
