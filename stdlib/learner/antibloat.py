@@ -200,7 +200,11 @@ def plays_like(
     memo = {} if memo is None else memo
     kept = memo.get(id(usage))
     if kept is None or kept[0] is not usage or kept[1] is not recorded or kept[2] != effectful:
-        kept = memo[id(usage)] = (usage, recorded, effectful, {}, {}, {})
+        kept = memo[id(usage)] = (usage, recorded, effectful, {}, {}, {}, [None])
+    # A quick necessary condition first (see below), before any of the matcher is built.
+    required = kept[6][0]
+    if required and _lacks(_leaf_counts(candidate, memo), required):
+        return False
     quiet_memo = kept[3]
     kids_memo: dict[tuple[int, ...], tuple[list[bool], list[int]]] = kept[5]
     # (address in recorded, id(candidate subtree)) -> (that subtree, whether it matches):
@@ -276,7 +280,62 @@ def plays_like(
             for i, (k, dk) in enumerate(zip(c.children, d.children, strict=True))
         )
 
+    # A quick necessary condition first: every leaf the match must keep (those reached
+    # through loud children only) is in the candidate, as often.  Most recorded trees are
+    # older ones with leaves that later removals took away, and fail here, without the
+    # matching (issue 22: 38,000 matches for 44 found in one pass on a real level).
+    if required is None:
+        required = kept[6][0] = _required_leaves(recorded, quiet)
+        if required and _lacks(_leaf_counts(candidate, memo), required):
+            return False
     return match(recorded, (), candidate)
+
+
+def _lacks(have: dict[Node, int], required: dict[Node, int]) -> bool:
+    return any(have.get(leaf, 0) < n for leaf, n in required.items())
+
+
+def _required_leaves(
+    recorded: Node, quiet: Callable[[Node, tuple[int, ...], int], bool]
+) -> dict[Node, int]:
+    """The leaves of ``recorded`` that :func:`plays_like`'s matcher keeps in any match, with
+    how many times: from the root through every child of a decorator or other node matched
+    child by child, and through the loud (not quiet) children of a ``sequence``/``fallback``
+    (a quiet one may be skipped, and one with no loud child may collapse onto any).  A match
+    maps distinct subtrees of ``recorded`` to distinct subtrees of the candidate, so the
+    candidate has each of these at least as often."""
+    counts: dict[Node, int] = {}
+    stack: list[tuple[Node, tuple[int, ...]]] = [(recorded, ())]
+    while stack:
+        node, address = stack.pop()
+        kids = node.children
+        if not kids:
+            counts[node] = counts.get(node, 0) + 1
+        elif isinstance(node, Seq | Fallback):
+            neutral = SUCCESS_BIT if isinstance(node, Seq) else FAILURE_BIT
+            for i, k in enumerate(kids):
+                if not quiet(k, (*address, i), neutral):
+                    stack.append((k, (*address, i)))
+        else:
+            stack.extend((k, (*address, i)) for i, k in enumerate(kids))
+    return counts
+
+
+def _leaf_counts(node: Node, memo: dict) -> dict[Node, int]:
+    """How many times each leaf occurs in ``node`` (kept in ``memo`` by identity for the
+    candidates of one pass)."""
+    leaves = memo.get(-1)
+    if leaves is None or len(leaves) > 4096:
+        leaves = memo[-1] = {}
+    known = leaves.get(id(node))
+    if known is not None and known[0] is node:
+        return known[1]
+    counts: dict[Node, int] = {}
+    for n in ast.walk(node):
+        if not n.children:
+            counts[n] = counts.get(n, 0) + 1
+    leaves[id(node)] = (node, counts)
+    return counts
 
 
 def anti_bloat(

@@ -78,6 +78,7 @@ class PlatformerTask:
         self._levels: list[Any] | None = None
         self._compiled: dict[Node, Any] = {}
         self._parts: dict[Any, _Part] = {}
+        self._stateless_memo: dict[int, tuple[Node, bool]] = {}
         #: Trees compiled with ``trace=True`` for :meth:`record`.
         self._traced: dict[Node, Any] = {}
         self._effects: dict[int, tuple[Node, int | None]] = {}
@@ -144,7 +145,7 @@ class PlatformerTask:
         so every tick is the same."""
         if not isinstance(node, Fallback) or node.memory or len(node.children) < 2:
             return None
-        if ast.size(node) < COMPOSE_MIN or not ast.is_stateless(node):
+        if ast.size(node) < COMPOSE_MIN or not self._stateless(node):
             return None
         head, *rest = node.children
         tail = self._whole(rest[0] if len(rest) == 1 else Fallback(rest))
@@ -152,6 +153,33 @@ class PlatformerTask:
         if tail is None or first is None:
             return None
         return _Composed(first, tail, _FAILURE)
+
+    def _stateless(self, node: Node) -> bool:
+        """:func:`btc.ast.is_stateless`, kept per subtree by identity: the candidates of a
+        search share T's subtrees, so each is looked at once, not once per candidate."""
+        memo = self._stateless_memo
+        known = memo.get(id(node))
+        if known is not None and known[0] is node:
+            return known[1]
+        if len(memo) > 200_000:
+            memo.clear()
+        stack = [node]
+        while stack:  # children before their parent, iteratively
+            n = stack[-1]
+            known = memo.get(id(n))
+            if known is not None and known[0] is n:
+                stack.pop()
+                continue
+            pending = [c for c in n.children if (k := memo.get(id(c))) is None or k[0] is not c]
+            if pending:
+                stack.extend(pending)
+                continue
+            stack.pop()
+            memo[id(n)] = (
+                n,
+                not ast.keeps_state(n) and all(memo[id(c)][1] for c in n.children),
+            )
+        return memo[id(node)][1]
 
     def _split(self, node: Node) -> _Composed | None:
         """A reactive ``sequence`` of conditions, then actions, as two compiled parts."""

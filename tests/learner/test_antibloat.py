@@ -142,6 +142,36 @@ def test_candidates_that_play_like_a_recorded_tree_give_identical_episodes(seed)
             assert _episodes(TASK, candidate) == reference
 
 
+def test_the_quick_leaf_check_rejects_no_candidate_the_matcher_accepts():
+    from btc.stdlib.learner import antibloat
+
+    calls = {"rejected": 0}
+    lacks = antibloat._lacks
+
+    def counting(have, required):
+        rejected = lacks(have, required)
+        calls["rejected"] += rejected
+        return rejected
+
+    accepted = 0
+    for seed in range(40):
+        rng = random.Random(seed)
+        tree = gp.generate(FREE_PRIMS, rng, "full", max_depth=4, max_size=30)
+        usage = _usage(TASK, tree)
+        candidates = [*removals(tree), simplify(prune_unused(tree, usage, TASK.effectful))]
+        candidates += [c2 for c in candidates[:3] for c2 in removals(c)]
+        antibloat._lacks = counting
+        try:
+            checked = [plays_like(c, tree, usage, TASK.effectful, {}) for c in candidates]
+            antibloat._lacks = lambda have, required: False  # the matcher alone
+            matched = [plays_like(c, tree, usage, TASK.effectful, {}) for c in candidates]
+        finally:
+            antibloat._lacks = lacks
+        assert checked == matched, seed
+        accepted += sum(matched)
+    assert accepted and calls["rejected"]  # both answers were given
+
+
 def test_plays_like_accepts_free_pruning_and_rejects_other_trees():
     task = ToyTask(["...#....#..."])
     rule = Sequence([Decorator("not", (), Leaf("enemy", (1,))), Leaf("wall", (1,)), Leaf("jump")])
