@@ -44,6 +44,8 @@ _FAILURE, _SUCCESS = Status.FAILURE, Status.SUCCESS
 #: Trees of at least this many nodes are played in two compiled parts when they can be
 #: (:meth:`PlatformerTask._composed`); smaller ones compile about as fast as their parts.
 COMPOSE_MIN = 8
+#: At most this many rules of a tree composed one after the other (:meth:`PlatformerTask._tail`).
+COMPOSE_DEPTH = 16
 
 
 def _idle(ctx: Any) -> None:
@@ -130,7 +132,7 @@ class PlatformerTask:
             self._compiled.clear()
         self._compiled[node] = tree
 
-    def _composed(self, node: Node) -> _Composed | None:
+    def _composed(self, node: Node, depth: int = 0) -> _Composed | None:
         """``node`` = ``fallback(head, *rest)`` played as its head's compiled code, then, on
         FAILURE, the compiled code of ``fallback(*rest)`` — T, when ``node`` is a rule
         candidate, compiled once for every candidate of the rule instead of once in each
@@ -148,11 +150,25 @@ class PlatformerTask:
         if ast.size(node) < COMPOSE_MIN or not self._stateless(node):
             return None
         head, *rest = node.children
-        tail = self._whole(rest[0] if len(rest) == 1 else Fallback(rest))
+        tail = self._tail(rest[0] if len(rest) == 1 else Fallback(rest), depth)
         first = self._split(head) or self._whole(head)
         if tail is None or first is None:
             return None
         return _Composed(first, tail, _FAILURE)
+
+    def _tail(self, node: Node, depth: int) -> Any:
+        """The code of a candidate's rest ``fallback(rules..., default)``: composed rule by
+        rule the first time it is asked for (an anti-bloat candidate, a GP individual: each
+        played once or on a few levels, where compiling its 40 nodes cost more than its
+        episodes), compiled whole when asked for again (T, shared by every candidate of a
+        rule: one call a tick, however many rules it has).  Every tick is the same either
+        way (:meth:`_composed`)."""
+        if node not in self._compiled and depth < COMPOSE_DEPTH:
+            composed = self._composed(node, depth + 1)
+            if composed is not None:
+                self._keep(node, composed)
+                return composed
+        return self._whole(node)
 
     def _stateless(self, node: Node) -> bool:
         """:func:`btc.ast.is_stateless`, kept per subtree by identity: the candidates of a

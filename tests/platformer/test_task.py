@@ -118,3 +118,34 @@ def test_a_composed_rule_before_t_ticks_as_fallback_of_sequence_then_t(condition
         int(conditions is Status.SUCCESS),
         int(head is Status.FAILURE),
     ]
+
+
+def test_a_new_rest_is_composed_rule_by_rule_then_compiled_whole_when_shared(level_path):
+    task = PlatformerTask([level_path])
+    rules = [
+        "sequence(obstacle(1, 0), jump, right)",
+        "sequence(enemy(1, 0), not can_jump, left)",
+        "sequence(obstacle(2, -1), right, jump)",
+        "sequence(enemy(2, 0), shoot)",
+    ]
+    rest = btc.parse_expr(f"fallback({', '.join(rules[1:])}, right)")
+    first = ast.Fallback([btc.parse_expr(rules[0]), *rest.children])
+    played = task.trace(first, 0)
+    composed = task._tree(first)
+    assert isinstance(composed.then, _Composed)  # its rest, new: composed, not compiled
+    status, fitness, ticks, trace = _whole(first, level_path)
+    assert (played.outcome.status, played.outcome.fitness, played.xs) == (
+        status,
+        fitness,
+        tuple(trace.xs),
+    )
+    # Another tree with the same rest: the rest is now compiled in one piece.
+    second = ast.Fallback([btc.parse_expr("sequence(can_jump, jump)"), *rest.children])
+    again = task.trace(second, 0)
+    assert not isinstance(task._tree(second).then, _Composed)
+    status, fitness, ticks, trace = _whole(second, level_path)
+    assert (again.outcome.status, again.outcome.fitness, again.xs) == (
+        status,
+        fitness,
+        tuple(trace.xs),
+    )
