@@ -110,6 +110,10 @@ class Settings:
     #: Curriculum: 0 learns on all levels at once; k > 0 starts with the k easiest levels and
     #: adds k more whenever those are all won or the widest search on them fails.
     curriculum: int = 0
+    #: Minibatches: 0 learns on all levels at once; b > 0 (with more than b levels) searches
+    #: each rule on b training levels drawn at random (seeded), drawn again after every new
+    #: rule and whenever the widest search on them fails (docs/learning.md, "Minibatches").
+    batch: int = 0
     #: With validation levels: a new rule must not lower the validation fitness either (the
     #: validation levels then guide the search, and only levels never given to the learner
     #: measure generalisation).
@@ -135,6 +139,10 @@ class Settings:
             raise ValueError("min_gain must not be negative")
         if self.max_rules < 0:
             raise ValueError("max_rules must not be negative")
+        if self.batch < 0:
+            raise ValueError("batch must not be negative")
+        if self.batch and self.curriculum:
+            raise ValueError("batch and curriculum are two ways to choose levels: pick one")
 
 
 @dataclass
@@ -204,6 +212,9 @@ class Learner:
         self.settings = settings
         self.observer = observer
         self.rng = random.Random(settings.seed)
+        #: The minibatches' own stream, so that drawing them changes nothing else.
+        self._batch_rng = random.Random(f"batch {settings.seed}")
+        self.batches = 0
         self.best: Node | None = None
         self.best_fitness = float("-inf")
         self.size_before = 0
@@ -450,6 +461,9 @@ class Learner:
         the pruned tree; at the widest effort the GP searches draw new random trees every
         round.  It stops on γ = 1, the budget (:class:`BudgetSpent`), ``max_rules``, or when a
         whole round at the widest effort found no episode not played before ("exhausted")."""
+        batched = self._batched()
+        if batched:
+            self._draw_batch(None)
         tree, fitness = self._initial()
         if tree is None:
             return tree, fitness, "stuck"
@@ -462,6 +476,18 @@ class Learner:
         pruned: Node | None = None
         widest_failed = False
         while True:
+            if batched and (fitness >= 1.0 or widest_failed):
+                # A batch won (is every level won?) or one the widest search failed on:
+                # learning goes on with another.
+                widest_failed = False
+                if fitness >= 1.0 and not self._draw_batch(tree):
+                    break
+                if fitness < 1.0:
+                    self._draw_batch(tree, unwon_first=False)
+                fitness = self.evaluate([tree])[0]
+                self.best, self.best_fitness = tree, fitness
+                effort = 0
+                continue
             if fitness >= 1.0 or (waiting and widest_failed):
                 widest_failed = False
                 if not waiting:
@@ -491,11 +517,18 @@ class Learner:
                 self.rule += 1
                 effort = 0
                 self._adopted(tree)
+                if batched and fitness < 1.0:
+                    # The next rule is searched on other levels (a batch won is checked above).
+                    self._draw_batch(tree, unwon_first=False)
+                    fitness = self.evaluate([tree])[0]
+                    self.best, self.best_fitness = tree, fitness
                 continue
             if effort < self.settings.max_effort:
                 effort += 1
                 continue
-            if waiting:
+            if waiting or batched:
+                # (A batch is not pruned mid-run: a rule that does nothing on these levels
+                # may be what wins others.)
                 widest_failed = True
                 continue
             if self.settings.antibloat and tree != pruned:
@@ -517,6 +550,36 @@ class Learner:
         score = self.validate(tree)
         if self.validated is None or score >= self.validated[0]:
             self.validated = (score, tree)
+
+    def _batched(self) -> bool:
+        """Whether this run learns on minibatches (more levels than ``Settings.batch``)."""
+        return 0 < self.settings.batch < self.evaluator.task.n_levels
+
+    def _draw_batch(self, tree: Node | None, unwon_first: bool = True) -> bool:
+        """Make a new minibatch of ``Settings.batch`` training levels the active ones (in
+        level order), drawn by the run's batch stream.  With ``unwon_first`` (the tree won
+        its batch), the tree is first played on every level: the levels it does not win are
+        drawn first, then the batch is filled with won ones (the no-loss rule guards them);
+        returns False when it wins them all (the run is solved)."""
+        ev = self.evaluator
+        n, b = ev.task.n_levels, self.settings.batch
+        everything = list(range(n))
+        if tree is not None and unwon_first:
+            ev.set_active(everything)
+            self.phase = "batch check"
+            outcomes = ev.outcomes([tree])[0]
+            unwon = [lv for lv in everything if not outcomes[lv].won]
+            if not unwon:
+                return False
+            won = [lv for lv in everything if outcomes[lv].won]
+            picked = self._batch_rng.sample(unwon, min(b, len(unwon)))
+            picked += self._batch_rng.sample(won, b - len(picked))
+        else:
+            picked = self._batch_rng.sample(everything, b)
+        self.batches += 1
+        ev.set_active(sorted(picked))
+        self.phase = f"batch {self.batches}"
+        return True
 
     def _curriculum(self, tree: Node) -> list[int]:
         """With ``Settings.curriculum = k`` and more than k levels: make the k easiest levels

@@ -178,6 +178,7 @@ SETTING_KEYS = (
     "max_rules",
     "min_gain",
     "curriculum",
+    "batch",
     "guard",
     "no_antibloat",
 )
@@ -364,6 +365,7 @@ def settings_of(options: dict[str, Any]) -> Settings:
         max_rules=options["max_rules"],
         min_gain=options["min_gain"],
         curriculum=options["curriculum"],
+        batch=options.get("batch", 0),
         guard=options["guard"],
         antibloat=not options["no_antibloat"],
         slot_gp=slot,
@@ -385,6 +387,7 @@ def reproducing_command(options: dict[str, Any], levels: list[str], output: str)
         "max_rules": 0,
         "min_gain": 0.002,
         "curriculum": 0,
+        "batch": 0,
         "guard": False,
         "no_antibloat": False,
     }

@@ -369,10 +369,13 @@ def learn_commands(draw) -> list[str]:
         "--max-rules": st.integers(0, 50).map(str),
         "--min-gain": st.floats(0, 1, exclude_max=True).map(repr),
         "--curriculum": st.integers(0, 9).map(str),
+        "--batch": st.integers(0, 9).map(str),
     }
     for flag, values in optional.items():
         if draw(st.booleans()):
             words.append(f"{flag}={draw(values)}")
+    if any(w.startswith("--curriculum=") and w != "--curriculum=0" for w in words):
+        words = [w for w in words if not w.startswith("--batch=")]  # one or the other
     for flag in ("--guard", "--no-antibloat"):
         if draw(st.booleans()):
             words.append(flag)

@@ -138,6 +138,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "search on them is stuck (default 0: all levels at once)",
     )
     parser.add_argument(
+        "--batch",
+        type=_count,
+        default=0,
+        metavar="B",
+        help="search each rule on B training levels drawn at random (seeded), drawn anew "
+        "after every rule and when the search on them is stuck; for hundreds of levels "
+        "(default 0: all levels at once)",
+    )
+    parser.add_argument(
         "--demo",
         action="extend",
         nargs="+",
