@@ -512,6 +512,13 @@ class Learner:
             self.evaluator.check_budget()
             before = len(self.evaluator.cache)  # distinct episodes known
             found = self._search(tree, fitness, effort)
+            if found is not None and batched and not self._holds_elsewhere(tree, found[0]):
+                # The rule helps this batch only: search it again on another.
+                self._draw_batch(tree, unwon_first=False)
+                fitness = self.evaluate([tree])[0]
+                self.best, self.best_fitness = tree, fitness
+                effort = 0
+                continue
             if found is not None:
                 tree, fitness = found
                 self.rule += 1
@@ -580,6 +587,26 @@ class Learner:
         ev.set_active(sorted(picked))
         self.phase = f"batch {self.batches}"
         return True
+
+    def _holds_elsewhere(self, tree: Node, new: Node) -> bool:
+        """Whether ``new`` (``tree`` with the rule a batch's search found) is at least as fit
+        as ``tree`` on a check sample of 2B other training levels (all the others when there
+        are fewer), drawn by the batch stream: a rule kept on a batch's evidence must not
+        trade those levels for others."""
+        ev = self.evaluator
+        batch = list(ev.active)
+        others = [lv for lv in range(ev.task.n_levels) if lv not in set(batch)]
+        if not others:
+            return True
+        check = self._batch_rng.sample(others, min(2 * self.settings.batch, len(others)))
+        ev.set_active(sorted(check))
+        phase, self.phase = self.phase, f"batch {self.batches} check"
+        try:
+            before, after = ev.fitness([tree, new])  # (not the batch's best tree)
+        finally:
+            ev.set_active(batch)
+            self.phase = phase
+        return after >= before - 1e-12
 
     def _curriculum(self, tree: Node) -> list[int]:
         """With ``Settings.curriculum = k`` and more than k levels: make the k easiest levels

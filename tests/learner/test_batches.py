@@ -44,10 +44,17 @@ def _learn(batch, seed=1, budget=4000):
 def test_each_search_runs_on_a_batch_of_that_many_levels():
     result, evaluator = _learn(2)
     everything = list(range(len(MAPS)))
-    batches = [a for a in evaluator.actives if a != everything]
+    chosen = [a for a in evaluator.actives if a != everything]
+    batches = [a for a in chosen if len(a) == 2]
     assert len(batches) >= 2  # drawn again as learning went on
-    assert all(len(b) == 2 and b == sorted(set(b)) for b in batches)
     assert len({tuple(b) for b in batches}) >= 2
+    # the others are the check samples of 2B other levels a new rule must not do worse on
+    checks = [(i, a) for i, a in enumerate(chosen) if len(a) != 2]
+    assert checks and all(len(a) == 4 for _, a in checks)
+    for i, check in checks:
+        assert not set(check) & set(chosen[i - 1])  # none of the batch the rule was found on
+        assert chosen[i + 1] == chosen[i - 1]  # and back to that batch
+    assert all(a == sorted(set(a)) for a in chosen)
     # the run ends over every level, and the figures are over every level
     assert evaluator.actives[-1] == everything
     assert len(result.per_level) == len(MAPS)
