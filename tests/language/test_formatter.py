@@ -214,10 +214,10 @@ tree main:
         right
     # end of main
 
-tree multi:
-    fallback:
-        a  # first
-        b
+tree multi: fallback(
+    a,  # first
+    b,
+)
 
 # end of file
 """
