@@ -2,15 +2,21 @@
 
 Prints the canonical formatting of one input; ``-i`` rewrites the files in place (atomically,
 only those that change), ``--check`` changes nothing and exits 1 if any file would change,
-``--diff`` shows what would change (with ``--check``: and exits 1, as black does).  ``-`` reads
-standard input.  A directory stands for the ``*.bt`` files under it, as in ruff and black (issue
-14); ``--check`` ends with a summary line on stderr.
+``--diff`` shows what would change and exits 1 if anything would (ruff's convention).  ``-``
+reads standard input.  A directory stands for the ``*.bt`` and ``*.md`` files under it, as in
+ruff and black (issue 14); ``--check`` ends with a summary line on stderr.
+
+A Markdown file (``.md``) is formatted block by block: each fenced block whose info string is
+``bt`` is a ``.bt`` file of its own and gets its canonical formatting, at the fence's
+indentation; the rest of the page is left as it is (issue 24: ``btc fmt --check docs``).
 """
 
 from __future__ import annotations
 
 import argparse
 import difflib
+import os
+import re
 import sys
 
 from btc.cli.common import (
@@ -21,11 +27,15 @@ from btc.cli.common import (
     print_error,
     read_input,
     several_inputs,
+    warn,
 )
-from btc.errors import BTError
+from btc.errors import BTError, BTSyntaxError
 from btc.files import write_atomic
 
-__all__ = ["configure", "execute"]
+__all__ = ["configure", "execute", "format_markdown"]
+
+#: The file names fmt reads: ``.bt`` source, and Markdown pages with ``bt`` blocks.
+SUFFIXES = (".bt", ".md")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -33,7 +43,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "files",
         nargs="+",
         metavar="PATH",
-        help=".bt files, or folders of them with -i/--check/--diff; '-' for stdin",
+        help=".bt files, .md files (their ```bt blocks), or folders of them with "
+        "-i/--check/--diff; '-' for stdin",
     )
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument(
@@ -44,10 +55,101 @@ def configure(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="change nothing; exit 1 if a file would change (with --diff: and show it)",
     )
-    mode.add_argument("--diff", action="store_true", help="print a diff of what would change")
+    mode.add_argument(
+        "--diff", action="store_true", help="print a diff of what would change; exit 1 if any"
+    )
     parser.add_argument(
         "--width", type=int, default=88, metavar="N", help="line width (default: 88)"
     )
+
+
+def _paths(args: list[str]) -> list[str]:
+    """The files ``args`` stand for: a folder gives the ``*.bt`` and ``*.md`` files under it,
+    recursively and sorted, hidden folders skipped (the rules of
+    :func:`btc.cli.common.expand_paths`, which gives the ``*.bt`` files only)."""
+    out: list[str] = []
+    for path in args:
+        if path == "-" or not os.path.isdir(path):
+            out.append(path)
+            continue
+        found = []
+        for folder, subfolders, names in os.walk(path):
+            subfolders[:] = sorted(d for d in subfolders if not d.startswith("."))
+            found.extend(os.path.join(folder, n) for n in names if n.endswith(SUFFIXES))
+        if not found:
+            warn(f"no .bt or .md files in {path}")
+        out.extend(sorted(found))
+    return expand_paths(out)  # files named twice once, '-' once
+
+
+# A fence opens a block: its indentation, its backticks or tildes, its info string.
+_FENCE = re.compile(r"^( {0,3}|[ \t]*)(`{3,}|~{3,})(.*)$")
+
+
+def format_markdown(text: str, filename: str, width: int) -> str:
+    """``text``, a Markdown page, with each fenced ``bt`` block formatted as a ``.bt`` file.
+
+    A block's lines lose the fence's indentation before parsing and get it back after; a
+    syntax error in a block is reported at its line and column in the page.  Other blocks,
+    and a block never closed, are left as they are."""
+    lines = text.split("\n")
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        out.append(line)
+        i += 1
+        opening = _FENCE.match(line)
+        if opening is None:
+            continue
+        indent, fence, info = opening.groups()
+        if fence[0] == "`" and "`" in info:
+            continue  # an inline code span, not a fence
+        closing = re.compile(r"^[ \t]*" + re.escape(fence[0]) + "{" + str(len(fence)) + r",}\s*$")
+        start = i
+        while i < len(lines) and not closing.match(lines[i]):
+            i += 1
+        body = lines[start:i]
+        words = info.split()
+        if i < len(lines) and words and words[0] == "bt":
+            body = _format_block(body, indent, start, text, filename, width)
+        out.extend(body)
+        if i < len(lines):
+            out.append(lines[i])  # the closing fence
+            i += 1
+    return "\n".join(out)
+
+
+def _format_block(
+    body: list[str], indent: str, start: int, text: str, filename: str, width: int
+) -> list[str]:
+    """The lines of a ``bt`` block formatted: ``body``, after line ``start`` of the page
+    ``text``, its fence indented by ``indent``."""
+    from btc.formatter import format as format_node
+    from btc.parser import parse
+
+    source = "\n".join(_dedent(b, len(indent)) for b in body) + "\n"
+    try:
+        formatted = format_node(parse(source, filename=filename), width=width)
+    except BTSyntaxError as e:
+        shift = len(indent)
+        raise BTSyntaxError(
+            e.message,
+            filename=filename,
+            line=None if e.line is None else e.line + start,
+            column=None if e.column is None else e.column + shift,
+            end_column=None if e.end_column is None else e.end_column + shift,
+            source=text,
+        ) from None
+    return [(indent + f) if f else f for f in formatted[:-1].split("\n")]
+
+
+def _dedent(line: str, width: int) -> str:
+    """``line`` without up to ``width`` leading spaces (a fence's indentation, CommonMark)."""
+    strip = 0
+    while strip < width and strip < len(line) and line[strip] == " ":
+        strip += 1
+    return line[strip:]
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -66,14 +168,17 @@ def execute(args: argparse.Namespace) -> int:
             "several inputs: give one file to print its formatting, or use -i (rewrite), "
             "--check or --diff"
         )
-    paths = expand_paths(args.files)
+    paths = _paths(args.files)
     changed = 0
     failed = 0
     for path in paths:
         name = "<stdin>" if path == "-" else path
         try:
             text = read_input(path)
-            formatted = format_node(parse(text, filename=name), width=args.width)
+            if path.endswith(".md"):
+                formatted = format_markdown(text, name, args.width)
+            else:
+                formatted = format_node(parse(text, filename=name), width=args.width)
         except BTError as e:
             print_error(e if path == "-" else unquoted(e, path))
             failed += 1
@@ -110,6 +215,6 @@ def execute(args: argparse.Namespace) -> int:
         print(", ".join(parts), file=sys.stderr)
     if failed:
         return ExitCode.ERROR
-    if args.check and changed:
-        return ExitCode.PROBLEMS
+    if (args.check or args.diff) and changed:
+        return ExitCode.PROBLEMS  # ruff format --diff exits 1 when there is a diff, as --check
     return ExitCode.OK

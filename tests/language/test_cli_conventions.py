@@ -165,9 +165,23 @@ def test_fmt_check_diff_prints_the_diff_and_exits_1(capsys, tree):
     assert run(capsys, "fmt", "--check", "--diff", tree / "b.bt")[:2] == (0, "")
 
 
-def test_fmt_diff_alone_still_exits_0(capsys, tree):
+def test_fmt_diff_exits_1_when_there_is_a_diff(capsys, tree):
+    # ruff format --diff's convention (issue 24): a diff is a finding, as with --check.
     code, out, _ = run(capsys, "fmt", "--diff", tree / "a.bt")
-    assert code == 0 and "+tree main: right" in out
+    assert code == 1 and "+tree main: right" in out
+
+
+def test_fmt_diff_exits_0_when_nothing_would_change(capsys, tree):
+    assert run(capsys, "fmt", "--diff", tree / "b.bt")[:2] == (0, "")
+
+
+def test_fmt_folder_takes_markdown_pages_and_formats_their_bt_blocks(capsys, tree):
+    page = "# Notes\n\n```bt\n" + UGLY + "```\n\n```python\nx  =  1\n```\n"
+    (tree / "notes.md").write_text(page)
+    code, _, err = run(capsys, "fmt", "--check", tree)
+    assert code == 1 and f"would reformat {tree / 'notes.md'}" in err
+    assert run(capsys, "fmt", "-i", tree)[0] == 0
+    assert (tree / "notes.md").read_text() == page.replace(UGLY, CLEAN)  # python untouched
 
 
 def test_fmt_in_place_folder(capsys, tree):
