@@ -10,7 +10,18 @@ from hypothesis import strategies as st
 from smallstack import on_small_stack
 from strategies import modules, nodes
 
-from btc.ast import Decorator, Fallback, Import, Leaf, Module, Parallel, Sequence, TreeDef, depth
+from btc.ast import (
+    Decorator,
+    Fallback,
+    Import,
+    Leaf,
+    Module,
+    Parallel,
+    Sequence,
+    TreeDef,
+    depth,
+    get,
+)
 from btc.formatter import INDENT, format, format_value
 from btc.parser import parse, parse_expr
 
@@ -317,3 +328,212 @@ def test_a_file_header_comment_keeps_the_blank_line_after_it():
     assert format(parse(text)) == text
     joined = "# header\nimport platformer\n\ntree main: right\n"
     assert format(parse(joined)) == joined
+
+
+# --- the author's layout (issue 24) ---------------------------------------------------------
+
+
+def test_a_hand_written_block_stays_a_block():
+    source = "tree main:\n    fallback:\n        holding\n        sequence*:\n            a\n"
+    assert format(parse(source)) == source
+
+
+def test_a_tree_written_on_one_line_stays_on_one_line():
+    assert format(parse("tree main: fallback(a, b)\n")) == "tree main: fallback(a, b)\n"
+
+
+def test_a_node_written_on_one_line_in_a_block_stays_on_one_line():
+    source = "tree main:\n    fallback:\n        sequence(a, b)\n        c\n"
+    assert format(parse(source)) == source
+
+
+def test_a_block_that_would_fit_on_one_line_is_not_joined():
+    source = "tree t:\n    sequence:\n        a\n        b\n"
+    assert format(parse(source), width=88) == source
+    assert format(Module([], [parse(source).trees[0]])) == "tree t: sequence(a, b)\n"  # no source
+
+
+def test_a_compact_form_too_long_for_the_width_becomes_a_block():
+    assert format(parse("tree t: sequence(aaaa, bbbb)\n"), width=24) == (
+        "tree t:\n    sequence(aaaa, bbbb)\n"
+    )
+    assert format(parse("tree t:\n    sequence(aaaa, bbbb)\n"), width=23) == (
+        "tree t:\n    sequence:\n        aaaa\n        bbbb\n"
+    )
+
+
+def test_a_compact_form_spanning_lines_without_a_trailing_comma_is_joined():
+    assert format(parse("tree t: sequence(a,\n    b)\n")) == "tree t: sequence(a, b)\n"
+
+
+def test_a_trailing_comma_keeps_a_compact_form_one_child_per_line():
+    source = "tree t: fallback(sequence(a, b), c,)\n"
+    assert format(parse(source)) == "tree t: fallback(\n    sequence(a, b),\n    c,\n)\n"
+
+
+def test_children_of_an_exploded_node_that_do_not_fit_are_exploded_too():
+    source = "tree t: fallback(sequence(aaaaaaaaaa, bbbbbbbbbb), c,)\n"
+    assert format(parse(source), width=30) == (
+        "tree t: fallback(\n"
+        "    sequence(\n"
+        "        aaaaaaaaaa,\n"
+        "        bbbbbbbbbb,\n"
+        "    ),\n"
+        "    c,\n"
+        ")\n"
+    )
+
+
+def test_an_exploded_parallel_has_its_threshold_on_a_line_of_its_own():
+    source = "tree t:\n    not parallel(2, a, b,)  # vote\n"
+    expected = "tree t:\n    not parallel(\n        2,\n        a,\n        b,\n    )  # vote\n"
+    assert format(parse(source)) == expected
+    assert format(parse(expected)) == expected
+
+
+def test_comments_inside_an_exploded_node_stay_inside_it():
+    source = "tree t: fallback(\n    # first\n    a,  # the a\n    b,\n    # last\n)  # after\n"
+    assert format(parse(source)) == source
+
+
+def test_a_decorator_written_as_a_block_stays_a_block():
+    source = "tree t:\n    sequence:\n        retry(3):  # up to three times\n            right\n"
+    assert format(parse(source)) == source
+    prefixed = "tree t:\n    not retry(3):\n        fallback:\n            a\n            b\n"
+    assert format(parse(prefixed)) == prefixed
+
+
+def test_a_decorator_prefix_stays_a_prefix():
+    assert format(parse("tree t:\n    retry(3) right\n")) == "tree t:\n    retry(3) right\n"
+
+
+def test_one_line_trees_written_together_stay_together():
+    source = "tree a: x\ntree b: y\n\n\ntree c: z\n"
+    assert format(parse(source)) == "tree a: x\ntree b: y\n\ntree c: z\n"
+
+
+def test_a_block_tree_is_set_apart_by_a_blank_line():
+    source = "tree a: x\ntree b:\n    sequence(p, q)\ntree c: z\n"
+    assert format(parse(source)) == "tree a: x\n\ntree b:\n    sequence(p, q)\n\ntree c: z\n"
+
+
+def test_aligned_end_of_line_comments_stay_aligned():
+    source = (
+        "import platformer      # the game\n"
+        "\n"
+        "tree main:             # the root\n"
+        "    fallback:          # priorities\n"
+        "        right()        # walk\n"
+    )
+    expected = source.replace("right()        #", "right          #")
+    assert format(parse(source)) == expected
+
+
+def test_a_run_of_aligned_comments_moves_as_one_when_code_reaches_it():
+    source = "tree t:\n    sequence:\n        aaa # one\n        b   # two\n"
+    assert format(parse(source)) == (
+        "tree t:\n    sequence:\n        aaa  # one\n        b    # two\n"
+    )
+
+
+def test_a_lone_comment_on_a_line_as_written_keeps_its_column():
+    source = "tree t:\n    sequence:\n        a        # wide\n        b\n"
+    assert format(parse(source)) == source
+
+
+def test_a_lone_comment_on_a_rewritten_line_follows_its_code_after_two_spaces():
+    source = "tree t:\n    sequence:\n        a()      # call\n        b\n"
+    assert format(parse(source)) == "tree t:\n    sequence:\n        a  # call\n        b\n"
+
+
+@st.composite
+def hand_written(draw):
+    """A random module written by hand: each control as a block (where a block may stand),
+    on one line, or exploded with a trailing comma; each decorator as a prefix or a block; end-of-
+    line comments, some aligned, and own-line comments.  Returns the source, the module and
+    the (tree index, address) of every node written as a block or exploded."""
+    module = draw(modules(max_trees=2))
+    blocks: list[tuple[int, tuple[int, ...]]] = []
+    exploded: list[tuple[int, tuple[int, ...]]] = []
+    lines: list[str] = [f"import {format(i).split(' ', 1)[1]}" for i in module.imports]
+    if lines:
+        lines.append("")
+
+    def compact(node):
+        return format(node, width=10**9)
+
+    def statement(node, indent, where, address, prefix=""):
+        pad = " " * indent
+        if isinstance(node, Decorator):
+            call = compact(Decorator(node.name, node.args, Leaf("x")))[: -len(" x")]
+            if draw(st.booleans()):
+                blocks.append((where, address))
+                lines.append(pad + prefix + call + ":")
+                statement(node.child, indent + INDENT, where, address + (0,))
+            else:
+                statement(node.child, indent, where, address + (0,), prefix + call + " ")
+            return
+        core = node.children
+        if not core or isinstance(node, Leaf):
+            lines.append(pad + prefix + compact(node))
+            return
+        form = draw(st.sampled_from(["block", "line", "exploded"]))
+        keyword = compact(node).split("(", 1)[0]
+        if form == "line":
+            lines.append(pad + prefix + compact(node))
+        elif form == "block":
+            blocks.append((where, address))
+            head = f"{keyword}({node.threshold}):" if isinstance(node, Parallel) else keyword + ":"
+            lines.append(pad + prefix + head)
+            for i, child in enumerate(core):
+                statement(child, indent + INDENT, where, address + (i,))
+        else:
+            exploded.append((where, address))
+            lines.append(pad + prefix + keyword + "(")
+            if isinstance(node, Parallel):
+                lines.append(pad + " " * INDENT + f"{node.threshold},")
+            for child in core:
+                lines.append(pad + " " * INDENT + compact(child) + ",")
+            lines.append(pad + ")")
+
+    for where, tree in enumerate(module.trees):
+        head = format(TreeDef(tree.name, Leaf("x"), tree.params)).rsplit(" ", 1)[0]
+        if where:
+            lines.append("")
+        lines.append(head)
+        statement(tree.body, INDENT, where, ())
+    out = []
+    column = draw(st.sampled_from([30, 50]))
+    for number, line in enumerate(lines):
+        if draw(st.integers(0, 4)) == 0:
+            out.append(" " * draw(st.integers(0, 12)) + f"# own {number}")
+        if line.strip() and draw(st.integers(0, 2)) == 0:
+            line = line.ljust(column if draw(st.booleans()) else len(line) + 2) + f"# end {number}"
+        out.append(line)
+    return "\n".join(out) + "\n", module, blocks, exploded
+
+
+def _is_block(node):
+    """Whether ``node`` of a parsed module stands as a block: a control ending with its last
+    child (not with a ')'), or a decorator whose child is on a later line."""
+    if isinstance(node, Decorator):
+        return node.child.span.line > node.span.line
+    last = node.children[-1].span
+    return (node.span.end_line, node.span.end_column) == (last.end_line, last.end_column)
+
+
+@given(hand_written())
+def test_hand_written_layouts_are_kept_and_formatting_is_idempotent(case):
+    source, module, blocks, exploded = case
+    parsed = parse(source)
+    assert parsed == module
+    once = format(parsed)
+    again = parse(once)
+    assert again == module
+    assert [c.text for c in again.comments] == [c.text for c in parsed.comments]
+    assert format(again) == once
+    for where, address in blocks:
+        assert _is_block(get(again.trees[where].body, address)), (address, once)
+    for where, address in exploded:
+        node = get(again.trees[where].body, address)
+        assert not _is_block(node) and node.span.end_line > node.span.line, (address, once)
