@@ -4,12 +4,18 @@ Layout, decided here and nowhere else (docs/language.md, "Canonical format"):
 
 * 4-space indentation; imports first, then a blank line, then the trees separated by one blank
   line; a file ends with one newline.
-* A node is printed in compact form (``fallback(sequence(a, b), c)``) when that text fits in the
-  remaining width and holds no comments; otherwise in block form, its children one per line.
-  A leaf, or a decorator chain ending in a leaf or an empty control, has no block form and is
-  always one line.  Past ``width`` columns of indentation nothing fits, so deeper nodes stay
-  compact (this keeps the output of a 10,000-deep tree linear in its size).
-* Decorator prefixes stay on the line of the node they decorate (``not sequence:``).
+* The author's layout is kept (issue 24), read from the source text of a parsed module: a node
+  written as a block stays a block; a compact node written with a comma after its last child
+  stays exploded, one child per line in its parentheses (black's "magic trailing comma");
+  one-line trees written on consecutive lines stay together.
+* Any other node (and every node of a tree built in code) is printed in compact form
+  (``fallback(sequence(a, b), c)``) when that text fits in the remaining width and holds no
+  comments; otherwise in block form, its children one per line (exploded, inside an exploded
+  node's parentheses).  A leaf, or a decorator chain ending in a leaf or an empty control, has
+  no block form and is always one line.  Past ``width`` columns of indentation nothing fits, so
+  deeper nodes stay compact (this keeps the output of a 10,000-deep tree linear in its size).
+* Decorator prefixes stay on the line of the node they decorate (``not sequence:``); a
+  decorator's block form (``retry(3):`` and its child below) is kept, never produced.
 * Canonical spellings: ``fallback`` (never ``selector``), ``not`` (never ``invert``),
   ``sequence*`` / ``fallback*``, ``true``/``false``, ints in decimal, floats by ``repr`` (which
   round-trips exactly), strings in double quotes with ``\\" \\\\ \\n \\t \\r`` and ``\\uXXXX``
@@ -21,7 +27,9 @@ at the end of that line, and a comment after the last statement of a block, inde
 the block's header, stays at the end of that block; a node holding a comment is printed in block
 form, and comments inside a leaf's parentheses move before its line.  Comments are matched to
 nodes by source spans; none is ever dropped (in an edited AST whose nodes lost their spans, a
-comment is written at the next place that has one, or at the end of the file).
+comment is written at the next place that has one, or at the end of the file).  End-of-line
+comments keep their columns: a run of consecutive lines whose comments stood in one column stays
+aligned, moving right as one when code reaches it (:meth:`_Writer._aligned`).
 
 Nothing here recurses in proportion to a tree's depth (issue 13): compact lengths are measured
 bottom-up and compact text is expanded from explicit stacks, and block form is written from a

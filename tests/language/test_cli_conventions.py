@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+from pathlib import Path
 
 import pytest
 
@@ -226,3 +227,36 @@ def test_empty_folder_warns_and_exits_0(capsys, tmp_path):
     code, _, err = run(capsys, "check", tmp_path)
     assert code == 0
     assert f"no .bt files in {tmp_path}" in err and "0 files checked" in err
+
+
+def test_every_example_and_every_bt_block_of_the_docs_is_formatted(capsys):
+    # issue 24: `btc fmt --check examples docs README.md` is clean
+    root = Path(__file__).resolve().parents[2]
+    code, out, err = run(
+        capsys, "fmt", "--check", root / "examples", root / "docs", root / "README.md"
+    )
+    assert (code, out) == (0, ""), err
+    assert err.startswith("0 files would be reformatted")
+
+
+def test_fmt_markdown_block_keeps_its_fence_indentation(capsys, tmp_path):
+    page = tmp_path / "list.md"
+    page.write_text("1. Step:\n\n   ```bt\n   tree main:   right\n\n   tree b: x\n   ```\n")
+    assert run(capsys, "fmt", "-i", page)[0] == 0
+    assert page.read_text() == "1. Step:\n\n   ```bt\n   tree main: right\n\n   tree b: x\n   ```\n"
+
+
+def test_fmt_markdown_syntax_error_is_reported_at_its_line_in_the_page(capsys, tmp_path):
+    page = tmp_path / "bad.md"
+    page.write_text("text\n\n```bt\ntree main: sequence(a,\n```\n")
+    code, _, err = run(capsys, "fmt", "--check", page)
+    assert code == 2 and f"{page}:4:" in err and "Traceback" not in err
+
+
+def test_fmt_markdown_leaves_other_blocks_and_text_alone(capsys, tmp_path):
+    page = tmp_path / "other.md"
+    text = (
+        "tree main:   right\n\n```text\ntree main:   right\n```\n\n~~~bt\ntree main: right\n~~~\n"
+    )
+    page.write_text(text)
+    assert run(capsys, "fmt", "--check", page)[0] == 0
