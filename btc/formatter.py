@@ -301,7 +301,9 @@ class _Source:
         start = self.offset(last.end_line, last.end_column)
         end = self.offset(node.span.end_line, node.span.end_column) - 1  # its ')'
         at = self._skip_blanks(start)
-        return at < end and self.text[at] == ","
+        # Only blanks may follow the comma: a node whose children were edited (its span kept,
+        # the last child gone) must not read the comma before a removed child as its own.
+        return at < end and self.text[at] == "," and self._skip_blanks(at + 1) == end
 
 
 # The forms of a statement (_Writer._form).

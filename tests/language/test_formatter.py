@@ -537,3 +537,11 @@ def test_hand_written_layouts_are_kept_and_formatting_is_idempotent(case):
     for where, address in exploded:
         node = get(again.trees[where].body, address)
         assert not _is_block(node) and node.span.end_line > node.span.line, (address, once)
+
+
+def test_an_edited_node_does_not_take_a_removed_childs_comma_for_a_trailing_comma():
+    module = parse("tree t: fallback(a, b, c)\n")
+    tree = module.trees[0]
+    body = tree.body.with_children(tree.body.children[:2])  # keeps the span of all three
+    edited = module.with_children([TreeDef(tree.name, body, span=tree.span)])
+    assert format(edited) == "tree t: fallback(a, b)\n"
