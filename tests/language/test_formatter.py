@@ -522,16 +522,16 @@ def _is_block(node):
     return (node.span.end_line, node.span.end_column) == (last.end_line, last.end_column)
 
 
-@given(hand_written())
-def test_hand_written_layouts_are_kept_and_formatting_is_idempotent(case):
+@given(hand_written(), st.integers(min_value=20, max_value=120))
+def test_hand_written_layouts_are_kept_and_formatting_is_idempotent(case, width):
     source, module, blocks, exploded = case
     parsed = parse(source)
     assert parsed == module
-    once = format(parsed)
+    once = format(parsed, width=width)
     again = parse(once)
     assert again == module
     assert [c.text for c in again.comments] == [c.text for c in parsed.comments]
-    assert format(again) == once
+    assert format(again, width=width) == once
     for where, address in blocks:
         assert _is_block(get(again.trees[where].body, address)), (address, once)
     for where, address in exploded:
