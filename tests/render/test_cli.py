@@ -67,7 +67,8 @@ def test_convert_bt_to_xml_to_json_to_bt(bt_file, tmp_path):
     assert main(["convert", str(xml), "-o", str(js)]) == 0
     assert main(["convert", str(js), "-o", str(bt)]) == 0
     assert btc.parse_file(bt) == btc.parse(SOURCE)
-    assert bt.read_text(encoding="utf-8") == btc.format(btc.parse(SOURCE))
+    # the canonical text of the tree: a converted file has no layout of its own to keep
+    assert bt.read_text(encoding="utf-8") == SOURCE.replace("\ntree", "\n\ntree")
 
 
 def test_convert_refuses_unknown_extensions(bt_file, tmp_path, capsys):

@@ -139,7 +139,7 @@ def test_convert_as_a_filter(capsys, monkeypatch, src, tmp_path):
     assert main(["convert", str(src / "a.bt"), "-o", str(xml)]) == 0
     monkeypatch.setattr("sys.stdin", io.StringIO(xml.read_text()))
     code, out, _ = run(capsys, "convert", "-", "--from", "xml", "-o", "-", "--to", "bt")
-    assert code == 0 and out == btc.format(btc.parse(A))
+    assert code == 0 and out == A.replace("\ntree", "\n\ntree")  # canonical: no layout to keep
 
 
 def test_convert_warnings_name_the_file(capsys, tmp_path):
