@@ -113,6 +113,8 @@ def format_markdown(text: str, filename: str, width: int) -> str:
         words = info.split()
         if i < len(lines) and words and words[0] == "bt":
             body = _format_block(body, indent, start, text, filename, width)
+            if line.endswith("\r"):  # a page with CRLF line ends keeps them
+                body = [b + "\r" for b in body]
         out.extend(body)
         if i < len(lines):
             out.append(lines[i])  # the closing fence

@@ -260,3 +260,10 @@ def test_fmt_markdown_leaves_other_blocks_and_text_alone(capsys, tmp_path):
     )
     page.write_text(text)
     assert run(capsys, "fmt", "--check", page)[0] == 0
+
+
+def test_fmt_markdown_page_with_crlf_line_ends_keeps_them(capsys, tmp_path):
+    page = tmp_path / "crlf.md"
+    page.write_bytes(b"text\r\n\r\n```bt\r\ntree main:   right\r\n```\r\n")
+    assert run(capsys, "fmt", "-i", page)[0] == 0
+    assert page.read_bytes() == b"text\r\n\r\n```bt\r\ntree main: right\r\n```\r\n"
