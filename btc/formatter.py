@@ -372,25 +372,27 @@ class _Writer(NodeVisitor):
         source = self.source
         if source is None:
             return False
-        while True:
-            span = node.span
-            if span is None:
-                return False
-            if isinstance(node, Decorator):
-                child = node.child.span
-                # A prefix has its child on its line (outside parentheses); a block below it.
-                if (
-                    child is not None
-                    and child.line > span.line
-                    and source.has_colon_after_call(node)
-                ):
-                    return True
-                node = node.child
-                continue
-            if isinstance(node, Control) and node.children:
-                # A block ends with its last child; a compact form with its ')'.
-                return _end(node) == _end(node.children[-1]) and source.has_colon_after_call(node)
+        while isinstance(node, Decorator):
+            if self._decorator_block(node):
+                return True
+            node = node.child
+        if not isinstance(node, Control) or not node.children or node.span is None:
             return False
+        # A block ends with its last child; a compact form with its ')'.
+        return _end(node) == _end(node.children[-1]) and source.has_colon_after_call(node)
+
+    def _decorator_block(self, node: Decorator) -> bool:
+        """Whether the decorator ``node`` was written as a block, ``retry(3):`` with its child
+        on the indented line below (a prefix has its child on its own line)."""
+        source = self.source
+        span, child = node.span, node.child.span
+        return (
+            source is not None
+            and span is not None
+            and child is not None
+            and child.line > span.line
+            and source.has_colon_after_call(node)
+        )
 
     def _block_parts(self, node: Node) -> tuple[str, tuple[Node, ...]]:
         """The header (``not repeat(2) sequence*:``, ``retry(3):``) and the statements of
@@ -404,17 +406,6 @@ class _Writer(NodeVisitor):
             prefix.append(call + " ")
             node = node.child
         return "".join(prefix) + _HEAD.visit(node), node.children
-
-    def _decorator_block(self, node: Decorator) -> bool:
-        source = self.source
-        span, child = node.span, node.child.span
-        return (
-            source is not None
-            and span is not None
-            and child is not None
-            and child.line > span.line
-            and source.has_colon_after_call(node)
-        )
 
     def _magic_comma(self, node: Node) -> bool:
         """Whether ``node``'s control (under its prefixes) was written in parentheses with a
