@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+from pathlib import Path
 
 import pytest
 
@@ -165,9 +166,23 @@ def test_fmt_check_diff_prints_the_diff_and_exits_1(capsys, tree):
     assert run(capsys, "fmt", "--check", "--diff", tree / "b.bt")[:2] == (0, "")
 
 
-def test_fmt_diff_alone_still_exits_0(capsys, tree):
+def test_fmt_diff_exits_1_when_there_is_a_diff(capsys, tree):
+    # ruff format --diff's convention (issue 24): a diff is a finding, as with --check.
     code, out, _ = run(capsys, "fmt", "--diff", tree / "a.bt")
-    assert code == 0 and "+tree main: right" in out
+    assert code == 1 and "+tree main: right" in out
+
+
+def test_fmt_diff_exits_0_when_nothing_would_change(capsys, tree):
+    assert run(capsys, "fmt", "--diff", tree / "b.bt")[:2] == (0, "")
+
+
+def test_fmt_folder_takes_markdown_pages_and_formats_their_bt_blocks(capsys, tree):
+    page = "# Notes\n\n```bt\n" + UGLY + "```\n\n```python\nx  =  1\n```\n"
+    (tree / "notes.md").write_text(page)
+    code, _, err = run(capsys, "fmt", "--check", tree)
+    assert code == 1 and f"would reformat {tree / 'notes.md'}" in err
+    assert run(capsys, "fmt", "-i", tree)[0] == 0
+    assert (tree / "notes.md").read_text() == page.replace(UGLY, CLEAN)  # python untouched
 
 
 def test_fmt_in_place_folder(capsys, tree):
@@ -212,3 +227,43 @@ def test_empty_folder_warns_and_exits_0(capsys, tmp_path):
     code, _, err = run(capsys, "check", tmp_path)
     assert code == 0
     assert f"no .bt files in {tmp_path}" in err and "0 files checked" in err
+
+
+def test_every_example_and_every_bt_block_of_the_docs_is_formatted(capsys):
+    # issue 24: `btc fmt --check examples docs README.md` is clean
+    root = Path(__file__).resolve().parents[2]
+    code, out, err = run(
+        capsys, "fmt", "--check", root / "examples", root / "docs", root / "README.md"
+    )
+    assert (code, out) == (0, ""), err
+    assert err.startswith("0 files would be reformatted")
+
+
+def test_fmt_markdown_block_keeps_its_fence_indentation(capsys, tmp_path):
+    page = tmp_path / "list.md"
+    page.write_text("1. Step:\n\n   ```bt\n   tree main:   right\n\n   tree b: x\n   ```\n")
+    assert run(capsys, "fmt", "-i", page)[0] == 0
+    assert page.read_text() == "1. Step:\n\n   ```bt\n   tree main: right\n\n   tree b: x\n   ```\n"
+
+
+def test_fmt_markdown_syntax_error_is_reported_at_its_line_in_the_page(capsys, tmp_path):
+    page = tmp_path / "bad.md"
+    page.write_text("text\n\n```bt\ntree main: sequence(a,\n```\n")
+    code, _, err = run(capsys, "fmt", "--check", page)
+    assert code == 2 and f"{page}:4:" in err and "Traceback" not in err
+
+
+def test_fmt_markdown_leaves_other_blocks_and_text_alone(capsys, tmp_path):
+    page = tmp_path / "other.md"
+    text = (
+        "tree main:   right\n\n```text\ntree main:   right\n```\n\n~~~bt\ntree main: right\n~~~\n"
+    )
+    page.write_text(text)
+    assert run(capsys, "fmt", "--check", page)[0] == 0
+
+
+def test_fmt_markdown_page_with_crlf_line_ends_keeps_them(capsys, tmp_path):
+    page = tmp_path / "crlf.md"
+    page.write_bytes(b"text\r\n\r\n```bt\r\ntree main:   right\r\n```\r\n")
+    assert run(capsys, "fmt", "-i", page)[0] == 0
+    assert page.read_bytes() == b"text\r\n\r\n```bt\r\ntree main: right\r\n```\r\n"
