@@ -398,36 +398,51 @@ def available() -> list[str]:
 # --vocab MODULE:ATTR (every CLI verb that resolves names; the option is btc.cli.common's)
 
 
-def load_spec(spec: str) -> list[Vocabulary]:
+def load_spec(
+    spec: str,
+    *,
+    base: str | os.PathLike | None = None,
+    path: Iterable[str | os.PathLike] | None = None,
+    label: str | None = None,
+) -> list[Vocabulary]:
     """The vocabularies ``MODULE:ATTR`` names: ``ATTR`` of the importable module ``MODULE`` (or
     of the Python file ``MODULE``, when it ends in ``.py``), a :class:`Vocabulary` or an iterable
-    of them; without ``:ATTR``, the module's ``vocabulary``.  Raises :class:`btc.BTError`."""
+    of them; without ``:ATTR``, the module's ``vocabulary``.  Raises :class:`btc.BTError`.
+
+    ``MODULE`` is imported with the folders ``path`` (default: the working folder, as ``python
+    -m`` puts it there) at the front of the import path, for this lookup only: so ``--vocab
+    bot:vocab`` finds ``bot.py`` in the folder btc runs in.  A relative ``FILE.py`` is
+    found from ``base`` (default: the working folder).  ``label`` heads the messages (default
+    ``--vocab SPEC``; project settings name their key)."""
     from btc.errors import BTError
 
+    label = label or f"--vocab {spec}"
     module_name, _, attr = spec.partition(":")
     attr = attr or "vocabulary"
     if not module_name:
-        raise BTError(f"--vocab {spec!r}: expected MODULE:ATTR (e.g. robot.vocab:vocabulary)")
+        raise BTError(f"{label}: expected MODULE:ATTR (e.g. robot.vocab:vocabulary)")
     try:
         if module_name.endswith(".py"):
-            if not os.path.isfile(module_name):
-                raise BTError(f"--vocab {spec}: no such file {module_name!r}")
-            name = "btc_vocab_" + os.path.splitext(os.path.basename(module_name))[0]
-            loader_spec = importlib.util.spec_from_file_location(name, module_name)
+            file = module_name
+            if base is not None and not os.path.isabs(file):
+                file = os.path.join(os.fspath(base), file)
+            if not os.path.isfile(file):
+                raise BTError(f"{label}: no such file {file!r}")
+            name = "btc_vocab_" + os.path.splitext(os.path.basename(file))[0]
+            loader_spec = importlib.util.spec_from_file_location(name, file)
             assert loader_spec is not None and loader_spec.loader is not None
             module = importlib.util.module_from_spec(loader_spec)
             sys.modules[name] = module
             loader_spec.loader.exec_module(module)
         else:
-            module = importlib.import_module(module_name)
+            folders = [os.getcwd()] if path is None else [os.fspath(f) for f in path]
+            module = _import_with(module_name, folders)
     except BTError:
         raise
     except Exception as e:
-        raise BTError(
-            f"--vocab {spec}: cannot import {module_name}: {type(e).__name__}: {e}"
-        ) from None
+        raise BTError(f"{label}: cannot import {module_name}: {type(e).__name__}: {e}") from None
     if not hasattr(module, attr):
-        raise BTError(f"--vocab {spec}: module {module_name} has no attribute {attr!r}")
+        raise BTError(f"{label}: module {module_name} has no attribute {attr!r}")
     value = getattr(module, attr)
     found = [value] if isinstance(value, Vocabulary) else None
     if found is None:
@@ -437,7 +452,23 @@ def load_spec(spec: str) -> list[Vocabulary]:
             found = []
         if not found or not all(isinstance(v, Vocabulary) for v in found):
             raise BTError(
-                f"--vocab {spec}: {module_name}.{attr} is not a btc.Vocabulary "
+                f"{label}: {module_name}.{attr} is not a btc.Vocabulary "
                 f"(it is a {type(value).__name__})"
             )
     return found
+
+
+def _import_with(module_name: str, folders: list[str]) -> Any:
+    """``importlib.import_module(module_name)`` with ``folders`` at the front of ``sys.path``
+    for the import only (those not there already); the module stays imported."""
+    added = [f for f in dict.fromkeys(folders) if f not in sys.path]
+    sys.path[:0] = added
+    try:
+        importlib.invalidate_caches()
+        return importlib.import_module(module_name)
+    finally:
+        for f in added:
+            try:
+                sys.path.remove(f)
+            except ValueError:  # the module itself took it off
+                pass

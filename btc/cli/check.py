@@ -15,12 +15,12 @@ import sys
 
 from btc.cli.common import (
     ExitCode,
+    Vocabularies,
     add_vocab_option,
     expand_paths,
     plural,
     print_error,
     read_input,
-    vocabularies_from,
 )
 from btc.errors import BTError
 
@@ -69,7 +69,7 @@ def execute(args: argparse.Namespace) -> int:
     from btc.errors import BTSyntaxError
     from btc.parser import parse, unquoted
 
-    vocabularies = vocabularies_from(args)
+    vocabularies = Vocabularies(args)
     as_json = args.output_format == "json"
     records: list[dict] = []
     paths = expand_paths(args.files)
@@ -77,6 +77,8 @@ def execute(args: argparse.Namespace) -> int:
     unreadable = 0
 
     def emit(e: BTError, kind: str, name: str) -> None:
+        if not vocabularies.first_report(e):
+            return  # the files under one bad settings file report it once
         if as_json:
             records.append(_record(e, kind, name))
         else:
@@ -107,7 +109,13 @@ def execute(args: argparse.Namespace) -> int:
             )
             unreadable += 1
             continue
-        report = check(module, vocabularies, tree=args.tree)
+        try:
+            vocabs = vocabularies.for_file(path)
+        except BTError as e:  # a settings file btc cannot use: this file is not checked
+            emit(e, "settings", name)
+            unreadable += 1
+            continue
+        report = check(module, vocabs, tree=args.tree)
         for d in report.diagnostics:
             if d.severity == "warning" and args.quiet:
                 continue

@@ -17,11 +17,14 @@ import sys
 from dataclasses import dataclass
 from enum import IntEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from btc.errors import BTError
 from btc.files import MAX_INPUT_BYTES, read_text
 from btc.vocabulary import Vocabulary, load_spec
+
+if TYPE_CHECKING:
+    from btc.settings import Settings
 
 __all__ = [
     "ExitCode",
@@ -33,6 +36,7 @@ __all__ = [
     "plural",
     "add_vocab_option",
     "vocabularies_from",
+    "Vocabularies",
     "positive_int",
     "Input",
     "expand_inputs",
@@ -114,20 +118,70 @@ def plural(n: int, word: str) -> str:
 
 
 def add_vocab_option(parser: argparse.ArgumentParser) -> None:
-    """Add ``--vocab MODULE:ATTR`` (repeatable); read it back with :func:`vocabularies_from`."""
+    """Add ``--vocab MODULE:ATTR`` (repeatable) and ``--isolated``; read them back with
+    :class:`Vocabularies`."""
     parser.add_argument(
         "--vocab",
         action="append",
         default=[],
         metavar="MODULE:ATTR",
         help="a Python vocabulary to use (e.g. robot.vocab:vocabulary or path/to/robot.py:vocab);"
-        " repeatable",
+        " repeatable; adds to the project settings' vocab (and replaces one of the same name)",
+    )
+    parser.add_argument(
+        "--isolated",
+        action="store_true",
+        help="ignore project settings (btc.toml, pyproject.toml [tool.btc])",
     )
 
 
 def vocabularies_from(args: Any) -> list[Vocabulary]:
-    """The vocabularies of the ``--vocab`` options (:func:`btc.vocabulary.load_spec`)."""
+    """The vocabularies of the ``--vocab`` options (:func:`btc.vocabulary.load_spec`), without
+    project settings (:class:`Vocabularies` adds those, per file)."""
     return [v for spec in getattr(args, "vocab", None) or () for v in load_spec(spec)]
+
+
+class Vocabularies:
+    """The vocabularies each input of a command is read with: those of ``--vocab``, then those
+    of the project settings that apply to the file (:func:`btc.settings.find_settings`), unless
+    ``--isolated``.  A ``--vocab`` vocabulary replaces a settings vocabulary of the same name
+    (docs/cli.md, "Project settings")."""
+
+    def __init__(self, args: Any) -> None:
+        self.given = vocabularies_from(args)
+        self.isolated = bool(getattr(args, "isolated", False))
+        self._folders: dict[Path, Path | None] = {}
+        self._reported: set[int] = set()
+
+    def settings(self, path: str) -> Settings:
+        """The settings of the input ``path`` (``-``: of the working folder)."""
+        from btc.settings import Settings, find_settings
+
+        if self.isolated:
+            return Settings()
+        return find_settings(path, cache=self._folders)
+
+    def for_file(self, path: str) -> list[Vocabulary]:
+        """The vocabularies for the input ``path``; a settings file btc cannot use raises its
+        :class:`btc.settings.SettingsError`."""
+        found = self.settings(path).vocabularies()
+        if not found:
+            return self.given
+        names = {v.name for v in self.given}
+        return self.given + [v for v in found if v.name not in names]
+
+    def first_report(self, e: BTError) -> bool:
+        """Whether ``e`` (a settings error) is seen for the first time: the files under one
+        bad settings file report it once."""
+        from btc.settings import SettingsError
+
+        if not isinstance(e, SettingsError):
+            return True
+        key = hash((e.filename, e.line, e.message))
+        if key in self._reported:
+            return False
+        self._reported.add(key)
+        return True
 
 
 def positive_int(text: str) -> int:

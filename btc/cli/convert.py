@@ -20,6 +20,7 @@ from pathlib import Path
 from btc.cli.common import (
     ExitCode,
     UsageError,
+    Vocabularies,
     add_vocab_option,
     expand_inputs,
     is_folder_output,
@@ -29,7 +30,6 @@ from btc.cli.common import (
     print_error,
     read_input,
     several_inputs,
-    vocabularies_from,
     write_stdout,
 )
 from btc.convert import FORMATS, converted, format_of, load, loads
@@ -97,7 +97,7 @@ def execute(args: argparse.Namespace) -> int:
     for target in targets:
         if target != "-":
             check_writable(target)  # every output before any work: exit 2 at once
-    vocabularies = vocabularies_from(args)
+    vocabularies = Vocabularies(args)
     failed = 0
     for item, target in zip(inputs, targets, strict=True):
         try:
@@ -107,13 +107,20 @@ def execute(args: argparse.Namespace) -> int:
                     # one file's objects are made once and freed together: no cyclic
                     # collection in between (issue 13, bench/README.md)
                     with gc_paused():
-                        _convert_one(item.path, target, fmt, args.from_ or "bt", vocabularies)
+                        _convert_one(
+                            item.path,
+                            target,
+                            fmt,
+                            args.from_ or "bt",
+                            vocabularies.for_file(item.path),
+                        )
                 finally:
                     _hand_on(caught, BTXMLWarning, item.shown)
         except BTError as e:
             if not several:
                 raise
-            print_error(e)  # report it and go on with the other files
+            if vocabularies.first_report(e):
+                print_error(e)  # report it and go on with the other files
             failed += 1
     if several:
         summary = f"{plural(len(inputs) - failed, 'file')} converted to {output}"

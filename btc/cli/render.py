@@ -18,6 +18,7 @@ from pathlib import Path
 from btc.cli.common import (
     ExitCode,
     UsageError,
+    Vocabularies,
     add_vocab_option,
     expand_inputs,
     is_folder_output,
@@ -27,7 +28,6 @@ from btc.cli.common import (
     plural,
     print_error,
     several_inputs,
-    vocabularies_from,
     write_stdout,
 )
 from btc.errors import BTError
@@ -99,7 +99,7 @@ def execute(args: argparse.Namespace) -> int:
     for target in targets:
         if target != "-":
             check_writable(target)  # every output before any work: exit 2 at once
-    vocabularies = vocabularies_from(args)
+    vocabularies = Vocabularies(args)
     statuses = None
     if args.highlight is not None:
         statuses = load_statuses(
@@ -114,7 +114,7 @@ def execute(args: argparse.Namespace) -> int:
                 expand=args.expand,
                 statuses=statuses,
                 base_path=base,
-                vocabularies=vocabularies,
+                vocabularies=vocabularies.for_file(item.path),
             )
             if target == "-":
                 write_stdout(
@@ -125,7 +125,8 @@ def execute(args: argparse.Namespace) -> int:
         except BTError as e:
             if not several:
                 raise
-            print_error(e)  # report it and go on with the other files
+            if vocabularies.first_report(e):
+                print_error(e)  # report it and go on with the other files
             failed += 1
     if several:
         summary = f"{plural(len(inputs) - failed, 'picture')} written to {output}"

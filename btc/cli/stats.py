@@ -17,13 +17,13 @@ import sys
 
 from btc.cli.common import (
     ExitCode,
+    Vocabularies,
     add_vocab_option,
     expand_inputs,
     load_module,
     plural,
     print_error,
     several_inputs,
-    vocabularies_from,
 )
 from btc.errors import BTError
 from btc.graph import format_stats, stats
@@ -50,17 +50,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     several = several_inputs(args.files)
     inputs = expand_inputs(args.files)
-    vocabularies = vocabularies_from(args)
+    vocabularies = Vocabularies(args)
     results = []
     failed = 0
     for item in inputs:
         try:
             module, base = load_module(item)
-            result = stats(module, vocabularies, base_path=base)
+            result = stats(module, vocabularies.for_file(item.path), base_path=base)
         except BTError as e:
             if not several:
                 raise
-            print_error(e)  # report it and go on with the other files
+            if vocabularies.first_report(e):
+                print_error(e)  # report it and go on with the other files
             failed += 1
             continue
         result["file"] = item.shown

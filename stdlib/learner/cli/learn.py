@@ -334,6 +334,20 @@ class _Plan:
         return out
 
 
+def _settings_levels(seeds: str | None) -> list[str]:
+    """The ``level`` of the project settings of the working folder (docs/cli.md, "Project
+    settings"), as ``LEVEL`` would give it; none without settings or without the key."""
+    from btc.settings import find_settings
+
+    settings = find_settings(".")
+    if settings.level is None:
+        return []
+    name, at, spec = (
+        settings.level.rpartition("@") if "@" in settings.level else (settings.level, "", "")
+    )
+    return expand_levels([os.path.relpath(name) + at + spec], seeds)
+
+
 def _plan(args: argparse.Namespace) -> _Plan:
     """The settings and levels of the run, the demonstrations read (each checked against the
     map it was recorded on when that map is learned on), the budget parsed."""
@@ -366,7 +380,7 @@ def _plan(args: argparse.Namespace) -> _Plan:
         levels = list(dict.fromkeys(demo_level(d) for d in demos))
         options["level_args"] = []
     if not levels:
-        levels = [default_level()]
+        levels = _settings_levels(args.seeds) or [default_level()]
     if not args.resume:
         files = file_places([*levels, *validation, *options["demo"]])
     budget = parse_budget(options["budget"])
