@@ -47,7 +47,7 @@ from btc.vocabulary import Vocabulary
 __all__ = ["to_networkx", "children", "stats", "format_stats"]
 
 
-def _kind_of(node: Node, kind) -> str:
+def _kind_of(node: Node, kind, unknown: str = "action") -> str:
     if isinstance(node, Sequence):
         return "sequence"
     if isinstance(node, Fallback):
@@ -57,7 +57,10 @@ def _kind_of(node: Node, kind) -> str:
     if isinstance(node, Decorator):
         return "decorator"
     if isinstance(node, Leaf):
-        return kind(node.name) if kind(node.name) in ("condition", "tree") else "action"
+        k = kind(node.name)
+        if k in ("condition", "tree"):
+            return k
+        return "action" if k == "action" else unknown
     raise TypeError(f"a {type(node).__name__} cannot stand inside a tree")
 
 
@@ -127,7 +130,7 @@ def _compact(node: Node) -> str:
     return format_source(node, width=10**9)
 
 
-def _walk_module(module: Module, kind) -> dict[str, Any]:
+def _walk_module(module: Module, kind, unknown: str = "action") -> dict[str, Any]:
     """One iterative pass over every tree: nodes as integers (parent, child index, tree), so a
     10,000-deep tree costs 10,000 steps and no address strings are built (docstring of
     :func:`stats`)."""
@@ -144,7 +147,7 @@ def _walk_module(module: Module, kind) -> dict[str, Any]:
             parent.append(up)
             index.append(i)
             tree_of.append(t.name)
-            kinds.append(_kind_of(node, kind))
+            kinds.append(_kind_of(node, kind, unknown))
             me = len(nodes) - 1
             kids = node.children
             for j in range(len(kids) - 1, -1, -1):
@@ -230,16 +233,36 @@ def stats(obj: Any, vocabularies: Iterable[Vocabulary] = (), *, base_path=None) 
     written only for the nodes the report names (issue 13: address strings per node made a
     10,000-deep tree cost 23 s and 788 MB)."""
     module = as_module(obj)
-    kind = leaf_kinds(module, vocabularies, base_path)
-    walk = _walk_module(module, kind)
+    known = leaf_kinds(module, vocabularies, base_path)
+    directives = _directive_kinds(module)
+
+    def kind(name: str) -> str | None:
+        return known(name) or directives.get(name)
+
+    # A leaf nobody describes is counted as "unknown", not as an action (issue 24), and
+    # listed under "unknown_leaves" with its first use, so btc stats can say so.
+    walk = _walk_module(module, kind, "unknown")
     nodes, kinds = walk["nodes"], walk["kind"]
     by_kind = Counter(kinds)
     leaves: Counter = Counter()
     leaf_names: Counter = Counter()
+    unknown: dict[str, dict[str, Any]] = {}
     for node, k in zip(nodes, kinds, strict=True):
-        if k in ("action", "condition"):
+        if k in ("action", "condition", "unknown"):
             leaves[leaf_label(node.name, node.args)] += 1
             leaf_names[node.name] += 1
+        if k == "unknown":
+            found = unknown.get(node.name)
+            if found is None:
+                span = node.span
+                unknown[node.name] = {
+                    "name": node.name,
+                    "line": span.line if span is not None else None,
+                    "column": span.column if span is not None else None,
+                    "uses": 1,
+                }
+            else:
+                found["uses"] += 1
     depths = {t.name: depth(t.body) for t in module.trees}
     root = module.root.name if module.trees else None
     expanded = _expanded_depth(module, kind, root) if root is not None else None
@@ -317,6 +340,20 @@ def stats(obj: Any, vocabularies: Iterable[Vocabulary] = (), *, base_path=None) 
         "reuse": reuse,
         "references": {name: sorted(ids) for name, ids in sorted(references.items())},
         "unused_trees": [t.name for t in module.trees if t.name not in reached],
+        "unknown_leaves": list(unknown.values()),
+    }
+
+
+def _directive_kinds(module: Module) -> dict[str, str]:
+    """The kinds the ``# xml NAME: KIND(...)`` lines of ``module`` give leaves."""
+    if not module.comments:
+        return {}
+    from btc.convert.xml.directives import parse_directives
+
+    return {
+        name: "tree" if model.kind == "subtree" else model.kind
+        for name, model in parse_directives(module.comments).items()
+        if model.kind in ("action", "condition", "subtree")
     }
 
 

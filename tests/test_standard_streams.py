@@ -38,7 +38,7 @@ def btc(*argv: str, cwd: Path, stdout=None, stderr=subprocess.PIPE, stdin=None, 
 
 @pytest.fixture
 def folder(tmp_path: Path) -> Path:
-    (tmp_path / "u.bt").write_text("tree   main:  right\n")
+    (tmp_path / "u.bt").write_text("import platformer\ntree   main:  right\n")
     (tmp_path / "r.bt").write_text("import platformer\ntree main: right\n")
     return tmp_path
 
@@ -148,4 +148,4 @@ def test_the_streams_are_given_back_after_a_command(folder, monkeypatch):
     monkeypatch.chdir(folder)
     assert main(["fmt", "u.bt"]) == 0
     assert sys.stdout is out and sys.stderr is err
-    assert out.getvalue() == "tree main: right\n"
+    assert out.getvalue() == "import platformer\n\ntree main: right\n"

@@ -109,8 +109,8 @@ def note(message: str) -> None:
     print(f"{prog()}: {message}", file=sys.stderr)
 
 
-def plural(n: int, word: str) -> str:
-    return f"{n} {word}{'' if n == 1 else 's'}"
+def plural(n: int, word: str, words: str | None = None) -> str:
+    return f"{n} {word if n == 1 else words or word + 's'}"
 
 
 # ---------------------------------------------------------------------------------------------

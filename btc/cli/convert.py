@@ -25,6 +25,7 @@ from btc.cli.common import (
     expand_inputs,
     is_folder_output,
     make_folders,
+    note,
     output_paths,
     plural,
     print_error,
@@ -67,12 +68,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
         metavar="FORMAT",
         help="the format of standard input: bt (default), xml or json",
     )
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="a leaf whose kind or port names must be guessed (no vocabulary or # xml directive"
+        " says) is an error: that file is not written (exit 1)",
+    )
     add_vocab_option(parser)
 
 
 def execute(args: argparse.Namespace) -> int:
     from btc.convert.xml import BTXMLWarning
     from btc.convert.xml.model import gc_paused
+    from btc.convert.xml.writer import GUESS_HINT
 
     output = os.fspath(args.output)
     if output == "-" or is_folder_output(output):
@@ -98,8 +106,9 @@ def execute(args: argparse.Namespace) -> int:
         if target != "-":
             check_writable(target)  # every output before any work: exit 2 at once
     vocabularies = Vocabularies(args)
-    failed = 0
+    failed = problems = 0
     for item, target in zip(inputs, targets, strict=True):
+        guesses: list = []
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", BTXMLWarning)
@@ -107,15 +116,28 @@ def execute(args: argparse.Namespace) -> int:
                     # one file's objects are made once and freed together: no cyclic
                     # collection in between (issue 13, bench/README.md)
                     with gc_paused():
-                        _convert_one(
+                        text = _convert_one(
                             item.path,
                             target,
                             fmt,
                             args.from_ or "bt",
                             vocabularies.for_file(item.path),
+                            guesses.append,
                         )
                 finally:
                     _hand_on(caught, BTXMLWarning, item.shown)
+            # Export never loses silently (issue 24): each guessed node type is named.
+            for guess in guesses:
+                print(guess.diagnostic(args.strict).render(), file=sys.stderr)
+            if guesses:
+                note(f"{item.shown}: {plural(len(guesses), 'node type')} guessed; {GUESS_HINT}")
+            if guesses and args.strict:
+                problems += 1
+                continue  # nothing written: the output would hold the guesses
+            if target == "-":
+                write_stdout(text)
+            else:
+                write_atomic(target, text)
         except BTError as e:
             if not several:
                 raise
@@ -123,27 +145,36 @@ def execute(args: argparse.Namespace) -> int:
                 print_error(e)  # report it and go on with the other files
             failed += 1
     if several:
-        summary = f"{plural(len(inputs) - failed, 'file')} converted to {output}"
+        summary = f"{plural(len(inputs) - failed - problems, 'file')} converted to {output}"
+        if problems:
+            summary += f", {problems} not written (guessed leaves, --strict)"
         if failed:
             summary += f", {failed} could not be converted"
         print(summary, file=sys.stderr)
-    return ExitCode.ERROR if failed else ExitCode.OK
+    if failed:
+        return ExitCode.ERROR
+    return ExitCode.PROBLEMS if problems else ExitCode.OK
 
 
-def _convert_one(path: str, target: str, fmt: str, stdin_format: str, vocabularies) -> None:
+def _convert_one(path: str, target: str, fmt: str, stdin_format: str, vocabularies, guessed) -> str:
+    """The converted text of the input ``path``; ``guessed`` is told of each guess."""
     if path == "-":
         module = loads(read_input("-"), stdin_format, "<stdin>", base_path=Path.cwd())
         base = Path.cwd()
     else:
         module = load(path)
         base = Path(path).parent
-    shown_target = "<stdout>" if target == "-" else target
     source = "<stdin>" if path == "-" else path
-    text = converted(module, fmt, vocabularies, source=source, target=shown_target, base_path=base)
-    if target == "-":
-        write_stdout(text)
-    else:
-        write_atomic(target, text)
+    shown_target = "<stdout>" if target == "-" else target
+    return converted(
+        module,
+        fmt,
+        vocabularies,
+        source=source,
+        target=shown_target,
+        base_path=base,
+        guessed=guessed,
+    )
 
 
 def _hand_on(caught: list[warnings.WarningMessage], ours: type[Warning], filename: str) -> None:

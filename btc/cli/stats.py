@@ -21,11 +21,12 @@ from btc.cli.common import (
     add_vocab_option,
     expand_inputs,
     load_module,
+    note,
     plural,
     print_error,
     several_inputs,
 )
-from btc.errors import BTError
+from btc.errors import BTError, Diagnostic
 from btc.graph import format_stats, stats
 
 __all__ = ["configure", "execute"]
@@ -44,6 +45,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="print one JSON object (a list of them for several inputs)",
     )
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="a leaf whose kind is unknown (no vocabulary or # xml directive says) is an error"
+        " (exit 1; the report is printed all the same)",
+    )
     add_vocab_option(parser)
 
 
@@ -52,7 +59,7 @@ def execute(args: argparse.Namespace) -> int:
     inputs = expand_inputs(args.files)
     vocabularies = Vocabularies(args)
     results = []
-    failed = 0
+    failed = problems = 0
     for item in inputs:
         try:
             module, base = load_module(item)
@@ -65,6 +72,9 @@ def execute(args: argparse.Namespace) -> int:
             failed += 1
             continue
         result["file"] = item.shown
+        if result["unknown_leaves"]:
+            _report_unknown(result["unknown_leaves"], item.shown, args.strict)
+            problems += bool(args.strict)
         if not args.json:
             if results:
                 sys.stdout.write("\n")
@@ -75,7 +85,32 @@ def execute(args: argparse.Namespace) -> int:
         sys.stdout.write(json.dumps(document, indent=2, ensure_ascii=False) + "\n")
     if several:
         summary = f"{plural(len(results), 'file')} reported"
+        if problems:
+            summary += f", {problems} with leaves of unknown kind (--strict)"
         if failed:
             summary += f", {failed} could not be read"
         print(summary, file=sys.stderr)
-    return ExitCode.ERROR if failed else ExitCode.OK
+    if failed:
+        return ExitCode.ERROR
+    return ExitCode.PROBLEMS if problems else ExitCode.OK
+
+
+def _report_unknown(unknown: list[dict], filename: str, strict: bool) -> None:
+    """Name each leaf whose kind nobody gives (counted as ``unknown``, not as an action)."""
+    from btc.convert.xml.writer import GUESS_HINT
+
+    for leaf in unknown:
+        uses = f" ({leaf['uses']} uses)" if leaf["uses"] > 1 else ""
+        message = (
+            f"'{leaf['name']}' is in no vocabulary btc was given: counted as a leaf of unknown"
+            f" kind{uses}"
+        )
+        diagnostic = Diagnostic(
+            message,
+            severity="error" if strict else "warning",
+            filename=filename,
+            line=leaf["line"],
+            column=leaf["column"],
+        )
+        print(diagnostic.render(), file=sys.stderr)
+    note(f"{filename}: {plural(len(unknown), 'leaf', 'leaves')} of unknown kind; {GUESS_HINT}")

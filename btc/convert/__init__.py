@@ -14,7 +14,7 @@ The format is picked by the file extension (DESIGN.md section 5)::
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from btc.ast import Module
@@ -96,8 +96,12 @@ def dumps(
     fmt: str,
     vocabularies: Iterable[Vocabulary] = (),
     base_path: str | os.PathLike | None = None,
+    *,
+    guessed: Callable | None = None,
 ) -> str:
-    """The text of ``module`` in format ``fmt`` (``"bt"``, ``"xml"`` or ``"json"``)."""
+    """The text of ``module`` in format ``fmt`` (``"bt"``, ``"xml"`` or ``"json"``).  ``guessed``
+    is told of each node type XML export guesses the kind or port names of
+    (:func:`btc.convert.xml.to_xml`)."""
     if not module.trees:
         # an empty file would silently replace the output (issue 13)
         raise BTError("there is no tree to write", filename=module.filename)
@@ -121,7 +125,7 @@ def dumps(
     if fmt == "xml":
         from btc.convert.xml import to_xml
 
-        return to_xml(module, vocabularies, base_path=base_path)
+        return to_xml(module, vocabularies, base_path=base_path, guessed=guessed)
     if fmt == "json":
         from btc.convert.json import to_json
 
@@ -149,6 +153,7 @@ def converted(
     source: str | None = None,
     target: str | None = None,
     base_path: str | os.PathLike | None = None,
+    guessed: Callable | None = None,
 ) -> str:
     """The text of ``module`` in format ``fmt``, as ``btc convert`` writes it: a module without
     trees is refused (the output would replace a file with one that does not parse), and
@@ -159,7 +164,7 @@ def converted(
     from btc.convert.xml.model import gc_paused
 
     with gc_paused():
-        text = dumps(module, fmt, vocabularies, base_path=base_path)
+        text = dumps(module, fmt, vocabularies, base_path=base_path, guessed=guessed)
         if fmt == "bt":
             _verify_bt(text, target or "<output>")
     return text

@@ -152,7 +152,7 @@ def test_convert_warnings_name_the_file(capsys, tmp_path):
 
 def test_stats_one_file_is_one_object(capsys, src):
     code, out, err = run(capsys, "stats", src / "a.bt", "--json")
-    assert code == 0 and err == ""
+    assert code == 0 and ": error:" not in err  # warnings name the leaves of unknown kind
     assert json.loads(out)["file"] == str(src / "a.bt")
 
 
@@ -160,7 +160,7 @@ def test_stats_several_is_a_list_and_a_summary(capsys, src):
     code, out, err = run(capsys, "stats", src, "--json")
     assert code == 0
     assert [r["file"] for r in json.loads(out)] == [str(src / "a.bt"), str(src / "sub" / "b.bt")]
-    assert err.splitlines() == ["2 files reported"]
+    assert err.splitlines()[-1] == "2 files reported"
     code, out, _ = run(capsys, "stats", src / "a.bt", src / "sub" / "b.bt")
     reports = out.split("\n\n")
     assert code == 0 and len(reports) == 2

@@ -54,7 +54,8 @@ def test_a_lone_node_becomes_the_tree_main():
 
 def test_stats_counts_nodes_by_kind_and_leaves_used():
     s = stats(btc.parse(SOURCE))
-    assert s["by_kind"] == {"action": 8, "fallback": 1, "sequence": 3, "tree": 1}
+    # no vocabulary: the leaves' kind is unknown, and counted so (issue 24), not as actions
+    assert s["by_kind"] == {"unknown": 8, "fallback": 1, "sequence": 3, "tree": 1}
     assert s["leaves"]["enemy(1, 0)"] == 2 and s["leaves"]["right"] == 2
     assert s["leaf_names"]["jump"] == 2
 

@@ -175,7 +175,7 @@ def test_export_warns_when_a_subtree_would_not_see_keys_btc_shares():
     )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", BTXMLWarning)
-        to_xml(module)
+        to_xml(module, guessed=lambda guess: None)  # 'go' is in no vocabulary: not this test
     messages = [str(w.message) for w in caught]
     assert len(messages) == 1 and "tree 'sub' uses {goal}" in messages[0]
 

@@ -17,7 +17,8 @@ tree reference              ``SubTree ID`` (v3 ``SubTreePlus``); tree parameters
                             (``tree visit(place)`` / ``visit({goal})`` is
                             ``<SubTree ID="visit" place="{goal}"/>``)
 leaf ``enemy(1, 0)``         ``<enemy dx="1" dy="0"/>``, ports named after the vocabulary's
-                            parameters, else ``arg0``, ``arg1``, ...
+                            parameters, else ``arg0``, ``arg1``, ... (a :class:`Guess`,
+                            reported: export never loses silently)
 ==========================  ===========================================================
 
 Arguments are port values in port order.  A port's text becomes an int, float or bool when the
@@ -66,11 +67,13 @@ from btc.convert.xml.names import bt_name, xml_id
 from btc.convert.xml.names import is_attribute_decorator as is_attribute_decorator
 from btc.convert.xml.reader import MAX_INCLUDE_BYTES as MAX_INCLUDE_BYTES
 from btc.convert.xml.reader import from_xml, load_xml
-from btc.convert.xml.writer import BTXMLWarning, to_xml
+from btc.convert.xml.writer import BTXMLGuessWarning, BTXMLWarning, Guess, to_xml
 
 __all__ = [
     "BTXMLError",
     "BTXMLWarning",
+    "BTXMLGuessWarning",
+    "Guess",
     "Port",
     "NodeModel",
     "to_xml",

@@ -7,6 +7,7 @@ import os
 import warnings
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+from typing import NamedTuple
 from xml.sax.saxutils import escape
 
 from btc.ast import (
@@ -33,7 +34,7 @@ from btc.convert.xml.model import (
     port_text,
 )
 from btc.convert.xml.names import _XML_TAG, is_attribute_decorator, xml_id
-from btc.errors import BTError
+from btc.errors import BTError, Diagnostic
 from btc.kinds import vocabulary_entries
 from btc.vocabulary import Entry, Vocabulary
 
@@ -64,6 +65,10 @@ class _Exporter:
         warn: Callable[[str], None],
     ) -> None:
         self.module = module
+        #: leaves and decorators whose kind or port names were guessed, by name, in the order
+        #: first met (export never loses silently: :func:`to_xml` reports each, issue 24)
+        self.guesses: dict[str, Guess] = {}
+        self.current_file = module.filename
         self.trees = {t.name for t in module.trees}
         self.vocabularies = tuple(vocabularies)
         self.entries = vocabulary_entries(module, self.vocabularies)
@@ -104,14 +109,54 @@ class _Exporter:
             names = [xml_id(p) for p in self.tree_params[name]]
         elif name in self.directives:
             names = self.directives[name].port_names()
-        elif name in self.entries:
-            names = [p.name for p in self.entries[name].params]
+        else:
+            entry = self.entries.get(name) or self.imported_entries.get(name)
+            if entry is not None:
+                names = [p.name for p in entry.params]
         return names[:count] + [f"arg{i}" for i in range(len(names), count)]
+
+    def known_ports(self, name: str) -> int:
+        """How many port names of ``name`` are known (a tree's parameters, a directive, the
+        vocabulary); beyond them, :meth:`port_names` makes up ``argN``."""
+        if self.tree_params.get(name):
+            return len(self.tree_params[name])
+        if name in self.directives:
+            return len(self.directives[name].ports)
+        entry = self.entries.get(name) or self.imported_entries.get(name)
+        return len(entry.params) if entry is not None else 0
 
     def ports(self, name: str, args: tuple[Value, ...]) -> str:
         return "".join(
             f" {p}={_attr(port_text(v))}"
             for p, v in zip(self.port_names(name, len(args)), args, strict=True)
+        )
+
+    def guess(self, node: Leaf | Decorator, kind: str | None) -> None:
+        """Note that ``node`` is written with a guessed ``kind`` (None: its kind is known) or
+        made-up port names (``argN``), if either is so."""
+        known = self.known_ports(node.name)
+        made_up = [f"arg{i}" for i in range(known, len(node.args))]
+        if kind is None and not made_up:
+            return
+        found = self.guesses.get(node.name)
+        if found is not None:
+            self.guesses[node.name] = found._replace(
+                uses=found.uses + 1,
+                kind=found.kind or kind,
+                ports=found.ports if len(found.ports) >= len(made_up) else tuple(made_up),
+            )
+            return
+        span = node.span
+        self.guesses[node.name] = Guess(
+            node.name,
+            kind,
+            tuple(made_up),
+            "decorator" if isinstance(node, Decorator) else kind or "leaf",
+            self.current_file,
+            span.line if span is not None else None,
+            span.column if span is not None else None,
+            span.end_column if span is not None and span.end_line == span.line else None,
+            1,
         )
 
     def note(self, name: str, kind: str, args: tuple[Value, ...]) -> None:
@@ -208,6 +253,7 @@ class _Exporter:
             return
         model = self.directives.get(node.name)
         kind = "control" if model is not None and model.kind == "control" else "decorator"
+        self.guess(node, None)
         attrs = self.ports(node.name, node.args)
         self.note(node.name, kind, node.args)
         if kind == "control" and isinstance(node.child, Sequence) and not node.child.memory:
@@ -227,6 +273,7 @@ class _Exporter:
         kind = self.kind(node.name)
         model = self.directives.get(node.name)
         if kind == "tree" or (model is not None and model.kind == "subtree"):
+            self.guess(node, None)
             attrs = self.ports(node.name, node.args)
             if node.args:
                 self.note(node.name, "subtree", node.args)
@@ -237,7 +284,11 @@ class _Exporter:
             return
         if model is not None and model.kind in ("action", "condition"):
             kind = model.kind
-        kind = kind if kind in ("action", "condition") else "action"
+        if kind in ("action", "condition"):
+            self.guess(node, None)
+        else:
+            kind = "action"  # nobody says what it is: the guess is reported
+            self.guess(node, kind)
         self.note(node.name, kind, node.args)
         attrs = self.ports(node.name, node.args) + self.take_attributes()
         name = xml_id(node.name)
@@ -295,6 +346,7 @@ class _Exporter:
 
         found: list[tuple[str, TreeDef]] = []
         self.imported_modules: list[Module] = []
+        self.imported_files: dict[int, str] = {}  # id of an imported tree -> its file
         names = set(self.trees)
         seen: set[str] = set()
         todo = [(self.module, self.folder)]
@@ -317,6 +369,7 @@ class _Exporter:
                     if t.name not in names:
                         names.add(t.name)
                         found.append((imp.target, t))
+                        self.imported_files[id(t)] = os.fspath(path)
                 todo.append((imported, path.parent))
         return found
 
@@ -379,6 +432,7 @@ class _Exporter:
         for path, t in self.imported:
             out.append(f"  <!-- btc from {_comment_safe(_json_string(path))} -->")
             out.append(f"  <BehaviorTree ID={_attr(xml_id(t.name))}>")
+            self.current_file = self.imported_files.get(id(t), path)
             self.write_tree(t.body, out)
             out.append("  </BehaviorTree>")
         for t in self.module.trees:
@@ -396,8 +450,70 @@ class BTXMLWarning(UserWarning):
     """A btc node written as a custom node BehaviorTree.CPP must be given (docs/formats.md)."""
 
 
+class Guess(NamedTuple):
+    """A node type written with a guessed kind or made-up port names: no vocabulary given, no
+    ``# xml`` directive says what it is (issue 24).  ``file``, ``line``, ``column`` are its
+    first use; ``uses`` counts them."""
+
+    name: str
+    #: the kind it was written as when the kind was guessed ("action"), else None
+    kind: str | None
+    #: the port names made up for it (``arg0``, ...), in order
+    ports: tuple[str, ...]
+    #: what it is known to be: "action", "condition", "decorator", "tree" or "leaf"
+    what: str
+    file: str | None
+    line: int | None
+    column: int | None
+    end_column: int | None
+    uses: int
+
+    def message(self, strict: bool = False) -> str:
+        """What was guessed (``strict``: what would have been)."""
+        verb = "it would be exported" if strict else "exported"
+        ports = ", ".join(self.ports)
+        if self.kind is not None:
+            text = (
+                f"'{self.name}' is in no vocabulary btc was given: {verb} as {_a(self.kind)}"
+                " (it may be a condition)"
+            )
+            text += f", with made-up ports {ports}" if ports else ""
+        else:
+            text = (
+                f"the port names of {self.what} '{self.name}' are unknown: {verb} with made-up"
+                f" ports {ports}"
+            )
+        return text + (f" ({self.uses} uses)" if self.uses > 1 else "")
+
+    def diagnostic(self, strict: bool = False) -> Diagnostic:
+        """The guess as ``FILE:LINE:COL: warning: ...`` (``error`` under ``--strict``)."""
+        return Diagnostic(
+            self.message(strict),
+            severity="error" if strict else "warning",
+            filename=self.file,
+            line=self.line,
+            column=self.column,
+            end_column=self.end_column,
+        )
+
+
+#: How to say what guessed node types are (after the guesses of a file).
+GUESS_HINT = (
+    "name their vocabulary (--vocab MODULE:ATTR, or vocab in btc.toml or pyproject.toml"
+    " [tool.btc]) or describe them in '# xml NAME: KIND(PORT, ...)' lines (docs/formats.md)"
+)
+
+
+class BTXMLGuessWarning(BTXMLWarning):
+    """A node type exported with a guessed kind or port names (:class:`Guess`)."""
+
+
 def _warn(message: str) -> None:
     warnings.warn(message, BTXMLWarning, stacklevel=4)
+
+
+def _warn_guess(guess: Guess) -> None:
+    warnings.warn(str(guess.diagnostic()), BTXMLGuessWarning, stacklevel=4)
 
 
 def to_xml(
@@ -406,15 +522,26 @@ def to_xml(
     *,
     base_path: str | os.PathLike | None = None,
     warn: Callable[[str], None] | None = None,
+    guessed: Callable[[Guess], None] | None = None,
 ) -> str:
     """BehaviorTree.CPP v4 XML for ``module`` (Groot2 opens it).
 
     btc nodes BehaviorTree.CPP has no node for (``parallel``, ``repeat``, ``retry``) are written
     as custom nodes declared in TreeNodesModel; ``warn`` (default: :func:`warnings.warn` with
-    :class:`BTXMLWarning`) is told once per such node type."""
+    :class:`BTXMLWarning`) is told once per such node type.
+
+    A leaf no vocabulary and no ``# xml`` directive describes is written as an action, and
+    arguments without a known parameter name as ports ``arg0``, ``arg1``, ...: ``guessed``
+    (default: :func:`warnings.warn` with :class:`BTXMLGuessWarning`) is told of each such node
+    type once, at its first use, after the document is made (issue 24: export never loses
+    silently)."""
     if not isinstance(module, Module):
         raise TypeError("to_xml() takes a btc.ast.Module")
     if not module.trees:
         raise BTXMLError("there is no tree to export", filename=module.filename)
     base = os.fspath(base_path) if base_path else None
-    return _Exporter(module, vocabularies, base, warn or _warn).document()
+    exporter = _Exporter(module, vocabularies, base, warn or _warn)
+    text = exporter.document()
+    for guess in exporter.guesses.values():
+        (guessed or _warn_guess)(guess)
+    return text
