@@ -1,12 +1,14 @@
 """Every code block of README.md and docs/*.md runs, and shows the output it really prints.
 
-Each page is read top to bottom, as a reader would follow it, in one scratch folder holding a copy
-of the repository's ``examples/`` (so the files the text names are there, and files a block
-writes are there for the next block of the page).  A fence's info string says what the block is:
+Each page is read top to bottom, as a reader would follow it, in one fresh scratch folder that
+stands for a checkout: a copy of the repository's ``examples/`` (so the files the text names are
+there, with their project settings, and files a block writes are there for the next block of
+the page) and a ``.git`` folder marking its top, so no settings file above it applies.  Nothing
+else is set up for the page: no ``PYTHONPATH``, no package of ``examples/`` installed -- what a
+newcomer types must work as typed (issue 24).  A fence's info string says what the block is:
 
 ``python``
-    a script, run with this interpreter (``examples/robot`` is on ``PYTHONPATH``, as the
-    tutorial says).
+    a script, run with this interpreter in the scratch folder (``python _block_N.py``).
 ``output``
     what the last ``python`` or ``sh`` block before it printed (compared; several output
     blocks may show parts of one output, with ``...`` for the rest).
@@ -135,10 +137,19 @@ def test_no_run_is_rare():
 # -- running ----------------------------------------------------------------------------------
 
 
+def test_pages_run_without_the_checkout_on_the_import_path(tmp_path, monkeypatch):
+    """A page runs as a newcomer types it: btc installed, nothing of examples/ on the import
+    path (the tutorial needed PYTHONPATH=examples/robot that no reader had set, issue 24)."""
+    monkeypatch.setenv("PYTHONPATH", str(ROOT / "examples" / "robot"))
+    assert "PYTHONPATH" not in _environment(tmp_path)
+
+
 def _environment(work: Path) -> dict[str, str]:
     env = dict(os.environ)
     env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
-    env["PYTHONPATH"] = str(work / "examples" / "robot")
+    # As a newcomer's shell has it: nothing of the checkout on the import path (issue 24: the
+    # tutorial failed at section 4 when typed without `pip install ./examples/robot`).
+    env.pop("PYTHONPATH", None)
     env.pop("BTC_DEBUG", None)
     return env
 
@@ -326,6 +337,7 @@ class Page:
 @pytest.mark.parametrize("page", PAGES)
 def test_the_code_blocks_of_the_page_run(page: str, tmp_path: Path):
     shutil.copytree(ROOT / "examples", tmp_path / "examples")
+    (tmp_path / ".git").mkdir()  # the top of the checkout: settings above it do not apply
     if sys.prefix != sys.base_prefix:  # the README's `.venv/bin/btc` is the btc under test
         (tmp_path / ".venv").symlink_to(sys.prefix)
     runner = Page(tmp_path)
