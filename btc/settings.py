@@ -107,7 +107,7 @@ class Settings:
             filename=_shown(self.file),
             line=line,
             column=1 if line is not None else None,
-            key=None if line is not None else self.prefix + key,
+            key=self.prefix + key,
             source=self.source,
         )
 
@@ -231,7 +231,7 @@ def _read(file: Path) -> Settings:
             filename=shown,
             line=line,
             column=1 if line is not None else None,
-            key=None if line is not None else prefix + key,
+            key=prefix + key,
             source=text,
         )
 

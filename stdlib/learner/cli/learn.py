@@ -110,7 +110,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         metavar="LEVEL",
         help="level files (.yaml or framework .txt), globs, or GEN.yaml@SEEDS (a generator "
         "level with each seed, e.g. gen.yaml@100-149); one tree is learned for all of them "
-        "(default: examples/testbed1.yaml)",
+        "(default: the level of the project settings, btc.toml or [tool.btc], else "
+        "examples/testbed1.yaml)",
     )
     parser.add_argument(
         "--seeds",
