@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from btc.errors import BTError
-from btc.files import read_text
+from btc.files import quote_refusal, read_text
 from btc.vocabulary import Vocabulary, load_spec
 
 __all__ = ["Settings", "SettingsError", "find_settings", "load_settings", "SETTINGS_FILES"]
@@ -102,6 +102,14 @@ class Settings:
     def error(self, message: str, key: str) -> SettingsError:
         """A :class:`SettingsError` at ``key`` of this file."""
         line = self.lines.get(key)
+        reason = quote_refusal(self.file, kinds=(".toml",)) if self.file is not None else None
+        if reason is not None:
+            return SettingsError(
+                f"a vocabulary of the settings does not load (its text is not shown: {reason})",
+                filename=_shown(self.file),
+                line=line,
+                column=1 if line is not None else None,
+            )
         return SettingsError(
             f"{self.prefix}{key}: {message}",
             filename=_shown(self.file),
@@ -183,7 +191,16 @@ def load_settings(file: str | os.PathLike) -> Settings:
         stamp = None
     if stamp is not None and stamp in _READ:
         return _READ[stamp]
-    settings = _read(file)
+    try:
+        settings = _read(file)
+    except SettingsError as e:
+        # A settings file that is a symlink out of its folder, or a system file, is not quoted
+        # (docs/cli.md, "What error messages quote"): a cloned repository's btc.toml linked to
+        # a private file must not print its lines.
+        reason = quote_refusal(file, kinds=(".toml",))
+        if reason is not None:
+            raise e.without_text("not a valid settings file", reason) from None
+        raise
     if stamp is not None:
         _READ[stamp] = settings
     return settings

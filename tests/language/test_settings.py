@@ -197,3 +197,21 @@ def test_learn_plays_the_settings_level_when_none_is_given(tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path / "sub")
     expected = [f"../levels/gen.yaml@{seed}" for seed in (1, 2, 3)]
     assert [str(level) for level in _settings_levels(None)] == expected
+
+
+def test_a_settings_file_linked_out_of_its_folder_is_not_quoted(capsys, project, tmp_path_factory):
+    secret = tmp_path_factory.mktemp("home") / "secret.toml"
+    secret.write_text("password = hunter2\n")
+    (project / "btc.toml").symlink_to(secret)
+    code, _, err = run(capsys, "check", str(project / "trees" / "bot.bt"))
+    assert code == 2 and "btc.toml:1:" in err and "not a valid settings file" in err
+    assert "hunter2" not in err and "password" not in err
+
+
+def test_standard_input_takes_the_settings_of_the_working_folder(capsys, project, monkeypatch):
+    import io
+
+    (project / "btc.toml").write_text('vocab = ["bot:vocab"]\n')
+    monkeypatch.chdir(project)
+    monkeypatch.setattr("sys.stdin", io.StringIO(TREE))
+    assert run(capsys, "check", "-")[0] == 0
