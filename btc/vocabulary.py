@@ -461,6 +461,20 @@ def load_spec(
 def _import_with(module_name: str, folders: list[str]) -> Any:
     """``importlib.import_module(module_name)`` with ``folders`` at the front of ``sys.path``
     for the import only (those not there already); the module stays imported."""
+    from importlib.machinery import PathFinder
+
+    top = module_name.partition(".")[0]
+    loaded = sys.modules.get(top)
+    if loaded is not None:
+        # A module of that name imported from elsewhere would silently stand in for the one
+        # these folders hold (two projects' vocab.py, say): say so instead.
+        spec = PathFinder.find_spec(top, list(dict.fromkeys(folders)))
+        origin = getattr(loaded, "__file__", None)
+        if spec is not None and spec.origin and origin and not _same_file(spec.origin, origin):
+            raise ImportError(
+                f"{top} in {os.path.dirname(spec.origin)} is not the module {top} already"
+                f" imported from {origin} (name the vocabulary by its file, FILE.py:ATTR)"
+            )
     added = [f for f in dict.fromkeys(folders) if f not in sys.path]
     sys.path[:0] = added
     try:
@@ -472,3 +486,10 @@ def _import_with(module_name: str, folders: list[str]) -> Any:
                 sys.path.remove(f)
             except ValueError:  # the module itself took it off
                 pass
+
+
+def _same_file(a: str, b: str) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)

@@ -3,7 +3,10 @@ docs/cli.md "Project settings")."""
 
 from __future__ import annotations
 
+import os
 import shutil
+import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -29,6 +32,17 @@ def dock(ctx) -> btc.Status:
     return btc.SUCCESS
 """
 TREE = "import robot\n\ntree main: fallback(battery_low, dock)\n"
+
+
+@pytest.fixture(autouse=True)
+def _forget_imported_vocabularies():
+    """Each test's bot.py is another module ``bot``: forget the one a test imported."""
+    yield
+    scratch = os.path.realpath(tempfile.gettempdir())
+    for name, module in list(sys.modules.items()):
+        file = getattr(module, "__file__", None) or ""
+        if os.path.realpath(file).startswith(scratch + os.sep):
+            del sys.modules[name]
 
 
 def run(capsys, *argv):
@@ -215,3 +229,16 @@ def test_standard_input_takes_the_settings_of_the_working_folder(capsys, project
     monkeypatch.chdir(project)
     monkeypatch.setattr("sys.stdin", io.StringIO(TREE))
     assert run(capsys, "check", "-")[0] == 0
+
+
+def test_a_module_of_the_same_name_in_another_project_is_an_error_not_a_stand_in(capsys, tmp_path):
+    for name in ("one", "two"):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "btc.toml").write_text('vocab = ["samename_vocab:vocab"]\n')
+        (folder / "samename_vocab.py").write_text(VOCAB)
+        (folder / "bot.bt").write_text(TREE)
+    code, _, err = run(capsys, "check", str(tmp_path / "one"), str(tmp_path / "two"))
+    assert code == 2
+    assert "is not the module samename_vocab already imported from" in err
+    assert err.splitlines()[-1] == "2 files checked, 0 with problems, 1 not checked"
