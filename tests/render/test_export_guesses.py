@@ -217,3 +217,8 @@ def test_every_difference_a_missing_vocabulary_makes_is_reported(path, bare_exam
     changed = {name for name in want.keys() | got.keys() if want.get(name) != got.get(name)}
     assert changed <= guessed, f"lost silently: {sorted(changed - guessed)}"
     assert all(name in got for name in guessed)  # nothing is reported that was not written
+
+
+def test_a_node_type_of_behaviortree_cpp_itself_is_no_guess():
+    guesses = guesses_of(parse("tree main: sequence(AlwaysSuccess, ScriptCondition)\n"))
+    assert guesses == {}

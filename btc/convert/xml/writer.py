@@ -284,6 +284,11 @@ class _Exporter:
             return
         if model is not None and model.kind in ("action", "condition"):
             kind = model.kind
+        if kind not in ("action", "condition") and _builtin_kind(xml_id(node.name)) in (
+            "action",
+            "condition",
+        ):
+            kind = _builtin_kind(xml_id(node.name))  # one of BehaviorTree.CPP's own (AlwaysSuccess)
         if kind in ("action", "condition"):
             self.guess(node, None)
         else:
