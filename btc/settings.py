@@ -173,9 +173,21 @@ def _settings_in(folder: Path) -> Path | None:
             text = read_text(candidate)
         except BTError:
             return candidate  # unreadable: reading it again reports why
-        if _TOOL_BTC.search(text):
+        if _TOOL_BTC.search(text) or ("btc" in text and _has_tool_btc(text)):
             return candidate
     return None
+
+
+def _has_tool_btc(text: str) -> bool:
+    """Whether a ``pyproject.toml`` without a ``[tool.btc]`` header still has the table
+    (``[tool]`` with ``btc = {...}``, or dotted keys); a file that does not parse is not ours
+    to report."""
+    try:
+        data = _toml().loads(text)
+    except Exception:
+        return False
+    tool = data.get("tool")
+    return isinstance(tool, dict) and "btc" in tool
 
 
 _TOOL_BTC = re.compile(r"^\s*\[\s*tool\s*\.\s*btc\s*[\].]", re.MULTILINE)

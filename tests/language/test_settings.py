@@ -242,3 +242,8 @@ def test_a_module_of_the_same_name_in_another_project_is_an_error_not_a_stand_in
     assert code == 2
     assert "is not the module samename_vocab already imported from" in err
     assert err.splitlines()[-1] == "2 files checked, 0 with problems, 1 not checked"
+
+
+def test_tool_btc_as_an_inline_table_is_found_too(project):
+    (project / "pyproject.toml").write_text('[tool]\nbtc = { vocab = ["bot:vocab"] }\n')
+    assert find_settings(project / "bot.py").vocab == ("bot:vocab",)
