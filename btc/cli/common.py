@@ -37,6 +37,7 @@ __all__ = [
     "add_vocab_option",
     "vocabularies_from",
     "Vocabularies",
+    "missing_vocabularies",
     "positive_int",
     "Input",
     "expand_inputs",
@@ -182,6 +183,30 @@ class Vocabularies:
             return False
         self._reported.add(key)
         return True
+
+
+def missing_vocabularies(module: Any, vocabularies: list[Vocabulary]) -> str:
+    """`` (it imports robot, a vocabulary btc was not given)`` when ``module`` imports
+    vocabularies that are neither given nor found (:func:`btc.vocabulary.resolve`); else ``""``:
+    why leaves' kinds had to be guessed."""
+    from btc.vocabulary import resolve
+
+    given = {v.name for v in vocabularies}
+    missing = []
+    for imp in getattr(module, "imports", ()):
+        if imp.is_file or imp.target in given or imp.target in missing:
+            continue
+        try:
+            found = resolve(imp.target)
+        except Exception:  # a broken vocabulary package: not found either
+            found = None
+        if found is None:
+            missing.append(imp.target)
+    if not missing:
+        return ""
+    names = ", ".join(missing)
+    what = "a vocabulary" if len(missing) == 1 else "vocabularies"
+    return f" (it imports {names}, {what} btc was not given)"
 
 
 def positive_int(text: str) -> int:

@@ -17,6 +17,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from btc.ast import Module
 from btc.cli.common import (
     ExitCode,
     UsageError,
@@ -25,6 +26,7 @@ from btc.cli.common import (
     expand_inputs,
     is_folder_output,
     make_folders,
+    missing_vocabularies,
     note,
     output_paths,
     plural,
@@ -115,14 +117,10 @@ def execute(args: argparse.Namespace) -> int:
                 try:
                     # one file's objects are made once and freed together: no cyclic
                     # collection in between (issue 13, bench/README.md)
+                    vocabs = vocabularies.for_file(item.path)
                     with gc_paused():
-                        text = _convert_one(
-                            item.path,
-                            target,
-                            fmt,
-                            args.from_ or "bt",
-                            vocabularies.for_file(item.path),
-                            guesses.append,
+                        text, module = _convert_one(
+                            item.path, target, fmt, args.from_ or "bt", vocabs, guesses.append
                         )
                 finally:
                     _hand_on(caught, BTXMLWarning, item.shown)
@@ -130,7 +128,10 @@ def execute(args: argparse.Namespace) -> int:
             for guess in guesses:
                 print(guess.diagnostic(args.strict).render(), file=sys.stderr)
             if guesses:
-                note(f"{item.shown}: {plural(len(guesses), 'node type')} guessed; {GUESS_HINT}")
+                why = missing_vocabularies(module, vocabs)
+                note(
+                    f"{item.shown}: {plural(len(guesses), 'node type')} guessed{why}; {GUESS_HINT}"
+                )
             if guesses and args.strict:
                 problems += 1
                 continue  # nothing written: the output would hold the guesses
@@ -156,8 +157,11 @@ def execute(args: argparse.Namespace) -> int:
     return ExitCode.PROBLEMS if problems else ExitCode.OK
 
 
-def _convert_one(path: str, target: str, fmt: str, stdin_format: str, vocabularies, guessed) -> str:
-    """The converted text of the input ``path``; ``guessed`` is told of each guess."""
+def _convert_one(
+    path: str, target: str, fmt: str, stdin_format: str, vocabularies, guessed
+) -> tuple[str, Module]:
+    """The converted text of the input ``path``, and its module; ``guessed`` is told of each
+    guess."""
     if path == "-":
         module = loads(read_input("-"), stdin_format, "<stdin>", base_path=Path.cwd())
         base = Path.cwd()
@@ -166,7 +170,7 @@ def _convert_one(path: str, target: str, fmt: str, stdin_format: str, vocabulari
         base = Path(path).parent
     source = "<stdin>" if path == "-" else path
     shown_target = "<stdout>" if target == "-" else target
-    return converted(
+    text = converted(
         module,
         fmt,
         vocabularies,
@@ -175,6 +179,7 @@ def _convert_one(path: str, target: str, fmt: str, stdin_format: str, vocabulari
         base_path=base,
         guessed=guessed,
     )
+    return text, module
 
 
 def _hand_on(caught: list[warnings.WarningMessage], ours: type[Warning], filename: str) -> None:

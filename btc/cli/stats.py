@@ -21,6 +21,7 @@ from btc.cli.common import (
     add_vocab_option,
     expand_inputs,
     load_module,
+    missing_vocabularies,
     note,
     plural,
     print_error,
@@ -63,7 +64,8 @@ def execute(args: argparse.Namespace) -> int:
     for item in inputs:
         try:
             module, base = load_module(item)
-            result = stats(module, vocabularies.for_file(item.path), base_path=base)
+            vocabs = vocabularies.for_file(item.path)
+            result = stats(module, vocabs, base_path=base)
         except BTError as e:
             if not several:
                 raise
@@ -73,7 +75,8 @@ def execute(args: argparse.Namespace) -> int:
             continue
         result["file"] = item.shown
         if result["unknown_leaves"]:
-            _report_unknown(result["unknown_leaves"], item.shown, args.strict)
+            why = missing_vocabularies(module, vocabs)
+            _report_unknown(result["unknown_leaves"], item.shown, args.strict, why)
             problems += bool(args.strict)
         if not args.json:
             if results:
@@ -95,7 +98,7 @@ def execute(args: argparse.Namespace) -> int:
     return ExitCode.PROBLEMS if problems else ExitCode.OK
 
 
-def _report_unknown(unknown: list[dict], filename: str, strict: bool) -> None:
+def _report_unknown(unknown: list[dict], filename: str, strict: bool, why: str) -> None:
     """Name each leaf whose kind nobody gives (counted as ``unknown``, not as an action)."""
     from btc.convert.xml.writer import GUESS_HINT
 
@@ -113,4 +116,5 @@ def _report_unknown(unknown: list[dict], filename: str, strict: bool) -> None:
             column=leaf["column"],
         )
         print(diagnostic.render(), file=sys.stderr)
-    note(f"{filename}: {plural(len(unknown), 'leaf', 'leaves')} of unknown kind; {GUESS_HINT}")
+    count = plural(len(unknown), "leaf", "leaves")
+    note(f"{filename}: {count} of unknown kind{why}; {GUESS_HINT}")

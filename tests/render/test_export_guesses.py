@@ -135,7 +135,7 @@ def test_convert_warns_for_each_guess_and_still_writes(bot, capsys):
     assert f"{bot / 'bot.bt'}:5:9: warning: 'battery_low' is in no vocabulary" in err
     assert "made-up ports arg0" in err
     assert err.count(": warning: ") == 4
-    assert "4 node types guessed" in err
+    assert "4 node types guessed (it imports robot, a vocabulary btc was not given)" in err
 
 
 def test_convert_strict_makes_a_guess_an_error_and_writes_nothing(bot, capsys):
