@@ -229,6 +229,10 @@ def walk_nodes(node: Node) -> Iterable[Node]:
 def stats(obj: Any, vocabularies: Iterable[Vocabulary] = (), *, base_path=None) -> dict[str, Any]:
     """Node counts by kind, depths, leaves used, repeated subtrees and tree references.
 
+    A leaf whose kind neither the vocabularies, the module's imports nor its ``# xml`` lines
+    give is counted as ``"unknown"`` in ``by_kind`` (not as an action) and listed in
+    ``unknown_leaves`` (name, line and column of its first use, uses), issue 24.
+
     Linear in the size of the module: nodes are numbered in one iterative pass and ids are
     written only for the nodes the report names (issue 13: address strings per node made a
     10,000-deep tree cost 23 s and 788 MB)."""
