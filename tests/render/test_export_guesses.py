@@ -222,3 +222,13 @@ def test_every_difference_a_missing_vocabulary_makes_is_reported(path, bare_exam
 def test_a_node_type_of_behaviortree_cpp_itself_is_no_guess():
     guesses = guesses_of(parse("tree main: sequence(AlwaysSuccess, ScriptCondition)\n"))
     assert guesses == {}
+
+
+def test_a_leaf_of_a_vocabulary_an_imported_file_imports_keeps_its_port_names(tmp_path):
+    (tmp_path / "lib.bt").write_text("import platformer\n\ntree look: enemy(1, 0)\n")
+    (tmp_path / "main.bt").write_text('import "lib.bt"\n\ntree main: fallback(look, enemy(2, 0))\n')
+    found: list[Guess] = []
+    text = to_xml(load(tmp_path / "main.bt"), guessed=found.append)
+    assert found == []
+    assert '<enemy dx="2" dy="0"/>' in text
+    assert node_models(text)["enemy"] == ("Condition", (("input_port", "dx"), ("input_port", "dy")))

@@ -396,7 +396,7 @@ class _Exporter:
             uses = uses + [[] for _ in range(count - len(uses))]
             names = self.port_names(name, count)
             declared = {p.name: p for p in model.ports} if model is not None else {}
-            entry = self.entries.get(name)
+            entry = self.entries.get(name) or self.imported_entries.get(name)
             params = {p.name: p for p in entry.params} if entry is not None else {}
             ports = []
             for port, values in zip(names, uses, strict=True):
