@@ -1,6 +1,6 @@
 """The vocabulary ``nav`` of examples/features/ports.bt (docs/language.md, "Blackboard and ports").
 
-btc check --vocab examples/features/nav.py:vocabulary examples/features/ports.bt
+btc check examples/features/ports.bt     # examples/features/btc.toml names this vocabulary
 python examples/features/nav.py
 """
 
