@@ -17,15 +17,17 @@ import sys
 
 from btc.cli.common import (
     ExitCode,
+    Vocabularies,
     add_vocab_option,
     expand_inputs,
     load_module,
+    missing_vocabularies,
+    note,
     plural,
     print_error,
     several_inputs,
-    vocabularies_from,
 )
-from btc.errors import BTError
+from btc.errors import BTError, Diagnostic
 from btc.graph import format_stats, stats
 
 __all__ = ["configure", "execute"]
@@ -44,26 +46,38 @@ def configure(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="print one JSON object (a list of them for several inputs)",
     )
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="a leaf whose kind is unknown (no vocabulary or # xml directive says) is an error"
+        " (exit 1; the report is printed all the same)",
+    )
     add_vocab_option(parser)
 
 
 def execute(args: argparse.Namespace) -> int:
     several = several_inputs(args.files)
     inputs = expand_inputs(args.files)
-    vocabularies = vocabularies_from(args)
+    vocabularies = Vocabularies(args)
     results = []
-    failed = 0
+    failed = problems = 0
     for item in inputs:
         try:
             module, base = load_module(item)
-            result = stats(module, vocabularies, base_path=base)
+            vocabs = vocabularies.for_file(item.path)
+            result = stats(module, vocabs, base_path=base)
         except BTError as e:
             if not several:
                 raise
-            print_error(e)  # report it and go on with the other files
+            if vocabularies.first_report(e):
+                print_error(e)  # report it and go on with the other files
             failed += 1
             continue
         result["file"] = item.shown
+        if result["unknown_leaves"]:
+            why = missing_vocabularies(module, vocabs)
+            _report_unknown(result["unknown_leaves"], item.shown, args.strict, why)
+            problems += bool(args.strict)
         if not args.json:
             if results:
                 sys.stdout.write("\n")
@@ -74,7 +88,33 @@ def execute(args: argparse.Namespace) -> int:
         sys.stdout.write(json.dumps(document, indent=2, ensure_ascii=False) + "\n")
     if several:
         summary = f"{plural(len(results), 'file')} reported"
+        if problems:
+            summary += f", {problems} with leaves of unknown kind (--strict)"
         if failed:
             summary += f", {failed} could not be read"
         print(summary, file=sys.stderr)
-    return ExitCode.ERROR if failed else ExitCode.OK
+    if failed:
+        return ExitCode.ERROR
+    return ExitCode.PROBLEMS if problems else ExitCode.OK
+
+
+def _report_unknown(unknown: list[dict], filename: str, strict: bool, why: str) -> None:
+    """Name each leaf whose kind nobody gives (counted as ``unknown``, not as an action)."""
+    from btc.convert.xml.writer import GUESS_HINT
+
+    for leaf in unknown:
+        uses = f" ({leaf['uses']} uses)" if leaf["uses"] > 1 else ""
+        message = (
+            f"'{leaf['name']}' is in no vocabulary btc was given: counted as a leaf of unknown"
+            f" kind{uses}"
+        )
+        diagnostic = Diagnostic(
+            message,
+            severity="error" if strict else "warning",
+            filename=filename,
+            line=leaf["line"],
+            column=leaf["column"],
+        )
+        print(diagnostic.render(), file=sys.stderr)
+    count = plural(len(unknown), "leaf", "leaves")
+    note(f"{filename}: {count} of unknown kind{why}; {GUESS_HINT}")
