@@ -2,9 +2,10 @@
 
 Loads ``btc/formatter.py`` as it is at ``--against`` (default ``main``; read with ``git show``)
 beside the current one, formats the same parsed modules with both -- every ``.bt`` file of the
-repository, block-form and compact-form files of 10,000 nodes, a 10,000-deep tree -- checks the
-texts are byte-identical, and prints each one's CPU time (``time.process_time``: the machine is
-shared) and the ratio (current / other), measured alternately in one run (best of ``--repeat``).
+repository, block-form and compact-form files of 10,000 nodes, a 10,000-deep tree, each
+without its source text and comments -- checks the texts are byte-identical, and prints each
+one's CPU time (``time.process_time``: the machine is shared) and the ratio (current / other),
+measured alternately in one run (best of ``--repeat``).
 
     python bench/format_visitor.py [--against main] [--repeat 3] [--quick]
 """
@@ -21,6 +22,7 @@ import tempfile
 import time
 
 from btc import formatter as current
+from btc.ast import Module
 from btc.parser import parse, parse_file
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -78,6 +80,10 @@ def main() -> None:
         ("compact form, 10,000 nodes", [parse(compact_source(10_000))]),
         ("10,000 nested sequences", [parse(DEEP)]),
     ]
+    # Without the source text (and comments): the formatter keeps a parsed file's layout
+    # (docs/language.md, "Canonical format"), which a revision before that did not, so the two
+    # agree on layout-free modules, and those are what is timed.
+    cases = [(label, [Module(m.imports, m.trees) for m in group]) for label, group in cases]
     for label, group in cases:
         for m in group:
             if current.format(m) != other.format(m):
