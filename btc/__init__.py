@@ -9,11 +9,11 @@ README.md has a tour; docs/ has the references.
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
-import os
-import sys
-from typing import Any
+import importlib as _importlib
+import importlib.util as _importlib_util
+import os as _os
+import sys as _sys
+from typing import Any as _Any
 
 from btc import ast, display
 from btc.errors import (
@@ -33,11 +33,11 @@ from btc.vocabulary import Output, Vocabulary, register
 # `python -c "import btc"`, the docs' examples), Python imports this btc/ ahead of any install, and
 # btc.stdlib and btc.grammar would not be found.  This finder gives them the installed names, as
 # setuptools' editable finder does; an installed btc has both inside and never adds it.
-_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+_ROOT = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
 #: The installed package name of each top-level folder of a checkout (pyproject.toml's package-dir).
 _CHECKOUT_PACKAGES = {
-    "btc.grammar": os.path.join(_ROOT, "grammar"),
-    "btc.stdlib": os.path.join(_ROOT, "stdlib"),
+    "btc.grammar": _os.path.join(_ROOT, "grammar"),
+    "btc.stdlib": _os.path.join(_ROOT, "stdlib"),
 }
 
 
@@ -45,31 +45,31 @@ class _CheckoutFinder:
     """Finds ``btc.grammar`` and ``btc.stdlib`` in a checkout's top-level folders."""
 
     @staticmethod
-    def find_spec(fullname: str, path: Any = None, target: Any = None) -> Any:
+    def find_spec(fullname: str, path: _Any = None, target: _Any = None) -> _Any:
         folder = _CHECKOUT_PACKAGES.get(fullname)
         if folder is None:
             return None
-        return importlib.util.spec_from_file_location(
-            fullname, os.path.join(folder, "__init__.py"), submodule_search_locations=[folder]
+        return _importlib_util.spec_from_file_location(
+            fullname, _os.path.join(folder, "__init__.py"), submodule_search_locations=[folder]
         )
 
 
 def _is_checkout() -> bool:
-    here = os.path.dirname(os.path.abspath(__file__))
-    return not os.path.isdir(os.path.join(here, "stdlib")) and all(
-        os.path.isfile(os.path.join(folder, "__init__.py"))
+    here = _os.path.dirname(_os.path.abspath(__file__))
+    return not _os.path.isdir(_os.path.join(here, "stdlib")) and all(
+        _os.path.isfile(_os.path.join(folder, "__init__.py"))
         for folder in _CHECKOUT_PACKAGES.values()
     )
 
 
 # Last on sys.meta_path: the ordinary finders (and an editable install's) are asked first.
-if _is_checkout() and not any(type(f).__name__ == "_CheckoutFinder" for f in sys.meta_path):
-    sys.meta_path.append(_CheckoutFinder())
+if _is_checkout() and not any(type(f).__name__ == "_CheckoutFinder" for f in _sys.meta_path):
+    _sys.meta_path.append(_CheckoutFinder())
 
 __version__ = "0.1.0"
 
 
-def _to_svg(obj: Any, **options: Any) -> str:
+def _to_svg(obj: _Any, **options: _Any) -> str:
     # Jupyter pictures (btc.display): the renderer is imported on the first picture only.
     from btc.render import to_svg
 
@@ -118,15 +118,21 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> _Any:
     module_name = _LAZY.get(name)
     if module_name is None:
         raise AttributeError(f"module 'btc' has no attribute {name!r}")
-    module = importlib.import_module(module_name)
+    module = _importlib.import_module(module_name)
     value = module if module_name == f"btc.{name}" else getattr(module, name)
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    """The public names (``__all__``) and the module's dunders: no ``os``, ``sys`` or helper
+    (issue 24)."""
+    dunders = {name for name in globals() if name.startswith("__") and name.endswith("__")}
+    return sorted(set(__all__) | dunders)
+
+
+del annotations  # the __future__ feature, not part of the API

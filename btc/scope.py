@@ -145,8 +145,9 @@ class Scope:
                         continue
                 if vocab is None:
                     names = available() + [v.name for v in self.given]
-                    hint = suggest(imp.target, names) or (
-                        " (a Python vocabulary: pass it with --vocab MODULE:ATTR, give it to"
+                    close = suggest(imp.target, names)  # the hint stays with a did-you-mean
+                    hint = (f"{close[:-1]} or " if close else " (") + (
+                        "a Python vocabulary: pass it with --vocab MODULE:ATTR, give it to"
                         " btc.compile, or install it under the 'btc.vocabularies' entry point;"
                         " see docs/language.md)"
                     )

@@ -16,6 +16,7 @@ int``, which runs it by calling the library's plain functions.
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import importlib.util
 import os
@@ -55,13 +56,50 @@ COMMANDS: dict[str, tuple[str, str]] = {
 ALL = "*"
 
 
+def nearest(word: str, candidates: Sequence[str]) -> str | None:
+    """The candidate closest to a misspelt ``word`` (``lern`` -> ``learn``, ``--strcit`` ->
+    ``--strict``), or None when none is close: git's and ruff's "did you mean"."""
+    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the manners of git and ruff: an invalid choice (a verb, ``--method``,
+    ``--format``) names the nearest one.  Unknown options are refused by :func:`_main` with
+    the verb's own usage and the nearest option."""
+
+    def _check_value(self, action: argparse.Action, value: Any) -> None:
+        choices = action.choices
+        if choices is None or value in choices:
+            return
+        names = [str(c) for c in choices]
+        close = nearest(str(value), names)
+        hint = f" (did you mean {close!r}?)" if close else ""
+        raise argparse.ArgumentError(
+            action, f"invalid choice: {value!r}{hint}; choose from {', '.join(names)}"
+        )
+
+    def refuse_unknown(self, words: list[str]) -> None:
+        """Exit 2 with this parser's usage: ``words`` are not its options or arguments; the
+        first that looks like a misspelt option gets the nearest of this parser's options."""
+        options = [o for action in self._actions for o in action.option_strings if len(o) > 2]
+        message = f"unrecognized arguments: {' '.join(words)}"
+        for word in words:
+            if word.startswith("--"):
+                close = nearest(word.partition("=")[0], options)
+                if close is not None:
+                    message += f" (did you mean {close}?)"
+                    break
+        self.error(message)
+
+
 def build_parser(verb: str | None = ALL) -> argparse.ArgumentParser:
     """The ``btc`` parser.  Every verb is listed, but only ``verb``'s module is imported and its
     options added (every verb's with :data:`ALL`, none with None): a command starts without
     importing what the other verbs need (the learner's numpy, stats' networkx), as pip and
     Mercurial load one command's code.  A verb whose module is not part of this build is left
     out."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="btc",
         description="A language and toolkit for behavior trees.",
         epilog="Run 'btc VERB --help' for the options of one verb.",
@@ -83,6 +121,7 @@ def build_parser(verb: str | None = ALL) -> argparse.ArgumentParser:
         if module is not None:
             module.configure(p)
         p.set_defaults(_module=module_name)
+    parser.verbs = sub.choices  # type: ignore[attr-defined]  # for _main's refuse_unknown
     return parser
 
 
@@ -249,7 +288,10 @@ def _main(argv: list[str]) -> int:
     named = _verb_of(argv)
     try:
         parser = build_parser(named)
-        args = parser.parse_args(argv)
+        args, unknown = parser.parse_known_args(argv)
+        if unknown:  # refused by the verb's own parser: its usage, the nearest option
+            target = parser.verbs.get(args.command, parser) if args.command else parser
+            target.refuse_unknown(unknown)
         if args.command is None:
             parser.print_help(sys.stderr)
             return ExitCode.ERROR

@@ -1,8 +1,8 @@
 """``btc check PATH...``: parse and check ``.bt`` files.
 
 Every problem prints as ``FILE:LINE:COL: error: MESSAGE`` with the line and a caret; exit 0 when
-clean, 1 when problems were found (``--strict`` counts warnings too), 2 when a file cannot be
-read or does not parse.  ``--output-format json`` prints one JSON document instead (schema in
+clean, 1 when problems were found (syntax errors included; ``--strict`` counts warnings too),
+2 when a file cannot be read.  ``--output-format json`` prints one JSON document instead (schema in
 docs/cli.md).  A directory stands for the ``*.bt`` files under it, as in ruff and black (issue
 14); ``-`` reads standard input; the last line on stderr is a summary.
 """
@@ -92,10 +92,16 @@ def execute(args: argparse.Namespace) -> int:
             continue
         try:
             module = parse(text, filename=name)
-        except BTError as e:  # malformed: unreadable input, exit 2 (docs/cli.md)
+        except BTError as e:
+            # A syntax error is a problem found (exit 1), as in ruff; input that is not text
+            # at all is unreadable (exit 2, docs/cli.md).
             e = e if path == "-" else unquoted(e, path)
-            emit(e, "syntax" if isinstance(e, BTSyntaxError) else "input", name)
-            unreadable += 1
+            syntax = isinstance(e, BTSyntaxError)
+            emit(e, "syntax" if syntax else "input", name)
+            if syntax:
+                problems += 1
+            else:
+                unreadable += 1
             continue
         if args.tree is not None and args.tree not in {t.name for t in module.trees}:
             # A root the file does not define is a usage error (exit 2), not a finding (issue 14).

@@ -7,7 +7,6 @@ calls these; docs/learning.md is the user documentation.
 from __future__ import annotations
 
 import contextlib
-import glob
 import json
 import os
 import shlex
@@ -35,8 +34,6 @@ __all__ = [
     "LearnError",
     "default_level",
     "parse_budget",
-    "parse_seeds",
-    "expand_levels",
     "SETTING_KEYS",
     "spec_path",
     "file_places",
@@ -109,55 +106,6 @@ def parse_budget(values: list[str] | None) -> Budget:
     if budget.episodes is None and budget.seconds is None:
         budget.episodes = DEFAULT_BUDGET_EPISODES
     return budget
-
-
-def parse_seeds(text: str, *, key: str = "--seeds") -> list[int]:
-    """``"100-149"``, ``"1,3,5"``, ``"7"`` or a mix (``"1-3,9"``) -> the seeds, in order."""
-    seeds: list[int] = []
-    for part in text.split(","):
-        part = part.strip()
-        low, dash, high = part.partition("-")
-        try:
-            if dash and low:
-                a, b = int(low), int(high)
-                if b < a:
-                    raise ValueError
-                if b - a >= 100_000:
-                    raise LearnError(f"seed range {part!r} is too large", key=key)
-                seeds.extend(range(a, b + 1))
-            else:
-                seeds.append(int(part))
-        except ValueError:
-            raise LearnError(
-                f"bad seeds {part!r}: expected N, N-M or a comma-separated list", key=key
-            ) from None
-    return seeds
-
-
-def expand_levels(specs: list[str], seeds: str | None = None, *, key: str = "LEVEL") -> list[str]:
-    """The levels named on the command line, one spec each (a path, or ``path@seed``).
-
-    A spec may be a glob (``levels/*.txt``, sorted), a file, or ``gen.yaml@SEEDS`` (a
-    ``generate:`` level.yaml played with each seed; SEEDS as :func:`parse_seeds`); ``seeds``
-    (``--seeds``) gives the seeds of every ``.yaml`` named without ``@``."""
-    out: list[str] = []
-    for spec in specs:
-        path, at, tail = spec.rpartition("@")
-        if at and path and tail and tail[0].isdigit():
-            out.extend(f"{path}@{n}" for n in parse_seeds(tail, key=key))
-            continue
-        if any(ch in spec for ch in "*?["):
-            matches = sorted(glob.glob(spec))
-            if not matches:
-                raise LearnError(f"no level matches {spec!r}", key=key)
-        else:
-            matches = [spec]
-        for m in matches:
-            if seeds is not None and m.lower().endswith((".yaml", ".yml")):
-                out.extend(f"{m}@{n}" for n in parse_seeds(seeds))
-            else:
-                out.append(m)
-    return out
 
 
 # -- settings <-> checkpoint ------------------------------------------------------------------
@@ -399,8 +347,8 @@ def reproducing_command(options: dict[str, Any], levels: list[str], output: str)
         words += ["--budget", part]
     for spec in options.get("validate_args") or []:
         words += ["--validate", spec]
-    if options.get("demo"):
-        words += ["--demo", *options["demo"]]
+    for demo in options.get("demo") or []:
+        words += ["--demo", demo]
     return shlex.join(words)
 
 

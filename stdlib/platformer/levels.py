@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import difflib
 import functools
+import glob
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -40,7 +41,12 @@ __all__ = [
     "FitnessWeights",
     "LevelError",
     "load_level",
+    "load_spec",
     "level_from_text",
+    "split_seed",
+    "parse_seeds",
+    "expand_levels",
+    "compact_levels",
     "MODES",
     "DEFAULTS",
 ]
@@ -299,6 +305,83 @@ def split_seed(spec: str) -> tuple[str, int | None]:
     if at and path and tail.lstrip("-").isdigit():
         return path, int(tail)
     return spec, None
+
+
+def parse_seeds(text: str, *, key: str = "--seeds") -> list[int]:
+    """``"100-149"``, ``"1,3,5"``, ``"7"`` or a mix (``"1-3,9"``) -> the seeds, in order."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        low, dash, high = part.partition("-")
+        try:
+            if dash and low:
+                a, b = int(low), int(high)
+                if b < a:
+                    raise ValueError
+                if b - a >= 100_000:
+                    raise LevelError(f"seed range {part!r} is too large", key=key)
+                seeds.extend(range(a, b + 1))
+            else:
+                seeds.append(int(part))
+        except ValueError:
+            raise LevelError(
+                f"bad seeds {part!r}: expected N, N-M or a comma-separated list", key=key
+            ) from None
+    return seeds
+
+
+def expand_levels(specs: list[str], seeds: str | None = None, *, key: str = "LEVEL") -> list[str]:
+    """The levels named on the command line, one spec each (a path, or ``path@seed``): the one
+    level syntax of every verb that takes levels (``btc run``, ``btc play``, ``btc learn``).
+
+    A spec may be a glob (``levels/*.txt``, sorted), a file, or ``gen.yaml@SEEDS`` (a
+    ``generate:`` level.yaml played with each seed; SEEDS as :func:`parse_seeds`); ``seeds``
+    (``--seeds``) gives the seeds of every ``.yaml`` named without ``@``."""
+    out: list[str] = []
+    for spec in specs:
+        path, at, tail = spec.rpartition("@")
+        if at and path and tail and tail[0].isdigit():
+            out.extend(f"{path}@{n}" for n in parse_seeds(tail, key=key))
+            continue
+        if any(ch in spec for ch in "*?["):
+            matches = sorted(glob.glob(spec))
+            if not matches:
+                raise LevelError(f"no level matches {spec!r}", key=key)
+        else:
+            matches = [spec]
+        for m in matches:
+            if seeds is not None and m.lower().endswith((".yaml", ".yml")):
+                out.extend(f"{m}@{n}" for n in parse_seeds(seeds))
+            else:
+                out.append(m)
+    return out
+
+
+def compact_levels(specs: list[str]) -> list[str]:
+    """The inverse of :func:`expand_levels` for seeds: runs of ``gen.yaml@N`` specs of one file
+    with consecutive seeds become ``gen.yaml@A-B`` (``["g@1", "g@2", "g@3", "m.txt"]`` ->
+    ``["g@1-3", "m.txt"]``), in order; a header names 20 generated levels in one word."""
+    out: list[str] = []
+    run_path: str | None = None
+    low = high = 0
+
+    def flush() -> None:
+        if run_path is not None:
+            out.append(f"{run_path}@{low}" if low == high else f"{run_path}@{low}-{high}")
+
+    for spec in specs:
+        path, seed = split_seed(spec)
+        if seed is not None and seed >= 0 and path == run_path and seed == high + 1:
+            high = seed
+            continue
+        flush()
+        if seed is not None and seed >= 0:
+            run_path, low, high = path, seed, seed
+        else:
+            run_path = None
+            out.append(spec)
+    flush()
+    return out
 
 
 def load_spec(spec: str, *, within: str | os.PathLike | None = None) -> Level:

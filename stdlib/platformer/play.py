@@ -141,7 +141,11 @@ def make_agent(spec: str, *, tick_seconds: float = 0.04, out: Any = None) -> tup
         keys = TerminalKeys()
         view = out if out is not None else sys.stdout
         return HumanAgent(keys, out=view, tick_seconds=tick_seconds), "human"
-    raise BTError(f"unknown agent {spec!r}; expected {AGENT_HELP}", key="--agent")
+    import difflib
+
+    close = difflib.get_close_matches(kind, ["astar", "keys", "tree", "human"], n=1, cutoff=0.6)
+    hint = f" (did you mean {close[0] + colon + arg!r}?)" if close and close[0] != kind else ""
+    raise BTError(f"unknown agent {spec!r}{hint}; expected {AGENT_HELP}", key="--agent")
 
 
 def load_tree(path: str, *, record: bool):

@@ -74,10 +74,10 @@ def test_check_json_schema(capsys, tmp_path):
     broken = tmp_path / "broken.bt"
     broken.write_text("tree main: sequence(a,\n")
     code, out, err = run(capsys, "check", "--output-format", "json", bad, broken)
-    assert code == 2
+    assert code == 1  # a syntax error is a problem found, as a name error is (issue 24)
     doc = json.loads(out)  # one document, nothing else on stdout
     assert doc["version"] == 1
-    assert doc["summary"] == {"files": 2, "with_problems": 1, "not_checked": 1, "exit_code": 2}
+    assert doc["summary"] == {"files": 2, "with_problems": 2, "not_checked": 0, "exit_code": 1}
     first, second = doc["diagnostics"]
     assert first == {
         "file": str(bad),

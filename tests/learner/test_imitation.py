@@ -142,7 +142,7 @@ def demos(tmp_path):
 def test_learn_from_demos_starts_from_the_imitation_tree_and_reports_its_accuracy(demos, tmp_path):
     out = tmp_path / "imitated.bt"
     code = main(["learn", "-q", "--workers", "1", "--budget", "300", "--no-timing", "-o", str(out),
-                 "--demo", *demos])  # fmt: skip
+                 *_demo_flags(demos)])  # fmt: skip
     assert code in (0, 1)
     text = out.read_text()
     assert "# demonstrations: 2 file(s)" in text
@@ -153,13 +153,13 @@ def test_learn_from_demos_starts_from_the_imitation_tree_and_reports_its_accurac
     # The same run again is byte-identical.
     again = tmp_path / "again.bt"
     main(["learn", "-q", "--workers", "1", "--budget", "300", "--no-timing", "-o", str(again),
-          "--demo", *demos])  # fmt: skip
+          *_demo_flags(demos)])  # fmt: skip
     assert again.read_text().replace("again.bt", "imitated.bt") == text
 
 
 def test_learn_demo_errors(demos, tmp_path, capsys):
     out = str(tmp_path / "x.bt")
-    assert main(["learn", "-o", out, "--method", "gp", "--demo", *demos]) == 2
+    assert main(["learn", "-o", out, "--method", "gp", *_demo_flags(demos)]) == 2
     assert "--method gp" in capsys.readouterr().err
     bad = tmp_path / "bad.jsonl"
     bad.write_text('{"format": "nope"}\n')
@@ -173,10 +173,10 @@ def test_learn_refuses_a_demo_whose_map_was_edited_since_it_was_recorded(demos, 
     level = tmp_path / "small.yaml"
     level.write_text(SMALL.replace("length: 60", "length: 61"))  # another map, the same path
     out = tmp_path / "x.bt"
-    assert main(["learn", "-o", str(out), "--demo", *demos]) == 2  # the demos' levels
+    assert main(["learn", "-o", str(out), *_demo_flags(demos)]) == 2  # the demos' levels
     err = capsys.readouterr().err
     assert err.startswith(f"{demos[0]}:1: error: the level ") and "digest differs" in err
-    assert main(["learn", f"{level}@2", "-o", str(out), "--demo", *demos]) == 2  # named as LEVEL
+    assert main(["learn", f"{level}@2", "-o", str(out), *_demo_flags(demos)]) == 2  # named as LEVEL
     assert capsys.readouterr().err.startswith(f"{demos[1]}:1: error: the level ")  # seed 2's demo
     assert not out.exists()
 
@@ -187,5 +187,10 @@ def test_learn_takes_demos_recorded_on_other_levels_than_the_training_levels(dem
     (tmp_path / "small.yaml").write_text(SMALL.replace("length: 60", "length: 62"))
     out = tmp_path / "x.bt"
     code = main(["learn", "-q", str(other), "-o", str(out), "--workers", "1", "--budget", "50",
-                 "--demo", *demos])  # fmt: skip
+                 *_demo_flags(demos)])  # fmt: skip
     assert code in (0, 1) and "# demonstrations: 2 file(s)" in out.read_text()
+
+
+def _demo_flags(demos: list[str]) -> list[str]:
+    """``--demo A --demo B``: one flag per file (issue 24: --demo is not greedy)."""
+    return [word for demo in demos for word in ("--demo", demo)]

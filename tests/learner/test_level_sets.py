@@ -6,9 +6,14 @@ from __future__ import annotations
 import re
 
 import pytest
-from btc.stdlib.learner.session import LearnError, expand_levels, parse_seeds
 from btc.stdlib.platformer import run_episode, vocabulary
-from btc.stdlib.platformer.levels import LevelError, load_level, load_spec
+from btc.stdlib.platformer.levels import (
+    LevelError,
+    expand_levels,
+    load_level,
+    load_spec,
+    parse_seeds,
+)
 
 import btc
 from btc.cli import main
@@ -36,7 +41,7 @@ def test_seed_ranges_lists_and_mixes_parse():
 
 @pytest.mark.parametrize("bad", ["", "a", "5-2", "1-", "1-x"])
 def test_bad_seeds_are_errors_naming_the_flag(bad):
-    with pytest.raises(LearnError) as e:
+    with pytest.raises(LevelError) as e:
         parse_seeds(bad)
     assert e.value.key == "--seeds"
 
@@ -53,7 +58,7 @@ def test_a_glob_expands_sorted_and_one_that_matches_nothing_is_an_error(tmp_path
         str(tmp_path / "a.txt"),
         str(tmp_path / "b.txt"),
     ]
-    with pytest.raises(LearnError, match="no level matches"):
+    with pytest.raises(LevelError, match="no level matches"):
         expand_levels([str(tmp_path / "*.nothing")])
 
 

@@ -43,7 +43,6 @@ from ..session import (
     demo_header,
     demo_level,
     examples_of,
-    expand_levels,
     file_places,
     learner_event,
     load_demos,
@@ -139,13 +138,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--demo",
-        action="extend",
-        nargs="+",
+        action="append",
         metavar="DEMO.jsonl",
-        help="learn from demonstrations (btc play --record; one or more files, give LEVELs "
-        "before --demo): start from a "
-        "tree that imitates them, one subtree per key, then refine it on fitness; without "
-        "LEVEL the demos' levels are the training levels",
+        help="learn from a demonstration (btc play --record; repeat --demo for each file): "
+        "start from a tree that imitates them, one subtree per key, then refine it on fitness; "
+        "without LEVEL the demos' levels are the training levels",
     )
     parser.add_argument(
         "-o",
@@ -337,6 +334,8 @@ class _Plan:
 def _plan(args: argparse.Namespace) -> _Plan:
     """The settings and levels of the run, the demonstrations read (each checked against the
     map it was recorded on when that map is learned on), the budget parsed."""
+    from btc.stdlib.platformer.levels import expand_levels
+
     options = {key: getattr(args, key) for key in SETTING_KEYS}
     options["budget"] = args.budget
     levels = expand_levels(list(args.levels), args.seeds)

@@ -30,7 +30,10 @@ __all__ = ["configure", "execute"]
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "level", metavar="LEVEL", help="a level.yaml, a framework .txt map, or GEN.yaml@SEED"
+        "level",
+        metavar="LEVEL",
+        help="a level.yaml, a framework .txt map, or GEN.yaml@SEED (the level syntax of btc "
+        "learn and btc run, naming one level)",
     )
     parser.add_argument(
         "--agent", default="astar", metavar="AGENT", help=f"who plays (default astar): {AGENT_HELP}"
@@ -52,9 +55,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     from btc.stdlib.platformer.demo import write_demo
     from btc.stdlib.platformer.frames import FrameRecorder
-    from btc.stdlib.platformer.levels import load_level, split_seed
+    from btc.stdlib.platformer.levels import expand_levels, load_level, split_seed
 
-    level_path, seed = split_seed(args.level)
+    from btc.cli.common import UsageError
+
+    specs = expand_levels([args.level])  # the level syntax of btc run and btc learn
+    if len(specs) != 1:
+        raise UsageError(
+            f"{args.level} names {len(specs)} levels; btc play plays one (btc run plays several)"
+        )
+    level_path, seed = split_seed(specs[0])
     level = load_level(level_path, seed=seed)
     level = with_episode_options(level, args)
     for path in (args.gif, args.record):

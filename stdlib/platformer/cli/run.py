@@ -1,9 +1,14 @@
-"""``btc run TREE LEVEL``: play a platformer level with a tree.
+"""``btc run TREE LEVEL...``: play platformer levels with a tree.
 
     btc run examples/mario.bt examples/testbed1.yaml            # a human summary
     btc run examples/mario.bt lvl-4.txt --json                  # one JSON object
     btc run examples/mario.bt examples/testbed2.yaml --trace    # + per-tick records (JSON)
     btc run examples/mario.bt examples/testbed2.yaml --gif out.gif --ascii
+    btc run examples/mario.bt examples/testbed3.yaml@1-20       # 20 generated levels, a total
+
+Levels are named as ``btc learn`` names them (files, globs, ``GEN.yaml@SEEDS``:
+:func:`btc.stdlib.platformer.levels.expand_levels`); several levels print one summary each and
+a total line (``--json``: a list of the objects).
 
 A bare framework ``.txt`` map plays with the defaults of ``levels.DEFAULTS`` (fire mode, 3000
 ticks, radius 2).  Exit 0 when the episode was played, whatever its outcome; 2 on bad input.
@@ -27,8 +32,18 @@ __all__ = ["configure", "execute"]
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("tree", metavar="TREE", help="a .bt file (it says 'import platformer')")
-    parser.add_argument("level", metavar="LEVEL", help="a level.yaml or a framework .txt map")
-    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    parser.add_argument(
+        "levels",
+        nargs="+",
+        metavar="LEVEL",
+        help="a level.yaml, a framework .txt map, a glob, or GEN.yaml@SEEDS (a generator level "
+        "with each seed, e.g. gen.yaml@1-20); several levels are played one after the other",
+    )
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print the result as one JSON object (a list of them for several levels)",
+    )
     parser.add_argument(
         "--trace",
         action="store_true",
@@ -44,16 +59,33 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from btc.stdlib.platformer.episode import key_letters, run_episode
-    from btc.stdlib.platformer.frames import FrameRecorder
-    from btc.stdlib.platformer.levels import load_level
+    from btc.stdlib.platformer.levels import expand_levels, load_spec
 
-    level = load_level(args.level)
-    level = with_episode_options(level, args)
+    from btc.cli.common import UsageError
+
+    specs = expand_levels(list(args.levels))
+    several = len(specs) > 1 or len(args.levels) > 1
+    if several and (args.gif or args.ascii):
+        raise UsageError("--gif and --ascii show one episode; give one level")
+    levels = [with_episode_options(load_spec(spec), args) for spec in specs]  # all checked first
     if args.gif:
         check_writable(args.gif)  # before the episode: no run is lost to a bad path
 
     tree = load_tree(args.tree, record=args.trace)
+    results = [_play(tree, level, args) for level in levels]
+    if args.json or args.trace:
+        print(json.dumps(results if several else results[0]))
+    elif several:
+        won = sum(r["status"] == "win" for r in results)
+        mean = sum(r["fitness"] for r in results) / len(results)
+        print(f"won {won} of {len(results)} levels, mean fitness {mean:.4f}")
+    return ExitCode.OK
+
+
+def _play(tree: Any, level: Any, args: argparse.Namespace) -> dict[str, Any]:
+    """Play one level; print its summary unless the output is JSON; its JSON object."""
+    from btc.stdlib.platformer.episode import key_letters, run_episode
+    from btc.stdlib.platformer.frames import FrameRecorder
 
     records: list[dict[str, Any]] = []
     ascii_out = (sys.stderr if args.json or args.trace else sys.stdout) if args.ascii else None
@@ -85,15 +117,13 @@ def execute(args: argparse.Namespace) -> int:
     if args.gif:
         recorder.save(args.gif)
 
-    if args.json or args.trace:
-        data = result.to_json()
-        data["level"] = level.name
-        data["tree"] = args.tree
-        if args.trace:
-            data["trace"] = records
-        print(json.dumps(data))
-    else:
+    data = result.to_json()
+    data["level"] = level.name
+    data["tree"] = args.tree
+    if args.trace:
+        data["trace"] = records
+    if not (args.json or args.trace):
         print(summary(result, level.name))
         if args.gif:
             print(f"wrote {args.gif} ({len(recorder.frames)} frames)")
-    return ExitCode.OK
+    return data
