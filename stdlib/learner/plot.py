@@ -17,10 +17,12 @@ from btc import jsontext
 from btc.errors import BTError
 from btc.files import read_text
 
-__all__ = ["read_log", "draw_curve", "PlotError"]
+__all__ = ["read_log", "draw_curve", "labels", "text_font", "PlotError", "FONT_SIZE"]
 
 WIDTH, HEIGHT = 800, 500
-MARGIN_LEFT, MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM = 70, 20, 40, 60
+MARGIN_LEFT, MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM = 70, 20, 60, 60
+#: the text size, in pixels (Pillow's default font is 10 px, where spaces all but vanish)
+FONT_SIZE = 13
 BEST_COLOUR = (200, 40, 40)
 MEAN_COLOUR = (40, 90, 200)
 GRID_COLOUR = (225, 225, 225)
@@ -62,13 +64,41 @@ def _nice_step(span: float, target: int = 6) -> float:
     return magnitude * 10
 
 
+def text_font() -> Any:
+    """The font of the picture's text: Pillow's own at :data:`FONT_SIZE` (at its default 10 px
+    the spaces of ``best fitness so far`` all but vanish)."""
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=FONT_SIZE)
+    except TypeError:  # Pillow < 10.1: the bitmap font, which has one size
+        return ImageFont.load_default()
+
+
+def labels(draw: Any, font: Any, title: str) -> list[tuple[tuple[float, float], str]]:
+    """Where the title and the axes' labels go: the title centred on a line of its own, the
+    y axis' label on the line below it (both above the plot, so that they never overlap),
+    ``episodes`` centred under the x axis."""
+    x0, x1 = MARGIN_LEFT, WIDTH - MARGIN_RIGHT
+    centre = (x0 + x1) / 2
+
+    def centred(text: str) -> float:
+        return max(0.0, centre - draw.textlength(text, font=font) / 2)
+
+    return [
+        ((centred(title), 8), title),
+        ((8, MARGIN_TOP - 24), "fitness (gamma)"),
+        ((centred("episodes"), HEIGHT - 28), "episodes"),
+    ]
+
+
 def draw_curve(events: list[dict[str, Any]], title: str = "learning curve") -> bytes:
     """PNG bytes of best and mean fitness against episodes."""
-    from PIL import Image, ImageDraw, ImageFont
+    from PIL import Image, ImageDraw
 
     image = Image.new("RGB", (WIDTH, HEIGHT), "white")
     draw = ImageDraw.Draw(image)
-    font = ImageFont.load_default()
+    font = text_font()
     x0, y0 = MARGIN_LEFT, HEIGHT - MARGIN_BOTTOM
     x1, y1 = WIDTH - MARGIN_RIGHT, MARGIN_TOP
     max_episodes = max(1, max(e["episodes"] for e in events))
@@ -82,13 +112,16 @@ def draw_curve(events: list[dict[str, Any]], title: str = "learning curve") -> b
     for i in range(11):
         _, gy = px(0, i / 10)
         draw.line([(x0, gy), (x1, gy)], fill=GRID_COLOUR)
-        draw.text((x0 - 35, gy - 6), f"{i / 10:.1f}", fill="black", font=font)
+        draw.text((x0 - 35, gy - 7), f"{i / 10:.1f}", fill="black", font=font)
     step = _nice_step(max_episodes)
     tick = 0.0
     while tick <= max_episodes + 1e-9:
         gx, _ = px(tick, 0)
         draw.line([(gx, y0), (gx, y0 + 5)], fill="black")
-        draw.text((gx - 10, y0 + 8), f"{tick:g}", fill="black", font=font)
+        label = f"{tick:g}"
+        draw.text(
+            (gx - draw.textlength(label, font=font) / 2, y0 + 8), label, fill="black", font=font
+        )
         tick += step
     previous_rule = None
     for e in events:
@@ -99,9 +132,8 @@ def draw_curve(events: list[dict[str, Any]], title: str = "learning curve") -> b
         previous_rule = rule
     draw.line([(x0, y0), (x1, y0)], fill="black", width=2)
     draw.line([(x0, y0), (x0, y1)], fill="black", width=2)
-    draw.text(((x0 + x1) / 2 - 30, HEIGHT - 25), "episodes", fill="black", font=font)
-    draw.text((8, y1 - 25), "fitness (gamma)", fill="black", font=font)
-    draw.text((x0, 12), title, fill="black", font=font)
+    for xy, text in labels(draw, font, title):
+        draw.text(xy, text, fill="black", font=font)
 
     # Curves.
     for key, colour in (("mean", MEAN_COLOUR), ("best", BEST_COLOUR)):
@@ -110,12 +142,12 @@ def draw_curve(events: list[dict[str, Any]], title: str = "learning curve") -> b
             points = points * 2
         draw.line(points, fill=colour, width=2)
     # Legend.
-    lx, ly = x1 - 170, y1 + 10
+    lx, ly = x1 - 190, y1 + 10
     for i, (label, colour) in enumerate(
         (("best fitness so far", BEST_COLOUR), ("mean of batch", MEAN_COLOUR))
     ):
-        draw.line([(lx, ly + 16 * i + 6), (lx + 25, ly + 16 * i + 6)], fill=colour, width=3)
-        draw.text((lx + 32, ly + 16 * i), label, fill="black", font=font)
+        draw.line([(lx, ly + 18 * i + 7), (lx + 25, ly + 18 * i + 7)], fill=colour, width=3)
+        draw.text((lx + 32, ly + 18 * i), label, fill="black", font=font)
     buffer = io.BytesIO()
     image.save(buffer, format="PNG")
     return buffer.getvalue()

@@ -457,18 +457,32 @@ def _same_file(fd: int, path: str) -> bool:
 
 
 class Progress:
-    """The live progress line on stderr, and the --log file."""
+    """The live progress line on stderr, and the --log file.
 
-    def __init__(self, stream: TextIO | None, log: TextIO | None) -> None:
+    The line says how far the run is and how long it has left: ``episodes 1234/20000 (6%)``
+    (or the time budget's fraction, whichever is further), the rate of new episodes per
+    second, and the time left at that rate (the time budget's own when it ends first).  It is
+    written by hand, not by tqdm or rich (docs/cli.md, "Why no progress library"): one line,
+    rewritten in place on a terminal, and on a pipe or file a plain line every 2 s, none with
+    ``-q``."""
+
+    def __init__(
+        self, stream: TextIO | None, log: TextIO | None, budget: Budget | None = None
+    ) -> None:
         self.stream = stream
         self.log = log
+        self.budget = budget
         self.tty = bool(stream is not None and getattr(stream, "isatty", lambda: False)())
         self._last = -1e9
         self._width = 0
+        #: the first event's (episodes, elapsed): the rate is this run's, not a resumed one's
+        self._base: tuple[int, float] | None = None
 
     def __call__(self, event: dict[str, Any]) -> None:
         if self.log is not None:
             self.log.write(json.dumps(event, sort_keys=True) + "\n")
+        if self._base is None:
+            self._base = (event["episodes"], event["elapsed"])
         if self.stream is None:
             return
         now = event["elapsed"]
@@ -477,14 +491,60 @@ class Progress:
         self._last = now
         self.show(event)
 
+    def line(self, event: dict[str, Any]) -> str:
+        """The progress line of ``event``."""
+        episodes, elapsed = event["episodes"], event["elapsed"]
+        budget = self.budget
+        shown = f"episodes {episodes}"
+        if budget is not None and budget.episodes is not None:
+            shown += f"/{budget.episodes}"
+        text = (
+            f"{event['phase']:<16} gen {event['generation']:>3}  best {event['best']:.4f}  "
+            f"{shown}{self._fraction(episodes, elapsed)}  hits {event['cache_hits']}  "
+            f"{elapsed:.1f}s"
+        )
+        if event["phase"] == "done":
+            return text
+        rate = self._rate(episodes, elapsed)
+        if rate is not None:
+            text += f"  {rate:.0f} ep/s" if rate >= 10 else f"  {rate:.1f} ep/s"
+        left = self._left(episodes, elapsed, rate)
+        if left is not None:
+            text += f"  ~{_duration(left)} left"
+        return text
+
+    def _fraction(self, episodes: int, elapsed: float) -> str:
+        budget = self.budget
+        if budget is None:
+            return ""
+        parts = []
+        if budget.episodes:
+            parts.append(episodes / budget.episodes)
+        if budget.seconds:
+            parts.append(elapsed / budget.seconds)
+        return f" ({min(1.0, max(parts)):.0%})" if parts else ""
+
+    def _rate(self, episodes: int, elapsed: float) -> float | None:
+        if self._base is None:
+            return None
+        done, seconds = episodes - self._base[0], elapsed - self._base[1]
+        return done / seconds if seconds >= 1.0 and done > 0 else None
+
+    def _left(self, episodes: int, elapsed: float, rate: float | None) -> float | None:
+        budget = self.budget
+        if budget is None:
+            return None
+        candidates = []
+        if budget.seconds is not None:
+            candidates.append(max(0.0, budget.seconds - elapsed))
+        if budget.episodes is not None and rate:
+            candidates.append(max(0, budget.episodes - episodes) / rate)
+        return min(candidates) if candidates else None
+
     def show(self, event: dict[str, Any]) -> None:
         if self.stream is None:
             return
-        line = (
-            f"{event['phase']:<16} gen {event['generation']:>3}  best {event['best']:.4f}  "
-            f"episodes {event['episodes']}  hits {event['cache_hits']}  "
-            f"{event['elapsed']:.1f}s"
-        )
+        line = self.line(event)
         if self.tty:
             self.stream.write("\r" + line.ljust(self._width))
             self._width = len(line)
@@ -496,6 +556,16 @@ class Progress:
         if self.stream is not None and self.tty and self._width:
             self.stream.write("\n")
             self.stream.flush()
+
+
+def _duration(seconds: float) -> str:
+    """``42s``, ``7m 05s``, ``2h 03m``: a time left, to the second below an hour."""
+    whole = int(round(seconds))
+    if whole < 60:
+        return f"{whole}s"
+    if whole < 3600:
+        return f"{whole // 60}m {whole % 60:02d}s"
+    return f"{whole // 3600}h {whole // 60 % 60:02d}m"
 
 
 # -- output ------------------------------------------------------------------------------------
@@ -531,7 +601,7 @@ def render_output(
         lines.append(f"# NOTE: {note}")
     lines.append(f"# command: {command}")
     lines.append(f"# seed: {seed}")
-    lines.append(f"# levels: {' '.join(levels) if len(levels) <= 20 else f'{len(levels)} levels'}")
+    lines.append(f"# levels: {_levels_word(levels)}")
     _level_lines(lines, "fitness", levels, per_level, won)
     lines.append(f"# training: won {sum(won)} of {len(won)} levels")
     if validation is not None:
@@ -559,6 +629,16 @@ def render_output(
     # the file is UTF-8 text (issue 21).
     header = "\n".join(lines).encode("utf-8", "backslashreplace").decode("utf-8")
     return header + "\n\n" + btc.format(module_importing(tree))
+
+
+def _levels_word(levels: list[str]) -> str:
+    """The header's ``# levels:``: generated levels of one file with consecutive seeds as one
+    spec (``testbed3.yaml@1-20``, :func:`~btc.stdlib.platformer.levels.compact_levels`), the
+    count alone past 20 specs."""
+    from btc.stdlib.platformer.levels import compact_levels
+
+    words = compact_levels(levels)
+    return " ".join(words) if len(words) <= 20 else f"{len(levels)} levels"
 
 
 def _level_lines(

@@ -122,7 +122,7 @@ def test_the_progress_line_counts_equal_the_header_counts(gen, tmp_path, capsys)
           "--no-timing"])  # fmt: skip
     err = capsys.readouterr().err
     done = [line for line in err.splitlines() if line.startswith("done")][-1]
-    episodes, hits = re.search(r"episodes (\d+)\s+hits (\d+)", done).groups()
+    episodes, hits = re.search(r"episodes (\d+)/\d+ \(\d+%\)\s+hits (\d+)", done).groups()
     (line,) = header(out.read_text(), "episodes")
     assert line.startswith(f"{episodes} (cache hits {hits},")
     assert not log.exists()

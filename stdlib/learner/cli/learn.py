@@ -545,7 +545,7 @@ class _Session:
             raise LearnError(
                 f"cannot write the log: {e.strerror or e}", filename=args.log
             ) from None
-        self.progress = Progress(None if args.quiet else sys.stderr, self.log)
+        self.progress = Progress(None if args.quiet else sys.stderr, self.log, plan.budget)
         self.resources = contextlib.ExitStack()
         backends: list[Any] = [None, None]
         if args.cluster:
