@@ -80,7 +80,8 @@ def test_the_exit_codes_are_those_of_docs_cli_md():
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
     words = " ".join(text.split())  # the page's lines are wrapped anywhere
     assert "ran and found problems" in words and "130 interrupted" in words
-    assert "(`btc.cli.common.ExitCode`, in the manner of ruff's and black's): 0 ok;" in words
+    assert "(`btc.cli.common.ExitCode`, in the manner of ruff's):" in words
+    assert "| verb | 0 | 1 (problems found) | 2 (could not run) |" in words  # issue 24's table
 
 
 @pytest.mark.parametrize(

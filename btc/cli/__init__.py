@@ -6,11 +6,12 @@ MESSAGE`` with the source line and a caret, or ``btc VERB: error: MESSAGE`` when
 concerned (argparse's form for usage errors), never as a traceback.
 
 Each verb is one module, the only place its argparse code lives: ``btc.cli.check``,
-``btc.cli.fmt``, ``btc.cli.render``, ``btc.cli.convert``, ``btc.cli.stats``, and the standard
-library's ``btc.stdlib.platformer.cli.run`` / ``.play`` and ``btc.stdlib.learner.cli.learn`` /
-``.plot`` (named here by string only: the core does not import the standard library, DESIGN.md).
-A verb module offers ``configure(parser)``, which adds its arguments, and ``execute(args) ->
-int``, which runs it by calling the library's plain functions.
+``btc.cli.fmt``, ``btc.cli.render``, ``btc.cli.convert``, ``btc.cli.stats``, ``btc.cli.tick``,
+and the standard library's ``btc.stdlib.platformer.cli.run`` / ``.play`` and
+``btc.stdlib.learner.cli.learn`` / ``.plot`` (named here by string only: the core does not
+import the standard library, DESIGN.md).  A verb module offers ``configure(parser)``, which
+adds its arguments, and ``execute(args) -> int``, which runs it by calling the library's plain
+functions.
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("btc.cli.render", "draw trees as .dot, .svg, .png or .pdf (graphviz)"),
     "convert": ("btc.cli.convert", "convert between .bt, BehaviorTree.CPP .xml and .json"),
     "stats": ("btc.cli.stats", "node counts, depth, leaves used and subtree reuse of trees"),
-    "run": ("btc.stdlib.platformer.cli.run", "play a platformer level with a tree"),
+    "tick": ("btc.cli.tick", "tick a tree of any vocabulary and show its statuses (or trace)"),
+    "run": ("btc.stdlib.platformer.cli.run", "play platformer levels with a tree"),
     "play": (
         "btc.stdlib.platformer.cli.play",
         "play a platformer level with any agent (planner, key script, tree, keyboard), record it",

@@ -53,11 +53,12 @@ class ExitCode(IntEnum):
 
     #: the command ran, and found nothing wrong
     OK = 0
-    #: the command ran and found problems (``check`` errors, ``fmt --check`` would reformat,
-    #: ``learn`` stopped below fitness 1)
+    #: the command ran and found problems (``check`` errors, syntax errors included, ``fmt
+    #: --check`` would reformat, ``learn`` stopped below fitness 1)
     PROBLEMS = 1
-    #: bad usage (an unknown flag, a wrong value) or unreadable input (a missing file, a
-    #: malformed ``.bt``, level, XML or JSON file); argparse's own usage errors exit 2 too
+    #: the command could not run: bad usage (an unknown flag, a wrong value) or unreadable
+    #: input (a missing file; a ``.bt``, level, XML or JSON file a verb other than ``check``
+    #: needs and cannot parse); argparse's own usage errors exit 2 too
     ERROR = 2
     #: interrupted (Ctrl-C, SIGTERM is 128 + 15 and not one of these)
     INTERRUPTED = 130

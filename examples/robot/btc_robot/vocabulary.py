@@ -35,6 +35,14 @@ class World:
     def clock(self) -> int:
         return self.time
 
+    def pre_tick(self) -> None:
+        """One unit of time passes before each tick (a hook of ``btc tick --context``)."""
+        self.time += 1
+
+    def done(self) -> bool:
+        """Whether the task is done, the cup in the bin (``btc tick`` stops then)."""
+        return self.objects["cup"] == "bin"
+
     def place(self) -> str | None:
         """The name of the place the robot is at, if any."""
         for name, x in PLACES.items():
