@@ -174,7 +174,7 @@ def test_a_named_bt_symlink_out_of_its_folder_quotes_nothing(tree):
     # `btc check *.bt` in a cloned repository: the glob names the link, not its target
     (tree / "x.bt").symlink_to(tree.parent / "passwd")
     code, out = btc("check", "x.bt", cwd=tree)
-    assert code == 2
+    assert code == 1  # a syntax error: a problem found (issue 24)
     assert "x.bt:1:1: error: not valid .bt source" in out
     assert "root:x" not in out
 
@@ -270,7 +270,7 @@ def test_a_symlink_to_proc_found_in_a_checked_folder_quotes_nothing(tree):
     (tree / "trees").mkdir()
     (tree / "trees" / "env.bt").symlink_to("/proc/self/environ")
     code, out = btc("check", "trees", cwd=tree)
-    assert code == 2
+    assert code == 1  # a syntax error: a problem found (issue 24)
     assert "env.bt:1:" in out and "not valid .bt source" in out
     assert "hunter2" not in out
 

@@ -509,7 +509,7 @@ class Progress:
         if rate is not None:
             text += f"  {rate:.0f} ep/s" if rate >= 10 else f"  {rate:.1f} ep/s"
         left = self._left(episodes, elapsed, rate)
-        if left is not None:
+        if left is not None and left < 100 * 3600:  # (a budget of 1e400s has no time left)
             text += f"  ~{_duration(left)} left"
         return text
 

@@ -39,12 +39,12 @@ def test_check_problem_exits_1_with_location_and_caret(capsys, tmp_path):
     assert caret.index("^") == line.index("jupm")
 
 
-def test_check_syntax_error_exits_2(capsys, tmp_path):
-    # docs/cli.md: a malformed .bt is unreadable input (exit 2), like fmt says.
+def test_check_syntax_error_exits_1(capsys, tmp_path):
+    # docs/cli.md (issue 24): a syntax error is a problem check found, as a name error is.
     path = tmp_path / "bad.bt"
     path.write_text("tree main: sequence(a, b\n")
     code, _, err = run(capsys, "check", str(path))
-    assert code == 2 and f"{path}:" in err and "error:" in err
+    assert code == 1 and f"{path}:" in err and "error:" in err
 
 
 def test_check_missing_file_exits_2(capsys, tmp_path):

@@ -149,11 +149,13 @@ def test_a_device_map_is_refused(capsys, tmp_path):
     assert "device" in err
 
 
-def test_check_exits_2_on_a_malformed_file(capsys, tmp_path):
+def test_check_reports_a_malformed_file_as_a_problem_exit_1(capsys, tmp_path):
+    # issue 24: a syntax error is a problem check found (docs/cli.md's table)
     path = tmp_path / "bad.bt"
     path.write_text("tree main: sequence(\n")
     code, _, err = run(capsys, "check", str(path))
-    assert_user_error(code, err)
+    assert code == 1, err
+    assert "internal error" not in err and "Traceback" not in err
 
 
 def test_error_messages_are_bounded(capsys, tmp_path):

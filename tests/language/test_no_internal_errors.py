@@ -134,12 +134,19 @@ CORPUS = [
 ]
 
 
+#: The cases that are syntax errors ``btc check`` finds: a problem found, exit 1 (issue 24,
+#: docs/cli.md's table); every other verb cannot run on them, exit 2.
+FOUND_BY_CHECK = {"surrogate escape in .bt, check s.bt", "float literal beyond a double in .bt"}
+
+
 @pytest.mark.parametrize(
-    ("files", "argv", "head", "words"), [c[1:] for c in CORPUS], ids=[c[0] for c in CORPUS]
+    ("label", "files", "argv", "head", "words"), CORPUS, ids=[c[0] for c in CORPUS]
 )
-def test_a_hostile_input_is_a_clear_error(capsys, tmp_path, monkeypatch, files, argv, head, words):
+def test_a_hostile_input_is_a_clear_error(
+    capsys, tmp_path, monkeypatch, label, files, argv, head, words
+):
     code, _, err = run(capsys, tmp_path, monkeypatch, files, argv)
-    assert code == 2, err
+    assert code == (1 if label in FOUND_BY_CHECK else 2), err
     assert err.startswith(head) and words in err, err
 
 

@@ -66,6 +66,11 @@ def test_progress_rate_is_of_this_run_not_of_the_run_resumed():
     assert "10 ep/s" in last and last.endswith("~1m 40s left")
 
 
+def test_progress_of_an_endless_time_budget_has_no_time_left():
+    last = lines_of(Budget(seconds=float("inf")), event(0, 0.0), event(10, 10.0))[-1]
+    assert "1.0 ep/s" in last and "left" not in last  # --budget 1e400s: no crash either
+
+
 def test_progress_prints_nothing_when_quiet():
     progress = Progress(None, None, Budget(episodes=10))
     progress(event(1, 0.0))  # no stream, no error
