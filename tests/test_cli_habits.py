@@ -47,6 +47,12 @@ def test_a_misspelt_flag_prints_the_verbs_usage_and_the_nearest_flag(capsys, tmp
     assert "btc check: error: unrecognized arguments: --strcit (did you mean --strict?)" in err
 
 
+def test_a_misspelt_flag_of_btc_itself_gets_the_nearest_flag(capsys):
+    code, _, err = run(capsys, "--verison")
+    assert code == 2 and err.startswith("usage: btc ")
+    assert "btc: error: unrecognized arguments: --verison (did you mean --version?)" in err
+
+
 def test_an_unknown_flag_with_nothing_near_gets_no_guess(capsys, tmp_path):
     code, _, err = run(capsys, "fmt", "--zzzzzz", tmp_path / "x.bt")
     assert code == 2 and err.startswith("usage: btc fmt ")
