@@ -43,7 +43,6 @@ from ..session import (
     demo_header,
     demo_level,
     examples_of,
-    expand_levels,
     file_places,
     learner_event,
     load_demos,
@@ -149,13 +148,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--demo",
-        action="extend",
-        nargs="+",
+        action="append",
         metavar="DEMO.jsonl",
-        help="learn from demonstrations (btc play --record; one or more files, give LEVELs "
-        "before --demo): start from a "
-        "tree that imitates them, one subtree per key, then refine it on fitness; without "
-        "LEVEL the demos' levels are the training levels",
+        help="learn from a demonstration (btc play --record; repeat --demo for each file): "
+        "start from a tree that imitates them, one subtree per key, then refine it on fitness; "
+        "without LEVEL the demos' levels are the training levels",
     )
     parser.add_argument(
         "-o",
@@ -361,6 +358,8 @@ def _settings_levels(seeds: str | None) -> list[str]:
 def _plan(args: argparse.Namespace) -> _Plan:
     """The settings and levels of the run, the demonstrations read (each checked against the
     map it was recorded on when that map is learned on), the budget parsed."""
+    from btc.stdlib.platformer.levels import expand_levels
+
     options = {key: getattr(args, key) for key in SETTING_KEYS}
     options["budget"] = args.budget
     levels = expand_levels(list(args.levels), args.seeds)
@@ -570,7 +569,7 @@ class _Session:
             raise LearnError(
                 f"cannot write the log: {e.strerror or e}", filename=args.log
             ) from None
-        self.progress = Progress(None if args.quiet else sys.stderr, self.log)
+        self.progress = Progress(None if args.quiet else sys.stderr, self.log, plan.budget)
         self.resources = contextlib.ExitStack()
         backends: list[Any] = [None, None]
         if args.cluster:
