@@ -23,8 +23,9 @@ What is checked:
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from btc import ast
 from btc.errors import Diagnostic
@@ -95,6 +96,10 @@ class Report:
     diagnostics: list[Diagnostic]
     program: Program | None
     kinds: dict[str, str] = field(default_factory=dict)
+    #: the names in scope the module was checked against (its trees, its imports' trees and
+    #: vocabularies, the modules read), even when there are errors: what an editor resolves
+    #: names with (``btc lsp``)
+    scope: Scope | None = field(default=None, repr=False)
 
     @property
     def errors(self) -> list[Diagnostic]:
@@ -136,9 +141,13 @@ class _Checker(Scope):
     into the scope's diagnostics."""
 
     def __init__(
-        self, module: ast.Module, vocabularies: Sequence[Vocabulary], base_path: str | None
+        self,
+        module: ast.Module,
+        vocabularies: Sequence[Vocabulary],
+        base_path: str | None,
+        read: Callable[[Path], ast.Module] | None = None,
     ) -> None:
-        super().__init__(module, vocabularies, base_path)
+        super().__init__(module, vocabularies, base_path, read)
         self.kinds: dict[str, str] = {}
         #: blackboard key -> (type, the leaf that decided it, its module)
         self.keys: dict[str, tuple[type, ast.Node, ast.Module]] = {}
@@ -154,7 +163,7 @@ class _Checker(Scope):
         self.load()
         if not self.module.trees:
             self.report("the file defines no tree", None, self.module)
-            return Report(self.diagnostics, None, self.kinds)
+            return Report(self.diagnostics, None, self.kinds, self)
 
         for name, entry in self.entries.items():
             self.kinds[name] = entry.kind
@@ -184,7 +193,7 @@ class _Checker(Scope):
                 None,
                 self.module,
             )
-            return Report(self.diagnostics, None, self.kinds)
+            return Report(self.diagnostics, None, self.kinds, self)
 
         recursive = len(self.diagnostics)
         self.check_recursion(references)
@@ -218,7 +227,7 @@ class _Checker(Scope):
                 sizes=sizes,
                 tick_visits=visits,
             )
-        return Report(self.diagnostics, program, self.kinds)
+        return Report(self.diagnostics, program, self.kinds, self)
 
     def check_tree(self, tree: ast.TreeDef, module: ast.Module) -> list[tuple[str, ast.Leaf]]:
         refs: list[tuple[str, ast.Leaf]] = []
@@ -454,11 +463,13 @@ class _Checker(Scope):
             self.keys[key] = (float, other, module)  # an int is a float
             return
         where = f" (line {other.span.line})" if other.span else ""
+        other_name = getattr(other, "name", "?")
         self.report(
-            f"blackboard key {{{key}}} is a {kind.__name__} for '{getattr(other, 'name', '?')}'"
+            f"blackboard key {{{key}}} is a {kind.__name__} for '{other_name}'"
             f"{where} but '{param.name}' of '{name}' is a {param.type.__name__}",
             node,
             module,
+            related=[(other, first[2], f"{{{key}}} is a {kind.__name__} for '{other_name}'")],
         )
 
     def check_recursion(self, references: dict[str, list[tuple[str, ast.Leaf]]]) -> None:
@@ -491,6 +502,10 @@ class _Checker(Scope):
                             "recursive tree reference: " + " -> ".join(cycle),
                             leaf,
                             self.tree_module[name],
+                            related=[
+                                (self.trees[t], self.tree_module[t], f"tree '{t}' of the cycle")
+                                for t in cycle[:-1]
+                            ],
                         )
                 elif colour[target] == WHITE:
                     colour[target] = GREY
@@ -769,12 +784,15 @@ def check(
     *,
     base_path: str | None = None,
     tree: str | None = None,
+    read: Callable[[Path], ast.Module] | None = None,
 ) -> Report:
     """Check ``module`` against ``vocabularies`` (always in scope) and its own imports.
 
     ``base_path`` is the folder file imports are relative to when the module has no filename.
-    ``tree`` picks the root tree (default: ``main``, else the first).
+    ``tree`` picks the root tree (default: ``main``, else the first).  ``read`` reads and
+    parses an imported file (default :func:`btc.parser.parse_file`; it raises a
+    :class:`btc.BTError` for a file it cannot read or parse).
     """
     if not isinstance(module, ast.Module):
         raise TypeError("check() takes a btc.ast.Module; wrap a node in Module/TreeDef first")
-    return _Checker(module, list(vocabularies), base_path).run(tree)
+    return _Checker(module, list(vocabularies), base_path, read).run(tree)

@@ -184,8 +184,21 @@ class BTRuntimeError(BTError):
 
 
 class Diagnostic(BTError):
-    """A problem found by the checker; ``severity`` is ``"error"`` or ``"warning"``."""
+    """A problem found by the checker; ``severity`` is ``"error"`` or ``"warning"``.
 
-    def __init__(self, message: str, *, severity: str = "error", **kwargs) -> None:
+    ``related`` holds the other places the message speaks of (the first definition of a tree
+    defined twice, the leaf that gave a blackboard key its type, the trees of a recursive
+    cycle), each ``(filename, line, column, end_column, what)``: an editor shows them beside
+    the diagnostic (``btc lsp``); the text output names them in the message already."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        severity: str = "error",
+        related: tuple[tuple[str | None, int | None, int | None, int | None, str], ...] = (),
+        **kwargs,
+    ) -> None:
         super().__init__(message, **kwargs)
         self.severity = severity
+        self.related = related

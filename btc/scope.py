@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import difflib
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from btc import ast
@@ -46,11 +46,18 @@ class Scope:
     that cannot be read or parsed, a tree defined twice), in the order they were met."""
 
     def __init__(
-        self, module: ast.Module, vocabularies: Iterable[Vocabulary], base_path: str | None
+        self,
+        module: ast.Module,
+        vocabularies: Iterable[Vocabulary],
+        base_path: str | None,
+        read: Callable[[Path], ast.Module] | None = None,
     ) -> None:
         self.module = module
         self.given = list(vocabularies)
         self.base = base_path
+        #: reads and parses an imported file (default :func:`btc.parser.parse_file`); the
+        #: language server passes one that returns an open editor's text, parsed once per edit
+        self.read = read
         self.diagnostics: list[Diagnostic] = []
         self.vocabs: list[Vocabulary] = []
         self.entries: dict[str, Entry] = {}
@@ -87,15 +94,30 @@ class Scope:
     # -- reporting -----------------------------------------------------------------------------
 
     def report(
-        self, message: str, node: ast.Node | None, module: ast.Module, severity: str = "error"
+        self,
+        message: str,
+        node: ast.Node | None,
+        module: ast.Module,
+        severity: str = "error",
+        related: Iterable[tuple[ast.Node, ast.Module, str]] = (),
     ) -> None:
+        """Report ``message`` at ``node`` of ``module``; ``related`` names the other places it
+        speaks of, ``(node, its module, what it is)`` (:attr:`btc.errors.Diagnostic.related`)."""
         span = node.span if node is not None else None
         reason = self.unquoted.get(id(module))
+        places = []
+        for other, where, what in related:
+            if other.span is None or id(where) in self.unquoted:
+                continue  # no place, or a file whose text (a name in ``what``) is not quoted
+            s = other.span
+            end = s.end_column if s.end_line == s.line else None
+            places.append((where.filename, s.line, s.column, end, what))
         if reason is not None:
             # the message may hold names of the file's text: say only what kind of problem
             kind = "a warning" if severity == "warning" else "an error"
             which = "the file" if module is self.module else "the imported file"
             message = f"{which} has {kind} here (its text is not shown: {reason})"
+            places = []
         self.diagnostics.append(
             Diagnostic(
                 message,
@@ -105,6 +127,7 @@ class Scope:
                 column=span.column if span else None,
                 end_column=span.end_column if span and span.end_line == span.line else None,
                 source=module.source if reason is None else None,
+                related=tuple(places),
             )
         )
 
@@ -160,7 +183,14 @@ class Scope:
             if tree.name in self.trees:
                 first = self.tree_module[tree.name]
                 where = "" if first is module else f" (first defined in {first.filename})"
-                self.report(f"tree '{tree.name}' is defined twice{where}", tree, module)
+                self.report(
+                    f"tree '{tree.name}' is defined twice{where}",
+                    tree,
+                    module,
+                    related=[
+                        (self.trees[tree.name], first, f"the first definition of '{tree.name}'")
+                    ],
+                )
                 continue
             self.trees[tree.name] = tree
             self.tree_module[tree.name] = module
@@ -187,10 +217,13 @@ class Scope:
             self.report(f'import "{imp.target}": {what} ({path})', imp, module)
             return
         reason = quote_refusal(path, within=self.root, kinds=(".bt",))
-        from btc.parser import parse_file  # only for imported files: lark stays unloaded
-
         try:
-            imported = parse_file(path)
+            if self.read is not None:
+                imported = self.read(path)
+            else:
+                from btc.parser import parse_file  # only for imported files: lark stays unloaded
+
+                imported = parse_file(path)
         except BTError as e:
             if reason is not None and e.filename == os.fspath(path):
                 e = e.without_text("not valid .bt source", reason)

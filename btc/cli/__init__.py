@@ -48,6 +48,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "learn a tree from play (the paper's greedy + GP method)",
     ),
     "plot": ("btc.stdlib.learner.cli.plot", "draw a learning curve from a --log file"),
+    "lsp": ("btc.cli.lsp", "the language server for editors (needs: pip install 'btc[lsp]')"),
 }
 
 

@@ -1,0 +1,50 @@
+"""``btc lsp``: the language server for editors, on standard input and output (docs/editors.md).
+
+It needs the ``lsp`` extra (``pip install 'btc[lsp]'``: pygls and lsprotocol); without it the
+verb says so and exits 2.  ``--vocab`` puts Python vocabularies in scope of every document, as
+for ``btc check``; the editor may add more in its ``initializationOptions``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+
+from btc.cli.common import ExitCode, add_vocab_option, vocabularies_from
+from btc.errors import BTError
+
+__all__ = ["configure", "execute"]
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.description = (
+        "Serve the Language Server Protocol for .bt files on standard input and output "
+        "(diagnostics, hover, completion, definitions, references, rename, formatting, "
+        "quick fixes); an editor starts it (docs/editors.md). Needs: pip install 'btc[lsp]'."
+    )
+    parser.add_argument(
+        "--stdio",
+        action="store_true",
+        help="talk on standard input and output (the default and only transport; editors' "
+        "clients pass it)",
+    )
+    add_vocab_option(parser)
+
+
+def missing() -> list[str]:
+    """The packages of the ``lsp`` extra that are not installed."""
+    return [name for name in ("pygls", "lsprotocol") if importlib.util.find_spec(name) is None]
+
+
+def execute(args: argparse.Namespace) -> int:
+    absent = missing()
+    if absent:
+        raise BTError(
+            f"the language server needs {' and '.join(absent)}, which are not installed; "
+            "install them with: pip install 'btc[lsp]'"
+        )
+    vocabularies = vocabularies_from(args)
+    from btc.lsp.server import serve
+
+    serve(vocabularies)
+    return ExitCode.OK
