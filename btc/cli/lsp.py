@@ -46,5 +46,4 @@ def execute(args: argparse.Namespace) -> int:
     vocabularies = vocabularies_from(args)
     from btc.lsp.server import serve
 
-    serve(vocabularies)
-    return ExitCode.OK
+    return ExitCode.OK if serve(vocabularies) == 0 else ExitCode.PROBLEMS

@@ -20,6 +20,7 @@ exclusive.
 
 from __future__ import annotations
 
+import difflib
 import inspect
 import os
 import re
@@ -336,24 +337,39 @@ class Analysis:
         return Problem(span, d.severity, d.message, related, self._fix(d.message, span))
 
     def _fix(self, message: str, span: Range) -> tuple[Range, str] | None:
-        """The did-you-mean of ``message``: the wrong word (the first quoted in the message) in
-        the diagnostic's line, else in the lines above it (a decorator's name before the
-        child the parser stopped at), and the suggestion."""
+        """The did-you-mean of ``message``: the wrong word and the suggestion.  The wrong word
+        is the first word quoted in the message, or the word at the diagnostic, that is like
+        the suggestion (``expected 'tree' or 'import' ... (did you mean 'tree'?)`` at ``tre``),
+        found in the code of the diagnostic's line, else of the lines above it (a decorator's
+        name before the child the parser stopped at)."""
         m = _DID_YOU_MEAN.search(message)
         if m is None:
             return None
-        wrong, right = m.groups()
-        if not wrong:
-            return None
-        pattern = re.compile(r"(?<![A-Za-z0-9_])" + re.escape(wrong) + r"(?![A-Za-z0-9_*])")
-        line, column = span[0], span[1]
+        right = m.group(2)
+        words = re.findall(r"'([^']*)'", message[: m.start(2) - len("(did you mean '")])
+        at = _WORD.match(self.line(span[0]), span[1])
+        if at is not None:
+            words.append(at.group())
+        for wrong in words:
+            if not wrong or wrong == right:
+                continue
+            if difflib.SequenceMatcher(None, wrong, right).ratio() < 0.5:
+                continue
+            found = self._find_word(wrong, span[0], span[1])
+            if found is not None:
+                return found, right
+        return None
+
+    def _find_word(self, word: str, line: int, column: int) -> Range | None:
+        pattern = re.compile(r"(?<![A-Za-z0-9_])" + re.escape(word) + r"(?![A-Za-z0-9_*])")
         for number in range(line, max(-1, line - 50), -1):
             text = self.line(number)
-            found = pattern.search(text, column if number == line else 0)
-            if found is None and number == line:
-                found = pattern.search(text)
-            if found is not None and _context(text, found.start()) == "code":
-                return (number, found.start(), number, found.end()), right
+            candidates = list(pattern.finditer(text))
+            if number == line:  # the nearest after the column first
+                candidates.sort(key=lambda f: (f.start() < column, abs(f.start() - column)))
+            for found in candidates:
+                if _context(text, found.start()) == "code":
+                    return (number, found.start(), number, found.end())
         return None
 
     def _import_leading_to(self, filename: str) -> Range:

@@ -91,6 +91,8 @@ class BTServer(LanguageServer):
         self._pending: dict[str, asyncio.Handle | asyncio.Task] = {}
         #: uri -> the version of the text last checked and published
         self.versions: dict[str, int | None] = {}
+        #: the editor asked to shut down before it said exit (the exit code: 0, else 1)
+        self.shut_down = False
 
     # -- positions -----------------------------------------------------------------------------
 
@@ -249,6 +251,10 @@ def build(vocabularies: Sequence[Vocabulary] = ()) -> BTServer:
     def initialize(ls: BTServer, params: lsp.InitializeParams) -> None:
         _options(ls, params)
 
+    @server.feature(lsp.SHUTDOWN)
+    def shutdown(ls: BTServer, params: None = None) -> None:
+        ls.shut_down = True
+
     @server.feature(lsp.TEXT_DOCUMENT_DID_OPEN)
     def did_open(ls: BTServer, params: lsp.DidOpenTextDocumentParams) -> None:
         ls.sync(params.text_document.uri, params.text_document.version)
@@ -406,8 +412,10 @@ class _OneLine(logging.Filter):
         return True
 
 
-def serve(vocabularies: Sequence[Vocabulary] = ()) -> None:
-    """Serve the protocol on standard input and output until the editor says ``exit``.
+def serve(vocabularies: Sequence[Vocabulary] = ()) -> int:
+    """Serve the protocol on standard input and output until the editor says ``exit`` (or
+    closes standard input); the exit code is 0 after a ``shutdown`` request, else 1, as the
+    protocol says.
 
     Standard output is the protocol's: anything else printed there (a vocabulary module that
     prints when imported) goes to standard error instead."""
@@ -419,4 +427,8 @@ def serve(vocabularies: Sequence[Vocabulary] = ()) -> None:
     handler.addFilter(_OneLine())
     logging.basicConfig(level=logging.WARNING, handlers=[handler])
     server = build(vocabularies)
-    server.start_io(stdin, stdout)
+    try:
+        server.start_io(stdin, stdout)
+    except SystemExit:
+        pass
+    return 0 if server.shut_down else 1
