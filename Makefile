@@ -1,7 +1,7 @@
 # The two commands of the README, with everything they need set up on a fresh machine.
 #
 #   make demo   learn a tree for the default level (examples/testbed1.yaml) and render it
-#   make test   install btc with its test tools (and the gym and cluster extras) and run the test suite
+#   make test   install btc with its test tools (and the gym, cluster and lsp extras) and run the test suite
 #
 # Both create a virtualenv in $(VENV) (default .venv) and install graphviz's `dot` with apt-get
 # when it is missing.
@@ -35,7 +35,7 @@ demo: venv graphviz
 	@echo "learned tree: $(OUT)/mario.bt   picture: $(OUT)/mario.svg"
 
 test: venv graphviz
-	$(BIN)/python -m pip install --quiet '.[test,gym,cluster]'
+	$(BIN)/python -m pip install --quiet '.[test,gym,cluster,lsp]'
 	$(BIN)/pytest
 
 lint: venv
@@ -44,7 +44,7 @@ lint: venv
 	$(BIN)/ruff format --check .
 
 bench: venv
-	$(BIN)/python -m pip install --quiet '.[test,gym,cluster]'
+	$(BIN)/python -m pip install --quiet '.[test,gym,cluster,lsp]'
 	for b in bench/*.py; do echo "== $$b"; $(BIN)/python $$b --quick || exit 1; done
 
 clean:

@@ -21,6 +21,7 @@ exclusive.
 from __future__ import annotations
 
 import difflib
+import gc
 import inspect
 import os
 import re
@@ -207,6 +208,178 @@ class Files:
         return result
 
 
+#: A line that starts a tree definition: where a file is cut into pieces parsed on their own.
+#: (A string cannot hold a line break, and ``tree`` is a keyword, so inside a definition no line
+#: starts so, not even a continuation line of a compact form.)
+_TREE_START = re.compile(r"tree[ \t]")
+
+
+class Pieces:
+    """The parse of one document, reused piece by piece across its versions.
+
+    The text is cut before every line that starts with ``tree``: the first piece holds the
+    imports and the first tree, each other piece one tree and the comments after it.  Each
+    piece is parsed on its own, preceded by as many line breaks as there are lines above it so
+    that the parser gives every node its place in the whole file, and kept by its text: a
+    change re-parses the pieces whose text changed, and a piece that only moved (lines added
+    or removed above it) has its nodes' lines shifted instead.  Whenever a piece does not
+    parse, two pieces define the same tree, or the text has a byte-order mark, the whole text
+    is parsed as ``btc check`` parses it, so the errors (and the module) are the same."""
+
+    #: more pieces to parse than this: the whole text is parsed at once (each piece parsed on
+    #: its own lexes the line breaks above it) and cut into pieces afterwards
+    MOST = 8
+
+    def __init__(self) -> None:
+        #: piece text -> [(its first line, its module)]
+        self._cache: dict[str, list[tuple[int, ast.Module]]] = {}
+        #: pieces parsed by the last :meth:`parse` (for tests and benchmarks)
+        self.parsed = 0
+
+    def parse(self, text: str, filename: str) -> ast.Module:
+        from btc.parser import parse
+
+        lines = text.split("\n")
+        starts = [i for i, line in enumerate(lines) if _TREE_START.match(line)]
+        if text.startswith("\ufeff") or not starts:
+            self._cache.clear()
+            return parse(text, filename=filename)
+        bounds = [0] + starts[1:] + [len(lines)]
+        pieces = ["\n".join(lines[a:b]) for a, b in zip(bounds, bounds[1:], strict=False)]
+        missing = sum(1 for piece in pieces if piece not in self._cache)
+        if missing > self.MOST:
+            return self._whole(text, filename, lines, bounds, pieces)
+        cache, self._cache = self._cache, {}
+        self.parsed = 0
+        imports: list[ast.Import] = []
+        trees: list[ast.TreeDef] = []
+        comments: list[ast.Comment] = []
+        names: set[str] = set()
+        for first, piece in zip(bounds, pieces, strict=False):
+            module = None
+            for i, (line, old) in enumerate(cache.get(piece, ())):
+                module = old if line == first else _shifted(old, first - line)
+                del cache[piece][i]
+                break
+            if module is None:
+                self.parsed += 1
+                try:
+                    module = parse("\n" * first + piece, filename=filename)
+                except BTError:
+                    self._cache.clear()
+                    return parse(text, filename=filename)
+            self._cache.setdefault(piece, []).append((first, module))
+            if any(t.name in names for t in module.trees):
+                self._cache.clear()
+                return parse(text, filename=filename)  # the parser's "already defined"
+            names.update(t.name for t in module.trees)
+            imports += module.imports
+            trees += module.trees
+            comments += module.comments
+        return ast.Module(
+            imports,
+            trees,
+            filename=filename,
+            comments=comments,
+            source=text,
+            span=ast.Span(1, 1, len(lines), len(lines[-1]) + 1),
+        )
+
+    def _whole(
+        self, text: str, filename: str, lines: list[str], bounds: list[int], pieces: list[str]
+    ) -> ast.Module:
+        """Parse the whole text, and keep it cut into the pieces ``bounds`` delimit."""
+        from btc.parser import parse
+
+        self._cache = {}
+        self.parsed = len(pieces)
+        module = parse(text, filename=filename)  # raises the error btc check gives
+        trees: list[list[ast.TreeDef]] = [[] for _ in pieces]
+        comments: list[list[ast.Comment]] = [[] for _ in pieces]
+        k = 0
+        for tree in module.trees:
+            line = tree.span.line - 1 if tree.span else 0
+            while k + 1 < len(pieces) and bounds[k + 1] <= line:
+                k += 1
+            trees[k].append(tree)
+        k = 0
+        for comment in module.comments:
+            while k + 1 < len(pieces) and bounds[k + 1] <= comment.line - 1:
+                k += 1
+            comments[k].append(comment)
+        for i, (first, piece) in enumerate(zip(bounds, pieces, strict=False)):
+            part = ast.Module(
+                module.imports if i == 0 else (), trees[i], filename=filename, comments=comments[i]
+            )
+            self._cache.setdefault(piece, []).append((first, part))
+        return module
+
+
+#: How each slot of a node class is copied by :func:`_shifted`: 0 as it is, 1 a child node,
+#: 2 a tuple of child nodes, 3 the span, 4 the comments.
+_PLAN: dict[type, tuple[tuple[str, int], ...]] = {}
+_CHILD_SLOTS = {"child": 1, "body": 1, "_children": 2, "imports": 2, "trees": 2}
+
+
+def _plan(cls: type) -> tuple[tuple[str, int], ...]:
+    found = _PLAN.get(cls)
+    if found is None:
+        names: list[str] = []
+        for klass in cls.__mro__:
+            for name in getattr(klass, "__slots__", ()):
+                if name not in names:
+                    names.append(name)
+        kinds = {"span": 3, "comments": 4, **_CHILD_SLOTS}
+        found = _PLAN[cls] = tuple((name, kinds.get(name, 0)) for name in names)
+    return found
+
+
+def _shifted(module: ast.Module, delta: int) -> ast.Module:
+    """``module`` with every node and comment ``delta`` lines further down: copies of the nodes
+    (same fields, hash and key) with shifted spans, built bottom-up without recursion.  The
+    cyclic garbage collector is paused meanwhile, as the parser pauses it: these small acyclic
+    objects made it rescan the heap of a large file again and again (10 times slower)."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _shift(module, delta)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _shift(module: ast.Module, delta: int) -> ast.Module:
+    done: dict[int, ast.Node] = {}
+    get, put, Span, Comment = object.__getattribute__, object.__setattr__, ast.Span, ast.Comment
+    todo: list[tuple[ast.Node, bool]] = [(module, False)]
+    while todo:
+        node, ready = todo.pop()
+        if not ready:
+            todo.append((node, True))
+            todo.extend((c, False) for c in node.children)
+            continue
+        cls = type(node)
+        copy = object.__new__(cls)
+        for name, kind in _plan(cls):
+            try:
+                value = get(node, name)
+            except AttributeError:
+                continue  # a lazily computed slot (_size) not computed yet
+            if kind == 3 and value is not None:
+                value = Span(
+                    value.line + delta, value.column, value.end_line + delta, value.end_column
+                )
+            elif kind == 1 and value is not None:
+                value = done[id(value)]
+            elif kind == 2:
+                value = tuple([done[id(v)] for v in value])
+            elif kind == 4:
+                value = tuple([Comment(c.line + delta, c.column, c.text) for c in value])
+            put(copy, name, value)
+        done[id(node)] = copy
+    return done[id(module)]  # type: ignore[return-value]
+
+
 def _word_end(line: str, column: int) -> int:
     """The end of the word (or the one character) at ``column`` of ``line``."""
     m = _WORD.match(line, column)
@@ -242,6 +415,7 @@ class Analysis:
         text: str,
         vocabularies: Iterable[Vocabulary],
         files: Files,
+        pieces: Pieces | None = None,
     ) -> None:
         from btc.parser import parse
 
@@ -260,7 +434,10 @@ class Analysis:
         try:
             if len(text) > MAX_INPUT_BYTES:
                 raise BTError(f"is over the input limit of {MAX_INPUT_BYTES:,} bytes")
-            self.module = parse(text, filename=path)
+            if pieces is not None:
+                self.module = pieces.parse(text, path)
+            else:
+                self.module = parse(text, filename=path)
         except BTError as e:
             self.error = e
             return
@@ -820,6 +997,8 @@ class Project:
     max_workspace_files: int = 2_000
     files: Files = field(default_factory=Files)
     _analyses: dict[str, Analysis] = field(default_factory=dict)
+    #: the parse of each open document, piece by piece (:class:`Pieces`)
+    _pieces: dict[str, Pieces] = field(default_factory=dict)
 
     def vocabularies_for(self, path: str) -> list[Vocabulary]:
         found = list(self.vocabularies)
@@ -833,6 +1012,7 @@ class Project:
     def close(self, path: str) -> None:
         self.files.close(path)
         self._analyses.pop(_norm(path), None)
+        self._pieces.pop(_norm(path), None)
 
     def is_open(self, path: str) -> bool:
         return _norm(path) in self.files.open
@@ -845,8 +1025,10 @@ class Project:
         cached = self._analyses.get(key)
         if cached is not None and cached.text is text and cached.current():
             return cached
-        result = Analysis(key, text, self.vocabularies_for(key), self.files)
-        if key in self.files.open:
+        is_open = key in self.files.open
+        pieces = self._pieces.setdefault(key, Pieces()) if is_open else None
+        result = Analysis(key, text, self.vocabularies_for(key), self.files, pieces)
+        if is_open:
             self._analyses[key] = result
         return result
 
