@@ -7,7 +7,9 @@ const { LanguageClient } = require("vscode-languageclient/node");
 
 let client;
 
-function activate(context) {
+// A client for the settings as they are now: the command that starts the server, and the
+// initializationOptions it reads (vocab, debounce).
+function start() {
   const config = vscode.workspace.getConfiguration("btc");
   const [command, ...args] = config.get("server.command", ["btc", "lsp"]);
   const server = { command, args, options: { env: process.env } };
@@ -21,17 +23,7 @@ function activate(context) {
         vocab: config.get("vocab", []),
         debounce: config.get("debounce", 0),
       },
-      synchronize: {
-        fileEvents: vscode.workspace.createFileSystemWatcher("**/*.bt"),
-      },
     }
-  );
-  context.subscriptions.push(
-    vscode.workspace.onDidChangeConfiguration((event) => {
-      if (event.affectsConfiguration("btc") && client) {
-        client.restart();
-      }
-    })
   );
   client.start().catch((error) => {
     vscode.window.showErrorMessage(
@@ -39,6 +31,23 @@ function activate(context) {
         "install btc with its lsp extra (pip install 'btc[lsp]') or set btc.server.command"
     );
   });
+}
+
+function activate(context) {
+  start();
+  context.subscriptions.push(
+    vscode.workspace.onDidChangeConfiguration(async (event) => {
+      if (!event.affectsConfiguration("btc")) {
+        return;
+      }
+      const old = client;
+      client = undefined;
+      if (old) {
+        await old.stop().catch(() => undefined);
+      }
+      start();
+    })
+  );
 }
 
 function deactivate() {
