@@ -258,6 +258,33 @@ def test_editing_an_imported_file_checks_its_open_importers_again(client, tmp_pa
 
 
 @needs_pygls
+def test_an_imported_file_changed_on_disk_checks_its_open_importers_again(client, tmp_path):
+    lib = write(tmp_path, "lib.bt", LIB)
+    path = write(tmp_path, "main.bt", MAIN.replace("jupm", "jump"))
+    start(client, tmp_path)
+    u = client.open(path)
+    assert client.diagnostics(u) == []
+    lib.write_text(LIB.replace("jump_over", "hop"))
+    client.notify("workspace/didChangeWatchedFiles", {"changes": [{"uri": uri(lib), "type": 2}]})
+    [d] = client.diagnostics(u)
+    assert "'jump_over'" in d["message"]
+
+
+@needs_pygls
+def test_hover_on_an_import_out_of_the_folder_does_not_show_the_file(client, tmp_path):
+    outside = write(tmp_path / "elsewhere", "secret.bt", "tree zq81_secret_tree: jump\n")
+    project = tmp_path / "project"
+    project.mkdir()
+    (project / "lib.bt").symlink_to(outside)
+    path = write(project, "main.bt", 'import platformer\nimport "lib.bt"\ntree main: jump\n')
+    start(client, project)
+    u = client.open(path)
+    client.diagnostics(u)
+    text = client.request("textDocument/hover", client.at(u, 1, 10))["contents"]["value"]
+    assert "not shown" in text and "zq81" not in text
+
+
+@needs_pygls
 def test_a_closed_document_has_its_diagnostics_cleared(client, tmp_path):
     path = write(tmp_path, "main.bt", "tree main: jupm\n")
     start(client, tmp_path)

@@ -33,7 +33,7 @@ from pathlib import Path
 from btc import ast
 from btc.checker import Report, check
 from btc.errors import BTError
-from btc.files import MAX_INPUT_BYTES, read_text
+from btc.files import MAX_INPUT_BYTES, quote_refusal, read_text
 from btc.names import is_name
 from btc.scope import Scope
 from btc.vocabulary import Entry, Vocabulary, available, resolve
@@ -431,11 +431,15 @@ class Analysis:
         self.report: Report | None = None
         #: the stamps of the files read while checking (imports): checked again when one changes
         self.read: dict[str, object] = {}
+        #: the stamp of the document's own text when it was analysed (Files.stamp)
+        self.stamp: object = None
         try:
             if len(text) > MAX_INPUT_BYTES:
                 raise BTError(f"is over the input limit of {MAX_INPUT_BYTES:,} bytes")
             if pieces is not None:
                 self.module = pieces.parse(text, path)
+            elif path not in files.open:
+                self.module = files.read(path)  # parsed once per modification
             else:
                 self.module = parse(text, filename=path)
         except BTError as e:
@@ -782,6 +786,9 @@ class Analysis:
 
     def _hover_file(self, target: str) -> str:
         path = Path(os.path.dirname(self.path)) / target
+        reason = quote_refusal(path, within=os.path.dirname(self.path) or ".", kinds=(".bt",))
+        if reason is not None:  # the rule of btc check's messages (docs/cli.md)
+            return f"`{target}`: its trees are not shown: {reason}"
         try:
             module = self.files.read(path)
         except BTError as e:
@@ -1021,15 +1028,16 @@ class Project:
         """The document ``path`` parsed and checked (again only when it, or a file it read,
         changed since)."""
         key = _norm(path)
-        text = self.files.text(key)
+        stamp = self.files.stamp(key)
         cached = self._analyses.get(key)
-        if cached is not None and cached.text is text and cached.current():
+        if cached is not None and cached.stamp == stamp and stamp is not None and cached.current():
             return cached
         is_open = key in self.files.open
         pieces = self._pieces.setdefault(key, Pieces()) if is_open else None
+        text = self.files.text(key)
         result = Analysis(key, text, self.vocabularies_for(key), self.files, pieces)
-        if is_open:
-            self._analyses[key] = result
+        result.stamp = stamp
+        self._analyses[key] = result  # files on disk too: references read them again
         return result
 
     def dependents(self, path: str) -> list[str]:
@@ -1037,6 +1045,8 @@ class Project:
         key = _norm(path)
         out = []
         for other, analysis in self._analyses.items():
+            if other not in self.files.open:
+                continue
             if other != key and any(_norm(p) == key for p in analysis.read):
                 out.append(other)
         return out

@@ -269,6 +269,13 @@ def build(vocabularies: Sequence[Vocabulary] = ()) -> BTServer:
     def did_save(ls: BTServer, params: lsp.DidSaveTextDocumentParams) -> None:
         ls.schedule(params.text_document.uri)
 
+    @server.feature(lsp.WORKSPACE_DID_CHANGE_WATCHED_FILES)
+    def watched(ls: BTServer, params: lsp.DidChangeWatchedFilesParams) -> None:
+        # a file changed on disk (a checkout, another program): the open documents that read
+        # it are checked again (the others' analyses are current already)
+        for uri in list(ls.versions):
+            ls.schedule(uri)
+
     @server.feature(lsp.TEXT_DOCUMENT_DID_CLOSE)
     def did_close(ls: BTServer, params: lsp.DidCloseTextDocumentParams) -> None:
         uri = params.text_document.uri

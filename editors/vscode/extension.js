@@ -19,6 +19,8 @@ function start() {
     { run: server, debug: server },
     {
       documentSelector: [{ language: "bt" }],
+      // .bt files changed on disk (a checkout): the open files that import them are checked
+      synchronize: { fileEvents: vscode.workspace.createFileSystemWatcher("**/*.bt") },
       initializationOptions: {
         vocab: config.get("vocab", []),
         debounce: config.get("debounce", 0),
