@@ -525,6 +525,21 @@ def test_references_of_a_tree_are_found_in_every_file_that_uses_it(client, tmp_p
 
 
 @needs_pygls
+def test_references_of_a_file_import_are_the_imports_of_that_file(client, tmp_path):
+    a = project(tmp_path)
+    start(client, tmp_path)
+    u = client.open(a)
+    found = client.request(
+        "textDocument/references",
+        {**client.at(u, 0, 9), "context": {"includeDeclaration": True}},
+    )
+    assert sorted((Path(f["uri"]).name, f["range"]["start"]["character"]) for f in found) == [
+        ("a.bt", 7),
+        ("b.bt", 7),
+    ]
+
+
+@needs_pygls
 def test_rename_of_a_tree_edits_its_definition_and_every_use(client, tmp_path):
     a = project(tmp_path)
     start(client, tmp_path)

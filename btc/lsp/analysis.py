@@ -1089,7 +1089,11 @@ class Project:
         self, path: str, line: int, column: int, declaration: bool = True
     ) -> list[Place]:
         """Every reference to the tree at the position, in every file whose scope has that
-        same tree (the open documents, the workspace folders' files and their imports)."""
+        same tree (the open documents, the workspace folders' files and their imports); on a
+        file import, every import of that same file."""
+        imp = self.analysis(path).import_at(line, column)
+        if imp is not None and imp[1]:
+            return self._imports_of(os.path.join(os.path.dirname(_norm(path)), imp[0]))
         target = self._target(path, line, column)
         if target is None:
             return []
@@ -1097,6 +1101,30 @@ class Project:
         out = [definition] if declaration else []
         for other in self._users(name, definition):
             out += [Place(other.path, r) for r in other.occurrences(name)]
+        return out
+
+    def _imports_of(self, target: str) -> list[Place]:
+        """The ``import "..."`` statements of the workspace's files that name the file
+        ``target`` (its real path)."""
+        real = os.path.realpath(target)
+        out = []
+        for other in self.workspace_files():
+            try:
+                analysis = self.analysis(other)
+            except BTError:
+                continue
+            if analysis.module is None:
+                continue
+            base = os.path.dirname(analysis.path)
+            for imp in analysis.module.imports:
+                if imp.is_file and os.path.realpath(os.path.join(base, imp.target)) == real:
+                    number = imp.span.line - 1 if imp.span else 0
+                    m = _IMPORT_LINE.match(analysis.line(number))
+                    if m is not None and m.group(2) is not None:  # the quoted file name
+                        span = (number, m.start(2) - 1, number, m.end(2) + 1)
+                    else:
+                        span = analysis._import_range(imp)
+                    out.append(Place(analysis.path, span))
         return out
 
     def _users(self, name: str, definition: Place) -> Iterator[Analysis]:
