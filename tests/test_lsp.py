@@ -146,6 +146,13 @@ def test_exit_without_shutdown_ends_the_server_with_1(client, tmp_path):
     assert client.process.wait(60) == 1
 
 
+@needs_pygls
+def test_the_server_ends_when_the_editor_closes_its_input(client, tmp_path):
+    start(client, tmp_path)
+    client.process.stdin.close()
+    assert client.process.wait(60) == 1  # no shutdown came first
+
+
 # -- diagnostics ---------------------------------------------------------------------------------
 
 
@@ -308,6 +315,22 @@ def test_columns_are_utf16_code_units_by_default(client, tmp_path):
     line = 'tree main: sequence(jump, not obstacle("🦖"), jupm)'
     column = line.index("jupm") + 1  # characters, plus the emoji's second code unit
     assert unknown["range"]["start"] == {"line": 1, "character": column}
+
+
+@needs_pygls
+def test_columns_are_utf8_bytes_when_the_editor_asks_for_them(client, tmp_path):
+    line = 'tree main: sequence(not obstacle("é"), jupm, jump)'
+    path = write(tmp_path, "accent.bt", "import platformer\n" + line + "\n")
+    result = start(client, tmp_path, general={"positionEncodings": ["utf-8"]})
+    assert result["capabilities"]["positionEncoding"] == "utf-8"
+    u = client.open(path)
+    [unknown] = [d for d in client.diagnostics(u) if "'jupm'" in d["message"]]
+    column = len(line[: line.index("jupm")].encode("utf-8"))
+    assert unknown["range"] == lsp_range(1, column, 1, column + 4)
+    jump = len(line[: line.index("jump)")].encode("utf-8"))
+    hover = client.request("textDocument/hover", client.at(u, 1, jump + 1))
+    assert hover["contents"]["value"].startswith("```\naction jump")
+    assert hover["range"] == lsp_range(1, jump, 1, jump + 4)
 
 
 # -- code actions -------------------------------------------------------------------------------
