@@ -8,16 +8,20 @@ the moment the server publishes the diagnostics of that version.  Also timed: an
 a line (every later line moves), and a change of an imported file, which the open file is
 checked against again.  The targets are 50 ms (1,000 lines) and 300 ms (10,000 lines).
 
-    python bench/lsp_speed.py [--quick] [--edits N]
+    python bench/lsp_speed.py [--quick] [--edits N] [--hostile]
 
 Prints the median and the slowest of the edits per size, and the same work done in-process
-with a full parse and check (``btc check``'s cost), for comparison.
+with a full parse and check (``btc check``'s cost), for comparison.  ``--hostile`` instead
+opens each hostile file of tests/test_lsp.py (deep, wide, exponential, malformed) in a fresh
+server and prints the seconds to its diagnostics and the server's peak memory.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -153,11 +157,48 @@ def bench_import(edits: int, folder: Path) -> None:
     )
 
 
+def bench_hostile() -> None:
+    from test_lsp import HOSTILE
+
+    with tempfile.TemporaryDirectory() as folder:
+        for name, text in HOSTILE.items():
+            client = Client()
+            try:
+                client.initialize(folder)
+                start = time.perf_counter()
+                u = client.open(Path(folder) / "hostile.bt", text)
+                found = client.diagnostics(u)
+                seconds = time.perf_counter() - start
+                memory = client.peak_memory()
+                client.close()
+            finally:
+                client.kill()
+            shown = f"{memory / 2**20:5.0f} MB" if memory else "    ? MB"
+            path = Path(folder) / "hostile.bt"
+            path.write_text(text, encoding="utf-8", errors="surrogatepass")
+            start = time.perf_counter()
+            check = subprocess.Popen(
+                [sys.executable, "-m", "btc", "check", str(path)],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+            _, _, usage = os.wait4(check.pid, 0)
+            check_seconds = time.perf_counter() - start
+            print(
+                f"{name:<36} lsp: {seconds:5.2f} s to {len(found)} diagnostics, peak {shown};"
+                f" btc check: {check_seconds:5.2f} s, peak {usage.ru_maxrss / 1024:5.0f} MB"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="5 edits per size")
     parser.add_argument("--edits", type=int, default=20, help="edits per size (default 20)")
+    parser.add_argument("--hostile", action="store_true", help="the hostile files instead")
     args = parser.parse_args()
+    if args.hostile:
+        bench_hostile()
+        return
     edits = 5 if args.quick else args.edits
     with tempfile.TemporaryDirectory() as folder:
         for lines in TARGETS:

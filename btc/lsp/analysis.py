@@ -1170,15 +1170,3 @@ class Project:
             return None
         found = self.analysis(path).word_at(line, column)
         return found[1] if found else None
-
-
-def vocabulary_problems(specs: Iterable[str], load: Callable[[str], list[Vocabulary]]):
-    """Load each ``--vocab`` spec: (the vocabularies, the messages of those that failed)."""
-    vocabularies: list[Vocabulary] = []
-    messages: list[str] = []
-    for spec in specs:
-        try:
-            vocabularies += load(spec)
-        except BTError as e:
-            messages.append(e.message)
-    return vocabularies, messages
