@@ -496,6 +496,24 @@ def test_a_vocabulary_given_with_vocab_on_the_command_line_is_in_scope(tmp_path)
 
 
 @needs_pygls
+def test_a_vocabulary_that_prints_when_imported_does_not_break_the_protocol(tmp_path):
+    noisy = write(
+        tmp_path,
+        "noisy.py",
+        "import btc\nprint('hello from a vocabulary')\nvocabulary = btc.Vocabulary('noisy')\n"
+        "@vocabulary.action\ndef wave(ctx) -> btc.Status:\n    return btc.SUCCESS\n",
+    )
+    path = write(tmp_path, "main.bt", "import noisy\ntree main: wave\n")
+    c = Client([sys.executable, "-m", "btc", "lsp", "--vocab", f"{noisy}:vocabulary"])
+    try:
+        start(c, tmp_path)
+        assert c.diagnostics(c.open(path)) == []
+    finally:
+        c.kill()
+    assert b"hello from a vocabulary" in c.stderr
+
+
+@needs_pygls
 def test_a_vocabulary_that_does_not_load_is_reported_to_the_editor(client, tmp_path):
     start(client, tmp_path, {"vocab": ["no_such_module_zz:vocabulary"]})
     message = client.wait("window/showMessage")

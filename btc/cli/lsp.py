@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import sys
 
 from btc.cli.common import ExitCode, add_vocab_option, vocabularies_from
 from btc.errors import BTError
@@ -43,6 +44,9 @@ def execute(args: argparse.Namespace) -> int:
             f"the language server needs {' and '.join(absent)}, which are not installed; "
             "install them with: pip install 'btc[lsp]'"
         )
+    # Standard output is the protocol's from now on: what a vocabulary module prints when it
+    # is imported goes to standard error (serve writes the protocol to the real stdout).
+    sys.stdout = sys.stderr
     vocabularies = vocabularies_from(args)
     from btc.lsp.server import serve
 
