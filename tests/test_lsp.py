@@ -485,6 +485,14 @@ def test_a_vocabulary_from_the_initialization_options_is_in_scope(client, tmp_pa
 
 
 @needs_pygls
+def test_a_vocabulary_file_of_the_options_is_found_from_the_workspace_folder(client, tmp_path):
+    write(tmp_path, "vocab/nav.py", NAV.read_text())
+    path = write(tmp_path, "ports.bt", (ROOT / "examples/features/ports.bt").read_text())
+    start(client, tmp_path, {"vocab": ["vocab/nav.py:vocabulary"]})
+    assert client.diagnostics(client.open(path)) == []
+
+
+@needs_pygls
 def test_a_vocabulary_given_with_vocab_on_the_command_line_is_in_scope(tmp_path):
     path = write(tmp_path, "ports.bt", (ROOT / "examples/features/ports.bt").read_text())
     c = Client([sys.executable, "-m", "btc", "lsp", "--vocab", f"{NAV}:vocabulary"])
