@@ -91,6 +91,8 @@ class BTServer(LanguageServer):
         self._pending: dict[str, asyncio.Handle | asyncio.Task] = {}
         #: uri -> the version of the text last checked and published
         self.versions: dict[str, int | None] = {}
+        #: normalised path -> the URI the editor opened it under
+        self.uris: dict[str, str] = {}
         #: the editor asked to shut down before it said exit (the exit code: 0, else 1)
         self.shut_down = False
 
@@ -119,9 +121,11 @@ class BTServer(LanguageServer):
 
     def location(self, analysis: Analysis, place: Place) -> lsp.Location:
         lines = self._lines(analysis, place.path)
-        return lsp.Location(
-            from_fs_path(place.path) or place.path, self.to_range(lines, place.range)
-        )
+        return lsp.Location(self.uri_of(place.path), self.to_range(lines, place.range))
+
+    def uri_of(self, path: str) -> str:
+        """The URI the editor opened ``path`` under (else the file's URI)."""
+        return self.uris.get(os.path.normpath(path)) or from_fs_path(path) or path
 
     # -- documents -----------------------------------------------------------------------------
 
@@ -179,7 +183,7 @@ class BTServer(LanguageServer):
             )
             if dependents:
                 for other in self.project.dependents(path):
-                    self.publish(from_fs_path(other) or other, dependents=False)
+                    self.publish(self.uri_of(other), dependents=False)
         except Exception as e:  # a bug of btc: say so, and keep serving
             log.exception("btc lsp: internal error checking %s", uri)
             self.window_log_message(
@@ -193,7 +197,9 @@ class BTServer(LanguageServer):
         """Take the document's text from the workspace into the project."""
         document = self.workspace.get_text_document(uri)
         self.versions[uri] = version
-        self.project.open(self.path_of(uri), document.source)
+        path = self.path_of(uri)
+        self.uris[os.path.normpath(os.path.abspath(path))] = uri
+        self.project.open(path, document.source)
 
 
 def _options(server: BTServer, params: lsp.InitializeParams) -> None:
@@ -282,8 +288,10 @@ def build(vocabularies: Sequence[Vocabulary] = ()) -> BTServer:
         pending = ls._pending.pop(uri, None)
         if pending is not None:
             pending.cancel()
-        ls.project.close(ls.path_of(uri))
+        path = ls.path_of(uri)
+        ls.project.close(path)
         ls.versions.pop(uri, None)
+        ls.uris.pop(os.path.normpath(os.path.abspath(path)), None)
         ls.text_document_publish_diagnostics(lsp.PublishDiagnosticsParams(uri=uri, diagnostics=[]))
 
     @server.feature(lsp.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
@@ -364,7 +372,7 @@ def build(vocabularies: Sequence[Vocabulary] = ()) -> BTServer:
         changes = {}
         for path, path_edits in edits.items():
             lines = a._lines_of(path)
-            changes[from_fs_path(path) or path] = [
+            changes[ls.uri_of(path)] = [
                 lsp.TextEdit(ls.to_range(lines, e.range), e.text) for e in path_edits
             ]
         return lsp.WorkspaceEdit(changes=changes)
