@@ -206,7 +206,7 @@ def test_a_change_is_checked_again(client, tmp_path):
 @needs_pygls
 def test_a_burst_of_changes_ends_with_the_diagnostics_of_the_last(client, tmp_path):
     path = write(tmp_path, "main.bt", "import platformer\ntree main: jump\n")
-    start(client, tmp_path, {"debounce": 0.2})
+    start(client, tmp_path, {"debounce": 1.0})
     u = client.open(path)
     client.diagnostics(u, 1)
     for version, name in enumerate(["j", "ju", "jum", "jumpp"], start=2):
