@@ -437,6 +437,36 @@ def test_completion_offers_keywords_decorators_leaves_with_parameters_and_trees(
 
 
 @needs_pygls
+def test_completion_of_a_tree_with_parameters_is_a_snippet_of_them(client, tmp_path):
+    text = (
+        "import platformer\ntree main: sequence(approach(1, 0))\n"
+        "tree approach(dx, dy): enemy({dx}, {dy})\n"
+    )
+    path = write(tmp_path, "params.bt", text)
+    start(client, tmp_path)
+    u = client.open(path)
+    client.diagnostics(u)
+    items = {
+        i["label"]: i
+        for i in client.request("textDocument/completion", client.at(u, 1, 20))["items"]
+    }
+    assert items["approach"]["detail"] == "tree approach(dx, dy)"
+    assert items["approach"]["insertText"] == "approach(${1:dx}, ${2:dy})"
+
+
+@needs_pygls
+def test_hover_on_a_blackboard_key_shows_its_type_and_users(client, tmp_path):
+    text = 'import nav\ntree main: sequence(find_pose("cup", {pose}), move_to({pose}))\n'
+    path = write(tmp_path, "keys.bt", text)
+    start(client, tmp_path, {"vocab": [f"{NAV}:vocabulary"]})
+    u = client.open(path)
+    assert client.diagnostics(u) == []
+    column = text.split("\n")[1].index("{pose}") + 2
+    value = client.request("textDocument/hover", client.at(u, 1, column))["contents"]["value"]
+    assert value == "blackboard key `{pose}` (str) used by `find_pose`, `move_to`"
+
+
+@needs_pygls
 def test_completion_works_in_text_that_does_not_parse(client, tmp_path):
     path = write(tmp_path, "main.bt", "import platformer\ntree main:\n    sequence(\n")
     start(client, tmp_path)

@@ -744,6 +744,9 @@ class Analysis:
         if context == "key":
             users = sorted(self._key_users(word))
             text = f"blackboard key `{{{word}}}`"
+            typed = getattr(self.scope, "keys", {}).get(word)  # the checker's: (type, leaf, module)
+            if typed is not None:
+                text += f" ({typed[0].__name__})"
             if users:
                 text += " used by " + ", ".join(f"`{u}`" for u in users)
             return text, span
@@ -865,8 +868,19 @@ class Analysis:
         trees = dict.fromkeys(list(self.local_trees) + list(scope.trees))
         for name in trees:
             tree = scope.trees.get(name)
-            params = f"({', '.join(tree.params)})" if tree is not None and tree.params else ""
-            items.append(Item(name, "tree", f"tree {name}{params}"))
+            if tree is not None and tree.params:
+                holes = ", ".join(f"${{{i}:{p}}}" for i, p in enumerate(tree.params, 1))
+                items.append(
+                    Item(
+                        name,
+                        "tree",
+                        f"tree {name}({', '.join(tree.params)})",
+                        insert=f"{name}({holes})" if snippets else name,
+                        snippet=snippets,
+                    )
+                )
+            else:
+                items.append(Item(name, "tree", f"tree {name}"))
         return items
 
     def _file_items(self, typed: str) -> list[Item]:
