@@ -3,16 +3,24 @@
     python bench/planner.py                       # the 16 sample levels, twice
     python bench/planner.py --set heldout --java  # the held-out levels, and the Java A* agent
     python bench/planner.py --quick               # three sample levels (make bench)
+    python bench/planner.py --set all --compare   # every real level, before/after ducking
 
 Plays every level of the set with ``AStarAgent(budget)`` in fire mode (the levels' defaults:
-3000 ticks), ``--repeat`` times (default 2), and prints per level the outcome, ticks, nodes
-simulated, the ticks of play per second (CPU time of the process: the machine is shared) and
-whether every run gave the same keys (a digest of the key sequence).
+3000 ticks) and ``btc play``'s stall bound (``--stall-ticks``, default that of ``btc play``),
 
-Sets: ``samples`` = the 16 levels of ``../shared/platformer/levels/mario-ai-framework/``;
+``--repeat`` times (default 2), and prints per level the outcome, ticks, nodes
+simulated, the ticks of play per second (CPU time of the process: the machine is shared),
+whether every run gave the same keys (a digest of the key sequence) and the longest stretch of
+ticks in which Mario got no further (the stall bound's evidence).
+
+``--compare`` also plays each level, in the same run, with the Java agent's ten actions only
+(``AStarAgent(budget, duck_after=None)``: no ducking when stalled), once, side by side.
+
+Sets: ``samples`` = the 16 levels of ``../shared/platformer/levels/mario-ai-framework/``
+(``--samples DIR``);
 ``heldout`` = levels of the framework kept apart from them: ``original/`` lvl-1..3 and 6..15 and
 ``patternCount/`` lvl-1..5, read from a checkout of the framework (``--framework``, default
-``~/.cache/btc/mario-java/<commit>/framework``).
+``~/.cache/btc/mario-java/<commit>/framework``); ``all`` = both.
 
 ``--java`` also plays the set with the framework's own A* agent (``agents.robinBaumgarten``, its
 40 ms wall-clock budget per tick, fire mode, the same 3000-tick clock) through
@@ -36,7 +44,7 @@ from pathlib import Path
 
 from btc.stdlib.platformer.agents.astar import DEFAULT_BUDGET, AStarAgent
 from btc.stdlib.platformer.levels import load_level
-from btc.stdlib.platformer.play import play
+from btc.stdlib.platformer.play import PLAY_STALL_TICKS, play
 
 ROOT = Path(__file__).resolve().parent.parent
 SHARED = ROOT.parent / "shared" / "platformer" / "levels" / "mario-ai-framework"
@@ -53,27 +61,36 @@ QUICK = ("ge/lvl-2.txt", "hopper/lvl-2.txt", "notch/lvl-903.txt")
 JAVA_SECONDS = 90  # 3000 ticks of 30 ms: the levels' default clock (levels.DEFAULTS)
 
 
-def level_set(name: str, framework: Path) -> list[tuple[str, Path]]:
+def level_set(name: str, framework: Path, shared: Path = SHARED) -> list[tuple[str, Path]]:
+    samples = [(str(p.relative_to(shared)), p) for p in sorted(shared.glob("*/*.txt"))]
     if name == "samples":
-        return [(str(p.relative_to(SHARED)), p) for p in sorted(SHARED.glob("*/*.txt"))]
+        return samples
     if not (framework / "levels").is_dir():
         sys.exit(f"planner.py: no framework checkout at {framework} (give --framework)")
-    return [(rel, framework / "levels" / rel) for rel in HELDOUT]
+    heldout = [(rel, framework / "levels" / rel) for rel in HELDOUT]
+    return heldout if name == "heldout" else samples + heldout
 
 
-def play_btc(path: Path, budget: int) -> dict:
+def play_btc(path: Path, budget: int, stall_ticks: int | None, **options) -> dict:
     level = load_level(path)
-    agent = AStarAgent(budget)
+    agent = AStarAgent(budget, **options)
     keys = bytearray()
+    best = [float("-inf"), 0, 0]  # best x, its tick, the longest stretch without progress
 
     def on_tick(world, ctx) -> None:
         keys.append(ctx.keys)
+        x = world.mario.x
+        if x > best[0]:
+            best[0] = x
+            best[1] = world.tick
+        best[2] = max(best[2], world.tick - best[1])
 
     start = time.process_time()
-    result = play(agent, level, on_tick=on_tick)
+    result = play(agent, level, on_tick=on_tick, stall_ticks=stall_ticks)
     cpu = time.process_time() - start
     return {
-        "status": result.status,
+        "status": "stall" if result.stalled else result.status,
+        "longest": best[2],
         "ticks": result.ticks,
         "nodes": agent.nodes,
         "hurts": result.hurts,
@@ -116,18 +133,31 @@ def play_java(paths: list[Path], classes: Path) -> dict[str, tuple[str, int, flo
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--set", choices=("samples", "heldout"), default="samples")
+    parser.add_argument("--set", choices=("samples", "heldout", "all"), default="samples")
     parser.add_argument("--budget", type=int, default=DEFAULT_BUDGET)
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--java", action="store_true", help="also play the Java A* agent")
     parser.add_argument(
+        "--compare", action="store_true", help="also play without ducking (the Java actions)"
+    )
+    parser.add_argument(
+        "--stall-ticks",
+        type=int,
+        default=PLAY_STALL_TICKS,
+        help=f"end an episode after N ticks without progress (default {PLAY_STALL_TICKS}, "
+        "0: never)",
+    )
+    parser.add_argument(
         "--quick", action="store_true", help=f"three levels of the set only ({', '.join(QUICK)})"
     )
     parser.add_argument("--framework", type=Path, default=DEFAULT_FRAMEWORK)
+    parser.add_argument(
+        "--samples", type=Path, default=SHARED, help="the folder of the 16 sample levels"
+    )
     parser.add_argument("--classes", type=Path, default=DEFAULT_CLASSES)
     args = parser.parse_args()
 
-    levels = level_set(args.set, args.framework)
+    levels = level_set(args.set, args.framework, args.samples)
     if args.quick:
         quick = [(name, path) for name, path in levels if name in QUICK]
         levels = quick or levels[:3]
@@ -138,9 +168,16 @@ def main() -> None:
             print(f"note: the Java agent was not run: {java}")
             java = None
 
-    print(f"AStarAgent(budget={args.budget}), {args.set}: {len(levels)} levels, {args.repeat} runs")
-    head = "| level | btc | ticks | nodes | ticks/s | same every run |"
-    rule = "|---|---|---|---|---|---|"
+    stall = args.stall_ticks or None
+    print(
+        f"AStarAgent(budget={args.budget}), {args.set}: {len(levels)} levels, {args.repeat} runs, "
+        f"stall bound {stall}"
+    )
+    head = "| level | btc | ticks | nodes | ticks/s | same every run | longest stall |"
+    rule = "|---|---|---|---|---|---|---|"
+    if args.compare:
+        head += " no ducking | ticks | nodes |"
+        rule += "---|---|---|"
     if java is not None:
         head += " Java A* | Java ticks | Java ticks/s |"
         rule += "---|---|---|"
@@ -151,22 +188,30 @@ def main() -> None:
     total_ticks = 0
     total_cpu = 0.0
     java_wins = 0
+    plain_wins = 0
+    longest_won = 0
     all_same = True
     for name, path in levels:
-        runs = [play_btc(path, args.budget) for _ in range(args.repeat)]
+        runs = [play_btc(path, args.budget, stall) for _ in range(args.repeat)]
         for i, run in enumerate(runs):
             wins[i] += run["status"] == "win"
         same = len({(r["digest"], r["status"], r["ticks"], r["nodes"]) for r in runs}) == 1
         all_same &= same
         first = runs[0]
+        if first["status"] == "win":
+            longest_won = max(longest_won, first["longest"])
         rate = statistics.median(r["rate"] for r in runs)
         rates.append(rate)
         total_ticks += sum(r["ticks"] for r in runs)
         total_cpu += sum(r["cpu"] for r in runs)
         row = (
             f"| {name} | {first['status']} | {first['ticks']} | {first['nodes']:,} | "
-            f"{rate:,.0f} | {'yes' if same else 'NO'} |"
+            f"{rate:,.0f} | {'yes' if same else 'NO'} | {first['longest']} |"
         )
+        if args.compare:
+            plain = play_btc(path, args.budget, stall, duck_after=None)
+            plain_wins += plain["status"] == "win"
+            row += f" {plain['status']} | {plain['ticks']} | {plain['nodes']:,} |"
         if java is not None:
             status, ticks, wall = java[str(path)]
             java_wins += status == "win"
@@ -174,6 +219,9 @@ def main() -> None:
         print(row, flush=True)
     print()
     print(f"btc wins per run: {wins} of {len(levels)}; identical runs: {all_same}")
+    print(f"longest stretch without progress in a won episode: {longest_won} ticks")
+    if args.compare:
+        print(f"without ducking: {plain_wins} of {len(levels)}")
     print(
         f"ticks of play per second: {total_ticks / total_cpu:,.0f} over all ticks, "
         f"median of levels {statistics.median(rates):,.0f}, slowest level {min(rates):,.0f}"

@@ -25,7 +25,14 @@ from btc.stdlib.platformer.engine import GAME_LOSE, GAME_RUNNING, GAME_WIN
 from btc.errors import BTError
 from btc.files import read_text
 
-__all__ = ["play", "make_agent", "load_tree", "summary", "AGENT_HELP"]
+__all__ = ["play", "make_agent", "load_tree", "summary", "AGENT_HELP", "PLAY_STALL_TICKS"]
+
+#: ``btc play --stall-ticks``'s default: an agent that has not got further for this many ticks
+#: (12 s of game time) ends the episode as a stall.  The planning agent's longest stretch
+#: without progress in an episode it won was MAX ticks on the real levels of bench/planner.py
+#: (bench/README.md, "Planning agent"); a stuck planner spends its whole node budget on every
+#: tick, so a 3000-tick clock would otherwise take minutes.
+PLAY_STALL_TICKS = 300
 
 AGENT_HELP = (
     "astar[:BUDGET] (the planning agent, BUDGET node simulations per tick), keys:SCRIPT or "
@@ -39,15 +46,17 @@ def play(
     *,
     record: bool = False,
     max_ticks: int | None = None,
+    stall_ticks: int | None = None,
     on_tick: Callable[[Any, Any], None] | None = None,
 ) -> Any:
     """Play ``level`` with ``agent`` (``agent(ctx)`` sets ``ctx.keys``; ``agent.reset()`` if it
     has one, or a tree with ``.tick``) and return the
     :class:`~btc.stdlib.platformer.episode.EpisodeResult`, with its ``trace`` when ``record``.
 
-    The same loop and result as :func:`~btc.stdlib.platformer.episode.run_episode`, and one
-    more way to end: an agent raising :class:`~.agents.human.QuitGame` stops the episode there
-    (a time-out).
+    The same loop and result as :func:`~btc.stdlib.platformer.episode.run_episode` (with
+    ``stall_ticks``, the episode ends as a stall once Mario's best x has not grown for that
+    many ticks: a time-out with ``stalled=True``), and one more way to end: an agent raising
+    :class:`~.agents.human.QuitGame` stops the episode there (a time-out).
     """
     from btc.stdlib.platformer.agents.human import QuitGame
     from btc.stdlib.platformer.context import observe
@@ -61,6 +70,8 @@ def play(
     ctx = PlatformerContext(world)
     start_x = world.start_x
     best_x = world.mario.x
+    best_tick = 0
+    stalled = False
     score = _scorer(level.fitness, world.exit_x - start_x)
     masks: list[int] = []
     keys_seen = bytearray()
@@ -80,6 +91,7 @@ def play(
         x = world.mario.x
         if x > best_x:
             best_x = x
+            best_tick = world.tick
         if record:
             masks.append(mask)
             keys_seen.append(ctx.keys)
@@ -97,12 +109,16 @@ def play(
             )
         if on_tick is not None:
             on_tick(world, ctx)
+        if stall_ticks is not None and world.tick - best_tick >= stall_ticks:
+            if world.status == GAME_RUNNING:
+                stalled = True
+                break
     trace = None
     if record:
         trace = Trace(
             level.conditions, tuple(masks), bytes(keys_seen), tuple(xs), tuple(ys), tuple(gammas)
         )
-    return episode_result(world, best_x - start_x, score, trace=trace)
+    return episode_result(world, best_x - start_x, score, stalled=stalled, trace=trace)
 
 
 def make_agent(spec: str, *, tick_seconds: float = 0.04, out: Any = None) -> tuple[Any, str]:

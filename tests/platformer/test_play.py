@@ -14,7 +14,7 @@ from btc.stdlib.platformer.demo import DemoError, load_demo
 from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED
 from btc.stdlib.platformer.episode import run_episode
 from btc.stdlib.platformer.levels import load_level, load_spec
-from btc.stdlib.platformer.play import play
+from btc.stdlib.platformer.play import PLAY_STALL_TICKS, play
 from btc.stdlib.platformer.script import parse_script
 
 from btc.cli import main
@@ -115,7 +115,76 @@ def test_astar_jumps_the_gap_that_running_right_falls_into(tmp_path):
     assert planned.status == "win" and planned.hurts == 0
 
 
+#: A passage one tile high under a wall up to the top of the map: a large Mario gets through
+#: only by sliding under it ducked (original/lvl-2 has one).
+PASSAGE_MAP = "\n".join(
+    ["-" * 20 + "X" * 2 + "-" * 18] * 13 + ["--M" + "-" * 32 + "F" + "-" * 4, "X" * 40, "X" * 40]
+)
+
+
+def test_astar_slides_under_a_passage_one_tile_high_once_stalled(tmp_path):
+    path = tmp_path / "passage.txt"
+    path.write_text(PASSAGE_MAP + "\n")
+    level = load_level(path)
+    keys, result = keys_of(AStarAgent(200), level, stall_ticks=200)
+    assert result.status == "win" and result.hurts == 0
+    assert DOWN in keys
+
+
+def test_astar_without_ducking_is_stuck_at_a_passage_one_tile_high(tmp_path):
+    path = tmp_path / "passage.txt"
+    path.write_text(PASSAGE_MAP + "\n")
+    keys, result = keys_of(AStarAgent(200, duck_after=None), load_level(path), stall_ticks=200)
+    assert result.stalled
+    assert not any(k & DOWN for k in keys)
+
+
+def test_astar_plays_the_java_actions_until_it_is_stalled():
+    """Ducking is only tried once Mario has not got further for ``duck_after`` ticks."""
+    level = load_spec(f"{GEN2}@3")
+    assert keys_of(AStarAgent(150), level, max_ticks=120) == keys_of(
+        AStarAgent(150, duck_after=None), level, max_ticks=120
+    )
+    with pytest.raises(ValueError):
+        AStarAgent(10, duck_after=-1)
+
+
 # -- play --------------------------------------------------------------------------------------
+
+
+def test_play_ends_an_episode_without_progress_as_a_stall():
+    level = load_level(TESTBED1)
+    result = play(ScriptAgent(parse_script("R*10")), level, stall_ticks=40)
+    assert result.stalled and result.status == "timeout"
+    assert result == run_episode(ScriptAgent(parse_script("R*10")), level, stall_ticks=40)
+
+
+#: Mario walled in: a wall up to the top of the map, nothing to slide under.
+WALLED_MAP = "\n".join(["-" * 12 + "X" * 2 + "-" * 16] * 14 + ["--M" + "-" * 24 + "F--", "X" * 30])
+
+
+def test_btc_play_ends_a_stuck_planner_within_the_default_stall_bound(capsys, tmp_path):
+    """The planner used to spend its budget on every tick of the 3000-tick clock here."""
+    path = tmp_path / "walled.txt"
+    path.write_text(WALLED_MAP + "\n")
+    code, out, _ = cli(capsys, str(path), "--agent", "astar:20", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["stalled"] is True and data["status"] == "timeout"
+    # Mario gets no further than the wall within 200 ticks; the clock had 3000
+    assert PLAY_STALL_TICKS <= data["ticks"] <= PLAY_STALL_TICKS + 200
+    assert data["nodes"] <= 20 * data["ticks"]
+
+
+def test_btc_play_stall_ticks_option(capsys, tmp_path):
+    code, out, _ = cli(capsys, TESTBED1, "--agent", "keys:R*10", "--stall-ticks", "25", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["stalled"] is True
+    level = load_level(TESTBED1)
+    assert data["ticks"] == run_episode(ScriptAgent([RIGHT] * 10), level, stall_ticks=25).ticks
+    code, _, err = cli(capsys, TESTBED1, "--stall-ticks", "0")
+    assert code == 2 and "--stall-ticks" in err
 
 
 def test_play_of_a_tree_is_run_episode():
@@ -156,7 +225,11 @@ def test_play_record_round_trip(capsys, tmp_path):
     assert code == 0 and "wrote" in out
     demo = load_demo(demo_path)
     level = load_level(TESTBED1)
-    expected = run_episode(ScriptAgent(parse_script(script)), level, trace=True)
+    # (the script ends after 60 ticks: the episode ends as a stall, btc play's default bound)
+    expected = run_episode(
+        ScriptAgent(parse_script(script)), level, trace=True, stall_ticks=PLAY_STALL_TICKS
+    )
+    assert expected.stalled
     assert demo.agent == f"keys:{script}"
     assert demo.keys == expected.trace.keys
     assert demo.masks == expected.trace.conditions

@@ -42,13 +42,27 @@ from __future__ import annotations
 import heapq
 from typing import Any
 
-from btc.stdlib.platformer.engine import GAME_LOSE, GAME_RUNNING, GAME_WIN, JUMP, LEFT, RIGHT, SPEED
+from btc.stdlib.platformer.engine import (
+    DOWN,
+    GAME_LOSE,
+    GAME_RUNNING,
+    GAME_WIN,
+    JUMP,
+    LEFT,
+    RIGHT,
+    SPEED,
+)
 
-__all__ = ["AStarAgent", "DEFAULT_BUDGET"]
+__all__ = ["AStarAgent", "DEFAULT_BUDGET", "DEFAULT_DUCK_AFTER"]
 
 #: Simulated nodes per tick.  Chosen with bench/planner.py (bench/README.md, "Planning agent"):
 #: 200 won 5 of the 14 sample levels it was tried on, 1000 wins 14 of 16 at 151 ticks/s of play.
 DEFAULT_BUDGET = 1000
+
+#: Ticks without progress (the real Mario's best x) after which the search may also duck.
+#: About three times the time a plan needs to cross the search's horizon (176 px at top speed:
+#: 16 ticks), so the Java agent's ten actions have had several full re-plannings to find a way.
+DEFAULT_DUCK_AFTER = 50
 
 _VISITED_PENALTY = 1500.0  # Helper.visitedListPenalty
 _MAX_SPEED = 10.9090909  # Helper.maxMarioSpeed: px/tick at full run (0.6 * 2 / (1 - 0.89))
@@ -87,6 +101,22 @@ def _calc_remaining_time(x: float, xa: float) -> float:
         + 9.090909091 * xa
     )
     return (100000.0 - (forward + x)) / _MAX_SPEED - 1000.0
+
+
+def _head_stuck(world: Any) -> bool:
+    """A large Mario under a passage one tile high who stood up in it, or stopped ducking in
+    it: standing, his head is inside solid tiles on both sides, so he can neither move nor
+    rise; ducked and at rest, he cannot move (ducking ignores LEFT and RIGHT) and standing up
+    is the first case.  Either way he never moves again (short of being hurt small)."""
+    mario = world.mario
+    if not mario.is_large or (mario.ducking and (mario.xa != 0.0 or not mario.on_ground)):
+        return False
+    level = world.level
+    yt = int((mario.y - 24) / 16)  # the head's row when standing
+    w = mario.width
+    return level.is_blocking(int((mario.x - w) / 16), yt, 0.0, -1.0) and level.is_blocking(
+        int((mario.x + w) / 16), yt, 0.0, -1.0
+    )
 
 
 def _estimate_forward(xa: float, keys: int, ticks: int) -> tuple[float, float]:
@@ -177,6 +207,10 @@ class _Node:
             # later, and the branch is not searched on.
             damage += 5
             self.doomed = True
+        elif _head_stuck(world):
+            # Not in the Java agent (which never ducks): stuck for good, a dead end as a death.
+            damage += 2
+            self.doomed = True
         remaining = _calc_remaining_time(mario.x, mario.xa)
         if damage:
             remaining += damage * (_DAMAGE_COST - _DEPTH_DISCOUNT * self.depth)
@@ -203,13 +237,20 @@ class _Node:
         mario = self.world.mario
         return mario.may_jump or mario.jump_time > 0
 
-    def children(self) -> list[_Node]:
-        """SearchNode.generateChildren: none once the game is over."""
+    def children(self, duck: bool = False) -> list[_Node]:
+        """SearchNode.generateChildren: none once the game is over; with ``duck`` also DOWN
+        alone where Mario is large and on the ground."""
         if self.world.status != GAME_RUNNING or self.doomed:
             return []
         jump = self.can_jump_higher(True)
         reps = self.repetitions
-        return [_Node(self, keys, reps) for keys, needs in _ACTIONS if jump or not needs]
+        out = [_Node(self, keys, reps) for keys, needs in _ACTIONS if jump or not needs]
+        if duck:
+            mario = self.world.mario
+            if mario.is_large and mario.on_ground:
+                # Ducking ignores LEFT and RIGHT: Mario slides on his momentum, 12 px high.
+                out.append(_Node(self, DOWN, reps))
+        return out
 
 
 class AStarAgent:
@@ -218,6 +259,10 @@ class AStarAgent:
     ``budget`` is the number of node simulations per tick (each copies a world and plays
     ``repetitions`` ticks); ``plan_ahead`` how many ticks a plan is followed before re-planning.
     ``nodes`` counts the simulations of the episode so far (bench/planner.py reports it).
+
+    ``duck_after``: once the real Mario's best x has not grown for that many ticks, the search
+    also tries ducking (DOWN alone, for a large Mario on the ground), until he gets further
+    than before; ``None`` never ducks (the Java agent's ten actions only).
     """
 
     def __init__(
@@ -227,13 +272,17 @@ class AStarAgent:
         plan_ahead: int = 2,
         repetitions: int = 2,
         max_right: float = 176.0,
+        duck_after: int | None = DEFAULT_DUCK_AFTER,
     ) -> None:
         if budget < 1:
             raise ValueError("the node budget must be at least 1")
+        if duck_after is not None and duck_after < 0:
+            raise ValueError("duck_after must be at least 0 (or None: never duck)")
         self.budget = budget
         self.plan_ahead = plan_ahead
         self.repetitions = repetitions
         self.max_right = max_right
+        self.duck_after = duck_after
         self.reset()
 
     def reset(self) -> None:
@@ -247,6 +296,9 @@ class AStarAgent:
         self.visited: dict[tuple[int, int], list[int]] = {}
         self.start_x = 0.0
         self.nodes = 0
+        self.best_x = float("-inf")  # the real Mario's best x in this episode ...
+        self.best_tick = 0  # ... and the world's tick when he got there
+        self.duck = False  # the search may duck (stalled for duck_after ticks)
 
     # -- the agent -----------------------------------------------------------------------------
 
@@ -257,6 +309,12 @@ class AStarAgent:
         """AStarTree.optimise: the keys for this tick; ``world`` is not changed."""
         if world.status != GAME_RUNNING:
             return 0
+        x = world.mario.x
+        if x > self.best_x:
+            self.best_x = x
+            self.best_tick = world.tick
+        duck_after = self.duck_after
+        self.duck = duck_after is not None and world.tick - self.best_tick >= duck_after
         self.ticks_before_replanning -= 1
         if self.ticks_before_replanning <= 0 or not self.plan:
             self.plan = self._extract_plan()
@@ -287,7 +345,7 @@ class AStarAgent:
         root.x = world.mario.x
         self.pool = []
         self.visited = {}
-        for child in root.children():
+        for child in root.children(self.duck):
             self._push(child)
         self.start_x = world.mario.x
         self.best = root
@@ -303,6 +361,7 @@ class AStarAgent:
         pool = self.pool
         max_right = self.max_right
         start_x = self.start_x
+        duck = self.duck
         spent = 0
         while pool and (best.x - start_x < max_right or not good) and spent < budget:
             current = heapq.heappop(pool)[2]
@@ -327,7 +386,7 @@ class AStarAgent:
             else:
                 good = True
                 self._visit(cx, cy, current.elapsed)
-                for child in current.children():
+                for child in current.children(duck):
                     self._push(child)
             if good:
                 if best.cost() > current.cost():

@@ -19,7 +19,7 @@ import sys
 import time
 
 from btc.stdlib.platformer.cli.options import add_episode_options, with_episode_options
-from btc.stdlib.platformer.play import AGENT_HELP, make_agent, play
+from btc.stdlib.platformer.play import AGENT_HELP, PLAY_STALL_TICKS, make_agent, play
 from btc.stdlib.platformer.play import summary as episode_summary
 
 from btc.cli.common import ExitCode, positive_int
@@ -41,6 +41,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
     add_episode_options(parser)
     parser.add_argument(
+        "--stall-ticks",
+        type=positive_int,
+        metavar="N",
+        help="end the episode as a stall when Mario has not advanced for N ticks (default "
+        f"{PLAY_STALL_TICKS}; for --agent human only when given)",
+    )
+    parser.add_argument(
         "--tick-ms",
         type=positive_int,
         default=40,
@@ -61,6 +68,9 @@ def execute(args: argparse.Namespace) -> int:
         if path:
             check_writable(path)
     human = args.agent == "human"
+    stall_ticks = args.stall_ticks
+    if stall_ticks is None and not human:
+        stall_ticks = PLAY_STALL_TICKS
     # The human player's view goes to the terminal; the summary after it.
     agent, name = make_agent(args.agent, tick_seconds=args.tick_ms / 1000.0)
 
@@ -78,6 +88,7 @@ def execute(args: argparse.Namespace) -> int:
             level,
             record=bool(args.record),
             max_ticks=args.max_ticks,
+            stall_ticks=stall_ticks,
             on_tick=recorder if watching else None,
         )
     seconds = time.perf_counter() - started
