@@ -26,6 +26,14 @@ above, every tick::
 Conditions have no side effects, so the subtrees are independent and each key's accuracy is that
 of its DNF.  The structure is the same "rule: conditions then action" the greedy learner
 composes, so the learner can refine it (``btc learn --demo``).
+
+**DAgger** (Ross, Gordon & Bagnell 2011, "A reduction of imitation learning and structured
+prediction to no-regret online learning"): a tree induced from the teacher's own play has only
+seen the states the teacher visits; once it errs it is in states nobody labelled.
+:func:`dagger` therefore plays the induced tree on the training levels, asks the planner what
+it would press in the states the *tree* visits (:func:`relabel`: a search of its own from an
+exact copy of each state, ``AStarAgent.advise``), adds those labelled ticks to the
+demonstrations and induces again, for a number of rounds (``btc learn --demo ... --dagger N``).
 """
 
 from __future__ import annotations
@@ -40,7 +48,22 @@ from btc.ast import Decorator, Fallback, Leaf, Node
 from btc.ast import Sequence as Seq
 from btc.status import SUCCESS, Status
 
-__all__ = ["Example", "Imitation", "induce", "imitate", "accuracy", "KEY_ORDER", "SIZES"]
+__all__ = [
+    "Example",
+    "Imitation",
+    "induce",
+    "imitate",
+    "accuracy",
+    "relabel",
+    "dagger",
+    "dagger_lines",
+    "Relabelled",
+    "DaggerRound",
+    "KEY_ORDER",
+    "SIZES",
+    "DAGGER_BUDGET",
+    "DAGGER_EVERY",
+]
 
 #: The actions in the order their subtrees are ticked (jump and shoot first: they are the
 #: decisions; the walking keys are the default behaviour).
@@ -327,3 +350,150 @@ def imitate(
         tried.append((size, ast.size(tree), accuracy(tree, examples, conditions).exact, score))
     best = max(range(len(trees)), key=lambda i: (scores[i], -ast.size(trees[i]), -i))
     return trees[best], accuracy(trees[best], examples, conditions), tried
+
+
+#: The teacher's node budget per relabelled state (simulations of a search from that state) and
+#: how often the tree's play is relabelled (every ``DAGGER_EVERY``-th tick): half the planner's
+#: playing budget, on every other tick, to keep a round within a few seconds a level.
+DAGGER_BUDGET = 500
+DAGGER_EVERY = 2
+
+
+@dataclass
+class Relabelled:
+    """The states a tree visited, labelled with the teacher's keys, and what it cost."""
+
+    examples: list[Example]
+    #: Episodes the tree played (one per level) and ticks played in all.
+    episodes: int
+    ticks: int
+    #: The teacher's world simulations (its searches' nodes).
+    simulations: int
+
+
+def relabel(
+    tree: Node,
+    levels: Sequence[object],
+    *,
+    budget: int = DAGGER_BUDGET,
+    every: int = DAGGER_EVERY,
+    stall_ticks: int | None = None,
+) -> Relabelled:
+    """Play ``tree`` once on each level (``btc.stdlib.platformer`` levels; the episode ends as
+    the learner's do: the game over, or ``stall_ticks`` without progress) and, on every
+    ``every``-th tick, label the state the tree is in with the keys the planning agent would
+    press there (``AStarAgent(budget).advise``, from a copy: the tree's play is not changed).
+    Deterministic: the same tree and levels give the same examples."""
+    from btc.stdlib.platformer import vocabulary
+    from btc.stdlib.platformer.agents.astar import AStarAgent
+    from btc.stdlib.platformer.context import observe
+    from btc.stdlib.platformer.engine import GAME_RUNNING
+    from btc.stdlib.platformer.vocabulary import PlatformerContext
+
+    import btc
+
+    from .fitness import module_importing
+
+    if every < 1:
+        raise ValueError("every must be at least 1")
+    compiled = btc.compile(module_importing(tree), vocabularies=[vocabulary])
+    teacher = AStarAgent(budget)
+    examples: list[Example] = []
+    ticks = simulations = 0
+    for level in levels:
+        world = level.world()  # type: ignore[attr-defined]
+        radius = level.radius  # type: ignore[attr-defined]
+        ctx = PlatformerContext(world)
+        compiled.reset()
+        best_x, best_tick = world.mario.x, 0
+        while world.status == GAME_RUNNING:
+            ctx.keys = 0
+            if world.tick % every == 0:
+                mask = observe(ctx, radius)
+                keys = teacher.advise(world)
+                simulations += teacher.nodes
+                examples.append(Example(mask, keys))
+            compiled.tick(ctx)
+            world.step(ctx.keys)
+            if world.mario.x > best_x:
+                best_x, best_tick = world.mario.x, world.tick
+            if stall_ticks is not None and world.tick - best_tick >= stall_ticks:
+                break
+        ticks += world.tick
+    return Relabelled(examples, len(levels), ticks, simulations)
+
+
+@dataclass(frozen=True)
+class DaggerRound:
+    """One round of :func:`dagger`: 0 is plain imitation of the demonstrations."""
+
+    round: int
+    #: Labelled ticks learned from (demonstrated + relabelled so far) and added this round.
+    examples: int
+    added: int
+    #: The induced tree's size and training fitness (``fitness``'s score).
+    nodes: int
+    fitness: float
+    #: The teacher's simulations and the tree's ticks played for this round's relabelling.
+    simulations: int = 0
+    ticks: int = 0
+
+
+def dagger(
+    examples: Sequence[Example],
+    conditions: Sequence[Leaf],
+    actions: Sequence[Leaf],
+    fitness: Callable[[list[Node]], list[float]],
+    label: Callable[[Node], Relabelled],
+    rounds: int,
+    *,
+    max_nodes: int = 30,
+) -> tuple[Node, Imitation, list[tuple[tuple[int, int], int, float, float]], list[DaggerRound]]:
+    """:func:`imitate` the demonstrations, then ``rounds`` times: ``label(tree)`` (usually
+    :func:`relabel` on the training levels) the states the last induced tree visits, add them
+    to the examples and :func:`imitate` again.  Returns the tree that played best over all
+    rounds (ties to the earlier round: relabelling must earn its place), its accuracy on all
+    the examples it was induced from, :func:`imitate`'s sizes tried for it, and the rounds."""
+    from btc import ast
+
+    pool = list(examples)
+    tree, imitation, tried = imitate(pool, conditions, actions, fitness, max_nodes=max_nodes)
+    score = max(t[3] for t in tried)
+    best = (score, tree, imitation, tried)
+    history = [DaggerRound(0, len(pool), 0, ast.size(tree), score)]
+    for r in range(1, rounds + 1):
+        labelled = label(tree)
+        pool.extend(labelled.examples)
+        tree, imitation, tried = imitate(pool, conditions, actions, fitness, max_nodes=max_nodes)
+        score = max(t[3] for t in tried)
+        history.append(
+            DaggerRound(
+                r,
+                len(pool),
+                len(labelled.examples),
+                ast.size(tree),
+                score,
+                labelled.simulations,
+                labelled.ticks,
+            )
+        )
+        if score > best[0]:
+            best = (score, tree, imitation, tried)
+    return best[1], best[2], best[3], history
+
+
+def dagger_lines(history: Sequence[DaggerRound]) -> list[str]:
+    """The learned file's header lines on the DAgger rounds (none without rounds)."""
+    if len(history) < 2:
+        return []
+    added = sum(r.added for r in history)
+    simulations = sum(r.simulations for r in history)
+    best = max(history, key=lambda r: (r.fitness, -r.round))
+    scores = ", ".join(f"{r.fitness:.4f}" for r in history)
+    return [
+        f"# dagger: {len(history) - 1} rounds, {added:,} states the imitation trees visited "
+        f"labelled by astar:{DAGGER_BUDGET} (every {DAGGER_EVERY} ticks, "
+        f"{simulations:,} simulations)",
+        f"# dagger: training fitness by round {scores} (round 0: the demonstrations alone); "
+        f"started from round {best.round} ({best.nodes} nodes)",
+    ]

@@ -180,6 +180,7 @@ SETTING_KEYS = (
     "curriculum",
     "guard",
     "no_antibloat",
+    "dagger",
 )
 
 
@@ -387,6 +388,7 @@ def reproducing_command(options: dict[str, Any], levels: list[str], output: str)
         "curriculum": 0,
         "guard": False,
         "no_antibloat": False,
+        "dagger": 0,
     }
     words += ["--seed", str(options["seed"])]
     for key, default in defaults.items():

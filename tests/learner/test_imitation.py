@@ -8,9 +8,18 @@ import re
 
 import pytest
 from btc.stdlib.learner.fitness import module_importing
-from btc.stdlib.learner.imitation import Example, accuracy, imitate, induce
+from btc.stdlib.learner.imitation import (
+    Example,
+    Relabelled,
+    accuracy,
+    dagger,
+    imitate,
+    induce,
+    relabel,
+)
 from btc.stdlib.platformer import load_level, run_episode, vocabulary
 from btc.stdlib.platformer.demo import write_demo
+from btc.stdlib.platformer.engine import JUMP
 from btc.stdlib.platformer.vocabulary import ACTION_KEYS
 
 import btc
@@ -105,6 +114,78 @@ def test_induce_refuses_no_examples():
         induce([], CONDITIONS, ACTIONS)
 
 
+# -- DAgger: the planner labels the states the tree visits -------------------------------------
+
+#: Running right falls into the gap: the tree visits states the planner never would.
+GAP_MAP = "\n".join(["-" * 60] * 13 + ["--M" + "-" * 54 + "F--", "X" * 20 + "-" * 4 + "X" * 36])
+
+
+def test_relabel_labels_every_state_the_tree_visits_with_the_planners_keys(tmp_path):
+    path = tmp_path / "gap.txt"
+    path.write_text(GAP_MAP + "\n")
+    level = load_level(str(path))
+    right = next(a for a in ACTIONS if a.name == "right")
+    played = run_episode(btc.compile(module_importing(right), vocabularies=[vocabulary]), level,
+                         trace=True)  # fmt: skip
+    assert played.status == "dead"
+    labelled = relabel(right, [level], budget=100, every=1)
+    assert labelled.episodes == 1 and labelled.ticks == played.ticks
+    # the tree's own states, observed before each tick, as the learner's trace records them
+    assert [e.mask for e in labelled.examples] == list(played.trace.conditions)
+    assert any(e.keys & JUMP for e in labelled.examples)  # the planner would jump the gap
+    assert labelled.simulations > 0
+    assert relabel(right, [level], budget=100, every=1) == labelled  # deterministic
+
+
+def test_relabel_every_nth_tick(tmp_path):
+    path = tmp_path / "gap.txt"
+    path.write_text(GAP_MAP + "\n")
+    level = load_level(str(path))
+    right = next(a for a in ACTIONS if a.name == "right")
+    every = relabel(right, [level], budget=50, every=1).examples
+    third = relabel(right, [level], budget=50, every=3).examples
+    assert [e.mask for e in third] == [e.mask for e in every[::3]]
+    with pytest.raises(ValueError):
+        relabel(right, [level], every=0)
+
+
+def test_dagger_adds_the_relabelled_ticks_and_keeps_the_tree_that_plays_best():
+    can_jump, wall = bit("can_jump"), bit("obstacle(1, 0)")
+    demo = synthetic(lambda m: KEYS["right"], n=500)  # the demonstrator never jumps
+    # the teacher, asked where the tree went, jumps at walls
+    extra = synthetic(lambda m: KEYS["jump"] if m & can_jump and m & wall else 0, n=2000, seed=2)
+    labels = []
+
+    def label(tree):
+        labels.append(tree)
+        return Relabelled(extra, 1, 100, 7)
+
+    def plays(trees):  # a tree that jumps plays better
+        return [1.0 if "jump" in btc.format(module_importing(t)) else 0.2 for t in trees]
+
+    tree, imitation, _, rounds = dagger(demo, CONDITIONS, ACTIONS, plays, label, 2)
+    assert [r.round for r in rounds] == [0, 1, 2]
+    assert [r.added for r in rounds] == [0, 2000, 2000]
+    assert [r.examples for r in rounds] == [500, 2500, 4500]
+    assert rounds[0].fitness == 0.2 and rounds[1].fitness == 1.0
+    assert "jump" in btc.format(module_importing(tree)) and imitation.ticks == 2500  # round 1
+    assert labels[0] == imitate(demo, CONDITIONS, ACTIONS, plays)[0]  # round 0's tree played
+
+
+def test_dagger_keeps_plain_imitation_when_relabelling_plays_no_better():
+    demo = synthetic(lambda m: KEYS["right"], n=500)
+    extra = synthetic(lambda m: KEYS["left"], n=2000, seed=2)
+
+    def same(trees):
+        return [0.5] * len(trees)
+
+    tree, _, _, rounds = dagger(
+        demo, CONDITIONS, ACTIONS, same, lambda t: Relabelled(extra, 1, 1, 1), 1
+    )
+    assert tree == imitate(demo, CONDITIONS, ACTIONS, same)[0]
+    assert len(rounds) == 2
+
+
 # -- btc learn --demo --------------------------------------------------------------------------
 
 SMALL = """\
@@ -189,3 +270,26 @@ def test_learn_takes_demos_recorded_on_other_levels_than_the_training_levels(dem
     code = main(["learn", "-q", str(other), "-o", str(out), "--workers", "1", "--budget", "50",
                  "--demo", *demos])  # fmt: skip
     assert code in (0, 1) and "# demonstrations: 2 file(s)" in out.read_text()
+
+
+def test_learn_dagger_relabels_and_reports_its_rounds(demos, tmp_path):
+    out = tmp_path / "dagger.bt"
+    code = main(["learn", "-q", "--workers", "1", "--budget", "200", "--no-timing", "-o", str(out),
+                 "--dagger", "2", "--demo", *demos])  # fmt: skip
+    assert code in (0, 1)
+    text = out.read_text()
+    assert re.search(r"^# dagger: 2 rounds, [\d,]+ states the imitation trees visited", text, re.M)
+    assert re.search(r"^# dagger: training fitness by round [\d.]+, [\d.]+, [\d.]+ ", text, re.M)
+    assert "--dagger 2" in re.search(r"^# command: (.*)$", text, re.M).group(1)
+    again = tmp_path / "again.bt"
+    main(["learn", "-q", "--workers", "1", "--budget", "200", "--no-timing", "-o", str(again),
+          "--dagger", "2", "--demo", *demos])  # fmt: skip
+    assert again.read_text().replace("again.bt", "dagger.bt") == text
+
+
+def test_learn_dagger_needs_demos(tmp_path, capsys):
+    out = tmp_path / "x.bt"
+    assert main(["learn", "examples/testbed1.yaml", "-o", str(out), "--dagger", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--dagger" in err and "--demo" in err and "Traceback" not in err
+    assert not out.exists()

@@ -84,6 +84,26 @@ def test_astar_does_not_change_the_world_it_plans_in():
     assert world.state() == before
 
 
+def test_astar_advise_is_a_fresh_search_from_the_state_given(tmp_path):
+    path = tmp_path / "gap.txt"
+    path.write_text(GAP_MAP + "\n")
+    world = load_level(path).world()
+    while world.mario.x < 17 * 16:  # run right up to the gap
+        world.step(RIGHT | SPEED)
+    before = world.state()
+    used = AStarAgent(100)
+    play(used, load_level(TESTBED1), max_ticks=20)  # an episode in progress is forgotten
+    keys = used.advise(world)
+    assert keys == AStarAgent(100).advise(world)
+    assert world.state() == before
+    assert 0 < used.nodes <= 100
+    advice = []  # running on into the gap, the planner would jump before it
+    while world.mario.x < 20 * 16:
+        advice.append(used.advise(world))
+        world.step(RIGHT | SPEED)
+    assert any(k & JUMP for k in advice)
+
+
 def test_astar_wins_an_easy_generated_level():
     level = load_spec(f"{GEN2}@5")  # walking enemies, no gaps
     agent = AStarAgent(200)

@@ -28,7 +28,7 @@ from .. import checkpoint
 from ..cluster import CONNECT_TIMEOUT
 from ..fitness import DEFAULT_STALL_TICKS, Budget, Evaluator, Outcome
 from ..gp_search import SELECTIONS
-from ..imitation import imitate
+from ..imitation import dagger, dagger_lines, imitate, relabel
 from ..learner import Learner, Result, Settings
 from ..session import (
     DEFAULT_BUDGET_EPISODES,
@@ -146,6 +146,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "before --demo): start from a "
         "tree that imitates them, one subtree per key, then refine it on fitness; without "
         "LEVEL the demos' levels are the training levels",
+    )
+    parser.add_argument(
+        "--dagger",
+        type=_count,
+        default=0,
+        metavar="ROUNDS",
+        help="with --demo: ROUNDS times, play the imitation tree on the training levels, label "
+        "the states it visits with the planning agent's keys and induce again (DAgger; "
+        "default 0)",
     )
     parser.add_argument(
         "-o",
@@ -359,6 +368,9 @@ def _plan(args: argparse.Namespace) -> _Plan:
         replay = (resumed.checks, resumed.stops)
         check_referenced_levels(_Plan.located_in(files, [*levels, *validation]), args.resume)
     demos = load_demos(_Plan.located_in(files, options["demo"]), referrer=args.resume)
+    if options["dagger"] and not demos:
+        raise LearnError("--dagger relabels the play of an imitation tree: it needs --demo",
+                         key="--dagger")  # fmt: skip
     if demos and options["method"] == "gp":
         raise LearnError("--demo refines its imitation tree with the greedy learner; it does not "
                          "go with --method gp", key="--demo")  # fmt: skip
@@ -645,14 +657,26 @@ def _learn(session: _Session) -> Result | None:
     learner, evaluator = session.learner, session.evaluator
     if session.examples:
         learner.phase = "imitation"
-        start, imitation, tried = imitate(
-            session.examples,
-            session.task.conditions(),
-            session.task.actions(),
-            lambda trees: learner.evaluate(trees, enforce_budget=False),
-        )
+        task = session.task
+        rounds = session.plan.options["dagger"]
+        fitness = lambda trees: learner.evaluate(trees, enforce_budget=False)  # noqa: E731
+        if rounds:
+            start, imitation, tried, history = dagger(
+                session.examples,
+                task.conditions(),
+                task.actions(),
+                fitness,
+                lambda tree: relabel(tree, task.levels, stall_ticks=task.stall_ticks),
+                rounds,
+            )
+        else:
+            start, imitation, tried = imitate(
+                session.examples, task.conditions(), task.actions(), fitness
+            )
+            history = []
         learner.start = start
         session.demo_lines = demo_header(session.plan.demos, imitation, tried)
+        session.demo_lines += dagger_lines(history)
     try:
         result = learner.run()
     except KeyboardInterrupt:

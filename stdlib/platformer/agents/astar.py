@@ -18,9 +18,16 @@ The search, as in the Java agent:
   ordered by ``cost + 0.9 * ticks elapsed`` (a slight bias to the furthest positions).
 - Children: 10 of the 32 combinations (right / left, with or without speed, with or without
   jump; jump and speed-jump in place), the jumping ones only where a jump can start or go on
-  (``may_jump`` or ``jump_time > 0``, at the node or its parent).  Never DOWN: a ducking
-  child was tried (a large Mario sliding under a passage one tile high wins original/lvl-2)
-  and left out, as it kept the search stuck in place on ore/lvl-1 (bench/README.md).
+  (``may_jump`` or ``jump_time > 0``, at the node or its parent).
+- **Added here:** ducking once stalled.  When the real Mario's best x has not grown for
+  ``duck_after`` (50) ticks, an 11th child, DOWN alone, is added where Mario is large and on
+  the ground, so that he can slide under a passage one tile high (original/lvl-2), until he
+  gets further than before.  Ducking at any time lured the search on ore/lvl-1 into a pocket a
+  large Mario cannot leave; only when stalled, an episode that never stalls is the Java
+  agent's.
+- **Added here:** a large Mario with his head inside solid tiles (standing up, or at rest
+  ducked, under a passage one tile high) can never move again: counted as dead (2), not
+  expanded.
 - **Added here:** a Mario fallen below the map's bottom row is counted as dead at once (the
   Java agent waits for the engine's LOSE, ~2 ticks later, searching the fall on meanwhile).
 - **Added here:** a node that wins the level costs (almost) nothing: the Java cost reads a
@@ -329,6 +336,19 @@ class AStarAgent:
             self.ticks_before_replanning = ahead
         self._search(self.budget)
         return self.plan.pop(0) if self.plan else 0
+
+    def advise(self, world: Any) -> int:
+        """The keys the planner would press in ``world`` now, from a search of its own (at
+        most ``budget`` simulations, started from a copy of ``world``: the world is not
+        changed): the teacher's answer for a state someone else's play reached (DAgger,
+        ``btc learn --dagger``).  Forgets any episode in progress (as :meth:`reset`)."""
+        self.reset()
+        if world.status != GAME_RUNNING:
+            return 0
+        self._start_search(world.__deepcopy__({}))
+        self._search(self.budget)
+        plan = self._extract_plan()
+        return plan[0] if plan else 0
 
     # -- the search ----------------------------------------------------------------------------
 
