@@ -5,7 +5,7 @@ trees win levels they never saw?
     python bench/learn_real.py general [--train 10] [--unseen 100] [--budget 10m]
     python bench/learn_real.py harder  [--budget 5000] [--seeds 3]
     python bench/learn_real.py demo    [--agent astar] [--train 10] [--unseen 100] [--budget 5m]
-                                       [--guard]
+                                       [--guard] [--dagger ROUNDS]
     python bench/learn_real.py field   [--unseen 100]
 
 ``real``: every sample level of the Mario AI Framework in ``../shared/platformer/levels/``
@@ -28,8 +28,10 @@ sample levels, ``--harder-real``, default ore/lvl-1 and notch/lvl-902), same epi
 demonstrations (``btc learn --demo``) and one from scratch on the same levels, same budget;
 both are played on the ``--unseen`` seeds (``--guard``: both runs validate on seeds 500-519
 with ``btc learn --guard``).  "episodes to F" is where each run's ``--log`` first
-reached F, the lower of the two runs' final training fitness: the cost of reaching the same
-fitness.
+reached F, the lower of the runs' final training fitness: the cost of reaching the same
+fitness.  ``--dagger ROUNDS`` adds a third run, ``--demo ... --dagger ROUNDS`` (issue 23): the
+planner relabels the states the imitation tree visits; "start fitness" is the training fitness
+of the tree the refinement starts from (the imitation tree, or the best DAgger round's).
 
 ``field``: hand-written trees (examples/mario.bt, bench/trees/testbed3-field*.bt) on the
 testbed-3 family seen through the paper's 5x5 field and through a 7x7 one (the family's
@@ -215,14 +217,25 @@ def episodes_to(log: Path, fitness: float) -> int | None:
     return None
 
 
+def start_fitness(text: str) -> float | None:
+    """The training fitness of the tree a --demo run refined: the best imitation size tried,
+    or with --dagger the best round's."""
+    rounds = re.search(r"^# dagger: training fitness by round ([0-9., ]+) \(", text, re.M)
+    if rounds:
+        return max(float(x) for x in rounds.group(1).split(", "))
+    tried = re.findall(r"^# imitation tried: .*, fitness ([0-9.]+)$", text, re.M)
+    return max(map(float, tried)) if tried else None
+
+
 def part_demo(args) -> None:
     tmp = Path(tempfile.mkdtemp(prefix="btc-learn-demo-"))
     print(f"\nLearning from demonstrations ({args.agent}) against learning from scratch: "
           f"{args.train} generated levels (seeds 100-...), {args.unseen} unseen (1000-...), "
           f"budget {args.budget}\n")  # fmt: skip
-    print("| kind | demonstrator won | how | imitation accuracy | training won | unseen won "
-          "| nodes | episodes | episodes to F |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| kind | demonstrator won | how | imitation accuracy | start fitness | training won "
+          "| training fitness | unseen won | nodes | episodes | episodes to F |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    hows = ("demo", "dagger", "scratch") if args.dagger else ("demo", "scratch")
     for kind in args.kinds:
         gen = f"examples/generated/{kind}.yaml"
         seeds = range(100, 100 + args.train)
@@ -235,14 +248,16 @@ def part_demo(args) -> None:
             json.loads(p.read_text().splitlines()[-1])["result"]["status"] == "win" for p in demos
         )
         runs = {}
-        for how in ("demo", "scratch"):
+        for how in hows:
             out, log = tmp / f"{kind}-{how}.bt", tmp / f"{kind}-{how}.jsonl"
             extra = ["--log", str(log)]
             if args.guard:
                 extra += ["--validate", f"{gen}@500-519", "--guard"]
             levels = [f"{gen}@100-{99 + args.train}"]
-            if how == "demo":
+            if how in ("demo", "dagger"):
                 extra += ["--demo", *map(str, demos)]
+            if how == "dagger":
+                extra += ["--dagger", str(args.dagger)]
             row = learn(levels, out, args.budget, args.workers, args.seed, extra)
             text = out.read_text(encoding="utf-8")
             h = header(text)
@@ -252,13 +267,16 @@ def part_demo(args) -> None:
                 fitness=max(json.loads(x)["best"] for x in log.read_text().splitlines()),
                 accuracy=re.search(r"tree written presses exactly the demonstrated keys on "
                                    r"([0-9.]+%)", text),
+                start=start_fitness(text),
             )  # fmt: skip
             runs[how] = row
         target = min(r["fitness"] for r in runs.values())
         for how, r in runs.items():
             acc = r["accuracy"].group(1) if r["accuracy"] else "-"
-            print(f"| {kind} | {shown}/{args.train} | {how} | {acc} | "
-                  f"{r['h']['training'].removeprefix('won ')} | {r['unseen']}/{args.unseen} | "
+            start = "-" if r["start"] is None else f"{r['start']:.4f}"
+            print(f"| {kind} | {shown}/{args.train} | {how} | {acc} | {start} | "
+                  f"{r['h']['training'].removeprefix('won ')} | {r['fitness']:.4f} | "
+                  f"{r['unseen']}/{args.unseen} | "
                   f"{r['size']} | {r['episodes']} | {episodes_to(r['log'], target)} |",
                   flush=True)  # fmt: skip
 
@@ -350,6 +368,9 @@ def main() -> None:
         "--guard",
         action="store_true",
         help="demo: both runs validate on seeds 500-519 with --guard",
+    )
+    parser.add_argument(
+        "--dagger", type=int, default=0, help="demo: a third run with --dagger ROUNDS"
     )
     parser.add_argument("--budget", default=None)
     parser.add_argument("--jobs", type=int, default=2)
