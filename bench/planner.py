@@ -133,6 +133,9 @@ def play_java(paths: list[Path], classes: Path) -> dict[str, tuple[str, int, flo
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "paths", nargs="*", type=Path, metavar="LEVEL", help="level files instead of --set"
+    )
     parser.add_argument("--set", choices=("samples", "heldout", "all"), default="samples")
     parser.add_argument("--budget", type=int, default=DEFAULT_BUDGET)
     parser.add_argument("--repeat", type=int, default=2)
@@ -157,7 +160,11 @@ def main() -> None:
     parser.add_argument("--classes", type=Path, default=DEFAULT_CLASSES)
     args = parser.parse_args()
 
-    levels = level_set(args.set, args.framework, args.samples)
+    if args.paths:
+        levels = [(str(p), p) for p in args.paths]
+        args.set = "given"
+    else:
+        levels = level_set(args.set, args.framework, args.samples)
     if args.quick:
         quick = [(name, path) for name, path in levels if name in QUICK]
         levels = quick or levels[:3]

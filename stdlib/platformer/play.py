@@ -29,9 +29,9 @@ __all__ = ["play", "make_agent", "load_tree", "summary", "AGENT_HELP", "PLAY_STA
 
 #: ``btc play --stall-ticks``'s default: an agent that has not got further for this many ticks
 #: (12 s of game time) ends the episode as a stall.  The planning agent's longest stretch
-#: without progress in an episode it won was MAX ticks on the real levels of bench/planner.py
-#: (bench/README.md, "Planning agent"); a stuck planner spends its whole node budget on every
-#: tick, so a 3000-tick clock would otherwise take minutes.
+#: without progress in an episode it won was 52 ticks on the 34 real levels of
+#: ``bench/planner.py --set all`` (original/lvl-2, before it ducks under the passage); a stuck
+#: planner spends its whole node budget on every tick, so a 3000-tick clock took minutes.
 PLAY_STALL_TICKS = 300
 
 AGENT_HELP = (
