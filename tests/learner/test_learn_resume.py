@@ -61,6 +61,21 @@ def test_a_run_given_a_budget_resumes_to_the_same_tree(run_folder):
     assert second == first.replace("-o l.bt", "-o l2.bt")
 
 
+def test_a_dagger_run_resumes_to_the_same_tree(run_folder):
+    level = load_level("levels/small.yaml", seed=1)
+    tree = btc.compile("import platformer\ntree main: right", vocabularies=[vocabulary])
+    result = run_episode(tree, level, trace=True)
+    write_demo("one.jsonl", level=level, level_path="levels/small.yaml", seed=1,
+               agent="tree:right.bt", trace=result.trace, result=result)  # fmt: skip
+    common = ["--workers", "1", "--no-timing"]
+    flags = ["--budget", "300", "--dagger", "2", "--demo", "one.jsonl", *common]
+    assert learn(*flags, "-o", "d.bt", "--checkpoint", "d.ckpt") in (0, 1)
+    assert learn("--resume", "d.ckpt", "-o", "d2.bt", *common) in (0, 1)
+    first, second = Path("d.bt").read_text(), Path("d2.bt").read_text()
+    assert "# dagger: 2 rounds" in first
+    assert second == first.replace("-o d.bt", "-o d2.bt")
+
+
 def test_a_run_resumes_from_another_folder(run_folder, tmp_path, monkeypatch):
     common = ["--workers", "1", "--no-timing"]
     assert learn("levels/small.yaml", "-o", "l.bt", "--checkpoint", "l.ckpt", *common) == 0
@@ -354,6 +369,8 @@ def learn_commands(draw) -> list[str]:
     demo = draw(st.booleans())
     if demo:
         words += ["--demo", "demos/one.jsonl"]
+        if draw(st.booleans()):
+            words.append(f"--dagger={draw(st.integers(0, 9))}")
     else:
         words += ["--method", draw(st.sampled_from(["greedy", "gp"]))]
     for budget in draw(st.lists(_BUDGET, max_size=3)):
