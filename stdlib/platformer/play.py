@@ -30,8 +30,9 @@ __all__ = ["play", "make_agent", "load_tree", "summary", "AGENT_HELP", "PLAY_STA
 #: ``btc play --stall-ticks``'s default: an agent that has not got further for this many ticks
 #: (12 s of game time) ends the episode as a stall.  The planning agent's longest stretch
 #: without progress in an episode it won was 52 ticks on the 34 real levels of
-#: ``bench/planner.py --set all`` (original/lvl-2, before it ducks under the passage); a stuck
-#: planner spends its whole node budget on every tick, so a 3000-tick clock took minutes.
+#: ``bench/planner.py --set all`` (original/lvl-2, before it ducks under the passage) and 65 on
+#: 20 more framework levels (ore/lvl-11); a stuck planner spends its whole node budget on every
+#: tick, so a 3000-tick clock took minutes.
 PLAY_STALL_TICKS = 300
 
 AGENT_HELP = (
