@@ -129,6 +129,7 @@ SETTING_KEYS = (
     "batch",
     "guard",
     "no_antibloat",
+    "dagger",
 )
 
 
@@ -338,6 +339,7 @@ def reproducing_command(options: dict[str, Any], levels: list[str], output: str)
         "batch": 0,
         "guard": False,
         "no_antibloat": False,
+        "dagger": 0,
     }
     words += ["--seed", str(options["seed"])]
     for key, default in defaults.items():
