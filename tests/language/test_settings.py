@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import pytest
@@ -35,12 +34,14 @@ TREE = "import robot\n\ntree main: fallback(battery_low, dock)\n"
 
 
 @pytest.fixture(autouse=True)
-def _forget_imported_vocabularies():
-    """Each test's bot.py is another module ``bot``: forget the one a test imported."""
+def _forget_imported_vocabularies(tmp_path_factory):
+    """Each test's bot.py is another module ``bot``: forget the ones a test imported from its
+    scratch folders (only those: the checkout and its virtualenv may lie under /tmp too)."""
+    before = set(sys.modules)
     yield
-    scratch = os.path.realpath(tempfile.gettempdir())
-    for name, module in list(sys.modules.items()):
-        file = getattr(module, "__file__", None) or ""
+    scratch = os.path.realpath(tmp_path_factory.getbasetemp())
+    for name in set(sys.modules) - before:
+        file = getattr(sys.modules[name], "__file__", None) or ""
         if os.path.realpath(file).startswith(scratch + os.sep):
             del sys.modules[name]
 
