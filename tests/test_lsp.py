@@ -523,6 +523,33 @@ def test_a_vocabulary_file_of_the_options_is_found_from_the_workspace_folder(cli
 
 
 @needs_pygls
+def test_the_project_settings_of_a_file_give_its_vocabularies(client, tmp_path):
+    (tmp_path / ".git").mkdir()
+    write(tmp_path, "nav.py", NAV.read_text())
+    write(tmp_path, "btc.toml", 'vocab = ["nav.py:vocabulary"]\n')
+    path = write(tmp_path, "trees/ports.bt", (ROOT / "examples/features/ports.bt").read_text())
+    start(client, tmp_path)
+    u = client.open(path)
+    assert client.diagnostics(u) == []
+    text = client.request("textDocument/hover", client.at(u, 5, 10))["contents"]["value"]
+    assert "action move_to(place: str)" in text
+
+
+@needs_pygls
+def test_isolated_ignores_the_project_settings(tmp_path):
+    (tmp_path / ".git").mkdir()
+    write(tmp_path, "nav.py", NAV.read_text())
+    write(tmp_path, "btc.toml", 'vocab = ["nav.py:vocabulary"]\n')
+    path = write(tmp_path, "ports.bt", (ROOT / "examples/features/ports.bt").read_text())
+    c = Client([sys.executable, "-m", "btc", "lsp", "--isolated"])
+    try:
+        start(c, tmp_path)
+        assert any("nav" in d["message"] for d in c.diagnostics(c.open(path)))
+    finally:
+        c.kill()
+
+
+@needs_pygls
 def test_a_vocabulary_given_with_vocab_on_the_command_line_is_in_scope(tmp_path):
     path = write(tmp_path, "ports.bt", (ROOT / "examples/features/ports.bt").read_text())
     c = Client([sys.executable, "-m", "btc", "lsp", "--vocab", f"{NAV}:vocabulary"])

@@ -50,4 +50,19 @@ def execute(args: argparse.Namespace) -> int:
     vocabularies = vocabularies_from(args)
     from btc.lsp.server import serve
 
-    return ExitCode.OK if serve(vocabularies) == 0 else ExitCode.PROBLEMS
+    find = None if args.isolated else _settings_vocabularies
+    return ExitCode.OK if serve(vocabularies, find) == 0 else ExitCode.PROBLEMS
+
+
+def _settings_vocabularies(path: str) -> list:
+    """The vocabularies of the project settings that apply to ``path`` (docs/cli.md,
+    "Project settings"); a settings file that cannot be used is logged, and gives none."""
+    import logging
+
+    from btc.settings import SettingsError, find_settings
+
+    try:
+        return find_settings(path).vocabularies()
+    except SettingsError as e:
+        logging.getLogger("btc.lsp").warning("%s", e)
+        return []

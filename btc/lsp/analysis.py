@@ -116,7 +116,7 @@ class RenameError(Exception):
 _WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\*?")
 _TREE_LINE = re.compile(r"tree[ \t]+([A-Za-z_][A-Za-z0-9_]*)")
 _IMPORT_LINE = re.compile(r'import[ \t]+(?:([A-Za-z_][A-Za-z0-9_]*)|"((?:[^"\\\n]|\\.)*)")')
-_DID_YOU_MEAN = re.compile(r"'([^']*)'.*\(did you mean '([^']*)'\?\)")
+_DID_YOU_MEAN = re.compile(r"'([^']*)'.*\(did you mean '([^']*)'\?[) ]")
 
 #: What the built-in decorators and the keywords do, for hover and completion.
 BUILTIN_DOCS: dict[str, str] = {

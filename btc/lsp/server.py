@@ -21,7 +21,7 @@ import asyncio
 import logging
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from lsprotocol import types as lsp
@@ -427,7 +427,10 @@ class _OneLine(logging.Filter):
         return True
 
 
-def serve(vocabularies: Sequence[Vocabulary] = ()) -> int:
+def serve(
+    vocabularies: Sequence[Vocabulary] = (),
+    find: Callable[[str], list[Vocabulary]] | None = None,
+) -> int:
     """Serve the protocol on standard input and output until the editor says ``exit`` (or
     closes standard input); the exit code is 0 after a ``shutdown`` request, else 1, as the
     protocol says.
@@ -442,6 +445,8 @@ def serve(vocabularies: Sequence[Vocabulary] = ()) -> int:
     handler.addFilter(_OneLine())
     logging.basicConfig(level=logging.WARNING, handlers=[handler])
     server = build(vocabularies)
+    # The project settings of each file ([tool.btc], btc.toml), as btc check finds them.
+    server.project.find_vocabularies = find
     try:
         server.start_io(stdin, stdout)
     except SystemExit:
