@@ -180,6 +180,7 @@ SETTING_KEYS = (
     "curriculum",
     "guard",
     "no_antibloat",
+    "perception",
 )
 
 
@@ -387,6 +388,7 @@ def reproducing_command(options: dict[str, Any], levels: list[str], output: str)
         "curriculum": 0,
         "guard": False,
         "no_antibloat": False,
+        "perception": None,
     }
     words += ["--seed", str(options["seed"])]
     for key, default in defaults.items():
@@ -570,9 +572,11 @@ def render_output(
     method: str = "greedy",
     validation: tuple[list[str], list[Any], Evaluator] | None = None,
     demo_lines: list[str] = (),
+    perception: tuple[str, int] | None = None,
 ) -> str:
     """The .bt file: the header comment block, then the formatted module.  Every figure in
-    it is of the tree written below it."""
+    it is of the tree written below it.  ``perception``: the name of the conditions the tree
+    was learned with, and how many there are."""
     from btc.stdlib.learner.fitness import module_importing
 
     import btc
@@ -584,6 +588,9 @@ def render_output(
     lines.append(f"# command: {command}")
     lines.append(f"# seed: {seed}")
     lines.append(f"# levels: {' '.join(levels) if len(levels) <= 20 else f'{len(levels)} levels'}")
+    if perception is not None:
+        name, count = perception
+        lines.append(f"# perception: {name} ({count} conditions, docs/platformer.md)")
     _level_lines(lines, "fitness", levels, per_level, won)
     lines.append(f"# training: won {sum(won)} of {len(won)} levels")
     if validation is not None:
@@ -687,13 +694,17 @@ def examples_of(demos: list[Any], task: PlatformerTask) -> list[Example]:
     """Every demonstrated tick, checked against the training levels' receptive field."""
     from btc.stdlib.platformer.demo import condition_names
 
-    names = condition_names(task.levels[0].radius)
+    level = task.levels[0]
+    names = condition_names(level.radius) if not level.derived else ()
     out: list[Example] = []
     for demo in demos:
         if tuple(demo.conditions) != names:
+            seen = (
+                f"radius {level.radius}" if not level.derived else f"perception {level.perception}"
+            )
             raise LearnError(
                 f"the demo's conditions are the receptive field of radius {demo.radius}; the "
-                f"training levels have radius {task.levels[0].radius}",
+                f"training levels have {seen}",
                 filename=demo.path,
                 line=1,
             )

@@ -23,7 +23,15 @@ from mypy_extensions import mypyc_attr
 
 from btc.status import SUCCESS, Status
 
-__all__ = ["PlatformerContext", "observe", "DEFAULT_RADIUS", "Scorer", "play_episode"]
+__all__ = [
+    "PlatformerContext",
+    "observe",
+    "perceive",
+    "DEFAULT_RADIUS",
+    "DERIVED",
+    "Scorer",
+    "play_episode",
+]
 
 DEFAULT_RADIUS: Final = 2
 
@@ -33,6 +41,66 @@ _OBSTACLE: Final = bytes(1 if f & (BLOCK_ALL | BLOCK_LOWER) else 0 for f in FEAT
 #: Obstacle bits of a window of the map, by (radius, feet row, the window's columns' tiles).
 _WINDOWS: dict[tuple[int, int, bytes], int] = {}
 _WINDOWS_MAX: Final = 200_000  # entries (a few per tile of the levels played); cleared when full
+
+# -- the derived conditions (docs/platformer.md, "Derived conditions") -------------------------
+# Bit j of PlatformerContext.derived() is DERIVED[j].  The tile part (gaps, drops, walls, the
+# block above, the landing) depends only on the feet row and the map's columns fx .. fx+5; the
+# enemy part on the enemies' boxes in the cells dx -2..4, dy -3..4.
+
+#: The largest k of gap_ahead(k) in the derived perception (the landing of a walking jump).
+GAP_MAX: Final = 5
+#: Columns 4 and 5 ahead: where a full jump started walking lands (4.2-5.4 tiles ahead).
+LANDING: Final = (4, 5)
+_ON_GROUND: Final = 0
+_GAP: Final = 1  # gap_ahead(0..5): bits 1..6
+_DROP: Final = 7  # drop_ahead(1..3): bits 7..9
+_WALL: Final = 10  # wall_ahead(k, h), k 1..3, h 1..4: bit 10 + 4 (k - 1) + h - 1
+_BLOCK_ABOVE: Final = 22
+_LANDING_SAFE: Final = 23
+_ENEMY_AHEAD: Final = 24  # enemy_ahead(1..4): bits 24..27
+_ENEMY_BEHIND: Final = 28
+_ENEMY_ABOVE: Final = 29
+_ENEMY_BELOW: Final = 30
+
+
+def _derived_table() -> tuple[tuple[str, tuple[int, ...]], ...]:
+    out: list[tuple[str, tuple[int, ...]]] = [("on_ground", ())]
+    out += [("gap_ahead", (k,)) for k in range(GAP_MAX + 1)]
+    out += [("drop_ahead", (k,)) for k in range(1, 4)]
+    out += [("wall_ahead", (k, h)) for k in range(1, 4) for h in range(1, 5)]
+    out += [("block_above", ()), ("landing_safe", ())]
+    out += [("enemy_ahead", (k,)) for k in range(1, 5)]
+    out += [("enemy_behind", ()), ("enemy_above", ()), ("enemy_below", ())]
+    return tuple(out)
+
+
+#: The derived conditions as (name, args), in the order of PlatformerContext.derived()'s bits.
+DERIVED: Final = _derived_table()
+
+#: The radius of the enemy field derived() reads its enemy conditions from, and their cells
+#: (dx, dy) per condition: enemy_ahead(k) dx 1..k, dy 0..1 (Mario's rows); enemy_behind dx
+#: -2..-1, dy 0..1; enemy_above dx -1..2, dy 2..4; enemy_below dx -1..2, dy -3..-1.
+_ENEMY_RADIUS: Final = 4
+
+
+def _enemy_region(dx0: int, dx1: int, dy0: int, dy1: int) -> int:
+    """The bits of the cells dx0..dx1 x dy0..dy1 in an enemy_field of radius _ENEMY_RADIUS."""
+    r = _ENEMY_RADIUS
+    side = 2 * r + 1
+    bits = 0
+    for dy in range(dy0, dy1 + 1):
+        for dx in range(dx0, dx1 + 1):
+            bits |= 1 << ((r - dy) * side + dx + r)
+    return bits
+
+
+_AHEAD_CELLS: Final = tuple(_enemy_region(1, k, 0, 1) for k in range(1, 5))
+_BEHIND_CELLS: Final = _enemy_region(-2, -1, 0, 1)
+_ABOVE_CELLS: Final = _enemy_region(-1, 2, 2, 4)
+_BELOW_CELLS: Final = _enemy_region(-1, 2, -3, -1)
+
+#: Tile bits of derived(), by (feet row, the tiles of the columns fx .. fx+5).
+_DERIVED_WINDOWS: dict[tuple[int, bytes], int] = {}
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # Python subclasses of the compiled class
@@ -45,7 +113,7 @@ class PlatformerContext:
     ``world.serial``, so ``world`` may be switched or restored), however many conditions ask.
     """
 
-    __slots__ = ("world", "keys", "_serial", "_fx", "_fy", "_field", "_enemies")
+    __slots__ = ("world", "keys", "_serial", "_fx", "_fy", "_field", "_enemies", "_derived")
 
     world: World
     keys: int
@@ -59,6 +127,7 @@ class PlatformerContext:
         self._fy = 0
         self._field = 0  # enemy bits of the radius-2 field
         self._enemies: frozenset[tuple[int, int]] | None = None  # world.enemy_cells(), lazily
+        self._derived = -1  # the bits of derived(), -1 until asked for on this tick
 
     def _refresh(self) -> None:
         world = self.world
@@ -69,6 +138,7 @@ class PlatformerContext:
         self._fy = fy
         self._field = enemy_field(world, fx, fy, DEFAULT_RADIUS)
         self._enemies = None
+        self._derived = -1
         self._serial = world.serial
 
     @property
@@ -110,6 +180,167 @@ class PlatformerContext:
     def press(self, key: int) -> Status:
         self.keys |= key
         return SUCCESS
+
+    # -- the derived conditions (any argument; derived() has the perception's bits) -----------
+
+    def _cells(self) -> frozenset[tuple[int, int]]:
+        world = self.world
+        if self._serial != world.serial:
+            self._refresh()
+        cells = self._enemies
+        if cells is None:
+            cells = self._enemies = world.enemy_cells()
+        return cells
+
+    def derived(self) -> int:
+        """The values of :data:`DERIVED` now, as one int (bit j = ``DERIVED[j]``), computed
+        once per world tick: the tile part looked up by the columns ahead, the enemy part from
+        the enemy field of radius 4."""
+        world = self.world
+        if self._serial != world.serial:
+            self._refresh()
+        bits = self._derived
+        if bits < 0:
+            bits = derived_bits(world, self._fx, self._fy)
+            self._derived = bits
+        return bits
+
+    def on_ground(self) -> bool:
+        return self.world.mario.on_ground
+
+    def gap_ahead(self, k: int) -> bool:
+        fx, fy = self.feet
+        return column_gap(self.world, fx + k, fy)
+
+    def drop_ahead(self, k: int) -> bool:
+        fx, fy = self.feet
+        return column_drop(self.world, fx + k, fy)
+
+    def wall_ahead(self, k: int, h: int) -> bool:
+        fx, fy = self.feet
+        world = self.world
+        for i in range(h):
+            if not world.tile_blocks(fx + k, fy - i):
+                return False
+        return True
+
+    def block_above(self) -> bool:
+        fx, fy = self.feet
+        world = self.world
+        return any(world.tile_blocks(fx, fy - i) for i in range(2, 5))
+
+    def landing_safe(self) -> bool:
+        fx, fy = self.feet
+        world = self.world
+        return not any(column_gap(world, fx + k, fy) for k in LANDING)
+
+    def _enemy_in(self, dx0: int, dx1: int, dy0: int, dy1: int) -> bool:
+        fx, fy = self.feet
+        cells = self._cells()
+        for dy in range(dy0, dy1 + 1):
+            for dx in range(dx0, dx1 + 1):
+                if (fx + dx, fy - dy) in cells:
+                    return True
+        return False
+
+    def enemy_ahead(self, k: int) -> bool:
+        return self._enemy_in(1, k, 0, 1)
+
+    def enemy_behind(self) -> bool:
+        return self._enemy_in(-2, -1, 0, 1)
+
+    def enemy_above(self) -> bool:
+        return self._enemy_in(-1, 2, 2, 4)
+
+    def enemy_below(self) -> bool:
+        return self._enemy_in(-1, 2, -3, -1)
+
+
+def column_gap(world: World, tx: int, fy: int) -> bool:
+    """No tile of column ``tx`` blocks at Mario's feet row ``fy`` or below it, down to the
+    bottom of the map: walking into that column falls out of the level.  Left and right of the
+    map are walls (``World.tile_blocks``), so never gaps."""
+    level = world.level
+    height = level.tile_height
+    if tx < 0 or tx >= level.tile_width:
+        return False
+    tiles = level.tiles
+    base = tx * height
+    for ty in range(fy if fy > 0 else 0, height):
+        if _OBSTACLE[tiles[base + ty]]:
+            return False
+    return True
+
+
+def column_drop(world: World, tx: int, fy: int) -> bool:
+    """Column ``tx`` has ground lower than Mario's: its tiles at the feet row and the row under
+    it are open, and one further down blocks (not a gap)."""
+    return (
+        not world.tile_blocks(tx, fy)
+        and not world.tile_blocks(tx, fy + 1)
+        and not column_gap(world, tx, fy)
+    )
+
+
+def derived_bits(world: World, fx: int, fy: int) -> int:
+    """:meth:`PlatformerContext.derived` for Mario's feet tile (fx, fy)."""
+    level = world.level
+    tiles = level.tiles
+    height = level.tile_height
+    width = level.tile_width
+    if fx >= 0 and fx + GAP_MAX < width:
+        key = (fy, bytes(tiles[fx * height : (fx + GAP_MAX + 1) * height]))
+        tile_part = _DERIVED_WINDOWS.get(key)
+        if tile_part is None:
+            if len(_DERIVED_WINDOWS) >= _WINDOWS_MAX:
+                _DERIVED_WINDOWS.clear()
+            tile_part = _derived_tiles(world, fx, fy)
+            _DERIVED_WINDOWS[key] = tile_part
+    else:
+        tile_part = _derived_tiles(world, fx, fy)
+    bits = tile_part
+    if world.mario.on_ground:
+        bits |= 1 << _ON_GROUND
+    field = enemy_field(world, fx, fy, _ENEMY_RADIUS)
+    if field:
+        for k in range(4):
+            if field & _AHEAD_CELLS[k]:
+                bits |= 1 << (_ENEMY_AHEAD + k)
+        if field & _BEHIND_CELLS:
+            bits |= 1 << _ENEMY_BEHIND
+        if field & _ABOVE_CELLS:
+            bits |= 1 << _ENEMY_ABOVE
+        if field & _BELOW_CELLS:
+            bits |= 1 << _ENEMY_BELOW
+    return bits
+
+
+def _derived_tiles(world: World, fx: int, fy: int) -> int:
+    """The tile bits of derived(): gaps, drops, walls, the block above and the landing."""
+    bits = 0
+    gaps = 0
+    for k in range(GAP_MAX + 1):
+        if column_gap(world, fx + k, fy):
+            gaps |= 1 << k
+            bits |= 1 << (_GAP + k)
+    for k in range(1, 4):
+        if not gaps >> k & 1 and column_drop(world, fx + k, fy):
+            bits |= 1 << (_DROP + k - 1)
+        for h in range(1, 5):
+            if not world.tile_blocks(fx + k, fy - h + 1):
+                break
+            bits |= 1 << (_WALL + 4 * (k - 1) + h - 1)
+    for i in range(2, 5):
+        if world.tile_blocks(fx, fy - i):
+            bits |= 1 << _BLOCK_ABOVE
+            break
+    safe = True
+    for k in LANDING:
+        if gaps >> k & 1:
+            safe = False
+    if safe:
+        bits |= 1 << _LANDING_SAFE
+    return bits
 
 
 def enemy_field(world: World, fx: int, fy: int, radius: int) -> int:
@@ -203,6 +434,26 @@ def observe(ctx: PlatformerContext, radius: int = DEFAULT_RADIUS) -> int:
     return bits
 
 
+def perceive(ctx: PlatformerContext, radius: int, derived: bool) -> int:
+    """The values of a perception's conditions now (``perception_conditions(radius,
+    derived)``, bit i = condition i): the receptive field of ``radius`` (with ``can_jump`` and
+    ``can_shoot``; radius -1: those two alone), then, with ``derived``, :data:`DERIVED`."""
+    if radius >= 0:
+        bits = observe(ctx, radius)
+        side = 2 * radius + 1
+        offset = 2 * side * side + 2
+    else:
+        bits = 0
+        if ctx.can_jump():
+            bits |= 1
+        if ctx.can_shoot():
+            bits |= 2
+        offset = 2
+    if derived:
+        bits |= ctx.derived() << offset
+    return bits
+
+
 class Scorer:
     """The fitness gamma of one level, with its constants bound: episode.py's formula (its
     module docstring), scored on every tick of a traced episode."""
@@ -252,13 +503,15 @@ def play_episode(
     best_tick: int,
     checkpoint: Callable[[World, float, int], Any] | None = None,
     every: int = 25,
+    derived: bool = False,
 ) -> tuple[float, bool]:
     """The loop of ``episode.run_episode``: ``keys = 0; tree.tick(ctx); world.step(keys)``
     until the game ends, ``limit`` ticks (-1: none) or ``stall_ticks`` without progress (None:
     never).  With ``trace`` = [masks, keys, xs, ys, gammas] it records every tick there.
     ``best_x``/``best_tick`` are the episode's so far (Mario's start and 0 from tick 0; a
     checkpoint's when resumed); ``checkpoint(world, best_x, best_tick)`` is called before every
-    ``every``-th tick.  Returns Mario's best x and whether the episode stalled."""
+    ``every``-th tick.  The masks are the perception's of ``radius`` and ``derived``
+    (:func:`perceive`).  Returns Mario's best x and whether the episode stalled."""
     mario = world.mario
     start_x = world.start_x
     masks: list[int] = trace[0] if trace is not None else []
@@ -267,12 +520,13 @@ def play_episode(
     ys: list[float] = trace[3] if trace is not None else []
     gammas: list[float] = trace[4] if trace is not None else []
     recording = trace is not None
+    plain = not derived and radius >= 0  # the receptive field alone (the paper's)
     while world.status == GAME_RUNNING and world.tick != limit:
         if checkpoint is not None and world.tick % every == 0:
             checkpoint(world, best_x, best_tick)
         ctx.keys = 0
         if recording:
-            masks.append(observe(ctx, radius))
+            masks.append(observe(ctx, radius) if plain else perceive(ctx, radius, derived))
         tick(ctx)
         world.step(ctx.keys)
         mario = world.mario

@@ -240,6 +240,7 @@ def run_episode(
         best_tick,
         keep,
         every,
+        level.derived,
     )
 
     recorded = None

@@ -10,7 +10,7 @@ settings::
     generate: {seed: 3, length: 150, difficulty: 1, enemies: walking, gaps: false}
     mario: {mode: fire}     # small | large | fire
     time_limit: 3000        # ticks
-    observation: {radius: 2}
+    observation: {radius: 2}    # or {perception: derived}: the conditions a tree sees
     fitness: {hurt_penalty: 0.02, death_penalty: 0.05, kill_bonus: 0.0, epsilon: 0.01}
 
 Every problem is a :class:`LevelError` naming the file and the key (``mario.mode``) or the
@@ -43,6 +43,9 @@ __all__ = [
     "level_from_text",
     "MODES",
     "DEFAULTS",
+    "PERCEPTIONS",
+    "parse_perception",
+    "perception_name",
 ]
 
 #: Mario's modes by name (MECHANICS.md section 3: 0 small, 1 large, 2 fire).
@@ -56,6 +59,47 @@ DEFAULTS = {"mode": 2, "time_limit": 3000, "radius": 2}
 
 #: Largest receptive-field radius (the framework's grids are 16x16 / 19x19 around Mario).
 MAX_RADIUS = 8
+
+
+#: The perceptions by name (docs/platformer.md, "Perceptions"): the conditions a tree sees and
+#: the learner's traces hold, as (receptive-field radius or -1 for none, derived conditions).
+PERCEPTIONS = {
+    "paper": (2, False),
+    "field3": (3, False),
+    "field4": (4, False),
+    "derived": (-1, True),
+    "derived+paper": (2, True),
+}
+
+PERCEPTION_FORMS = "paper, fieldN (N = 0..8), derived, derived+paper or derived+fieldN"
+
+
+def parse_perception(name: str) -> tuple[int, bool]:
+    """``(radius, derived)`` of a perception's name: ``paper`` (the 5x5 field, radius 2),
+    ``fieldN`` (the field of radius N), ``derived`` (the derived conditions with ``can_jump``
+    and ``can_shoot``) or ``derived+`` one of the fields.  ValueError otherwise."""
+    text = name.strip()
+    derived = False
+    if text == "derived":
+        return -1, True
+    if text.startswith("derived+"):
+        derived, text = True, text[len("derived+") :]
+    if text == "paper":
+        return DEFAULTS["radius"], derived
+    digits = text[len("field") :]
+    if text.startswith("field") and digits.isdigit() and len(digits) == 1:
+        radius = int(digits)
+        if radius <= MAX_RADIUS:
+            return radius, derived
+    raise ValueError(f"unknown perception {name!r}; expected {PERCEPTION_FORMS}")
+
+
+def perception_name(radius: int, derived: bool) -> str:
+    """The canonical name of a perception (:func:`parse_perception`'s inverse)."""
+    if radius < 0:
+        return "derived"
+    field = "paper" if radius == DEFAULTS["radius"] else f"field{radius}"
+    return f"derived+{field}" if derived else field
 
 
 class LevelError(BTError):
@@ -88,6 +132,8 @@ class Level:
     radius: int = DEFAULTS["radius"]
     fitness: FitnessWeights = field(default_factory=FitnessWeights)
     source: str | None = None
+    #: with the derived conditions (``radius`` -1: those alone, no receptive field)
+    derived: bool = False
 
     @property
     def width(self) -> int:
@@ -117,12 +163,24 @@ class Level:
             list(self.rows), mode=self.mode if mode is None else mode, timer_ms=30 * (ticks + 1)
         )
 
+    @property
+    def perception(self) -> str:
+        """The name of the conditions this level is observed with (:func:`parse_perception`)."""
+        return perception_name(self.radius, self.derived)
+
+    def perceived(self, perception: str) -> Level:
+        """This level observed with another perception (a name; ValueError if unknown)."""
+        radius, derived = parse_perception(perception)
+        if (radius, derived) == (self.radius, self.derived):
+            return self
+        return self.replace(radius=radius, derived=derived)
+
     @functools.cached_property
     def conditions(self) -> tuple[Leaf, ...]:
-        """The condition leaves of this level's receptive field, in trace-bit order."""
-        from btc.stdlib.platformer.vocabulary import receptive_field
+        """The condition leaves of this level's perception, in trace-bit order."""
+        from btc.stdlib.platformer.vocabulary import perception_conditions
 
-        return receptive_field(self.radius)
+        return perception_conditions(self.radius, self.derived)
 
     def replace(self, **changes: Any) -> Level:
         """A copy with some fields changed (``level.replace(mode=0)``)."""
@@ -429,10 +487,26 @@ class _YamlLevel:
         if "time_limit" in top:
             time_limit = self.integer(top["time_limit"][1], "time_limit", low=1)
         radius = DEFAULTS["radius"]
+        derived = False
         if "observation" in top:
-            obs = self.mapping(top["observation"][1], "observation", ("radius",))
+            obs = self.mapping(top["observation"][1], "observation", ("radius", "perception"))
+            if "radius" in obs and "perception" in obs:
+                raise self.error(
+                    "'observation' takes 'radius' or 'perception', not both "
+                    "(perception field3 is radius 3)",
+                    obs["perception"][0],
+                    key="observation.perception",
+                )
             if "radius" in obs:
                 radius = self.integer(obs["radius"][1], "observation.radius", 0, MAX_RADIUS)
+            if "perception" in obs:
+                text = self.string(obs["perception"][1], "observation.perception")
+                try:
+                    radius, derived = parse_perception(text)
+                except ValueError as e:
+                    raise self.error(
+                        str(e), obs["perception"][1], key="observation.perception"
+                    ) from None
         weights = FitnessWeights()
         if "fitness" in top:
             weights = self.fitness(top["fitness"][1])
@@ -444,6 +518,7 @@ class _YamlLevel:
             radius=radius,
             fitness=weights,
             source=self.filename,
+            derived=derived,
         )
 
     def mapping(self, node: yaml.Node, path: str, allowed: tuple[str, ...]):

@@ -21,7 +21,7 @@ from btc.stdlib.learner.fitness import (
     module_importing,
 )
 from btc.stdlib.platformer.episode import run_episode
-from btc.stdlib.platformer.levels import load_spec
+from btc.stdlib.platformer.levels import load_spec, parse_perception
 from btc.stdlib.platformer.vocabulary import ACTION_KEYS, vocabulary
 
 import btc
@@ -59,6 +59,8 @@ class PlatformerTask:
     the parsed levels).  ``stall_ticks`` is passed to ``run_episode`` (early termination).
     ``names`` are the levels as the user named them, when the paths are not (a resumed run
     finds its levels where they are now, and reports them as they were given).
+    ``perception`` (a name, docs/platformer.md "Perceptions") observes every level with those
+    conditions instead of its own (``observation:`` in its file; the paper's by default).
     """
 
     def __init__(
@@ -67,7 +69,11 @@ class PlatformerTask:
         *,
         stall_ticks: int | None = DEFAULT_STALL_TICKS,
         names: Sequence[str] | None = None,
+        perception: str | None = None,
     ) -> None:
+        if perception is not None:
+            parse_perception(perception)  # ValueError now, not in a worker
+        self.perception = perception
         self.paths = [os.fspath(p) for p in paths]
         self.names = list(names) if names is not None else self.paths
         if len(self.names) != len(self.paths):
@@ -84,15 +90,28 @@ class PlatformerTask:
         self._bases: dict[tuple[Node, int], tuple[Any, list[Any]]] = {}
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"paths": self.paths, "stall_ticks": self.stall_ticks, "names": self.names}
+        return {
+            "paths": self.paths,
+            "stall_ticks": self.stall_ticks,
+            "names": self.names,
+            "perception": self.perception,
+        }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(state["paths"], stall_ticks=state["stall_ticks"], names=state.get("names"))
+        self.__init__(
+            state["paths"],
+            stall_ticks=state["stall_ticks"],
+            names=state.get("names"),
+            perception=state.get("perception"),
+        )
 
     @property
     def levels(self) -> list[Any]:
         if self._levels is None:
-            self._levels = [load_spec(p) for p in self.paths]
+            levels = [load_spec(p) for p in self.paths]
+            if self.perception is not None:
+                levels = [level.perceived(self.perception) for level in levels]
+            self._levels = levels
         return self._levels
 
     @property
@@ -103,7 +122,7 @@ class PlatformerTask:
         return vocabulary.instances("action")
 
     def conditions(self) -> list[Leaf]:
-        """The receptive field's condition leaves (of the first level's radius)."""
+        """The perception's condition leaves (of the first level's perception)."""
         return list(self.levels[0].conditions)
 
     def _tree(self, node: Node | None) -> Any:

@@ -31,7 +31,13 @@ the engine, and re-exported here.
 
 from __future__ import annotations
 
-from btc.stdlib.platformer.context import DEFAULT_RADIUS, PlatformerContext, observe
+from btc.stdlib.platformer.context import (
+    DEFAULT_RADIUS,
+    DERIVED,
+    PlatformerContext,
+    observe,
+    perceive,
+)
 from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED
 
 from btc.ast import Leaf
@@ -43,7 +49,10 @@ __all__ = [
     "ACTION_KEYS",
     "PlatformerContext",
     "receptive_field",
+    "derived_conditions",
+    "perception_conditions",
     "observe",
+    "perceive",
     "DEFAULT_RADIUS",
 ]
 
@@ -51,7 +60,8 @@ _CELLS = range(-DEFAULT_RADIUS, DEFAULT_RADIUS + 1)
 
 vocabulary = Vocabulary(
     "platformer",
-    doc="Mario AI platformer: 5 key actions and the 5x5 receptive field of the paper.",
+    doc="Mario AI platformer: 5 key actions, the 5x5 receptive field of the paper and the "
+    "derived conditions (gap_ahead, wall_ahead, enemy_ahead, ...).",
 )
 
 
@@ -128,6 +138,89 @@ def can_jump(ctx: PlatformerContext) -> bool:
 def can_shoot(ctx: PlatformerContext) -> bool:
     """SPEED would throw a fireball now: fire mode, < 2 fireballs, SPEED released last tick."""
     return ctx.can_shoot()
+
+
+# -- the derived conditions (docs/platformer.md, "Derived conditions") --------------------------
+# Each is defined on Mario's feet tile (fx, fy) like the field's cells (dx right, dy up) and the
+# tile rule of obstacle(dx, dy); the domains are the instances of the ``derived`` perception.
+
+
+@vocabulary.condition(inline="{ctx}.on_ground()")
+def on_ground(ctx: PlatformerContext) -> bool:
+    """Mario stands on the ground (the engine's ``on_ground``: his last move down was blocked)."""
+    return ctx.on_ground()
+
+
+@vocabulary.condition(domains={"k": range(0, 6)}, inline="{ctx}.gap_ahead({k})")
+def gap_ahead(ctx: PlatformerContext, k: int) -> bool:
+    """Column k ahead has no blocking tile from Mario's feet row down to the bottom of the map:
+    walking into it falls out of the level (k = 0: Mario's own column)."""
+    return ctx.gap_ahead(k)
+
+
+@vocabulary.condition(domains={"k": range(1, 4)}, inline="{ctx}.drop_ahead({k})")
+def drop_ahead(ctx: PlatformerContext, k: int) -> bool:
+    """Column k ahead has ground lower than Mario's: the cells (k, 0) and (k, -1) are open and
+    a tile further down blocks (a drop, not a gap)."""
+    return ctx.drop_ahead(k)
+
+
+@vocabulary.condition(
+    domains={"k": range(1, 4), "h": range(1, 5)}, inline="{ctx}.wall_ahead({k}, {h})"
+)
+def wall_ahead(ctx: PlatformerContext, k: int, h: int) -> bool:
+    """A wall at least h tiles high k columns ahead: the cells (k, 0) .. (k, h - 1) all block."""
+    return ctx.wall_ahead(k, h)
+
+
+@vocabulary.condition(inline="{ctx}.block_above()")
+def block_above(ctx: PlatformerContext) -> bool:
+    """A blocking tile 2 to 4 rows above Mario's feet in his column (a jump bumps it)."""
+    return ctx.block_above()
+
+
+@vocabulary.condition(inline="{ctx}.landing_safe()")
+def landing_safe(ctx: PlatformerContext) -> bool:
+    """Neither column 4 nor 5 ahead is a gap: a full jump started walking right lands on ground
+    there (it lands 4.2 to 5.4 tiles ahead)."""
+    return ctx.landing_safe()
+
+
+@vocabulary.condition(domains={"k": range(1, 5)}, inline="{ctx}.enemy_ahead({k})")
+def enemy_ahead(ctx: PlatformerContext, k: int) -> bool:
+    """An enemy in one of the cells (1..k, 0..1): within k columns ahead, at Mario's height."""
+    return ctx.enemy_ahead(k)
+
+
+@vocabulary.condition(inline="{ctx}.enemy_behind()")
+def enemy_behind(ctx: PlatformerContext) -> bool:
+    """An enemy in one of the cells (-2..-1, 0..1): just behind Mario, at his height."""
+    return ctx.enemy_behind()
+
+
+@vocabulary.condition(inline="{ctx}.enemy_above()")
+def enemy_above(ctx: PlatformerContext) -> bool:
+    """An enemy in one of the cells (-1..2, 2..4): over Mario's head."""
+    return ctx.enemy_above()
+
+
+@vocabulary.condition(inline="{ctx}.enemy_below()")
+def enemy_below(ctx: PlatformerContext) -> bool:
+    """An enemy in one of the cells (-1..2, -3..-1): below Mario's feet (one to stomp)."""
+    return ctx.enemy_below()
+
+
+def derived_conditions() -> tuple[Leaf, ...]:
+    """The derived conditions, in the order of ``PlatformerContext.derived()``'s bits."""
+    return tuple(Leaf(name, args) for name, args in DERIVED)
+
+
+def perception_conditions(radius: int, derived: bool) -> tuple[Leaf, ...]:
+    """The conditions of a perception, in trace-bit order (:func:`perceive`): the receptive
+    field of ``radius`` with ``can_jump`` and ``can_shoot`` (radius -1: those two alone), then
+    the derived conditions when ``derived``."""
+    base = receptive_field(radius) if radius >= 0 else (Leaf("can_jump", ()), Leaf("can_shoot", ()))
+    return (*base, *derived_conditions()) if derived else base
 
 
 # -- the receptive field -----------------------------------------------------------------------

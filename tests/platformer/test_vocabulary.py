@@ -10,6 +10,7 @@ from btc.stdlib.platformer.episode import run_episode
 from btc.stdlib.platformer.levels import Level
 from btc.stdlib.platformer.vocabulary import (
     PlatformerContext,
+    derived_conditions,
     observe,
     receptive_field,
     vocabulary,
@@ -49,11 +50,11 @@ def test_import_platformer_resolves_to_this_vocabulary():
     assert platformer.vocabulary is vocabulary
 
 
-def test_the_vocabulary_has_five_actions_and_the_papers_52_conditions():
+def test_the_vocabulary_has_five_actions_the_papers_52_conditions_and_the_derived_ones():
     assert sorted(vocabulary.names("action")) == ["crouch", "jump", "left", "right", "shoot"]
     conditions = vocabulary.instances("condition")
-    assert len(conditions) == 52
-    assert set(conditions) == set(receptive_field(2))
+    assert len(receptive_field(2)) == 52
+    assert set(conditions) == set(receptive_field(2)) | set(derived_conditions())
 
 
 @pytest.mark.parametrize(

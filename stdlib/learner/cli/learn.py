@@ -97,6 +97,16 @@ def _fraction(low_open: bool) -> Callable[[str], float]:
     return parse
 
 
+def _perception(text: str) -> str:
+    """An argparse type: a perception's name (levels.parse_perception), made canonical."""
+    from btc.stdlib.platformer.levels import parse_perception, perception_name
+
+    try:
+        return perception_name(*parse_perception(text))
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 _positive_int = _whole(1)
 _count = _whole(0)
 _probability = _fraction(True)
@@ -146,6 +156,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "before --demo): start from a "
         "tree that imitates them, one subtree per key, then refine it on fitness; without "
         "LEVEL the demos' levels are the training levels",
+    )
+    parser.add_argument(
+        "--perception",
+        type=_perception,
+        default=None,
+        metavar="NAME",
+        help="the conditions the tree sees: paper (the paper's 5x5 field, 52 conditions), "
+        "field3, field4 (wider fields), derived (gap_ahead, wall_ahead, enemy_ahead, ...) or "
+        "derived+paper (default: the levels' own, 'observation:' in their files; paper)",
     )
     parser.add_argument(
         "-o",
@@ -502,10 +521,24 @@ def _tasks(plan: _Plan) -> tuple[PlatformerTask, PlatformerTask | None]:
     from btc.stdlib.platformer.task import PlatformerTask
 
     stall = plan.options["stall_ticks"]
-    task = PlatformerTask(plan.located(plan.levels), stall_ticks=stall, names=plan.levels)
-    _ = task.levels
+    seen = plan.options["perception"]
+    task = PlatformerTask(
+        plan.located(plan.levels), stall_ticks=stall, names=plan.levels, perception=seen
+    )
+    perceptions = {level.perception for level in task.levels}
+    if len(perceptions) > 1:  # one tree, one set of conditions
+        raise LearnError(
+            f"the training levels are observed with different perceptions "
+            f"({', '.join(sorted(perceptions))}); give --perception NAME for all of them",
+            key="--perception",
+        )
     held_out = (
-        PlatformerTask(plan.located(plan.validation), stall_ticks=stall, names=plan.validation)
+        PlatformerTask(
+            plan.located(plan.validation),
+            stall_ticks=stall,
+            names=plan.validation,
+            perception=seen,
+        )
         if plan.validation
         else None
     )
@@ -631,6 +664,7 @@ class _Session:
             size_after=ast.size(tree),
             timing=not self.args.no_timing,
             method=self.plan.options["method"],
+            perception=(self.task.levels[0].perception, len(self.task.conditions())),
             **details,
         )
 
