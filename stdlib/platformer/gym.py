@@ -306,6 +306,13 @@ class PlatformerEnv(gymnasium.Env):
         # The spaces are fixed by the settings, which every level of the env shares except its
         # map: take them from the level of seed 0 (or the fixed level).
         self.level: Level = self._level(0)
+        if self.level.radius < 0:
+            raise BTError(
+                f"the env observes a receptive field, and the level's perception "
+                f"{self.level.perception!r} has none: give radius=N (or a level with "
+                f"observation: {{radius: N}})",
+                key="radius",
+            )
         side = 2 * self.level.radius + 1
         self.radius = self.level.radius
         # Bounds of (x, y, xa, ya, time_left): x stays in [0, the finish line] (Mario.update

@@ -30,6 +30,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import btc  # noqa: E402
 from btc.cli import main  # noqa: E402
+from btc.errors import BTError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 MARIO = str(ROOT / "examples" / "mario.bt")
@@ -475,3 +476,13 @@ def test_the_docs_example_runs_and_prints_what_it_says(capsys, monkeypatch):
     monkeypatch.chdir(ROOT)  # the example names examples/... relative to the checkout
     exec(compile(example, "docs/gym.md", "exec"), {})
     assert capsys.readouterr().out == "win 1.0 1.0\n"
+
+
+def test_a_level_without_a_receptive_field_is_refused_unless_a_radius_is_given(tmp_path):
+    path = tmp_path / "derived.yaml"
+    path.write_text(
+        "map_text: |\n  --------\n  -M----F-\n  XXXXXXXX\nobservation: {perception: derived}\n"
+    )
+    with pytest.raises(BTError, match="perception 'derived' has none: give radius=N"):
+        PlatformerEnv(str(path))
+    assert PlatformerEnv(str(path), radius=2).reset()[0]["enemy"].shape == (5, 5)
