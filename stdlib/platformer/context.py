@@ -52,19 +52,20 @@ GAP_MAX: Final = 5
 #: Columns 4 and 5 ahead: where a full jump started walking lands (4.2-5.4 tiles ahead).
 LANDING: Final = (4, 5)
 _ON_GROUND: Final = 0
-_GAP: Final = 1  # gap_ahead(0..5): bits 1..6
-_DROP: Final = 7  # drop_ahead(1..3): bits 7..9
-_WALL: Final = 10  # wall_ahead(k, h), k 1..3, h 1..4: bit 10 + 4 (k - 1) + h - 1
-_BLOCK_ABOVE: Final = 22
-_LANDING_SAFE: Final = 23
-_ENEMY_AHEAD: Final = 24  # enemy_ahead(1..4): bits 24..27
-_ENEMY_BEHIND: Final = 28
-_ENEMY_ABOVE: Final = 29
-_ENEMY_BELOW: Final = 30
+_FALLING: Final = 1
+_GAP: Final = 2  # gap_ahead(0..5): bits 2..7
+_DROP: Final = 8  # drop_ahead(1..3): bits 8..10
+_WALL: Final = 11  # wall_ahead(k, h), k 1..3, h 1..4: bit 11 + 4 (k - 1) + h - 1
+_BLOCK_ABOVE: Final = 23
+_LANDING_SAFE: Final = 24
+_ENEMY_AHEAD: Final = 25  # enemy_ahead(1..4): bits 25..28
+_ENEMY_BEHIND: Final = 29
+_ENEMY_ABOVE: Final = 30
+_ENEMY_BELOW: Final = 31
 
 
 def _derived_table() -> tuple[tuple[str, tuple[int, ...]], ...]:
-    out: list[tuple[str, tuple[int, ...]]] = [("on_ground", ())]
+    out: list[tuple[str, tuple[int, ...]]] = [("on_ground", ()), ("falling", ())]
     out += [("gap_ahead", (k,)) for k in range(GAP_MAX + 1)]
     out += [("drop_ahead", (k,)) for k in range(1, 4)]
     out += [("wall_ahead", (k, h)) for k in range(1, 4) for h in range(1, 5)]
@@ -208,6 +209,10 @@ class PlatformerContext:
     def on_ground(self) -> bool:
         return self.world.mario.on_ground
 
+    def falling(self) -> bool:
+        mario = self.world.mario
+        return not mario.on_ground and mario.ya > 0
+
     def gap_ahead(self, k: int) -> bool:
         fx, fy = self.feet
         return column_gap(self.world, fx + k, fy)
@@ -299,8 +304,11 @@ def derived_bits(world: World, fx: int, fy: int) -> int:
     else:
         tile_part = _derived_tiles(world, fx, fy)
     bits = tile_part
-    if world.mario.on_ground:
+    mario = world.mario
+    if mario.on_ground:
         bits |= 1 << _ON_GROUND
+    elif mario.ya > 0:
+        bits |= 1 << _FALLING
     field = enemy_field(world, fx, fy, _ENEMY_RADIUS)
     if field:
         for k in range(4):

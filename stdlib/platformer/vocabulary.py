@@ -151,6 +151,13 @@ def on_ground(ctx: PlatformerContext) -> bool:
     return ctx.on_ground()
 
 
+@vocabulary.condition(inline="{ctx}.falling()")
+def falling(ctx: PlatformerContext) -> bool:
+    """Mario is in the air moving down: not on the ground, and his vertical speed ``ya`` (the
+    engine's, y grows downward) is positive."""
+    return ctx.falling()
+
+
 @vocabulary.condition(domains={"k": range(0, 6)}, inline="{ctx}.gap_ahead({k})")
 def gap_ahead(ctx: PlatformerContext, k: int) -> bool:
     """Column k ahead has no blocking tile from Mario's feet row down to the bottom of the map:

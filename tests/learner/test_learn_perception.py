@@ -40,7 +40,7 @@ def body(path: str) -> str:
 def test_the_header_names_the_perception_and_its_conditions(folder):
     assert learn("small.yaml", "-o", "d.bt", "--perception", "derived") == 0
     text = Path("d.bt").read_text()
-    assert "# perception: derived (33 conditions, docs/platformer.md)" in text
+    assert "# perception: derived (34 conditions, docs/platformer.md)" in text
     assert "--perception derived" in text.splitlines()[1]  # the command that reproduces it
 
 
@@ -100,4 +100,4 @@ def test_levels_observed_with_different_perceptions_need_the_flag(folder, capsys
 def test_a_level_file_perception_is_learned_with_when_no_flag_is_given(folder):
     Path("seen.yaml").write_text(SMALL + "observation: {perception: derived}\n")
     assert learn("seen.yaml", "-o", "s.bt") == 0
-    assert "# perception: derived (33 conditions" in Path("s.bt").read_text()
+    assert "# perception: derived (34 conditions" in Path("s.bt").read_text()

@@ -244,6 +244,20 @@ def test_on_ground_is_false_in_a_jump():
     assert not value(ctx, "on_ground")
 
 
+def test_falling_is_the_way_down_of_a_jump_not_the_way_up():
+    ctx = settled(*(["------------"] * 6), "-M--------F-", "XXXXXXXXXXXX")
+    assert not value(ctx, "falling")  # on the ground
+    seen = []
+    for _ in range(40):
+        ctx.world.step(JUMP)
+        seen.append(value(ctx, "falling"))
+        if ctx.world.mario.on_ground:
+            break
+    up = seen.index(True)
+    assert up > 3 and all(seen[up:-1]) and not any(seen[:up])
+    assert not seen[-1]  # landed
+
+
 # -- the trace mask agrees with the conditions ---------------------------------------------------
 
 
