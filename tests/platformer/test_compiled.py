@@ -25,7 +25,7 @@ from btc.stdlib.platformer.engine import DOWN, JUMP, LEFT, RIGHT, SPEED, World
 from btc.stdlib.platformer.episode import run_episode
 from btc.stdlib.platformer.generator import generate
 from btc.stdlib.platformer.levels import Level
-from btc.stdlib.platformer.vocabulary import PlatformerContext, observe
+from btc.stdlib.platformer.vocabulary import PlatformerContext, observe, perceive
 
 import btc
 
@@ -65,9 +65,12 @@ def _levels() -> list[tuple[str, list[str]]]:
 
 def _seen(world: World, ctx: PlatformerContext) -> str:
     """The state, the enemy cells and what the conditions see (the learner's trace at radius
-    2 and 3, cells beyond the radius-2 field)."""
+    2 and 3 and of the derived perception, cells beyond the radius-2 field)."""
     far = [ctx.enemy(dx, dy) for dx, dy in ((3, 0), (-3, 1), (4, -2))]
-    return repr((world.state(), sorted(world.enemy_cells()), observe(ctx), observe(ctx, 3), far))
+    derived = perceive(ctx, -1, True)
+    return repr(
+        (world.state(), sorted(world.enemy_cells()), observe(ctx), observe(ctx, 3), far, derived)
+    )
 
 
 def play_digest() -> str:
@@ -101,7 +104,9 @@ def play_digest() -> str:
     tree = btc.compile((HERE.parents[2] / "examples" / "mario.bt").read_text(encoding="utf-8"))
     for name, rows in _levels():
         for mode in (0, 2):
-            level = Level(name, tuple(rows), mode=mode, time_limit=600, radius=2 + mode // 2)
+            level = Level(
+                name, tuple(rows), mode=mode, time_limit=600, radius=2 + mode // 2, derived=mode > 0
+            )
             for options in ({}, {"stall_ticks": 30}, {"max_ticks": 77}):
                 result = run_episode(tree, level, trace=True, **options)
                 t = result.trace
