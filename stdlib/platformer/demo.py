@@ -75,6 +75,18 @@ def condition_names(radius: int) -> tuple[str, ...]:
     return tuple(out)
 
 
+def check_recordable(level: Any, level_path: str) -> None:
+    """A DemoError unless ``level`` is observed with a receptive field alone (a demo file
+    holds the field's conditions, ``condition_names(radius)``)."""
+    if level.derived:
+        raise DemoError(
+            f"a demo records the receptive field of its level, and {level.name} is observed "
+            f"with perception {level.perception}: record it with a field (observation: "
+            f"{{radius: N}})",
+            filename=level_path,
+        )
+
+
 def _key_text(keys: int) -> str:
     return "".join(ch for i, ch in enumerate(KEY_ORDER) if keys >> i & 1) or "-"
 
@@ -152,6 +164,7 @@ def demo_text(
     is written relative to its folder)."""
     from btc.stdlib.platformer.levels import MODE_NAMES
 
+    check_recordable(level, level_path)
     folder = os.path.dirname(os.path.abspath(demo_path))
     target = os.path.abspath(level_path)
     try:

@@ -50,7 +50,7 @@ def play(
     (a time-out).
     """
     from btc.stdlib.platformer.agents.human import QuitGame
-    from btc.stdlib.platformer.context import observe
+    from btc.stdlib.platformer.context import perceive
     from btc.stdlib.platformer.episode import Trace, _scorer, episode_result
     from btc.stdlib.platformer.vocabulary import PlatformerContext
 
@@ -67,11 +67,11 @@ def play(
     xs: list[float] = []
     ys: list[float] = []
     gammas: list[float] = []
-    radius = level.radius
+    radius, derived = level.radius, level.derived
     limit = -1 if max_ticks is None else max_ticks
     while world.status == GAME_RUNNING and world.tick != limit:
         ctx.keys = 0
-        mask = observe(ctx, radius) if record else 0
+        mask = perceive(ctx, radius, derived) if record else 0
         try:
             act(ctx)
         except QuitGame:

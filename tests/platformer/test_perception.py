@@ -369,3 +369,26 @@ def test_a_task_keeps_its_perception_when_sent_to_a_worker(tmp_path):
 def test_a_task_refuses_an_unknown_perception(tmp_path):
     with pytest.raises(ValueError, match="unknown perception"):
         PlatformerTask(["x.txt"], perception="eyes")
+
+
+def test_recording_a_demo_on_a_level_without_a_field_is_refused_before_playing(tmp_path, capsys):
+    from btc.cli import main
+
+    path = tmp_path / "derived.yaml"
+    path.write_text(
+        "map_text: |\n  --------\n  -M----F-\n  XXXXXXXX\nobservation: {perception: derived}\n"
+    )
+    demo = tmp_path / "d.jsonl"
+    code = main(["play", str(path), "--agent", "keys:R*10", "--record", str(demo)])
+    assert code == 2
+    assert "observed with perception derived" in capsys.readouterr().err
+    assert not demo.exists()
+
+
+def test_play_records_the_levels_perception():
+    from btc.stdlib.platformer.play import play
+
+    level = Level("gap", GAP).perceived("derived")
+    result = play(lambda ctx: None, level, record=True, max_ticks=5)
+    expected = run_episode(lambda ctx: None, level, trace=True, max_ticks=5)
+    assert result.trace.conditions == expected.trace.conditions

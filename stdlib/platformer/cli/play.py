@@ -50,7 +50,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from btc.stdlib.platformer.demo import write_demo
+    from btc.stdlib.platformer.demo import check_recordable, write_demo
     from btc.stdlib.platformer.frames import FrameRecorder
     from btc.stdlib.platformer.levels import load_level, split_seed
 
@@ -60,6 +60,8 @@ def execute(args: argparse.Namespace) -> int:
     for path in (args.gif, args.record):
         if path:
             check_writable(path)
+    if args.record:
+        check_recordable(level, level_path)  # before the episode, not after it
     human = args.agent == "human"
     # The human player's view goes to the terminal; the summary after it.
     agent, name = make_agent(args.agent, tick_seconds=args.tick_ms / 1000.0)
