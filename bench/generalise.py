@@ -80,8 +80,11 @@ def learn(family: Path, perception: str, args, scratch: Path) -> dict:
     wins = sum(json.loads(line)["status"] == "win" for line in played.stdout.splitlines())
     return {
         "perception": perception,
-        "training": h["training"].removeprefix("won "),
-        "validation": h.get("validation", "-").split(" (")[0].removeprefix("won "),
+        "training": h["training"].removeprefix("won ").removesuffix(" levels"),
+        "validation": h.get("validation", "-")
+        .split(" (")[0]
+        .removeprefix("won ")
+        .removesuffix(" levels"),
         "unseen": wins,
         "nodes": h["tree size"].rsplit(", ", 1)[1].split()[0],
         "episodes": h["episodes"].split()[0],
