@@ -9,6 +9,7 @@ import pytest
 from btc.stdlib.platformer import load_level, run_episode, vocabulary
 
 import btc
+from btc import ast
 from btc.cli import main
 
 SMALL = """\
@@ -55,6 +56,15 @@ def test_perception_paper_learns_the_tree_of_the_defaults(folder):
     assert learn("small.yaml", "-o", "a.bt") == 0
     assert learn("small.yaml", "-o", "b.bt", "--perception", "paper") == 0
     assert body("a.bt") == body("b.bt")
+
+
+def test_the_rules_conditions_come_from_the_perception(folder):
+    # the τ window's changed conditions are read from the derived perception's trace bits
+    assert learn("small.yaml", "-o", "d.bt", "--perception", "derived") == 0
+    tree = btc.parse(Path("d.bt").read_text()).trees[0].body
+    leaves = {n.name for n in ast.walk(tree) if isinstance(n, ast.Leaf)}
+    assert leaves & {"wall_ahead", "gap_ahead", "drop_ahead", "on_ground", "falling"}
+    assert not leaves & {"enemy", "obstacle"}
 
 
 def test_a_tree_learned_with_derived_conditions_wins_when_played_again(folder):
