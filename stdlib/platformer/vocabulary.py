@@ -24,6 +24,13 @@ sprite's y is the bottom of its box, MECHANICS conventions); dx grows to the rig
 into Mario.  ``domains`` enumerate the default radius 2; :func:`receptive_field` gives the
 conditions of any radius in the order of the trace bits (see :func:`observe`).
 
+Beyond the paper, the **derived conditions** (``on_ground``, ``falling``, ``gap_ahead(k)``,
+``drop_ahead(k)``, ``wall_ahead(k, h)``, ``block_above``, ``landing_safe``, ``enemy_ahead(k)``,
+``enemy_behind``, ``enemy_above``, ``enemy_below``; docs/platformer.md "Derived conditions"),
+readable conditions defined on the same feet tile; a level's *perception* (``paper``,
+``fieldN``, ``derived``, ``derived+fieldN``) says which conditions its traces hold
+(:func:`perception_conditions`, :func:`perceive`).
+
 :class:`PlatformerContext` (what a tree ticks with) and :func:`observe` (the learner's per-tick
 trace of all conditions as one int) are defined in ``context.py``, which setup.py compiles with
 the engine, and re-exported here.
