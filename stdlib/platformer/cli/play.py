@@ -60,7 +60,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from btc.stdlib.platformer.demo import write_demo
+    from btc.stdlib.platformer.demo import check_recordable, write_demo
     from btc.stdlib.platformer.frames import FrameRecorder
     from btc.stdlib.platformer.levels import expand_levels, load_level, split_seed
 
@@ -77,6 +77,8 @@ def execute(args: argparse.Namespace) -> int:
     for path in (args.gif, args.record):
         if path:
             check_writable(path)
+    if args.record:
+        check_recordable(level, level_path)  # before the episode, not after it
     human = args.agent == "human"
     stall_ticks = args.stall_ticks
     if stall_ticks is None and not human:
