@@ -12,7 +12,8 @@ Per run and side, from the learner itself (``Learner.run`` timed in the process,
 and imports are left out): ticks simulated per CPU-second, episodes per CPU-second, the share of
 that CPU spent inside ``run_episode`` (the compiled episode loop: the engine and the tree's
 ticks; ``bench/learn_profile.py`` splits the two), and whether the two sides wrote
-byte-identical trees (same command, ``--no-timing``).  For this build, also ``run_episode`` of
+byte-identical trees (same command, ``--no-timing``; header lines only the newer revision
+writes, :data:`NEW_HEADER_LINES`, left out).  For this build, also ``run_episode`` of
 the tree it learned, traced, on the run's first level (the issue's yardstick: learning should
 simulate at least half as many ticks per CPU-second).  ``--workers``: episodes per
 wall-second of ``--workers 1``, ``--workers 2`` and (with ``distributed`` installed)
@@ -153,7 +154,18 @@ def learn(
     lines = [line for line in done.stdout.splitlines() if line.startswith("@@")]
     if not lines:
         raise SystemExit(f"btc learn failed ({done.returncode}): {done.stderr[-2000:]}")
-    return json.loads(lines[-1][2:]), (cwd / "out.bt").read_bytes()
+    return json.loads(lines[-1][2:]), _without_new_header_lines((cwd / "out.bt").read_bytes())
+
+
+#: Header lines a later revision writes and an earlier one did not: left out of the comparison
+#: (the rest of the file, the tree and every figure, must be byte for byte the same).
+NEW_HEADER_LINES = (b"# perception: ",)
+
+
+def _without_new_header_lines(text: bytes) -> bytes:
+    return b"".join(
+        line for line in text.splitlines(keepends=True) if not line.startswith(NEW_HEADER_LINES)
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
