@@ -28,6 +28,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from learn_real import header  # bench/ is the script's folder: on the import path
+
 ROOT = Path(__file__).resolve().parent.parent
 BTC = [sys.executable, "-m", "btc"]
 
@@ -41,17 +43,6 @@ tree = btc.compile(open(sys.argv[1]).read(), vocabularies=[vocabulary])
 for spec in sys.argv[2:]:
     print(json.dumps({"level": spec, "status": run_episode(tree, load_spec(spec)).status}))
 """
-
-
-def header(text: str) -> dict[str, str]:
-    """The first value of each ``# key: value`` line of a learned file's header."""
-    out: dict[str, str] = {}
-    for line in text.splitlines():
-        if not line.startswith("# "):
-            break
-        key, _, value = line[2:].partition(": ")
-        out.setdefault(key, value)
-    return out
 
 
 def learn(family: Path, perception: str, args, scratch: Path) -> dict:

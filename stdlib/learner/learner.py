@@ -482,10 +482,7 @@ class Learner:
                 widest_failed = False
                 if fitness >= 1.0 and not self._draw_batch(tree):
                     break
-                if fitness < 1.0:
-                    self._draw_batch(tree, unwon_first=False)
-                fitness = self.evaluate([tree])[0]
-                self.best, self.best_fitness = tree, fitness
+                fitness = self._rebatch(tree, draw=fitness < 1.0)
                 effort = 0
                 continue
             if fitness >= 1.0 or (waiting and widest_failed):
@@ -514,9 +511,7 @@ class Learner:
             found = self._search(tree, fitness, effort)
             if found is not None and batched and not self._holds_elsewhere(tree, found[0]):
                 # The rule helps this batch only: search it again on another.
-                self._draw_batch(tree, unwon_first=False)
-                fitness = self.evaluate([tree])[0]
-                self.best, self.best_fitness = tree, fitness
+                fitness = self._rebatch(tree)
                 effort = 0
                 continue
             if found is not None:
@@ -526,9 +521,7 @@ class Learner:
                 self._adopted(tree)
                 if batched and fitness < 1.0:
                     # The next rule is searched on other levels (a batch won is checked above).
-                    self._draw_batch(tree, unwon_first=False)
-                    fitness = self.evaluate([tree])[0]
-                    self.best, self.best_fitness = tree, fitness
+                    fitness = self._rebatch(tree)
                 continue
             if effort < self.settings.max_effort:
                 effort += 1
@@ -587,6 +580,15 @@ class Learner:
         ev.set_active(sorted(picked))
         self.phase = f"batch {self.batches}"
         return True
+
+    def _rebatch(self, tree: Node, draw: bool = True) -> float:
+        """Go on with ``tree`` on a new batch drawn from all training levels (``draw``; else
+        the batch :meth:`_draw_batch` just made): its fitness there, now the best known."""
+        if draw:
+            self._draw_batch(tree, unwon_first=False)
+        fitness = self.evaluate([tree])[0]
+        self.best, self.best_fitness = tree, fitness
+        return fitness
 
     def _holds_elsewhere(self, tree: Node, new: Node) -> bool:
         """Whether ``new`` (``tree`` with the rule a batch's search found) is at least as fit
